@@ -1,0 +1,188 @@
+"""Planning a scene end to end: C-space, visibility graph, query. Outcomes are values (:class:`Status`).
+
+Examples:
+    >>> from planner.scene import load_scene
+    >>> result = plan(load_scene("lecture_convex"))
+    >>> result.status.value, round(result.length, 3) > 0
+    ('solved', True)
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from shapely.geometry import Point
+
+from planner.cspace import DEFAULT_CSPACE, CSpace, CSpaceConfig, Footprint, configuration_space
+from planner.scene import Scene
+from planner.search import GOAL, START, Search, shortest_route
+from planner.visibility import Method, VisibilityGraph, visibility_graph
+
+
+class Status(enum.Enum):
+    """Outcome of a planning query (after OMPL's PlannerStatus)."""
+
+    SOLVED = "solved"
+    NO_PATH = "no_path"
+    INVALID_START = "invalid_start"
+    INVALID_GOAL = "invalid_goal"
+
+
+@dataclass(frozen=True, slots=True)
+class PlanStats:
+    vertices: int
+    """Graph nodes (boundary vertices used by the method) [-]."""
+    edges: int
+    """Undirected graph edges, without the query's start and goal edges [-]."""
+    query_edges: int
+    """Start and goal edges tested for visibility (lazily, by the search) [-]."""
+    expanded: int
+    """Nodes expanded by the search [-]."""
+    cspace_s: float
+    graph_s: float
+    query_s: float
+
+
+@dataclass(frozen=True, slots=True)
+class PlanResult:
+    status: Status
+    waypoints: tuple[tuple[float, float], ...]
+    """Path from start to goal in world coordinates [m]; empty unless solved."""
+    length: float
+    """Path length [m]; inf unless solved."""
+    method: Method
+    search: Search
+    stats: PlanStats
+
+    @property
+    def solved(self) -> bool:
+        return self.status is Status.SOLVED
+
+    def to_dict(self) -> dict:
+        return {
+            "status": self.status.value,
+            "length": self.length if self.solved else None,
+            "path": [list(p) for p in self.waypoints],
+            "method": self.method,
+            "search": self.search,
+            "graph": {"vertices": self.stats.vertices, "edges": self.stats.edges},
+            "nodes_expanded": self.stats.expanded,
+            "timing": {
+                "cspace_s": self.stats.cspace_s,
+                "graph_s": self.stats.graph_s,
+                "query_s": self.stats.query_s,
+            },
+        }
+
+
+@dataclass
+class Planner:
+    """A scene's C-space and visibility graph, prepared once; :meth:`query` answers many start/goal pairs."""
+
+    cspace: CSpace
+    graph: VisibilityGraph
+    scale: float
+    cspace_s: float = 0.0
+    _free_index: object = field(default=None, repr=False)
+
+    @classmethod
+    def prepare(
+        cls,
+        scene: Scene,
+        method: Method = "reduced",
+        footprint: Footprint | None = None,
+        radius: float | None = None,
+        margin: float | None = None,
+        config: CSpaceConfig = DEFAULT_CSPACE,
+    ) -> Planner:
+        t0 = time.perf_counter()
+        cs = configuration_space(scene, footprint=footprint, config=config, radius=radius, margin=margin)
+        t1 = time.perf_counter()
+        graph = visibility_graph(cs.free, scene.scale, method)
+        return cls(cspace=cs, graph=graph, scale=scene.scale, cspace_s=t1 - t0)
+
+    @property
+    def eps(self) -> float:
+        return self.graph.boundary.eps
+
+    def is_free(self, p_world: tuple[float, float]) -> bool:
+        """Whether a world point lies in the closed free space (within the tolerance)."""
+        p = self.cspace.to_local(np.asarray(p_world[:2], float))
+        if self.cspace.free.is_empty:
+            return False
+        return bool(self.cspace.free.distance(Point(p)) <= self.eps)
+
+    def segment_free(self, a_world, b_world) -> bool:
+        """Whether the closed segment between two world points stays in the closed free space."""
+        a = self.cspace.to_local(np.asarray(a_world[:2], float))[None]
+        b = self.cspace.to_local(np.asarray(b_world[:2], float))[None]
+        return self.is_free(a_world) and self.is_free(b_world) and not bool(self.graph.blocked(a, b)[0])
+
+    def query(self, start, goal, search: Search = "astar") -> PlanResult:
+        t0 = time.perf_counter()
+        g = self.graph
+
+        def result(status: Status, wps=(), length=math.inf, qe=0, expanded=0) -> PlanResult:
+            stats = PlanStats(
+                vertices=len(g.nodes),
+                edges=len(g.edges),
+                query_edges=qe,
+                expanded=expanded,
+                cspace_s=self.cspace_s,
+                graph_s=g.build_s,
+                query_s=time.perf_counter() - t0,
+            )
+            return PlanResult(status, tuple(wps), length, g.method, search, stats)
+
+        if not self.is_free(start):
+            return result(Status.INVALID_START)
+        if not self.is_free(goal):
+            return result(Status.INVALID_GOAL)
+        s = self.cspace.to_local(np.asarray(start[:2], float))
+        q = self.cspace.to_local(np.asarray(goal[:2], float))
+        d_sg = float(np.hypot(*(q - s)))
+        direct = d_sg if d_sg <= self.eps or not bool(g.blocked(s[None], q[None])[0]) else None
+        ends = {START: s, GOAL: q}
+        found = shortest_route(
+            g.adjacency,
+            g.nodes,
+            (s[0], s[1]),
+            (q[0], q[1]),
+            g.query_candidates(s) if direct is None else np.zeros(0, np.int64),
+            g.query_candidates(q) if direct is None else np.zeros(0, np.int64),
+            lambda end, nodes: g.visible_from(ends[end], nodes),
+            direct,
+            search,
+        )
+        qe = found.tested + 1
+        if found.route is None:
+            return result(Status.NO_PATH, qe=qe, expanded=found.expanded)
+        local = [s if k == -1 else q if k == -2 else g.nodes[k] for k in found.route]
+        world = self.cspace.to_world(np.array(local))
+        wps: list[tuple[float, float]] = [tuple(world[0])]
+        for pt, loc_prev, loc in zip(world[1:], local[:-1], local[1:], strict=True):
+            if float(np.hypot(*(np.asarray(loc) - np.asarray(loc_prev)))) > self.eps:
+                wps.append(tuple(pt))
+        wps[-1] = tuple(world[-1])
+        wps = [(float(x), float(y)) for x, y in wps]
+        if len(wps) == 1:
+            wps.append(wps[0])
+        return result(Status.SOLVED, wps, found.length, qe, found.expanded)
+
+
+def plan(
+    scene: Scene,
+    method: Method = "reduced",
+    search: Search = "astar",
+    radius: float | None = None,
+    margin: float | None = None,
+    footprint: Footprint | None = None,
+    config: CSpaceConfig = DEFAULT_CSPACE,
+) -> PlanResult:
+    """Shortest collision-free path for the scene's disc robot (or ``footprint``) from start to goal."""
+    planner = Planner.prepare(scene, method, footprint=footprint, radius=radius, margin=margin, config=config)
+    return planner.query(scene.start[:2], scene.goal, search)

@@ -1,0 +1,1 @@
+"""Bundled qfree scenes (JSON data files, one per scene)."""

@@ -1,0 +1,1 @@
+"""qfree simulation: PyBullet world, robot, controller, sensors, verification, Gymnasium env."""

@@ -1,0 +1,194 @@
+"""The ``qfree`` command line: thin argument parsing over planner/ and sim/.
+
+Exit codes: 0 success; 2 bad input (one line on stderr naming file, field and problem); 3 no path, or an
+invalid start or goal; 4 a run whose Q_free checks failed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from planner.errors import QfreeError, UsageError
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+EXIT_NO_PATH = 3
+EXIT_CHECK_FAILED = 4
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2, no usage dump
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return value
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 640x480, got {text!r}") from None
+    if not (16 <= w <= 4096 and 16 <= h <= 4096):
+        raise argparse.ArgumentTypeError(f"size must be between 16 and 4096 pixels per side, got {text!r}")
+    return w, h
+
+
+def _footprint(text: str):
+    import numpy as np
+
+    try:
+        pts = [tuple(float(v) for v in p.split(",")) for p in text.split(";") if p.strip()]
+        arr = np.array(pts, float)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected 'x,y;x,y;x,y', got {text!r}") from None
+    if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 3 or not np.all(np.isfinite(arr)):
+        raise argparse.ArgumentTypeError(f"a footprint needs at least 3 finite 'x,y' points, got {text!r}")
+    return arr
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from planner.search import SEARCHES
+    from planner.visibility import METHODS
+
+    parser = _Parser(prog="qfree", description="C-space, visibility graphs, PyBullet runs and Bug agents.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("plan", help="shortest collision-free path of a scene")
+    p.add_argument("scene", help="bundled scene name or path to a scene JSON file")
+    p.add_argument("--method", choices=METHODS, default="reduced")
+    p.add_argument("--search", choices=SEARCHES, default="astar")
+    p.add_argument("--radius", type=_positive_float, help="robot radius [m] (default: the scene's)")
+    p.add_argument("--margin", type=_positive_float, help="extra clearance [m] (default: the scene's)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--png", type=Path, help="draw obstacles, C-obstacles, graph, path")
+
+    s = sub.add_parser("scenes", help="list bundled scenes or generate random ones")
+    ssub = s.add_subparsers(dest="scenes_command", required=True, parser_class=_Parser)
+    ssub.add_parser("list", help="bundled scene names")
+    g = ssub.add_parser("generate", help="seeded random scenes")
+    from planner.generate import FAMILIES
+
+    g.add_argument("--family", choices=FAMILIES, required=True)
+    g.add_argument("--seed", type=int, required=True)
+    g.add_argument("--count", type=int, default=1)
+    g.add_argument("--out", type=Path, required=True)
+
+    c = sub.add_parser("cspace", help="C-space slices (x, y, theta) of a polygon robot")
+    c.add_argument("scene")
+    c.add_argument(
+        "--footprint",
+        type=_footprint,
+        default="-0.3,-0.15;0.3,-0.15;0.3,0.15;-0.3,0.15",
+        help="robot polygon around its reference point, 'x,y;x,y;...' [m]",
+    )
+    c.add_argument("--slices", type=int, default=16)
+    c.add_argument("--png", type=Path, required=True)
+
+    r = sub.add_parser("run", help="drive the planned path in PyBullet and prove it stayed in Q_free")
+    r.add_argument("scene")
+    r.add_argument("--out", type=Path, help="output folder (default runs/<scene>/)")
+    r.add_argument("--controller", choices=("regulated", "plain"), default="regulated")
+    r.add_argument("--no-video", action="store_true")
+    r.add_argument("--fps", type=int, default=30)
+    r.add_argument("--size", type=_size, default=(640, 480))
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--max-time", type=_positive_float, default=None, help="simulated time budget [s]")
+    return parser
+
+
+def cmd_plan(args) -> int:
+    from planner.plan import Planner
+    from planner.scene import load_scene
+
+    scene = load_scene(args.scene)
+    planner = Planner.prepare(scene, args.method, radius=args.radius, margin=args.margin)
+    result = planner.query(scene.start[:2], scene.goal, args.search)
+    if args.png:
+        from sim.figures import plan_figure
+
+        plan_figure(scene, planner, result, args.png)
+    if args.json:
+        print(json.dumps({"scene": scene.name, **result.to_dict()}))
+    else:
+        st = result.stats
+        print(f"{scene.name}: {result.status.value}", end="")
+        if result.solved:
+            print(f", length {result.length:.6f} m, {len(result.waypoints)} waypoints", end="")
+        print(
+            f" [{result.method}/{result.search}: {st.vertices} vertices, {st.edges} edges, "
+            f"C-space {st.cspace_s * 1e3:.1f} ms, graph {st.graph_s * 1e3:.1f} ms, "
+            f"query {st.query_s * 1e3:.2f} ms]"
+        )
+    return EXIT_OK if result.solved else EXIT_NO_PATH
+
+
+def cmd_scenes(args) -> int:
+    from planner.scene import bundled_scene_names
+
+    if args.scenes_command == "list":
+        for name in bundled_scene_names():
+            print(name)
+        return EXIT_OK
+    from planner.generate import generate_scene_dict
+
+    if args.count < 1:
+        raise UsageError("qfree scenes generate: --count must be at least 1")
+    args.out.mkdir(parents=True, exist_ok=True)
+    for i in range(args.count):
+        d = generate_scene_dict(args.family, args.seed, i)
+        path = args.out / f"{d['name']}.json"
+        path.write_text(json.dumps(d, indent=1) + "\n", encoding="utf-8")
+        print(path)
+    return EXIT_OK
+
+
+def cmd_cspace(args) -> int:
+    from planner.cspace import cspace_slices
+    from planner.scene import load_scene
+    from sim.figures import cspace_slices_figure
+
+    if args.slices < 1:
+        raise UsageError("qfree cspace: --slices must be at least 1")
+    scene = load_scene(args.scene)
+    try:
+        slices = cspace_slices(scene, args.footprint, args.slices)
+    except ValueError as exc:
+        raise UsageError(f"qfree cspace: --footprint: {exc}") from None
+    cspace_slices_figure(scene, slices, args.footprint, args.png)
+    print(f"{scene.name}: {args.slices} C-space slices -> {args.png}")
+    return EXIT_OK
+
+
+def cmd_run(args) -> int:
+    from sim.run import run_command
+
+    return run_command(args)
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        handler = {"plan": cmd_plan, "scenes": cmd_scenes, "cspace": cmd_cspace, "run": cmd_run}[args.command]
+        return handler(args)
+    except QfreeError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

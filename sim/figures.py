@@ -1,0 +1,213 @@
+"""Static figures (matplotlib, Agg backend): plans, C-space slices, run summaries."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
+from matplotlib.patches import Polygon as MplPolygon  # noqa: E402
+from shapely.geometry import MultiPolygon, Polygon  # noqa: E402
+from shapely.geometry.base import BaseGeometry  # noqa: E402
+
+from planner.plan import Planner, PlanResult  # noqa: E402
+from planner.scene import Scene  # noqa: E402
+
+OBSTACLE = "#4a4a4a"
+C_OBSTACLE = "#f4a261"
+GRAPH = "#9db4c0"
+PATH = "#d62828"
+TRAJ = "#1d3557"
+
+
+def _polys(geom: BaseGeometry) -> list[Polygon]:
+    if geom.is_empty:
+        return []
+    if isinstance(geom, Polygon):
+        return [geom]
+    if isinstance(geom, MultiPolygon):
+        return list(geom.geoms)
+    return [g for g in getattr(geom, "geoms", []) if isinstance(g, Polygon)]
+
+
+def draw_geometry(ax, geom: BaseGeometry, offset=(0.0, 0.0), **kw) -> None:
+    ox, oy = offset
+    for p in _polys(geom):
+        ext = np.asarray(p.exterior.coords) + (ox, oy)
+        ax.add_patch(MplPolygon(ext, closed=True, **kw))
+        for hole in p.interiors:
+            ax.add_patch(
+                MplPolygon(
+                    np.asarray(hole.coords) + (ox, oy),
+                    closed=True,
+                    facecolor="white",
+                    edgecolor=kw.get("edgecolor", "none"),
+                    linewidth=kw.get("linewidth", 0.5),
+                )
+            )
+
+
+def draw_scene(ax, scene: Scene, planner: Planner | None = None, graph_edges: bool = True) -> list:
+    """Arena, obstacles, C-obstacles and (optionally) visibility-graph edges; returns legend handles."""
+    xmin, ymin, xmax, ymax = scene.bounds
+    handles = []
+    ax.add_patch(
+        MplPolygon(
+            [(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)],
+            closed=True,
+            fill=False,
+            edgecolor="black",
+            linewidth=1.5,
+        )
+    )
+    if planner is not None:
+        origin = planner.cspace.origin
+        arena = planner.cspace.arena
+        if not arena.is_empty:
+            band = Polygon(scene_box_local(scene, origin)).difference(arena)
+            draw_geometry(ax, band, origin, facecolor=C_OBSTACLE, alpha=0.45, edgecolor="none")
+        draw_geometry(
+            ax,
+            planner.cspace.c_obstacles,
+            origin,
+            facecolor=C_OBSTACLE,
+            alpha=0.45,
+            edgecolor=C_OBSTACLE,
+            linewidth=0.6,
+        )
+        handles.append(Patch(facecolor=C_OBSTACLE, alpha=0.45, label="C-obstacles (inflated)"))
+        if graph_edges and len(planner.graph.edges):
+            nodes = planner.graph.nodes + np.asarray(origin)
+            segs = nodes[planner.graph.edges]
+            from matplotlib.collections import LineCollection
+
+            ax.add_collection(LineCollection(segs, colors=GRAPH, linewidths=0.4, alpha=0.7, zorder=1))
+            handles.append(
+                plt.Line2D(
+                    [],
+                    [],
+                    color=GRAPH,
+                    lw=1,
+                    label=f"visibility graph ({planner.graph.method}, {len(segs)} edges)",
+                )
+            )
+    for o in scene.obstacles:
+        ax.add_patch(
+            MplPolygon(
+                o.vertices, closed=True, facecolor=OBSTACLE, edgecolor="black", linewidth=0.6, zorder=2
+            )
+        )
+    handles.append(Patch(facecolor=OBSTACLE, label="obstacles"))
+    ax.set_xlim(xmin - 0.02 * scene.scale, xmax + 0.02 * scene.scale)
+    ax.set_ylim(ymin - 0.02 * scene.scale, ymax + 0.02 * scene.scale)
+    ax.set_aspect("equal")
+    return handles
+
+
+def scene_box_local(scene: Scene, origin) -> list[tuple[float, float]]:
+    xmin, ymin, xmax, ymax = scene.bounds
+    ox, oy = origin
+    return [(xmin - ox, ymin - oy), (xmax - ox, ymin - oy), (xmax - ox, ymax - oy), (xmin - ox, ymax - oy)]
+
+
+def draw_ends(ax, scene: Scene) -> list:
+    sx, sy, th = scene.start
+    gx, gy = scene.goal
+    r = max(scene.robot_radius, 0.01 * scene.scale)
+    ax.add_patch(plt.Circle((sx, sy), r, fill=False, color="green", lw=1.5, zorder=4))
+    ax.plot([sx, sx + r * math.cos(th)], [sy, sy + r * math.sin(th)], color="green", lw=1.5, zorder=4)
+    ax.plot([gx], [gy], marker="*", color="gold", markeredgecolor="black", markersize=14, zorder=5)
+    return [
+        plt.Line2D([], [], color="green", marker="o", fillstyle="none", ls="", label="start"),
+        plt.Line2D(
+            [], [], color="gold", marker="*", markeredgecolor="black", ls="", markersize=10, label="goal"
+        ),
+    ]
+
+
+def plan_figure(scene: Scene, planner: Planner, result: PlanResult, path: Path) -> None:
+    fig, ax = plt.subplots(
+        figsize=(
+            8,
+            8 * (scene.bounds[3] - scene.bounds[1]) / max(scene.bounds[2] - scene.bounds[0], 1e-9) + 0.6,
+        )
+    )
+    handles = draw_scene(ax, scene, planner)
+    handles += draw_ends(ax, scene)
+    if result.solved:
+        wp = np.array(result.waypoints)
+        ax.plot(wp[:, 0], wp[:, 1], color=PATH, lw=2.2, zorder=6)
+        handles.append(plt.Line2D([], [], color=PATH, lw=2.2, label=f"shortest path ({result.length:.3f} m)"))
+    ax.set_title(f"{scene.name}: {result.status.value} ({result.method}, {result.search})")
+    ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def cspace_slices_figure(scene: Scene, slices: Sequence, footprint: np.ndarray, path: Path) -> None:
+    """The lecture's 3-D C-space picture: C-obstacle slices stacked along theta, plus two flat slices."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    fig = plt.figure(figsize=(13, 6))
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    cmap = plt.get_cmap("viridis")
+    for k, (theta, cs) in enumerate(slices):
+        ox, oy = cs.origin
+        polys = []
+        for p in _polys(cs.c_obstacles):
+            ext = np.asarray(p.exterior.coords)
+            polys.append([(x + ox, y + oy, theta) for x, y in ext])
+        if polys:
+            ax3.add_collection3d(
+                Poly3DCollection(
+                    polys,
+                    facecolor=cmap(k / max(len(slices) - 1, 1)),
+                    alpha=0.35,
+                    edgecolor="k",
+                    linewidths=0.2,
+                )
+            )
+    xmin, ymin, xmax, ymax = scene.bounds
+    ax3.set_xlim(xmin, xmax)
+    ax3.set_ylim(ymin, ymax)
+    ax3.set_zlim(0, 2 * math.pi)
+    ax3.set_xlabel("x [m]")
+    ax3.set_ylabel("y [m]")
+    ax3.set_zlabel("theta [rad]")
+    ax3.set_title(f"C-space slices (x, y, theta), {len(slices)} orientations")
+    ax2 = fig.add_subplot(1, 2, 2)
+    for o in scene.obstacles:
+        ax2.add_patch(MplPolygon(o.vertices, closed=True, facecolor=OBSTACLE, edgecolor="black", zorder=3))
+    for k in (0, len(slices) // 4):
+        theta, cs = slices[k]
+        draw_geometry(
+            ax2,
+            cs.c_obstacles,
+            cs.origin,
+            facecolor=cmap(k / max(len(slices) - 1, 1)),
+            alpha=0.35,
+            edgecolor="k",
+            linewidth=0.4,
+        )
+        rob = np.asarray(footprint) @ np.array(
+            [[math.cos(theta), math.sin(theta)], [-math.sin(theta), math.cos(theta)]]
+        )
+        ax2.add_patch(
+            MplPolygon(
+                rob + np.array(scene.start[:2]), closed=True, fill=False, edgecolor="red", lw=1.2, zorder=4
+            )
+        )
+    ax2.set_xlim(xmin, xmax)
+    ax2.set_ylim(ymin, ymax)
+    ax2.set_aspect("equal")
+    ax2.set_title("slices theta = 0 and theta = pi/2 (robot drawn at the start)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -1,0 +1,65 @@
+"""Scene builders for tests (not the shipped generator, so tests do not grade the generator by itself)."""
+
+import math
+
+import numpy as np
+from shapely.geometry import Point, Polygon, box
+
+from planner.scene import parse_scene
+
+
+def make(obstacles, start, goal, bounds=(0, 0, 100, 100), radius=0.0, margin=0.0, name="t"):
+    return parse_scene(
+        {
+            "format": "qfree-scene/1",
+            "name": name,
+            "bounds": list(bounds),
+            "robot": {"radius": radius},
+            "margin": margin,
+            "start": [start[0], start[1], 0.0],
+            "goal": list(goal),
+            "obstacles": [{"vertices": [list(map(float, v)) for v in o]} for o in obstacles],
+        }
+    )
+
+
+def _free_point(rng, polys, bounds):
+    while True:
+        p = rng.uniform(bounds[:2], bounds[2:])
+        if not any(q.covers(Point(p)) for q in polys):
+            return p
+
+
+def random_polygons(seed, count=10, star=False, size=100.0):
+    rng = np.random.default_rng(seed)
+    polys = []
+    while len(polys) < count:
+        k = int(rng.integers(3, 10))
+        c = rng.uniform(8, size - 8, 2)
+        r = rng.uniform(2, 8)
+        ang = np.sort(rng.uniform(0, 2 * math.pi, k)) + np.arange(k) * 1e-9
+        rad = r * (rng.uniform(0.35, 1.0, k) if star else np.ones(k))
+        p = Polygon(np.column_stack([c[0] + rad * np.cos(ang), c[1] + rad * np.sin(ang)]))
+        if not star:
+            p = p.convex_hull
+        if p.is_valid and p.area > 1 and not any(p.distance(q) < 0.5 for q in polys):
+            polys.append(p)
+    bounds = (0.0, 0.0, size, size)
+    s, g = _free_point(rng, polys, bounds), _free_point(rng, polys, bounds)
+    return make([np.asarray(p.exterior.coords)[:-1] for p in polys], s, g, bounds)
+
+
+def touching_rectangles(seed, n=6, cell=10.0):
+    """Axis-aligned rectangles on a lattice that share whole edges and corners (many collinear vertices)."""
+    rng = np.random.default_rng(seed)
+    rects = []
+    for i in range(n):
+        for j in range(n):
+            if rng.random() < 0.45:
+                x0, y0 = 5 + i * cell, 5 + j * cell
+                w = cell * rng.choice([0.5, 1.0])
+                h = cell * rng.choice([0.5, 1.0])
+                rects.append(box(x0, y0, x0 + w, y0 + h))
+    bounds = (0.0, 0.0, 10 + n * cell, 10 + n * cell)
+    s, g = _free_point(rng, rects, bounds), _free_point(rng, rects, bounds)
+    return make([np.asarray(p.exterior.coords)[:-1] for p in rects], s, g, bounds)

@@ -1,0 +1,172 @@
+"""C-space: Minkowski sums against their definition, conservative disc inflation, footprints, slices."""
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from shapely.geometry import MultiPoint, Point, Polygon
+
+from planner.cspace import (
+    CSpaceConfig,
+    Footprint,
+    configuration_space,
+    convex_decomposition,
+    cspace_slices,
+    is_convex,
+    minkowski_sum,
+    minkowski_sum_convex,
+    regular_polygon,
+)
+from planner.scene import load_scene, parse_scene
+
+
+@st.composite
+def convex_polygons(draw, max_vertices=10):
+    """Convex polygons built from angles and radii (bounded floats), as CCW arrays."""
+    k = draw(st.integers(3, max_vertices))
+    angles = sorted(
+        draw(st.lists(st.floats(0, 2 * math.pi, exclude_max=True), min_size=k, max_size=k, unique=True))
+    )
+    radius = draw(st.floats(0.1, 5.0))
+    cx, cy = draw(st.floats(-10, 10)), draw(st.floats(-10, 10))
+    pts = np.array([[cx + radius * math.cos(a), cy + radius * math.sin(a)] for a in angles])
+    hull = MultiPoint(pts).convex_hull
+    if not isinstance(hull, Polygon) or hull.area < 1e-3:
+        pts = regular_polygon(radius, 5) + (cx, cy)
+        hull = Polygon(pts)
+    return np.asarray(shapely.geometry.polygon.orient(hull, 1.0).exterior.coords)[:-1]
+
+
+@settings(max_examples=150, deadline=None)
+@given(convex_polygons(), convex_polygons())
+def test_convex_minkowski_sum_equals_hull_of_vertex_sums(p, q):
+    got = Polygon(minkowski_sum_convex(p, q))
+    want = MultiPoint((p[:, None, :] + q[None, :, :]).reshape(-1, 2)).convex_hull
+    assert got.is_valid
+    assert got.symmetric_difference(want).area <= 1e-9 * max(want.area, 1.0)
+    assert is_convex(np.asarray(got.exterior.coords))
+
+
+@settings(max_examples=80, deadline=None)
+@given(convex_polygons(), convex_polygons(), st.floats(-50, 50), st.floats(-50, 50))
+def test_minkowski_sum_commutes_with_translation(p, q, dx, dy):
+    a = Polygon(minkowski_sum_convex(p + (dx, dy), q))
+    b = shapely.affinity.translate(Polygon(minkowski_sum_convex(p, q)), dx, dy)
+    assert a.symmetric_difference(b).area <= 1e-7 * max(a.area, 1.0)
+
+
+STAR = Polygon([(0, 3), (1, 1), (3, 0), (1, -1), (0, -3), (-1, -1), (-3, 0), (-1, 1)])
+U = Polygon([(0, 0), (4, 0), (4, 3), (3, 3), (3, 1), (1, 1), (1, 3), (0, 3)])
+
+
+@pytest.mark.parametrize("poly", [STAR, U], ids=["star", "U"])
+def test_convex_decomposition_covers_polygon_exactly(poly):
+    pieces = convex_decomposition(poly)
+    assert all(is_convex(p) for p in pieces)
+    union = shapely.union_all([Polygon(p) for p in pieces])
+    assert union.symmetric_difference(poly).area < 1e-9
+    assert sum(Polygon(p).area for p in pieces) == pytest.approx(poly.area)  # no overlaps
+
+
+@pytest.mark.parametrize("obstacle", [STAR, U], ids=["star", "U"])
+def test_nonconvex_minkowski_matches_brute_force(obstacle):
+    robot = np.array([[-0.4, -0.2], [0.5, -0.1], [0.1, 0.6]])
+    got = minkowski_sum(obstacle, [robot])
+    brute = shapely.union_all(
+        [
+            MultiPoint(
+                (np.asarray(Polygon(o).exterior.coords)[:-1, None, :] + robot[None]).reshape(-1, 2)
+            ).convex_hull
+            for o in convex_decomposition(obstacle)
+        ]
+    )
+    assert got.symmetric_difference(brute).area < 1e-9
+
+
+def test_disc_inflation_is_conservative_and_tight():
+    scene = load_scene("concave_star")
+    cfg = CSpaceConfig(arc_segments=16)
+    cs = configuration_space(scene, config=cfg)
+    r = scene.robot_radius + scene.margin
+    rng = np.random.default_rng(1)
+    for o in cs.obstacles:
+        x0, y0, x1, y1 = o.buffer(r).bounds
+        pts = rng.uniform((x0, y0), (x1, y1), size=(4000, 2))
+        near = [Point(p) for p in pts if 0 < o.distance(Point(p)) < r]
+        assert len(near) > 100
+        # every point closer than r to the obstacle is in the C-obstacle (circumscribed, not inscribed)
+        assert all(cs.c_obstacles.covers(p) for p in near)
+    # and no point of the C-obstacle boundary lies farther than r + overshoot from the obstacles
+    boundary = cs.c_obstacles.boundary
+    samples = [boundary.interpolate(d) for d in np.linspace(0, boundary.length, 5000)]
+    union = shapely.union_all(cs.obstacles)
+    far = max(union.distance(p) for p in samples) - r
+    assert 0 < far <= cfg.disc_overshoot(r) + 1e-9
+    assert cfg.disc_overshoot(r) == pytest.approx(r * (1 / math.cos(math.pi / 16) - 1))
+
+
+def test_arena_shrinks_by_the_inflation():
+    scene = load_scene("lecture_convex")
+    cs = configuration_space(scene)
+    r = scene.robot_radius + scene.margin
+    x0, y0, x1, y1 = cs.arena.bounds
+    assert (x1 - x0) == pytest.approx(scene.bounds[2] - scene.bounds[0] - 2 * r)
+    assert (y1 - y0) == pytest.approx(scene.bounds[3] - scene.bounds[1] - 2 * r)
+
+
+def test_overlapping_c_obstacles_leave_an_enclosed_pocket():
+    # a ring of four walls: the pocket inside is free space, separate from the outside
+    d = {
+        "format": "qfree-scene/1",
+        "name": "p",
+        "bounds": [0, 0, 10, 10],
+        "robot": {"radius": 0.2},
+        "margin": 0,
+        "start": [1, 1, 0],
+        "goal": [5, 5],
+        "obstacles": [
+            {"vertices": [[3, 3], [7, 3], [7, 3.3], [3, 3.3]]},
+            {"vertices": [[6.7, 3], [7, 3], [7, 7], [6.7, 7]]},
+            {"vertices": [[3, 6.7], [7, 6.7], [7, 7], [3, 7]]},
+            {"vertices": [[3, 3], [3.3, 3], [3.3, 7], [3, 7]]},
+        ],
+    }
+    cs = configuration_space(parse_scene(d))
+    assert len(cs.free.geoms) == 2
+    pocket = min(cs.free.geoms, key=lambda g: g.area)
+    assert pocket.covers(Point(0, 0))  # the goal (5, 5) in local coordinates
+
+
+def test_polygon_footprint_cspace_against_definition():
+    scene = load_scene("lecture_convex")
+    robot = np.array([[-0.3, -0.15], [0.3, -0.15], [0.3, 0.15], [-0.3, 0.15]])
+    theta = 0.7
+    fp = Footprint.polygon(robot, theta=theta, margin=0.0)
+    cs = configuration_space(scene, footprint=fp)
+    rot = robot @ np.array([[math.cos(theta), math.sin(theta)], [-math.sin(theta), math.cos(theta)]])
+    # q is in the C-obstacle iff the robot placed at q overlaps an obstacle (sampled check)
+    rng = np.random.default_rng(0)
+    for q in rng.uniform(cs.arena.bounds[:2], cs.arena.bounds[2:], size=(300, 2)):
+        body = Polygon(rot + q)
+        hits = any(body.intersection(o).area > 1e-9 for o in cs.obstacles)
+        inside = cs.c_obstacles.contains(Point(q))
+        on_edge = cs.c_obstacles.boundary.distance(Point(q)) < 1e-6
+        assert hits == inside or on_edge
+
+
+def test_cspace_slices_change_with_theta():
+    scene = load_scene("lecture_convex")
+    slices = cspace_slices(scene, np.array([[-0.5, -0.1], [0.5, -0.1], [0.5, 0.1], [-0.5, 0.1]]), 4)
+    assert [round(t, 6) for t, _ in slices] == [
+        0.0,
+        round(math.pi / 2, 6),
+        round(math.pi, 6),
+        round(3 * math.pi / 2, 6),
+    ]
+    a, b = slices[0][1].c_obstacles, slices[1][1].c_obstacles
+    assert a.symmetric_difference(b).area > 0.1
+    # a symmetric rectangle gives the same slice at theta and theta + pi
+    assert a.symmetric_difference(slices[2][1].c_obstacles).area < 1e-9

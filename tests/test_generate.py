@@ -1,0 +1,31 @@
+"""The seeded scene generator: deterministic, valid, families behave as named."""
+
+import json
+
+import pytest
+
+from planner.generate import FAMILIES, benchmark_scene, generate_scene, generate_scene_dict
+from planner.plan import Status, plan
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_same_seed_same_bytes_and_valid(family):
+    a = json.dumps(generate_scene_dict(family, 11, 2))
+    b = json.dumps(generate_scene_dict(family, 11, 2))
+    assert a == b
+    assert json.dumps(generate_scene_dict(family, 12, 2)) != a
+    scene = generate_scene(family, 11, 2)
+    assert len(scene.obstacles) >= 1
+    assert plan(scene).status in (Status.SOLVED, Status.NO_PATH)
+
+
+def test_most_generated_scenes_are_solvable():
+    solved = sum(plan(generate_scene(f, 3, i)).solved for f in FAMILIES for i in range(4))
+    assert solved >= 0.75 * len(FAMILIES) * 4
+
+
+def test_benchmark_scene_vertex_count():
+    scene = benchmark_scene(400, 1)
+    total = sum(len(o.vertices) for o in scene.obstacles)
+    assert 390 <= total <= 400
+    assert scene.robot_radius == 0 and scene.margin == 0
