@@ -131,10 +131,11 @@ def segments_blocked(P, Q, A, B, C, eps):
 
 
 def _pack_segments(P: np.ndarray, Q: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
-    """Rows ``[Px, Py, Qx, Qy, dx, dy, eps*|d|]`` and the side test's ``[Px, Py, dx, dy, eps*|d|]``."""
+    """Rows ``[Px, Py, Qx, Qy, dx, dy, eps*|d|]`` and the side test's ``[dx, dy, dx*Py - dy*Px, eps*|d|]``."""
     d = Q - P
     tl = eps * np.hypot(d[:, 0], d[:, 1])
-    return np.column_stack([P, Q, d, tl]), np.column_stack([P, d, tl])
+    c = d[:, 0] * P[:, 1] - d[:, 1] * P[:, 0]
+    return np.column_stack([P, Q, d, tl]), np.column_stack([d, c, tl])
 
 
 def _blocked_pairs(
@@ -143,17 +144,27 @@ def _blocked_pairs(
     seg: np.ndarray,
     edge: np.ndarray,
     eps: float,
+    side: np.ndarray | None = None,
+    skip: np.ndarray | None = None,
 ) -> np.ndarray:
-    """For pairs (segment seg[i], edge edge[i]): blocked? ``Ed`` rows are ``[Ax, Ay, Bx, By, Cx, Cy]``."""
+    """For pairs (segment seg[i], edge edge[i]): blocked? ``Ed`` rows are ``[Ax, Ay, Bx, By, Cx, Cy]``.
+
+    ``side`` may pass ``S[1][seg]`` already expanded (the march builds it with a cheap ``repeat``);
+    ``skip[s]`` lists two edges that cannot block segment s (see :meth:`EdgeGrid.blocked`).
+    """
     out = np.zeros(len(seg), bool)
-    # the side test needs 5 segment and 4 edge columns; the rest is gathered for the few survivors
-    s = S[1][seg]
+    s = S[1][seg] if side is None else side
     e = Ed[1][edge]
-    px, py, dx, dy, tl = s[:, 0], s[:, 1], s[:, 2], s[:, 3], s[:, 4]
-    o1 = dx * (e[:, 1] - py) - dy * (e[:, 0] - px)
-    o2 = dx * (e[:, 3] - py) - dy * (e[:, 2] - px)
+    dx, dy, c, tl = s[:, 0], s[:, 1], s[:, 2], s[:, 3]
+    # signed distances (times |d|) of the edge's ends from the segment's line
+    o1 = dx * e[:, 1] - dy * e[:, 0] - c
+    o2 = dx * e[:, 3] - dy * e[:, 2] - c
     # an edge strictly on one side of the segment's line can do none of the three things
     k = np.flatnonzero(((o1 <= tl) | (o2 <= tl)) & ((o1 >= -tl) | (o2 >= -tl)))
+    if skip is not None and len(k):
+        sk = skip[seg[k]]
+        ek = edge[k]
+        k = k[(ek != sk[:, 0]) & (ek != sk[:, 1])]
     if not len(k):
         return out
     s, e, o1, o2, tl = S[0][seg[k]], Ed[0][edge[k]], o1[k], o2[k], tl[k]
@@ -213,7 +224,7 @@ class EdgeGrid:
     """Below this many (segment, edge) pairs the march hands over to one all-edges test [-]."""
 
     @classmethod
-    def build(cls, bd: Boundary, cells_per_edge: float = 0.5) -> EdgeGrid:
+    def build(cls, bd: Boundary, cells_per_edge: float = 2.0) -> EdgeGrid:
         pts = np.vstack([bd.A, bd.B]) if bd.size else np.zeros((1, 2))
         lo = pts.min(axis=0)
         hi = pts.max(axis=0)
@@ -245,17 +256,23 @@ class EdgeGrid:
         return cls(x0, y0, h, nx, ny, start, owner[order])
 
     def _gather(self, seg: np.ndarray, cell: np.ndarray):
+        """(segment, edge) pairs for segments in cells, and the per-(segment, cell) counts."""
         s = self.start[cell]
         cnt = self.start[cell + 1] - s
         total = int(cnt.sum())
         if total == 0:
-            return seg[:0], self.items[:0]
+            return seg[:0], self.items[:0], cnt
         rep = np.repeat(seg, cnt)
         offs = np.repeat(s - np.concatenate([[0], np.cumsum(cnt)[:-1]]), cnt)
-        return rep, self.items[offs + np.arange(total)]
+        return rep, self.items[offs + np.arange(total)], cnt
 
-    def blocked(self, bd: Boundary, P: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    def blocked(
+        self, bd: Boundary, P: np.ndarray, Q: np.ndarray, skip: np.ndarray | None = None
+    ) -> np.ndarray:
         """For each segment P[i] -> Q[i]: is it blocked by any boundary edge?
+
+        ``skip[i]`` (optional, two edge ids per segment) names edges that cannot block segment i and need
+        no test: for a bitangent candidate, the edges leaving its two end corners.
 
         All segments advance through the grid together, one cell per round (Amanatides & Woo 1987,
         vectorised); a segment leaves the march at its first blocking edge or at its last cell.
@@ -287,16 +304,19 @@ class EdgeGrid:
         Ed = bd.packed
 
         def test(seg, cell):
-            rep, edge = self._gather(seg, cell)
-            if len(rep):
-                hit = _blocked_pairs(S, Ed, rep, edge, bd.eps)
-                out[rep[hit]] = True
+            rep, edge, cnt = self._gather(seg, cell)
+            if not len(rep):
+                return
+            side = np.repeat(S[1][seg], cnt, axis=0)  # runs, not a random gather
+            hit = _blocked_pairs(S, Ed, rep, edge, bd.eps, side, skip)
+            out[rep[hit]] = True
 
         def finish(segs):
             # a few segments left: one vectorised test against every edge beats many small rounds
             m = bd.size
             rep = np.repeat(segs, m)
-            hit = _blocked_pairs(S, Ed, rep, np.tile(np.arange(m), len(segs)), bd.eps)
+            edge = np.tile(np.arange(m), len(segs))
+            hit = _blocked_pairs(S, Ed, rep, edge, bd.eps, None, skip)
             out[segs] = hit.reshape(len(segs), m).any(axis=1)
 
         idx = np.arange(n)
@@ -518,14 +538,18 @@ def _reduced_edges(bd: Boundary, grid: EdgeGrid, chunk: int = 1 << 21) -> tuple[
         ok &= d2 > bd.eps * bd.eps
         pairs_i.append(i[ok])
         pairs_j.append(j[ok])
-    ci = bd.node_of[conv_occ[np.concatenate(pairs_i)]]
-    cj = bd.node_of[conv_occ[np.concatenate(pairs_j)]]
+    oi = conv_occ[np.concatenate(pairs_i)]
+    oj = conv_occ[np.concatenate(pairs_j)]
+    ci, cj = bd.node_of[oi], bd.node_of[oj]
     lo, hi = np.minimum(ci, cj), np.maximum(ci, cj)
     pairs = np.column_stack([lo, hi])
-    if len(node_ids) < len(conv_occ):  # a pinch point: several corners share a node
+    if len(node_ids) < len(conv_occ):  # a pinch point: several corners share a node; test every edge
         pairs = np.unique(pairs, axis=0)
-    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
-    vis = ~grid.blocked(bd, bd.nodes[pairs[:, 0]], bd.nodes[pairs[:, 1]])
+        pairs = pairs[pairs[:, 0] != pairs[:, 1]]
+        vis = ~grid.blocked(bd, bd.nodes[pairs[:, 0]], bd.nodes[pairs[:, 1]])
+    else:
+        # edge k leaves occurrence k: the edges leaving the two tangent end corners cannot block
+        vis = ~grid.blocked(bd, bd.nodes[ci], bd.nodes[cj], skip=np.column_stack([oi, oj]))
     pairs = pairs[vis]
     remap = np.full(len(bd.nodes), -1, np.int64)
     remap[node_ids] = np.arange(len(node_ids))

@@ -211,3 +211,46 @@ def cspace_slices_figure(scene: Scene, slices: Sequence, footprint: np.ndarray, 
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def run_figure(
+    scene: Scene, planner: Planner, plan: PlanResult, trajectory, report: dict, path: Path
+) -> None:
+    """The final picture of a run: planned path against the executed trajectory, with a legend."""
+    xmin, ymin, xmax, ymax = scene.bounds
+    fig, ax = plt.subplots(figsize=(9, 9 * (ymax - ymin) / max(xmax - xmin, 1e-9) + 0.8))
+    handles = draw_scene(ax, scene, planner, graph_edges=False)
+    handles += draw_ends(ax, scene)
+    if plan.solved:
+        wp = np.array(plan.waypoints)
+        ax.plot(wp[:, 0], wp[:, 1], color=PATH, lw=1.8, ls="--", zorder=6)
+        handles.append(
+            plt.Line2D([], [], color=PATH, lw=1.8, ls="--", label=f"planned ({plan.length:.2f} m)")
+        )
+    if trajectory is not None and len(trajectory):
+        tr = np.asarray(trajectory)
+        ax.plot(tr[:, 1], tr[:, 2], color=TRAJ, lw=1.6, zorder=7)
+        handles.append(
+            plt.Line2D(
+                [], [], color=TRAJ, lw=1.6, label=f"executed ({report.get('executed_length_m', 0):.2f} m)"
+            )
+        )
+        x, y = tr[-1, 1], tr[-1, 2]
+        ax.add_patch(plt.Circle((x, y), scene.robot_radius, fill=False, color=TRAJ, lw=1.2, zorder=7))
+    for e in report.get("contact_events", []):
+        ax.plot(e["position"][0], e["position"][1], "x", color="magenta", ms=9, mew=2, zorder=8)
+    if report.get("contact_events"):
+        handles.append(plt.Line2D([], [], color="magenta", marker="x", ls="", label="contacts"))
+    if plan.solved:
+        title = (
+            f"{scene.name}: reached={report.get('reached')}  contacts={report.get('contacts')}  "
+            f"overlap={report.get('overlap_pixels')} px  "
+            f"min clearance={report.get('min_clearance_m', 0):.3f} m"
+        )
+    else:
+        title = f"{scene.name}: {plan.status.value} (nothing driven)"
+    ax.set_title(title, fontsize=10)
+    ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -1,0 +1,192 @@
+"""Planner benchmark: qfree's three constructions against pyvisgraph and extremitypathfinder, side by side.
+
+Same seeded scenes (``planner.generate.benchmark_scene``: disjoint convex and star-shaped polygons in a
+1000 m box, point robot) and the same random queries for everyone, in one run. Build time is the median of
+``--repeats`` builds (one build for an anchor when it takes longer than ``--slow-anchor-s``), query time the
+median over ``--queries`` queries; lengths are compared query by query (relative 1e-6).
+
+extremitypathfinder 2.7.2 needs numpy < 2 on Python 3.11, so the anchors run in a virtual environment of
+their own (``--anchor-venv``, created on first use with pip) through ``scripts/_anchor_worker.py``.
+
+    python scripts/bench_planner.py                      # N = 200 ... 3200, writes bench-out/planner.md
+    python scripts/bench_planner.py --sizes 200,400 --queries 10
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from planner.generate import benchmark_scene, random_free_points  # noqa: E402
+from planner.plan import Planner  # noqa: E402
+
+ANCHOR_PACKAGES = ["numpy<2", "extremitypathfinder[numba]==2.7.2", "pyvisgraph==0.2.1", "tqdm"]
+LIMITS = {"naive": 800, "sweep": 1600, "pyvisgraph": 1600, "extremitypathfinder": 3200, "reduced": 10**9}
+
+
+def ensure_anchor_venv(path: Path) -> Path:
+    py = path / "bin" / "python"
+    if not py.exists():
+        print(f"creating the anchors' virtual environment in {path} ...", file=sys.stderr)
+        subprocess.run([sys.executable, "-m", "venv", str(path)], check=True)
+        subprocess.run([str(py), "-m", "pip", "install", "-q", *ANCHOR_PACKAGES], check=True)
+    return py
+
+
+def bench_qfree(scene, method, queries, repeats):
+    builds, planner = [], None
+    for _ in range(repeats):
+        t = time.perf_counter()
+        planner = Planner.prepare(scene, method)
+        builds.append(time.perf_counter() - t)
+    qs, lengths = [], []
+    for s, g in queries:
+        t = time.perf_counter()
+        r = planner.query(s, g)
+        qs.append(time.perf_counter() - t)
+        lengths.append(r.length if r.solved else None)
+    return {"build_s": builds, "query_s": qs, "lengths": lengths, "edges": len(planner.graph.edges)}
+
+
+def bench_anchor(py, anchor, scene, queries, repeats, tmp: Path):
+    scene_path = tmp / "scene.json"
+    query_path = tmp / "queries.json"
+    scene_path.write_text(json.dumps(scene.to_dict()))
+    query_path.write_text(json.dumps([[list(map(float, s)), list(map(float, g))] for s, g in queries]))
+    worker = ROOT / "scripts" / "_anchor_worker.py"
+    res = subprocess.run(
+        [str(py), str(worker), anchor, str(scene_path), str(query_path), str(repeats)],
+        capture_output=True,
+        text=True,
+        timeout=3600,
+    )
+    if res.returncode != 0:
+        return {
+            "error": res.stderr.strip().splitlines()[-1] if res.stderr.strip() else f"exit {res.returncode}"
+        }
+    return json.loads(res.stdout)
+
+
+def agree(a, b, rel=1e-6):
+    """Per query: both None (no path) or both lengths equal to ``rel``."""
+    out = []
+    for x, y in zip(a, b, strict=True):
+        if isinstance(y, str):
+            out.append(False)
+        elif x is None or y is None or (isinstance(y, float) and not np.isfinite(y)):
+            out.append((x is None) == (y is None or not np.isfinite(y)))
+        else:
+            out.append(abs(x - y) <= rel * max(abs(x), abs(y)))
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sizes", default="200,400,800,1600,3200")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--queries", type=int, default=20)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument(
+        "--slow-anchor-s",
+        type=float,
+        default=15.0,
+        help="an anchor whose first build takes longer is built once",
+    )
+    ap.add_argument("--anchor-venv", type=Path, default=ROOT / ".bench-venv")
+    ap.add_argument("--no-anchors", action="store_true")
+    ap.add_argument("--out", type=Path, default=ROOT / "bench-out" / "planner.md")
+    args = ap.parse_args()
+    sizes = [int(s) for s in args.sizes.split(",")]
+    py = None if args.no_anchors else ensure_anchor_venv(args.anchor_venv)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmpdir:
+        tmp = Path(tmpdir)
+        for n in sizes:
+            scene = benchmark_scene(n, args.seed)
+            nv = sum(len(o.vertices) for o in scene.obstacles)
+            pts = random_free_points(scene, 2 * args.queries, args.seed)
+            queries = list(zip(pts[: args.queries], pts[args.queries :], strict=True))
+            results = {}
+            for method in ("reduced", "sweep", "naive"):
+                if n <= LIMITS[method]:
+                    results[method] = bench_qfree(scene, method, queries, args.repeats)
+                    print(
+                        f"N={nv} {method}: build {statistics.median(results[method]['build_s']):.3f} s",
+                        file=sys.stderr,
+                        flush=True,
+                    )
+            if py is not None:
+                for anchor in ("extremitypathfinder", "pyvisgraph"):
+                    if n <= LIMITS[anchor]:
+                        first = bench_anchor(py, anchor, scene, queries[:1], 1, tmp)
+                        reps = (
+                            1
+                            if "error" in first or first["build_s"][0] > args.slow_anchor_s
+                            else args.repeats
+                        )
+                        results[anchor] = bench_anchor(py, anchor, scene, queries, reps, tmp)
+                        if "build_s" in results[anchor] and reps == 1:
+                            results[anchor]["build_s"] += first["build_s"]  # two builds measured in all
+                        b = results[anchor].get("build_s")
+                        print(
+                            f"N={nv} {anchor}: build {statistics.median(b):.3f} s"
+                            if b
+                            else f"N={nv} {anchor}: {results[anchor]}",
+                            file=sys.stderr,
+                            flush=True,
+                        )
+            rows.append((nv, results))
+    text = report(rows, args)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(text)
+    print(text)
+    return 0
+
+
+def report(rows, args) -> str:
+    lines = [
+        f"# Planner benchmark ({platform.python_implementation()} {platform.python_version()}, "
+        f"{os.cpu_count()} cores, seed {args.seed}, {args.queries} queries)",
+        "",
+        "Command: `python scripts/bench_planner.py " + " ".join(sys.argv[1:]) + "`",
+        "",
+        "| N | library | build s (median) | query ms (median) | edges | lengths agree with qfree reduced | "
+        "reduced speed-up (build) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for nv, res in rows:
+        ref = res["reduced"]
+        rb = statistics.median(ref["build_s"])
+        for lib, r in res.items():
+            if "error" in r:
+                lines.append(f"| {nv} | {lib} | failed: {r['error']} | | | | |")
+                continue
+            b = statistics.median(r["build_s"])
+            q = statistics.median(r["query_s"]) * 1e3
+            ok = agree(ref["lengths"], r["lengths"])
+            lines.append(
+                f"| {nv} | {lib} | {b:.3f} ({len(r['build_s'])} runs) | {q:.2f} | {r.get('edges', '')} | "
+                f"{sum(ok)}/{len(ok)} | {b / rb:.1f}x |"
+            )
+    lines.append("")
+    lines.append(
+        "Speed-up = library build time / qfree reduced build time on the same scene in the same run."
+    )
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,172 @@
+"""A differential-drive robot built from the scene's radius: a disc body, two driven wheels, two casters.
+
+The URDF is generated for each radius. What made it track commanded (v, omega) (see FIELD-NOTES): real
+cylinders (``URDF_USE_IMPLICIT_CYLINDER``); wheel lateral friction 1 and no spinning/rolling friction;
+frictionless casters; three-point support (front caster on the ground, rear caster a few mm above it) with the
+centre of mass ahead of the axle. The wheels sit inside the disc, so the disc is the whole footprint and its
+centre (the base frame origin, on the axle) is the configuration (x, y, theta) the planner reasons about.
+
+A visual-only disc of the footprint's radius rides above the tallest obstacle: the top-down camera always
+sees the robot, and its pixels are the footprint in the overlap check.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from sim.bullet import pb
+
+ROBOT_RGBA = (0.85, 0.15, 0.15, 1.0)
+
+
+@dataclass(frozen=True, slots=True)
+class RobotConfig:
+    """Geometry and drive limits of the differential-drive robot."""
+
+    radius: float = 0.18
+    """Footprint (disc) radius [m]."""
+    wheel_radius: float = 0.05
+    """Driven wheel radius [m]."""
+    wheel_width: float = 0.025
+    """Driven wheel width [m]."""
+    body_height: float = 0.10
+    """Disc body height [m]."""
+    mass: float = 3.0
+    """Body mass [kg]."""
+    wheel_torque: float = 3.0
+    """Wheel motor torque limit [N m]."""
+    max_speed: float = 0.6
+    """Forward speed limit [m/s]."""
+    max_omega: float = 2.5
+    """Turn rate limit [rad/s]."""
+
+    @property
+    def track(self) -> float:
+        """Distance between the wheel contact centres [m]."""
+        return 2 * (self.radius - 0.03 - self.wheel_width / 2)
+
+
+def robot_urdf(cfg: RobotConfig, marker_z: float) -> str:
+    r = cfg.radius
+    wr, ww = cfg.wheel_radius, cfg.wheel_width
+    y = cfg.track / 2
+    caster_r = 0.02
+    caster_x = 0.65 * r
+    caster_z = -wr + caster_r  # sphere centre height relative to the axle, touching the ground
+    body_z = -wr + 0.03 + cfg.body_height / 2  # 3 cm ground clearance under the disc
+    com_x = 0.25 * caster_x  # ahead of the axle: the front caster carries the load
+    m = cfg.mass
+    ixx = m * (3 * r * r + cfg.body_height**2) / 12
+    izz = m * r * r / 2
+
+    def wheel(name: str, side: float) -> str:
+        return f"""
+  <link name="{name}">
+    <inertial><mass value="0.2"/><inertia ixx="0.0002" iyy="0.0002" izz="0.0003" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><origin rpy="1.5707963 0 0"/><geometry><cylinder radius="{wr}" length="{ww}"/></geometry></collision>
+    <visual><origin rpy="1.5707963 0 0"/><geometry><cylinder radius="{wr}" length="{ww}"/></geometry></visual>
+  </link>
+  <joint name="{name}_joint" type="continuous">
+    <parent link="base"/><child link="{name}"/><origin xyz="0 {side * y:.6f} 0"/><axis xyz="0 1 0"/>
+  </joint>"""
+
+    return f"""<?xml version="1.0"?>
+<robot name="qfree_diffdrive">
+  <link name="base">
+    <inertial><origin xyz="{com_x:.6f} 0 {body_z:.6f}"/><mass value="{m}"/>
+      <inertia ixx="{ixx:.6f}" iyy="{ixx:.6f}" izz="{izz:.6f}" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><origin xyz="0 0 {body_z:.6f}"/><geometry><cylinder radius="{r}" length="{cfg.body_height}"/></geometry></collision>
+    <visual><origin xyz="0 0 {body_z:.6f}"/><geometry><cylinder radius="{r}" length="{cfg.body_height}"/></geometry></visual>
+    <collision><origin xyz="{caster_x:.6f} 0 {caster_z:.6f}"/><geometry><sphere radius="{caster_r}"/></geometry></collision>
+    <collision><origin xyz="{-caster_x:.6f} 0 {caster_z + 0.003:.6f}"/><geometry><sphere radius="{caster_r}"/></geometry></collision>
+  </link>{wheel("wheel_left", 1.0)}{wheel("wheel_right", -1.0)}
+  <link name="marker">
+    <inertial><mass value="0.001"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><geometry><cylinder radius="{r}" length="0.002"/></geometry></visual>
+  </link>
+  <joint name="marker_joint" type="fixed">
+    <parent link="base"/><child link="marker"/><origin xyz="0 0 {marker_z - wr:.6f}"/>
+  </joint>
+</robot>
+"""
+
+
+class Robot:
+    """The robot in a World: spawn, command (v, omega) through the wheel motors, read the base-frame pose."""
+
+    def __init__(self, world, pose: tuple[float, float, float], cfg: RobotConfig) -> None:
+        self.world = world
+        self.cfg = cfg
+        cid = world.client
+        self._tmp = tempfile.TemporaryDirectory(prefix="qfree-robot-")
+        path = Path(self._tmp.name) / "robot.urdf"
+        path.write_text(robot_urdf(cfg, world.max_height + 0.05))
+        x, y, theta = pose
+        self.id = pb.loadURDF(
+            str(path),
+            [x, y, cfg.wheel_radius + 0.001],
+            pb.getQuaternionFromEuler([0, 0, theta]),
+            flags=pb.URDF_USE_IMPLICIT_CYLINDER,
+            physicsClientId=cid,
+        )
+        self._tmp.cleanup()
+        self.joints = {
+            pb.getJointInfo(self.id, j, physicsClientId=cid)[1].decode(): j
+            for j in range(pb.getNumJoints(self.id, physicsClientId=cid))
+        }
+        self.left, self.right = self.joints["wheel_left_joint"], self.joints["wheel_right_joint"]
+        self.marker_link = self.joints["marker_joint"]
+        pb.changeDynamics(
+            self.id, -1, lateralFriction=0.0, spinningFriction=0.0, rollingFriction=0.0, physicsClientId=cid
+        )
+        for j in (self.left, self.right):
+            pb.changeDynamics(
+                self.id,
+                j,
+                lateralFriction=1.0,
+                spinningFriction=0.0,
+                rollingFriction=0.0,
+                physicsClientId=cid,
+            )
+        info = pb.getDynamicsInfo(self.id, -1, physicsClientId=cid)
+        self._inertial_pos, self._inertial_orn = info[3], info[4]
+        self.command(0.0, 0.0)
+        self.v_cmd = 0.0
+        self.omega_cmd = 0.0
+
+    def command(self, v: float, omega: float) -> None:
+        """Drive at forward speed v [m/s] and turn rate omega [rad/s] (clipped to the limits)."""
+        cfg = self.cfg
+        v = max(-cfg.max_speed, min(cfg.max_speed, v))
+        omega = max(-cfg.max_omega, min(cfg.max_omega, omega))
+        self.v_cmd, self.omega_cmd = v, omega
+        half = cfg.track / 2
+        wl = (v - omega * half) / cfg.wheel_radius
+        wr = (v + omega * half) / cfg.wheel_radius
+        pb.setJointMotorControlArray(
+            self.id,
+            [self.left, self.right],
+            pb.VELOCITY_CONTROL,
+            targetVelocities=[wl, wr],
+            forces=[cfg.wheel_torque] * 2,
+            physicsClientId=self.world.client,
+        )
+
+    def pose(self) -> tuple[float, float, float]:
+        """Base-frame pose (x, y, theta): the inertial frame that PyBullet reports, moved back to the base."""
+        cid = self.world.client
+        pos, orn = pb.getBasePositionAndOrientation(self.id, physicsClientId=cid)
+        inv_pos, inv_orn = pb.invertTransform(self._inertial_pos, self._inertial_orn)
+        bpos, born = pb.multiplyTransforms(pos, orn, inv_pos, inv_orn)
+        yaw = pb.getEulerFromQuaternion(born)[2]
+        return bpos[0], bpos[1], yaw
+
+    def twist(self) -> tuple[float, float]:
+        """Measured forward speed [m/s] and turn rate [rad/s] in the base frame."""
+        cid = self.world.client
+        lin, ang = pb.getBaseVelocity(self.id, physicsClientId=cid)
+        _, _, theta = self.pose()
+        return lin[0] * math.cos(theta) + lin[1] * math.sin(theta), ang[2]

@@ -1,0 +1,55 @@
+"""H.264 MP4 through imageio-ffmpeg (the cv2 wheel cannot encode H.264; its mp4v is not browser-safe)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+class Mp4Writer:
+    """Frames (H x W x 3 uint8 RGB) to an H.264 yuv420p MP4 that browsers play. A context manager."""
+
+    def __init__(self, path: Path, size: tuple[int, int], fps: int) -> None:
+        import imageio_ffmpeg
+
+        self.path = Path(path)
+        self.size = size
+        self.frames = 0
+        self._gen = imageio_ffmpeg.write_frames(
+            str(self.path),
+            size,
+            fps=fps,
+            codec="libx264",
+            pix_fmt_in="rgb24",
+            pix_fmt_out="yuv420p",
+            macro_block_size=2,
+            quality=None,
+            output_params=["-crf", "23", "-preset", "veryfast"],
+        )
+        self._gen.send(None)
+
+    def write(self, frame: np.ndarray) -> None:
+        self._gen.send(np.ascontiguousarray(frame, dtype=np.uint8))
+        self.frames += 1
+
+    def close(self) -> None:
+        if self._gen is not None:
+            self._gen.close()
+            self._gen = None
+
+    def __enter__(self) -> Mp4Writer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def read_frame_count(path: Path) -> tuple[int, str]:
+    """Frames decodable in an MP4 and its codec name (reads the whole file back with ffmpeg)."""
+    import imageio_ffmpeg
+
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = reader.__next__()
+    n = sum(1 for _ in reader)
+    return n, str(meta.get("codec", ""))

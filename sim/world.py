@@ -1,0 +1,212 @@
+"""The PyBullet world of a scene: ground, arena walls, obstacles as exact volumetric prisms, a step hook.
+
+One World owns one physics client (DIRECT, headless), passed as ``physicsClientId`` on every call. The
+physics step is fixed (240 Hz) and every setting that affects results is set once, here.
+
+Obstacles: ``createCollisionShape(GEOM_MESH, vertices=...)`` would take the convex hull (wrong for a U) and
+a concave trimesh is hollow (a robot spawned inside reports nothing). So each obstacle is decomposed into
+convex pieces (planner.cspace.convex_decomposition), each piece extruded to a prism, and all pieces are
+written as one OBJ file with one ``o`` group per piece, which Bullet loads as a compound of convex hulls:
+exact and volumetric.
+
+PyBullet has no contact callbacks: :meth:`World.step` steps the simulation and then calls every observer
+subscribed with :meth:`World.subscribe` (contact monitor, recorder, ...).
+"""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from planner.cspace import convex_decomposition
+from planner.scene import Scene
+from sim.bullet import pb
+
+PHYSICS_HZ = 240
+"""Physics step rate [Hz]."""
+WALL_THICKNESS = 0.2
+"""Arena wall thickness [m], outside the bounds."""
+WALL_HEIGHT = 0.5
+"""Arena wall height [m]."""
+
+OBSTACLE_RGBA = (0.30, 0.30, 0.33, 1.0)
+WALL_RGBA = (0.15, 0.15, 0.15, 1.0)
+
+
+@dataclass(frozen=True, slots=True)
+class Body:
+    """A static body of the world, with the name used in reports."""
+
+    id: int
+    name: str
+    kind: str
+    """``obstacle`` or ``wall``."""
+
+
+def _prism_obj(pieces: list[np.ndarray], height: float) -> str:
+    """Wavefront OBJ text: one closed convex prism per piece, each its own ``o`` group."""
+    lines = []
+    base = 1
+    for k, piece in enumerate(pieces):
+        n = len(piece)
+        lines.append(f"o piece{k}")
+        for x, y in piece:
+            lines.append(f"v {x:.9f} {y:.9f} 0")
+        for x, y in piece:
+            lines.append(f"v {x:.9f} {y:.9f} {height:.9f}")
+        bottom = " ".join(str(base + i) for i in reversed(range(n)))
+        top = " ".join(str(base + n + i) for i in range(n))
+        lines.append(f"f {bottom}")
+        lines.append(f"f {top}")
+        for i in range(n):
+            j = (i + 1) % n
+            lines.append(f"f {base + i} {base + j} {base + n + j} {base + n + i}")
+        base += 2 * n
+    return "\n".join(lines) + "\n"
+
+
+def _visual_mesh(vertices: np.ndarray, height: float) -> tuple[list, list]:
+    """Triangles of an extruded (possibly concave) polygon for the renderer."""
+    import shapely
+    from shapely.geometry import Polygon
+
+    poly = Polygon(vertices)
+    tris = shapely.get_parts(shapely.constrained_delaunay_triangles(poly))
+    verts: list[list[float]] = []
+    idx: list[int] = []
+    for t in tris:
+        pts = np.asarray(t.exterior.coords)[:3]
+        if (pts[1, 0] - pts[0, 0]) * (pts[2, 1] - pts[0, 1]) - (pts[1, 1] - pts[0, 1]) * (
+            pts[2, 0] - pts[0, 0]
+        ) < 0:
+            pts = pts[::-1]
+        s = len(verts)
+        verts += [[float(x), float(y), height] for x, y in pts]
+        idx += [s, s + 1, s + 2]
+    n = len(vertices)
+    for i in range(n):  # side walls
+        (x0, y0), (x1, y1) = vertices[i], vertices[(i + 1) % n]
+        s = len(verts)
+        verts += [[x0, y0, 0.0], [x1, y1, 0.0], [x1, y1, height], [x0, y0, height]]
+        idx += [s, s + 1, s + 2, s, s + 2, s + 3]
+    return verts, idx
+
+
+class World:
+    """A scene built in its own PyBullet DIRECT client. Use as a context manager."""
+
+    def __init__(self, scene: Scene) -> None:
+        self.scene = scene
+        self.client = pb.connect(pb.DIRECT)
+        self._observers: list[Callable[[World], None]] = []
+        self._tmp = tempfile.TemporaryDirectory(prefix="qfree-world-")
+        self.step_count = 0
+        self.dt = 1.0 / PHYSICS_HZ
+        cid = self.client
+        pb.resetSimulation(physicsClientId=cid)
+        pb.setPhysicsEngineParameter(
+            fixedTimeStep=self.dt,
+            numSolverIterations=50,
+            deterministicOverlappingPairs=1,
+            physicsClientId=cid,
+        )
+        pb.setGravity(0, 0, -9.81, physicsClientId=cid)
+        self.bodies: dict[int, Body] = {}
+        plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=cid)
+        self.ground = pb.createMultiBody(0, plane, -1, physicsClientId=cid)
+        # a body without a visual is drawn from its collision shape; a transparent ground renders ~6x faster
+        pb.changeVisualShape(self.ground, -1, rgbaColor=[1, 1, 1, 0], physicsClientId=cid)
+        pb.changeDynamics(self.ground, -1, lateralFriction=1.0, physicsClientId=cid)
+        self._build_walls()
+        for k, o in enumerate(scene.obstacles):
+            self._build_obstacle(k, o)
+
+    # ------------------------------------------------------------------ building
+
+    def _build_walls(self) -> None:
+        xmin, ymin, xmax, ymax = self.scene.bounds
+        t = WALL_THICKNESS
+        cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
+        hx, hy = (xmax - xmin) / 2, (ymax - ymin) / 2
+        walls = {
+            "wall_south": ((cx, ymin - t / 2), (hx + t, t / 2)),
+            "wall_north": ((cx, ymax + t / 2), (hx + t, t / 2)),
+            "wall_west": ((xmin - t / 2, cy), (t / 2, hy + t)),
+            "wall_east": ((xmax + t / 2, cy), (t / 2, hy + t)),
+        }
+        for name, ((x, y), (ex, ey)) in walls.items():
+            half = [ex, ey, WALL_HEIGHT / 2]
+            col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=self.client)
+            vis = pb.createVisualShape(
+                pb.GEOM_BOX, halfExtents=half, rgbaColor=WALL_RGBA, physicsClientId=self.client
+            )
+            bid = pb.createMultiBody(0, col, vis, [x, y, WALL_HEIGHT / 2], physicsClientId=self.client)
+            self.bodies[bid] = Body(bid, name, "wall")
+
+    def _build_obstacle(self, k: int, o) -> None:
+        from shapely.geometry import Polygon
+
+        verts = np.asarray(o.vertices, float)
+        centre = verts.mean(axis=0)
+        local = verts - centre  # mesh near its body origin keeps Bullet's float32 math accurate
+        pieces = convex_decomposition(Polygon(local))
+        path = Path(self._tmp.name) / f"obstacle{k}.obj"
+        path.write_text(_prism_obj(pieces, o.height))
+        col = pb.createCollisionShape(pb.GEOM_MESH, fileName=str(path), physicsClientId=self.client)
+        mv, mi = _visual_mesh(local, o.height)
+        vis = pb.createVisualShape(
+            pb.GEOM_MESH, vertices=mv, indices=mi, rgbaColor=OBSTACLE_RGBA, physicsClientId=self.client
+        )
+        bid = pb.createMultiBody(0, col, vis, [centre[0], centre[1], 0.0], physicsClientId=self.client)
+        self.bodies[bid] = Body(bid, o.name, "obstacle")
+
+    # ------------------------------------------------------------------ stepping
+
+    def subscribe(self, observer: Callable[[World], None]) -> None:
+        """Call ``observer(world)`` after every physics step."""
+        self._observers.append(observer)
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return self.step_count * self.dt
+
+    def step(self) -> None:
+        pb.stepSimulation(physicsClientId=self.client)
+        self.step_count += 1
+        for observer in self._observers:
+            observer(self)
+
+    @property
+    def static_ids(self) -> list[int]:
+        return sorted(self.bodies)
+
+    @property
+    def max_height(self) -> float:
+        return max([WALL_HEIGHT, *(o.height for o in self.scene.obstacles)])
+
+    # ------------------------------------------------------------------ lifetime
+
+    def close(self) -> None:
+        if self.client is not None:
+            try:
+                pb.disconnect(physicsClientId=self.client)
+            finally:
+                self.client = None
+                self._tmp.cleanup()
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:
+            pass

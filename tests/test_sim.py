@@ -1,0 +1,213 @@
+"""Simulation: world bodies, robot tracking, regulated pure pursuit runs, and the three Q_free checks."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from planner.plan import plan
+from planner.scene import Obstacle, load_scene, parse_scene
+from sim.bullet import pb
+from sim.checks import trajectory_clearance
+from sim.controller import PursuitConfig
+from sim.robot import Robot, RobotConfig
+from sim.run import RunConfig, drive, run_scene
+from sim.video import read_frame_count
+from sim.world import World
+
+EMPTY = {
+    "format": "qfree-scene/1",
+    "name": "empty",
+    "bounds": [-15, -15, 15, 15],
+    "start": [0, 0, 0.3],
+    "goal": [1, 1],
+    "obstacles": [],
+}
+
+
+def test_world_is_a_context_manager_and_close_is_idempotent():
+    world = World(load_scene("u_trap"))
+    with world:
+        assert pb.isConnected(physicsClientId=world.client)
+        client = world.client
+    world.close()
+    assert not pb.isConnected(physicsClientId=client)
+
+
+def test_concave_obstacle_is_exact_and_volumetric():
+    """A probe in the U's mouth touches nothing (no convex hull); one inside an arm touches (not hollow)."""
+    scene = load_scene("u_trap")
+    with World(scene) as world:
+        cid = world.client
+        probe_shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=0.05, physicsClientId=cid)
+        mouth = pb.createMultiBody(0, probe_shape, -1, [4.5, 4.0, 0.25], physicsClientId=cid)
+        arm = pb.createMultiBody(0, probe_shape, -1, [5.0, 2.2, 0.25], physicsClientId=cid)
+        pb.performCollisionDetection(physicsClientId=cid)
+        obstacle_ids = [b.id for b in world.bodies.values() if b.kind == "obstacle"]
+
+        def touching(body):
+            return any(pb.getClosestPoints(body, o, 0.0, physicsClientId=cid) for o in obstacle_ids)
+
+        assert not touching(mouth)
+        assert touching(arm)
+
+
+@pytest.mark.parametrize("v,omega", [(0.4, 0.0), (0.3, 1.0), (0.5, -0.5), (0.2, 0.6), (0.0, 1.5)])
+def test_commanded_twist_is_tracked_in_steady_state(v, omega):
+    with World(parse_scene(EMPTY)) as world:
+        robot = Robot(world, (0.0, 0.0, 0.3), RobotConfig())
+        for k in range(720):  # ramp over 1 s, settle for 2 s
+            a = min(1.0, k / 240)
+            robot.command(v * a, omega * a)
+            world.step()
+        poses = []
+        for _ in range(480):
+            world.step()
+            poses.append(robot.pose())
+    poses = np.array(poses)
+    omega_m = (np.unwrap(poses[:, 2])[-1] - poses[0, 2]) / 2.0
+    heading = np.unwrap(poses[:, 2])[:-1]
+    steps = np.diff(poses[:, :2], axis=0)
+    v_m = float(np.sum(steps[:, 0] * np.cos(heading) + steps[:, 1] * np.sin(heading))) / 2.0
+    if v > 0:
+        assert v_m == pytest.approx(v, rel=0.05)
+    else:
+        assert abs(v_m) < 0.05 * abs(omega) * RobotConfig().track / 2 + 0.02
+    assert omega_m == pytest.approx(omega, rel=0.05, abs=1e-3)
+
+
+def test_pose_is_the_base_frame_not_the_inertial_frame():
+    with World(parse_scene(EMPTY)) as world:
+        robot = Robot(world, (1.0, -2.0, 0.7), RobotConfig())
+        for _ in range(60):
+            world.step()
+        x, y, th = robot.pose()
+        com, _ = pb.getBasePositionAndOrientation(robot.id, physicsClientId=world.client)
+    assert math.hypot(x - 1.0, y + 2.0) < 0.005 and abs(th - 0.7) < 0.01
+    assert math.hypot(com[0] - x, com[1] - y) > 0.01  # the inertial frame is elsewhere
+
+
+def check_report(report, scene):
+    assert report["reached"], report.get("final_distance_m")
+    assert report["contacts"] == 0 and report["contact_events"] == []
+    assert report["min_clearance_m"] >= 0
+    assert report["max_cross_track_m"] < scene.margin
+    # anyone can recompute the clearance from the trajectory in the JSON
+    traj = np.array(report["trajectory"])
+    assert traj.shape[1] == 4 and np.all(np.diff(traj[:, 0]) > 0)
+    clearance, _ = trajectory_clearance(scene, traj[:, 1:], scene.robot_radius)
+    assert clearance >= 0 and clearance == pytest.approx(report["min_clearance_m"], abs=1e-5)
+
+
+@pytest.mark.parametrize("name", ["u_trap", "doorway", "slalom"])
+def test_bundled_scene_with_video_reaches_goal_in_q_free(name, tmp_path):
+    scene = load_scene(name)
+    report, code = run_scene(scene, tmp_path, RunConfig(size=(320, 240)))
+    assert code == 0
+    check_report(report, scene)
+    assert report["overlap_pixels"] == 0 and report["frames_checked"] > 100
+    frames, codec = read_frame_count(tmp_path / f"{name}.mp4")
+    assert codec.startswith("h264") and frames == report["frames_checked"]
+    assert (tmp_path / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+    saved = json.loads((tmp_path / f"{name}.json").read_text())
+    assert saved["trajectory"] == report["trajectory"]
+    for key in (
+        "scene",
+        "reached",
+        "contacts",
+        "contact_events",
+        "overlap_pixels",
+        "frames_checked",
+        "min_clearance_m",
+        "min_clearance_physics_m",
+        "planned_length_m",
+        "executed_length_m",
+        "max_cross_track_m",
+        "sim_time_s",
+        "wall_time_s",
+        "realtime_factor",
+        "seed",
+        "versions",
+    ):
+        assert key in saved
+    assert saved["min_clearance_physics_m"] > 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "name",
+    [
+        "lecture_convex",
+        "spiral",
+        "maze",
+        "rooms_doors",
+        "touching_overlapping",
+        "lost_cow",
+        "collinear_rects",
+        "concave_star",
+    ],
+)
+def test_every_other_reachable_bundled_scene(name):
+    scene = load_scene(name)
+    report, code = run_scene(scene, None, RunConfig(video=False))
+    assert code == 0
+    check_report(report, scene)
+
+
+def test_no_path_scene_reports_and_moves_nothing(tmp_path):
+    report, code = run_scene(load_scene("enclosed_goal"), tmp_path, RunConfig())
+    assert code == 3 and report["status"] == "no_path" and report["trajectory"] == []
+    assert not (tmp_path / "enclosed_goal.mp4").exists()
+    assert json.loads((tmp_path / "enclosed_goal.json").read_text())["status"] == "no_path"
+
+
+def test_two_runs_give_identical_reports():
+    scene = load_scene("doorway")
+    a, _ = run_scene(scene, None, RunConfig(size=(160, 120)))
+    b, _ = run_scene(scene, None, RunConfig(size=(160, 120)))
+    for r in (a, b):
+        r.pop("wall_time_s")
+        r.pop("realtime_factor")
+    assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+
+
+def test_an_unmapped_obstacle_on_the_robot_is_caught_by_all_three_checks():
+    """The planner's map lacks a box that lies across the start: physics, camera and geometry all object."""
+    scene = load_scene("lost_cow")
+    sx, sy, _ = scene.start
+    box = Obstacle(
+        "unmapped",
+        ((sx - 0.05, sy - 0.4), (sx + 0.4, sy - 0.4), (sx + 0.4, sy + 0.4), (sx - 0.05, sy + 0.4)),
+        0.5,
+    )
+    world_scene = parse_scene(
+        {
+            **scene.to_dict(),
+            "obstacles": scene.to_dict()["obstacles"]
+            + [{"name": box.name, "vertices": [list(v) for v in box.vertices], "height": box.height}],
+        }
+    )
+    result = plan(scene)
+    report = drive(world_scene, result, RunConfig(controller="plain", size=(320, 240), max_time=5.0))
+    assert report["contacts"] >= 1 and report["contact_events"][0]["body"] == "unmapped"
+    assert report["overlap_pixels"] > 0
+    assert report["min_clearance_m"] < 0
+
+
+def test_a_bad_controller_setting_is_caught():
+    """Plain pursuit with a 2 m lookahead cuts the U-trap's corner into the wall: physics reports the contact,
+    and the geometric clearance shows the footprint touching (within Bullet's ~1 mm collision margin)."""
+    scene = load_scene("u_trap")
+    cfg = RunConfig(
+        controller="plain",
+        video=True,
+        size=(320, 240),
+        max_time=40.0,
+        pursuit=PursuitConfig(max_speed=0.5, min_lookahead=2.0, max_lookahead=2.0),
+    )
+    report, code = run_scene(scene, None, cfg)
+    assert code == 4 and not report["passed"]
+    assert report["contacts"] >= 1
+    assert report["min_clearance_physics_m"] <= 0
+    assert report["min_clearance_m"] < 0.003
