@@ -1,1 +1,9 @@
-"""qfree simulation: PyBullet world, robot, controller, sensors, verification, Gymnasium env."""
+"""qfree simulation: PyBullet world, robot, controller, sensors, verification, Gymnasium env.
+
+Importing ``sim`` registers ``qfree/Nav-v0`` (Gymnasium has no entry-point discovery).
+"""
+
+import gymnasium as _gym
+
+if "qfree/Nav-v0" not in _gym.registry:
+    _gym.register(id="qfree/Nav-v0", entry_point="sim.env:NavEnv", max_episode_steps=3000)

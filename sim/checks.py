@@ -53,18 +53,19 @@ class ContactMonitor:
 
     def __call__(self, world) -> None:
         cid = world.client
-        now = set()
-        for c in pb.getContactPoints(bodyA=self.robot_id, physicsClientId=cid):
-            other = c[2]
-            if other in self.bodies:
-                if other not in now and other not in self._touching:
-                    pos = c[5]
-                    self.events.append(ContactEvent(world.time, self.bodies[other].name, tuple(pos)))
-                now.add(other)
-                self.min_clearance = min(self.min_clearance, c[8])
-        if now:
-            self.contact_steps += 1
-        self._touching = now
+        points = pb.getContactPoints(bodyA=self.robot_id, physicsClientId=cid)
+        if points or self._touching:
+            now = set()
+            for c in points:
+                other = c[2]
+                if other in self.bodies:
+                    if other not in now and other not in self._touching:
+                        self.events.append(ContactEvent(world.time, self.bodies[other].name, tuple(c[5])))
+                    now.add(other)
+                    self.min_clearance = min(self.min_clearance, c[8])
+            if now:
+                self.contact_steps += 1
+            self._touching = now
         if world.step_count % self.clearance_every == 0:
             self._clearance(cid)
 
@@ -120,27 +121,48 @@ class TopDownCamera:
         top = world.max_height + 0.2
         fov = math.degrees(2 * math.atan(half_h / (self.HEIGHT - top)))
         self.view = pb.computeViewMatrix([self.cx, self.cy, self.HEIGHT], [self.cx, self.cy, 0], [0, 1, 0])
-        self.proj = pb.computeProjectionMatrixFOV(fov, aspect, self.HEIGHT - top - 1.0, self.HEIGHT + 1.0)
+        self.near, self.far = self.HEIGHT - top - 1.0, self.HEIGHT + 1.0
+        self.proj = pb.computeProjectionMatrixFOV(fov, aspect, self.near, self.far)
+        self._top = self.near * math.tan(math.radians(fov) / 2)  # frustum half-height at the near plane
+        self._right = self._top * aspect
         self._V = np.array(self.view).reshape(4, 4).T
         self._P = np.array(self.proj).reshape(4, 4).T
         self.static_rgb, self.obstacle_mask = self._static_layer()
         self.max_overlap = 0
         self.frames_checked = 0
 
-    def _raw(self):
+    def _raw(self, window: tuple[int, int, int, int] | None = None):
+        """Render the whole frame, or only pixel columns c0:c1 and rows r0:r1 of it.
+
+        A window is rendered through the matching off-axis part of the same frustum, so its pixels are
+        the frame's pixels (same centres, same rays), at a fraction of the cost.
+        """
+        w, h, proj = self.w, self.h, self.proj
+        if window is not None:
+            c0, c1, r0, r1 = window
+            w, h = c1 - c0, r1 - r0
+            sx, sy = 2 * self._right / self.w, 2 * self._top / self.h
+            proj = pb.computeProjectionMatrix(
+                -self._right + c0 * sx,
+                -self._right + c1 * sx,
+                self._top - r1 * sy,
+                self._top - r0 * sy,
+                self.near,
+                self.far,
+            )
         _, _, rgb, _, seg = pb.getCameraImage(
-            self.w,
-            self.h,
+            w,
+            h,
             self.view,
-            self.proj,
+            proj,
             renderer=pb.ER_TINY_RENDERER,
             flags=pb.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
             physicsClientId=self.world.client,
         )
-        rgb = np.asarray(rgb, np.uint8).reshape(self.h, self.w, 4)[:, :, :3]
-        seg = np.asarray(seg, np.int64).reshape(self.h, self.w)
-        obj = np.where(seg >= 0, seg & ((1 << 24) - 1), -1)
-        return rgb, obj
+        rgb = np.asarray(rgb, np.uint8).reshape(h, w, 4)[:, :, :3]
+        seg = np.asarray(seg, np.int32).reshape(h, w)
+        # seg = body id + ((link + 1) << 24), -1 for background: the low 24 bits are the body id
+        return rgb, seg & 0xFFFFFF, seg >= 0
 
     def _static_layer(self):
         from sim.robot import ROBOT_RGBA
@@ -149,8 +171,8 @@ class TopDownCamera:
         nlinks = pb.getNumJoints(self.robot_id, physicsClientId=cid)
         for link in range(-1, nlinks):
             pb.changeVisualShape(self.robot_id, link, rgbaColor=[0, 0, 0, 0], physicsClientId=cid)
-        rgb, obj = self._raw()
-        mask = np.isin(obj, np.array(self.world.static_ids))
+        rgb, obj, hit = self._raw()
+        mask = hit & np.isin(obj, np.array(self.world.static_ids))
         for link in range(-1, nlinks):
             rgba = ROBOT_RGBA if link in (-1, self.marker_link) else (0.1, 0.1, 0.1, 1.0)
             pb.changeVisualShape(self.robot_id, link, rgbaColor=list(rgba), physicsClientId=cid)
@@ -158,12 +180,38 @@ class TopDownCamera:
             pb.changeVisualShape(body, -1, rgbaColor=[0, 0, 0, 0], physicsClientId=cid)
         return rgb.copy(), mask
 
-    def render(self) -> tuple[np.ndarray, np.ndarray]:
-        """This frame's RGB picture and its robot mask (pixels whose segmentation id is the robot's)."""
-        rgb, obj = self._raw()
-        robot = obj == self.robot_id
+    def render(self, near: tuple[float, float, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """This frame's RGB picture and its robot mask (pixels whose segmentation id is the robot's).
+
+        ``near = (x, y, r)`` says the robot lies within r of (x, y): then only that pixel window is rendered.
+        If the window holds no robot pixel, or robot pixels reach its border (the robot is not where it was
+        said to be), the whole frame is rendered instead, so the mask never misses a robot pixel.
+        """
         frame = self.static_rgb.copy()
-        frame[robot] = rgb[robot]
+        robot = np.zeros((self.h, self.w), bool)
+        if near is not None:
+            x, y, r = near
+            (c0, r0), (c1, r1) = self.to_pixels(np.array([[x - r, y + r], [x + r, y - r]]), z=0.0)
+            pad = 3
+            c0, r0 = max(0, int(c0) - pad), max(0, int(r0) - pad)
+            c1, r1 = min(self.w, int(c1) + pad + 1), min(self.h, int(r1) + pad + 1)
+            if c1 > c0 and r1 > r0:
+                rgb, obj, hit = self._raw((c0, c1, r0, r1))
+                win = (obj == self.robot_id) & hit
+                inner = (
+                    win.any()
+                    and (c0 == 0 or not win[:, 0].any())
+                    and (c1 == self.w or not win[:, -1].any())
+                    and (r0 == 0 or not win[0].any())
+                    and (r1 == self.h or not win[-1].any())
+                )
+                if inner:
+                    robot[r0:r1, c0:c1] = win
+                    np.copyto(frame[r0:r1, c0:c1], rgb, where=win[:, :, None])
+                    return frame, robot
+        rgb, obj, hit = self._raw()
+        robot = (obj == self.robot_id) & hit
+        np.copyto(frame, rgb, where=robot[:, :, None])
         return frame, robot
 
     def check(self, robot: np.ndarray) -> int:

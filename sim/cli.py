@@ -105,6 +105,20 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--size", type=_size, default=(640, 480))
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--max-time", type=_positive_float, default=None, help="simulated time budget [s]")
+
+    from sim.agents import AGENTS
+
+    m = sub.add_parser("compare", help="planned vs reactive agents on the same seeded scenes")
+    m.add_argument("--agents", default=",".join(AGENTS))
+    m.add_argument("--scenes", help="comma-separated bundled names or paths")
+    m.add_argument("--family", choices=FAMILIES)
+    m.add_argument("--episodes", type=int, default=10, help="scenes drawn from --family")
+    m.add_argument("--seed", type=int, default=0)
+    m.add_argument("--workers", type=int, default=1)
+    m.add_argument("--out", type=Path, default=Path("compare-out"))
+    m.add_argument("--backend", choices=("pybullet", "kinematic"), default="pybullet")
+    m.add_argument("--max-steps", type=int, default=3000, help="episode limit at 10 Hz")
+    m.add_argument("--no-video", action="store_true", help="skip the MP4 of each agent on each scene")
     return parser
 
 
@@ -177,10 +191,22 @@ def cmd_run(args) -> int:
     return run_command(args)
 
 
+def cmd_compare(args) -> int:
+    from sim.compare import compare_command
+
+    return compare_command(args)
+
+
 def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
-        handler = {"plan": cmd_plan, "scenes": cmd_scenes, "cspace": cmd_cspace, "run": cmd_run}[args.command]
+        handler = {
+            "plan": cmd_plan,
+            "scenes": cmd_scenes,
+            "cspace": cmd_cspace,
+            "run": cmd_run,
+            "compare": cmd_compare,
+        }[args.command]
         return handler(args)
     except QfreeError as exc:
         print(f"error: {exc}", file=sys.stderr)

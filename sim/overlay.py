@@ -13,7 +13,7 @@ from planner.scene import Scene
 class Overlay:
     """Precomputes the static drawings in pixel coordinates of one camera."""
 
-    def __init__(self, camera, scene: Scene, waypoints: np.ndarray) -> None:
+    def __init__(self, camera, scene: Scene, waypoints: np.ndarray, draw_path: bool = True) -> None:
         self.camera = camera
         cs = Planner.prepare(scene).cspace
         ox, oy = cs.origin
@@ -24,7 +24,7 @@ class Overlay:
                 self.c_rings.append(self._px(pts))
         arena = np.asarray(cs.arena.exterior.coords) + (ox, oy) if not cs.arena.is_empty else None
         self.arena = None if arena is None else self._px(arena)
-        self.path = self._px(waypoints)
+        self.path = self._px(waypoints) if draw_path else None
         self.goal = self._px(np.array([scene.goal]))[0]
 
     def _px(self, pts: np.ndarray) -> np.ndarray:
@@ -36,7 +36,8 @@ class Overlay:
         cv2.polylines(img, self.c_rings, True, (244, 162, 97), 1, aa, shift=2)
         if self.arena is not None:
             cv2.polylines(img, [self.arena], True, (244, 162, 97), 1, aa, shift=2)
-        cv2.polylines(img, [self.path], False, (214, 40, 40), 2, aa, shift=2)
+        if self.path is not None:
+            cv2.polylines(img, [self.path], False, (214, 40, 40), 2, aa, shift=2)
         if len(rows) > 1:
             trail = self._px(np.array(rows)[:, 1:3])
             cv2.polylines(img, [trail], False, (29, 53, 87), 2, aa, shift=2)

@@ -176,7 +176,8 @@ def drive(
                 if math.hypot(x - scene.goal[0], y - scene.goal[1]) <= REACH_TOLERANCE and controller.done:
                     reached = True
                 if camera is not None and world.time + 1e-9 >= next_frame:
-                    rgb, robot_px = camera.render()
+                    # the robot lies within its radius of its base pose: render only that window
+                    rgb, robot_px = camera.render((x, y, scene.robot_radius + 0.02))
                     overlap = camera.check(robot_px)
                     if writer is not None:
                         v, _ = robot.twist()

@@ -25,7 +25,7 @@ class Mp4Writer:
             pix_fmt_out="yuv420p",
             macro_block_size=2,
             quality=None,
-            output_params=["-crf", "23", "-preset", "veryfast"],
+            output_params=["-crf", "23", "-preset", "ultrafast", "-tune", "animation"],
         )
         self._gen.send(None)
 

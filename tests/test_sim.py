@@ -211,3 +211,28 @@ def test_a_bad_controller_setting_is_caught():
     assert report["contacts"] >= 1
     assert report["min_clearance_physics_m"] <= 0
     assert report["min_clearance_m"] < 0.003
+
+
+def test_windowed_robot_render_equals_the_full_frame():
+    """The camera renders only a window around the robot; its mask must equal the full frame's."""
+    from sim.checks import TopDownCamera
+
+    scene = load_scene("u_trap")
+    with World(scene) as world:
+        robot = Robot(world, scene.start, RobotConfig())
+        cam = TopDownCamera(world, robot.id, (320, 240), robot.marker_link)
+        rng = np.random.default_rng(0)
+        for _ in range(15):
+            x, y, th = rng.uniform(0.5, 9.5), rng.uniform(0.5, 7.5), rng.uniform(-3, 3)
+            pb.resetBasePositionAndOrientation(
+                robot.id, [x, y, 0.05], pb.getQuaternionFromEuler([0, 0, th]), physicsClientId=world.client
+            )
+            px, py, _ = robot.pose()
+            full_rgb, full_mask = cam.render()
+            win_rgb, win_mask = cam.render((px, py, scene.robot_radius + 0.02))
+            assert full_mask.sum() > 50
+            assert np.array_equal(full_mask, win_mask)
+            assert np.abs(full_rgb.astype(int) - win_rgb.astype(int)).max() <= 2
+        # told the wrong place, the camera notices and renders the whole frame
+        _, wrong = cam.render((px + 3.0, py, scene.robot_radius + 0.02))
+        assert np.array_equal(wrong, full_mask)

@@ -1,0 +1,116 @@
+"""Simulation benchmark: contact polling against bare stepping, and ``qfree run`` real-time factors.
+
+1. The same world (robot + 20 obstacles, 240 Hz) stepped with bare ``stepSimulation`` and with the World's
+   step hook running the ContactMonitor (contacts every step, distance queries every 8 steps), while the
+   robot drives; steps/s for each, medians of ``--repeats`` runs, in one process, alternating.
+2. The real ``qfree run`` code path (``sim.run.run_scene``) on the default scene, with 640x480 video at 30 fps
+   and with no video: real-time factor = simulated time / wall time, medians of ``--repeats`` runs.
+
+    python scripts/bench_sim.py            # writes bench-out/sim.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from planner.generate import generate_scene  # noqa: E402
+from planner.scene import load_scene, parse_scene  # noqa: E402
+from sim.bullet import pb  # noqa: E402
+from sim.checks import ContactMonitor  # noqa: E402
+from sim.robot import Robot, RobotConfig  # noqa: E402
+from sim.run import RunConfig, run_scene  # noqa: E402
+from sim.world import World  # noqa: E402
+
+DEFAULT_SCENE = "u_trap"
+
+
+def twenty_obstacle_scene():
+    base = generate_scene("convex-dense", 1, 0)
+    d = base.to_dict()
+    d["obstacles"] = d["obstacles"][:20]
+    d["name"] = "bench-20-obstacles"
+    return parse_scene(d)
+
+
+def steps_per_second(scene, polled: bool, steps: int) -> float:
+    with World(scene) as world:
+        robot = Robot(world, scene.start, RobotConfig(radius=scene.robot_radius))
+        if polled:
+            world.subscribe(ContactMonitor(robot.id, world.bodies))
+        robot.command(0.3, 0.4)
+        cid = world.client
+        t = time.perf_counter()
+        if polled:
+            for _ in range(steps):
+                world.step()
+        else:
+            for _ in range(steps):
+                pb.stepSimulation(physicsClientId=cid)
+        return steps / (time.perf_counter() - t)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--steps", type=int, default=20000)
+    ap.add_argument("--scene", default=DEFAULT_SCENE)
+    ap.add_argument("--out", type=Path, default=ROOT / "bench-out" / "sim.md")
+    args = ap.parse_args()
+
+    scene = twenty_obstacle_scene()
+    bare, polled = [], []
+    for _ in range(args.repeats):  # alternate so drifts in machine load hit both
+        bare.append(steps_per_second(scene, False, args.steps))
+        polled.append(steps_per_second(scene, True, args.steps))
+    b, p = statistics.median(bare), statistics.median(polled)
+
+    run_scene_obj = load_scene(args.scene)
+    rtf_video, rtf_plain = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(args.repeats):
+            rep, _ = run_scene(run_scene_obj, Path(tmp), RunConfig(video=True, fps=30, size=(640, 480)))
+            rtf_video.append(rep["realtime_factor"])
+            rep, _ = run_scene(run_scene_obj, Path(tmp), RunConfig(video=False))
+            rtf_plain.append(rep["realtime_factor"])
+    sim_time = rep["sim_time_s"]
+    lines = [
+        f"# Simulation benchmark ({platform.python_implementation()} {platform.python_version()}, "
+        f"{os.cpu_count()} cores, pybullet {pb.getAPIVersion()}, {args.repeats} runs each, medians)",
+        "",
+        "Command: `python scripts/bench_sim.py " + " ".join(sys.argv[1:]) + "`",
+        "",
+        "| measurement | median | runs |",
+        "|---|---|---|",
+        f"| bare stepSimulation, robot + 20 obstacles | {b:,.0f} steps/s | "
+        f"{', '.join(f'{v:,.0f}' for v in bare)} |",
+        f"| with contact polling (every step) + clearance (every 8) | {p:,.0f} steps/s | "
+        f"{', '.join(f'{v:,.0f}' for v in polled)} |",
+        f"| polling overhead | {100 * (1 - p / b):.1f} % slower | |",
+        f"| `qfree run {args.scene}` 640x480 video at 30 fps | "
+        f"{statistics.median(rtf_video):.1f}x real time | "
+        f"{', '.join(f'{v:.2f}' for v in rtf_video)} |",
+        f"| `qfree run {args.scene} --no-video` | {statistics.median(rtf_plain):.1f}x real time | "
+        f"{', '.join(f'{v:.1f}' for v in rtf_plain)} |",
+        "",
+        f"The run of `{args.scene}` simulates {sim_time:.1f} s; real-time factor = simulated / wall time of "
+        "the whole run (planning, world building, video encoding and file writing included).",
+    ]
+    text = "\n".join(lines) + "\n"
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(text)
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,289 @@
+"""``qfree/Nav-v0``: a Gymnasium navigation environment on the PyBullet world (or the kinematic double).
+
+Observation (``Dict``): ``lidar`` ranges [m] (N rays, ray 0 ahead, counter-clockwise, from the robot's
+centre; PyBullet ray casts against the same bodies the robot collides with), ``goal`` (distance [m],
+bearing [rad]) in the robot frame, ``pose`` (x, y, theta) from odometry, ``twist`` (v, omega), ``bump``
+(contact during the last step). Action: ``Box(-1, 1, (2,))`` scaled to (v, omega) within the robot's
+limits. Control at ``control_hz`` (10 Hz) with 240 Hz physics substeps.
+
+Reward: progress toward the goal [m] each step, +10 on success, -1 per step in contact; ``info["cost"]``
+is 1 for a step with contact (the safety-gymnasium convention). Terminates on success (within
+``goal_tolerance``); truncation comes from the registered ``max_episode_steps``. ``info`` holds
+``is_success, collisions, path_length, optimal_path_length, outcome, cost`` and nothing from the wall clock.
+
+Scenes: ``scene=NAME_OR_PATH`` (fixed), or ``family=F`` (a generated scene per ``reset(seed=...)``), or
+``reset(options={"scene": NAME_OR_PATH_OR_SCENE})`` to replay one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from planner.generate import generate_scene
+from planner.plan import Planner
+from planner.scene import Scene, load_scene
+from sim.kinematic import KinematicBackend, LidarConfig
+
+CONTROL_HZ = 10
+"""Env control rate [Hz]."""
+MAX_EPISODE_STEPS = 3000
+"""Registered episode limit: 300 s of simulated time at 10 Hz [-]."""
+WORLD = 1e7
+"""Bound of the pose and goal-distance observations [m] (scenes may sit far from the origin)."""
+
+
+@dataclass(frozen=True, slots=True)
+class EnvLimits:
+    max_speed: float = 0.5
+    """Action +1 on the first axis [m/s]."""
+    max_omega: float = 2.0
+    """Action +1 on the second axis [rad/s]."""
+    goal_tolerance: float = 0.1
+    """Success within this distance of the goal [m]."""
+
+
+class PyBulletBackend:
+    """The env's physics: World, Robot, contact monitor, ray-cast lidar. Built at every reset."""
+
+    def __init__(self, scene: Scene, lidar: LidarConfig) -> None:
+        from sim.checks import ContactMonitor
+        from sim.robot import Robot, RobotConfig
+        from sim.world import PHYSICS_HZ, World
+
+        self.scene = scene
+        self.lidar = lidar
+        self.world = World(scene)
+        self.robot = Robot(self.world, scene.start, RobotConfig(radius=scene.robot_radius))
+        self.monitor = ContactMonitor(self.robot.id, self.world.bodies, clearance_every=10**9)
+        self.world.subscribe(self.monitor)
+        self.physics_hz = PHYSICS_HZ
+        self.radius = scene.robot_radius
+        self.bump = False
+        self._camera = None
+        self._overlay = None
+
+    def reset(self) -> None:  # the world is new: nothing to reset
+        pass
+
+    @property
+    def pose(self) -> np.ndarray:
+        return np.array(self.robot.pose())
+
+    @property
+    def twist(self) -> np.ndarray:
+        return np.array(self.robot.twist())
+
+    @property
+    def contacts(self) -> int:
+        return self.monitor.count
+
+    @property
+    def time(self) -> float:
+        return self.world.time
+
+    def apply(self, v: float, omega: float, dt: float) -> None:
+        self.robot.command(v, omega)
+        before = self.monitor.contact_steps
+        for _ in range(round(dt * self.physics_hz)):
+            self.world.step()
+        self.bump = self.monitor.contact_steps > before
+
+    def ranges(self) -> np.ndarray:
+        from sim.bullet import pb
+
+        x, y, th = self.robot.pose()
+        ang = th + self.lidar.angles
+        c, s = np.cos(ang), np.sin(ang)
+        r0 = self.radius + 0.005  # start outside the robot's own body
+        z = 0.1
+        froms = np.column_stack([x + r0 * c, y + r0 * s, np.full_like(c, z)])
+        tos = np.column_stack(
+            [x + self.lidar.range_max * c, y + self.lidar.range_max * s, np.full_like(c, z)]
+        )
+        hits = pb.rayTestBatch(froms.tolist(), tos.tolist(), physicsClientId=self.world.client)
+        frac = np.array([h[2] if h[0] >= 0 else 1.0 for h in hits])
+        return r0 + frac * (self.lidar.range_max - r0)
+
+    def render(self, size: tuple[int, int], trail) -> np.ndarray:
+        from sim.checks import TopDownCamera
+        from sim.overlay import Overlay
+
+        if self._camera is None:
+            self._camera = TopDownCamera(self.world, self.robot.id, size, self.robot.marker_link)
+            self._overlay = Overlay(
+                self._camera, self.scene, np.array([self.scene.start[:2], self.scene.goal]), draw_path=False
+            )
+        x, y, _ = self.robot.pose()
+        rgb, mask = self._camera.render((x, y, self.radius + 0.02))
+        self._camera.check(mask)
+        return self._overlay.draw(rgb, trail, self.world.time, float(self.robot.twist()[0]), 0, self.monitor)
+
+    def close(self) -> None:
+        self.world.close()
+
+
+class NavEnv(gym.Env):
+    metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_HZ}
+
+    def __init__(
+        self,
+        scene: str | Scene | None = None,
+        family: str | None = None,
+        backend: str = "pybullet",
+        render_mode: str | None = None,
+        lidar: LidarConfig | None = None,
+        limits: EnvLimits | None = None,
+        size: tuple[int, int] = (320, 240),
+    ) -> None:
+        if scene is None and family is None:
+            scene = "u_trap"
+        if backend not in ("pybullet", "kinematic"):
+            raise ValueError(f"backend must be 'pybullet' or 'kinematic', got {backend!r}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.scene_spec = scene
+        self.family = family
+        self.backend_kind = backend
+        self.render_mode = render_mode
+        self.lidar = lidar or LidarConfig()
+        self.limits = limits or EnvLimits()
+        self.size = size
+        self.dt = 1.0 / CONTROL_HZ
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.observation_space = spaces.Dict(
+            {
+                "lidar": spaces.Box(0.0, self.lidar.range_max, (self.lidar.rays,), np.float32),
+                "goal": spaces.Box(np.array([0.0, -math.pi]), np.array([WORLD, math.pi]), dtype=np.float64),
+                "pose": spaces.Box(
+                    np.array([-WORLD, -WORLD, -math.pi]), np.array([WORLD, WORLD, math.pi]), dtype=np.float64
+                ),
+                "twist": spaces.Box(-10.0, 10.0, (2,), np.float64),
+                "bump": spaces.MultiBinary(1),
+            }
+        )
+        self.backend = None
+        self.scene: Scene | None = None
+        self._plan_cache: dict[str, float | None] = {}
+
+    # ------------------------------------------------------------------ episode
+
+    def _pick_scene(self, seed: int | None, options: dict | None) -> Scene:
+        chosen = (options or {}).get("scene")
+        if chosen is None:
+            chosen = self.scene_spec
+        if isinstance(chosen, Scene):
+            return chosen
+        if chosen is not None:
+            return load_scene(chosen)
+        scene_seed = seed if seed is not None else int(self.np_random.integers(0, 2**31 - 1))
+        return generate_scene(self.family, scene_seed, 0)
+
+    def optimal_length(self, scene: Scene) -> float | None:
+        key = repr(scene.to_dict())
+        if key not in self._plan_cache:
+            r = Planner.prepare(scene).query(scene.start[:2], scene.goal)
+            self._plan_cache[key] = r.length if r.solved else None
+        return self._plan_cache[key]
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if self.backend is not None:
+            self.backend.close()
+        self.scene = self._pick_scene(seed, options)
+        if self.backend_kind == "pybullet":
+            self.backend = PyBulletBackend(self.scene, self.lidar)
+        else:
+            self.backend = KinematicBackend(self.scene, self.lidar)
+        self.backend.reset()
+        self.optimal = self.optimal_length(self.scene)
+        self.path_length = 0.0
+        self.steps = 0
+        self.trail = [[0.0, *self.backend.pose]]
+        self._last_dist = self._goal_distance()
+        return self._obs(), self._info(False, 0)
+
+    def _goal_distance(self) -> float:
+        x, y, _ = self.backend.pose
+        return math.hypot(self.scene.goal[0] - x, self.scene.goal[1] - y)
+
+    def _obs(self) -> dict:
+        x, y, th = self.backend.pose
+        gx, gy = self.scene.goal
+        bearing = math.atan2(gy - y, gx - x) - th
+        bearing = math.atan2(math.sin(bearing), math.cos(bearing))
+        return {
+            "lidar": np.asarray(self.backend.ranges(), np.float32).clip(0, self.lidar.range_max),
+            "goal": np.array([math.hypot(gx - x, gy - y), bearing], np.float64),
+            "pose": np.array([x, y, th], np.float64),
+            "twist": np.array(self.backend.twist, np.float64),
+            "bump": np.array([int(self.backend.bump)], np.int8),
+        }
+
+    def _info(self, success: bool, cost: int) -> dict:
+        return {
+            "is_success": bool(success),
+            "collisions": int(self.backend.contacts),
+            "path_length": float(self.path_length),
+            "optimal_path_length": None if self.optimal is None else float(self.optimal),
+            "outcome": "success" if success else "running",
+            "cost": int(cost),
+            "sim_time": float(self.steps * self.dt),
+        }
+
+    def step(self, action):
+        a = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
+        v, omega = a[0] * self.limits.max_speed, a[1] * self.limits.max_omega
+        before = self.backend.pose[:2].copy()
+        self.backend.apply(float(v), float(omega), self.dt)
+        self.steps += 1
+        after = self.backend.pose
+        self.path_length += float(np.hypot(*(after[:2] - before)))
+        self.trail.append([self.steps * self.dt, *after])
+        dist = self._goal_distance()
+        success = dist <= self.limits.goal_tolerance
+        cost = int(self.backend.bump)
+        reward = (self._last_dist - dist) - 1.0 * cost + (10.0 if success else 0.0)
+        self._last_dist = dist
+        return self._obs(), float(reward), bool(success), False, self._info(success, cost)
+
+    def render(self):
+        if self.render_mode != "rgb_array" or self.backend is None:
+            return None
+        if self.backend_kind == "pybullet":
+            return self.backend.render(self.size, self.trail)
+        return _kinematic_frame(self.scene, self.backend, self.trail, self.size)
+
+    def close(self) -> None:
+        if self.backend is not None:
+            self.backend.close()
+            self.backend = None
+
+
+def _kinematic_frame(scene: Scene, backend, trail, size) -> np.ndarray:
+    import cv2
+
+    w, h = size
+    xmin, ymin, xmax, ymax = scene.bounds
+    s = min(w / (xmax - xmin), h / (ymax - ymin))
+
+    def px(pts):
+        pts = np.asarray(pts, float)
+        return np.column_stack([(pts[:, 0] - xmin) * s, h - (pts[:, 1] - ymin) * s]).astype(np.int32)
+
+    img = np.full((h, w, 3), 255, np.uint8)
+    for o in scene.obstacles:
+        cv2.fillPoly(img, [px(o.vertices)], (80, 80, 85))
+    tr = np.array(trail)[:, 1:3]
+    if len(tr) > 1:
+        cv2.polylines(img, [px(tr)], False, (29, 53, 87), 1)
+    x, y, _ = backend.pose
+    c = px([[x, y]])[0]
+    cv2.circle(img, (int(c[0]), int(c[1])), max(1, int(scene.robot_radius * s)), (214, 40, 40), -1)
+    g = px([scene.goal])[0]
+    cv2.drawMarker(img, (int(g[0]), int(g[1])), (255, 200, 0), cv2.MARKER_STAR, 10, 2)
+    return img

@@ -1,0 +1,126 @@
+"""A pure 2-D kinematic world (no PyBullet): a unicycle disc robot, an exact 2-D lidar, bumps.
+
+The test double of the PyBullet backend: same interface (:class:`Backend`), same scene geometry, so the
+reactive agents' logic can be unit-tested in milliseconds. Motion is integrated exactly along arcs; a move
+that would make the footprint disc overlap an obstacle or leave the arena is refused (the robot stays,
+``bump`` is set and a contact onset is counted).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely.geometry import box
+
+from planner.scene import Scene
+
+
+@dataclass(frozen=True, slots=True)
+class LidarConfig:
+    rays: int = 72
+    """Number of rays over 360 degrees, ray 0 straight ahead, counter-clockwise [-] (5 degree steps; a
+    PyBullet ray costs about 2.3 us: 72 rays add about 170 us to a control step)."""
+    range_max: float = 4.0
+    """Maximum range, measured from the robot's centre [m]."""
+
+    @property
+    def angles(self) -> np.ndarray:
+        """Ray bearings in the robot frame [rad]."""
+        return np.arange(self.rays) * (2 * math.pi / self.rays)
+
+
+def scene_edges(scene: Scene) -> np.ndarray:
+    """All obstacle and wall edges as rows ``[ax, ay, bx, by]``."""
+    rows = []
+    xmin, ymin, xmax, ymax = scene.bounds
+    rings = [[(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)]]
+    rings += [list(o.vertices) for o in scene.obstacles]
+    for ring in rings:
+        for i in range(len(ring)):
+            (ax, ay), (bx, by) = ring[i], ring[(i + 1) % len(ring)]
+            rows.append((ax, ay, bx, by))
+    return np.array(rows, float)
+
+
+def cast_rays(origin, angles: np.ndarray, range_max: float, edges: np.ndarray) -> np.ndarray:
+    """Distance from ``origin`` along each world angle to the first edge, capped at ``range_max``."""
+    ox, oy = origin
+    dx, dy = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    ax, ay, bx, by = (edges[:, k][None, :] for k in range(4))
+    ex, ey = bx - ax, by - ay
+    den = dx * ey - dy * ex
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = ((ax - ox) * ey - (ay - oy) * ex) / den
+        u = ((ax - ox) * dy - (ay - oy) * dx) / den
+    hit = (np.abs(den) > 1e-15) & (t >= 0) & (u >= 0) & (u <= 1)
+    t = np.where(hit, t, np.inf)
+    return np.minimum(t.min(axis=1), range_max)
+
+
+@dataclass
+class KinematicBackend:
+    """The kinematic world of one scene: :meth:`reset`, :meth:`apply` (v, omega) for ``dt``, sense."""
+
+    scene: Scene
+    lidar: LidarConfig = field(default_factory=LidarConfig)
+    radius: float = 0.0
+    pose: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    twist: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    bump: bool = False
+    contacts: int = 0
+    time: float = 0.0
+
+    def __post_init__(self) -> None:
+        self.radius = self.scene.robot_radius
+        self.edges = scene_edges(self.scene)
+        xmin, ymin, xmax, ymax = self.scene.bounds
+        obstacles = (
+            shapely.union_all([o.polygon for o in self.scene.obstacles]) if self.scene.obstacles else None
+        )
+        walls = box(xmin - 1, ymin - 1, xmax + 1, ymax + 1).difference(box(xmin, ymin, xmax, ymax))
+        self.solid = walls if obstacles is None else shapely.union_all([walls, obstacles])
+        shapely.prepare(self.solid)
+
+    def reset(self) -> None:
+        self.pose = np.array(self.scene.start, float)
+        self.twist = np.zeros(2)
+        self.bump = False
+        self.contacts = 0
+        self.time = 0.0
+        self._touching = False
+
+    def _free(self, x: float, y: float) -> bool:
+        return self.solid.distance(shapely.Point(x, y)) >= self.radius
+
+    def apply(self, v: float, omega: float, dt: float) -> None:
+        x, y, th = self.pose
+        if abs(omega) > 1e-9:
+            r = v / omega
+            nx = x + r * (math.sin(th + omega * dt) - math.sin(th))
+            ny = y - r * (math.cos(th + omega * dt) - math.cos(th))
+        else:
+            nx, ny = x + v * math.cos(th) * dt, y + v * math.sin(th) * dt
+        nth = math.atan2(math.sin(th + omega * dt), math.cos(th + omega * dt))
+        self.time += dt
+        if self._free(nx, ny):
+            self.pose = np.array([nx, ny, nth])
+            self.twist = np.array([v, omega])
+            self.bump = False
+            self._touching = False
+        else:  # refuse the translation, allow turning in place
+            self.pose = np.array([x, y, nth])
+            self.twist = np.array([0.0, omega])
+            self.bump = True
+            if not self._touching:
+                self.contacts += 1
+            self._touching = True
+
+    def ranges(self) -> np.ndarray:
+        x, y, th = self.pose
+        return cast_rays((x, y), th + self.lidar.angles, self.lidar.range_max, self.edges)
+
+    def close(self) -> None:
+        pass

@@ -1,0 +1,141 @@
+"""qfree/Nav-v0: Gymnasium API conformance, determinism, vector envs, and the agents' theory."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import sim  # noqa: F401  (registers qfree/Nav-v0)
+from planner.scene import load_scene
+from sim.compare import Job, bug_bounds, run_episode, wilson
+from sim.env import CONTROL_HZ, NavEnv
+
+
+def test_check_env_passes_with_rgb_array():
+    env = gym.make("qfree/Nav-v0", scene="u_trap", render_mode="rgb_array")
+    check_env(env.unwrapped)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8
+    assert env.metadata["render_fps"] == CONTROL_HZ
+    env.close()
+
+
+@pytest.mark.parametrize("backend", ["pybullet", "kinematic"])
+def test_same_seed_rollouts_are_identical(backend):
+    def rollout(seed):
+        env = gym.make("qfree/Nav-v0", family="convex-sparse", backend=backend)
+        obs, info = env.reset(seed=seed)
+        trace = [obs["pose"].copy(), obs["lidar"].copy()]
+        rng = np.random.default_rng(1)
+        for _ in range(40):
+            obs, reward, term, trunc, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+            trace += [
+                obs["pose"].copy(),
+                obs["lidar"].copy(),
+                np.array([reward]),
+                np.array([info["path_length"]]),
+            ]
+        env.close()
+        return trace
+
+    a, b, c = rollout(5), rollout(5), rollout(6)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    assert not all(np.array_equal(x, y) for x, y in zip(a, c, strict=True))
+
+
+def test_async_vector_env_of_two_runs():
+    envs = gym.make_vec("qfree/Nav-v0", num_envs=2, vectorization_mode="async", scene="u_trap")
+    obs, info = envs.reset(seed=[1, 2])
+    for _ in range(5):
+        obs, reward, term, trunc, info = envs.step(np.tile([[0.5, 0.0]], (2, 1)).astype(np.float32))
+    assert obs["lidar"].shape == (2, 72) and reward.shape == (2,)
+    envs.close()
+
+
+def test_lidar_sees_the_same_world_in_both_backends():
+    scene = load_scene("u_trap")
+    a, b = NavEnv(scene=scene), NavEnv(scene=scene, backend="kinematic")
+    oa, _ = a.reset(seed=0)
+    ob, _ = b.reset(seed=0)
+    hit = ob["lidar"] < 3.9
+    assert hit.sum() > 10
+    assert np.allclose(oa["lidar"][hit], ob["lidar"][hit], atol=0.01)
+    a.close()
+
+
+def test_info_and_reward_signals():
+    env = NavEnv(scene="u_trap", backend="kinematic")
+    obs, info = env.reset(seed=0)
+    assert set(info) >= {"is_success", "collisions", "path_length", "optimal_path_length", "outcome", "cost"}
+    assert info["optimal_path_length"] == pytest.approx(9.0038, abs=1e-3)
+    # drive straight at the U's back wall: progress is rewarded, then the bump costs
+    costs = []
+    for _ in range(400):
+        obs, reward, term, trunc, info = env.step(np.array([1.0, 0.0], np.float32))
+        costs.append(info["cost"])
+    assert info["collisions"] >= 1 and sum(costs) >= 1 and obs["bump"][0] == 1
+
+
+@pytest.mark.parametrize("backend", ["kinematic", "pybullet"])
+def test_bug_theory_on_the_u_trap(backend):
+    scene = load_scene("u_trap")
+    rows = {
+        a: run_episode(Job(a, scene, "bundled", 0, backend))
+        for a in ("planned", "bug0", "bug1", "bug2", "tangentbug")
+    }
+    assert rows["bug0"]["outcome"] in ("loop", "timeout")
+    for a in ("bug1", "bug2", "tangentbug"):
+        assert rows[a]["outcome"] == "success", a
+    assert rows["planned"]["outcome"] == "success" and rows["planned"]["spl"] >= 0.9
+    assert all(r["contacts"] == 0 for r in rows.values())
+    assert rows["bug1"]["bug1_bound_held"] is True and rows["bug2"]["bug2_bound_held"] is True
+
+
+@pytest.mark.parametrize("backend", ["kinematic", "pybullet"])
+def test_enclosed_goal_is_declared_unreachable(backend):
+    scene = load_scene("enclosed_goal")
+    for agent in ("bug1", "bug2"):
+        assert run_episode(Job(agent, scene, "bundled", 0, backend))["outcome"] == "declared_unreachable"
+    assert run_episode(Job("planned", scene, "bundled", 0, backend))["outcome"] == "no_path"
+
+
+@pytest.mark.parametrize("name", ["lecture_convex", "doorway", "slalom", "rooms_doors"])
+def test_planned_agent_succeeds_with_zero_contacts(name):
+    row = run_episode(Job("planned", load_scene(name), "bundled", 0, "pybullet"))
+    assert row["outcome"] == "success" and row["contacts"] == 0 and row["spl"] >= 0.9
+
+
+def test_wilson_interval_and_bounds():
+    lo, hi = wilson(9, 10)
+    assert 0.59 < lo < 0.6 and 0.98 < hi < 0.99
+    assert wilson(0, 0) == (0.0, 1.0)
+    scene = load_scene("u_trap")
+    b1, b2 = bug_bounds(scene, [(3.0, 4.0)], 0.42)
+    assert b1 > b2 > 7.0  # D = 7 plus the met ring's perimeter terms
+
+
+def test_compare_cli_writes_csv_summary_charts_and_videos(tmp_path):
+    from sim.cli import main
+
+    code = main(
+        [
+            "compare",
+            "--agents",
+            "planned,bug0,bug2",
+            "--scenes",
+            "u_trap",
+            "--out",
+            str(tmp_path),
+            "--backend",
+            "kinematic",
+            "--max-steps",
+            "800",
+        ]
+    )
+    assert code == 0
+    lines = (tmp_path / "episodes.csv").read_text().splitlines()
+    assert len(lines) == 4 and lines[0].startswith("family,scene,seed,agent,outcome")
+    assert "success %" in (tmp_path / "summary.md").read_text()
+    assert (tmp_path / "compare.png").stat().st_size > 10_000
+    assert len(list((tmp_path / "videos").glob("*.mp4"))) == 3
