@@ -35,6 +35,10 @@ from shapely.geometry import MultiPolygon
 from planner.tolerance import REL_TOL
 
 Method = Literal["naive", "sweep", "reduced"]
+
+F32_SLACK = 2e-5
+"""Side-test margin per unit of coordinate size [-]: covers float32 rounding of ``dx*Ay - dy*Ax - c`` (inputs
+rounded to 2^-24 relative, a few operations) with a factor of about 10 to spare."""
 METHODS: tuple[Method, ...] = ("reduced", "sweep", "naive")
 
 
@@ -92,9 +96,14 @@ class Boundary:
         return len(self.A)
 
     @functools.cached_property
+    def extent(self) -> float:
+        """Largest absolute coordinate of the boundary [m] (bounds float32 rounding)."""
+        return float(np.max(np.abs(self.A), initial=0.0))
+
+    @functools.cached_property
     def packed(self) -> tuple[np.ndarray, np.ndarray]:
-        """Edge rows ``[Ax, Ay, Bx, By, Cx, Cy]``, and the side test's columns ``[Ax, Ay, Bx, By]``."""
-        return np.column_stack([self.A, self.B, self.C]), np.column_stack([self.A, self.B])
+        """Edge rows ``[Ax, Ay, Bx, By, Cx, Cy]``, and the side test's float32 ``[Ax, Ay, Bx, By]``."""
+        return np.column_stack([self.A, self.B, self.C]), np.column_stack([self.A, self.B]).astype(np.float32)
 
 
 def _in_obstacle_wedge(W, Cp, Bn, dx, dy, sin_eps):
@@ -124,18 +133,24 @@ def segments_blocked(P, Q, A, B, C, eps):
     at vertex A (if A lies on the segment) a direction strictly inside the obstacle wedge, or an end of
     the segment lying inside the edge and leaving to the obstacle side (free space is on the left).
     """
-    S = _pack_segments(P, Q, eps)
-    Ed = (np.column_stack([A, B, C]), np.column_stack([A, B]))
+    S = _pack_segments(P, Q, eps, float(max(np.max(np.abs(A), initial=0.0), np.max(np.abs(B), initial=0.0))))
+    Ed = (np.column_stack([A, B, C]), np.column_stack([A, B]).astype(np.float32))
     k = np.arange(len(P))
     return _blocked_pairs(S, Ed, k, k, eps)
 
 
-def _pack_segments(P: np.ndarray, Q: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
+def _pack_segments(
+    P: np.ndarray, Q: np.ndarray, eps: float, extent: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
     """Rows ``[Px, Py, Qx, Qy, dx, dy, eps*|d|]`` and the side test's ``[dx, dy, dx*Py - dy*Px, eps*|d|]``."""
     d = Q - P
-    tl = eps * np.hypot(d[:, 0], d[:, 1])
+    ln = np.hypot(d[:, 0], d[:, 1])
     c = d[:, 0] * P[:, 1] - d[:, 1] * P[:, 0]
-    return np.column_stack([P, Q, d, tl]), np.column_stack([d, c, tl])
+    # the side test runs in float32 with a margin that covers float32 rounding (see _blocked_pairs)
+    # rounding grows with the largest coordinate of the segments and of the edges (``extent``)
+    scale = max(float(np.max(np.abs(P), initial=0.0)), float(np.max(np.abs(Q), initial=0.0)), extent, 1e-300)
+    margin = eps * ln + F32_SLACK * scale * ln
+    return np.column_stack([P, Q, d, eps * ln]), np.column_stack([d, c, margin]).astype(np.float32)
 
 
 def _blocked_pairs(
@@ -156,10 +171,11 @@ def _blocked_pairs(
     s = S[1][seg] if side is None else side
     e = Ed[1][edge]
     dx, dy, c, tl = s[:, 0], s[:, 1], s[:, 2], s[:, 3]
-    # signed distances (times |d|) of the edge's ends from the segment's line
+    # signed distances (times |d|) of the edge's ends from the segment's line, in float32: an edge that is
+    # on one side by more than the rounding margin can do none of the three things; the rest (a small
+    # fraction) is decided below in float64 from scratch
     o1 = dx * e[:, 1] - dy * e[:, 0] - c
     o2 = dx * e[:, 3] - dy * e[:, 2] - c
-    # an edge strictly on one side of the segment's line can do none of the three things
     k = np.flatnonzero(((o1 <= tl) | (o2 <= tl)) & ((o1 >= -tl) | (o2 >= -tl)))
     if skip is not None and len(k):
         sk = skip[seg[k]]
@@ -167,10 +183,12 @@ def _blocked_pairs(
         k = k[(ek != sk[:, 0]) & (ek != sk[:, 1])]
     if not len(k):
         return out
-    s, e, o1, o2, tl = S[0][seg[k]], Ed[0][edge[k]], o1[k], o2[k], tl[k]
+    s, e = S[0][seg[k]], Ed[0][edge[k]]
     P, Q = s[:, 0:2], s[:, 2:4]
-    dx, dy = s[:, 4], s[:, 5]
+    dx, dy, tl = s[:, 4], s[:, 5], s[:, 6]
     A, B, C = e[:, 0:2], e[:, 2:4], e[:, 4:6]
+    o1 = _cross(dx, dy, A[:, 0] - P[:, 0], A[:, 1] - P[:, 1])
+    o2 = _cross(dx, dy, B[:, 0] - P[:, 0], B[:, 1] - P[:, 1])
     ln = np.hypot(dx, dy)
     ex, ey = B[:, 0] - A[:, 0], B[:, 1] - A[:, 1]
     le = np.hypot(ex, ey)
@@ -300,7 +318,7 @@ class EdgeGrid:
             tmx = np.where(dx > 0, (ix + 1 - fx) * tdx, np.where(dx < 0, (fx - ix) * tdx, np.inf))
             tmy = np.where(dy > 0, (iy + 1 - fy) * tdy, np.where(dy < 0, (fy - iy) * tdy, np.inf))
 
-        S = _pack_segments(P, Q, bd.eps)
+        S = _pack_segments(P, Q, bd.eps, bd.extent)
         Ed = bd.packed
 
         def test(seg, cell):
@@ -461,7 +479,7 @@ def _blocked_all_edges(bd: Boundary, P: np.ndarray, Q: np.ndarray, chunk: int = 
     out = np.zeros(n, bool)
     if m == 0:
         return out
-    S = _pack_segments(P, Q, bd.eps)
+    S = _pack_segments(P, Q, bd.eps, bd.extent)
     per = max(1, chunk // m)
     for s in range(0, n, per):
         e = min(n, s + per)
