@@ -118,7 +118,7 @@ def _drop_collinear(pts: np.ndarray) -> np.ndarray:
     for k in range(n):
         a, b, c = pts[k - 1], pts[k], pts[(k + 1) % n]
         cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0])
-        size = max(np.linalg.norm(b - a) * np.linalg.norm(c - b), 1e-300)
+        size = max(float(np.linalg.norm(b - a) * np.linalg.norm(c - b)), 1e-300)
         if abs(cross) > REL_TOL * size and np.linalg.norm(b - a) > 0:
             keep.append(k)
     return pts[keep] if len(keep) >= 3 else pts
@@ -283,6 +283,18 @@ def configuration_space(
         if isinstance(p, Polygon) and p.area > (1e-9 * scale) ** 2
     ]
     return CSpace(origin, arena, local_obstacles, c_obs, MultiPolygon(parts), overshoot)
+
+
+def free_point_test(cs: CSpace):
+    """A fast ``is_free(x, y)`` on world coordinates: is the point in the closed free space of ``cs``?"""
+    free = cs.free
+    shapely.prepare(free)
+    ox, oy = cs.origin
+
+    def is_free(x: float, y: float) -> bool:
+        return bool(shapely.intersects_xy(free, x - ox, y - oy))
+
+    return is_free
 
 
 def cspace_slices(

@@ -287,9 +287,10 @@ def benchmark_scene(total_vertices: int, seed: int, size: float = 1000.0) -> Sce
         tree_items.append(p)
         polys.append(p)
         total += k
+    name = f"bench-n{total_vertices}-s{seed}"
     d = {
         "format": FORMAT,
-        "name": f"bench-n{total_vertices}-s{seed}",
+        "name": name,
         "units": "m",
         "bounds": [0.0, 0.0, size, size],
         "robot": {"radius": 0.0},
@@ -304,7 +305,7 @@ def benchmark_scene(total_vertices: int, seed: int, size: float = 1000.0) -> Sce
             for i, p in enumerate(polys)
         ],
     }
-    return parse_scene(d, d["name"])
+    return parse_scene(d, name)
 
 
 def random_free_points(scene: Scene, count: int, seed: int) -> np.ndarray:
@@ -313,7 +314,7 @@ def random_free_points(scene: Scene, count: int, seed: int) -> np.ndarray:
     cs = configuration_space(scene)
     shapely.prepare(cs.free)
     xmin, ymin, xmax, ymax = scene.bounds
-    out = []
+    out: list[np.ndarray] = []
     while len(out) < count:
         p = rng.uniform([xmin, ymin], [xmax, ymax])
         if cs.free.contains(Point(cs.to_local(p))):

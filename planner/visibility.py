@@ -605,7 +605,6 @@ class _Sweep:
         n = len(bd.nodes)
         # edges as (node_a, node_b); incident edges per node; occurrences (wedges) per node
         self.ea = bd.node_of.tolist()
-        nxt = np.arange(bd.size)
         if bd.size:
             b_node = {tuple(pt): i for i, pt in enumerate(self.nodes)}
             self.eb = [b_node[tuple(pt)] for pt in bd.B.tolist()]
@@ -618,7 +617,6 @@ class _Sweep:
         self.occ: list[list[int]] = [[] for _ in range(n)]
         for k, a in enumerate(self.ea):
             self.occ[a].append(k)
-        del nxt
 
     # ---- geometry helpers on Python floats (the sweep is sequential by nature)
 

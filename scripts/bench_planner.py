@@ -46,6 +46,21 @@ def ensure_anchor_venv(path: Path) -> Path:
     return py
 
 
+def bench_qfree_subprocess(scene, method, queries, repeats, tmp: Path):
+    scene_path = tmp / "scene.json"
+    query_path = tmp / "queries.json"
+    scene_path.write_text(json.dumps(scene.to_dict()))
+    query_path.write_text(json.dumps([[list(map(float, s)), list(map(float, g))] for s, g in queries]))
+    res = subprocess.run(
+        [sys.executable, __file__, "--worker", method, str(scene_path), str(query_path), str(repeats)],
+        capture_output=True,
+        text=True,
+        timeout=3600,
+        check=True,
+    )
+    return json.loads(res.stdout)
+
+
 def bench_qfree(scene, method, queries, repeats):
     builds, planner = [], None
     for _ in range(repeats):
@@ -93,7 +108,18 @@ def agree(a, b, rel=1e-6):
     return out
 
 
+def worker(method: str, scene_path: str, query_path: str, repeats: str) -> int:
+    from planner.scene import load_scene
+
+    scene = load_scene(scene_path)
+    queries = [(np.array(s), np.array(g)) for s, g in json.loads(Path(query_path).read_text())]
+    print(json.dumps(bench_qfree(scene, method, queries, int(repeats))))
+    return 0
+
+
 def main() -> int:
+    if len(sys.argv) > 1 and sys.argv[1] == "--worker":
+        return worker(*sys.argv[2:6])
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", default="200,400,800,1600,3200")
     ap.add_argument("--seed", type=int, default=1)
@@ -122,7 +148,7 @@ def main() -> int:
             results = {}
             for method in ("reduced", "sweep", "naive"):
                 if n <= LIMITS[method]:
-                    results[method] = bench_qfree(scene, method, queries, args.repeats)
+                    results[method] = bench_qfree_subprocess(scene, method, queries, args.repeats, tmp)
                     print(
                         f"N={nv} {method}: build {statistics.median(results[method]['build_s']):.3f} s",
                         file=sys.stderr,

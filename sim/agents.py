@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.cspace import configuration_space, free_point_test
 from planner.plan import Planner
 from planner.scene import Scene
 from sim.controller import PursuitConfig, RegulatedPurePursuit
@@ -108,11 +109,9 @@ class PlannedAgent(Agent):
             self.status = "no_path"
             return
         self.plan = result
-        bare = Planner.prepare(scene, margin=0.0)
         cfg = PursuitConfig(max_speed=min(0.5, self.cfg.max_speed), max_omega=self.cfg.max_omega)
-        self.controller = RegulatedPurePursuit(
-            np.array(result.waypoints), cfg, is_free=lambda px, py: bare.is_free((px, py))
-        )
+        bare = free_point_test(configuration_space(scene, margin=0.0))
+        self.controller = RegulatedPurePursuit(np.array(result.waypoints), cfg, is_free=bare)
 
     def act(self, obs: dict) -> np.ndarray:
         if self.controller is None:
@@ -182,6 +181,22 @@ class ReactiveAgent(Agent):
         _, b = self.goal_dist_bearing(obs)
         return not self.corridor_free(obs, b, self.cfg.follow_distance + 0.08)
 
+    # ---- hit points and the walk along a boundary
+
+    def begin_boundary(self, p: np.ndarray) -> None:
+        """Record a hit point and start measuring the boundary walk ``s`` from it."""
+        self.hits.append((float(p[0]), float(p[1])))
+        self.hit = p.copy()
+        self.s = 0.0
+        self.away = False
+
+    def back_at_hit(self, p: np.ndarray, step: float) -> bool:
+        """Advance the walk by ``step``; True once the robot, having left, is back at the hit point."""
+        self.s += step
+        if math.dist(p, self.hit) > 0.5:
+            self.away = True
+        return self.away and self.s > 1.0 and math.dist(p, self.hit) < 0.25
+
 
 class Bug0(ReactiveAgent):
     name = "bug0"
@@ -217,21 +232,16 @@ class Bug1(ReactiveAgent):
         step = abs(float(obs["twist"][0])) * self.cfg.dt
         if self.mode == "to_goal":
             if self.blocked_ahead(obs):
-                self.hits.append((float(p[0]), float(p[1])))
-                self.hit = p.copy()
-                self.s = 0.0
+                self.begin_boundary(p)
                 self.best = (d_goal, 0.0, p.copy())
-                self.away = False
                 self.mode = "circumnavigate"
             else:
                 return self._action(*self.to_goal(obs))
         if self.mode == "circumnavigate":
-            self.s += step
+            back = self.back_at_hit(p, step)
             if d_goal < self.best[0] - 1e-9:
                 self.best = (d_goal, self.s, p.copy())
-            if math.dist(p, self.hit) > 0.5:
-                self.away = True
-            if self.away and self.s > 1.0 and math.dist(p, self.hit) < 0.25:
+            if back:
                 perimeter = self.s
                 s_best = self.best[1]
                 self.hand = "right" if s_best <= perimeter / 2 else "left"
@@ -268,22 +278,18 @@ class Bug2(ReactiveAgent):
         step = abs(float(obs["twist"][0])) * self.cfg.dt
         if self.mode == "to_goal":
             if self.blocked_ahead(obs):
-                self.hits.append((float(p[0]), float(p[1])))
-                self.hit, self.d_hit = p.copy(), d_goal
-                self.s = 0.0
-                self.away = False
+                self.begin_boundary(p)
+                self.d_hit = d_goal
                 self.last_side = self.m_side(p)
                 self.mode = "follow"
             else:
                 # steer toward the M-line's goal end: the M-line is the path while nothing is in the way
                 return self._action(*self.to_goal(obs))
-        self.s += step
+        back = self.back_at_hit(p, step)
         side = self.m_side(p)
         crossed = (side == 0.0) or (side * self.last_side < 0) or abs(side) < 0.02
         self.last_side = side if side != 0.0 else self.last_side
-        if math.dist(p, self.hit) > 0.5:
-            self.away = True
-        if self.away and self.s > 1.0 and math.dist(p, self.hit) < 0.25:
+        if back:
             self.status = "declared_unreachable"
             return self._action(0.0, 0.0)
         _, b = self.goal_dist_bearing(obs)
@@ -301,6 +307,8 @@ class Bug2(ReactiveAgent):
 class TangentBug(ReactiveAgent):
     name = "tangentbug"
 
+    STALL_S = 3.0
+    """Motion-to-goal that has not translated for this long is a local minimum [s]."""
     H_SLACK = 0.25
     """Heuristic increase tolerated before a local minimum is declared (5 degree rays jitter it) [m]."""
 
@@ -309,6 +317,7 @@ class TangentBug(ReactiveAgent):
         self.h_min = math.inf
         self.since_leave = math.inf
         self.hit = None
+        self.idle = 0
 
     def world_points(self, obs) -> np.ndarray:
         x, y, th = obs["pose"]
@@ -355,6 +364,7 @@ class TangentBug(ReactiveAgent):
         step = abs(float(obs["twist"][0])) * self.cfg.dt
         if self.mode == "to_goal":
             self.since_leave += step
+            self.idle = self.idle + 1 if step < 0.005 else 0
             if self.corridor_free(obs, b_goal, min(d_goal, self.cfg.range_max - 0.3)):
                 self.h_min = min(self.h_min, d_goal)
                 return self._action(*self.to_goal(obs))
@@ -376,19 +386,17 @@ class TangentBug(ReactiveAgent):
             # a local minimum of the heuristic: follow the boundary in the direction of the last choice
             self.hand = "right" if (best if best is not None else b_goal) >= 0 else "left"
             if self.hit is None:
-                self.hits.append((float(p[0]), float(p[1])))
-                self.hit, self.s, self.away = p.copy(), 0.0, False
+                self.begin_boundary(p)
             self.d_followed = d_goal
+            self.idle = 0
             self.mode = "follow"
         if self.hit is None:  # leaving was followed by a new local minimum on the same boundary
-            self.hit, self.s, self.away = p.copy(), 0.0, False
-        self.s += step
+            self.begin_boundary(p)
+        back = self.back_at_hit(p, step)
         pts = self.world_points(obs)
         if len(pts):
             self.d_followed = min(self.d_followed, float(np.min(np.hypot(*(pts - self.goal).T))))
-        if math.dist(p, self.hit) > 0.5:
-            self.away = True
-        if self.away and self.s > 1.0 and math.dist(p, self.hit) < 0.25:
+        if back:
             self.status = "declared_unreachable"  # a full loop around the obstacle without a leave point
             return self._action(0.0, 0.0)
         if self.d_reach(obs) < self.d_followed - 0.1:

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
-from shapely.geometry import Point, box
+from shapely.geometry import box
 
 from planner.scene import Scene
 from sim.bullet import pb
@@ -255,6 +255,3 @@ def trajectory_clearance(scene: Scene, poses: np.ndarray, radius: float) -> tupl
     clearance = dist - radius
     k = int(np.argmin(clearance))
     return float(clearance[k]), k
-
-
-_ = Point

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import shapely
 
-from planner.plan import Planner
+from planner.cspace import configuration_space
 from planner.scene import Scene
 
 
@@ -15,7 +15,7 @@ class Overlay:
 
     def __init__(self, camera, scene: Scene, waypoints: np.ndarray, draw_path: bool = True) -> None:
         self.camera = camera
-        cs = Planner.prepare(scene).cspace
+        cs = configuration_space(scene)
         ox, oy = cs.origin
         self.c_rings = []
         for poly in shapely.get_parts(cs.c_obstacles):

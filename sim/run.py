@@ -15,8 +15,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import shapely
 
+from planner.cspace import configuration_space, free_point_test
 from planner.plan import Planner, PlanResult
 from planner.scene import Scene, load_scene
 from sim.controller import PLAIN, PlainPursuit, PursuitConfig, RegulatedPurePursuit
@@ -63,15 +63,7 @@ def versions() -> dict:
 
 def free_predicate(scene: Scene):
     """``is_free(x, y)`` for the bare footprint (no margin): what the forward collision check tests."""
-    bare = Planner.prepare(scene, "reduced", margin=0.0)
-    free = bare.cspace.free
-    shapely.prepare(free)
-    ox, oy = bare.cspace.origin
-
-    def is_free(x: float, y: float) -> bool:
-        return bool(shapely.intersects_xy(free, x - ox, y - oy))
-
-    return is_free
+    return free_point_test(configuration_space(scene, margin=0.0))
 
 
 def run_scene(
