@@ -251,11 +251,9 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
             radius = _number(source, "robot.radius", robot["radius"], nonneg=True)
     margin = _number(source, "margin", data["margin"], nonneg=True) if "margin" in data else DEFAULT_MARGIN
 
+    # a start or goal outside the bounds is well-formed input: planning reports invalid_start / invalid_goal
     start = _numbers(source, "start", data["start"], 3, "[x, y, theta]")
     goal = _numbers(source, "goal", data["goal"], 2, "[x, y]")
-    for where, (x, y) in (("start", start[:2]), ("goal", goal)):
-        if not (bx0 - eps <= x <= bx1 + eps and by0 - eps <= y <= by1 + eps):
-            raise SceneError(source, where, f"point ({x:g}, {y:g}) is outside bounds")
 
     raw_obstacles = data["obstacles"]
     if not isinstance(raw_obstacles, list):

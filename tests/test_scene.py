@@ -47,7 +47,7 @@ BAD = [
     (with_(["margin"], True), "margin", "number"),
     (with_(["start"], [1, 1]), "start", "[x, y, theta]"),
     (with_(["start", 0], "x"), "start[0]", "number"),
-    (with_(["goal"], [11, 5]), "goal", "outside bounds"),
+    (with_(["goal"], [11, float("nan")]), "goal[1]", "finite"),
     (with_(["obstacles"], {}), "obstacles", "list"),
     (with_(["obstacles", 0, "vertices"], [[1, 1], [2, 2]]), "obstacles[0].vertices", "at least 3"),
     (with_(["obstacles", 0, "vertices"], [[1, 1], [2, 2], [3, 3]]), "obstacles[0].vertices", "zero area"),
@@ -100,6 +100,13 @@ def test_unparseable_files(tmp_path, text, problem):
 def test_missing_file_is_a_scene_error(tmp_path):
     with pytest.raises(SceneError, match="file not found"):
         load_scene(tmp_path / "nope.json")
+
+
+def test_start_or_goal_outside_bounds_is_an_outcome_not_an_error():
+    from planner.plan import Status, plan
+
+    assert plan(parse_scene(with_(["start"], [-3, 1, 0]))).status is Status.INVALID_START
+    assert plan(parse_scene(with_(["goal"], [11, 5]))).status is Status.INVALID_GOAL
 
 
 def test_orientation_and_closing_vertex_are_normalised():
