@@ -21,8 +21,14 @@ from sim.robot import Robot, RobotConfig  # noqa: E402
 from sim.world import World  # noqa: E402
 
 COMMANDS = [(0.4, 0.0), (0.5, -0.5), (0.3, 1.0), (0.2, 0.6), (0.0, 1.5), (0.15, 2.0)]
-EMPTY = {"format": "qfree-scene/1", "name": "empty", "bounds": [-15, -15, 15, 15], "start": [0, 0, 0.3],
-         "goal": [1, 1], "obstacles": []}
+EMPTY = {
+    "format": "qfree-scene/1",
+    "name": "empty",
+    "bounds": [-15, -15, 15, 15],
+    "start": [0, 0, 0.3],
+    "goal": [1, 1],
+    "obstacles": [],
+}
 
 
 def measure(v: float, omega: float) -> tuple[float, float]:
