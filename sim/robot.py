@@ -170,3 +170,38 @@ class Robot:
         lin, ang = pb.getBaseVelocity(self.id, physicsClientId=cid)
         _, _, theta = self.pose()
         return lin[0] * math.cos(theta) + lin[1] * math.sin(theta), ang[2]
+
+
+def steady_state_twist(v: float, omega: float, cfg: RobotConfig = RobotConfig()) -> tuple[float, float]:
+    """Measured (v, omega) for a commanded (v, omega): ramped in over 1 s, settled 2 s, measured over 2 s.
+
+    In an empty arena; v is the base displacement projected on the heading, omega the heading's rate.
+    """
+    import numpy as np
+
+    from planner.scene import parse_scene
+    from sim.world import World
+
+    empty = {
+        "format": "qfree-scene/1",
+        "name": "empty",
+        "bounds": [-15, -15, 15, 15],
+        "start": [0, 0, 0.3],
+        "goal": [1, 1],
+        "obstacles": [],
+    }
+    with World(parse_scene(empty)) as world:
+        robot = Robot(world, (0.0, 0.0, 0.3), cfg)
+        for k in range(720):
+            a = min(1.0, k / 240)
+            robot.command(v * a, omega * a)
+            world.step()
+        poses = []
+        for _ in range(480):
+            world.step()
+            poses.append(robot.pose())
+    p = np.array(poses)
+    heading = np.unwrap(p[:, 2])
+    steps = np.diff(p[:, :2], axis=0)
+    v_m = float(np.sum(steps[:, 0] * np.cos(heading[:-1]) + steps[:, 1] * np.sin(heading[:-1]))) / 2.0
+    return v_m, float(heading[-1] - heading[0]) / 2.0

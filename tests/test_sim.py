@@ -11,7 +11,7 @@ from planner.scene import Obstacle, load_scene, parse_scene
 from sim.bullet import pb
 from sim.checks import trajectory_clearance
 from sim.controller import PursuitConfig
-from sim.robot import Robot, RobotConfig
+from sim.robot import Robot, RobotConfig, steady_state_twist
 from sim.run import RunConfig, drive, run_scene
 from sim.video import read_frame_count
 from sim.world import World
@@ -55,21 +55,7 @@ def test_concave_obstacle_is_exact_and_volumetric():
 
 @pytest.mark.parametrize("v,omega", [(0.4, 0.0), (0.3, 1.0), (0.5, -0.5), (0.2, 0.6), (0.0, 1.5)])
 def test_commanded_twist_is_tracked_in_steady_state(v, omega):
-    with World(parse_scene(EMPTY)) as world:
-        robot = Robot(world, (0.0, 0.0, 0.3), RobotConfig())
-        for k in range(720):  # ramp over 1 s, settle for 2 s
-            a = min(1.0, k / 240)
-            robot.command(v * a, omega * a)
-            world.step()
-        poses = []
-        for _ in range(480):
-            world.step()
-            poses.append(robot.pose())
-    poses = np.array(poses)
-    omega_m = (np.unwrap(poses[:, 2])[-1] - poses[0, 2]) / 2.0
-    heading = np.unwrap(poses[:, 2])[:-1]
-    steps = np.diff(poses[:, :2], axis=0)
-    v_m = float(np.sum(steps[:, 0] * np.cos(heading) + steps[:, 1] * np.sin(heading))) / 2.0
+    v_m, omega_m = steady_state_twist(v, omega)
     if v > 0:
         assert v_m == pytest.approx(v, rel=0.05)
     else:
