@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -327,7 +327,3 @@ def _parse_obstacle(
     if not poly.exterior.is_ccw:
         cleaned.reverse()
     return Obstacle(name=name, vertices=tuple(cleaned), height=height)
-
-
-def iter_scene_files(folder: Path) -> Iterator[Path]:
-    yield from sorted(folder.glob("*.json"))

@@ -46,11 +46,16 @@ def ensure_anchor_venv(path: Path) -> Path:
     return py
 
 
-def bench_qfree_subprocess(scene, method, queries, repeats, tmp: Path):
-    scene_path = tmp / "scene.json"
-    query_path = tmp / "queries.json"
+def write_inputs(scene, queries, tmp: Path) -> tuple[Path, Path]:
+    """The scene and the queries as JSON files, for a worker subprocess."""
+    scene_path, query_path = tmp / "scene.json", tmp / "queries.json"
     scene_path.write_text(json.dumps(scene.to_dict()))
     query_path.write_text(json.dumps([[list(map(float, s)), list(map(float, g))] for s, g in queries]))
+    return scene_path, query_path
+
+
+def bench_qfree_subprocess(scene, method, queries, repeats, tmp: Path):
+    scene_path, query_path = write_inputs(scene, queries, tmp)
     res = subprocess.run(
         [sys.executable, __file__, "--worker", method, str(scene_path), str(query_path), str(repeats)],
         capture_output=True,
@@ -77,10 +82,7 @@ def bench_qfree(scene, method, queries, repeats):
 
 
 def bench_anchor(py, anchor, scene, queries, repeats, tmp: Path):
-    scene_path = tmp / "scene.json"
-    query_path = tmp / "queries.json"
-    scene_path.write_text(json.dumps(scene.to_dict()))
-    query_path.write_text(json.dumps([[list(map(float, s)), list(map(float, g))] for s, g in queries]))
+    scene_path, query_path = write_inputs(scene, queries, tmp)
     worker = ROOT / "scripts" / "_anchor_worker.py"
     res = subprocess.run(
         [str(py), str(worker), anchor, str(scene_path), str(query_path), str(repeats)],

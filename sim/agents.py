@@ -152,6 +152,10 @@ class ReactiveAgent(Agent):
     def position(self, obs) -> np.ndarray:
         return np.asarray(obs["pose"][:2], float)
 
+    def sense(self, obs) -> tuple[np.ndarray, float, float]:
+        """Position, distance to the goal, and the distance driven in the last control step [m]."""
+        return self.position(obs), float(obs["goal"][0]), abs(float(obs["twist"][0])) * self.cfg.dt
+
     # ---- motion
 
     def to_goal(self, obs) -> tuple[float, float]:
@@ -215,7 +219,7 @@ class Bug0(ReactiveAgent):
                 self.mode, self.followed = "follow", 0.0
             else:
                 return self._action(*self.to_goal(obs))
-        self.followed += abs(float(obs["twist"][0])) * self.cfg.dt
+        self.followed += self.sense(obs)[2]
         d, b = self.goal_dist_bearing(obs)
         if self.followed > 0.3 and self.corridor_free(obs, b, min(d, self.cfg.follow_distance + 0.3)):
             self.mode = "to_goal"
@@ -227,9 +231,7 @@ class Bug1(ReactiveAgent):
     name = "bug1"
 
     def act(self, obs):
-        p = self.position(obs)
-        d_goal = float(obs["goal"][0])
-        step = abs(float(obs["twist"][0])) * self.cfg.dt
+        p, d_goal, step = self.sense(obs)
         if self.mode == "to_goal":
             if self.blocked_ahead(obs):
                 self.begin_boundary(p)
@@ -273,9 +275,7 @@ class Bug2(ReactiveAgent):
         return float(((p[0] - self.start[0]) * d[1] - (p[1] - self.start[1]) * d[0]) / n)
 
     def act(self, obs):
-        p = self.position(obs)
-        d_goal = float(obs["goal"][0])
-        step = abs(float(obs["twist"][0])) * self.cfg.dt
+        p, d_goal, step = self.sense(obs)
         if self.mode == "to_goal":
             if self.blocked_ahead(obs):
                 self.begin_boundary(p)
@@ -359,9 +359,8 @@ class TangentBug(ReactiveAgent):
         return float(np.min(np.hypot(px - self.goal[0], py - self.goal[1])))
 
     def act(self, obs):
-        p = self.position(obs)
-        d_goal, b_goal = self.goal_dist_bearing(obs)
-        step = abs(float(obs["twist"][0])) * self.cfg.dt
+        p, d_goal, step = self.sense(obs)
+        b_goal = float(obs["goal"][1])
         if self.mode == "to_goal":
             self.since_leave += step
             self.idle = self.idle + 1 if step < 0.005 else 0

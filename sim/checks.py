@@ -117,7 +117,6 @@ class TopDownCamera:
         half_h = (ymax - ymin) / 2 + pad
         aspect = self.w / self.h
         half_h = max(half_h, half_w / aspect)
-        self.half_h = half_h
         top = world.max_height + 0.2
         fov = math.degrees(2 * math.atan(half_h / (self.HEIGHT - top)))
         self.view = pb.computeViewMatrix([self.cx, self.cy, self.HEIGHT], [self.cx, self.cy, 0], [0, 1, 0])

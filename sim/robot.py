@@ -20,6 +20,15 @@ from pathlib import Path
 from sim.bullet import pb
 
 ROBOT_RGBA = (0.85, 0.15, 0.15, 1.0)
+EMPTY_ARENA = {
+    "format": "qfree-scene/1",
+    "name": "empty",
+    "bounds": [-15, -15, 15, 15],
+    "start": [0, 0, 0.3],
+    "goal": [1, 1],
+    "obstacles": [],
+}
+"""A 30 m arena with no obstacles, for measuring the robot by itself."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -182,15 +191,7 @@ def steady_state_twist(v: float, omega: float, cfg: RobotConfig = RobotConfig())
     from planner.scene import parse_scene
     from sim.world import World
 
-    empty = {
-        "format": "qfree-scene/1",
-        "name": "empty",
-        "bounds": [-15, -15, 15, 15],
-        "start": [0, 0, 0.3],
-        "goal": [1, 1],
-        "obstacles": [],
-    }
-    with World(parse_scene(empty)) as world:
+    with World(parse_scene(EMPTY_ARENA)) as world:
         robot = Robot(world, (0.0, 0.0, 0.3), cfg)
         for k in range(720):
             a = min(1.0, k / 240)

@@ -11,19 +11,10 @@ from planner.scene import Obstacle, load_scene, parse_scene
 from sim.bullet import pb
 from sim.checks import trajectory_clearance
 from sim.controller import PursuitConfig
-from sim.robot import Robot, RobotConfig, steady_state_twist
+from sim.robot import EMPTY_ARENA, Robot, RobotConfig, steady_state_twist
 from sim.run import RunConfig, drive, run_scene
 from sim.video import read_frame_count
 from sim.world import World
-
-EMPTY = {
-    "format": "qfree-scene/1",
-    "name": "empty",
-    "bounds": [-15, -15, 15, 15],
-    "start": [0, 0, 0.3],
-    "goal": [1, 1],
-    "obstacles": [],
-}
 
 
 def test_world_is_a_context_manager_and_close_is_idempotent():
@@ -64,7 +55,7 @@ def test_commanded_twist_is_tracked_in_steady_state(v, omega):
 
 
 def test_pose_is_the_base_frame_not_the_inertial_frame():
-    with World(parse_scene(EMPTY)) as world:
+    with World(parse_scene(EMPTY_ARENA)) as world:
         robot = Robot(world, (1.0, -2.0, 0.7), RobotConfig())
         for _ in range(60):
             world.step()
