@@ -11,6 +11,10 @@ Families:
 - ``concave-traps``: U-shaped traps (some facing the start, where Bug0 loops) and L-shaped walls;
 - ``rooms-corridors``: a grid of rooms, walls with door gaps, some doors closed;
 - ``mazes``: a perfect maze (randomised depth-first search) with wall slabs;
+- ``u-trap``: one U whose mouth faces the start and whose back hides the goal (the lecture's Bug0 trap),
+  random size, wall thickness, arm lengths and rotation; the start in front of the mouth or inside it;
+- ``enclosed``: a closed wall ring (a random star-shaped polygon, cut into two touching pieces) around the
+  goal or around the start: no path exists;
 - ``bench``: disjoint convex and star-shaped polygons in a 1000 m box for a point robot, with a total
   vertex count (the planner benchmark's scenes).
 """
@@ -23,13 +27,23 @@ from collections.abc import Callable
 import numpy as np
 import shapely
 import shapely.affinity
+import shapely.ops
 from shapely.geometry import Point, Polygon, box
 
 from planner.cspace import configuration_space
 from planner.scene import DEFAULT_MARGIN, DEFAULT_ROBOT_RADIUS, FORMAT, Scene, parse_scene
 
-FAMILIES = ("convex-sparse", "convex-dense", "concave-traps", "rooms-corridors", "mazes")
-_FAMILY_ID = {name: k for k, name in enumerate((*FAMILIES, "bench"))}
+FAMILIES = (
+    "convex-sparse",
+    "convex-dense",
+    "concave-traps",
+    "rooms-corridors",
+    "mazes",
+    "u-trap",
+    "enclosed",
+)
+_FAMILY_ID = {name: k for k, name in enumerate((*FAMILIES[:5], "bench", *FAMILIES[5:]))}
+"""Seed-stream ids: a new family takes the next id, so older families' scenes never change."""
 
 
 def _rng(family: str, seed: int, index: int) -> np.random.Generator:
@@ -228,6 +242,62 @@ def _maze_family(rng, name: str) -> dict:
     return {**d, "start": [_r(cell / 2), _r(cell / 2), theta], "goal": [_r(w - cell / 2), _r(h - cell / 2)]}
 
 
+def _place(shapes: list[Polygon], start, goal, theta: float, name: str, margin: float = 2.0) -> dict:
+    """Rotate a local construction by ``theta``, move it into a box with ``margin`` all round."""
+    start_pt, goal_pt = Point(start), Point(goal)
+    geoms = [shapely.affinity.rotate(g, theta, origin=(0, 0), use_radians=True) for g in shapes]
+    s, g = (shapely.affinity.rotate(p, theta, origin=(0, 0), use_radians=True) for p in (start_pt, goal_pt))
+    xmin, ymin, xmax, ymax = shapely.union_all([*geoms, s, g]).bounds
+    dx, dy = margin - xmin, margin - ymin
+    geoms = [shapely.affinity.translate(p, dx, dy) for p in geoms]
+    d = _base(name, (0, 0, _r(xmax - xmin + 2 * margin), _r(ymax - ymin + 2 * margin)), geoms)
+    heading = _r(math.atan2(g.y - s.y, g.x - s.x))  # facing the goal: the lecture's set-up
+    return {**d, "start": [_r(s.x + dx), _r(s.y + dy), heading], "goal": [_r(g.x + dx), _r(g.y + dy)]}
+
+
+def _u_trap_family(rng, name: str) -> dict:
+    w = rng.uniform(1.2, 3.0)  # inner width between the arms
+    depth = rng.uniform(1.0, 3.0)  # mouth to back wall, inside
+    t = rng.uniform(0.12, 0.5)
+    arm_a, arm_b = depth + rng.uniform(0, 0.4, 2) * (rng.random() < 0.3)
+    parts = [
+        _rect(0, -w / 2 - t, t, w / 2 + t),  # back wall, inner face at x = 0, mouth toward -x
+        _rect(-arm_a, w / 2, t, w / 2 + t),
+        _rect(-arm_b, -w / 2 - t, t, -w / 2),
+    ]
+    u = shapely.simplify(shapely.union_all(parts), 1e-9)
+    if rng.random() < 0.25:  # inside the U, clear of its walls
+        start = (rng.uniform(-min(arm_a, arm_b) + 0.4, -0.45), rng.uniform(-0.3, 0.3) * (w / 2 - 0.4))
+    else:
+        start = (-min(arm_a, arm_b) - rng.uniform(0.8, 3.0), rng.uniform(-0.4, 0.4) * w / 2)
+    goal = (t + rng.uniform(0.8, 3.0), rng.uniform(-0.5, 0.5) * w / 2)
+    return _place([u], start, goal, rng.uniform(0, 2 * math.pi), name)
+
+
+def _enclosed_family(rng, name: str) -> dict:
+    while True:  # a star-shaped room the robot fits in, deep enough to hold the goal or the start
+        inner = _star(rng, (0.0, 0.0), rng.uniform(1.2, 2.6), int(rng.integers(3, 9)))
+        pole = shapely.ops.polylabel(inner, 0.01)
+        if inner.is_valid and inner.exterior.distance(pole) >= 0.5:
+            break
+    t = rng.uniform(0.12, 0.4)
+    ring = inner.buffer(t, join_style="mitre", mitre_limit=3.0).difference(inner)
+    half = shapely.affinity.rotate(  # a half-plane through the pole: it cuts the ring in two or more
+        box(pole.x, pole.y - 100, pole.x + 100, pole.y + 100),
+        rng.uniform(0, math.pi),
+        origin=(pole.x, pole.y),
+        use_radians=True,
+    )
+    pieces = [p for g in (ring.intersection(half), ring.difference(half)) for p in shapely.get_parts(g)]
+    pieces = [shapely.simplify(p, 1e-9) for p in pieces if isinstance(p, Polygon) and p.area > 1e-6]
+    assert all(not p.interiors for p in pieces)
+    far = inner.exterior.hausdorff_distance(pole) + t + rng.uniform(1.0, 3.0)
+    phi = rng.uniform(0, 2 * math.pi)
+    outside = (pole.x + far * math.cos(phi), pole.y + far * math.sin(phi))
+    start, goal = (outside, (pole.x, pole.y)) if rng.random() < 0.7 else ((pole.x, pole.y), outside)
+    return _place(pieces, start, goal, 0.0, name)
+
+
 def generate_scene(family: str, seed: int, index: int = 0) -> Scene:
     """The ``index``-th scene of ``family`` for ``seed`` (deterministic)."""
     return parse_scene(generate_scene_dict(family, seed, index), f"<{family} seed={seed} index={index}>")
@@ -247,6 +317,10 @@ def generate_scene_dict(family: str, seed: int, index: int = 0) -> dict:
             d = _trap_family(rng, name)
         elif family == "rooms-corridors":
             d = _rooms_family(rng, name)
+        elif family == "u-trap":
+            return _u_trap_family(rng, name)
+        elif family == "enclosed":
+            return _enclosed_family(rng, name)
         else:
             return _maze_family(rng, name)
         placed = _place_ends(rng, d)

@@ -127,24 +127,62 @@ class ReactiveAgent(Agent):
         super().reset(obs, scene)
         self.angles = np.asarray(self.cfg.angles)
         self.mode = "to_goal"
+        self.follow_point: np.ndarray | None = None
 
     # ---- sensing
 
-    def points(self, obs) -> np.ndarray:
-        """Lidar returns that hit something, in the robot frame."""
-        r = np.asarray(obs["lidar"], float)
-        hit = r < self.cfg.range_max - 1e-6
-        return np.column_stack([r[hit] * np.cos(self.angles[hit]), r[hit] * np.sin(self.angles[hit])])
+    GOAL_REACH = 1.0
+    """A goal this near, with a straight line to it the body fits along, is driven to directly [m]."""
+    PASS_MARGIN = 0.08
+    """Clearance each side the robot keeps when it passes between two boundaries [m]."""
+    SPACING = 0.08
+    """Scan points are interpolated along each pair of neighbouring returns this densely [m]."""
 
-    def corridor_free(self, obs, bearing: float, length: float) -> bool:
-        """No sensed point in the corridor of the robot's width from the centre along ``bearing``."""
+    def points(self, obs) -> np.ndarray:
+        """The sensed boundary in the robot frame: lidar returns, joined where neighbouring rays both hit.
+
+        Neighbouring returns are read as one boundary (the scan polygon): a gap between them that no ray
+        passed through is not known to be free. A passable gap (wider than the robot) is crossed by a ray
+        anywhere within the sensor's range, so joining never closes one; joining does stop a corridor test
+        from slipping between sparse returns on a wall seen at a grazing angle.
+        """
+        r = obs["lidar"]
+        if getattr(self, "_scan_of", None) is r:
+            return self._scan
+        r = np.asarray(r, float)
+        hit = r < self.cfg.range_max - 1e-6
+        xy = np.column_stack([r * np.cos(self.angles), r * np.sin(self.angles)])
+        nxt = np.roll(xy, -1, axis=0)
+        joined = hit & np.roll(hit, -1)
+        count = np.where(joined, np.ceil(np.hypot(*(nxt - xy).T) / self.SPACING), 1).astype(int)
+        count[~hit] = 0
+        idx = np.repeat(np.arange(len(r)), count)
+        frac = np.arange(len(idx)) - np.repeat(np.cumsum(count) - count, count)
+        frac = frac / np.repeat(np.maximum(count, 1), count)
+        pts = xy[idx] + frac[:, None] * (nxt[idx] - xy[idx])
+        self._scan_of, self._scan = obs["lidar"], pts
+        return pts
+
+    def corridor_free(self, obs, bearing: float, length: float, half: float | None = None) -> bool:
+        """No sensed point in the corridor of half-width ``half`` (default ``side_clearance``) from the
+        centre along ``bearing`` for ``length`` from the centre."""
         pts = self.points(obs)
         if not len(pts):
             return True
+        half = self.cfg.side_clearance if half is None else half
         c, s = math.cos(bearing), math.sin(bearing)
         along = pts[:, 0] * c + pts[:, 1] * s
         across = -pts[:, 0] * s + pts[:, 1] * c
-        return not np.any((along > 0) & (along < length) & (np.abs(across) < self.cfg.side_clearance))
+        return not np.any((along > 0) & (along < length) & (np.abs(across) < half))
+
+    def clear_after(self, obs, bearing: float, ahead: float, margin: float = 0.03) -> bool:
+        """Whether the robot's body, moved ``ahead`` along ``bearing``, keeps ``margin`` from every
+        sensed point."""
+        pts = self.points(obs)
+        if not len(pts):
+            return True
+        c = np.array([ahead * math.cos(bearing), ahead * math.sin(bearing)])
+        return bool(np.min(np.hypot(*(pts - c).T)) >= self.cfg.radius + margin)
 
     def goal_dist_bearing(self, obs) -> tuple[float, float]:
         return float(obs["goal"][0]), float(obs["goal"][1])
@@ -164,42 +202,159 @@ class ReactiveAgent(Agent):
         v = self.cfg.cruise * max(0.0, math.cos(b)) ** 2 * min(1.0, d / 0.4 + 0.2)
         return v, omega
 
+    def components(self, r: np.ndarray) -> np.ndarray:
+        """Label the lidar returns by boundary; ``-1`` for a ray that saw nothing.
+
+        Two returns closer together than the robot passes between (its width plus ``PASS_MARGIN`` each
+        side) belong to one boundary, and so, transitively, do their neighbours: boundaries are the
+        connected components of that relation.
+        """
+        hit = r < self.cfg.range_max - 1e-6
+        labels = np.full(len(r), -1)
+        idx = np.flatnonzero(hit)
+        if not len(idx):
+            return labels
+        xy = np.column_stack([r[idx] * np.cos(self.angles[idx]), r[idx] * np.sin(self.angles[idx])])
+        near = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) < 2 * (
+            self.cfg.radius + self.PASS_MARGIN
+        )
+        lab = np.arange(len(idx))
+        while True:  # propagate the least label through the relation until it settles
+            new = np.where(near, lab[None, :], len(idx)).min(axis=1)
+            if np.array_equal(new, lab):
+                break
+            lab = new
+        labels[idx] = lab
+        return labels
+
     def follow(self, obs, hand: str) -> tuple[float, float]:
-        """Keep the closest obstacle point at ``follow_distance`` on the ``hand`` side."""
+        """Keep the followed boundary on the ``hand`` side at ``follow_distance`` (less in a passage too
+        narrow for that: then midway between it and whatever is across).
+
+        The followed boundary is the run of returns (:meth:`components`) that holds the point followed in
+        the previous step; when starting, the one holding the closest return on the hand side or ahead of
+        it (up to 45 degrees across). Away from any boundary the robot first closes in on the nearest
+        return. Keeping to one boundary is what takes the robot through a doorway wider than itself instead
+        of turning back along the far door post.
+        """
         r = np.asarray(obs["lidar"], float)
-        i = int(np.argmin(r))
+        hit = r < self.cfg.range_max - 1e-6
+        sign = -1.0 if hand == "right" else 1.0  # the side the boundary is kept on
+        bearing = np.array([_wrap(float(a)) for a in self.angles]) * sign  # > 0: toward the hand side
+        mine = bearing > -math.pi / 4
+        if not hit.any():
+            return self.cfg.cruise, 0.0
+        if self.follow_point is None and float(r.min()) > self.cfg.follow_distance + 0.1:
+            # not at a boundary yet: head for the nearest one
+            near = np.flatnonzero(r < float(r.min()) + 0.05)  # of near ties, the one most nearly ahead
+            beta = _wrap(float(self.angles[near[np.argmin(np.abs(bearing[near]))]]))
+            return self.cfg.cruise * max(0.0, math.cos(beta)) ** 2, 3.0 * beta
+        x, y, th = obs["pose"]
+        world = np.column_stack([x + r * np.cos(th + self.angles), y + r * np.sin(th + self.angles)])
+        labels = self.components(r)
+        comp = -1
+        if self.follow_point is not None:
+            gap = np.where(hit, np.hypot(*(world - self.follow_point).T), np.inf)
+            if gap.min() < 0.5:
+                comp = labels[int(np.argmin(gap))]
+        if comp < 0:
+            cand = np.flatnonzero(mine & hit)
+            comp = labels[cand[np.argmin(r[cand])]] if len(cand) else labels[int(np.argmin(r))]
+        ours = labels == comp
+        pick = ours & mine if (ours & mine).any() else ours  # its returns across a passage are not followed
+        i = int(np.flatnonzero(pick)[np.argmin(r[pick])])
         d = float(r[i])
+        self.follow_point = world[i]
+        others = hit & ~(ours & mine)  # other boundaries, and this one's returns across the passage
+        target = self.cfg.follow_distance
+        if others.any():
+            target = min(target, 0.5 * (d + float(r[others].min())))
         beta = _wrap(float(self.angles[i]))
-        sign = -1.0 if hand == "right" else 1.0  # where the obstacle should be
         tangent = beta - sign * math.pi / 2
-        err = d - self.cfg.follow_distance
-        correction = max(-1.0, min(1.0, 2.5 * err))  # steer toward the wall when too far, away when too near
-        heading = _wrap(tangent + sign * correction)
-        omega = 3.0 * heading
-        v = self.cfg.cruise * max(0.0, math.cos(heading)) ** 2
-        if d < self.cfg.radius + 0.06:
-            v = 0.0
-        return v, omega
+        err = d - target
+        # steer toward the boundary when too far (up to straight at it), away when too near
+        correction = max(-1.0, min(math.pi / 2, 2.5 * err))
+        return self.steer(obs, _wrap(tangent + sign * correction))
+
+    def steer(self, obs, heading: float) -> tuple[float, float]:
+        """Drive toward the robot-frame ``heading``, or the nearest heading to it along which the body
+        keeps clear of every sensed point; turn in place if there is none."""
+        for offset in np.arange(0.0, math.pi, 0.1):
+            for h in (heading + offset, heading - offset) if offset else (heading,):
+                if self.clear_after(obs, h, 0.08):
+                    h = _wrap(h)
+                    return self.cfg.cruise * max(0.0, math.cos(h)) ** 2, 3.0 * h
+        return 0.0, 3.0 * heading
+
+    def blocked_by_followed(self, obs, bearing: float, length: float) -> bool:
+        """Whether the boundary being followed (the one holding ``follow_point``) has a return in the
+        corridor of the robot's width along ``bearing`` within ``length`` of the centre."""
+        r = np.asarray(obs["lidar"], float)
+        hit = r < self.cfg.range_max - 1e-6
+        if self.follow_point is None or not hit.any():
+            return not self.corridor_free(obs, bearing, length)
+        x, y, th = obs["pose"]
+        world = np.column_stack([x + r * np.cos(th + self.angles), y + r * np.sin(th + self.angles)])
+        labels = self.components(r)
+        gap = np.where(hit, np.hypot(*(world - self.follow_point).T), np.inf)
+        ours = labels == labels[int(np.argmin(gap))]
+        c, s = math.cos(bearing), math.sin(bearing)
+        px, py = r * np.cos(self.angles), r * np.sin(self.angles)
+        along, across = px * c + py * s, -px * s + py * c
+        return bool(
+            np.any(ours & (along > 0) & (along < length) & (np.abs(across) < self.cfg.side_clearance))
+        )
+
+    def goal_in_reach(self, obs) -> bool:
+        """The goal is near (``GOAL_REACH``) and the robot's body fits all the way to it in a straight line.
+
+        The Bug algorithms are stated for a point robot; this one keeps ``follow_distance`` from
+        boundaries, so a goal closer than that to an obstacle would lie off every path it follows.
+        """
+        d, b = self.goal_dist_bearing(obs)
+        return d < self.GOAL_REACH and self.corridor_free(obs, b, d, half=self.cfg.radius + 0.03)
 
     def blocked_ahead(self, obs) -> bool:
-        _, b = self.goal_dist_bearing(obs)
-        return not self.corridor_free(obs, b, self.cfg.follow_distance + 0.08)
+        """Something in the way to the goal, short of it, within the following distance."""
+        d, b = self.goal_dist_bearing(obs)
+        if self.goal_in_reach(obs):
+            return False
+        return not self.corridor_free(obs, b, min(d, self.cfg.follow_distance + 0.08))
 
     # ---- hit points and the walk along a boundary
+
+    ANCHOR_S = 0.3
+    """The loop around a boundary is closed at the point this far along the walk from the hit point,
+    where the robot is following the boundary, not still turning onto it [m]."""
 
     def begin_boundary(self, p: np.ndarray) -> None:
         """Record a hit point and start measuring the boundary walk ``s`` from it."""
         self.hits.append((float(p[0]), float(p[1])))
         self.hit = p.copy()
         self.s = 0.0
+        self.anchor: tuple[np.ndarray, float] | None = None
+        self.anchor_s = 0.0
         self.away = False
+        self.follow_point = None
 
-    def back_at_hit(self, p: np.ndarray, step: float) -> bool:
-        """Advance the walk by ``step``; True once the robot, having left, is back at the hit point."""
+    def back_at_hit(self, p: np.ndarray, step: float, heading: float) -> bool:
+        """Advance the walk by ``step``; True once the robot has gone round the boundary: back at the
+        loop's anchor point, heading the same way (a passage walked the other way, on another stretch of
+        the same boundary, is not a closed loop)."""
         self.s += step
-        if math.dist(p, self.hit) > 0.5:
+        if self.anchor is None:
+            if self.s >= self.ANCHOR_S:
+                self.anchor, self.anchor_s = (p.copy(), heading), self.s
+            return False
+        at, was = self.anchor
+        if math.dist(p, at) > 0.35:
             self.away = True
-        return self.away and self.s > 1.0 and math.dist(p, self.hit) < 0.25
+        return (
+            self.away
+            and self.s - self.anchor_s > 1.0
+            and math.dist(p, at) < 0.2
+            and abs(_wrap(heading - was)) < math.pi / 2
+        )
 
 
 class Bug0(ReactiveAgent):
@@ -210,13 +365,15 @@ class Bug0(ReactiveAgent):
         self.followed = 0.0
 
     def act(self, obs):
+        if self.goal_in_reach(obs):  # the last stretch, whatever the mode
+            return self._action(*self.to_goal(obs))
         p = self.position(obs)
         if self.mode == "to_goal":
             if self.blocked_ahead(obs):
                 if any(math.dist(p, h) < 0.3 for h in self.hits):
                     self.status = "loop"  # back at an earlier hit point: Bug0 will circle forever
                 self.hits.append((float(p[0]), float(p[1])))
-                self.mode, self.followed = "follow", 0.0
+                self.mode, self.followed, self.follow_point = "follow", 0.0, None
             else:
                 return self._action(*self.to_goal(obs))
         self.followed += self.sense(obs)[2]
@@ -231,6 +388,8 @@ class Bug1(ReactiveAgent):
     name = "bug1"
 
     def act(self, obs):
+        if self.goal_in_reach(obs):  # the last stretch, whatever the mode
+            return self._action(*self.to_goal(obs))
         p, d_goal, step = self.sense(obs)
         if self.mode == "to_goal":
             if self.blocked_ahead(obs):
@@ -240,14 +399,14 @@ class Bug1(ReactiveAgent):
             else:
                 return self._action(*self.to_goal(obs))
         if self.mode == "circumnavigate":
-            back = self.back_at_hit(p, step)
+            back = self.back_at_hit(p, step, float(obs["pose"][2]))
             if d_goal < self.best[0] - 1e-9:
                 self.best = (d_goal, self.s, p.copy())
-            if back:
-                perimeter = self.s
-                s_best = self.best[1]
-                self.hand = "right" if s_best <= perimeter / 2 else "left"
-                self.to_go = s_best if self.hand == "right" else perimeter - s_best
+            if back:  # at the anchor, anchor_s along the walk: the best point is ahead or behind
+                perimeter = self.s - self.anchor_s
+                ahead = (self.best[1] - self.anchor_s) % perimeter
+                self.hand = "right" if ahead <= perimeter / 2 else "left"
+                self.to_go = ahead if self.hand == "right" else perimeter - ahead
                 self.travel = 0.0
                 self.mode = "to_best"
             else:
@@ -256,8 +415,8 @@ class Bug1(ReactiveAgent):
             self.travel += step
             if self.travel >= self.to_go or math.dist(p, self.best[2]) < 0.15:
                 _, b = self.goal_dist_bearing(obs)
-                if not self.corridor_free(obs, b, self.cfg.follow_distance + 0.15):
-                    self.status = "declared_unreachable"
+                if self.blocked_by_followed(obs, b, min(d_goal, self.cfg.follow_distance + 0.3)):
+                    self.status = "declared_unreachable"  # the circled obstacle stands in the way
                     return self._action(0.0, 0.0)
                 self.mode = "to_goal"
                 return self._action(*self.to_goal(obs))
@@ -275,6 +434,8 @@ class Bug2(ReactiveAgent):
         return float(((p[0] - self.start[0]) * d[1] - (p[1] - self.start[1]) * d[0]) / n)
 
     def act(self, obs):
+        if self.goal_in_reach(obs):  # the last stretch, whatever the mode
+            return self._action(*self.to_goal(obs))
         p, d_goal, step = self.sense(obs)
         if self.mode == "to_goal":
             if self.blocked_ahead(obs):
@@ -285,7 +446,7 @@ class Bug2(ReactiveAgent):
             else:
                 # steer toward the M-line's goal end: the M-line is the path while nothing is in the way
                 return self._action(*self.to_goal(obs))
-        back = self.back_at_hit(p, step)
+        back = self.back_at_hit(p, step, float(obs["pose"][2]))
         side = self.m_side(p)
         crossed = (side == 0.0) or (side * self.last_side < 0) or abs(side) < 0.02
         self.last_side = side if side != 0.0 else self.last_side
@@ -297,114 +458,197 @@ class Bug2(ReactiveAgent):
             crossed
             and self.s > 0.3
             and d_goal < self.d_hit - 0.1
-            and self.corridor_free(obs, b, min(d_goal, self.cfg.follow_distance + 0.3))
-        ):
+            and not self.blocked_by_followed(obs, b, min(d_goal, self.cfg.follow_distance + 0.3))
+        ):  # leave along the M-line (another obstacle ahead is a new hit point, not a reason to stay)
             self.mode = "to_goal"
             return self._action(*self.to_goal(obs))
         return self._action(*self.follow(obs, "right"))
 
 
 class TangentBug(ReactiveAgent):
+    """Motion to goal through the local tangent graph of the scan, boundary following at a local minimum.
+
+    The scan is read as the free-corridor length L(phi): how far the robot's body (half-width: its radius
+    plus ``PASS_MARGIN``) can travel along each direction before touching a sensed point. The goal is a
+    node when its corridor is free up to the goal (or up to the sensor's reach); the other nodes are the
+    discontinuities of L, where a blocked direction meets a free one: the robot passes the end of a sensed
+    boundary there, at the body's width. Motion to goal heads for the node minimising the heuristic
+    d(x, O) + d(O, goal); once that minimum rises (a local minimum of the heuristic) the robot follows the
+    boundary in the direction it was heading, keeps d_followed (the closest a followed boundary came to the
+    goal), and leaves when d_reach (the closest reachable sensed point to the goal) beats it, driving to
+    that point; a full loop around the boundary without leaving is ``declared_unreachable``.
+    """
+
     name = "tangentbug"
 
-    STALL_S = 3.0
-    """Motion-to-goal that has not translated for this long is a local minimum [s]."""
-    H_SLACK = 0.25
-    """Heuristic increase tolerated before a local minimum is declared (5 degree rays jitter it) [m]."""
+    DIRECTIONS = 180
+    """Directions at which the free-corridor length is evaluated (2 degree steps) [-]."""
+    JUMP = 0.4
+    """Rise of the free length between neighbouring directions that marks a discontinuity [m]."""
+    H_SLACK = 0.2
+    """Rise of the heuristic tolerated before a local minimum is declared (scan sampling jitter) [m]."""
+    SWITCH = 0.3
+    """A node on the other side of the goal ray must beat the current side by this much [m]."""
+    STALL_S = 4.0
+    """Motion to goal that has not translated for this long is a local minimum as well [s]."""
+    LEAVE = 0.1
+    """Leave the boundary once d_reach is this much below d_followed [m]."""
 
     def reset(self, obs, scene=None):
         super().reset(obs, scene)
+        self.dirs = np.arange(self.DIRECTIONS) * (2 * math.pi / self.DIRECTIONS)
         self.h_min = math.inf
-        self.since_leave = math.inf
+        self.side = 0.0
         self.hit = None
-        self.idle = 0
+        self.hit_pending = False
+        self.d_followed = math.inf
+        self.target = None
+        self.idle = 0.0
 
-    def world_points(self, obs) -> np.ndarray:
+    def free_length(self, pts: np.ndarray, dirs: np.ndarray, half: float) -> np.ndarray:
+        """How far a body of half-width ``half`` moves along each robot-frame direction before touching."""
+        reach = self.cfg.range_max - half
+        if not len(pts):
+            return np.full(len(dirs), reach)
+        c, s = np.cos(dirs)[:, None], np.sin(dirs)[:, None]
+        along = pts[:, 0][None, :] * c + pts[:, 1][None, :] * s
+        across = -pts[:, 0][None, :] * s + pts[:, 1][None, :] * c
+        inside = np.abs(across) < half
+        contact = along - np.sqrt(np.clip(half * half - across * across, 0.0, None))
+        contact = np.where(inside & (along > -half), np.maximum(contact, 0.0), np.inf)
+        return np.minimum(contact.min(axis=1), reach)
+
+    def nodes(self, obs) -> list[tuple[float, float]]:
+        """(robot-frame direction, heuristic distance) of every tangent node of the scan."""
         x, y, th = obs["pose"]
-        pts = self.points(obs)
-        c, s = math.cos(th), math.sin(th)
-        return np.column_stack([x + c * pts[:, 0] - s * pts[:, 1], y + s * pts[:, 0] + c * pts[:, 1]])
-
-    def blocking_endpoints(self, obs, bearing: float) -> list[tuple[float, float]]:
-        """(bearing, range) of both ends of the continuous sensed interval that blocks ``bearing``,
-        turned outward by the robot's width (the candidates O_i of motion-to-goal)."""
-        r = np.asarray(obs["lidar"], float)
-        n = len(r)
-        hit = r < self.cfg.range_max - 1e-6
-        k = int(np.argmin(np.abs([_wrap(a - bearing) for a in self.angles])))
-        if not hit[k]:  # the goal ray sees nothing: take the nearest ray that does
-            near = [i for i in range(n) if hit[i]]
-            if not near:
-                return []
-            k = min(near, key=lambda i: abs(_wrap(self.angles[i] - bearing)))
-        ends = []
+        dirs = self.dirs - th  # fixed world directions: the nodes do not move when the robot turns
+        half = self.cfg.radius + self.PASS_MARGIN
+        length = self.free_length(self.points(obs), dirs, half)
+        out = []
         for step in (1, -1):
-            i = k
-            for _ in range(n):
-                j = (i + step) % n
-                if not hit[j] or abs(r[j] - r[i]) > 0.5:
-                    break
-                i = j
-            rho = float(r[i])
-            pad = math.asin(min(1.0, self.cfg.follow_distance / max(rho, 1e-6)))
-            ends.append((_wrap(float(self.angles[i]) + step * pad), rho))
-        return ends
+            nxt = np.roll(length, -step)  # the neighbour in the direction of ``step``
+            for k in np.flatnonzero(nxt - length > self.JUMP):
+                j = (k + step) % len(length)
+                reach = min(float(length[j]), float(length[k]) + 2 * half)
+                o = np.array([x + reach * math.cos(self.dirs[j]), y + reach * math.sin(self.dirs[j])])
+                out.append((_wrap(float(dirs[j])), reach + float(np.hypot(*(o - self.goal)))))
+        return out
 
-    def d_reach(self, obs) -> float:
-        """Closest distance to the goal of a point the robot sees it could reach (within sensor range)."""
+    def goal_free(self, obs) -> bool:
+        d, b = self.goal_dist_bearing(obs)
+        pts = self.points(obs)
+        free = float(self.free_length(pts, np.array([b]), self.cfg.side_clearance)[0])
+        return free >= min(d, self.cfg.range_max - 0.5)
+
+    def reach_point(self, obs) -> tuple[float, np.ndarray]:
+        """d_reach and the point attaining it: the closest to the goal of the points the robot sees it can
+        drive to in a straight line (along each ray, short of the return by ``follow_distance`` and as far
+        as the robot's body fits)."""
         x, y, th = obs["pose"]
-        r = np.clip(np.asarray(obs["lidar"], float) - self.cfg.follow_distance, 0.0, None)
+        if self.goal_free(obs):
+            return 0.0, self.goal.copy()
+        free = self.free_length(self.points(obs), self.angles, self.cfg.side_clearance)
+        r = np.clip(np.minimum(np.asarray(obs["lidar"], float) - self.cfg.follow_distance, free), 0.0, None)
         px = x + r * np.cos(th + self.angles)
         py = y + r * np.sin(th + self.angles)
-        return float(np.min(np.hypot(px - self.goal[0], py - self.goal[1])))
+        d = np.hypot(px - self.goal[0], py - self.goal[1])
+        k = int(np.argmin(d))
+        return float(d[k]), np.array([px[k], py[k]])
 
     def act(self, obs):
-        p, d_goal, step = self.sense(obs)
-        b_goal = float(obs["goal"][1])
-        if self.mode == "to_goal":
-            self.since_leave += step
-            self.idle = self.idle + 1 if step < 0.005 else 0
-            if self.corridor_free(obs, b_goal, min(d_goal, self.cfg.range_max - 0.3)):
-                self.h_min = min(self.h_min, d_goal)
-                return self._action(*self.to_goal(obs))
-            # head for the discontinuity minimising the heuristic distance d(x, O) + d(O, goal)
-            x, y, th = obs["pose"]
-            best, best_h = None, math.inf
-            for bearing, rho in self.blocking_endpoints(obs, b_goal):
-                o = np.array([x + rho * math.cos(th + bearing), y + rho * math.sin(th + bearing)])
-                h = math.dist(p, o) + math.dist(o, self.goal)
-                if h < best_h and self.corridor_free(obs, bearing, min(rho, 0.8)):
-                    best, best_h = bearing, h
-            near = float(np.min(obs["lidar"])) < self.cfg.follow_distance + 0.15
-            if best is not None and (
-                best_h <= self.h_min + self.H_SLACK or self.since_leave < 1.0 or not near
-            ):
-                self.h_min = min(self.h_min, best_h)
-                v = self.cfg.cruise * max(0.0, math.cos(best)) ** 2
-                return self._action(v, 2.5 * best)
-            # a local minimum of the heuristic: follow the boundary in the direction of the last choice
-            self.hand = "right" if (best if best is not None else b_goal) >= 0 else "left"
-            if self.hit is None:
-                self.begin_boundary(p)
-            self.d_followed = d_goal
-            self.idle = 0
-            self.mode = "follow"
-        if self.hit is None:  # leaving was followed by a new local minimum on the same boundary
-            self.begin_boundary(p)
-        back = self.back_at_hit(p, step)
-        pts = self.world_points(obs)
-        if len(pts):
-            self.d_followed = min(self.d_followed, float(np.min(np.hypot(*(pts - self.goal).T))))
-        if back:
-            self.status = "declared_unreachable"  # a full loop around the obstacle without a leave point
-            return self._action(0.0, 0.0)
-        if self.d_reach(obs) < self.d_followed - 0.1:
-            self.mode = "to_goal"
-            self.h_min = math.inf
-            self.since_leave = 0.0
-            self.hit = None
+        if self.goal_in_reach(obs):  # the last stretch, whatever the mode
             return self._action(*self.to_goal(obs))
+        p, d_goal, step = self.sense(obs)
+        if self.mode == "follow":
+            if self.hit_pending and float(np.min(obs["lidar"])) < self.cfg.follow_distance + 0.1:
+                self.begin_boundary(p)  # the loop is closed where the robot reached the boundary
+                self.hit_pending = False
+            back = not self.hit_pending and self.back_at_hit(p, step, float(obs["pose"][2]))
+            self.d_followed = min(self.d_followed, self.boundary_to_goal(obs))
+            if back:
+                self.status = "declared_unreachable"  # a full loop around the boundary, no leave point
+                return self._action(0.0, 0.0)
+            d_reach, target = self.reach_point(obs)
+            if d_reach >= self.d_followed - self.LEAVE:
+                return self._action(*self.follow(obs, self.hand))
+            # leave: the robot sees free space closer to the goal than any boundary came; drive there
+            self.mode, self.target = "leave", target
+            self.hit, self.hit_pending = None, False  # the next local minimum starts a new loop
+        if self.mode == "leave":
+            bearing = _wrap(math.atan2(*(self.target - p)[::-1]) - float(obs["pose"][2]))
+            left = math.dist(p, self.target)
+            if (
+                d_goal >= self.d_followed - self.LEAVE
+                and left > 0.15
+                and self.corridor_free(obs, bearing, left)
+            ):
+                v = self.cfg.cruise * max(0.0, math.cos(bearing)) ** 2 * min(1.0, left / 0.4 + 0.2)
+                return self._action(v, 2.5 * bearing)
+            self.mode = "to_goal"  # closer to the goal than the boundary came: motion to goal again
+            self.h_min, self.idle, self.side = math.inf, 0.0, 0.0
+        if self.goal_free(obs):
+            self.h_min = min(self.h_min, d_goal)
+            self.side = 0.0
+            return self._action(*self.to_goal(obs))
+        choice = self.choose(obs)
+        turning = step < 0.2 * self.cfg.cruise * self.cfg.dt  # the heuristic is judged on the move
+        rising = choice is None or (choice[1] > self.h_min + self.H_SLACK and not turning)
+        self.idle = self.idle + self.cfg.dt if turning else 0.0
+        if not rising and self.idle < self.STALL_S:
+            bearing, h = choice
+            self.h_min = min(self.h_min, h)
+            self.side = math.copysign(1.0, _wrap(bearing - obs["goal"][1]))
+            v = self.cfg.cruise * max(0.0, math.cos(bearing)) ** 2
+            return self._action(v, 2.5 * bearing)
+        # a local minimum of the heuristic: follow the boundary the way the robot was heading
+        if self.hit is None and not self.hit_pending:
+            side = self.side or (math.copysign(1.0, _wrap(choice[0] - obs["goal"][1])) if choice else 1.0)
+            self.hand = "right" if side > 0 else "left"
+            self.hit_pending, self.follow_point = True, None
+        # d_followed is kept over the whole episode: each leave must beat every boundary met so far, so
+        # the robot cannot leave and return to the same local minimum forever
+        self.d_followed = min(self.d_followed, d_goal, self.boundary_to_goal(obs))
+        self.mode = "follow"
         return self._action(*self.follow(obs, self.hand))
+
+    def choose(self, obs) -> tuple[float, float] | None:
+        """The node with the least heuristic distance, keeping to the current side of the goal ray."""
+        nodes = self.nodes(obs)
+        if not nodes:
+            return None
+        b_goal = float(obs["goal"][1])
+        best = min(nodes, key=lambda n: n[1])
+        if self.side:
+            same = [n for n in nodes if math.copysign(1.0, _wrap(n[0] - b_goal)) == self.side]
+            if same:
+                kept = min(same, key=lambda n: n[1])
+                if kept[1] <= best[1] + self.SWITCH:
+                    return kept
+        return best
+
+    def boundary_to_goal(self, obs) -> float:
+        """Closest distance to the goal of the sensed points of the boundary being followed."""
+        r = np.asarray(obs["lidar"], float)
+        x, y, th = obs["pose"]
+        hit = r < self.cfg.range_max - 1e-6
+        if not hit.any():
+            return math.inf
+        # the followed boundary: the run of returns, continuous in range, around the closest one
+        n = len(r)
+        i0 = int(np.argmin(r))
+        keep = {i0}
+        for step in (1, -1):
+            i = i0
+            for _ in range(n - 1):
+                j = (i + step) % n
+                if not hit[j] or abs(r[j] - r[i]) > 0.3 + 0.1 * r[i]:
+                    break
+                keep.add(j)
+                i = j
+        idx = np.array(sorted(keep))
+        px = x + r[idx] * np.cos(th + self.angles[idx])
+        py = y + r[idx] * np.sin(th + self.angles[idx])
+        return float(np.min(np.hypot(px - self.goal[0], py - self.goal[1])))
 
 
 def make_agent(name: str, cfg: AgentConfig = AgentConfig()) -> Agent:
