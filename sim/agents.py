@@ -283,19 +283,45 @@ class ReactiveAgent(Agent):
             for h in (heading + offset, heading - offset) if offset else (heading,):
                 if self.clear_after(obs, h, 0.08):
                     h = _wrap(h)
-                    return self.cfg.cruise * max(0.0, math.cos(h)) ** 2, 3.0 * h
+                    v = self.cfg.cruise * max(0.0, math.cos(h)) ** 2
+                    if not self.clear_after(obs, 0.0, v * self.cfg.dt + 0.03):
+                        v = 0.0  # the robot moves along its current heading: turn first
+                    return v, 3.0 * h
         return 0.0, 3.0 * heading
 
+    def chains(self, r: np.ndarray) -> np.ndarray:
+        """Label the lidar returns by surface: runs of neighbouring rays whose returns are closer together
+        than the robot passes between; ``-1`` for a ray that saw nothing."""
+        n = len(r)
+        hit = r < self.cfg.range_max - 1e-6
+        labels = np.full(n, -1)
+        if not hit.any():
+            return labels
+        xy = np.column_stack([r * np.cos(self.angles), r * np.sin(self.angles)])
+        gap = np.hypot(*(np.roll(xy, -1, axis=0) - xy).T)
+        joined = hit & np.roll(hit, -1) & (gap < 2 * (self.cfg.radius + self.PASS_MARGIN))  # k to k + 1
+        breaks = np.flatnonzero(~joined)
+        first = int(breaks[0]) + 1 if len(breaks) else 0
+        label = 0
+        for step in range(n):
+            k = (first + step) % n
+            if hit[k]:
+                labels[k] = label
+            if not joined[k]:
+                label += 1
+        return labels
+
     def blocked_by_followed(self, obs, bearing: float, length: float) -> bool:
-        """Whether the boundary being followed (the one holding ``follow_point``) has a return in the
-        corridor of the robot's width along ``bearing`` within ``length`` of the centre."""
+        """Whether the surface being followed (the :meth:`chains` run holding ``follow_point``) has a
+        return in the corridor of the robot's width along ``bearing`` within ``length`` of the centre.
+        Another obstacle in the way is not the followed one: leaving toward it makes a new hit point."""
         r = np.asarray(obs["lidar"], float)
         hit = r < self.cfg.range_max - 1e-6
         if self.follow_point is None or not hit.any():
             return not self.corridor_free(obs, bearing, length)
         x, y, th = obs["pose"]
         world = np.column_stack([x + r * np.cos(th + self.angles), y + r * np.sin(th + self.angles)])
-        labels = self.components(r)
+        labels = self.chains(r)
         gap = np.where(hit, np.hypot(*(world - self.follow_point).T), np.inf)
         ours = labels == labels[int(np.argmin(gap))]
         c, s = math.cos(bearing), math.sin(bearing)
@@ -327,15 +353,33 @@ class ReactiveAgent(Agent):
     """The loop around a boundary is closed at the point this far along the walk from the hit point,
     where the robot is following the boundary, not still turning onto it [m]."""
 
-    def begin_boundary(self, p: np.ndarray) -> None:
-        """Record a hit point and start measuring the boundary walk ``s`` from it."""
+    def blocking_point(self, obs) -> np.ndarray | None:
+        """The nearest sensed point (world) in the robot-wide corridor toward the goal: the obstacle hit."""
+        d, b = self.goal_dist_bearing(obs)
+        pts = self.points(obs)
+        if not len(pts):
+            return None
+        c, s = math.cos(b), math.sin(b)
+        along = pts[:, 0] * c + pts[:, 1] * s
+        across = -pts[:, 0] * s + pts[:, 1] * c
+        inside = np.flatnonzero((along > 0) & (along < d) & (np.abs(across) < self.cfg.side_clearance))
+        if not len(inside):
+            return None
+        q = pts[inside[np.argmin(np.hypot(*pts[inside].T))]]
+        x, y, th = obs["pose"]
+        ct, st = math.cos(th), math.sin(th)
+        return np.array([x + ct * q[0] - st * q[1], y + st * q[0] + ct * q[1]])
+
+    def begin_boundary(self, p: np.ndarray, obs: dict | None = None) -> None:
+        """Record a hit point and start measuring the boundary walk ``s`` from it; with ``obs``, the
+        boundary to follow is the obstacle in the way to the goal."""
         self.hits.append((float(p[0]), float(p[1])))
         self.hit = p.copy()
         self.s = 0.0
         self.anchor: tuple[np.ndarray, float] | None = None
         self.anchor_s = 0.0
         self.away = False
-        self.follow_point = None
+        self.follow_point = None if obs is None else self.blocking_point(obs)
 
     def back_at_hit(self, p: np.ndarray, step: float, heading: float) -> bool:
         """Advance the walk by ``step``; True once the robot has gone round the boundary: back at the
@@ -373,7 +417,7 @@ class Bug0(ReactiveAgent):
                 if any(math.dist(p, h) < 0.3 for h in self.hits):
                     self.status = "loop"  # back at an earlier hit point: Bug0 will circle forever
                 self.hits.append((float(p[0]), float(p[1])))
-                self.mode, self.followed, self.follow_point = "follow", 0.0, None
+                self.mode, self.followed, self.follow_point = "follow", 0.0, self.blocking_point(obs)
             else:
                 return self._action(*self.to_goal(obs))
         self.followed += self.sense(obs)[2]
@@ -393,7 +437,7 @@ class Bug1(ReactiveAgent):
         p, d_goal, step = self.sense(obs)
         if self.mode == "to_goal":
             if self.blocked_ahead(obs):
-                self.begin_boundary(p)
+                self.begin_boundary(p, obs)
                 self.best = (d_goal, 0.0, p.copy())
                 self.mode = "circumnavigate"
             else:
@@ -439,7 +483,7 @@ class Bug2(ReactiveAgent):
         p, d_goal, step = self.sense(obs)
         if self.mode == "to_goal":
             if self.blocked_ahead(obs):
-                self.begin_boundary(p)
+                self.begin_boundary(p, obs)
                 self.d_hit = d_goal
                 self.last_side = self.m_side(p)
                 self.mode = "follow"
@@ -604,9 +648,9 @@ class TangentBug(ReactiveAgent):
         if self.hit is None and not self.hit_pending:
             side = self.side or (math.copysign(1.0, _wrap(choice[0] - obs["goal"][1])) if choice else 1.0)
             self.hand = "right" if side > 0 else "left"
-            self.hit_pending, self.follow_point = True, None
-        # d_followed is kept over the whole episode: each leave must beat every boundary met so far, so
-        # the robot cannot leave and return to the same local minimum forever
+            self.hit_pending, self.follow_point = True, self.blocking_point(obs)
+        if self.hit is None:  # a new boundary: d_followed starts again
+            self.d_followed = math.inf
         self.d_followed = min(self.d_followed, d_goal, self.boundary_to_goal(obs))
         self.mode = "follow"
         return self._action(*self.follow(obs, self.hand))
