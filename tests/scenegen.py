@@ -63,3 +63,56 @@ def touching_rectangles(seed, n=6, cell=10.0):
     bounds = (0.0, 0.0, 10 + n * cell, 10 + n * cell)
     s, g = _free_point(rng, rects, bounds), _free_point(rng, rects, bounds)
     return make([np.asarray(p.exterior.coords)[:-1] for p in rects], s, g, bounds)
+
+
+def rotated_u_trap(width, depth, wall, angle, start_off, goal_off, lateral=0.0):
+    """A U whose mouth faces the start and whose back hides the goal, turned by ``angle`` [rad].
+
+    Built here with plain rectangles (not by the shipped generator): inner ``width`` between the arms,
+    ``depth`` from the mouth to the back, walls ``wall`` thick; the start ``start_off`` in front of the
+    mouth and the goal ``goal_off`` behind the back, both ``lateral`` off the U's axis.
+    """
+    c, s = math.cos(angle), math.sin(angle)
+
+    def rot(x, y):
+        return (10.0 + c * x - s * y, 10.0 + s * x + c * y)
+
+    rects = [
+        (0.0, -width / 2 - wall, wall, width / 2 + wall),
+        (-depth, width / 2, wall, width / 2 + wall),
+        (-depth, -width / 2 - wall, wall, -width / 2),
+    ]
+    obstacles = [[rot(x0, y0), rot(x1, y0), rot(x1, y1), rot(x0, y1)] for x0, y0, x1, y1 in rects]
+    start = rot(-depth - start_off, lateral)
+    goal = rot(wall + goal_off, lateral)
+    return make(obstacles, start, goal, bounds=(0, 0, 20, 20), radius=0.18, margin=0.05, name="u")
+
+
+def closed_room(sides, radius, wall, goal_inside=True):
+    """A regular ``sides``-gon room of wall slabs (touching at the corners) with the goal (or the start)
+    shut inside: no path exists."""
+    corners = [
+        (10 + radius * math.cos(2 * math.pi * k / sides), 10 + radius * math.sin(2 * math.pi * k / sides))
+        for k in range(sides)
+    ]
+    slabs = []
+    for k in range(sides):
+        (ax, ay), (bx, by) = corners[k], corners[(k + 1) % sides]
+        nx, ny = (by - ay), -(bx - ax)
+        n = math.hypot(nx, ny)
+        nx, ny = nx / n * wall, ny / n * wall  # outward for counter-clockwise corners
+        ex, ey = (
+            (bx - ax) / math.hypot(bx - ax, by - ay) * wall,
+            (by - ay) / math.hypot(bx - ax, by - ay) * wall,
+        )
+        slabs.append(
+            [
+                (ax - ex, ay - ey),
+                (bx + ex, by + ey),
+                (bx + ex + nx, by + ey + ny),
+                (ax - ex + nx, ay - ey + ny),
+            ]
+        )
+    inside, outside = (10.0, 10.0), (10.0 + radius + 2.5, 10.3)
+    start, goal = (outside, inside) if goal_inside else (inside, outside)
+    return make(slabs, start, goal, bounds=(0, 0, 20, 20), radius=0.18, margin=0.05, name="room")

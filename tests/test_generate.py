@@ -3,6 +3,7 @@
 import json
 
 import pytest
+from shapely.geometry import Point
 
 from planner.generate import FAMILIES, benchmark_scene, generate_scene, generate_scene_dict
 from planner.plan import Status, plan
@@ -20,8 +21,19 @@ def test_same_seed_same_bytes_and_valid(family):
 
 
 def test_most_generated_scenes_are_solvable():
-    solved = sum(plan(generate_scene(f, 3, i)).solved for f in FAMILIES for i in range(4))
-    assert solved >= 0.75 * len(FAMILIES) * 4
+    open_families = [f for f in FAMILIES if f != "enclosed"]
+    solved = sum(plan(generate_scene(f, 3, i)).solved for f in open_families for i in range(4))
+    assert solved >= 0.75 * len(open_families) * 4
+
+
+def test_u_traps_are_solvable_and_enclosures_are_not():
+    for i in range(8):
+        u = generate_scene("u-trap", 5, i)
+        assert plan(u).status == Status.SOLVED
+        assert len(u.obstacles) == 1 and len(u.obstacles[0].vertices) == 8  # one U, eight corners
+        room = generate_scene("enclosed", 5, i)
+        assert plan(room).status == Status.NO_PATH
+        assert all(not o.polygon.contains(Point(room.goal)) for o in room.obstacles)
 
 
 def test_benchmark_scene_vertex_count():
