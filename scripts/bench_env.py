@@ -1,9 +1,11 @@
 """Environment benchmark: one ``qfree/Nav-v0`` step against the same physics substeps alone.
 
-Both on the same freshly built world (scene ``--scene``) with the robot driving: (a) ``env.step`` (24 physics
-substeps at 240 Hz with the contact step hook, the lidar ray casts, the observation), (b) 24 bare
-``stepSimulation`` calls. Medians of ``--repeats`` runs of ``--steps`` control steps, alternating; prints
-steps/s, the ratio and the real-time factor. Optionally times ``qfree compare`` (``--compare``).
+Both on the same freshly built world (scene ``--scene``) with the robot driving: (a) ``env.step`` (24
+physics substeps at 240 Hz with the contact step hook, the lidar ray casts, the observation), (b) 24 bare
+``stepSimulation`` calls. Then the same pair 0.12 m from a wall, where the env polls contacts after every
+substep (away from obstacles it proves no contact can start within the step and polls once). Each run
+times (a) then (b) back to back and gives one ratio; the report is the median of ``--repeats`` ratios (a
+shared machine drifts; paired ratios cancel most of it), with steps/s and the real-time factor.
 
     python scripts/bench_env.py                       # writes bench-out/env.md
     python scripts/bench_env.py --compare 50          # also 5 agents x 50 generated scenes on 2 workers
@@ -30,32 +32,53 @@ from sim.bullet import pb  # noqa: E402
 from sim.env import CONTROL_HZ, NavEnv  # noqa: E402
 
 
-def env_steps(scene: str, steps: int) -> float:
-    env = NavEnv(scene=scene)
-    env.reset(seed=0)
-    action = np.array([0.3, 0.2], np.float32)
-    t = time.perf_counter()
-    for _ in range(steps):
-        env.step(action)
-    dt = time.perf_counter() - t
-    env.close()
-    return steps / dt
+def wall_scene():
+    """A 12 m wall with the robot 0.30 m from it (0.12 m clearance: contacts polled every substep),
+    driving slowly along it."""
+    from planner.scene import parse_scene
+
+    return parse_scene(
+        {
+            "format": "qfree-scene/1",
+            "name": "along_a_wall",
+            "bounds": [0, 0, 14, 4],
+            "robot": {"radius": 0.18},
+            "margin": 0.05,
+            "start": [0.6, 1.7, 0.0],
+            "goal": [13, 1.7],
+            "obstacles": [{"vertices": [[0.5, 2.0], [13.5, 2.0], [13.5, 2.2], [0.5, 2.2]]}],
+        }
+    )
 
 
-def bare_steps(scene: str, steps: int) -> float:
-    env = NavEnv(scene=scene)
+def paired(scene, steps: int, action) -> tuple[float, float]:
+    """Median time [s] of one ``env.step`` and of its 24 bare substeps, sampled interleaved.
+
+    Two envs on the same scene, both robots driving the same command: each control step times
+    ``env.step`` on the first, then 24 ``stepSimulation`` calls on the second. Interleaving and medians
+    over single steps keep a shared machine's bursts out of the ratio.
+    """
+    env, bare = NavEnv(scene=scene), NavEnv(scene=scene)
     env.reset(seed=0)
-    backend = env.backend
-    backend.robot.command(0.15, 0.4)
-    sub = round(backend.physics_hz / CONTROL_HZ)
-    cid = backend.world.client
-    t = time.perf_counter()
+    bare.reset(seed=0)
+    act = np.array(action, np.float32)
+    bare.backend.robot.command(action[0] * bare.limits.max_speed, action[1] * bare.limits.max_omega)
+    sub = round(bare.backend.physics_hz / CONTROL_HZ)
+    cid = bare.backend.world.client
+    t_env, t_bare = [], []
+    clock = time.perf_counter
     for _ in range(steps):
+        t0 = clock()
+        env.step(act)
+        t1 = clock()
         for _ in range(sub):
             pb.stepSimulation(physicsClientId=cid)
-    dt = time.perf_counter() - t
+        t2 = clock()
+        t_env.append(t1 - t0)
+        t_bare.append(t2 - t1)
     env.close()
-    return steps / dt
+    bare.close()
+    return statistics.median(t_env), statistics.median(t_bare)
 
 
 def main() -> int:
@@ -66,23 +89,30 @@ def main() -> int:
     ap.add_argument("--compare", type=int, default=0, help="also time qfree compare on this many scenes")
     ap.add_argument("--out", type=Path, default=ROOT / "bench-out" / "env.md")
     args = ap.parse_args()
-    env_rate, bare_rate = [], []
-    for _ in range(args.repeats):
-        env_rate.append(env_steps(args.scene, args.steps))
-        bare_rate.append(bare_steps(args.scene, args.steps))
-    e, b = statistics.median(env_rate), statistics.median(bare_rate)
+    rows = []
+    for label, scene, action, steps in (
+        ("driving in the open", args.scene, (0.3, 0.2), args.steps),
+        ("0.12 m from a wall (contacts polled every substep)", wall_scene(), (0.15, 0.0), 600),
+    ):
+        runs = [paired(scene, steps, action) for _ in range(args.repeats)]
+        ratios = [e / b for e, b in runs]
+        e = statistics.median(r[0] for r in runs)
+        rows.append(
+            f"| {label} | {1 / e:,.0f} steps/s ({1 / e / CONTROL_HZ:.0f}x real time) "
+            f"| {statistics.median(ratios):.2f}x | {', '.join(f'{v:.2f}' for v in ratios)} |"
+        )
     lines = [
         f"# Environment benchmark ({platform.python_implementation()} {platform.python_version()}, "
-        f"{os.cpu_count()} cores, scene {args.scene}, {args.repeats} runs of {args.steps} steps, medians)",
+        f"{os.cpu_count()} cores, scene {args.scene}, {args.repeats} runs of {args.steps} steps)",
         "",
         "Command: `python scripts/bench_env.py " + " ".join(sys.argv[1:]) + "`",
         "",
-        "| measurement | median | runs |",
-        "|---|---|---|",
-        f"| env.step (24 substeps + contacts + 72-ray lidar + observation) | {e:,.0f} steps/s "
-        f"({e / CONTROL_HZ:.0f}x real time) | {', '.join(f'{v:,.0f}' for v in env_rate)} |",
-        f"| the same 24 substeps alone | {b:,.0f} steps/s | {', '.join(f'{v:,.0f}' for v in bare_rate)} |",
-        f"| cost of an env step / bare substeps | {b / e:.2f}x | |",
+        "env.step = 24 physics substeps + contact polling + 72-ray lidar + observation; the ratio is its",
+        "median time over the median time of the same 24 substeps alone, sampled interleaved (runs: median).",
+        "",
+        "| env.step | rate (median) | cost / bare substeps | per run |",
+        "|---|---|---|---|",
+        *rows,
     ]
     if args.compare:
         with tempfile.TemporaryDirectory() as tmp:

@@ -88,6 +88,11 @@ class ContactMonitor:
     def count(self) -> int:
         return len(self.events)
 
+    @property
+    def touching(self) -> bool:
+        """In contact with something at the last polled step."""
+        return bool(self._touching)
+
 
 class TopDownCamera:
     """A near-orthographic top view: a pinhole camera far above the arena with a tiny field of view.

@@ -48,12 +48,34 @@ class EnvLimits:
 
 
 class PyBulletBackend:
-    """The env's physics: World, Robot, contact monitor, ray-cast lidar. Built at every reset."""
+    """The env's physics: World, Robot, contact monitor, ray-cast lidar. Built at every reset.
+
+    The lidar is mounted just above the robot's body (as a 2-D lidar on a real base is) when every obstacle
+    and wall is taller than that mount, so its rays never cross the robot's own bounding box (Bullet tests
+    every ray that starts inside that box against the robot's shapes: twice the cost); a scene with lower
+    obstacles gets the lidar at half the lowest height, where it still sees them.
+
+    Contacts are polled after every physics substep at which the robot could be touching something. At
+    the start of each control step the robot's exact 2-D clearance from the scene's polygons and walls is
+    known; its body moves at most ``reach`` per substep (its fastest wheel rim, with ``SPEED_SLACK``), and
+    Bullet reports a contact from ``CONTACT_MARGIN`` apart; so no contact can begin before substep
+    ``(clearance - CONTACT_MARGIN) / reach``, and the substeps before it run without the poll (the last
+    substep of a control step is always polled). A test checks this gives the same contacts, step by step,
+    as polling after every substep.
+    """
+
+    CONTACT_MARGIN = 0.05
+    """Distance at which a contact may be reported: Bullet's 0.02 m contact breaking threshold, the body's
+    collision cylinder 1 mm wider than the scene's radius, and slack [m]."""
+    SPEED_SLACK = 1.5
+    """Factor on the fastest wheel rim speed bounding the body's speed (velocity-control overshoot) [-]."""
 
     def __init__(self, scene: Scene, lidar: LidarConfig) -> None:
+        from sim.bullet import pb
         from sim.checks import ContactMonitor
+        from sim.kinematic import scene_edges
         from sim.robot import Robot, RobotConfig
-        from sim.world import PHYSICS_HZ, World
+        from sim.world import PHYSICS_HZ, WALL_HEIGHT, World
 
         self.scene = scene
         self.lidar = lidar
@@ -63,20 +85,46 @@ class PyBulletBackend:
         self.world.subscribe(self.monitor)
         self.physics_hz = PHYSICS_HZ
         self.radius = scene.robot_radius
+        self.edges = scene_edges(scene)
+        cid = self.world.client
+        top = max(
+            pb.getAABB(self.robot.id, link, physicsClientId=cid)[1][2]
+            for link in range(-1, pb.getNumJoints(self.robot.id, physicsClientId=cid))
+            if pb.getCollisionShapeData(self.robot.id, link, physicsClientId=cid)
+        )
+        lowest = min([WALL_HEIGHT, *(o.height for o in scene.obstacles)])
+        self.lidar_z = top + 0.01 if lowest > top + 0.03 else 0.5 * lowest
+        """Height of the lidar's scan plane [m]."""
+        self._cos, self._sin = np.cos(lidar.angles), np.sin(lidar.angles)
+        self._r0 = self.radius + 0.005  # rays start just outside the robot's own body
+        a, b = self.edges[:, :2], self.edges[:, 2:]
+        self._ea, self._eab = a, b - a
+        self._eab2 = np.maximum((self._eab * self._eab).sum(axis=1), 1e-300)
         self.bump = False
         self._camera = None
         self._overlay = None
+        cfg = self.robot.cfg
+        self.reach = self.SPEED_SLACK * (cfg.max_speed + cfg.max_omega * cfg.track / 2) / PHYSICS_HZ
+        """Bound on the body's travel in one physics substep [m]."""
+        self.gate = True
+        """Skip the contact poll on substeps that cannot hold a contact (False: poll after every one)."""
+        self._sense()
+        self._clear, self._clear_pose = -math.inf, self._pose[:2].copy()
 
     def reset(self) -> None:  # the world is new: nothing to reset
         pass
 
+    def _sense(self) -> None:  # once per control step: the observation reads these
+        self._pose = np.array(self.robot.pose())
+        self._twist = np.array(self.robot.twist())
+
     @property
     def pose(self) -> np.ndarray:
-        return np.array(self.robot.pose())
+        return self._pose.copy()
 
     @property
     def twist(self) -> np.ndarray:
-        return np.array(self.robot.twist())
+        return self._twist.copy()
 
     @property
     def contacts(self) -> int:
@@ -86,28 +134,48 @@ class PyBulletBackend:
     def time(self) -> float:
         return self.world.time
 
+    def clearance(self) -> float:
+        """Exact 2-D clearance of the robot's disc from the scene's obstacles and walls [m]."""
+        ap = self._pose[:2] - self._ea
+        t = np.clip((ap * self._eab).sum(axis=1) / self._eab2, 0.0, 1.0)
+        d = np.hypot(*(ap - t[:, None] * self._eab).T)
+        # distance to the nearest edge: the centre cannot get inside an obstacle without first coming
+        # within the gate of its boundary, so this is the clearance wherever the gate can be open
+        return float(d.min()) - self.radius
+
     def apply(self, v: float, omega: float, dt: float) -> None:
         self.robot.command(v, omega)
         before = self.monitor.contact_steps
-        for _ in range(round(dt * self.physics_hz)):
-            self.world.step()
+        substeps = round(dt * self.physics_hz)
+        first = 0  # the first substep at which a contact could exist
+        if self.gate and not self.monitor.touching:
+            # clearance is 1-Lipschitz in the position: the last exact value, less the distance moved since,
+            # bounds it; the exact value is recomputed only when that bound could matter
+            moved = math.hypot(*(self._pose[:2] - self._clear_pose))
+            clear = self._clear - moved
+            if clear <= self.CONTACT_MARGIN + substeps * self.reach:
+                clear = self._clear = self.clearance()
+                self._clear_pose = self._pose[:2].copy()
+            first = max(0, math.floor((clear - self.CONTACT_MARGIN) / self.reach))
+        for k in range(substeps):
+            self.world.step(observe=k >= first or k == substeps - 1)
         self.bump = self.monitor.contact_steps > before
+        self._sense()
 
     def ranges(self) -> np.ndarray:
         from sim.bullet import pb
 
-        x, y, th = self.robot.pose()
-        ang = th + self.lidar.angles
-        c, s = np.cos(ang), np.sin(ang)
-        r0 = self.radius + 0.005  # start outside the robot's own body
-        z = 0.1
-        froms = np.column_stack([x + r0 * c, y + r0 * s, np.full_like(c, z)])
-        tos = np.column_stack(
-            [x + self.lidar.range_max * c, y + self.lidar.range_max * s, np.full_like(c, z)]
-        )
-        hits = pb.rayTestBatch(froms.tolist(), tos.tolist(), physicsClientId=self.world.client)
-        frac = np.array([h[2] if h[0] >= 0 else 1.0 for h in hits])
-        return r0 + frac * (self.lidar.range_max - r0)
+        x, y, th = self._pose
+        ct, st = math.cos(th), math.sin(th)
+        u = np.zeros((len(self._cos), 3))
+        u[:, 0] = self._cos * ct - self._sin * st
+        u[:, 1] = self._sin * ct + self._cos * st
+        centre = np.array([x, y, self.lidar_z])
+        r0, r1 = self._r0, self.lidar.range_max
+        froms, tos = (centre + r0 * u).tolist(), (centre + r1 * u).tolist()
+        hits = pb.rayTestBatch(froms, tos, physicsClientId=self.world.client)
+        frac = np.array([h[2] for h in hits])  # a miss reports fraction 1.0
+        return r0 + frac * (r1 - r0)
 
     def render(self, size: tuple[int, int], trail) -> np.ndarray:
         from sim.checks import TopDownCamera
@@ -203,7 +271,7 @@ class NavEnv(gym.Env):
         self.optimal = self.optimal_length(self.scene)
         self.path_length = 0.0
         self.steps = 0
-        self.trail = [[0.0, *self.backend.pose]]
+        self.trail = [[0.0, *(float(q) for q in self.backend.pose)]]
         self._last_dist = self._goal_distance()
         return self._obs(), self._info(False, 0)
 
@@ -211,8 +279,8 @@ class NavEnv(gym.Env):
         x, y, _ = self.backend.pose
         return math.hypot(self.scene.goal[0] - x, self.scene.goal[1] - y)
 
-    def _obs(self) -> dict:
-        x, y, th = self.backend.pose
+    def _obs(self, pose=None) -> dict:
+        x, y, th = self.backend.pose if pose is None else pose
         gx, gy = self.scene.goal
         bearing = math.atan2(gy - y, gx - x) - th
         bearing = math.atan2(math.sin(bearing), math.cos(bearing))
@@ -237,19 +305,19 @@ class NavEnv(gym.Env):
 
     def step(self, action):
         a = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
-        v, omega = a[0] * self.limits.max_speed, a[1] * self.limits.max_omega
-        before = self.backend.pose[:2].copy()
-        self.backend.apply(float(v), float(omega), self.dt)
+        v, omega = float(a[0]) * self.limits.max_speed, float(a[1]) * self.limits.max_omega
+        bx, by = self.trail[-1][1:3]
+        self.backend.apply(v, omega, self.dt)
         self.steps += 1
-        after = self.backend.pose
-        self.path_length += float(np.hypot(*(after[:2] - before)))
-        self.trail.append([self.steps * self.dt, *after])
-        dist = self._goal_distance()
+        x, y, th = (float(q) for q in self.backend.pose)
+        self.path_length += math.hypot(x - bx, y - by)
+        self.trail.append([self.steps * self.dt, x, y, th])
+        dist = math.hypot(self.scene.goal[0] - x, self.scene.goal[1] - y)
         success = dist <= self.limits.goal_tolerance
         cost = int(self.backend.bump)
         reward = (self._last_dist - dist) - 1.0 * cost + (10.0 if success else 0.0)
         self._last_dist = dist
-        return self._obs(), float(reward), bool(success), False, self._info(success, cost)
+        return self._obs((x, y, th)), float(reward), bool(success), False, self._info(success, cost)
 
     def render(self):
         if self.render_mode != "rgb_array" or self.backend is None:

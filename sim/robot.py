@@ -142,6 +142,7 @@ class Robot:
             )
         info = pb.getDynamicsInfo(self.id, -1, physicsClientId=cid)
         self._inertial_pos, self._inertial_orn = info[3], info[4]
+        self._to_base = pb.invertTransform(self._inertial_pos, self._inertial_orn)
         self.command(0.0, 0.0)
         self.v_cmd = 0.0
         self.omega_cmd = 0.0
@@ -168,8 +169,7 @@ class Robot:
         """Base-frame pose (x, y, theta): the inertial frame that PyBullet reports, moved back to the base."""
         cid = self.world.client
         pos, orn = pb.getBasePositionAndOrientation(self.id, physicsClientId=cid)
-        inv_pos, inv_orn = pb.invertTransform(self._inertial_pos, self._inertial_orn)
-        bpos, born = pb.multiplyTransforms(pos, orn, inv_pos, inv_orn)
+        bpos, born = pb.multiplyTransforms(pos, orn, *self._to_base)
         yaw = pb.getEulerFromQuaternion(born)[2]
         return bpos[0], bpos[1], yaw
 

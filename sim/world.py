@@ -175,11 +175,14 @@ class World:
         """Simulated time [s]."""
         return self.step_count * self.dt
 
-    def step(self) -> None:
+    def step(self, observe: bool = True) -> None:
+        """One physics step, then every observer (unless ``observe`` is False: a caller that has proved
+        nothing can happen for the observers to see, such as the env's contact gate)."""
         pb.stepSimulation(physicsClientId=self.client)
         self.step_count += 1
-        for observer in self._observers:
-            observer(self)
+        if observe:
+            for observer in self._observers:
+                observer(self)
 
     @property
     def static_ids(self) -> list[int]:

@@ -139,3 +139,32 @@ def test_compare_cli_writes_csv_summary_charts_and_videos(tmp_path):
     assert "success %" in (tmp_path / "summary.md").read_text()
     assert (tmp_path / "compare.png").stat().st_size > 10_000
     assert len(list((tmp_path / "videos").glob("*.mp4"))) == 3
+
+
+def test_contact_poll_gate_misses_nothing():
+    """Skipping the poll on substeps that cannot hold a contact gives the same contacts, step by step,
+    as polling after every substep."""
+
+    def run(gate):
+        env = NavEnv(family="convex-dense")
+        env.reset(seed=3)
+        env.backend.gate = gate
+        rng = np.random.default_rng(0)
+        trace = []
+        for k in range(400):
+            backend = env.backend
+            skipped.append(gate and (backend.clearance() - backend.CONTACT_MARGIN) / backend.reach >= 1)
+            action = rng.uniform([-0.2, -1], [1, 1]) if k % 40 < 30 else np.array([-0.8, 0.0])  # back off
+            obs, _, term, _, info = env.step(action.astype(np.float32))
+            trace.append((info["collisions"], int(obs["bump"][0]), env.backend.monitor.contact_steps))
+            if term:
+                break
+        env.close()
+        return trace
+
+    skipped: list[bool] = []
+    gated = run(True)
+    assert sum(skipped) > 100  # substeps went unpolled on many control steps of the gated run
+    every = run(False)  # poll after every substep
+    assert gated == every
+    assert every[-1][0] >= 10  # the run really touched things, again and again
