@@ -168,3 +168,21 @@ def test_contact_poll_gate_misses_nothing():
     every = run(False)  # poll after every substep
     assert gated == every
     assert every[-1][0] >= 10  # the run really touched things, again and again
+
+
+def test_lidar_sees_obstacles_lower_than_its_usual_mount():
+    """The scan plane sits above the robot's body, unless an obstacle is lower: then it drops to see it."""
+    from planner.scene import parse_scene
+    from scenegen import make
+    from sim.env import PyBulletBackend
+    from sim.kinematic import LidarConfig
+
+    slab = [[(2.0, 0.5), (2.4, 0.5), (2.4, 3.5), (2.0, 3.5)]]
+    tall = make(slab, (1.0, 2.0), (3.5, 2.0), (0, 0, 4, 4), 0.18, 0.05)
+    low = tall.to_dict()
+    low["obstacles"][0]["height"] = 0.08
+    for scene, above in ((tall, True), (parse_scene(low), False)):
+        backend = PyBulletBackend(scene, LidarConfig())
+        assert (backend.lidar_z > 0.13) == above
+        assert backend.ranges()[0] == pytest.approx(1.0, abs=0.01)  # ray 0, ahead, hits the slab at x = 2
+        backend.close()
