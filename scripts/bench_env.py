@@ -33,7 +33,7 @@ from sim.env import CONTROL_HZ, NavEnv  # noqa: E402
 
 
 def wall_scene():
-    """A 12 m wall with the robot 0.30 m from it (0.12 m clearance: contacts polled every substep),
+    """A 13 m wall with the robot 0.30 m from it (0.12 m clearance: most substeps polled),
     driving slowly along it."""
     from planner.scene import parse_scene
 
@@ -92,7 +92,7 @@ def main() -> int:
     rows = []
     for label, scene, action, steps in (
         ("driving in the open", args.scene, (0.3, 0.2), args.steps),
-        ("0.12 m from a wall (contacts polled every substep)", wall_scene(), (0.15, 0.0), 600),
+        ("0.12 m from a wall (most substeps polled)", wall_scene(), (0.15, 0.0), 600),
     ):
         runs = [paired(scene, steps, action) for _ in range(args.repeats)]
         ratios = [e / b for e, b in runs]

@@ -1,7 +1,8 @@
 """``qfree/Nav-v0``: a Gymnasium navigation environment on the PyBullet world (or the kinematic double).
 
-Observation (``Dict``): ``lidar`` ranges [m] (N rays, ray 0 ahead, counter-clockwise, from the robot's
-centre; PyBullet ray casts against the same bodies the robot collides with), ``goal`` (distance [m],
+Observation (``Dict``): ``lidar`` ranges [m] (N rays, ray 0 ahead, counter-clockwise, measured from the
+robot's centre; PyBullet ray casts against the same bodies the robot collides with, in a plane just above
+the robot's body, see :class:`PyBulletBackend`), ``goal`` (distance [m],
 bearing [rad]) in the robot frame, ``pose`` (x, y, theta) from odometry, ``twist`` (v, omega), ``bump``
 (contact during the last step). Action: ``Box(-1, 1, (2,))`` scaled to (v, omega) within the robot's
 limits. Control at ``control_hz`` (10 Hz) with 240 Hz physics substeps.
