@@ -66,7 +66,8 @@ class Agent:
     """Interface: :meth:`reset` with the first observation, then :meth:`act` every step.
 
     ``status`` is ``running``, or what the agent declares: ``declared_unreachable``, ``loop``, ``no_path``.
-    ``hits`` are the hit points (world) where boundary following began, for the Bug bounds.
+    ``hits`` are the hit points (world) where boundary following began, and ``walked`` the boundary points
+    followed (world, one per step of boundary following): the Bug bounds count the obstacles they lie on.
     """
 
     name = "agent"
@@ -75,10 +76,12 @@ class Agent:
         self.cfg = cfg
         self.status = "running"
         self.hits: list[tuple[float, float]] = []
+        self.walked: list[tuple[float, float]] = []
 
     def reset(self, obs: dict, scene: Scene | None = None) -> None:
         self.status = "running"
         self.hits = []
+        self.walked: list[tuple[float, float]] = []
         x, y, th = obs["pose"]
         d, b = obs["goal"]
         self.goal = np.array([x + d * math.cos(th + b), y + d * math.sin(th + b)])
@@ -257,6 +260,13 @@ class ReactiveAgent(Agent):
             gap = np.where(hit, np.hypot(*(world - self.follow_point).T), np.inf)
             if gap.min() < 0.5:
                 comp = labels[int(np.argmin(gap))]
+            elif math.dist((x, y), self.follow_point) < self.cfg.follow_distance + 0.3:
+                # no return near the followed point: a thin edge seen end-on can fall between rays for a
+                # step or two; keep to the point itself rather than jump to another boundary
+                dx, dy = self.follow_point[0] - x, self.follow_point[1] - y
+                d, beta = math.hypot(dx, dy), _wrap(math.atan2(dy, dx) - th)
+                self.walked.append((float(self.follow_point[0]), float(self.follow_point[1])))
+                return self._keep(obs, d, beta, self.cfg.follow_distance, sign)
         if comp < 0:
             cand = np.flatnonzero(mine & hit)
             comp = labels[cand[np.argmin(r[cand])]] if len(cand) else labels[int(np.argmin(r))]
@@ -265,11 +275,15 @@ class ReactiveAgent(Agent):
         i = int(np.flatnonzero(pick)[np.argmin(r[pick])])
         d = float(r[i])
         self.follow_point = world[i]
+        self.walked.append((float(world[i][0]), float(world[i][1])))
         others = hit & ~(ours & mine)  # other boundaries, and this one's returns across the passage
         target = self.cfg.follow_distance
         if others.any():
             target = min(target, 0.5 * (d + float(r[others].min())))
-        beta = _wrap(float(self.angles[i]))
+        return self._keep(obs, d, _wrap(float(self.angles[i])), target, sign)
+
+    def _keep(self, obs, d: float, beta: float, target: float, sign: float) -> tuple[float, float]:
+        """Steer along the boundary point at distance ``d``, robot-frame bearing ``beta``, at ``target``."""
         tangent = beta - sign * math.pi / 2
         err = d - target
         # steer toward the boundary when too far (up to straight at it), away when too near

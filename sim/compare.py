@@ -3,10 +3,12 @@
 Outcomes: ``success``, ``timeout``, ``loop`` (Bug0 back at an earlier hit point), ``declared_unreachable``,
 ``no_path`` (the planned agent's planner found none), ``collision`` (stuck in contact for 5 s).
 
-Bug bounds (Lumelsky & Stepanov 1987), for a robot that follows boundaries at ``follow_distance``: the
-obstacles it meets are the boundary rings of the free region at that distance (obstacles grown by it, the
-arena shrunk by it) nearest to its hit points; p_i is a ring's length and n_i the number of times the M-line
-crosses it. Bug1: length <= D + 1.5 sum p_i; Bug2: length <= D + 0.5 sum n_i p_i.
+Bug bounds (Lumelsky & Stepanov 1987), for a robot that passes between two bodies only where its half-width
+plus margin fits and follows boundaries at up to ``follow_distance``: the obstacles it meets are the connected
+parts of the bodies grown by that half-width, nearest to its hit points; p_i bounds the walk around one (its
+ring's length, plus 2 pi times the extra following distance for an outer ring) and n_i is the number of times
+the M-line crosses its ring (:func:`met_rings`). Bug1: length <= D + 1.5 sum p_i; Bug2: length <= D + 0.5
+sum n_i p_i.
 
 Success rates carry a 95 % Wilson interval; SPL follows Anderson et al. 2018.
 """
@@ -27,7 +29,7 @@ import shapely
 from shapely.geometry import LineString, Point, box
 
 from planner.scene import Scene, load_scene
-from sim.agents import AGENTS, AgentConfig, make_agent
+from sim.agents import AGENTS, AgentConfig, ReactiveAgent, make_agent
 from sim.env import CONTROL_HZ, MAX_EPISODE_STEPS, NavEnv
 
 STUCK_S = 5.0
@@ -65,38 +67,49 @@ class Job:
     max_steps: int = MAX_EPISODE_STEPS
 
 
-def met_rings(scene: Scene, hits, follow: float):
-    """Boundary rings (free region at distance ``follow``) nearest to each hit point, deduplicated."""
+def met_rings(scene: Scene, hits, follow: float, passing: float) -> list[tuple[LineString, float]]:
+    """The obstacles the robot met, as (ring, p): their boundary rings and the length p of a walk around them.
+
+    The robot passes between two bodies only where its half-width plus margin (``passing``) fits on both
+    sides, so the obstacles it can circle are the connected parts of the bodies grown by ``passing`` (the
+    arena's walls are one body), and their boundaries are the rings of that union: the C-space boundary of the
+    lecture, for a robot whose reference distance is ``passing``. The ring met at a hit point or a followed
+    boundary point is the one nearest to it. The robot walks that ring at up to ``follow``
+    instead: an offset of delta outward lengthens a closed curve by at most 2 pi delta (an outer ring) and an
+    offset inward only shortens it (a ring round a room), so p = length + 2 pi (follow - passing) for an
+    outer ring and the length for an inner one.
+    """
     xmin, ymin, xmax, ymax = scene.bounds
-    grown = (
-        shapely.union_all([o.polygon.buffer(follow, quad_segs=16) for o in scene.obstacles])
-        if scene.obstacles
-        else None
+    walls = box(xmin - 1, ymin - 1, xmax + 1, ymax + 1).difference(box(xmin, ymin, xmax, ymax))
+    grown = shapely.get_parts(
+        shapely.union_all(
+            [b.buffer(passing, quad_segs=16) for b in (walls, *(o.polygon for o in scene.obstacles))]
+        )
     )
-    region = box(xmin + follow, ymin + follow, xmax - follow, ymax - follow)
-    if grown is not None:
-        region = region.difference(grown)
-    rings = []
-    for poly in shapely.get_parts(region):
-        rings += [poly.exterior, *poly.interiors]
-    met = {}
+    rings = [
+        (ring, outer)
+        for g in grown
+        for ring, outer in [(g.exterior, True)] + [(i, False) for i in g.interiors]
+    ]
+    met: dict[int, tuple[LineString, float]] = {}
     for h in hits:
-        if rings:
-            k = int(np.argmin([r.distance(Point(h)) for r in rings]))
-            met[k] = rings[k]
+        k = min(range(len(rings)), key=lambda i: rings[i][0].distance(Point(h)))
+        ring, outer = rings[k]
+        met[k] = (ring, ring.length + (2 * math.pi * max(0.0, follow - passing) if outer else 0.0))
     return list(met.values())
 
 
-def bug_bounds(scene: Scene, hits, follow: float) -> tuple[float, float]:
+def bug_bounds(scene: Scene, hits, follow: float, passing: float) -> tuple[float, float]:
+    """(Bug1 bound, Bug2 bound) for an episode's hit points and followed boundary points."""
     d = math.dist(scene.start[:2], scene.goal)
-    rings = met_rings(scene, hits, follow)
+    met = met_rings(scene, hits, follow, passing)
     mline = LineString([scene.start[:2], scene.goal])
-    b1 = d + 1.5 * sum(r.length for r in rings)
+    b1 = d + 1.5 * sum(p for _, p in met)
     b2 = d
-    for r in rings:
-        inter = mline.intersection(r)
+    for ring, p in met:
+        inter = mline.intersection(ring)
         n = len(shapely.get_parts(inter)) if not inter.is_empty else 0
-        b2 += 0.5 * n * r.length
+        b2 += 0.5 * n * p
     return b1, b2
 
 
@@ -166,7 +179,8 @@ def run_episode(job: Job) -> dict:
         "sim_time": round(steps * env.dt, 3),
         "steps": steps,
     }
-    b1, b2 = bug_bounds(job.scene, agent.hits, cfg.follow_distance)
+    met = agent.hits + agent.walked[::10]  # the points of the boundaries followed
+    b1, b2 = bug_bounds(job.scene, met, cfg.follow_distance, cfg.radius + ReactiveAgent.PASS_MARGIN)
     row["bug1_bound"] = round(b1, 6) if job.agent == "bug1" else None
     row["bug1_bound_held"] = (path <= b1) if job.agent == "bug1" and success else None
     row["bug2_bound"] = round(b2, 6) if job.agent == "bug2" else None

@@ -8,6 +8,7 @@ doorway wider than the robot plus its margins and treats a narrower gap as a wal
 import pytest
 
 from planner.generate import generate_scene
+from planner.scene import load_scene
 from scenegen import closed_room, make, rotated_u_trap
 from sim.compare import Job, run_episode
 
@@ -25,6 +26,18 @@ def assert_u_trap_theory(rows):
     assert rows["planned"]["outcome"] == "success" and rows["planned"]["spl"] >= 0.9
     assert all(r["contacts"] == 0 for r in rows.values())
     assert rows["bug1"]["bug1_bound_held"] is True and rows["bug2"]["bug2_bound_held"] is True
+
+
+@pytest.mark.parametrize("backend", ["kinematic", "pybullet"])
+def test_bundled_u_trap(backend):
+    assert_u_trap_theory(outcomes(load_scene("u_trap"), backend))
+
+
+@pytest.mark.parametrize("backend", ["kinematic", "pybullet"])
+def test_bundled_enclosed_goal(backend):
+    rows = outcomes(load_scene("enclosed_goal"), backend, ("planned", "bug1", "bug2"))
+    assert rows["planned"]["outcome"] == "no_path"
+    assert rows["bug1"]["outcome"] == rows["bug2"]["outcome"] == "declared_unreachable"
 
 
 U_TRAPS = [  # width, depth, wall, angle, start in front, goal behind, lateral offset
@@ -59,13 +72,16 @@ def test_enclosed_goals_are_declared_unreachable(scene):
 
 
 @pytest.mark.parametrize("family", ["convex-sparse", "concave-traps", "convex-dense", "mazes"])
-def test_no_agent_declares_a_reachable_goal_unreachable(family):
+def test_no_false_unreachable_no_contacts_and_the_bug_bounds_hold(family):
     for i in range(3):
         rows = outcomes(generate_scene(family, 77, i))
         assert rows["planned"]["outcome"] == "success"
         for a, r in rows.items():
             assert r["outcome"] != "declared_unreachable", (family, i, a)
             assert r["contacts"] == 0, (family, i, a)
+        for a in ("bug1", "bug2"):
+            if rows[a]["outcome"] == "success":
+                assert rows[a][f"{a}_bound_held"] is True, (family, i, a)
 
 
 def wall_with_gap(gap):

@@ -1,4 +1,4 @@
-"""qfree/Nav-v0: Gymnasium API conformance, determinism, vector envs, and the agents' theory."""
+"""qfree/Nav-v0: Gymnasium API conformance, determinism, vector envs, signals, lidar and contact polling."""
 
 import gymnasium as gym
 import numpy as np
@@ -77,29 +77,6 @@ def test_info_and_reward_signals():
     assert info["collisions"] >= 1 and sum(costs) >= 1 and obs["bump"][0] == 1
 
 
-@pytest.mark.parametrize("backend", ["kinematic", "pybullet"])
-def test_bug_theory_on_the_u_trap(backend):
-    scene = load_scene("u_trap")
-    rows = {
-        a: run_episode(Job(a, scene, "bundled", 0, backend))
-        for a in ("planned", "bug0", "bug1", "bug2", "tangentbug")
-    }
-    assert rows["bug0"]["outcome"] in ("loop", "timeout")
-    for a in ("bug1", "bug2", "tangentbug"):
-        assert rows[a]["outcome"] == "success", a
-    assert rows["planned"]["outcome"] == "success" and rows["planned"]["spl"] >= 0.9
-    assert all(r["contacts"] == 0 for r in rows.values())
-    assert rows["bug1"]["bug1_bound_held"] is True and rows["bug2"]["bug2_bound_held"] is True
-
-
-@pytest.mark.parametrize("backend", ["kinematic", "pybullet"])
-def test_enclosed_goal_is_declared_unreachable(backend):
-    scene = load_scene("enclosed_goal")
-    for agent in ("bug1", "bug2"):
-        assert run_episode(Job(agent, scene, "bundled", 0, backend))["outcome"] == "declared_unreachable"
-    assert run_episode(Job("planned", scene, "bundled", 0, backend))["outcome"] == "no_path"
-
-
 @pytest.mark.parametrize("name", ["lecture_convex", "doorway", "slalom", "rooms_doors"])
 def test_planned_agent_succeeds_with_zero_contacts(name):
     row = run_episode(Job("planned", load_scene(name), "bundled", 0, "pybullet"))
@@ -111,7 +88,7 @@ def test_wilson_interval_and_bounds():
     assert 0.59 < lo < 0.6 and 0.98 < hi < 0.99
     assert wilson(0, 0) == (0.0, 1.0)
     scene = load_scene("u_trap")
-    b1, b2 = bug_bounds(scene, [(3.0, 4.0)], 0.42)
+    b1, b2 = bug_bounds(scene, [(3.0, 4.0)], 0.42, 0.26)
     assert b1 > b2 > 7.0  # D = 7 plus the met ring's perimeter terms
 
 
