@@ -15,8 +15,9 @@ PyBullet environment and in the kinematic test world.
   discontinuity minimising d(x, O) + d(O, goal); at a local minimum follow the boundary, leave when
   d_reach < d_followed; unreachable after a full loop.
 
-Boundary following keeps the closest sensed obstacle point at ``follow_distance`` from the robot's centre,
-on the agent's chosen hand.
+Boundary following (:meth:`ReactiveAgent.follow`) keeps the boundary that was hit on the agent's chosen
+hand at ``follow_distance`` from the robot's centre (midway in a narrower passage); a gap narrower than the
+robot plus ``PASS_MARGIN`` each side is part of the boundary, a wider one is passed through.
 """
 
 from __future__ import annotations

@@ -22,7 +22,7 @@ from planner.scene import Scene
 class LidarConfig:
     rays: int = 72
     """Number of rays over 360 degrees, ray 0 straight ahead, counter-clockwise [-] (5 degree steps; a
-    PyBullet ray costs about 2.3 us: 72 rays add about 170 us to a control step)."""
+    PyBullet ray that hits a prism costs about 1.3 us: 72 rays add about 100 us to a control step)."""
     range_max: float = 4.0
     """Maximum range, measured from the robot's centre [m]."""
 
