@@ -113,13 +113,21 @@ def _start_lowest(pts: np.ndarray) -> np.ndarray:
 
 
 def _drop_collinear(pts: np.ndarray) -> np.ndarray:
+    """Keep the vertices of a counter-clockwise convex ring that turn left by more than rounding.
+
+    Two nearly parallel edges of the inputs can be merged in either order when their angles differ by less
+    than the rounding of their coordinates; the vertex between them then turns by a rounding error, either
+    way. The turn's cross product carries an error of a few ulps of the coordinates times the edge lengths,
+    so a vertex is kept only when its turn exceeds that and ``REL_TOL``.
+    """
     keep = []
     n = len(pts)
+    ulps = 8 * np.finfo(float).eps * max(float(np.max(np.abs(pts))), 1e-300)
     for k in range(n):
         a, b, c = pts[k - 1], pts[k], pts[(k + 1) % n]
         cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0])
-        size = max(float(np.linalg.norm(b - a) * np.linalg.norm(c - b)), 1e-300)
-        if abs(cross) > REL_TOL * size and np.linalg.norm(b - a) > 0:
+        ab, bc = float(np.linalg.norm(b - a)), float(np.linalg.norm(c - b))
+        if ab > 0 and cross > REL_TOL * ab * bc + ulps * (ab + bc):
             keep.append(k)
     return pts[keep] if len(keep) >= 3 else pts
 

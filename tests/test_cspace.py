@@ -50,6 +50,19 @@ def test_convex_minkowski_sum_equals_hull_of_vertex_sums(p, q):
     assert is_convex(np.asarray(got.exterior.coords))
 
 
+def test_nearly_parallel_tiny_edges_give_a_convex_sum():
+    """Found by hypothesis in a clean CI run: two 1e-7 m edges, parallel to within rounding, merged in the
+    wrong order left a vertex turning right by a rounding error."""
+    p = np.array([[2.999999999999999, 0.0], [3.0000000000000004, 1.84316264e-07], [1.62090692, 2.52441295]])
+    p = np.vstack([p, [-1.24844051, 2.72789228]])
+    q = np.array([[1.75, 0.0], [1.7500000000000007, 1.0751782e-07], [0.945529035, 1.47257422]])
+    q = np.vstack([q, [-0.728256964, 1.5912705]])
+    got = minkowski_sum_convex(p, q)
+    assert is_convex(got)
+    want = MultiPoint((p[:, None, :] + q[None, :, :]).reshape(-1, 2)).convex_hull
+    assert Polygon(got).symmetric_difference(want).area <= 1e-9 * want.area
+
+
 @settings(max_examples=80, deadline=None)
 @given(convex_polygons(), convex_polygons(), st.floats(-50, 50), st.floats(-50, 50))
 def test_minkowski_sum_commutes_with_translation(p, q, dx, dy):
