@@ -127,6 +127,15 @@ class PlannedAgent(Agent):
 class ReactiveAgent(Agent):
     """Sensing and motion primitives shared by the Bug family."""
 
+    def act(self, obs: dict) -> np.ndarray:
+        if self.goal_in_reach(obs):  # the last stretch, whatever the mode
+            return self._action(*self.to_goal(obs))
+        return self.decide(obs)
+
+    def decide(self, obs: dict) -> np.ndarray:
+        """The algorithm's own step (the goal is not yet in straight reach)."""
+        raise NotImplementedError
+
     def reset(self, obs: dict, scene: Scene | None = None) -> None:
         super().reset(obs, scene)
         self.angles = np.asarray(self.cfg.angles)
@@ -423,9 +432,7 @@ class Bug0(ReactiveAgent):
         super().reset(obs, scene)
         self.followed = 0.0
 
-    def act(self, obs):
-        if self.goal_in_reach(obs):  # the last stretch, whatever the mode
-            return self._action(*self.to_goal(obs))
+    def decide(self, obs):
         p = self.position(obs)
         if self.mode == "to_goal":
             if self.blocked_ahead(obs):
@@ -446,9 +453,7 @@ class Bug0(ReactiveAgent):
 class Bug1(ReactiveAgent):
     name = "bug1"
 
-    def act(self, obs):
-        if self.goal_in_reach(obs):  # the last stretch, whatever the mode
-            return self._action(*self.to_goal(obs))
+    def decide(self, obs):
         p, d_goal, step = self.sense(obs)
         if self.mode == "to_goal":
             if self.blocked_ahead(obs):
@@ -492,9 +497,7 @@ class Bug2(ReactiveAgent):
         n = math.hypot(*d)
         return float(((p[0] - self.start[0]) * d[1] - (p[1] - self.start[1]) * d[0]) / n)
 
-    def act(self, obs):
-        if self.goal_in_reach(obs):  # the last stretch, whatever the mode
-            return self._action(*self.to_goal(obs))
+    def decide(self, obs):
         p, d_goal, step = self.sense(obs)
         if self.mode == "to_goal":
             if self.blocked_ahead(obs):
@@ -614,9 +617,7 @@ class TangentBug(ReactiveAgent):
         k = int(np.argmin(d))
         return float(d[k]), np.array([px[k], py[k]])
 
-    def act(self, obs):
-        if self.goal_in_reach(obs):  # the last stretch, whatever the mode
-            return self._action(*self.to_goal(obs))
+    def decide(self, obs):
         p, d_goal, step = self.sense(obs)
         if self.mode == "follow":
             if self.hit_pending and float(np.min(obs["lidar"])) < self.cfg.follow_distance + 0.1:
