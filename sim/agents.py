@@ -151,6 +151,33 @@ class ReactiveAgent(Agent):
     SPACING = 0.08
     """Scan points are interpolated along each pair of neighbouring returns this densely [m]."""
 
+    def returned(self, r: np.ndarray) -> np.ndarray:
+        """Which rays returned something (a ray that saw nothing reads the sensor's range)."""
+        return r < self.cfg.range_max - 1e-6
+
+    def returns(self, r: np.ndarray) -> np.ndarray:
+        """Every ray's return point in the robot frame."""
+        return np.column_stack([r * np.cos(self.angles), r * np.sin(self.angles)])
+
+    def to_world(self, obs, pts: np.ndarray) -> np.ndarray:
+        """Robot-frame points in the world frame."""
+        x, y, th = obs["pose"]
+        c, s = math.cos(th), math.sin(th)
+        return np.column_stack([x + c * pts[:, 0] - s * pts[:, 1], y + s * pts[:, 0] + c * pts[:, 1]])
+
+    def in_corridor(self, pts: np.ndarray, bearing: float, length: float, half: float) -> np.ndarray:
+        """Which robot-frame points lie in the corridor of half-width ``half`` from the centre along
+        ``bearing``, within ``length`` of the centre."""
+        c, s = math.cos(bearing), math.sin(bearing)
+        along = pts[:, 0] * c + pts[:, 1] * s
+        across = -pts[:, 0] * s + pts[:, 1] * c
+        return (along > 0) & (along < length) & (np.abs(across) < half)
+
+    @property
+    def passing(self) -> float:
+        """The robot passes between two boundaries this far apart or more: its width plus margins [m]."""
+        return 2 * (self.cfg.radius + self.PASS_MARGIN)
+
     def points(self, obs) -> np.ndarray:
         """The sensed boundary in the robot frame: lidar returns, joined where neighbouring rays both hit.
 
@@ -163,8 +190,8 @@ class ReactiveAgent(Agent):
         if getattr(self, "_scan_of", None) is r:
             return self._scan
         r = np.asarray(r, float)
-        hit = r < self.cfg.range_max - 1e-6
-        xy = np.column_stack([r * np.cos(self.angles), r * np.sin(self.angles)])
+        hit = self.returned(r)
+        xy = self.returns(r)
         nxt = np.roll(xy, -1, axis=0)
         joined = hit & np.roll(hit, -1)
         count = np.where(joined, np.ceil(np.hypot(*(nxt - xy).T) / self.SPACING), 1).astype(int)
@@ -183,10 +210,7 @@ class ReactiveAgent(Agent):
         if not len(pts):
             return True
         half = self.cfg.side_clearance if half is None else half
-        c, s = math.cos(bearing), math.sin(bearing)
-        along = pts[:, 0] * c + pts[:, 1] * s
-        across = -pts[:, 0] * s + pts[:, 1] * c
-        return not np.any((along > 0) & (along < length) & (np.abs(across) < half))
+        return not np.any(self.in_corridor(pts, bearing, length, half))
 
     def clear_after(self, obs, bearing: float, ahead: float, margin: float = 0.03) -> bool:
         """Whether the robot's body, moved ``ahead`` along ``bearing``, keeps ``margin`` from every
@@ -222,15 +246,12 @@ class ReactiveAgent(Agent):
         side) belong to one boundary, and so, transitively, do their neighbours: boundaries are the
         connected components of that relation.
         """
-        hit = r < self.cfg.range_max - 1e-6
         labels = np.full(len(r), -1)
-        idx = np.flatnonzero(hit)
+        idx = np.flatnonzero(self.returned(r))
         if not len(idx):
             return labels
-        xy = np.column_stack([r[idx] * np.cos(self.angles[idx]), r[idx] * np.sin(self.angles[idx])])
-        near = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) < 2 * (
-            self.cfg.radius + self.PASS_MARGIN
-        )
+        xy = self.returns(r)[idx]
+        near = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) < self.passing
         lab = np.arange(len(idx))
         while True:  # propagate the least label through the relation until it settles
             new = np.where(near, lab[None, :], len(idx)).min(axis=1)
@@ -251,7 +272,7 @@ class ReactiveAgent(Agent):
         of turning back along the far door post.
         """
         r = np.asarray(obs["lidar"], float)
-        hit = r < self.cfg.range_max - 1e-6
+        hit = self.returned(r)
         sign = -1.0 if hand == "right" else 1.0  # the side the boundary is kept on
         bearing = np.array([_wrap(float(a)) for a in self.angles]) * sign  # > 0: toward the hand side
         mine = bearing > -math.pi / 4
@@ -263,7 +284,7 @@ class ReactiveAgent(Agent):
             beta = _wrap(float(self.angles[near[np.argmin(np.abs(bearing[near]))]]))
             return self.cfg.cruise * max(0.0, math.cos(beta)) ** 2, 3.0 * beta
         x, y, th = obs["pose"]
-        world = np.column_stack([x + r * np.cos(th + self.angles), y + r * np.sin(th + self.angles)])
+        world = self.to_world(obs, self.returns(r))
         labels = self.components(r)
         comp = -1
         if self.follow_point is not None:
@@ -317,13 +338,13 @@ class ReactiveAgent(Agent):
         """Label the lidar returns by surface: runs of neighbouring rays whose returns are closer together
         than the robot passes between; ``-1`` for a ray that saw nothing."""
         n = len(r)
-        hit = r < self.cfg.range_max - 1e-6
+        hit = self.returned(r)
         labels = np.full(n, -1)
         if not hit.any():
             return labels
-        xy = np.column_stack([r * np.cos(self.angles), r * np.sin(self.angles)])
+        xy = self.returns(r)
         gap = np.hypot(*(np.roll(xy, -1, axis=0) - xy).T)
-        joined = hit & np.roll(hit, -1) & (gap < 2 * (self.cfg.radius + self.PASS_MARGIN))  # k to k + 1
+        joined = hit & np.roll(hit, -1) & (gap < self.passing)  # ray k joined to ray k + 1
         breaks = np.flatnonzero(~joined)
         first = int(breaks[0]) + 1 if len(breaks) else 0
         label = 0
@@ -340,20 +361,32 @@ class ReactiveAgent(Agent):
         return in the corridor of the robot's width along ``bearing`` within ``length`` of the centre.
         Another obstacle in the way is not the followed one: leaving toward it makes a new hit point."""
         r = np.asarray(obs["lidar"], float)
-        hit = r < self.cfg.range_max - 1e-6
-        if self.follow_point is None or not hit.any():
+        ours = self.followed_chain(obs)
+        if self.follow_point is None or not ours.any():
             return not self.corridor_free(obs, bearing, length)
-        x, y, th = obs["pose"]
-        world = np.column_stack([x + r * np.cos(th + self.angles), y + r * np.sin(th + self.angles)])
-        labels = self.chains(r)
-        gap = np.where(hit, np.hypot(*(world - self.follow_point).T), np.inf)
-        ours = labels == labels[int(np.argmin(gap))]
-        c, s = math.cos(bearing), math.sin(bearing)
-        px, py = r * np.cos(self.angles), r * np.sin(self.angles)
-        along, across = px * c + py * s, -px * s + py * c
         return bool(
-            np.any(ours & (along > 0) & (along < length) & (np.abs(across) < self.cfg.side_clearance))
+            np.any(ours & self.in_corridor(self.returns(r), bearing, length, self.cfg.side_clearance))
         )
+
+    def followed_chain(self, obs) -> np.ndarray:
+        """Which rays returned points of the surface being followed: the :meth:`chains` run holding the
+        return nearest ``follow_point`` (or, before there is one, the nearest return)."""
+        r = np.asarray(obs["lidar"], float)
+        hit = self.returned(r)
+        if not hit.any():
+            return hit
+        if self.follow_point is None:
+            k = int(np.argmin(r))
+        else:
+            k = int(
+                np.argmin(
+                    np.where(
+                        hit, np.hypot(*(self.to_world(obs, self.returns(r)) - self.follow_point).T), np.inf
+                    )
+                )
+            )
+        labels = self.chains(r)
+        return labels == labels[k]
 
     def goal_in_reach(self, obs) -> bool:
         """The goal is near (``GOAL_REACH``) and the robot's body fits all the way to it in a straight line.
@@ -381,18 +414,10 @@ class ReactiveAgent(Agent):
         """The nearest sensed point (world) in the robot-wide corridor toward the goal: the obstacle hit."""
         d, b = self.goal_dist_bearing(obs)
         pts = self.points(obs)
-        if not len(pts):
-            return None
-        c, s = math.cos(b), math.sin(b)
-        along = pts[:, 0] * c + pts[:, 1] * s
-        across = -pts[:, 0] * s + pts[:, 1] * c
-        inside = np.flatnonzero((along > 0) & (along < d) & (np.abs(across) < self.cfg.side_clearance))
+        inside = np.flatnonzero(self.in_corridor(pts, b, d, self.cfg.side_clearance)) if len(pts) else []
         if not len(inside):
             return None
-        q = pts[inside[np.argmin(np.hypot(*pts[inside].T))]]
-        x, y, th = obs["pose"]
-        ct, st = math.cos(th), math.sin(th)
-        return np.array([x + ct * q[0] - st * q[1], y + st * q[0] + ct * q[1]])
+        return self.to_world(obs, pts[inside[np.argmin(np.hypot(*pts[inside].T))]][None, :])[0]
 
     def begin_boundary(self, p: np.ndarray, obs: dict | None = None) -> None:
         """Record a hit point and start measuring the boundary walk ``s`` from it; with ``obs``, the
@@ -606,16 +631,14 @@ class TangentBug(ReactiveAgent):
         """d_reach and the point attaining it: the closest to the goal of the points the robot sees it can
         drive to in a straight line (along each ray, short of the return by ``follow_distance`` and as far
         as the robot's body fits)."""
-        x, y, th = obs["pose"]
         if self.goal_free(obs):
             return 0.0, self.goal.copy()
         free = self.free_length(self.points(obs), self.angles, self.cfg.side_clearance)
         r = np.clip(np.minimum(np.asarray(obs["lidar"], float) - self.cfg.follow_distance, free), 0.0, None)
-        px = x + r * np.cos(th + self.angles)
-        py = y + r * np.sin(th + self.angles)
-        d = np.hypot(px - self.goal[0], py - self.goal[1])
+        world = self.to_world(obs, self.returns(r))
+        d = np.hypot(*(world - self.goal).T)
         k = int(np.argmin(d))
-        return float(d[k]), np.array([px[k], py[k]])
+        return float(d[k]), world[k]
 
     def decide(self, obs):
         p, d_goal, step = self.sense(obs)
@@ -688,27 +711,11 @@ class TangentBug(ReactiveAgent):
 
     def boundary_to_goal(self, obs) -> float:
         """Closest distance to the goal of the sensed points of the boundary being followed."""
-        r = np.asarray(obs["lidar"], float)
-        x, y, th = obs["pose"]
-        hit = r < self.cfg.range_max - 1e-6
-        if not hit.any():
+        ours = self.followed_chain(obs)
+        if not ours.any():
             return math.inf
-        # the followed boundary: the run of returns, continuous in range, around the closest one
-        n = len(r)
-        i0 = int(np.argmin(r))
-        keep = {i0}
-        for step in (1, -1):
-            i = i0
-            for _ in range(n - 1):
-                j = (i + step) % n
-                if not hit[j] or abs(r[j] - r[i]) > 0.3 + 0.1 * r[i]:
-                    break
-                keep.add(j)
-                i = j
-        idx = np.array(sorted(keep))
-        px = x + r[idx] * np.cos(th + self.angles[idx])
-        py = y + r[idx] * np.sin(th + self.angles[idx])
-        return float(np.min(np.hypot(px - self.goal[0], py - self.goal[1])))
+        world = self.to_world(obs, self.returns(np.asarray(obs["lidar"], float))[ours])
+        return float(np.min(np.hypot(*(world - self.goal).T)))
 
 
 def make_agent(name: str, cfg: AgentConfig = AgentConfig()) -> Agent:
