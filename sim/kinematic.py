@@ -21,8 +21,8 @@ from planner.scene import Scene
 @dataclass(frozen=True, slots=True)
 class LidarConfig:
     rays: int = 72
-    """Number of rays over 360 degrees, ray 0 straight ahead, counter-clockwise [-] (5 degree steps; a
-    PyBullet ray that hits a prism costs about 1.3 us: 72 rays add about 100 us to a control step)."""
+    """Number of rays over 360 degrees, ray 0 straight ahead, counter-clockwise [-] (5 degree steps; in
+    PyBullet 72 rays took about 90 us a control step on ``rooms_doors``, profiled once)."""
     range_max: float = 4.0
     """Maximum range, measured from the robot's centre [m]."""
 
