@@ -86,7 +86,6 @@ class PyBulletBackend:
         self.world.subscribe(self.monitor)
         self.physics_hz = PHYSICS_HZ
         self.radius = scene.robot_radius
-        self.edges = scene_edges(scene)
         cid = self.world.client
         top = max(
             pb.getAABB(self.robot.id, link, physicsClientId=cid)[1][2]
@@ -98,7 +97,8 @@ class PyBulletBackend:
         """Height of the lidar's scan plane [m]."""
         self._cos, self._sin = np.cos(lidar.angles), np.sin(lidar.angles)
         self._r0 = self.radius + 0.005  # rays start just outside the robot's own body
-        a, b = self.edges[:, :2], self.edges[:, 2:]
+        edges = scene_edges(scene)  # the clearance bound's segments
+        a, b = edges[:, :2], edges[:, 2:]
         self._ea, self._eab = a, b - a
         self._eab2 = np.maximum((self._eab * self._eab).sum(axis=1), 1e-300)
         self.bump = False
