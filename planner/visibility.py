@@ -598,6 +598,9 @@ class _Sweep:
     edges of a valid polygonal region), so the order holds as the ray turns and a binary search keeps it.
     """
 
+    NEAR = 1e3
+    """Decisions within this many length tolerances of a degenerate case go to the shared predicate [-]."""
+
     def __init__(self, bd: Boundary) -> None:
         self.bd = bd
         self.eps = bd.eps
@@ -661,97 +664,117 @@ class _Sweep:
         new_ray[1:] = (np.abs(ux[1:] * uy[:-1] - uy[1:] * ux[:-1]) > REL_TOL) | (
             ux[1:] * ux[:-1] + uy[1:] * uy[:-1] <= 0
         )
-        order = np.lexsort((dist, np.cumsum(new_ray)))
-        others, vx, vy, dist = others[order], vx[order], vy[order], dist[order]
-
-        # edges crossing the initial ray (direction +x), not incident to p
-        active = self._initial_active(p, px, py)
+        group = np.cumsum(new_ray)
+        order = np.lexsort((dist, group))
+        others, vx, vy, dist, ang, group = (
+            others[order],
+            vx[order],
+            vy[order],
+            dist[order],
+            ang[order],
+            group[order],
+        )
+        # Insertion and removal follow the visit order, never a second tolerance test: an edge whose ends
+        # lie on different rays enters the active list at the end visited first and leaves it at the
+        # other (the other way round for an edge across the initial ray). Deciding each end by its own
+        # side test can insert an edge at one end and keep it at the other when one end is within the
+        # tolerance of the ray through the other but not vice versa (a stale edge then hides everything).
+        rank = np.full(n, -1)
+        rank[others] = np.arange(len(others))
+        ray = np.full(n, -1)
+        ray[others] = group
+        angle = np.zeros(n)
+        angle[others] = ang
+        rank_l, ray_l, angle_l = rank.tolist(), ray.tolist(), angle.tolist()
+        near = self._near_degenerate(others, ang, dist)
+        active = self._initial_active(p, px, py, rank_l, ray_l, angle_l)
         visible = []
         prev_w = -1
-        prev_vis = False
-        prev_dir = (0.0, 0.0)
-        prev_dist = 0.0
+        margin = self.NEAR * eps
         for w, wx, wy, dw in zip(others.tolist(), vx.tolist(), vy.tolist(), dist.tolist(), strict=True):
             ux, uy = wx / dw, wy / dw
-            same_ray = (
-                prev_w >= 0
-                and abs(prev_dir[0] * uy - prev_dir[1] * ux) <= REL_TOL
-                and prev_dir[0] * ux + prev_dir[1] * uy > 0
-            )
             if self._wedge_blocks(p, wx, wy) or self._wedge_blocks(w, -wx, -wy):
                 vis = False
-            elif not same_ray:
-                vis = True
-                if active:
-                    first = active[0]
-                    if self._ray_distance(first, px, py, ux, uy) < dw - eps:
-                        vis = False
-            elif not prev_vis:
-                vis = False
+            elif (
+                (prev_w >= 0 and ray_l[prev_w] == ray_l[w])
+                or w in near
+                or (active and abs(self._ray_distance(active[0], px, py, ux, uy) - dw) <= margin)
+            ):
+                # behind another vertex on its ray, or a comparison within the margin of a degenerate
+                # case: the shared segment predicate decides, exactly as for naive
+                vis = not bool(_blocked_all_edges(bd, bd.nodes[p][None], bd.nodes[w][None])[0])
             else:
-                # w lies behind the previous vertex on the same ray: the part between them decides
-                vis = not (self._wedge_blocks(prev_w, wx, wy) or self._wedge_blocks(prev_w, -wx, -wy))
-                if vis:
-                    for e in active:
-                        t = self._ray_distance(e, px, py, ux, uy)
-                        if prev_dist + eps < t < dw - eps:
-                            vis = False
-                            break
-                        if t >= dw - eps:
-                            break
+                vis = not (active and self._ray_distance(active[0], px, py, ux, uy) < dw - eps)
             if vis:
                 visible.append(w)
-            self._update(active, w, px, py, ux, uy, dw, p)
-            prev_w, prev_vis, prev_dir, prev_dist = w, vis, (ux, uy), dw
+            self._update(active, w, px, py, ux, uy, dw, p, rank_l, ray_l, angle_l)
+            prev_w = w
         return visible
 
-    def _initial_active(self, p: int, px: float, py: float) -> list[int]:
-        eps = self.eps
+    def _near_degenerate(self, others: np.ndarray, ang: np.ndarray, dist: np.ndarray) -> set[int]:
+        """Targets w with another vertex within ``NEAR * eps`` of the segment from p to w.
+
+        For them the sweep's angular order and the segment predicate's length tolerance may disagree
+        (a vertex can be on the segment within eps and still on a ray of its own), so the sweep hands
+        them to the shared predicate (a floating-point filter, as in adaptive geometric predicates).
+        A vertex u is within m of the segment only if its angle from w is at most about m / |pu|, so
+        each w looks at the vertices in an angular window of m / (closest vertex distance).
+        """
+        m = self.NEAR * self.eps
+        if len(others) < 2:
+            return set()
+        order = np.argsort(ang, kind="stable")
+        sa, so, sd = ang[order], others[order], dist[order]
+        width = min(math.pi, 1.01 * m / max(float(sd.min()), m))
+        ext = np.concatenate([sa - 2 * math.pi, sa, sa + 2 * math.pi])
+        lo = np.searchsorted(ext, sa - width, "left")
+        hi = np.searchsorted(ext, sa + width, "right")
+        flagged = set()
+        n = len(sa)
+        for i in np.flatnonzero(hi - lo > 1).tolist():
+            ks = np.arange(lo[i], hi[i]) % n
+            ks = ks[ks != i]
+            # perpendicular distance of each u from the line p-w, and whether it lies before w's end
+            off = sd[ks] * np.abs(np.sin(sa[ks] - sa[i]))
+            along = sd[ks] * np.cos(sa[ks] - sa[i])
+            if np.any((off <= m) & (along <= sd[i] + m) & (along >= -m)):
+                flagged.add(int(so[i]))
+        return flagged
+
+    def _sweeps(self, e: int, p: int, rank, ray, angle) -> tuple[int, int, bool] | None:
+        """Edge e as the sweep from p meets it: (first end, second end, across the initial ray), or None
+        for an edge the sweep never crosses (incident to p, or along one ray)."""
+        a, b = self.ea[e], self.eb[e]
+        if a == p or b == p or rank[a] < 0 or rank[b] < 0 or ray[a] == ray[b]:
+            return None
+        lo, hi = (a, b) if rank[a] < rank[b] else (b, a)
+        # an edge subtends less than half a turn from p: a wider angle between the ends in sweep order
+        # means it spans the initial ray
+        return lo, hi, angle[hi] - angle[lo] > math.pi
+
+    def _initial_active(self, p: int, px: float, py: float, rank, ray, angle) -> list[int]:
         crossing = []
         for e in range(len(self.ea)):
-            a, b = self.ea[e], self.eb[e]
-            if a == p or b == p:
-                continue
-            ax, ay = self.nodes[a]
-            bx, by = self.nodes[b]
-            da, db = ay - py, by - py
-            on_a, on_b = abs(da) <= eps, abs(db) <= eps
-            if on_a and on_b:
-                continue  # along the ray
-            if on_a:
-                # an end on the ray counts only if the edge lies clockwise of it (it is deleted at that end)
-                if ax > px and db < 0:
-                    crossing.append((ax - px, e))
-                continue
-            if on_b:
-                if bx > px and da < 0:
-                    crossing.append((bx - px, e))
-                continue
-            if (da < 0) != (db < 0):
-                x = ax + (bx - ax) * (py - ay) / (by - ay)
-                if x > px + eps:
-                    crossing.append((x - px, e))
+            met = self._sweeps(e, p, rank, ray, angle)
+            if met is not None and met[2]:
+                crossing.append((self._ray_distance(e, px, py, 1.0, 0.0), e))
         crossing.sort()
         return [e for _, e in crossing]
 
-    def _update(self, active, w, px, py, ux, uy, dw, p) -> None:
-        """At vertex w: drop its edges lying clockwise of the ray, insert those lying counter-clockwise."""
-        eps = self.eps
-        wx, wy = self.nodes[w]
+    def _update(self, active, w, px, py, ux, uy, dw, p, rank, ray, angle) -> None:
+        """At vertex w: drop the edges that end at w in sweep order, insert those that start there."""
         inserts = []
         for e in self.incident[w]:
-            a, b = self.ea[e], self.eb[e]
-            if a == p or b == p:
+            met = self._sweeps(e, p, rank, ray, angle)
+            if met is None:
                 continue
-            o = b if a == w else a
-            ox, oy = self.nodes[o]
-            side = ux * (oy - py) - uy * (ox - px)
-            if side < -eps:
-                if e in active:
-                    active.remove(e)
-            elif side > eps:
+            first, second, across = met
+            starts = (w == first) != across
+            if starts:
                 if e not in active:
-                    inserts.append((e, o))
+                    inserts.append((e, second if w == first else first))
+            elif e in active:
+                active.remove(e)
         for e, o in inserts:
             self._insert(active, e, o, w, px, py, ux, uy, dw)
 

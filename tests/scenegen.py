@@ -116,3 +116,40 @@ def closed_room(sides, radius, wall, goal_inside=True):
     inside, outside = (10.0, 10.0), (10.0 + radius + 2.5, 10.3)
     start, goal = (outside, inside) if goal_inside else (inside, outside)
     return make(slabs, start, goal, bounds=(0, 0, 20, 20), radius=0.18, margin=0.05, name="room")
+
+
+def nearly_collinear(seed, count=5, size=100.0, offset=(0.0, 0.0)):
+    """Star polygons with extra vertices placed on or within a few tolerances of their edges.
+
+    The tolerance is ``1e-9 x size`` (planner.tolerance): each extra vertex sits at a random fraction of an
+    edge, moved across it by 0, +-0.3, +-0.6, +-3 or +-30 tolerances, so that sweeps from nearby vertices
+    see rays that are collinear within the tolerance from one end and not from the other.
+    """
+    rng = np.random.default_rng(seed)
+    eps = 1e-9 * size
+    base = random_polygons(seed, count=count, star=True).transformed(scale=size / 100.0)
+    obstacles = []
+    for o in base.obstacles:
+        verts = list(o.vertices)
+        out = []
+        for k, a in enumerate(verts):
+            b = verts[(k + 1) % len(verts)]
+            out.append(a)
+            for _ in range(int(rng.integers(0, 3))):
+                t = rng.uniform(0.05, 0.95)
+                ex, ey = b[0] - a[0], b[1] - a[1]
+                n = math.hypot(ex, ey)
+                d = eps * rng.choice([0.0, 0.3, -0.3, 0.6, -0.6, 3.0, -3.0, 30.0, -30.0])
+                out.append((a[0] + t * ex - d * ey / n, a[1] + t * ey + d * ex / n))
+            if len(out) >= 2 and out[-1] != a:
+                out[out.index(a) + 1 :] = sorted(
+                    out[out.index(a) + 1 :], key=lambda p, a=a: math.hypot(p[0] - a[0], p[1] - a[1])
+                )
+        obstacles.append([(x + offset[0], y + offset[1]) for x, y in out])
+    x0, y0, x1, y1 = base.bounds
+    return make(
+        obstacles,
+        (base.start[0] + offset[0], base.start[1] + offset[1]),
+        (base.goal[0] + offset[0], base.goal[1] + offset[1]),
+        (x0 + offset[0], y0 + offset[1], x1 + offset[0], y1 + offset[1]),
+    )

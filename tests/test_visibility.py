@@ -12,7 +12,7 @@ from planner.cspace import configuration_space
 from planner.plan import Planner, Status, plan
 from planner.scene import bundled_scene_names, load_scene
 from planner.visibility import METHODS, visibility_graph
-from scenegen import make, random_polygons, touching_rectangles
+from scenegen import make, nearly_collinear, random_polygons, touching_rectangles
 
 REL = 1e-6
 
@@ -178,3 +178,52 @@ def test_results_are_deterministic():
     scene = load_scene("maze")
     a, b = plan(scene), plan(scene)
     assert a.waypoints == b.waypoints and a.length == b.length
+
+
+@pytest.mark.parametrize("size", [1.0, 100.0, 500.0, 1e4])
+def test_constructions_agree_near_collinear_vertices(size):
+    """Naive and sweep give one edge set, and reduced a subset with the same shortest lengths, when
+    vertices lie on or within a few tolerances of the lines through their neighbours (the case that left
+    a stale edge in the sweep's active list)."""
+    rng = np.random.default_rng(int(size))
+    for seed in range(6):
+        scene = nearly_collinear(1000 + seed, count=4, size=size, offset=tuple(rng.uniform(-1e3, 1e3, 2)))
+        cs = configuration_space(scene)
+        graphs = {m: visibility_graph(cs.free, scene.scale, m) for m in METHODS}
+        naive = graphs["naive"].edge_set()
+        assert graphs["sweep"].edge_set() == naive, (size, seed)
+        assert graphs["reduced"].edge_set() <= naive, (size, seed)
+        full, reduced = Planner.prepare(scene, "naive"), Planner.prepare(scene, "reduced")
+        a, b = full.query(scene.start[:2], scene.goal), reduced.query(scene.start[:2], scene.goal)
+        assert a.status == b.status
+        if a.solved:
+            assert b.length == pytest.approx(a.length, rel=REL)
+
+
+def test_sweep_keeps_the_edges_of_a_vertex_next_to_a_nearly_collinear_one():
+    """The minimal case from the issue: naive and reduced give 34.97693132491012; the sweep gave 40.58
+    because it lost three edges at (-13.808968, -11.011475)."""
+    scene = make(
+        [
+            [
+                (-27.447628, -27.625782),
+                (-26.16431, -11.112088),
+                (-14.250227, -11.015068),
+                (-13.808968, -11.011475),
+                (-13.807747, -11.16147),
+                (-26.132084, -11.779874),
+                (-11.415367, -32.528362),
+            ]
+        ],
+        (-20.197222, -18.893484),
+        (-32.41096, -21.870886),
+        bounds=(-250, -250, 250, 250),
+    )
+    lengths = {m: plan(scene, m).length for m in METHODS}
+    assert lengths["sweep"] == pytest.approx(34.97693132491012, rel=1e-12)
+    assert lengths["naive"] == pytest.approx(lengths["sweep"], rel=1e-12)
+    cs = configuration_space(scene)
+    assert (
+        visibility_graph(cs.free, scene.scale, "sweep").edge_set()
+        == visibility_graph(cs.free, scene.scale, "naive").edge_set()
+    )
