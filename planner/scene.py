@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -37,6 +38,24 @@ DEFAULT_MARGIN = 0.05
 """Extra clearance added to the inflation [m]."""
 DEFAULT_HEIGHT = 0.5
 """Obstacle height when a scene omits it [m]."""
+
+MAX_FILE_BYTES = 16 * 1024 * 1024
+"""Largest scene file read [bytes]."""
+MAX_OBSTACLES = 5_000
+"""Most obstacles in one scene [-]."""
+MAX_VERTICES = 20_000
+"""Most obstacle vertices in one scene, all obstacles together [-]."""
+MAX_SIDE = 1e7
+"""Largest side of the bounds [m]."""
+MIN_SIDE = 1e-6
+"""Smallest side of the bounds [m]."""
+MAX_OFFSET = 1e5
+"""Coordinates lie within this many times the bounds' largest side of the origin [-]: float64 rounding of
+such a coordinate (2.2e-16 x 1e5 = 2.2e-11 of the side) stays 45 times under the length tolerance."""
+MAX_HEIGHT = 100.0
+"""Tallest obstacle [m] (the top-down camera sits 500 m above the ground)."""
+NAME_RULE = "1-64 characters of letters, digits, '.', '_' or '-', not starting with a dot"
+_NAME = re.compile(r"[A-Za-z0-9_\-][A-Za-z0-9._\-]{0,63}")
 
 _TOP_FIELDS = {"format", "name", "units", "bounds", "robot", "margin", "start", "goal", "obstacles"}
 _REQUIRED = ("format", "name", "bounds", "start", "goal", "obstacles")
@@ -129,15 +148,46 @@ class Scene:
 # loading
 
 
-def _reject_constant(token: str) -> float:
-    raise ValueError(f"non-finite number {token}")
+class _DuplicateField(ValueError):
+    pass
 
 
-def _checked_float(token: str) -> float:
+def _unique(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateField(key)
+        out[key] = value
+    return out
+
+
+class _BadNumber(str):
+    """A JSON number that is not a finite float (NaN, +-Infinity, overflow, too many digits), kept as its
+    text so that validation can name the field it stands in."""
+
+
+def _constant(token: str) -> _BadNumber:
+    return _BadNumber(token)
+
+
+def _float(token: str) -> float | _BadNumber:
     value = float(token)
-    if not math.isfinite(value):
-        raise ValueError(f"number {token} overflows to infinity")
-    return value
+    return value if math.isfinite(value) else _BadNumber(token)
+
+
+def _int(token: str) -> int | _BadNumber:
+    # Python refuses to parse integers of more than 4300 digits; any beyond float range is not finite
+    if len(token.lstrip("-")) > 309:
+        return _BadNumber(token)
+    value = int(token)
+    return value if abs(value) <= 1.8e308 else _BadNumber(token)
+
+
+def printable(text: str, limit: int = 80) -> str:
+    """``text`` safe for one terminal line: control characters, escapes and lone surrogates escaped,
+    cut to ``limit`` characters."""
+    out = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    return out if len(out) <= limit else out[: limit - 3] + "..."
 
 
 def scenes_dir() -> Path:
@@ -151,43 +201,67 @@ def bundled_scene_names() -> list[str]:
 
 def resolve_scene(name_or_path: str) -> Path:
     """A scene file from a path, or the bundled scene of that name."""
+    if not name_or_path:
+        raise SceneError("<scene>", "", "the scene argument is empty (give a bundled name or a file path)")
     path = Path(name_or_path)
     if path.suffix == ".json" or path.exists() or "/" in name_or_path:
         return path
     candidate = scenes_dir() / f"{name_or_path}.json"
-    if candidate.exists():
+    if _NAME.fullmatch(name_or_path) and candidate.exists():
         return candidate
     known = ", ".join(bundled_scene_names())
-    raise SceneError(name_or_path, "", f"no such scene file or bundled scene (bundled: {known})")
+    raise SceneError(printable(name_or_path), "", f"no such scene file or bundled scene (bundled: {known})")
 
 
 def load_scene(name_or_path: str | Path) -> Scene:
-    """Load and validate a scene by bundled name or file path."""
+    """Load and validate a scene by bundled name or file path.
+
+    Only a regular file of at most :data:`MAX_FILE_BYTES` is read; UTF-8 with or without a byte-order mark.
+    """
     path = resolve_scene(str(name_or_path))
-    source = str(path)
+    source = printable(str(path), 200)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SceneError(source, "", "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(source, "", f"cannot read file ({exc.__class__.__name__})") from None
+        if not path.exists():
+            raise SceneError(source, "", "file not found")
+        if not path.is_file():
+            raise SceneError(source, "", "not a regular file")
+        with path.open("rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise SceneError(source, "", f"cannot read file ({exc.strerror or exc.__class__.__name__})") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise SceneError(source, "", f"file is larger than the {MAX_FILE_BYTES // 2**20} MiB limit")
     try:
-        data = json.loads(text, parse_constant=_reject_constant, parse_float=_checked_float)
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise SceneError(
+            source, "", f"not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start})"
+        ) from None
+    try:
+        data = json.loads(
+            text, parse_constant=_constant, parse_float=_float, parse_int=_int, object_pairs_hook=_unique
+        )
     except json.JSONDecodeError as exc:
         raise SceneError(
             source, "", f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}"
         ) from None
-    except ValueError as exc:
-        raise SceneError(source, "", f"not valid JSON: {exc}") from None
+    except _DuplicateField as exc:
+        raise SceneError(
+            source, printable(str(exc), 60), "duplicate field (a field may appear once)"
+        ) from None
+    except RecursionError:
+        raise SceneError(source, "", "not valid JSON for a scene: nested too deep") from None
     return parse_scene(data, source)
 
 
 def _number(source: str, where: str, value: Any, *, positive: bool = False, nonneg: bool = False) -> float:
+    if isinstance(value, _BadNumber):
+        raise SceneError(source, where, f"expected a finite number, got {printable(value, 40)}")
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise SceneError(source, where, f"expected a number, got {_kind(value)}")
     value = float(value)
     if not math.isfinite(value):
-        raise SceneError(source, where, "must be finite")
+        raise SceneError(source, where, f"expected a finite number, got {value}")
     if positive and value <= 0:
         raise SceneError(source, where, f"must be positive, got {value:g}")
     if nonneg and value < 0:
@@ -198,9 +272,22 @@ def _number(source: str, where: str, value: Any, *, positive: bool = False, nonn
 def _kind(value: Any) -> str:
     if value is None:
         return "null"
+    if isinstance(value, _BadNumber):
+        return f"the number {printable(value, 40)}"
     return {bool: "a boolean", str: "a string", list: "a list", dict: "an object"}.get(
         type(value), type(value).__name__
     )
+
+
+def _name(source: str, where: str, value: Any) -> str:
+    """A name: a safe file stem (it names output files) that prints as itself on a terminal."""
+    if not isinstance(value, str):
+        raise SceneError(source, where, f"expected a string, got {_kind(value)}")
+    if not value:
+        raise SceneError(source, where, f"must not be empty ({NAME_RULE})")
+    if not _NAME.fullmatch(value):
+        raise SceneError(source, where, f"must be {NAME_RULE}, got {printable(repr(value), 60)}")
+    return value
 
 
 def _numbers(source: str, where: str, value: Any, count: int, what: str) -> tuple[float, ...]:
@@ -230,16 +317,31 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
             raise SceneError(source, name, "missing required field")
     if data["format"] != FORMAT:
         raise SceneError(source, "format", f"expected {FORMAT!r}, got {data['format']!r}")
-    if not isinstance(data["name"], str) or not data["name"]:
-        raise SceneError(source, "name", f"expected a non-empty string, got {_kind(data['name'])}")
+    name = _name(source, "name", data["name"])
     if data.get("units", "m") != "m":
         raise SceneError(source, "units", f"only 'm' is supported, got {data['units']!r}")
 
     bx0, by0, bx1, by1 = _numbers(source, "bounds", data["bounds"], 4, "[xmin, ymin, xmax, ymax]")
     if not (bx1 > bx0 and by1 > by0):
         raise SceneError(source, "bounds", "need xmin < xmax and ymin < ymax")
+    side = max(bx1 - bx0, by1 - by0)
+    if not (MIN_SIDE <= side <= MAX_SIDE) or not math.isfinite(side):
+        raise SceneError(
+            source,
+            "bounds",
+            f"the largest side must be between {MIN_SIDE:g} and {MAX_SIDE:g} m, got {side:g}",
+        )
+    reach = MAX_OFFSET * side
+    for k, v in enumerate((bx0, by0, bx1, by1)):
+        if abs(v) > reach:
+            raise SceneError(
+                source,
+                f"bounds[{k}]",
+                f"{v:g} is more than {MAX_OFFSET:g} times the bounds' largest side from the origin "
+                "(the tolerance policy's coordinate range)",
+            )
     bounds = (bx0, by0, bx1, by1)
-    eps = REL_TOL * max(bx1 - bx0, by1 - by0)
+    eps = REL_TOL * side
 
     radius = DEFAULT_ROBOT_RADIUS
     if "robot" in data:
@@ -249,18 +351,43 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
         _check_fields(source, "robot", robot, _ROBOT_FIELDS)
         if "radius" in robot:
             radius = _number(source, "robot.radius", robot["radius"], nonneg=True)
+            if radius > side:
+                raise SceneError(
+                    source, "robot.radius", f"{radius:g} m is larger than the bounds ({side:g} m)"
+                )
     margin = _number(source, "margin", data["margin"], nonneg=True) if "margin" in data else DEFAULT_MARGIN
+    if margin > side:
+        raise SceneError(source, "margin", f"{margin:g} m is larger than the bounds ({side:g} m)")
 
     # a start or goal outside the bounds is well-formed input: planning reports invalid_start / invalid_goal
     start = _numbers(source, "start", data["start"], 3, "[x, y, theta]")
     goal = _numbers(source, "goal", data["goal"], 2, "[x, y]")
+    for where, pt in (("start", start), ("goal", goal)):
+        for k in range(2):
+            if abs(pt[k]) > reach:
+                raise SceneError(
+                    source,
+                    f"{where}[{k}]",
+                    f"{pt[k]:g} is outside the supported coordinate range (+-{reach:g} m)",
+                )
 
     raw_obstacles = data["obstacles"]
     if not isinstance(raw_obstacles, list):
         raise SceneError(source, "obstacles", f"expected a list, got {_kind(raw_obstacles)}")
+    if len(raw_obstacles) > MAX_OBSTACLES:
+        raise SceneError(
+            source, "obstacles", f"{len(raw_obstacles)} obstacles, more than the limit {MAX_OBSTACLES}"
+        )
+    total = sum(
+        len(o["vertices"])
+        for o in raw_obstacles
+        if isinstance(o, dict) and isinstance(o.get("vertices"), list)
+    )
+    if total > MAX_VERTICES:
+        raise SceneError(source, "obstacles", f"{total} vertices in all, more than the limit {MAX_VERTICES}")
     obstacles = tuple(_parse_obstacle(source, i, o, bounds, eps) for i, o in enumerate(raw_obstacles))
     return Scene(
-        name=data["name"],
+        name=name,
         bounds=bounds,
         robot_radius=radius,
         margin=margin,
@@ -280,35 +407,50 @@ def _parse_obstacle(
     _check_fields(source, where, raw, _OBSTACLE_FIELDS)
     if "vertices" not in raw:
         raise SceneError(source, f"{where}.vertices", "missing required field")
-    name = raw.get("name", f"obstacle{index}")
-    if not isinstance(name, str) or not name:
-        raise SceneError(source, f"{where}.name", f"expected a non-empty string, got {_kind(name)}")
+    name = _name(source, f"{where}.name", raw["name"]) if "name" in raw else f"obstacle{index}"
     height = (
         _number(source, f"{where}.height", raw["height"], positive=True)
         if "height" in raw
         else DEFAULT_HEIGHT
     )
+    if height > MAX_HEIGHT:
+        raise SceneError(source, f"{where}.height", f"at most {MAX_HEIGHT:g} m, got {height:g}")
 
     vwhere = f"{where}.vertices"
     verts = raw["vertices"]
     if not isinstance(verts, list):
         raise SceneError(source, vwhere, f"expected a list of [x, y], got {_kind(verts)}")
     points = [_numbers(source, f"{vwhere}[{k}]", v, 2, "[x, y]") for k, v in enumerate(verts)]
+    bx0, by0, bx1, by1 = bounds
+    for k, (x, y) in enumerate(points):  # first: a far-away vertex makes every later test meaningless
+        if not (bx0 - eps <= x <= bx1 + eps and by0 - eps <= y <= by1 + eps):
+            raise SceneError(source, f"{vwhere}[{k}]", f"vertex ({x:g}, {y:g}) is outside bounds")
     cleaned: list[Point] = []
-    for x, y in points:
+    index_of: list[int] = []
+    for k, (x, y) in enumerate(points):
         if not cleaned or math.dist(cleaned[-1], (x, y)) > eps:
             cleaned.append((x, y))
+            index_of.append(k)
     if len(cleaned) > 1 and math.dist(cleaned[0], cleaned[-1]) <= eps:
         cleaned.pop()
+        index_of.pop()
     if len(cleaned) < 3:
         raise SceneError(source, vwhere, f"a polygon needs at least 3 distinct vertices, got {len(cleaned)}")
+    seen: dict[Point, int] = {}
+    for (x, y), k in zip(cleaned, index_of, strict=True):
+        key = (x, y)
+        if key in seen:
+            raise SceneError(
+                source,
+                f"{vwhere}[{k}]",
+                f"repeats vertex [{seen[key]}] ({x:g}, {y:g}): the polygon touches itself there",
+            )
+        seen[key] = k
     poly = Polygon(cleaned)
     scale = max(bounds[2] - bounds[0], bounds[3] - bounds[1])
     x0, y0 = cleaned[0]
-    spread = max(
-        abs((xa - x0) * (yb - y0) - (ya - y0) * (xb - x0))
-        for (xa, ya), (xb, yb) in zip(cleaned[1:], cleaned[2:], strict=False)
-    )
+    far = max(cleaned, key=lambda p: (p[0] - x0) ** 2 + (p[1] - y0) ** 2)
+    spread = max(abs((xa - x0) * (far[1] - y0) - (ya - y0) * (far[0] - x0)) for xa, ya in cleaned)
     if spread <= REL_TOL * scale * scale:
         raise SceneError(source, vwhere, "polygon has zero area (all vertices on one line)")
     if not poly.is_valid:
@@ -320,10 +462,6 @@ def _parse_obstacle(
         raise SceneError(source, vwhere, f"polygon is self-intersecting{where_at}")
     if poly.area <= REL_TOL * scale * scale:
         raise SceneError(source, vwhere, "polygon has zero area")
-    bx0, by0, bx1, by1 = bounds
-    for k, (x, y) in enumerate(points):
-        if not (bx0 - eps <= x <= bx1 + eps and by0 - eps <= y <= by1 + eps):
-            raise SceneError(source, f"{vwhere}[{k}]", f"vertex ({x:g}, {y:g}) is outside bounds")
     if not poly.exterior.is_ccw:
         cleaned.reverse()
     return Obstacle(name=name, vertices=tuple(cleaned), height=height)

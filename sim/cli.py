@@ -197,9 +197,19 @@ def cmd_compare(args) -> int:
     return compare_command(args)
 
 
+EXIT_INTERNAL = 70
+"""An error qfree did not expect (a bug): one line, exit 70 (EX_SOFTWARE); QFREE_DEBUG=1 shows the traceback."""
+
+
 def main(argv: list[str] | None = None) -> int:
+    import os
+
     try:
-        args = build_parser().parse_args(argv)
+        parser = build_parser()
+        if not (sys.argv[1:] if argv is None else argv):
+            parser.print_help(sys.stderr)
+            return EXIT_BAD_INPUT
+        args = parser.parse_args(argv)
         handler = {
             "plan": cmd_plan,
             "scenes": cmd_scenes,
@@ -214,6 +224,16 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:
+        if os.environ.get("QFREE_DEBUG"):
+            raise
+        from planner.scene import printable
+
+        print(
+            f"error: internal error, please report: {exc.__class__.__name__}: {printable(str(exc), 200)}",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

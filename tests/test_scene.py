@@ -82,10 +82,22 @@ def test_malformed_scene_names_field_and_problem(data, field, problem):
     "text,problem",
     [
         ("{not json", "not valid JSON"),
-        ('{"bounds": [0, 0, NaN, 1]}', "non-finite"),
-        ('{"bounds": [0, 0, Infinity, 1]}', "non-finite"),
-        ('{"bounds": [0, 0, 1e999, 1]}', "infinity"),
+        (
+            json.dumps(BASE).replace('"bounds": [0, 0, 10, 10]', '"bounds": [0, 0, NaN, 10]'),
+            "bounds[2]: expected a finite number, got NaN",
+        ),
+        (
+            json.dumps(BASE).replace('"bounds": [0, 0, 10, 10]', '"bounds": [0, 0, 10, -Infinity]'),
+            "bounds[3]: expected a finite number, got -Infinity",
+        ),
+        (
+            json.dumps(BASE).replace('"margin": 0.05', '"margin": 1e999'),
+            "margin: expected a finite number, got 1e999",
+        ),
         ("[1, 2]", "JSON object"),
+        ("[" * 100000 + "]" * 100000, "nested too deep"),
+        ('{"name": "a", "name": "b"}', "name: duplicate field"),
+        ("\ufeff" + json.dumps(BASE)[:-1], "not valid JSON"),
     ],
 )
 def test_unparseable_files(tmp_path, text, problem):
@@ -152,3 +164,100 @@ def test_bundled_scenes_load_by_name():
 def test_roundtrip_to_dict():
     scene = load_scene("u_trap")
     assert parse_scene(scene.to_dict()) == scene
+
+
+WRONG_FIELD_BLAMED = [
+    # each of these blamed the wrong field, or said the wrong thing, at 0423e76
+    (with_(["bounds"], [0, 0, 1e308, 8]), "bounds", "largest side must be between"),
+    (with_(["obstacles", 0, "vertices", 0], [1e308, 2]), "obstacles[0].vertices[0]", "outside bounds"),
+    (
+        with_(["obstacles", 0, "vertices"], [[6, 2], [7, 2], [6, 2], [6, 3]]),
+        "obstacles[0].vertices[2]",
+        "repeats vertex [0] (6, 2)",
+    ),
+    (with_(["name"], ""), "name", "must not be empty"),
+    (with_(["robot", "radius"], 1e308), "robot.radius", "larger than the bounds"),
+    (with_(["obstacles", 0, "height"], 1e308), "obstacles[0].height", "at most 100 m"),
+    (with_(["bounds"], [1e300, 0, 1e300 + 1e290, 10]), "bounds", "largest side"),
+    (with_(["bounds"], [1e12, 0, 1e12 + 10, 10]), "bounds[0]", "times the bounds' largest side"),
+]
+
+
+@pytest.mark.parametrize(
+    "data,field,problem", WRONG_FIELD_BLAMED, ids=[f"{b[1]}-{b[2][:20]}" for b in WRONG_FIELD_BLAMED]
+)
+def test_the_right_field_is_blamed(data, field, problem):
+    with pytest.raises(SceneError) as info:
+        parse_scene(data, "s.json")
+    assert info.value.field == field
+    assert problem in info.value.problem
+
+
+BAD_NAMES = [
+    "../../pwned",
+    "/abs/x",
+    "a\nb",
+    "..",
+    ".x",
+    "x" * 65,
+    "\ud800",
+    "sub/dir",
+    "\x1b[31m",
+    "a b",
+    "caf\u00e9",
+]
+
+
+@pytest.mark.parametrize("name", BAD_NAMES, ids=range(len(BAD_NAMES)))
+def test_a_scene_name_is_a_safe_file_stem(name):
+    with pytest.raises(SceneError) as info:
+        parse_scene(with_(["name"], name), "s.json")
+    assert info.value.field == "name"
+    assert "letters, digits" in info.value.problem
+    assert str(info.value).isprintable()
+
+
+@pytest.mark.parametrize("name", ["u_trap", "A-1.b", "x" * 64, "0"])
+def test_safe_names_are_accepted(name):
+    assert parse_scene(with_(["name"], name)).name == name
+
+
+def test_special_and_oversized_files(tmp_path):
+    import os
+
+    os.mkfifo(tmp_path / "p.json")
+    with pytest.raises(SceneError, match="not a regular file"):
+        load_scene(tmp_path / "p.json")
+    with pytest.raises(SceneError, match="not a regular file"):
+        load_scene("/dev/zero")
+    with pytest.raises(SceneError, match="scene argument is empty"):
+        load_scene("")
+    big = tmp_path / "big.json"
+    with big.open("wb") as f:
+        f.truncate(16 * 2**20 + 1)
+    with pytest.raises(SceneError, match="larger than the 16 MiB limit"):
+        load_scene(big)
+    latin = tmp_path / "latin.json"
+    latin.write_bytes(json.dumps(BASE).encode().replace(b'"t"', b'"caf\xe9"'))
+    with pytest.raises(SceneError, match="not UTF-8 text"):
+        load_scene(latin)
+
+
+def test_utf8_bom_is_accepted(tmp_path):
+    path = tmp_path / "bom.json"
+    path.write_bytes(b"\xef\xbb\xbf" + json.dumps(BASE).encode())
+    assert load_scene(path).name == "t"
+
+
+def test_obstacle_and_vertex_counts_are_limited():
+    from planner.scene import MAX_OBSTACLES, MAX_VERTICES
+
+    many = with_(["obstacles"], [BASE["obstacles"][0]] * (MAX_OBSTACLES + 1))
+    with pytest.raises(SceneError, match=f"more than the limit {MAX_OBSTACLES}"):
+        parse_scene(many)
+    ring = [
+        [5 + 4 * math.cos(a), 5 + 4 * math.sin(a)]
+        for a in (2 * math.pi * k / (MAX_VERTICES + 1) for k in range(MAX_VERTICES + 1))
+    ]
+    with pytest.raises(SceneError, match=f"more than the limit {MAX_VERTICES}"):
+        parse_scene(with_(["obstacles"], [{"vertices": ring}]))
