@@ -1,4 +1,5 @@
-"""``import pybullet`` without its build-time banner on stdout (it would corrupt ``--json`` output)."""
+"""``import pybullet`` without its build-time banner (on stdout it would corrupt ``--json`` output; on stderr
+it would break the promise of one line per error)."""
 
 from __future__ import annotations
 
@@ -8,19 +9,22 @@ import sys
 
 def _quiet_import():
     sys.stdout.flush()
+    sys.stderr.flush()
     try:
-        saved = os.dup(1)
-    except OSError:  # no real file descriptor 1: nothing to protect
+        saved = [os.dup(1), os.dup(2)]
+    except OSError:  # no real file descriptors: nothing to protect
         import pybullet
 
         return pybullet
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
         os.dup2(devnull, 1)
+        os.dup2(devnull, 2)
         import pybullet
     finally:
-        os.dup2(saved, 1)
-        os.close(saved)
+        for fd, copy in zip((1, 2), saved, strict=True):
+            os.dup2(copy, fd)
+            os.close(copy)
         os.close(devnull)
     return pybullet
 

@@ -60,7 +60,8 @@ class ContactMonitor:
                 other = c[2]
                 if other in self.bodies:
                     if other not in now and other not in self._touching:
-                        self.events.append(ContactEvent(world.time, self.bodies[other].name, tuple(c[5])))
+                        x, y = world.to_world(c[5][0], c[5][1])
+                        self.events.append(ContactEvent(world.time, self.bodies[other].name, (x, y, c[5][2])))
                     now.add(other)
                     self.min_clearance = min(self.min_clearance, c[8])
             if now:
@@ -115,7 +116,7 @@ class TopDownCamera:
         self.robot_id = robot_id
         self.marker_link = marker_link
         self.w, self.h = size
-        xmin, ymin, xmax, ymax = world.scene.bounds
+        xmin, ymin, xmax, ymax = world.local.bounds  # the camera looks at the simulation's local frame
         pad = 0.25
         self.cx, self.cy = (xmin + xmax) / 2, (ymin + ymax) / 2
         half_w = (xmax - xmin) / 2 + pad
@@ -227,7 +228,7 @@ class TopDownCamera:
 
     def to_pixels(self, xy: np.ndarray, z: float = 0.0) -> np.ndarray:
         """World points (ground plane unless z given) to pixel coordinates (column, row)."""
-        xy = np.atleast_2d(np.asarray(xy, float))
+        xy = np.atleast_2d(np.asarray(xy, float)) - np.asarray(self.world.origin)
         pts = np.column_stack([xy, np.full(len(xy), z), np.ones(len(xy))])
         clip = (self._P @ self._V @ pts.T).T
         ndc = clip[:, :2] / clip[:, 3:4]

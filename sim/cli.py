@@ -35,6 +35,33 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _int_at_least(low: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be at least {low}, got {value}")
+        return value
+
+    parse.__name__ = f"integer >= {low}"
+    return parse
+
+
+SEED = _int_at_least(0)
+"""Seeds are whole numbers >= 0 (numpy's generators take no negative seed)."""
+
+
+def _png(text: str) -> Path:
+    path = Path(text)
+    if path.suffix.lower() != ".png":
+        raise argparse.ArgumentTypeError(f"expected a file name ending in .png, got {text!r}")
+    if not path.parent.is_dir():
+        raise argparse.ArgumentTypeError(f"folder {str(path.parent)!r} does not exist")
+    return path
+
+
 def _size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(v) for v in text.lower().split("x"))
@@ -42,6 +69,8 @@ def _size(text: str) -> tuple[int, int]:
         raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 640x480, got {text!r}") from None
     if not (16 <= w <= 4096 and 16 <= h <= 4096):
         raise argparse.ArgumentTypeError(f"size must be between 16 and 4096 pixels per side, got {text!r}")
+    if w % 2 or h % 2:
+        raise argparse.ArgumentTypeError(f"H.264 (yuv420p) needs an even width and height, got {text!r}")
     return w, h
 
 
@@ -72,7 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--radius", type=_positive_float, help="robot radius [m] (default: the scene's)")
     p.add_argument("--margin", type=_positive_float, help="extra clearance [m] (default: the scene's)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--png", type=Path, help="draw obstacles, C-obstacles, graph, path")
+    p.add_argument("--png", type=_png, help="draw obstacles, C-obstacles, graph, path (a .png file)")
 
     s = sub.add_parser("scenes", help="list bundled scenes or generate random ones")
     ssub = s.add_subparsers(dest="scenes_command", required=True, parser_class=_Parser)
@@ -81,8 +110,8 @@ def build_parser() -> argparse.ArgumentParser:
     from planner.generate import FAMILIES
 
     g.add_argument("--family", choices=FAMILIES, required=True)
-    g.add_argument("--seed", type=int, required=True)
-    g.add_argument("--count", type=int, default=1)
+    g.add_argument("--seed", type=SEED, required=True)
+    g.add_argument("--count", type=_int_at_least(1), default=1)
     g.add_argument("--out", type=Path, required=True)
 
     c = sub.add_parser("cspace", help="C-space slices (x, y, theta) of a polygon robot")
@@ -93,31 +122,32 @@ def build_parser() -> argparse.ArgumentParser:
         default="-0.3,-0.15;0.3,-0.15;0.3,0.15;-0.3,0.15",
         help="robot polygon around its reference point, 'x,y;x,y;...' [m]",
     )
-    c.add_argument("--slices", type=int, default=16)
-    c.add_argument("--png", type=Path, required=True)
+    c.add_argument("--slices", type=_int_at_least(1), default=16)
+    c.add_argument("--png", type=_png, required=True)
 
     r = sub.add_parser("run", help="drive the planned path in PyBullet and prove it stayed in Q_free")
     r.add_argument("scene")
     r.add_argument("--out", type=Path, help="output folder (default runs/<scene>/)")
     r.add_argument("--controller", choices=("regulated", "plain"), default="regulated")
     r.add_argument("--no-video", action="store_true")
-    r.add_argument("--fps", type=int, default=30)
+    r.add_argument("--fps", type=_int_at_least(1), default=30)
     r.add_argument("--size", type=_size, default=(640, 480))
-    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--seed", type=SEED, default=0)
     r.add_argument("--max-time", type=_positive_float, default=None, help="simulated time budget [s]")
 
     from sim.agents import AGENTS
 
     m = sub.add_parser("compare", help="planned vs reactive agents on the same seeded scenes")
     m.add_argument("--agents", default=",".join(AGENTS))
-    m.add_argument("--scenes", help="comma-separated bundled names or paths")
-    m.add_argument("--family", choices=FAMILIES)
-    m.add_argument("--episodes", type=int, default=10, help="scenes drawn from --family")
-    m.add_argument("--seed", type=int, default=0)
-    m.add_argument("--workers", type=int, default=1)
+    which = m.add_mutually_exclusive_group(required=True)
+    which.add_argument("--scenes", help="comma-separated bundled names or paths")
+    which.add_argument("--family", choices=FAMILIES)
+    m.add_argument("--episodes", type=_int_at_least(1), default=10, help="scenes drawn from --family")
+    m.add_argument("--seed", type=SEED, default=0)
+    m.add_argument("--workers", type=_int_at_least(1), default=1)
     m.add_argument("--out", type=Path, default=Path("compare-out"))
     m.add_argument("--backend", choices=("pybullet", "kinematic"), default="pybullet")
-    m.add_argument("--max-steps", type=int, default=3000, help="episode limit at 10 Hz")
+    m.add_argument("--max-steps", type=_int_at_least(1), default=3000, help="episode limit at 10 Hz")
     m.add_argument("--no-video", action="store_true", help="skip the MP4 of each agent on each scene")
     return parser
 
@@ -131,8 +161,11 @@ def cmd_plan(args) -> int:
     result = planner.query(scene.start[:2], scene.goal, args.search)
     if args.png:
         from sim.figures import plan_figure
+        from sim.outputs import OutputSet
 
-        plan_figure(scene, planner, result, args.png)
+        with OutputSet(args.png.parent) as files:
+            plan_figure(scene, planner, result, files.temp(args.png))
+            files.commit()
     if args.json:
         print(json.dumps({"scene": scene.name, **result.to_dict()}))
     else:
@@ -156,14 +189,18 @@ def cmd_scenes(args) -> int:
             print(name)
         return EXIT_OK
     from planner.generate import generate_scene_dict
+    from sim.outputs import OutputSet, output_path, prepare_dir
 
-    if args.count < 1:
-        raise UsageError("qfree scenes generate: --count must be at least 1")
-    args.out.mkdir(parents=True, exist_ok=True)
-    for i in range(args.count):
-        d = generate_scene_dict(args.family, args.seed, i)
-        path = args.out / f"{d['name']}.json"
-        path.write_text(json.dumps(d, indent=1) + "\n", encoding="utf-8")
+    prepare_dir(args.out)
+    with OutputSet(args.out) as files:
+        paths = []
+        for i in range(args.count):
+            d = generate_scene_dict(args.family, args.seed, i)
+            path = output_path(args.out, d["name"], ".json")
+            files.temp(path).write_text(json.dumps(d, indent=1) + "\n", encoding="utf-8")
+            paths.append(path)
+        files.commit()
+    for path in paths:
         print(path)
     return EXIT_OK
 
@@ -172,15 +209,16 @@ def cmd_cspace(args) -> int:
     from planner.cspace import cspace_slices
     from planner.scene import load_scene
     from sim.figures import cspace_slices_figure
+    from sim.outputs import OutputSet
 
-    if args.slices < 1:
-        raise UsageError("qfree cspace: --slices must be at least 1")
     scene = load_scene(args.scene)
     try:
         slices = cspace_slices(scene, args.footprint, args.slices)
     except ValueError as exc:
         raise UsageError(f"qfree cspace: --footprint: {exc}") from None
-    cspace_slices_figure(scene, slices, args.footprint, args.png)
+    with OutputSet(args.png.parent) as files:
+        cspace_slices_figure(scene, slices, args.footprint, files.temp(args.png))
+        files.commit()
     print(f"{scene.name}: {args.slices} C-space slices -> {args.png}")
     return EXIT_OK
 
@@ -197,19 +235,41 @@ def cmd_compare(args) -> int:
     return compare_command(args)
 
 
+VALUE_OPTIONS_MAY_START_WITH_DASH = ("--footprint",)
+"""Options whose value may begin with '-' (a centred footprint starts with a negative x)."""
+
+
+def _join_dashed_values(argv: list[str]) -> list[str]:
+    """``--footprint -0.3,...`` as ``--footprint=-0.3,...``: argparse takes a value starting with '-' for
+    an option unless it looks like a plain negative number."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        if argv[i] in VALUE_OPTIONS_MAY_START_WITH_DASH and i + 1 < len(argv):
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
+
 EXIT_INTERNAL = 70
-"""An error qfree did not expect (a bug): one line, exit 70 (EX_SOFTWARE); QFREE_DEBUG=1 shows the traceback."""
+"""An error qfree did not expect (a bug): one line, exit 70 (EX_SOFTWARE); QFREE_DEBUG=1 shows it raw."""
 
 
 def main(argv: list[str] | None = None) -> int:
     import os
 
+    from sim.outputs import Terminated, handle_sigterm
+
     try:
+        handle_sigterm()
         parser = build_parser()
         if not (sys.argv[1:] if argv is None else argv):
             parser.print_help(sys.stderr)
             return EXIT_BAD_INPUT
-        args = parser.parse_args(argv)
+        args = parser.parse_args(_join_dashed_values(sys.argv[1:] if argv is None else list(argv)))
         handler = {
             "plan": cmd_plan,
             "scenes": cmd_scenes,
@@ -222,8 +282,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+        print("interrupted (SIGINT): nothing half-written was left", file=sys.stderr)
         return 130
+    except Terminated:
+        print("terminated (SIGTERM): nothing half-written was left", file=sys.stderr)
+        return 143
     except Exception as exc:
         if os.environ.get("QFREE_DEBUG"):
             raise

@@ -128,11 +128,13 @@ def run_episode(job: Job) -> dict:
     agent = make_agent(job.agent, cfg)
     agent.reset(obs, job.scene if job.agent == "planned" else None)
     writer = None
+    files = None
     if job.video:
+        from sim.outputs import OutputSet
         from sim.video import Mp4Writer
 
-        Path(job.video).parent.mkdir(parents=True, exist_ok=True)
-        writer = Mp4Writer(Path(job.video), env.size, CONTROL_HZ)
+        files = OutputSet(Path(job.video).parent)
+        writer = Mp4Writer(files.temp(Path(job.video)), env.size, CONTROL_HZ)
         writer.write(env.render())
     outcome = None
     stuck = 0
@@ -157,9 +159,16 @@ def run_episode(job: Job) -> dict:
                 break
         if outcome is None:
             outcome = agent.status if agent.status != "running" else "timeout"
-    finally:
         if writer is not None:
             writer.close()
+            files.commit()
+    except BaseException:
+        if writer is not None:
+            writer.abort()
+        raise
+    finally:
+        if files is not None:
+            files.discard()
         env.close()
     optimal = info["optimal_path_length"]
     path = info["path_length"]
@@ -233,6 +242,7 @@ def summary(rows: list[dict]) -> str:
 
 
 def charts(rows: list[dict], out: Path) -> None:
+    """The success-rate and path-ratio charts, as a PNG at ``out``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -253,7 +263,7 @@ def charts(rows: list[dict], out: Path) -> None:
     axes[1].set_ylabel("path length / L*")
     axes[1].set_title("empirical competitive ratio (successful episodes)")
     fig.tight_layout()
-    fig.savefig(out / "compare.png", dpi=120)
+    fig.savefig(out, dpi=120, format="png")
     plt.close(fig)
 
 
@@ -273,41 +283,53 @@ def scenes_from(args) -> list[tuple[str, Scene, int]]:
 
 def compare_command(args) -> int:
     from planner.errors import UsageError
+    from sim.outputs import OutputSet, output_path, prepare_dir
 
     agents = [a for a in args.agents.split(",") if a]
+    if not agents:
+        raise UsageError("qfree compare: --agents: name at least one agent")
     for a in agents:
         if a not in AGENTS:
             raise UsageError(
                 f"qfree compare: --agents: unknown agent {a!r} (choose from {', '.join(AGENTS)})"
             )
-    if not args.scenes and not args.family:
-        raise UsageError("qfree compare: give --scenes or --family")
-    out = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare_dir(args.out)
+    scenes = scenes_from(args)
+    if not scenes:
+        raise UsageError("qfree compare: --scenes: name at least one scene")
+    videos = None if args.no_video else prepare_dir(out / "videos", "--out (videos)")
     jobs = []
-    for family, scene, seed in scenes_from(args):
+    for family, scene, seed in scenes:
         for a in agents:
-            video = None if args.no_video else str(out / "videos" / f"{scene.name}-{a}.mp4")
+            video = None if videos is None else str(output_path(videos, f"{scene.name}-{a}", ".mp4"))
             jobs.append(Job(a, scene, family, seed, args.backend, video, args.max_steps))
     from tqdm import tqdm
 
     rows = []
     bar = tqdm(total=len(jobs), desc="episodes", file=sys.stderr, disable=not sys.stderr.isatty())
     if args.workers > 1:
-        with ProcessPoolExecutor(args.workers) as pool:
+        pool = ProcessPoolExecutor(args.workers)
+        try:
             for row in pool.map(run_episode, jobs):
                 rows.append(row)
                 bar.update()
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
     else:
         for job in jobs:
             rows.append(run_episode(job))
             bar.update()
     bar.close()
-    with open(out / "episodes.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        w.writeheader()
-        w.writerows(rows)
-    (out / "summary.md").write_text(summary(rows))
-    charts(rows, out)
-    print((out / "summary.md").read_text())
+    import io
+
+    text = io.StringIO(newline="")
+    w = csv.DictWriter(text, fieldnames=FIELDS)
+    w.writeheader()
+    w.writerows(rows)
+    with OutputSet(out) as files:
+        files.temp(output_path(out, "episodes", ".csv")).write_text(text.getvalue())
+        charts(rows, files.temp(output_path(out, "compare", ".png")))
+        files.temp(output_path(out, "summary", ".md")).write_text(summary(rows))
+        files.commit()
+    print(summary(rows))
     return 0

@@ -166,7 +166,8 @@ class PyBulletBackend:
     def ranges(self) -> np.ndarray:
         from sim.bullet import pb
 
-        x, y, th = self._pose
+        x, y = self.world.to_local(self._pose[0], self._pose[1])  # rays are cast in the local frame
+        th = self._pose[2]
         ct, st = math.cos(th), math.sin(th)
         u = np.zeros((len(self._cos), 3))
         u[:, 0] = self._cos * ct - self._sin * st

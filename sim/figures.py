@@ -147,7 +147,7 @@ def plan_figure(scene: Scene, planner: Planner, result: PlanResult, path: Path) 
     ax.set_title(f"{scene.name}: {result.status.value} ({result.method}, {result.search})")
     ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    fig.savefig(path, dpi=130, format="png")
     plt.close(fig)
 
 
@@ -209,7 +209,7 @@ def cspace_slices_figure(scene: Scene, slices: Sequence, footprint: np.ndarray, 
     ax2.set_aspect("equal")
     ax2.set_title("slices theta = 0 and theta = pi/2 (robot drawn at the start)")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=120, format="png")
     plt.close(fig)
 
 
@@ -252,5 +252,5 @@ def run_figure(
     ax.set_title(title, fontsize=10)
     ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=120, format="png")
     plt.close(fig)

@@ -31,6 +31,13 @@ EMPTY_ARENA = {
 """A 30 m arena with no obstacles, for measuring the robot by itself."""
 
 
+MIN_RADIUS = 0.1
+"""Smallest footprint radius the generated robot supports [m]: the wheels (5 cm radius) sit 3 cm inside
+the disc, so below this the track narrows to a few centimetres and the robot no longer tracks a turn."""
+MAX_RADIUS = 1.0
+"""Largest footprint radius the generated robot supports [m] (its motors and mass are sized for 0.18 m)."""
+
+
 @dataclass(frozen=True, slots=True)
 class RobotConfig:
     """Geometry and drive limits of the differential-drive robot."""
@@ -113,7 +120,8 @@ class Robot:
         self._tmp = tempfile.TemporaryDirectory(prefix="qfree-robot-")
         path = Path(self._tmp.name) / "robot.urdf"
         path.write_text(robot_urdf(cfg, world.max_height + 0.05))
-        x, y, theta = pose
+        x, y = world.to_local(pose[0], pose[1])
+        theta = pose[2]
         self.id = pb.loadURDF(
             str(path),
             [x, y, cfg.wheel_radius + 0.001],
@@ -166,12 +174,14 @@ class Robot:
         )
 
     def pose(self) -> tuple[float, float, float]:
-        """Base-frame pose (x, y, theta): the inertial frame that PyBullet reports, moved back to the base."""
+        """Base-frame pose (x, y, theta) in world coordinates: the inertial frame that PyBullet reports,
+        moved back to the base and out of the simulation's local frame."""
         cid = self.world.client
         pos, orn = pb.getBasePositionAndOrientation(self.id, physicsClientId=cid)
         bpos, born = pb.multiplyTransforms(pos, orn, *self._to_base)
         yaw = pb.getEulerFromQuaternion(born)[2]
-        return bpos[0], bpos[1], yaw
+        x, y = self.world.to_world(bpos[0], bpos[1])
+        return x, y, yaw
 
     def twist(self) -> tuple[float, float]:
         """Measured forward speed [m/s] and turn rate [rad/s] in the base frame."""

@@ -6,6 +6,8 @@ Gymnasium environment), the world is rebuilt from scratch, and the physics step 
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import json
 import math
 import platform
@@ -18,7 +20,7 @@ import numpy as np
 
 from planner.cspace import configuration_space, free_point_test
 from planner.plan import Planner, PlanResult
-from planner.scene import Scene, load_scene
+from planner.scene import Scene, load_scene, printable
 from sim.controller import PLAIN, PlainPursuit, PursuitConfig, RegulatedPurePursuit
 from sim.controller import Path as TrackPath
 
@@ -28,6 +30,7 @@ REACH_TOLERANCE = 0.05
 """The goal counts as reached within this distance [m]."""
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_NO_PATH, EXIT_CHECK_FAILED = 0, 2, 3, 4
+REPORT_FORMAT = "qfree-report/1"
 
 
 @dataclass(frozen=True, slots=True)
@@ -66,48 +69,83 @@ def free_predicate(scene: Scene):
     return free_point_test(configuration_space(scene, margin=0.0))
 
 
+def scene_digest(scene: Scene) -> str:
+    """SHA-256 of the scene's canonical JSON (sorted keys, no spaces): the same scene gives the same digest
+    whatever file it came from."""
+    text = json.dumps(scene.to_dict(), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+TRAJECTORY_COLUMNS = ["t", "x", "y", "theta"]
+"""Columns of the report's ``trajectory`` rows [s, m, m, rad]."""
+
+
 def run_scene(
     scene: Scene, out: Path | None, cfg: RunConfig = RunConfig(), progress: bool = False
 ) -> tuple[dict, int]:
-    """Run one scene; returns (report, exit code). Writes ``<scene>.json/.png/.mp4`` into ``out`` if given."""
+    """Run one scene; returns (report, exit code).
+
+    With ``out``, writes ``<scene>.json``, ``.png`` and (with video) ``.mp4`` into it, all or none: each is
+    written under a temporary name and renamed into place when the run is complete (:class:`OutputSet`).
+    """
+    from sim.outputs import OutputSet, output_path, prepare_dir
+
     wall0 = time.perf_counter()
-    planner = Planner.prepare(scene)
-    plan = planner.query(scene.start[:2], scene.goal)
-    report: dict = {
-        "scene": scene.name,
-        "status": plan.status.value,
-        "controller": cfg.controller,
-        "seed": cfg.seed,
-        "versions": versions(),
-    }
-    if not plan.solved:
-        report.update({"reached": False, "planned_length_m": None, "trajectory": []})
-        if out is not None:
-            _write_outputs(out, scene, planner, plan, report, None)
-        report["wall_time_s"] = time.perf_counter() - wall0
-        if out is not None:
-            (out / f"{scene.name}.json").write_text(json.dumps(report, indent=1) + "\n")
-        return report, EXIT_NO_PATH
-    execution = drive(scene, plan, cfg, progress=progress, out=out)
-    report.update(execution)
-    report["planned_length_m"] = plan.length
-    report["wall_time_s"] = time.perf_counter() - wall0
-    report["realtime_factor"] = report["sim_time_s"] / report["wall_time_s"]
-    ok = (
-        report["reached"]
-        and report["contacts"] == 0
-        and report["overlap_pixels"] == 0
-        and report["min_clearance_m"] >= 0
-    )
-    report["passed"] = bool(ok)
+    files = None
     if out is not None:
-        _write_outputs(out, scene, planner, plan, report, np.array(report["trajectory"]))
-        (out / f"{scene.name}.json").write_text(json.dumps(report, indent=1) + "\n")
-    return report, EXIT_OK if ok else EXIT_CHECK_FAILED
+        prepare_dir(out)
+        finals = {k: output_path(out, scene.name, f".{k}") for k in ("json", "png", "mp4")}
+        files = OutputSet(out)
+    with files if files is not None else contextlib.nullcontext():
+        planner = Planner.prepare(scene)
+        plan = planner.query(scene.start[:2], scene.goal)
+        report: dict = {
+            "format": REPORT_FORMAT,
+            "scene": scene.name,
+            "scene_source": scene.source,
+            "scene_sha256": scene_digest(scene),
+            "status": plan.status.value,
+            "controller": cfg.controller,
+            "seed": cfg.seed,
+            "versions": versions(),
+            "planned_length_m": plan.length if plan.solved else None,
+            "waypoints": [[round(x, 9), round(y, 9)] for x, y in plan.waypoints],
+        }
+        video = None
+        if not plan.solved:
+            report.update({"reached": False, "passed": False, "checks_run": [], "trajectory": []})
+            code = EXIT_NO_PATH
+        else:
+            video = files.temp(finals["mp4"]) if files is not None and cfg.video else None
+            report.update(drive(scene, plan, cfg, progress=progress, video=video))
+            ran = ["contacts", "geometry"] + (["camera"] if cfg.video else [])
+            ok = (
+                report["reached"]
+                and report["contacts"] == 0
+                and (report["overlap_pixels"] == 0 if cfg.video else True)
+                and report["min_clearance_m"] >= 0
+            )
+            report["passed"] = bool(ok)
+            report["checks_run"] = ran
+            code = EXIT_OK if ok else EXIT_CHECK_FAILED
+        report["trajectory_columns"] = TRAJECTORY_COLUMNS
+        report["trajectory"] = report.pop("trajectory")
+        report["scene_data"] = scene.to_dict()
+        wall = time.perf_counter() - wall0
+        report["timing"] = {
+            "wall_time_s": wall,
+            "realtime_factor": report["sim_time_s"] / wall if report.get("sim_time_s") else None,
+        }
+        if files is not None:
+            traj = np.array(report["trajectory"]) if report["trajectory"] else None
+            _write_figure(files.temp(finals["png"]), scene, planner, plan, report, traj)
+            files.temp(finals["json"]).write_text(json.dumps(report, indent=1) + "\n")
+            files.commit(replaces=list(finals.values()))
+    return report, code
 
 
 def drive(
-    scene: Scene, plan: PlanResult, cfg: RunConfig, progress: bool = False, out: Path | None = None
+    scene: Scene, plan: PlanResult, cfg: RunConfig, progress: bool = False, video: Path | None = None
 ) -> dict:
     """Drive ``plan`` in a fresh World; record the trajectory and the three checks."""
     from sim.checks import ContactMonitor, TopDownCamera, trajectory_clearance
@@ -144,9 +182,8 @@ def drive(
 
             camera = TopDownCamera(world, robot.id, cfg.size, robot.marker_link)
             overlay = Overlay(camera, scene, waypoints)
-            if out is not None:
-                out.mkdir(parents=True, exist_ok=True)
-                writer = Mp4Writer(out / f"{scene.name}.mp4", cfg.size, cfg.fps)
+            if video is not None:
+                writer = Mp4Writer(video, cfg.size, cfg.fps)
         if progress:
             from tqdm import tqdm
 
@@ -192,6 +229,10 @@ def drive(
                     world.step()
                 if bar is not None:
                     bar.update(round(cmd.progress, 2) - bar.n)
+        except BaseException:
+            if writer is not None:
+                writer.abort()
+            raise
         finally:
             if writer is not None:
                 writer.close()
@@ -211,7 +252,7 @@ def drive(
         "contacts": len(events),
         "contact_steps": monitor.contact_steps,
         "contact_events": events,
-        "overlap_pixels": int(max_overlap),
+        "overlap_pixels": int(max_overlap) if camera is not None else None,
         "frames_checked": int(frames),
         "min_clearance_m": clearance,
         "min_clearance_physics_m": None if math.isinf(min_phys) else float(min_phys),
@@ -225,19 +266,24 @@ def drive(
     }
 
 
-def _write_outputs(out: Path, scene: Scene, planner: Planner, plan: PlanResult, report: dict, traj) -> None:
+def _write_figure(path: Path, scene: Scene, planner: Planner, plan: PlanResult, report: dict, traj) -> None:
     from sim.figures import run_figure
 
-    out.mkdir(parents=True, exist_ok=True)
-    run_figure(scene, planner, plan, traj, report, out / f"{scene.name}.png")
+    run_figure(scene, planner, plan, traj, report, path)
 
 
 def run_command(args) -> int:
+    from planner.errors import UsageError
+    from sim.robot import MAX_RADIUS, MIN_RADIUS
+
     scene = load_scene(args.scene)
+    if not (MIN_RADIUS <= scene.robot_radius <= MAX_RADIUS):
+        raise UsageError(
+            f"{scene.source}: robot.radius: qfree run builds robots of {MIN_RADIUS:g} to {MAX_RADIUS:g} m "
+            f"radius, got {scene.robot_radius:g} (qfree plan takes any radius)"
+        )
     out = args.out if args.out is not None else Path("runs") / scene.name
     if args.fps < 1 or args.fps > CONTROL_HZ:
-        from planner.errors import UsageError
-
         raise UsageError(f"qfree run: --fps must be between 1 and the control rate {CONTROL_HZ}")
     cfg = RunConfig(
         controller=args.controller,
@@ -248,28 +294,24 @@ def run_command(args) -> int:
         max_time=args.max_time,
     )
     report, code = run_scene(scene, out, cfg, progress=True)
-    summary = {
-        k: report.get(k)
-        for k in (
-            "scene",
-            "status",
-            "reached",
-            "contacts",
-            "overlap_pixels",
-            "frames_checked",
-            "min_clearance_m",
-            "min_clearance_physics_m",
-            "max_cross_track_m",
-            "planned_length_m",
-            "executed_length_m",
-            "sim_time_s",
-            "realtime_factor",
-        )
-    }
-    print(json.dumps(summary))
-    print(
-        f"wrote {out}/{scene.name}.json, .png"
-        + ("" if args.no_video or not report.get("planned_length_m") else ", .mp4"),
-        file=sys.stderr,
+    keys = (
+        "scene",
+        "status",
+        "passed",
+        "reached",
+        "contacts",
+        "overlap_pixels",
+        "frames_checked",
+        "min_clearance_m",
+        "min_clearance_physics_m",
+        "max_cross_track_m",
+        "planned_length_m",
+        "executed_length_m",
+        "sim_time_s",
     )
+    print(json.dumps({k: report.get(k) for k in keys} | {"timing": report["timing"]}))
+    written = [f"{scene.name}.json", f"{scene.name}.png"] + (
+        [f"{scene.name}.mp4"] if cfg.video and report["status"] == "solved" else []
+    )
+    print(f"wrote {', '.join(written)} in {printable(str(out), 200)}", file=sys.stderr)
     return code

@@ -35,8 +35,17 @@ class Mp4Writer:
 
     def close(self) -> None:
         if self._gen is not None:
-            self._gen.close()
-            self._gen = None
+            gen, self._gen = self._gen, None
+            gen.close()
+
+    def abort(self) -> None:
+        """Stop the encoder after an interruption; the (incomplete) file is the caller's to remove."""
+        if self._gen is not None:
+            gen, self._gen = self._gen, None
+            try:
+                gen.close()
+            except Exception:  # ffmpeg may already have gone with the same signal (broken pipe)
+                pass
 
     def __enter__(self) -> Mp4Writer:
         return self

@@ -101,6 +101,13 @@ class World:
 
     def __init__(self, scene: Scene) -> None:
         self.scene = scene
+        xmin, ymin, xmax, ymax = scene.bounds
+        self.origin = ((xmin + xmax) / 2, (ymin + ymax) / 2)
+        """World coordinates of the simulation's origin [m]: PyBullet computes in single precision, so
+        the world is built about the centre of the bounds (a scene 1e6 m from the origin simulates as
+        precisely as one at it). Poses and positions read back are in world coordinates."""
+        self.local = scene.transformed(offset=(-self.origin[0], -self.origin[1]))
+        """The scene as built in PyBullet (world minus ``origin``)."""
         self.client = pb.connect(pb.DIRECT)
         self._observers: list[Callable[[World], None]] = []
         self._tmp = tempfile.TemporaryDirectory(prefix="qfree-world-")
@@ -121,14 +128,18 @@ class World:
         # a body without a visual is drawn from its collision shape; a transparent ground renders ~6x faster
         pb.changeVisualShape(self.ground, -1, rgbaColor=[1, 1, 1, 0], physicsClientId=cid)
         pb.changeDynamics(self.ground, -1, lateralFriction=1.0, physicsClientId=cid)
-        self._build_walls()
-        for k, o in enumerate(scene.obstacles):
-            self._build_obstacle(k, o)
+        try:
+            self._build_walls()
+            for k, o in enumerate(self.local.obstacles):
+                self._build_obstacle(k, o)
+        finally:
+            # Bullet has read the meshes: no temporary folder outlives the build
+            self._tmp.cleanup()
 
     # ------------------------------------------------------------------ building
 
     def _build_walls(self) -> None:
-        xmin, ymin, xmax, ymax = self.scene.bounds
+        xmin, ymin, xmax, ymax = self.local.bounds
         t = WALL_THICKNESS
         cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
         hx, hy = (xmax - xmin) / 2, (ymax - ymin) / 2
@@ -163,6 +174,12 @@ class World:
         )
         bid = pb.createMultiBody(0, col, vis, [centre[0], centre[1], 0.0], physicsClientId=self.client)
         self.bodies[bid] = Body(bid, o.name, "obstacle")
+
+    def to_local(self, x: float, y: float) -> tuple[float, float]:
+        return x - self.origin[0], y - self.origin[1]
+
+    def to_world(self, x: float, y: float) -> tuple[float, float]:
+        return x + self.origin[0], y + self.origin[1]
 
     # ------------------------------------------------------------------ stepping
 
@@ -200,7 +217,6 @@ class World:
                 pb.disconnect(physicsClientId=self.client)
             finally:
                 self.client = None
-                self._tmp.cleanup()
 
     def __enter__(self) -> World:
         return self

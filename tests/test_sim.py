@@ -32,8 +32,9 @@ def test_concave_obstacle_is_exact_and_volumetric():
     with World(scene) as world:
         cid = world.client
         probe_shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=0.05, physicsClientId=cid)
-        mouth = pb.createMultiBody(0, probe_shape, -1, [4.5, 4.0, 0.25], physicsClientId=cid)
-        arm = pb.createMultiBody(0, probe_shape, -1, [5.0, 2.2, 0.25], physicsClientId=cid)
+        # PyBullet holds the world in its local frame (about the centre of the bounds)
+        mouth = pb.createMultiBody(0, probe_shape, -1, [*world.to_local(4.5, 4.0), 0.25], physicsClientId=cid)
+        arm = pb.createMultiBody(0, probe_shape, -1, [*world.to_local(5.0, 2.2), 0.25], physicsClientId=cid)
         pb.performCollisionDetection(physicsClientId=cid)
         obstacle_ids = [b.id for b in world.bodies.values() if b.kind == "obstacle"]
 
@@ -102,12 +103,26 @@ def test_bundled_scene_with_video_reaches_goal_in_q_free(name, tmp_path):
         "executed_length_m",
         "max_cross_track_m",
         "sim_time_s",
-        "wall_time_s",
-        "realtime_factor",
+        "timing",
         "seed",
         "versions",
+        "waypoints",
+        "scene_data",
+        "scene_sha256",
+        "checks_run",
+        "passed",
     ):
         assert key in saved
+    assert saved["trajectory_columns"] == ["t", "x", "y", "theta"]
+    assert set(saved["timing"]) == {"wall_time_s", "realtime_factor"}
+    assert saved["checks_run"] == ["contacts", "geometry", "camera"] and saved["passed"] is True
+    # the report can be re-checked alone: its scene and trajectory give its clearance again
+    from planner.scene import parse_scene
+
+    again, _ = trajectory_clearance(
+        parse_scene(saved["scene_data"]), np.array(saved["trajectory"])[:, 1:4], scene.robot_radius
+    )
+    assert again == pytest.approx(saved["min_clearance_m"], abs=2e-6)  # rows are rounded to 1 um
     assert saved["min_clearance_physics_m"] > 0
 
 
@@ -139,14 +154,43 @@ def test_no_path_scene_reports_and_moves_nothing(tmp_path):
     assert json.loads((tmp_path / "enclosed_goal.json").read_text())["status"] == "no_path"
 
 
-def test_two_runs_give_identical_reports():
+def test_two_runs_give_byte_identical_reports_but_for_timing(tmp_path):
     scene = load_scene("doorway")
-    a, _ = run_scene(scene, None, RunConfig(size=(160, 120)))
-    b, _ = run_scene(scene, None, RunConfig(size=(160, 120)))
-    for r in (a, b):
-        r.pop("wall_time_s")
-        r.pop("realtime_factor")
-    assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+    texts = []
+    for k in range(2):
+        run_scene(scene, tmp_path / str(k), RunConfig(size=(160, 120)))
+        report = json.loads((tmp_path / str(k) / "doorway.json").read_text())
+        assert set(report.pop("timing")) == {"wall_time_s", "realtime_factor"}
+        texts.append(json.dumps(report, indent=1))
+    assert texts[0] == texts[1]
+    assert "wall_time" not in texts[0] and "realtime" not in texts[0]
+
+
+def test_without_video_the_camera_check_is_reported_as_not_run(tmp_path):
+    report, code = run_scene(load_scene("doorway"), tmp_path, RunConfig(video=False))
+    assert code == 0 and report["passed"] is True
+    assert report["overlap_pixels"] is None and report["frames_checked"] == 0
+    assert report["checks_run"] == ["contacts", "geometry"]
+    assert not (tmp_path / "doorway.mp4").exists()
+
+
+def test_a_no_path_report_says_it_did_not_pass(tmp_path):
+    report, code = run_scene(load_scene("enclosed_goal"), tmp_path, RunConfig(video=False))
+    saved = json.loads((tmp_path / "enclosed_goal.json").read_text())
+    assert code == 3 and saved["passed"] is False and saved["checks_run"] == []
+
+
+@pytest.mark.parametrize("offset", [(1e6, -1e6), (-3e5, 7e5)])
+def test_a_scene_far_from_the_origin_runs_as_it_does_at_the_origin(offset):
+    """PyBullet computes in single precision: the world is simulated about the centre of its bounds, so an
+    offset changes no check (at 0423e76 an offset of 1e6 m gave clearance -3.2 mm and exit 4)."""
+    scene = load_scene("doorway")
+    a, code_a = run_scene(scene, None, RunConfig(video=True, size=(160, 120)))
+    b, code_b = run_scene(scene.transformed(offset=offset), None, RunConfig(video=True, size=(160, 120)))
+    assert code_a == code_b == 0
+    assert b["contacts"] == 0 and b["overlap_pixels"] == 0 and b["min_clearance_m"] >= 0
+    assert b["min_clearance_m"] == pytest.approx(a["min_clearance_m"], abs=2e-4)
+    assert b["executed_length_m"] == pytest.approx(a["executed_length_m"], abs=1e-3)
 
 
 def test_an_unmapped_obstacle_on_the_robot_is_caught_by_all_three_checks():
@@ -202,7 +246,10 @@ def test_windowed_robot_render_equals_the_full_frame():
         for _ in range(15):
             x, y, th = rng.uniform(0.5, 9.5), rng.uniform(0.5, 7.5), rng.uniform(-3, 3)
             pb.resetBasePositionAndOrientation(
-                robot.id, [x, y, 0.05], pb.getQuaternionFromEuler([0, 0, th]), physicsClientId=world.client
+                robot.id,
+                [*world.to_local(x, y), 0.05],
+                pb.getQuaternionFromEuler([0, 0, th]),
+                physicsClientId=world.client,
             )
             px, py, _ = robot.pose()
             full_rgb, full_mask = cam.render()

@@ -1,0 +1,121 @@
+"""Output files: paths that provably stay inside the output folder, written completely or not at all.
+
+Every file a command writes is named ``<stem><suffix>`` inside the folder the user gave (``--out``), where
+the stem is a scene name (already a safe file stem, see ``planner.scene.NAME_RULE``) or one built from such
+names; :func:`output_path` checks the rule again and that the resolved path's parent is the folder.
+
+:class:`OutputSet` writes each file under a hidden temporary name in the same folder and renames them into
+place only on :meth:`OutputSet.commit` (POSIX rename is atomic), with SIGINT and SIGTERM held off during the
+renames, the report last. Until then the folder holds the previous complete set; afterwards the new one.
+An interrupted run removes its temporary files; one killed outright (SIGKILL) can leave hidden
+``.qfree-tmp-*`` files, which the next run into the same folder removes.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+from pathlib import Path
+
+from planner.errors import UsageError
+from planner.scene import NAME_RULE, printable
+
+_STEM = re.compile(r"[A-Za-z0-9_\-][A-Za-z0-9._\-]{0,127}")
+TMP_PREFIX = ".qfree-tmp-"
+
+
+class Terminated(Exception):
+    """SIGTERM arrived: the command ends cleanly (temporary files removed) with exit 143."""
+
+
+def _raise_terminated(signum, frame) -> None:
+    raise Terminated()
+
+
+def handle_sigterm() -> None:
+    """Turn SIGTERM into :class:`Terminated` in the main thread (SIGINT is already KeyboardInterrupt)."""
+    signal.signal(signal.SIGTERM, _raise_terminated)
+
+
+def prepare_dir(out: Path, option: str = "--out") -> Path:
+    """Create the output folder if needed and prove it writable now, before any work is done."""
+    shown = printable(str(out), 200)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{option}: {shown} exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f"{TMP_PREFIX}probe-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise UsageError(
+            f"{option}: cannot write to {shown} ({exc.strerror or exc.__class__.__name__})"
+        ) from None
+    for stale in out.glob(f"{TMP_PREFIX}*"):  # left by a run that was killed outright
+        try:
+            stale.unlink()
+        except OSError:
+            pass
+    return out
+
+
+def output_path(out: Path, stem: str, suffix: str) -> Path:
+    """``out/<stem><suffix>``, refused unless the stem is a safe file stem and the file lands in ``out``."""
+    if not _STEM.fullmatch(stem) or ".." in stem:
+        raise UsageError(f"output name {printable(repr(stem), 80)} is not a safe file stem ({NAME_RULE})")
+    path = out / f"{stem}{suffix}"
+    if path.resolve().parent != out.resolve():
+        raise UsageError(f"output {printable(str(path), 200)} would land outside {printable(str(out), 200)}")
+    return path
+
+
+class OutputSet:
+    """Files written under temporary names, renamed into place together. A context manager: leaving it
+    with an exception (or without :meth:`commit`) removes every temporary file."""
+
+    def __init__(self, out: Path) -> None:
+        self.out = out
+        self._pending: list[tuple[Path, Path]] = []
+
+    def temp(self, final: Path) -> Path:
+        """A temporary path in the final file's folder (same file system: the rename is atomic)."""
+        tmp = final.with_name(f"{TMP_PREFIX}{os.getpid()}-{len(self._pending)}-{final.name}")
+        self._pending.append((tmp, final))
+        return tmp
+
+    def commit(self, replaces: list[Path] = ()) -> None:
+        """Rename every file into place (the last one added last) and remove ``replaces`` files of the
+        previous set that the new one does not have; SIGINT and SIGTERM wait until it is done."""
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+        try:
+            finals = {final for _, final in self._pending}
+            for path in replaces:
+                if path not in finals and path.exists():
+                    path.unlink()
+            for tmp, final in self._pending:
+                os.replace(tmp, final)
+            self._pending = []
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+    def discard(self) -> None:
+        for tmp, _ in self._pending:
+            try:
+                tmp.unlink()
+            except FileNotFoundError:
+                pass
+        self._pending = []
+
+    def __enter__(self) -> OutputSet:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.discard()
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """One file written under a temporary name and renamed into place."""
+    with OutputSet(path.parent) as files:
+        files.temp(path).write_bytes(data)
+        files.commit()

@@ -1,0 +1,250 @@
+"""The command line as a new user, a careless script and an attacker use it: every file stays inside --out,
+every mistake is one line with exit 2, interrupted runs leave complete files or none."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from sim.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENE = json.loads((ROOT / "scenes" / "doorway.json").read_text())
+
+
+def run_cli(*args, cwd=None, **kw):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.Popen(
+        [sys.executable, "-m", "sim.cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=cwd or ROOT,
+        env=env,
+        **kw,
+    )
+
+
+def files_under(folder: Path) -> set[Path]:
+    return {p.resolve() for p in folder.rglob("*") if p.is_file()}
+
+
+def one_error_line(err: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), err
+    assert lines[0].isprintable(), err
+    return lines[0]
+
+
+EVIL_NAMES = ["../../pwned", "/abs/x", "a\nb", "..", "x" * 300, "sub/dir", "\x1b[2J", "\ud800"]
+
+
+@pytest.mark.parametrize("name", EVIL_NAMES, ids=range(len(EVIL_NAMES)))
+def test_an_unsafe_scene_name_writes_nothing_anywhere(tmp_path, capsys, name):
+    scene = dict(SCENE, name=name)
+    path = tmp_path / "in" / "s.json"
+    path.parent.mkdir()
+    path.write_text(json.dumps(scene))
+    out = tmp_path / "a" / "b" / "c"
+    before = files_under(tmp_path)
+    for argv in (
+        ["run", str(path), "--out", str(out), "--no-video"],
+        ["compare", "--scenes", str(path), "--agents", "bug0", "--out", str(out), "--max-steps", "5"],
+    ):
+        assert main(argv) == 2
+        assert ": name: must be" in one_error_line(capsys.readouterr().err)
+    assert files_under(tmp_path) == before
+
+
+def test_every_file_written_lands_under_out(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", "doorway", "--out", str(out / "run"), "--size", "160x120"]) == 0
+    assert (
+        main(
+            [
+                "compare",
+                "--scenes",
+                "doorway",
+                "--agents",
+                "bug0",
+                "--out",
+                str(out / "cmp"),
+                "--max-steps",
+                "30",
+            ]
+        )
+        == 0
+    )
+    assert main(["plan", "doorway", "--png", str(out / "plan.png")]) == 0
+    assert main(["cspace", "doorway", "--slices", "2", "--png", str(out / "cs.png")]) == 0
+    assert (
+        main(
+            [
+                "scenes",
+                "generate",
+                "--family",
+                "mazes",
+                "--seed",
+                "1",
+                "--count",
+                "2",
+                "--out",
+                str(out / "gen"),
+            ]
+        )
+        == 0
+    )
+    capsys.readouterr()
+    written = files_under(tmp_path)
+    assert all(out.resolve() in p.parents for p in written)
+    names = {p.name for p in written}
+    assert {
+        "doorway.json",
+        "doorway.png",
+        "doorway.mp4",
+        "episodes.csv",
+        "summary.md",
+        "compare.png",
+    } <= names
+    assert {"doorway-bug0.mp4", "plan.png", "cs.png"} <= names
+    assert not any(n.startswith(".qfree-tmp-") for n in names)
+
+
+@pytest.mark.parametrize(
+    "argv,problem",
+    [
+        (
+            ["scenes", "generate", "--family", "mazes", "--seed", "-1", "--out", "{tmp}/d"],
+            "--seed: must be at least 0",
+        ),
+        (
+            ["compare", "--family", "mazes", "--seed", "-3", "--no-video", "--out", "{tmp}/d"],
+            "--seed: must be at least 0",
+        ),
+        (
+            ["compare", "--family", "mazes", "--episodes", "0", "--no-video", "--out", "{tmp}/d"],
+            "--episodes: must be at least 1",
+        ),
+        (
+            ["compare", "--family", "mazes", "--workers", "0", "--out", "{tmp}/d"],
+            "--workers: must be at least 1",
+        ),
+        (
+            ["compare", "--family", "mazes", "--workers", "-1", "--out", "{tmp}/d"],
+            "--workers: must be at least 1",
+        ),
+        (
+            ["compare", "--family", "mazes", "--max-steps", "0", "--out", "{tmp}/d"],
+            "--max-steps: must be at least 1",
+        ),
+        (
+            ["compare", "--family", "mazes", "--max-steps", "-5", "--out", "{tmp}/d"],
+            "--max-steps: must be at least 1",
+        ),
+        (
+            ["compare", "--scenes", "u_trap", "--family", "mazes", "--out", "{tmp}/d"],
+            "not allowed with argument",
+        ),
+        (["compare", "--agents", ",", "--family", "mazes", "--out", "{tmp}/d"], "name at least one agent"),
+        (["run", "doorway", "--size", "641x481", "--out", "{tmp}/d"], "even width and height"),
+        (["run", "doorway", "--out", "{tmp}/afile"], "exists and is not a folder"),
+        (
+            ["scenes", "generate", "--family", "mazes", "--seed", "1", "--out", "{tmp}/afile"],
+            "exists and is not a folder",
+        ),
+        (["run", "doorway", "--no-video", "--out", "/proc/qfree-test"], "cannot write to /proc/qfree-test"),
+        (["plan", "doorway", "--png", "/nonexistent/x.png"], "folder '/nonexistent' does not exist"),
+        (["plan", "doorway", "--png", "{tmp}/x.foo"], "ending in .png"),
+        (["cspace", "doorway", "--png", "/nonexistent/x.png"], "does not exist"),
+        (["cspace", "doorway", "--png", "{tmp}/x.foo"], "ending in .png"),
+        (["plan", ""], "scene argument is empty"),
+    ],
+)
+def test_bad_arguments_are_one_line_and_exit_2(tmp_path, capsys, argv, problem):
+    (tmp_path / "afile").write_text("x")
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    assert main(argv) == 2
+    assert problem in one_error_line(capsys.readouterr().err)
+    assert not (tmp_path / "d").exists()
+
+
+def test_a_read_only_out_is_refused_before_simulating(tmp_path, capsys):
+    """Checked by writing (root writes through file modes): a folder on a read-only file system."""
+    t0 = time.perf_counter()
+    assert main(["run", "spiral", "--out", "/sys/qfree-test"]) == 2
+    assert time.perf_counter() - t0 < 5.0  # refused before planning and simulating
+    assert "cannot write to /sys/qfree-test" in one_error_line(capsys.readouterr().err)
+
+
+def test_a_robot_too_small_to_build_is_refused_by_run(tmp_path, capsys):
+    for radius in (0.0, 1e-12, 0.05):
+        path = tmp_path / "s.json"
+        path.write_text(json.dumps(dict(SCENE, robot={"radius": radius})))
+        assert main(["run", str(path), "--no-video", "--out", str(tmp_path / "o")]) == 2
+        assert ": robot.radius: qfree run builds robots of 0.1 to 1 m radius" in one_error_line(
+            capsys.readouterr().err
+        )
+        assert main(["plan", str(path)]) in (0, 3)  # a point robot is fine for planning
+    capsys.readouterr()
+
+
+def test_the_smallest_supported_robot_runs_cleanly(tmp_path):
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(dict(SCENE, robot={"radius": 0.1})))
+    assert main(["run", str(path), "--no-video", "--out", str(tmp_path / "o")]) == 0
+
+
+def test_a_centred_footprint_is_passed_the_natural_way(tmp_path, capsys):
+    fp = "-0.3,-0.15;0.3,-0.15;0.3,0.15;-0.3,0.15"
+    assert (
+        main(["cspace", "u_trap", "--footprint", fp, "--slices", "2", "--png", str(tmp_path / "c.png")]) == 0
+    )
+    assert (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_no_command_prints_the_usage_with_the_commands(capsys):
+    assert main([]) == 2
+    err = capsys.readouterr().err
+    for command in ("plan", "run", "compare", "scenes", "cspace"):
+        assert command in err
+
+
+def test_names_are_printed_without_control_characters(tmp_path):
+    path = tmp_path / "we\x1bird\nname.json"
+    path.write_text("{")
+    p = run_cli("plan", str(path))
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 2
+    line = one_error_line(err)
+    assert "\x1b" not in line and "\\x1b" in line
+
+
+@pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_an_interrupted_run_leaves_the_previous_complete_set(tmp_path, sig, code):
+    """A first run completes; a second, interrupted mid-run, leaves the first run's files as they were and no
+    temporary file or world folder behind."""
+    out = tmp_path / "o"
+    first = run_cli("run", "spiral", "--out", str(out), "--size", "160x120")
+    first.communicate(timeout=300)
+    assert first.returncode == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert set(before) == {"spiral.json", "spiral.png", "spiral.mp4"}
+    tmp_before = set(Path("/tmp").glob("qfree-world-*"))
+    second = run_cli("run", "spiral", "--out", str(out), "--size", "160x120")
+    deadline = time.time() + 60
+    while time.time() < deadline and not any(p.name.startswith(".qfree-tmp-") for p in out.iterdir()):
+        time.sleep(0.05)
+    time.sleep(1.0)  # well inside the simulation (the spiral takes over 10 s)
+    second.send_signal(sig)
+    _, err = second.communicate(timeout=60)
+    assert second.returncode == code, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert set(Path("/tmp").glob("qfree-world-*")) <= tmp_before
