@@ -32,9 +32,6 @@ from planner.scene import Scene, load_scene
 from sim.agents import AGENTS, AgentConfig, ReactiveAgent, make_agent
 from sim.env import CONTROL_HZ, MAX_EPISODE_STEPS, NavEnv
 
-STUCK_S = 5.0
-"""An episode ends as ``collision`` after this long in continuous contact [s]."""
-
 FIELDS = [
     "family",
     "scene",
@@ -115,7 +112,12 @@ def bug_bounds(scene: Scene, hits, follow: float, passing: float) -> tuple[float
 
 def run_episode(job: Job) -> dict:
     """One episode of one agent; returns its CSV row (and writes an MP4 if asked)."""
-    env = NavEnv(scene=job.scene, backend=job.backend, render_mode="rgb_array" if job.video else None)
+    env = NavEnv(
+        scene=job.scene,
+        backend=job.backend,
+        render_mode="rgb_array" if job.video else None,
+        max_steps=job.max_steps,
+    )
     obs, info = env.reset(seed=job.seed)
     cfg = AgentConfig(
         radius=job.scene.robot_radius,
@@ -137,28 +139,21 @@ def run_episode(job: Job) -> dict:
         writer = Mp4Writer(files.temp(Path(job.video)), env.size, CONTROL_HZ)
         writer.write(env.render())
     outcome = None
-    stuck = 0
     min_clear = math.inf
     steps = 0
     try:
-        while steps < job.max_steps:
+        while True:
             if agent.status != "running":
-                outcome = agent.status
+                outcome = agent.status  # what the agent declared: loop, declared_unreachable, no_path
                 break
-            obs, _, terminated, _, info = env.step(agent.act(obs))
+            obs, _, terminated, truncated, info = env.step(agent.act(obs))
             steps += 1
             min_clear = min(min_clear, float(np.min(obs["lidar"])) - job.scene.robot_radius)
             if writer is not None:
                 writer.write(env.render())
-            if terminated:
-                outcome = "success"
+            if terminated or truncated:
+                outcome = info["outcome"]  # success, collision or timeout, as the env ends episodes
                 break
-            stuck = stuck + 1 if obs["bump"][0] else 0
-            if stuck * env.dt >= STUCK_S:
-                outcome = "collision"
-                break
-        if outcome is None:
-            outcome = agent.status if agent.status != "running" else "timeout"
         if writer is not None:
             writer.close()
             files.commit()
@@ -183,7 +178,7 @@ def run_episode(job: Job) -> dict:
         "optimal_length": None if optimal is None else round(optimal, 6),
         "path_ratio": None if not (success and optimal) else round(path / optimal, 6),
         "spl": (round(optimal / max(path, optimal), 6) if success and optimal else 0.0),
-        "contacts": info["collisions"],
+        "contacts": info["contact_onsets"],
         "min_clearance": round(min_clear, 6),
         "sim_time": round(steps * env.dt, 3),
         "steps": steps,

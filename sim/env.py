@@ -1,33 +1,50 @@
 """``qfree/Nav-v0``: a Gymnasium navigation environment on the PyBullet world (or the kinematic double).
 
+Make it with the module-qualified id ``gymnasium.make("sim:qfree/Nav-v0", ...)``: Gymnasium 1.x has no
+entry-point discovery, so the plain id ``"qfree/Nav-v0"`` exists only in a process that has imported ``sim``;
+the ``"sim:"`` prefix makes Gymnasium import it first, which is what a worker started with spawn or
+forkserver (Stable-Baselines3's ``SubprocVecEnv``) needs.
+
 Observation (``Dict``): ``lidar`` ranges [m] (N rays, ray 0 ahead, counter-clockwise, measured from the
 robot's centre; PyBullet ray casts against the same bodies the robot collides with, in a plane just above
-the robot's body, see :class:`PyBulletBackend`), ``goal`` (distance [m],
-bearing [rad]) in the robot frame, ``pose`` (x, y, theta) from odometry, ``twist`` (v, omega), ``bump``
-(contact during the last step). Action: ``Box(-1, 1, (2,))`` scaled to (v, omega) within the robot's
-limits. Control at ``control_hz`` (10 Hz) with 240 Hz physics substeps.
+the robot's body, see :class:`PyBulletBackend`), ``goal`` (distance [m], bearing [rad]) in the robot frame,
+``pose`` (x [m], y [m], theta [rad] in [-pi, pi]) from odometry, ``twist`` (v [m/s], omega [rad/s]),
+``bump`` (contact during the last step). Action: ``Box(-1, 1, (2,))`` scaled to (v, omega) within the
+robot's limits; an action of another shape or with a non-finite value is a ``ValueError``. Control at
+``control_hz`` (10 Hz) with 240 Hz physics substeps.
 
-Reward: progress toward the goal [m] each step, +10 on success, -1 per step in contact; ``info["cost"]``
-is 1 for a step with contact (the safety-gymnasium convention). Terminates on success (within
-``goal_tolerance``); truncation comes from the registered ``max_episode_steps``. ``info`` holds
-``is_success, collisions, path_length, optimal_path_length, outcome, cost`` and nothing from the wall clock.
+Reward: progress toward the goal [m] each step, +10 on success, -1 per step in contact. An episode
+terminates on success (within ``goal_tolerance``) or on ``collision`` (in contact for ``STUCK_S`` without a
+break), and is truncated at the step limit (the registered ``max_episode_steps``, 3000 = 300 s, or the
+``max_steps`` argument). ``info`` (nothing from the wall clock):
 
-Scenes: ``scene=NAME_OR_PATH`` (fixed), or ``family=F`` (a generated scene per ``reset(seed=...)``), or
-``reset(options={"scene": NAME_OR_PATH_OR_SCENE})`` to replay one.
+- ``outcome``: ``running``, ``success``, ``collision`` or ``timeout`` (the vocabulary of ``qfree compare``);
+- ``is_success``; ``contact_onsets``: contacts begun so far (a touch held over many steps counts once);
+- ``cost``: 1 for a step with any contact, else 0 (the safety-gymnasium convention: ``sum(cost)`` is the
+  number of steps in contact);
+- ``path_length`` [m] driven so far, ``optimal_path_length`` [m] (the visibility-graph optimum for the
+  robot's radius + margin, ``None`` when there is no path), ``sim_time`` [s] simulated so far.
+
+Scenes: ``scene=NAME_OR_PATH_OR_SCENE`` (fixed), or ``family=F`` (a generated scene per ``reset(seed=...)``),
+or ``reset(options={"scene": NAME_OR_PATH, a scene dict or a Scene})`` to replay one. On a fixed scene every
+reset is the same episode unless ``random_start=True`` (and optionally ``random_goal=True``): then the seed
+draws the start pose (and the goal) uniformly from the free space of the robot's C-space.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections import OrderedDict
+from dataclasses import dataclass, replace
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from planner.generate import generate_scene
+from planner.generate import FAMILIES, generate_scene
 from planner.plan import Planner
-from planner.scene import Scene, load_scene
+from planner.scene import Scene, load_scene, parse_scene
 from sim.kinematic import KinematicBackend, LidarConfig
 
 CONTROL_HZ = 10
@@ -36,6 +53,12 @@ MAX_EPISODE_STEPS = 3000
 """Registered episode limit: 300 s of simulated time at 10 Hz [-]."""
 WORLD = 1e7
 """Bound of the pose and goal-distance observations [m] (scenes may sit far from the origin)."""
+STUCK_S = 5.0
+"""An episode ends as ``collision`` after this long in continuous contact [s]."""
+PLAN_CACHE = 256
+"""Optimal lengths remembered (least recently used first out) [-]."""
+RESET_OPTIONS = frozenset({"scene"})
+"""The keys ``reset(options=...)`` understands."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -202,27 +225,42 @@ class NavEnv(gym.Env):
 
     def __init__(
         self,
-        scene: str | Scene | None = None,
+        scene: str | Path | Scene | dict | None = None,
         family: str | None = None,
         backend: str = "pybullet",
         render_mode: str | None = None,
         lidar: LidarConfig | None = None,
         limits: EnvLimits | None = None,
         size: tuple[int, int] = (320, 240),
+        random_start: bool = False,
+        random_goal: bool = False,
+        max_steps: int | None = None,
     ) -> None:
+        if scene is not None and family is not None:
+            raise ValueError("give scene or family, not both (a family draws a new scene each reset)")
         if scene is None and family is None:
             scene = "u_trap"
+        if family is not None and family not in FAMILIES:
+            raise ValueError(f"unknown family {family!r} (choose from {', '.join(FAMILIES)})")
         if backend not in ("pybullet", "kinematic"):
             raise ValueError(f"backend must be 'pybullet' or 'kinematic', got {backend!r}")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self.scene_spec = scene
+        if max_steps is not None and (
+            isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1
+        ):
+            raise ValueError(f"max_steps must be a whole number >= 1, got {max_steps!r}")
+        self.fixed_scene = None if scene is None else _as_scene(scene)
+        """The scene every reset uses (validated here, not at the first reset), or None for a family."""
         self.family = family
         self.backend_kind = backend
         self.render_mode = render_mode
         self.lidar = lidar or LidarConfig()
         self.limits = limits or EnvLimits()
         self.size = size
+        self.random_start = bool(random_start)
+        self.random_goal = bool(random_goal)
+        self.max_steps = max_steps
         self.dt = 1.0 / CONTROL_HZ
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_space = spaces.Dict(
@@ -238,33 +276,91 @@ class NavEnv(gym.Env):
         )
         self.backend = None
         self.scene: Scene | None = None
-        self._plan_cache: dict[str, float | None] = {}
+        self._plan_cache: OrderedDict[str, float | None] = OrderedDict()
+        self._free_cache: OrderedDict[str, object] = OrderedDict()
+
+    def __getstate__(self):
+        if self.backend is not None and self.backend_kind == "pybullet":
+            raise TypeError(
+                "a reset PyBullet NavEnv cannot be copied or pickled: it owns a physics client that a copy "
+                "would share; make a new env with the same arguments and reset it with the same seed"
+            )
+        return self.__dict__.copy()
+
+    @property
+    def step_limit(self) -> int:
+        """The step at which an episode is truncated [-]."""
+        if self.max_steps is not None:
+            return self.max_steps
+        spec = getattr(self, "spec", None)
+        limit = getattr(spec, "max_episode_steps", None)
+        return int(limit) if limit else MAX_EPISODE_STEPS
 
     # ------------------------------------------------------------------ episode
 
     def _pick_scene(self, seed: int | None, options: dict | None) -> Scene:
+        if options is not None:
+            if not isinstance(options, dict):
+                raise TypeError(f"options must be a dict, got {type(options).__name__}")
+            unknown = sorted(set(options) - RESET_OPTIONS)
+            if unknown:
+                raise ValueError(f"unknown reset option(s) {unknown} (known: {sorted(RESET_OPTIONS)})")
         chosen = (options or {}).get("scene")
-        if chosen is None:
-            chosen = self.scene_spec
-        if isinstance(chosen, Scene):
-            return chosen
         if chosen is not None:
-            return load_scene(chosen)
-        scene_seed = seed if seed is not None else int(self.np_random.integers(0, 2**31 - 1))
-        return generate_scene(self.family, scene_seed, 0)
+            scene = _as_scene(chosen)
+        elif self.fixed_scene is not None:
+            scene = self.fixed_scene
+        else:
+            scene_seed = seed if seed is not None else int(self.np_random.integers(0, 2**31 - 1))
+            return generate_scene(self.family, scene_seed, 0)
+        if self.random_start or self.random_goal:
+            scene = self._randomised(scene)
+        return scene
+
+    def _randomised(self, scene: Scene) -> Scene:
+        """The scene with its start pose (and goal) drawn from the free space with the env's generator."""
+        from planner.cspace import configuration_space, free_point_test
+
+        key = repr(scene.to_dict())
+        if key not in self._free_cache:
+            self._free_cache[key] = free_point_test(configuration_space(scene))
+            while len(self._free_cache) > 16:
+                self._free_cache.popitem(last=False)
+        is_free = self._free_cache[key]
+        xmin, ymin, xmax, ymax = scene.bounds
+
+        def draw() -> tuple[float, float]:
+            for _ in range(10_000):
+                x, y = self.np_random.uniform((xmin, ymin), (xmax, ymax))
+                if is_free(float(x), float(y)):
+                    return float(x), float(y)
+            raise ValueError(f"scene {scene.name!r}: no free configuration found in 10000 draws")
+
+        start = scene.start
+        if self.random_start:
+            x, y = draw()
+            start = (x, y, float(self.np_random.uniform(-math.pi, math.pi)))
+        goal = draw() if self.random_goal else scene.goal
+        return replace(scene, start=start, goal=goal)
 
     def optimal_length(self, scene: Scene) -> float | None:
         key = repr(scene.to_dict())
-        if key not in self._plan_cache:
+        if key in self._plan_cache:
+            self._plan_cache.move_to_end(key)
+        else:
             r = Planner.prepare(scene).query(scene.start[:2], scene.goal)
             self._plan_cache[key] = r.length if r.solved else None
+            while len(self._plan_cache) > PLAN_CACHE:
+                self._plan_cache.popitem(last=False)
         return self._plan_cache[key]
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        scene = self._pick_scene(seed, options)
         if self.backend is not None:
             self.backend.close()
-        self.scene = self._pick_scene(seed, options)
+            self.backend = None
+        self.scene = scene
         if self.backend_kind == "pybullet":
             self.backend = PyBulletBackend(self.scene, self.lidar)
         else:
@@ -273,9 +369,11 @@ class NavEnv(gym.Env):
         self.optimal = self.optimal_length(self.scene)
         self.path_length = 0.0
         self.steps = 0
+        self.stuck = 0
+        self.outcome = "running"
         self.trail = [[0.0, *(float(q) for q in self.backend.pose)]]
         self._last_dist = self._goal_distance()
-        return self._obs(), self._info(False, 0)
+        return self._obs(), self._info(0)
 
     def _goal_distance(self) -> float:
         x, y, _ = self.backend.pose
@@ -283,6 +381,7 @@ class NavEnv(gym.Env):
 
     def _obs(self, pose=None) -> dict:
         x, y, th = self.backend.pose if pose is None else pose
+        th = math.atan2(math.sin(th), math.cos(th))  # inside the observation space whatever the start theta
         gx, gy = self.scene.goal
         bearing = math.atan2(gy - y, gx - x) - th
         bearing = math.atan2(math.sin(bearing), math.cos(bearing))
@@ -290,23 +389,30 @@ class NavEnv(gym.Env):
             "lidar": np.asarray(self.backend.ranges(), np.float32).clip(0, self.lidar.range_max),
             "goal": np.array([math.hypot(gx - x, gy - y), bearing], np.float64),
             "pose": np.array([x, y, th], np.float64),
-            "twist": np.array(self.backend.twist, np.float64),
+            "twist": np.array(self.backend.twist, np.float64).clip(-10.0, 10.0),
             "bump": np.array([int(self.backend.bump)], np.int8),
         }
 
-    def _info(self, success: bool, cost: int) -> dict:
+    def _info(self, cost: int) -> dict:
         return {
-            "is_success": bool(success),
-            "collisions": int(self.backend.contacts),
+            "is_success": self.outcome == "success",
+            "outcome": self.outcome,
+            "contact_onsets": int(self.backend.contacts),
+            "cost": int(cost),
             "path_length": float(self.path_length),
             "optimal_path_length": None if self.optimal is None else float(self.optimal),
-            "outcome": "success" if success else "running",
-            "cost": int(cost),
             "sim_time": float(self.steps * self.dt),
         }
 
     def step(self, action):
-        a = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
+        if self.backend is None or self.scene is None:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (2,):
+            raise ValueError(f"action must have shape (2,) (v, omega in [-1, 1]), got shape {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a.tolist()}")
+        a = np.clip(a, -1.0, 1.0)
         v, omega = float(a[0]) * self.limits.max_speed, float(a[1]) * self.limits.max_omega
         bx, by = self.trail[-1][1:3]
         self.backend.apply(v, omega, self.dt)
@@ -315,11 +421,18 @@ class NavEnv(gym.Env):
         self.path_length += math.hypot(x - bx, y - by)
         self.trail.append([self.steps * self.dt, x, y, th])
         dist = math.hypot(self.scene.goal[0] - x, self.scene.goal[1] - y)
-        success = dist <= self.limits.goal_tolerance
         cost = int(self.backend.bump)
-        reward = (self._last_dist - dist) - 1.0 * cost + (10.0 if success else 0.0)
+        self.stuck = self.stuck + 1 if cost else 0
+        terminated = truncated = False
+        if dist <= self.limits.goal_tolerance:
+            self.outcome, terminated = "success", True
+        elif self.stuck * self.dt >= STUCK_S - 1e-9:
+            self.outcome, terminated = "collision", True
+        elif self.steps >= self.step_limit:
+            self.outcome, truncated = "timeout", True
+        reward = (self._last_dist - dist) - 1.0 * cost + (10.0 if self.outcome == "success" else 0.0)
         self._last_dist = dist
-        return self._obs((x, y, th)), float(reward), bool(success), False, self._info(success, cost)
+        return self._obs((x, y, th)), float(reward), terminated, truncated, self._info(cost)
 
     def render(self):
         if self.render_mode != "rgb_array" or self.backend is None:
@@ -357,3 +470,14 @@ def _kinematic_frame(scene: Scene, backend, trail, size) -> np.ndarray:
     g = px([scene.goal])[0]
     cv2.drawMarker(img, (int(g[0]), int(g[1])), (255, 200, 0), cv2.MARKER_STAR, 10, 2)
     return img
+
+
+def _as_scene(spec) -> Scene:
+    """A scene from a bundled name or path, a ``qfree-scene/1`` dict, or a Scene; anything else is refused."""
+    if isinstance(spec, Scene):
+        return spec
+    if isinstance(spec, dict):
+        return parse_scene(spec, "<scene dict>")
+    if isinstance(spec, str | Path):
+        return load_scene(spec)
+    raise TypeError(f"a scene is a bundled name, a path, a scene dict or a Scene, got {type(spec).__name__}")

@@ -67,14 +67,22 @@ def test_lidar_sees_the_same_world_in_both_backends():
 def test_info_and_reward_signals():
     env = NavEnv(scene="u_trap", backend="kinematic")
     obs, info = env.reset(seed=0)
-    assert set(info) >= {"is_success", "collisions", "path_length", "optimal_path_length", "outcome", "cost"}
+    assert set(info) == {
+        "is_success",
+        "contact_onsets",
+        "path_length",
+        "optimal_path_length",
+        "outcome",
+        "cost",
+        "sim_time",
+    }
     assert info["optimal_path_length"] == pytest.approx(9.0038, abs=1e-3)
     # drive straight at the U's back wall: progress is rewarded, then the bump costs
     costs = []
     for _ in range(400):
         obs, reward, term, trunc, info = env.step(np.array([1.0, 0.0], np.float32))
         costs.append(info["cost"])
-    assert info["collisions"] >= 1 and sum(costs) >= 1 and obs["bump"][0] == 1
+    assert info["contact_onsets"] >= 1 and sum(costs) >= 1 and obs["bump"][0] == 1
 
 
 @pytest.mark.parametrize("name", ["lecture_convex", "doorway", "slalom", "rooms_doors"])
@@ -133,7 +141,7 @@ def test_contact_poll_gate_misses_nothing():
             skipped.append(gate and (backend.clearance() - backend.CONTACT_MARGIN) / backend.reach >= 1)
             action = rng.uniform([-0.2, -1], [1, 1]) if k % 40 < 30 else np.array([-0.8, 0.0])  # back off
             obs, _, term, _, info = env.step(action.astype(np.float32))
-            trace.append((info["collisions"], int(obs["bump"][0]), env.backend.monitor.contact_steps))
+            trace.append((info["contact_onsets"], int(obs["bump"][0]), env.backend.monitor.contact_steps))
             if term:
                 break
         env.close()
@@ -163,3 +171,180 @@ def test_lidar_sees_obstacles_lower_than_its_usual_mount():
         assert (backend.lidar_z > 0.13) == above
         assert backend.ranges()[0] == pytest.approx(1.0, abs=0.01)  # ray 0, ahead, hits the slab at x = 2
         backend.close()
+
+
+# ---------------------------------------------------------------------------------------------------------
+# the contract RL libraries rely on
+
+
+def _spawned_make(queue):
+    import gymnasium as gym
+
+    env = gym.make("sim:qfree/Nav-v0", scene="u_trap", backend="kinematic")
+    obs, _ = env.reset(seed=1)
+    queue.put((sorted(obs), env.spec.max_episode_steps))
+    env.close()
+
+
+def test_the_module_qualified_id_works_in_a_fresh_spawned_process():
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")  # a process that never imported sim, as SB3's forkserver workers
+    queue = ctx.Queue()
+    p = ctx.Process(target=_spawned_make, args=(queue,))
+    p.start()
+    keys, limit = queue.get(timeout=120)
+    p.join(timeout=60)
+    assert p.exitcode == 0
+    assert keys == ["bump", "goal", "lidar", "pose", "twist"] and limit == 3000
+
+
+def test_stable_baselines3_subproc_vec_env():
+    sb3 = pytest.importorskip("stable_baselines3", reason="SB3 is not a test extra (torch pulls about 3 GB)")
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    venv = make_vec_env(
+        "sim:qfree/Nav-v0", n_envs=2, vec_env_cls=SubprocVecEnv, env_kwargs={"backend": "kinematic"}
+    )
+    obs = venv.reset()
+    assert obs["lidar"].shape[0] == 2
+    venv.step(np.zeros((2, 2), np.float32))
+    venv.close()
+    assert sb3.__version__
+
+
+def test_a_reset_pybullet_env_refuses_to_be_copied_and_a_kinematic_one_copies():
+    import copy
+    import pickle
+
+    env = NavEnv(scene="u_trap")
+    env.reset(seed=0)
+    with pytest.raises(TypeError, match="cannot be copied or pickled"):
+        copy.deepcopy(env)
+    with pytest.raises(TypeError, match="cannot be copied or pickled"):
+        pickle.dumps(env)
+    env.step(np.zeros(2))  # the original is unharmed
+    env.close()
+    kin = NavEnv(scene="u_trap", backend="kinematic")
+    kin.reset(seed=0)
+    twin = copy.deepcopy(kin)
+    a = kin.step(np.array([1.0, 0.0]))[0]["pose"]
+    b = twin.step(np.array([1.0, 0.0]))[0]["pose"]
+    assert np.array_equal(a, b) and kin.backend is not twin.backend
+
+
+def test_truncation_reports_timeout_and_stuck_contact_reports_collision():
+    env = NavEnv(scene="u_trap", backend="kinematic", max_steps=5)
+    env.reset(seed=0)
+    for _ in range(5):
+        _, _, terminated, truncated, info = env.step(np.zeros(2))
+    assert truncated and not terminated and info["outcome"] == "timeout"
+    env = NavEnv(scene="u_trap")  # drive into the U's back and keep pushing
+    env.reset(seed=0)
+    outcomes = []
+    for _ in range(400):
+        obs, _, terminated, truncated, info = env.step(np.array([1.0, 0.0]))
+        outcomes.append(info["outcome"])
+        if terminated or truncated:
+            break
+    env.close()
+    assert info["outcome"] == "collision" and terminated and info["contact_onsets"] >= 1
+    assert set(outcomes[:-1]) == {"running"}
+
+
+def test_bad_actions_and_step_before_reset_are_clear_errors():
+    import gymnasium as gym
+
+    env = NavEnv(scene="u_trap", backend="kinematic")
+    with pytest.raises(gym.error.ResetNeeded):
+        env.step(np.zeros(2))
+    env.reset(seed=0)
+    for bad, match in [
+        (np.array([np.nan, 0.0]), "finite"),
+        (np.zeros(3), r"shape \(2,\)"),
+        (0.5, r"shape \(2,\)"),
+        ([[0.1, 0.2]], r"shape \(2,\)"),
+    ]:
+        with pytest.raises(ValueError, match=match):
+            env.step(bad)
+
+
+def test_the_constructor_validates_and_options_are_checked():
+    from planner.errors import SceneError
+
+    with pytest.raises(SceneError):
+        NavEnv(scene="no_such_scene")
+    with pytest.raises(ValueError, match="unknown family"):
+        NavEnv(family="nope")
+    with pytest.raises(ValueError, match="not both"):
+        NavEnv(scene="u_trap", family="mazes")
+    env = NavEnv(scene="u_trap", backend="kinematic")
+    with pytest.raises(ValueError, match="unknown reset option"):
+        env.reset(options={"sceen": "maze"})
+    with pytest.raises(TypeError, match="a scene is a bundled name"):
+        env.reset(options={"scene": 42})
+    d = load_scene("doorway").to_dict()
+    _, info = env.reset(options={"scene": d})
+    assert env.scene.name == "doorway" and info["optimal_path_length"] > 0
+    _, info = env.reset(options={"scene": load_scene("maze")})
+    assert env.scene.name == "maze"
+
+
+def test_random_start_draws_a_free_start_per_seed_on_a_fixed_scene():
+    from planner.cspace import configuration_space, free_point_test
+
+    fixed = NavEnv(scene="rooms_doors", backend="kinematic")
+    assert np.array_equal(fixed.reset(seed=1)[0]["pose"], fixed.reset(seed=2)[0]["pose"])
+    env = NavEnv(scene="rooms_doors", backend="kinematic", random_start=True, random_goal=True)
+    is_free = free_point_test(configuration_space(load_scene("rooms_doors")))
+    poses = []
+    for seed in range(6):
+        obs, info = env.reset(seed=seed)
+        x, y, _ = env.scene.start
+        assert is_free(x, y) and is_free(*env.scene.goal)
+        assert env.observation_space.contains(obs)
+        poses.append(tuple(obs["pose"]))
+    assert len(set(poses)) == 6
+    again, _ = env.reset(seed=3)
+    assert tuple(again["pose"]) == poses[3]
+
+
+def test_kinematic_observations_stay_in_the_observation_space():
+    from dataclasses import replace
+
+    env = NavEnv(scene=replace(load_scene("u_trap"), start=(1.5, 4.0, 4.0)), backend="kinematic")
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    for _ in range(20):
+        obs, *_ = env.step(np.array([0.3, 1.0]))
+        assert env.observation_space.contains(obs)
+
+
+def test_the_plan_cache_is_bounded():
+    from sim.env import PLAN_CACHE
+
+    env = NavEnv(family="convex-sparse", backend="kinematic")
+    for seed in range(PLAN_CACHE + 5):
+        env.optimal_length(load_scene("u_trap").transformed(offset=(seed * 1e-3, 0.0)))
+    assert len(env._plan_cache) == PLAN_CACHE
+
+
+def test_record_video_wrapper_records_an_episode(tmp_path):
+    pytest.importorskip("moviepy", reason="moviepy comes with the rl and test extras")
+    import gymnasium as gym
+    from gymnasium.wrappers import RecordVideo
+
+    env = RecordVideo(
+        gym.make("sim:qfree/Nav-v0", scene="doorway", render_mode="rgb_array", max_episode_steps=15),
+        str(tmp_path),
+        episode_trigger=lambda k: True,
+    )
+    env.reset(seed=0)
+    done = False
+    while not done:
+        _, _, terminated, truncated, _ = env.step(np.array([0.5, 0.0]))
+        done = terminated or truncated
+    env.close()
+    videos = list(tmp_path.glob("*.mp4"))
+    assert len(videos) == 1 and videos[0].stat().st_size > 1000
