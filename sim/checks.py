@@ -117,12 +117,14 @@ class TopDownCamera:
         self.marker_link = marker_link
         self.w, self.h = size
         xmin, ymin, xmax, ymax = world.local.bounds  # the camera looks at the simulation's local frame
+        from sim.overlay import HEADER_PX
+
         pad = 0.25
-        self.cx, self.cy = (xmin + xmax) / 2, (ymin + ymax) / 2
-        half_w = (xmax - xmin) / 2 + pad
-        half_h = (ymax - ymin) / 2 + pad
         aspect = self.w / self.h
-        half_h = max(half_h, half_w / aspect)
+        # metres per pixel so that the arena fits below the overlay's header strip
+        mpp = max((xmax - xmin + 2 * pad) / self.w, (ymax - ymin + 2 * pad) / (self.h - HEADER_PX))
+        half_h = mpp * self.h / 2
+        self.cx, self.cy = (xmin + xmax) / 2, (ymin + ymax) / 2 + HEADER_PX * mpp / 2
         top = world.max_height + 0.2
         fov = math.degrees(2 * math.atan(half_h / (self.HEIGHT - top)))
         self.view = pb.computeViewMatrix([self.cx, self.cy, self.HEIGHT], [self.cx, self.cy, 0], [0, 1, 0])

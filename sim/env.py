@@ -448,28 +448,36 @@ class NavEnv(gym.Env):
 
 
 def _kinematic_frame(scene: Scene, backend, trail, size) -> np.ndarray:
+    """The kinematic world drawn as the PyBullet camera frames it: walls, obstacles, trail, robot, start,
+    goal and the same overlay line."""
     import cv2
 
-    w, h = size
-    xmin, ymin, xmax, ymax = scene.bounds
-    s = min(w / (xmax - xmin), h / (ymax - ymin))
+    from sim.overlay import FlatCamera, Overlay
+
+    cam = FlatCamera(scene, size)
 
     def px(pts):
-        pts = np.asarray(pts, float)
-        return np.column_stack([(pts[:, 0] - xmin) * s, h - (pts[:, 1] - ymin) * s]).astype(np.int32)
+        return np.round(cam.to_pixels(pts)).astype(np.int32)
 
+    w, h = size
     img = np.full((h, w, 3), 255, np.uint8)
+    xmin, ymin, xmax, ymax = scene.bounds
+    t = max(1, round(0.2 / cam.mpp))  # the walls' thickness outside the bounds, as in the World
+    (c0, r0), (c1, r1) = px([[xmin, ymax], [xmax, ymin]])
+    cv2.rectangle(img, (int(c0) - t, int(r0) - t), (int(c1) + t, int(r1) + t), (38, 38, 38), -1)
+    cv2.rectangle(img, (int(c0), int(r0)), (int(c1), int(r1)), (255, 255, 255), -1)
     for o in scene.obstacles:
-        cv2.fillPoly(img, [px(o.vertices)], (80, 80, 85))
-    tr = np.array(trail)[:, 1:3]
-    if len(tr) > 1:
-        cv2.polylines(img, [px(tr)], False, (29, 53, 87), 1)
+        cv2.fillPoly(img, [px(o.vertices)], (77, 77, 84))
     x, y, _ = backend.pose
     c = px([[x, y]])[0]
-    cv2.circle(img, (int(c[0]), int(c[1])), max(1, int(scene.robot_radius * s)), (214, 40, 40), -1)
-    g = px([scene.goal])[0]
-    cv2.drawMarker(img, (int(g[0]), int(g[1])), (255, 200, 0), cv2.MARKER_STAR, 10, 2)
-    return img
+    cv2.circle(img, (int(c[0]), int(c[1])), max(1, int(scene.robot_radius / cam.mpp)), (217, 38, 38), -1)
+
+    class _Counts:
+        count = int(backend.contacts)
+        min_clearance = math.inf
+
+    overlay = Overlay(cam, scene, np.array([scene.start[:2], scene.goal]), draw_path=False)
+    return overlay.draw(img, trail, float(backend.time), float(backend.twist[0]), None, _Counts)
 
 
 def _as_scene(spec) -> Scene:

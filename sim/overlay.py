@@ -26,6 +26,7 @@ class Overlay:
         self.arena = None if arena is None else self._px(arena)
         self.path = self._px(waypoints) if draw_path else None
         self.goal = self._px(np.array([scene.goal]))[0]
+        self.start = self._px(np.array([scene.start[:2]]))[0]
 
     def _px(self, pts: np.ndarray) -> np.ndarray:
         return np.round(self.camera.to_pixels(pts) * 4).astype(np.int32)  # 2 fractional bits (shift=2)
@@ -42,14 +43,57 @@ class Overlay:
             trail = self._px(np.array(rows)[:, 1:3])
             cv2.polylines(img, [trail], False, (29, 53, 87), 2, aa, shift=2)
         cv2.drawMarker(
+            img, (int(self.start[0] / 4), int(self.start[1] / 4)), (42, 157, 143), cv2.MARKER_SQUARE, 10, 2
+        )
+        cv2.drawMarker(
             img, (int(self.goal[0] / 4), int(self.goal[1] / 4)), (255, 200, 0), cv2.MARKER_STAR, 14, 2
         )
         clear = monitor.min_clearance
         clear_txt = "n/a" if not np.isfinite(clear) else f"{clear * 100:.1f} cm"
+        overlap_txt = "n/a" if overlap is None else f"{overlap}px"
         text = (
             f"t {t:5.1f} s   v {v:4.2f} m/s   min clearance {clear_txt}   "
-            f"contacts {monitor.count}   overlap {overlap}px"
+            f"contacts {monitor.count}   overlap {overlap_txt}"
         )
-        cv2.rectangle(img, (0, 0), (img.shape[1], 20), (255, 255, 255), -1)
-        cv2.putText(img, text, (6, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (20, 20, 20), 1, aa)
+        compact = f"t {t:.1f}s  v {v:.2f}  clear {clear_txt}  contacts {monitor.count}  overlap {overlap_txt}"
+        header(img, text, compact)
         return img
+
+
+HEADER_PX = 20
+"""Rows at the top of every frame kept for the text line; the camera's view starts below them [px]."""
+
+
+def header(img: np.ndarray, *texts: str) -> None:
+    """The first of ``texts`` that fits the frame's width (at the largest scale that fits) on the top strip.
+
+    Hershey fonts hardly narrow below scale 0.4 (strokes are whole pixels), so a narrow frame gets the
+    compact wording rather than a smaller font."""
+    font = cv2.FONT_HERSHEY_SIMPLEX
+    room = img.shape[1] - 8
+    choice = (texts[-1], 0.3)
+    for text in texts:
+        fits = [sc for sc in (0.42, 0.38, 0.34, 0.3) if cv2.getTextSize(text, font, sc, 1)[0][0] <= room]
+        if fits:
+            choice = (text, fits[0])
+            break
+    cv2.rectangle(img, (0, 0), (img.shape[1], HEADER_PX), (255, 255, 255), -1)
+    cv2.putText(img, choice[0], (4, 14), font, choice[1], (20, 20, 20), 1, cv2.LINE_AA)
+
+
+class FlatCamera:
+    """The top-down camera's pixel mapping for the kinematic world (no renderer): the same framing, the
+    arena below the header strip."""
+
+    def __init__(self, scene: Scene, size: tuple[int, int], pad: float = 0.25) -> None:
+        self.w, self.h = size
+        xmin, ymin, xmax, ymax = scene.bounds
+        self.mpp = max((xmax - xmin + 2 * pad) / self.w, (ymax - ymin + 2 * pad) / (self.h - HEADER_PX))
+        self.cx = (xmin + xmax) / 2
+        self.cy = (ymin + ymax) / 2 + HEADER_PX * self.mpp / 2
+
+    def to_pixels(self, xy: np.ndarray, z: float = 0.0) -> np.ndarray:
+        xy = np.atleast_2d(np.asarray(xy, float))
+        col = self.w / 2 + (xy[:, 0] - self.cx) / self.mpp
+        row = self.h / 2 - (xy[:, 1] - self.cy) / self.mpp
+        return np.column_stack([col, row])

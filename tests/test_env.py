@@ -348,3 +348,25 @@ def test_record_video_wrapper_records_an_episode(tmp_path):
     env.close()
     videos = list(tmp_path.glob("*.mp4"))
     assert len(videos) == 1 and videos[0].stat().st_size > 1000
+
+
+@pytest.mark.parametrize("backend", ["pybullet", "kinematic"])
+@pytest.mark.parametrize("size", [(320, 240), (640, 480)])
+def test_frames_show_the_whole_overlay_the_walls_and_the_start(backend, size):
+    from sim.overlay import HEADER_PX
+
+    env = NavEnv(scene="u_trap", backend=backend, render_mode="rgb_array", size=size)
+    env.reset(seed=0)
+    for _ in range(10):
+        env.step(np.array([0.5, 0.0]))
+    img = env.render().astype(int)
+    env.close()
+    w, h = size
+    text = np.flatnonzero((img[:HEADER_PX] < 128).all(axis=2).any(axis=0))
+    assert len(text) and text.max() < w - 3  # the header's text ends inside the frame
+    below = img[HEADER_PX : HEADER_PX + 12, w // 2]
+    assert (below.max(axis=1) < 80).any()  # the north wall is drawn below the header, not under it
+    left = img[h // 2, : w // 8]
+    assert (left.max(axis=1) < 80).any()  # and the west wall
+    teal = (np.abs(img - np.array([42, 157, 143])).sum(axis=2) < 40).sum()
+    assert teal > 5  # the start marker
