@@ -1,6 +1,7 @@
 """qfree simulation: PyBullet world, robot, controller, sensors, verification, Gymnasium env.
 
-Importing ``sim`` registers ``qfree/Nav-v0`` (Gymnasium has no entry-point discovery).
+Importing ``sim`` registers ``qfree/Nav-v0`` (Gymnasium has no entry-point discovery); make it as
+``gymnasium.make("sim:qfree/Nav-v0")``, which imports ``sim`` first in any process.
 """
 
 import gymnasium as _gym

@@ -12,7 +12,7 @@ from sim.env import CONTROL_HZ, NavEnv
 
 
 def test_check_env_passes_with_rgb_array():
-    env = gym.make("qfree/Nav-v0", scene="u_trap", render_mode="rgb_array")
+    env = gym.make("sim:qfree/Nav-v0", scene="u_trap", render_mode="rgb_array")
     check_env(env.unwrapped)
     env.reset(seed=0)
     frame = env.render()
@@ -24,7 +24,7 @@ def test_check_env_passes_with_rgb_array():
 @pytest.mark.parametrize("backend", ["pybullet", "kinematic"])
 def test_same_seed_rollouts_are_identical(backend):
     def rollout(seed):
-        env = gym.make("qfree/Nav-v0", family="convex-sparse", backend=backend)
+        env = gym.make("sim:qfree/Nav-v0", family="convex-sparse", backend=backend)
         obs, info = env.reset(seed=seed)
         trace = [obs["pose"].copy(), obs["lidar"].copy()]
         rng = np.random.default_rng(1)
