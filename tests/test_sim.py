@@ -114,6 +114,7 @@ def test_bundled_scene_with_video_reaches_goal_in_q_free(name, tmp_path):
     ):
         assert key in saved
     assert saved["trajectory_columns"] == ["t", "x", "y", "theta"]
+    assert saved["scene_source"] == f"bundled:{name}"  # no machine-specific path in the report
     assert set(saved["timing"]) == {"wall_time_s", "realtime_factor"}
     assert saved["checks_run"] == ["contacts", "geometry", "camera"] and saved["passed"] is True
     # the report can be re-checked alone: its scene and trajectory give its clearance again
