@@ -248,3 +248,20 @@ def test_an_interrupted_run_leaves_the_previous_complete_set(tmp_path, sig, code
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert set(Path("/tmp").glob("qfree-world-*")) <= tmp_before
+
+
+def test_a_run_killed_outright_leaves_only_hidden_temporaries_that_the_next_run_removes(tmp_path):
+    """SIGKILL gives no chance to clean up: what is left are hidden .qfree-tmp-* files (never a half-written
+    file under a final name), and the next run into the folder removes them."""
+    out = tmp_path / "o"
+    p = run_cli("run", "spiral", "--out", str(out), "--size", "160x120")
+    deadline = time.time() + 60
+    while time.time() < deadline and not (out.exists() and any(out.iterdir())):
+        time.sleep(0.05)
+    time.sleep(1.0)
+    p.kill()
+    p.communicate(timeout=60)
+    left = [q.name for q in out.iterdir()]
+    assert left and all(n.startswith(".qfree-tmp-") for n in left), left
+    assert main(["run", "doorway", "--out", str(out), "--no-video"]) == 0
+    assert sorted(q.name for q in out.iterdir()) == ["doorway.json", "doorway.png"]
