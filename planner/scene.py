@@ -325,7 +325,7 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
     if not (bx1 > bx0 and by1 > by0):
         raise SceneError(source, "bounds", "need xmin < xmax and ymin < ymax")
     side = max(bx1 - bx0, by1 - by0)
-    if not (MIN_SIDE <= side <= MAX_SIDE) or not math.isfinite(side):
+    if not (MIN_SIDE <= side <= MAX_SIDE):  # an infinite side (1e308 - -1e308) fails this too
         raise SceneError(
             source,
             "bounds",

@@ -685,9 +685,13 @@ class _Sweep:
         ray[others] = group
         angle = np.zeros(n)
         angle[others] = ang
-        rank_l, ray_l, angle_l = rank.tolist(), ray.tolist(), angle.tolist()
+        ray_l = ray.tolist()
+        roles = self._roles(p, rank.tolist(), ray_l, angle.tolist())
         near = self._near_degenerate(others, ang, dist)
-        active = self._initial_active(p, px, py, rank_l, ray_l, angle_l)
+        active = sorted(
+            (e for e, role in enumerate(roles) if role is not None and role[2]),
+            key=lambda e: self._ray_distance(e, px, py, 1.0, 0.0),
+        )  # the edges across the initial ray (+x), nearest first
         visible = []
         prev_w = -1
         margin = self.NEAR * eps
@@ -707,7 +711,7 @@ class _Sweep:
                 vis = not (active and self._ray_distance(active[0], px, py, ux, uy) < dw - eps)
             if vis:
                 visible.append(w)
-            self._update(active, w, px, py, ux, uy, dw, p, rank_l, ray_l, angle_l)
+            self._update(active, w, px, py, ux, uy, dw, roles)
             prev_w = w
         return visible
 
@@ -741,36 +745,28 @@ class _Sweep:
                 flagged.add(int(so[i]))
         return flagged
 
-    def _sweeps(self, e: int, p: int, rank, ray, angle) -> tuple[int, int, bool] | None:
-        """Edge e as the sweep from p meets it: (first end, second end, across the initial ray), or None
+    def _roles(self, p: int, rank, ray, angle) -> list[tuple[int, int, bool] | None]:
+        """Each edge as the sweep from p meets it: (first end, second end, across the initial ray), or None
         for an edge the sweep never crosses (incident to p, or along one ray)."""
-        a, b = self.ea[e], self.eb[e]
-        if a == p or b == p or rank[a] < 0 or rank[b] < 0 or ray[a] == ray[b]:
-            return None
-        lo, hi = (a, b) if rank[a] < rank[b] else (b, a)
-        # an edge subtends less than half a turn from p: a wider angle between the ends in sweep order
-        # means it spans the initial ray
-        return lo, hi, angle[hi] - angle[lo] > math.pi
+        roles: list[tuple[int, int, bool] | None] = []
+        for a, b in zip(self.ea, self.eb, strict=True):
+            if a == p or b == p or rank[a] < 0 or rank[b] < 0 or ray[a] == ray[b]:
+                roles.append(None)
+                continue
+            lo, hi = (a, b) if rank[a] < rank[b] else (b, a)
+            # an edge subtends less than half a turn from p: a wider angle between the ends in sweep order
+            # means it spans the initial ray
+            roles.append((lo, hi, angle[hi] - angle[lo] > math.pi))
+        return roles
 
-    def _initial_active(self, p: int, px: float, py: float, rank, ray, angle) -> list[int]:
-        crossing = []
-        for e in range(len(self.ea)):
-            met = self._sweeps(e, p, rank, ray, angle)
-            if met is not None and met[2]:
-                crossing.append((self._ray_distance(e, px, py, 1.0, 0.0), e))
-        crossing.sort()
-        return [e for _, e in crossing]
-
-    def _update(self, active, w, px, py, ux, uy, dw, p, rank, ray, angle) -> None:
+    def _update(self, active, w, px, py, ux, uy, dw, roles) -> None:
         """At vertex w: drop the edges that end at w in sweep order, insert those that start there."""
         inserts = []
         for e in self.incident[w]:
-            met = self._sweeps(e, p, rank, ray, angle)
-            if met is None:
+            if roles[e] is None:
                 continue
-            first, second, across = met
-            starts = (w == first) != across
-            if starts:
+            first, second, across = roles[e]
+            if (w == first) != across:  # the edge starts at w
                 if e not in active:
                     inserts.append((e, second if w == first else first))
             elif e in active:
