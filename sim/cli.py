@@ -266,10 +266,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         handle_sigterm()
         parser = build_parser()
-        if not (sys.argv[1:] if argv is None else argv):
+        words = sys.argv[1:] if argv is None else list(argv)
+        if not words:
             parser.print_help(sys.stderr)
             return EXIT_BAD_INPUT
-        args = parser.parse_args(_join_dashed_values(sys.argv[1:] if argv is None else list(argv)))
+        args = parser.parse_args(_join_dashed_values(words))
         handler = {
             "plan": cmd_plan,
             "scenes": cmd_scenes,

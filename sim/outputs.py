@@ -8,7 +8,7 @@ names; :func:`output_path` checks the rule again and that the resolved path's pa
 place only on :meth:`OutputSet.commit` (POSIX rename is atomic), with SIGINT and SIGTERM held off during the
 renames, the report last. Until then the folder holds the previous complete set; afterwards the new one.
 An interrupted run removes its temporary files; one killed outright (SIGKILL) can leave hidden
-``.qfree-tmp-*`` files, which the next run into the same folder removes.
+``.qfree-tmp-<pid>-*`` files, which the next run into the same folder removes once that pid is gone.
 """
 
 from __future__ import annotations
@@ -53,11 +53,27 @@ def prepare_dir(out: Path, option: str = "--out") -> Path:
             f"{option}: cannot write to {shown} ({exc.strerror or exc.__class__.__name__})"
         ) from None
     for stale in out.glob(f"{TMP_PREFIX}*"):  # left by a run that was killed outright
-        try:
-            stale.unlink()
-        except OSError:
-            pass
+        if not _alive(stale.name):
+            try:
+                stale.unlink()
+            except OSError:
+                pass
     return out
+
+
+def _alive(temp_name: str) -> bool:
+    """Whether the process that made a temporary file (its pid is in the name) still runs: another qfree
+    writing into the same folder keeps its files."""
+    pid = temp_name[len(TMP_PREFIX) :].split("-", 1)[0]
+    if not pid.isdigit() or int(pid) == os.getpid():
+        return False
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def output_path(out: Path, stem: str, suffix: str) -> Path:
@@ -112,10 +128,3 @@ class OutputSet:
 
     def __exit__(self, *exc) -> None:
         self.discard()
-
-
-def write_atomic(path: Path, data: bytes) -> None:
-    """One file written under a temporary name and renamed into place."""
-    with OutputSet(path.parent) as files:
-        files.temp(path).write_bytes(data)
-        files.commit()

@@ -137,7 +137,7 @@ def run_scene(
             report["checks_run"] = ran
             code = EXIT_OK if ok else EXIT_CHECK_FAILED
         report["trajectory_columns"] = TRAJECTORY_COLUMNS
-        report["trajectory"] = report.pop("trajectory")
+        report["trajectory"] = report.pop("trajectory")  # the long rows last, after their column names
         report["scene_data"] = scene.to_dict()
         wall = time.perf_counter() - wall0
         report["timing"] = {

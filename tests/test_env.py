@@ -200,7 +200,7 @@ def test_the_module_qualified_id_works_in_a_fresh_spawned_process():
 
 
 def test_stable_baselines3_subproc_vec_env():
-    sb3 = pytest.importorskip("stable_baselines3", reason="SB3 is not a test extra (torch pulls about 3 GB)")
+    pytest.importorskip("stable_baselines3", reason="SB3 is not a test extra (torch pulls about 3 GB)")
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
@@ -209,9 +209,9 @@ def test_stable_baselines3_subproc_vec_env():
     )
     obs = venv.reset()
     assert obs["lidar"].shape[0] == 2
-    venv.step(np.zeros((2, 2), np.float32))
+    _, _, _, infos = venv.step(np.zeros((2, 2), np.float32))
     venv.close()
-    assert sb3.__version__
+    assert [i["outcome"] for i in infos] == ["running", "running"]
 
 
 def test_a_reset_pybullet_env_refuses_to_be_copied_and_a_kinematic_one_copies():

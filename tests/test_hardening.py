@@ -175,11 +175,16 @@ def test_bad_arguments_are_one_line_and_exit_2(tmp_path, capsys, argv, problem):
     assert not (tmp_path / "d").exists()
 
 
-def test_a_read_only_out_is_refused_before_simulating(tmp_path, capsys):
-    """Checked by writing (root writes through file modes): a folder on a read-only file system."""
-    t0 = time.perf_counter()
+def test_a_read_only_out_is_refused_before_simulating(capsys, monkeypatch):
+    """Checked by writing (root writes through file modes): a folder on a read-only file system. Planning
+    is made to fail loudly, so the refusal must come before it."""
+    from planner.plan import Planner
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("planned before checking --out")
+
+    monkeypatch.setattr(Planner, "prepare", classmethod(no_work))
     assert main(["run", "spiral", "--out", "/sys/qfree-test"]) == 2
-    assert time.perf_counter() - t0 < 5.0  # refused before planning and simulating
     assert "cannot write to /sys/qfree-test" in one_error_line(capsys.readouterr().err)
 
 
@@ -241,7 +246,8 @@ def test_an_interrupted_run_leaves_the_previous_complete_set(tmp_path, sig, code
     deadline = time.time() + 60
     while time.time() < deadline and not any(p.name.startswith(".qfree-tmp-") for p in out.iterdir()):
         time.sleep(0.05)
-    time.sleep(1.0)  # well inside the simulation (the spiral takes over 10 s)
+    time.sleep(1.0)  # inside the simulation: a complete spiral run takes a few seconds here; had it ended
+    # before the signal, the exit code below would be 0 and the test would fail
     second.send_signal(sig)
     _, err = second.communicate(timeout=60)
     assert second.returncode == code, err
@@ -265,3 +271,14 @@ def test_a_run_killed_outright_leaves_only_hidden_temporaries_that_the_next_run_
     assert left and all(n.startswith(".qfree-tmp-") for n in left), left
     assert main(["run", "doorway", "--out", str(out), "--no-video"]) == 0
     assert sorted(q.name for q in out.iterdir()) == ["doorway.json", "doorway.png"]
+
+
+def test_another_runs_temporaries_are_left_alone(tmp_path):
+    from sim.outputs import TMP_PREFIX, prepare_dir
+
+    live = tmp_path / f"{TMP_PREFIX}1-0-x.json"  # pid 1 is always alive
+    dead = tmp_path / f"{TMP_PREFIX}999999999-0-x.json"
+    live.write_text("")
+    dead.write_text("")
+    prepare_dir(tmp_path)
+    assert live.exists() and not dead.exists()
