@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT))
 from planner.generate import generate_scene  # noqa: E402
 from planner.scene import load_scene, parse_scene  # noqa: E402
 from sim.bullet import pb  # noqa: E402
-from sim.checks import ContactMonitor  # noqa: E402
+from sim.proofs import ContactMonitor  # noqa: E402
 from sim.robot import Robot, RobotConfig  # noqa: E402
 from sim.run import RunConfig, run_scene  # noqa: E402
 from sim.world import World  # noqa: E402

@@ -1,7 +1,8 @@
 """The ``qfree`` command line: thin argument parsing over planner/ and sim/.
 
-Exit codes: 0 success; 2 bad input (one line on stderr naming file, field and problem); 3 no path, or an
-invalid start or goal; 4 a run whose Q_free checks failed.
+Exit codes (:mod:`planner.errors`): 0 success; 2 bad input (one line on stderr naming file, field and
+problem); 3 no path, an invalid start or goal, or a goal the agent declared unreachable; 4 a run that did not
+reach the goal or whose Q_free checks failed; 130/143 interrupted; 70 an internal error.
 """
 
 from __future__ import annotations
@@ -12,12 +13,17 @@ import math
 import sys
 from pathlib import Path
 
-from planner.errors import QfreeError, UsageError
-
-EXIT_OK = 0
-EXIT_BAD_INPUT = 2
-EXIT_NO_PATH = 3
-EXIT_CHECK_FAILED = 4
+from planner.errors import (  # one source for every exit code
+    EXIT_BAD_INPUT,
+    EXIT_CHECK_FAILED,  # noqa: F401  (re-exported)
+    EXIT_INTERNAL,
+    EXIT_NO_PATH,
+    EXIT_OK,
+    EXIT_SIGINT,
+    EXIT_SIGTERM,
+    QfreeError,
+    UsageError,
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -51,6 +57,19 @@ def _int_at_least(low: int):
 
 SEED = _int_at_least(0)
 """Seeds are whole numbers >= 0 (numpy's generators take no negative seed)."""
+
+
+def _divides_physics(text: str) -> int:
+    """A rate [Hz] that divides the physics rate (a whole number of substeps per period)."""
+    from sim.limits import PHYSICS_HZ
+
+    value = _int_at_least(1)(text)
+    if PHYSICS_HZ % value:
+        divisors = [d for d in range(1, PHYSICS_HZ + 1) if PHYSICS_HZ % d == 0]
+        raise argparse.ArgumentTypeError(
+            f"must divide the physics rate {PHYSICS_HZ} Hz ({', '.join(map(str, divisors))}), got {value}"
+        )
+    return value
 
 
 def _png(text: str) -> Path:
@@ -125,17 +144,20 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--slices", type=_int_at_least(1), default=16)
     c.add_argument("--png", type=_png, required=True)
 
-    r = sub.add_parser("run", help="drive the planned path in PyBullet and prove it stayed in Q_free")
+    from sim.agents import AGENTS
+    from sim.env import CONTROL_HZ, MAX_EPISODE_STEPS
+
+    r = sub.add_parser("run", help="drive an agent in PyBullet and prove it stayed in Q_free")
     r.add_argument("scene")
+    r.add_argument("--agent", choices=AGENTS, default="planned")
     r.add_argument("--out", type=Path, help="output folder (default runs/<scene>/)")
     r.add_argument("--controller", choices=("regulated", "plain"), default="regulated")
     r.add_argument("--no-video", action="store_true")
-    r.add_argument("--fps", type=_int_at_least(1), default=30)
+    r.add_argument("--fps", type=_divides_physics, default=30, help="camera and video frames per second")
+    r.add_argument("--control-hz", type=_divides_physics, default=CONTROL_HZ, help="agent control rate [Hz]")
     r.add_argument("--size", type=_size, default=(640, 480))
     r.add_argument("--seed", type=SEED, default=0)
     r.add_argument("--max-time", type=_positive_float, default=None, help="simulated time budget [s]")
-
-    from sim.agents import AGENTS
 
     m = sub.add_parser("compare", help="planned vs reactive agents on the same seeded scenes")
     m.add_argument("--agents", default=",".join(AGENTS))
@@ -147,7 +169,13 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--workers", type=_int_at_least(1), default=1)
     m.add_argument("--out", type=Path, default=Path("compare-out"))
     m.add_argument("--backend", choices=("pybullet", "kinematic"), default="pybullet")
-    m.add_argument("--max-steps", type=_int_at_least(1), default=3000, help="episode limit at 10 Hz")
+    m.add_argument("--control-hz", type=_divides_physics, default=CONTROL_HZ, help="agent control rate [Hz]")
+    m.add_argument(
+        "--max-steps",
+        type=_int_at_least(1),
+        default=None,
+        help=f"episode limit in control steps (default: 300 s, {MAX_EPISODE_STEPS} at {CONTROL_HZ} Hz)",
+    )
     m.add_argument("--no-video", action="store_true", help="skip the MP4 of each agent on each scene")
     return parser
 
@@ -254,10 +282,6 @@ def _join_dashed_values(argv: list[str]) -> list[str]:
     return out
 
 
-EXIT_INTERNAL = 70
-"""An error qfree did not expect (a bug): one line, exit 70 (EX_SOFTWARE); QFREE_DEBUG=1 shows it raw."""
-
-
 def main(argv: list[str] | None = None) -> int:
     import os
 
@@ -284,10 +308,10 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("interrupted (SIGINT): nothing half-written was left", file=sys.stderr)
-        return 130
+        return EXIT_SIGINT
     except Terminated:
         print("terminated (SIGTERM): nothing half-written was left", file=sys.stderr)
-        return 143
+        return EXIT_SIGTERM
     except Exception as exc:
         if os.environ.get("QFREE_DEBUG"):
             raise

@@ -29,8 +29,9 @@ import shapely
 from shapely.geometry import LineString, Point, box
 
 from planner.scene import Scene, load_scene
-from sim.agents import AGENTS, AgentConfig, ReactiveAgent, make_agent
-from sim.env import CONTROL_HZ, MAX_EPISODE_STEPS, NavEnv
+from sim.agents import AGENTS, AgentConfig
+from sim.env import CONTROL_HZ
+from sim.episode import EpisodeResult, EpisodeSpec, run_episode
 
 FIELDS = [
     "family",
@@ -43,7 +44,10 @@ FIELDS = [
     "path_ratio",
     "spl",
     "contacts",
+    "contact_steps",
+    "overlap_pixels",
     "min_clearance",
+    "checks_run",
     "sim_time",
     "steps",
     "bug1_bound",
@@ -51,17 +55,44 @@ FIELDS = [
     "bug2_bound",
     "bug2_bound_held",
 ]
+"""The CSV's columns. ``min_clearance`` is the exact geometric clearance of the footprint over the episode
+[m], signed (negative: an overlap); ``overlap_pixels`` is empty when no video (camera) was recorded."""
 
 
 @dataclass(frozen=True, slots=True)
 class Job:
-    agent: str
-    scene: Scene
+    """One row of the comparison: an episode and the family it was drawn from."""
+
+    spec: EpisodeSpec
     family: str
-    seed: int
-    backend: str = "pybullet"
-    video: str | None = None
-    max_steps: int = MAX_EPISODE_STEPS
+
+
+def job(
+    agent: str,
+    scene: Scene,
+    family: str,
+    seed: int,
+    backend: str = "pybullet",
+    video: Path | None = None,
+    max_steps: int | None = None,
+    control_hz: int = CONTROL_HZ,
+    agent_settings: tuple = (),
+) -> Job:
+    """A :class:`Job` of one agent on one scene (the world; the map is the world)."""
+    spec = EpisodeSpec(
+        world=scene,
+        agent=agent,
+        seed=seed,
+        backend=backend,
+        control_hz=control_hz,
+        max_steps=max_steps,
+        geometry=True,
+        camera=video is not None and backend == "pybullet",
+        video=video,
+        size=(320, 240),
+        agent_settings=tuple(agent_settings),
+    )
+    return Job(spec, family)
 
 
 def met_rings(scene: Scene, hits, follow: float, passing: float) -> list[tuple[LineString, float]]:
@@ -110,85 +141,58 @@ def bug_bounds(scene: Scene, hits, follow: float, passing: float) -> tuple[float
     return b1, b2
 
 
-def run_episode(job: Job) -> dict:
-    """One episode of one agent; returns its CSV row (and writes an MP4 if asked)."""
-    env = NavEnv(
-        scene=job.scene,
-        backend=job.backend,
-        render_mode="rgb_array" if job.video else None,
-        max_steps=job.max_steps,
-    )
-    obs, info = env.reset(seed=job.seed)
-    cfg = AgentConfig(
-        radius=job.scene.robot_radius,
-        angles=tuple(env.lidar.angles.tolist()),
-        range_max=env.lidar.range_max,
-        max_speed=env.limits.max_speed,
-        max_omega=env.limits.max_omega,
-        dt=env.dt,
-    )
-    agent = make_agent(job.agent, cfg)
-    agent.reset(obs, job.scene if job.agent == "planned" else None)
-    writer = None
+def episode_row(job: Job) -> dict:
+    """One episode of one agent through :func:`sim.episode.run_episode`; returns its CSV row (and writes its
+    MP4, all or nothing, if the spec asks for one)."""
+    spec = job.spec
     files = None
-    if job.video:
-        from sim.outputs import OutputSet
-        from sim.video import Mp4Writer
+    if spec.video is not None:
+        from dataclasses import replace
 
-        files = OutputSet(Path(job.video).parent)
-        writer = Mp4Writer(files.temp(Path(job.video)), env.size, CONTROL_HZ)
-        writer.write(env.render())
-    outcome = None
-    min_clear = math.inf
-    steps = 0
+        from sim.outputs import OutputSet
+
+        files = OutputSet(Path(spec.video).parent)
+        spec = replace(spec, video=files.temp(Path(spec.video)))
     try:
-        while True:
-            if agent.status != "running":
-                outcome = agent.status  # what the agent declared: loop, declared_unreachable, no_path
-                break
-            obs, _, terminated, truncated, info = env.step(agent.act(obs))
-            steps += 1
-            min_clear = min(min_clear, float(np.min(obs["lidar"])) - job.scene.robot_radius)
-            if writer is not None:
-                writer.write(env.render())
-            if terminated or truncated:
-                outcome = info["outcome"]  # success, collision or timeout, as the env ends episodes
-                break
-        if writer is not None:
-            writer.close()
+        r = run_episode(spec)
+        if files is not None:
             files.commit()
-    except BaseException:
-        if writer is not None:
-            writer.abort()
-        raise
     finally:
         if files is not None:
             files.discard()
-        env.close()
-    optimal = info["optimal_path_length"]
-    path = info["path_length"]
-    success = outcome == "success"
+    return row_of(job, r)
+
+
+def row_of(job: Job, r: EpisodeResult) -> dict:
+    """The CSV row of an episode's result."""
+    spec = job.spec
+    optimal, path = r.optimal_length, r.path_length
+    p = r.proofs
     row = {
         "family": job.family,
-        "scene": job.scene.name,
-        "seed": job.seed,
-        "agent": job.agent,
-        "outcome": outcome,
+        "scene": spec.world.name,
+        "seed": spec.seed,
+        "agent": spec.agent,
+        "outcome": r.outcome,
         "path_length": round(path, 6),
         "optimal_length": None if optimal is None else round(optimal, 6),
-        "path_ratio": None if not (success and optimal) else round(path / optimal, 6),
-        "spl": (round(optimal / max(path, optimal), 6) if success and optimal else 0.0),
-        "contacts": info["contact_onsets"],
-        "min_clearance": round(min_clear, 6),
-        "sim_time": round(steps * env.dt, 3),
-        "steps": steps,
+        "path_ratio": None if not (r.success and optimal) else round(path / optimal, 6),
+        "spl": (round(optimal / max(path, optimal), 6) if r.success and optimal else 0.0),
+        "contacts": p["contacts"],
+        "contact_steps": p["contact_steps"],
+        "overlap_pixels": p["overlap_pixels"],
+        "min_clearance": None if p["min_clearance_m"] is None else round(p["min_clearance_m"], 6),
+        "checks_run": "+".join(p["checks_run"]),
+        "sim_time": round(r.sim_time, 3),
+        "steps": r.steps,
     }
-    met = agent.hits + agent.walked[::10]  # the points of the boundaries followed
-    b1, b2 = bug_bounds(job.scene, met, cfg.follow_distance, cfg.radius + ReactiveAgent.PASS_MARGIN)
-    row["bug1_bound"] = round(b1, 6) if job.agent == "bug1" else None
-    row["bug1_bound_held"] = (path <= b1) if job.agent == "bug1" and success else None
-    row["bug2_bound"] = round(b2, 6) if job.agent == "bug2" else None
-    row["bug2_bound_held"] = (path <= b2) if job.agent == "bug2" and success else None
+    cfg = AgentConfig().with_overrides(dict(spec.agent_settings))
+    met = r.hits + r.walked[::10]  # the points of the boundaries followed
+    b1, b2 = bug_bounds(spec.world, met, cfg.follow_distance, spec.world.robot_radius + cfg.pass_margin)
+    row["bug1_bound"] = round(b1, 6) if spec.agent == "bug1" else None
+    row["bug1_bound_held"] = (path <= b1) if spec.agent == "bug1" and r.success else None
+    row["bug2_bound"] = round(b2, 6) if spec.agent == "bug2" else None
+    row["bug2_bound_held"] = (path <= b2) if spec.agent == "bug2" and r.success else None
     return row
 
 
@@ -296,8 +300,8 @@ def compare_command(args) -> int:
     jobs = []
     for family, scene, seed in scenes:
         for a in agents:
-            video = None if videos is None else str(output_path(videos, f"{scene.name}-{a}", ".mp4"))
-            jobs.append(Job(a, scene, family, seed, args.backend, video, args.max_steps))
+            video = None if videos is None else output_path(videos, f"{scene.name}-{a}", ".mp4")
+            jobs.append(job(a, scene, family, seed, args.backend, video, args.max_steps, args.control_hz))
     from tqdm import tqdm
 
     rows = []
@@ -305,14 +309,14 @@ def compare_command(args) -> int:
     if args.workers > 1:
         pool = ProcessPoolExecutor(args.workers)
         try:
-            for row in pool.map(run_episode, jobs):
+            for row in pool.map(episode_row, jobs):
                 rows.append(row)
                 bar.update()
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
     else:
-        for job in jobs:
-            rows.append(run_episode(job))
+        for j in jobs:
+            rows.append(episode_row(j))
             bar.update()
     bar.close()
     import io

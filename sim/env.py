@@ -46,11 +46,17 @@ from planner.generate import FAMILIES, generate_scene
 from planner.plan import Planner
 from planner.scene import Scene, load_scene, parse_scene
 from sim.kinematic import KinematicBackend, LidarConfig
+from sim.limits import COMMAND_OMEGA, COMMAND_SPEED
 
 CONTROL_HZ = 10
-"""Env control rate [Hz]."""
-MAX_EPISODE_STEPS = 3000
+"""Default control rate of every agent, in the env, ``qfree run`` and ``qfree compare`` [Hz]."""
+MAX_EPISODE_S = 300.0
+"""Default episode budget of simulated time [s]."""
+MAX_EPISODE_STEPS = round(MAX_EPISODE_S * CONTROL_HZ)
 """Registered episode limit: 300 s of simulated time at 10 Hz [-]."""
+PROOFS = ("contacts", "geometry", "camera")
+"""The proofs of Q_free an env can record: contact polling (always on), the exact geometric clearance of the
+footprint at every physics substep, and the camera's overlap count (PyBullet only)."""
 WORLD = 1e7
 """Bound of the pose and goal-distance observations [m] (scenes may sit far from the origin)."""
 STUCK_S = 5.0
@@ -63,9 +69,9 @@ RESET_OPTIONS = frozenset({"scene"})
 
 @dataclass(frozen=True, slots=True)
 class EnvLimits:
-    max_speed: float = 0.5
+    max_speed: float = COMMAND_SPEED
     """Action +1 on the first axis [m/s]."""
-    max_omega: float = 2.0
+    max_omega: float = COMMAND_OMEGA
     """Action +1 on the second axis [rad/s]."""
     goal_tolerance: float = 0.1
     """Success within this distance of the goal [m]."""
@@ -96,8 +102,8 @@ class PyBulletBackend:
 
     def __init__(self, scene: Scene, lidar: LidarConfig) -> None:
         from sim.bullet import pb
-        from sim.checks import ContactMonitor
         from sim.kinematic import scene_edges
+        from sim.proofs import ContactMonitor
         from sim.robot import Robot, RobotConfig
         from sim.world import PHYSICS_HZ, WALL_HEIGHT, World
 
@@ -132,11 +138,39 @@ class PyBulletBackend:
         """Bound on the body's travel in one physics substep [m]."""
         self.gate = True
         """Skip the contact poll on substeps that cannot hold a contact (False: poll after every one)."""
+        self.poses: list[tuple[float, float, float]] | None = None
+        """With the geometric proof on: the base pose after every physics substep (world frame)."""
+        self.camera = None
+        self.camera_every = 0
+        self.on_frame = None
+        """Called with (rgb, overlap pixels) for every proof camera frame."""
+        self._substeps = 0
         self._sense()
         self._clear, self._clear_pose = -math.inf, self._pose[:2].copy()
 
     def reset(self) -> None:  # the world is new: nothing to reset
         pass
+
+    def record(self, geometry: bool, camera_size: tuple[int, int] | None, camera_every: int) -> None:
+        """Turn on the geometric proof (a pose per substep) and the camera proof (a frame every
+        ``camera_every`` substeps and one now)."""
+        from sim.proofs import TopDownCamera
+
+        if geometry:
+            self.poses = [tuple(self._pose)]
+            self.monitor.clearance_every = 8  # and Bullet's own distance, every 8 polled substeps
+        if camera_size is not None:
+            self.camera = TopDownCamera(self.world, self.robot.id, camera_size, self.robot.marker_link)
+            self.camera_every = camera_every
+            self.capture()
+
+    def capture(self) -> None:
+        """One proof camera frame: render the robot's window, count its pixels on obstacle pixels."""
+        x, y, _ = self.robot.pose()
+        rgb, robot_px = self.camera.render((x, y, self.radius + 0.02))
+        overlap = self.camera.check(robot_px)
+        if self.on_frame is not None:
+            self.on_frame(rgb, overlap)
 
     def _sense(self) -> None:  # once per control step: the observation reads these
         self._pose = np.array(self.robot.pose())
@@ -181,8 +215,15 @@ class PyBulletBackend:
                 clear = self._clear = self.clearance()
                 self._clear_pose = self._pose[:2].copy()
             first = max(0, math.floor((clear - self.CONTACT_MARGIN) / self.reach))
+        poses, camera = self.poses, self.camera
         for k in range(substeps):
             self.world.step(observe=k >= first or k == substeps - 1)
+            if poses is not None:
+                poses.append(self.robot.pose())
+            if camera is not None:
+                self._substeps += 1
+                if self._substeps % self.camera_every == 0:
+                    self.capture()
         self.bump = self.monitor.contact_steps > before
         self._sense()
 
@@ -203,8 +244,8 @@ class PyBulletBackend:
         return r0 + frac * (r1 - r0)
 
     def render(self, size: tuple[int, int], trail) -> np.ndarray:
-        from sim.checks import TopDownCamera
         from sim.overlay import Overlay
+        from sim.proofs import TopDownCamera
 
         if self._camera is None:
             self._camera = TopDownCamera(self.world, self.robot.id, size, self.robot.marker_link)
@@ -235,6 +276,10 @@ class NavEnv(gym.Env):
         random_start: bool = False,
         random_goal: bool = False,
         max_steps: int | None = None,
+        control_hz: int = CONTROL_HZ,
+        proofs: tuple[str, ...] = ("contacts",),
+        fps: int = 30,
+        frame_sink=None,
     ) -> None:
         if scene is not None and family is not None:
             raise ValueError("give scene or family, not both (a family draws a new scene each reset)")
@@ -250,6 +295,28 @@ class NavEnv(gym.Env):
             isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1
         ):
             raise ValueError(f"max_steps must be a whole number >= 1, got {max_steps!r}")
+        from sim.world import PHYSICS_HZ
+
+        if (
+            isinstance(control_hz, bool)
+            or not isinstance(control_hz, int)
+            or control_hz < 1
+            or PHYSICS_HZ % control_hz
+        ):
+            raise ValueError(
+                f"control_hz must be a whole number dividing the physics rate {PHYSICS_HZ}, "
+                f"got {control_hz!r}"
+            )
+        proofs = tuple(proofs)
+        unknown = sorted(set(proofs) - set(PROOFS))
+        if unknown or "contacts" not in proofs:
+            raise ValueError(f"proofs must include 'contacts' and be among {PROOFS}, got {proofs!r}")
+        if "camera" in proofs and backend != "pybullet":
+            raise ValueError("the camera proof needs backend='pybullet' (the kinematic world has no camera)")
+        if isinstance(fps, bool) or not isinstance(fps, int) or fps < 1 or PHYSICS_HZ % fps:
+            raise ValueError(
+                f"fps must be a whole number dividing the physics rate {PHYSICS_HZ}, got {fps!r}"
+            )
         self.fixed_scene = None if scene is None else _as_scene(scene)
         """The scene every reset uses (validated here, not at the first reset), or None for a family."""
         self.family = family
@@ -261,7 +328,14 @@ class NavEnv(gym.Env):
         self.random_start = bool(random_start)
         self.random_goal = bool(random_goal)
         self.max_steps = max_steps
-        self.dt = 1.0 / CONTROL_HZ
+        self.control_hz = control_hz
+        self.metadata = {**self.metadata, "render_fps": control_hz}
+        self.dt = 1.0 / control_hz
+        self.proofs = tuple(p for p in PROOFS if p in proofs)
+        self.fps = fps
+        self.frame_sink = frame_sink
+        """Called with each proof camera frame, drawn with the overlay (an MP4 writer's ``write``)."""
+        self.shown_path = None
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_space = spaces.Dict(
             {
@@ -276,6 +350,8 @@ class NavEnv(gym.Env):
         )
         self.backend = None
         self.scene: Scene | None = None
+        self._pending = None
+        self._resetting = False
         self._plan_cache: OrderedDict[str, float | None] = OrderedDict()
         self._free_cache: OrderedDict[str, object] = OrderedDict()
 
@@ -294,7 +370,7 @@ class NavEnv(gym.Env):
             return self.max_steps
         spec = getattr(self, "spec", None)
         limit = getattr(spec, "max_episode_steps", None)
-        return int(limit) if limit else MAX_EPISODE_STEPS
+        return int(limit) if limit else round(MAX_EPISODE_S * self.control_hz)
 
     # ------------------------------------------------------------------ episode
 
@@ -366,6 +442,20 @@ class NavEnv(gym.Env):
         else:
             self.backend = KinematicBackend(self.scene, self.lidar)
         self.backend.reset()
+        self._overlay = None
+        self._pending = None
+        self._kinematic_poses = [tuple(self.backend.pose)] if "geometry" in self.proofs else None
+        if self.backend_kind == "pybullet":
+            from sim.world import PHYSICS_HZ
+
+            self.backend.on_frame = self._frame
+            self._resetting = True  # the frame at reset is drawn once the path to show is known
+            self.backend.record(
+                "geometry" in self.proofs,
+                self.size if "camera" in self.proofs else None,
+                PHYSICS_HZ // self.fps,
+            )
+            self._resetting = False
         self.optimal = self.optimal_length(self.scene)
         self.path_length = 0.0
         self.steps = 0
@@ -374,6 +464,67 @@ class NavEnv(gym.Env):
         self.trail = [[0.0, *(float(q) for q in self.backend.pose)]]
         self._last_dist = self._goal_distance()
         return self._obs(), self._info(0)
+
+    # ------------------------------------------------------------------ proofs
+
+    def show_path(self, waypoints) -> None:
+        """Draw this path in the proof camera's frames (the planned agent's plan)."""
+        self.shown_path = None if waypoints is None else np.asarray(waypoints, float)
+        self._overlay = None
+
+    def _frame(self, rgb: np.ndarray, overlap: int) -> None:
+        if self.frame_sink is None:
+            return
+        if self._resetting:
+            self._pending = (rgb, overlap)
+            return
+        self._draw(rgb, overlap)
+
+    def flush_frames(self) -> None:
+        """Draw a frame still held back (the one at reset, when the episode ends before its first step)."""
+        if self._pending is not None:
+            self._draw(*self._pending)
+            self._pending = None
+
+    def _draw(self, rgb: np.ndarray, overlap: int) -> None:
+        if self._overlay is None:
+            from sim.overlay import Overlay
+
+            path = self.shown_path
+            ends = np.array([self.scene.start[:2], self.scene.goal])
+            self._overlay = Overlay(
+                self.backend.camera, self.scene, ends if path is None else path, draw_path=path is not None
+            )
+        b = self.backend
+        self.frame_sink(
+            self._overlay.draw(rgb, self.trail, b.world.time, float(b.twist[0]), overlap, b.monitor)
+        )
+
+    def proof_report(self) -> dict:
+        """The episode's proofs so far: contacts always; the exact geometric clearance of the footprint at
+        every recorded pose [m] (negative: an overlap) with the geometric proof; the most robot pixels on
+        obstacle pixels in one frame, and the frames checked, with the camera proof (else ``None``)."""
+        from sim.proofs import trajectory_clearance
+
+        b = self.backend
+        poses = b.poses if self.backend_kind == "pybullet" else self._kinematic_poses
+        clearance = None
+        if poses is not None:
+            clearance, _ = trajectory_clearance(self.scene, np.asarray(poses, float), self.scene.robot_radius)
+        camera = getattr(b, "camera", None)
+        monitor = getattr(b, "monitor", None)
+        return {
+            "checks_run": list(self.proofs),
+            "contacts": int(b.contacts),
+            "contact_steps": int(monitor.contact_steps) if monitor is not None else None,
+            "contact_events": [e.to_dict() for e in monitor.events] if monitor is not None else [],
+            "min_clearance_m": clearance,
+            "min_clearance_physics_m": (
+                None if monitor is None or math.isinf(monitor.min_clearance) else float(monitor.min_clearance)
+            ),
+            "overlap_pixels": None if camera is None else int(camera.max_overlap),
+            "frames_checked": 0 if camera is None else int(camera.frames_checked),
+        }
 
     def _goal_distance(self) -> float:
         x, y, _ = self.backend.pose
@@ -415,7 +566,10 @@ class NavEnv(gym.Env):
         a = np.clip(a, -1.0, 1.0)
         v, omega = float(a[0]) * self.limits.max_speed, float(a[1]) * self.limits.max_omega
         bx, by = self.trail[-1][1:3]
+        self.flush_frames()
         self.backend.apply(v, omega, self.dt)
+        if self._kinematic_poses is not None:
+            self._kinematic_poses.append(tuple(self.backend.pose))
         self.steps += 1
         x, y, th = (float(q) for q in self.backend.pose)
         self.path_length += math.hypot(x - bx, y - by)

@@ -115,6 +115,11 @@ class OutputSet:
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
+    def forget(self, tmp: Path) -> None:
+        """Drop one temporary file from the set (removing it if it was written)."""
+        tmp.unlink(missing_ok=True)
+        self._pending = [(t, f) for t, f in self._pending if t != tmp]
+
     def discard(self) -> None:
         for tmp, _ in self._pending:
             try:

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sim.bullet import pb
+from sim.limits import MAX_OMEGA, MAX_RADIUS, MAX_SPEED, MIN_RADIUS, RADIUS  # noqa: F401  (re-exported)
 
 ROBOT_RGBA = (0.85, 0.15, 0.15, 1.0)
 EMPTY_ARENA = {
@@ -31,18 +32,11 @@ EMPTY_ARENA = {
 """A 30 m arena with no obstacles, for measuring the robot by itself."""
 
 
-MIN_RADIUS = 0.1
-"""Smallest footprint radius the generated robot supports [m]: the wheels (5 cm radius) sit 3 cm inside
-the disc, so below this the track narrows to a few centimetres and the robot no longer tracks a turn."""
-MAX_RADIUS = 1.0
-"""Largest footprint radius the generated robot supports [m] (its motors and mass are sized for 0.18 m)."""
-
-
 @dataclass(frozen=True, slots=True)
 class RobotConfig:
     """Geometry and drive limits of the differential-drive robot."""
 
-    radius: float = 0.18
+    radius: float = RADIUS
     """Footprint (disc) radius [m]."""
     wheel_radius: float = 0.05
     """Driven wheel radius [m]."""
@@ -54,9 +48,9 @@ class RobotConfig:
     """Body mass [kg]."""
     wheel_torque: float = 3.0
     """Wheel motor torque limit [N m]."""
-    max_speed: float = 0.6
+    max_speed: float = MAX_SPEED
     """Forward speed limit [m/s]."""
-    max_omega: float = 2.5
+    max_omega: float = MAX_OMEGA
     """Turn rate limit [rad/s]."""
 
     @property

@@ -18,32 +18,36 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.cspace import configuration_space, free_point_test
+from planner.errors import EXIT_CHECK_FAILED, EXIT_NO_PATH, EXIT_OK
 from planner.plan import Planner, PlanResult
 from planner.scene import Scene, load_scene, printable
-from sim.controller import PLAIN, PlainPursuit, PursuitConfig, RegulatedPurePursuit
+from sim.agents import REGISTRY
 from sim.controller import Path as TrackPath
+from sim.controller import PursuitConfig
+from sim.env import CONTROL_HZ
+from sim.episode import EpisodeResult, EpisodeSpec, executed_length, run_episode
 
-CONTROL_HZ = 30
-"""Controller rate [Hz]; 240 / 30 = 8 physics substeps per control step."""
-REACH_TOLERANCE = 0.05
-"""The goal counts as reached within this distance [m]."""
-
-EXIT_OK, EXIT_BAD_INPUT, EXIT_NO_PATH, EXIT_CHECK_FAILED = 0, 2, 3, 4
 REPORT_FORMAT = "qfree-report/1"
 
 
 @dataclass(frozen=True, slots=True)
 class RunConfig:
+    agent: str = "planned"
+    """A registered agent (``sim.agents.REGISTRY``)."""
     controller: str = "regulated"
+    """The planned agent's path tracker."""
     video: bool = True
     fps: int = 30
+    """Camera frames (and MP4 frames) per simulated second; divides the physics rate."""
     size: tuple[int, int] = (640, 480)
     seed: int = 0
     max_time: float | None = None
-    """Simulated time budget [s]; default: 3 x planned length / cruise speed + 20 s."""
+    """Simulated time budget [s]; default: the env's 300 s."""
     pursuit: PursuitConfig | None = None
     """Controller tunables (default: the controller's own)."""
+    control_hz: int = CONTROL_HZ
+    agent_settings: tuple[tuple[str, object], ...] = ()
+    """Other :class:`~sim.agents.AgentConfig` overrides."""
 
 
 def versions() -> dict:
@@ -62,11 +66,6 @@ def versions() -> dict:
         "numpy": v("numpy"),
         "shapely": v("shapely"),
     }
-
-
-def free_predicate(scene: Scene):
-    """``is_free(x, y)`` for the bare footprint (no margin): what the forward collision check tests."""
-    return free_point_test(configuration_space(scene, margin=0.0))
 
 
 def scene_digest(scene: Scene) -> str:
@@ -89,14 +88,20 @@ TRAJECTORY_COLUMNS = ["t", "x", "y", "theta"]
 
 
 def run_scene(
-    scene: Scene, out: Path | None, cfg: RunConfig = RunConfig(), progress: bool = False
+    scene: Scene,
+    out: Path | None,
+    cfg: RunConfig = RunConfig(),
+    progress: bool = False,
+    agent_map: Scene | None = None,
 ) -> tuple[dict, int]:
-    """Run one scene; returns (report, exit code).
+    """Run one agent on one scene through :func:`sim.episode.run_episode`; returns (report, exit code).
 
-    With ``out``, writes ``<scene>.json``, ``.png`` and (with video) ``.mp4`` into it, all or none: each is
-    written under a temporary name and renamed into place when the run is complete (:class:`OutputSet`).
+    ``scene`` is the world; ``agent_map`` what a map-using agent is given (default: the world). With ``out``,
+    writes ``<scene>.json``, ``.png`` and (with video) ``.mp4`` into it, all or none: each is written under a
+    temporary name and renamed into place when the run is complete (:class:`OutputSet`).
     """
     from sim.outputs import OutputSet, output_path, prepare_dir
+    from sim.world import PHYSICS_HZ
 
     wall0 = time.perf_counter()
     files = None
@@ -106,172 +111,118 @@ def run_scene(
         files = OutputSet(out)
     with files if files is not None else contextlib.nullcontext():
         planner = Planner.prepare(scene)
-        plan = planner.query(scene.start[:2], scene.goal)
+        optimal = planner.query(scene.start[:2], scene.goal)
+        video = files.temp(finals["mp4"]) if files is not None and cfg.video else None
+        settings = dict(cfg.agent_settings) | {"controller": cfg.controller, "pursuit": cfg.pursuit}
+        steps = None if cfg.max_time is None else max(1, math.ceil(cfg.max_time * cfg.control_hz - 1e-9))
+        spec = EpisodeSpec(
+            world=scene,
+            agent=cfg.agent,
+            map=agent_map,
+            seed=cfg.seed,
+            control_hz=cfg.control_hz,
+            max_steps=steps,
+            geometry=True,
+            camera=cfg.video,
+            video=video,
+            fps=cfg.fps,
+            size=cfg.size,
+            agent_settings=tuple(settings.items()),
+        )
+        bar = _progress_bar(scene, progress)
+        try:
+            result = run_episode(
+                spec, progress=None if bar is None else lambda t: bar.update(round(t - bar.n, 1))
+            )
+        finally:
+            if bar is not None:
+                bar.close()
+        p = result.proofs
+        planned = REGISTRY[cfg.agent].uses_map
+        drove = result.steps > 0
         report: dict = {
             "format": REPORT_FORMAT,
             "scene": scene.name,
             "scene_source": _source(scene),
             "scene_sha256": scene_digest(scene),
-            "status": plan.status.value,
-            "controller": cfg.controller,
+            "agent": cfg.agent,
+            "outcome": result.outcome,
+            "status": optimal.status.value,
+            "controller": cfg.controller if planned else None,
             "seed": cfg.seed,
             "versions": versions(),
-            "planned_length_m": plan.length if plan.solved else None,
-            "waypoints": [[round(x, 9), round(y, 9)] for x, y in plan.waypoints],
+            "optimal_length_m": optimal.length if optimal.solved else None,
+            "planned_length_m": _length(result.waypoints) if result.waypoints else None,
+            "waypoints": [[round(x, 9), round(y, 9)] for x, y in result.waypoints],
+            "passed": bool(result.passed and drove),
+            "checks_run": p["checks_run"] if drove else [],
+            "reached": result.success,
+            "final_distance_m": result.final_distance,
+            "contacts": p["contacts"],
+            "contact_steps": p["contact_steps"],
+            "contact_events": p["contact_events"],
+            "min_clearance_physics_m": p["min_clearance_physics_m"],
+            "overlap_pixels": p["overlap_pixels"],
+            "frames_checked": p["frames_checked"],
+            "min_clearance_m": p["min_clearance_m"],
+            "executed_length_m": executed_length(result.trajectory),
+            "max_cross_track_m": _cross_track(result) if result.waypoints else None,
+            "margin_m": scene.margin,
+            "sim_time_s": result.sim_time,
+            "control_hz": cfg.control_hz,
+            "physics_hz": PHYSICS_HZ,
+            "trajectory_columns": TRAJECTORY_COLUMNS,
+            "trajectory": result.trajectory,
+            "scene_data": scene.to_dict(),
         }
-        video = None
-        if not plan.solved:
-            report.update({"reached": False, "passed": False, "checks_run": [], "trajectory": []})
+        if report["passed"]:
+            code = EXIT_OK
+        elif result.outcome in ("no_path", "declared_unreachable") and p["contacts"] == 0:
             code = EXIT_NO_PATH
         else:
-            video = files.temp(finals["mp4"]) if files is not None and cfg.video else None
-            report.update(drive(scene, plan, cfg, progress=progress, video=video))
-            ran = ["contacts", "geometry"] + (["camera"] if cfg.video else [])
-            ok = (
-                report["reached"]
-                and report["contacts"] == 0
-                and (report["overlap_pixels"] == 0 if cfg.video else True)
-                and report["min_clearance_m"] >= 0
-            )
-            report["passed"] = bool(ok)
-            report["checks_run"] = ran
-            code = EXIT_OK if ok else EXIT_CHECK_FAILED
-        report["trajectory_columns"] = TRAJECTORY_COLUMNS
-        report["trajectory"] = report.pop("trajectory")  # the long rows last, after their column names
-        report["scene_data"] = scene.to_dict()
+            code = EXIT_CHECK_FAILED
         wall = time.perf_counter() - wall0
         report["timing"] = {
             "wall_time_s": wall,
-            "realtime_factor": report["sim_time_s"] / wall if report.get("sim_time_s") else None,
+            "realtime_factor": report["sim_time_s"] / wall if report["sim_time_s"] else None,
         }
         if files is not None:
-            traj = np.array(report["trajectory"]) if report["trajectory"] else None
-            _write_figure(files.temp(finals["png"]), scene, planner, plan, report, traj)
+            traj = np.array(report["trajectory"]) if drove else None
+            shown = _shown_plan(optimal, result)
+            _write_figure(files.temp(finals["png"]), scene, planner, shown, report, traj)
             files.temp(finals["json"]).write_text(json.dumps(report, indent=1) + "\n")
+            if not drove and video is not None:
+                files.forget(video)  # nothing driven: no video
             files.commit(replaces=list(finals.values()))
     return report, code
 
 
-def drive(
-    scene: Scene, plan: PlanResult, cfg: RunConfig, progress: bool = False, video: Path | None = None
-) -> dict:
-    """Drive ``plan`` in a fresh World; record the trajectory and the three checks."""
-    from sim.checks import ContactMonitor, TopDownCamera, trajectory_clearance
-    from sim.robot import Robot, RobotConfig
-    from sim.world import PHYSICS_HZ, World
+def _progress_bar(scene: Scene, progress: bool):
+    if not progress:
+        return None
+    from tqdm import tqdm
 
-    waypoints = np.array(plan.waypoints)
-    if cfg.controller == "plain":
-        controller = PlainPursuit(waypoints, cfg.pursuit or PLAIN)
-    elif cfg.controller == "regulated":
-        controller = RegulatedPurePursuit(
-            waypoints, cfg.pursuit or PursuitConfig(), is_free=free_predicate(scene)
-        )
-    else:
-        raise ValueError(f"unknown controller {cfg.controller!r}")
-    track = TrackPath(waypoints)
-    cruise = controller.cfg.max_speed
-    budget = cfg.max_time if cfg.max_time is not None else 3 * plan.length / cruise + 20.0
-    substeps = PHYSICS_HZ // CONTROL_HZ
-    dt = 1.0 / CONTROL_HZ
-    rows: list[list[float]] = []
-    cross_track = 0.0
-    blocked_for = 0.0
-    writer = None
-    bar = None
-    with World(scene) as world:
-        robot = Robot(world, scene.start, RobotConfig(radius=scene.robot_radius))
-        monitor = ContactMonitor(robot.id, world.bodies)
-        world.subscribe(monitor)
-        camera = overlay = None
-        if cfg.video:
-            from sim.overlay import Overlay
-            from sim.video import Mp4Writer
+    return tqdm(unit="s", desc=scene.name, file=sys.stderr, disable=not sys.stderr.isatty(), leave=False)
 
-            camera = TopDownCamera(world, robot.id, cfg.size, robot.marker_link)
-            overlay = Overlay(camera, scene, waypoints)
-            if video is not None:
-                writer = Mp4Writer(video, cfg.size, cfg.fps)
-        if progress:
-            from tqdm import tqdm
 
-            bar = tqdm(
-                total=round(plan.length, 2),
-                unit="m",
-                desc=scene.name,
-                file=sys.stderr,
-                disable=not sys.stderr.isatty(),
-                leave=False,
-            )
-        next_frame = 0.0
-        reached = False
-        try:
-            while world.time <= budget + 1e-9:
-                x, y, th = robot.pose()
-                rows.append([round(world.time, 6), x, y, th])
-                cross_track = max(cross_track, track.distance(np.array([x, y])))
-                if math.hypot(x - scene.goal[0], y - scene.goal[1]) <= REACH_TOLERANCE and controller.done:
-                    reached = True
-                if camera is not None and world.time + 1e-9 >= next_frame:
-                    # the robot lies within its radius of its base pose: render only that window
-                    rgb, robot_px = camera.render((x, y, scene.robot_radius + 0.02))
-                    overlap = camera.check(robot_px)
-                    if writer is not None:
-                        v, _ = robot.twist()
-                        writer.write(overlay.draw(rgb, rows, world.time, v, overlap, monitor))
-                    next_frame += 1.0 / cfg.fps
-                if reached:
-                    break
-                cmd = controller.step((x, y, th), dt)
-                blocked_for = blocked_for + dt if cmd.blocked else 0.0
-                if blocked_for > 3.0:
-                    break
-                if (
-                    controller.done
-                    and not reached
-                    and math.hypot(x - scene.goal[0], y - scene.goal[1]) > REACH_TOLERANCE
-                ):
-                    break  # the controller stopped short of the goal
-                robot.command(cmd.v, cmd.omega)
-                for _ in range(substeps):
-                    world.step()
-                if bar is not None:
-                    bar.update(round(cmd.progress, 2) - bar.n)
-        except BaseException:
-            if writer is not None:
-                writer.abort()
-            raise
-        finally:
-            if writer is not None:
-                writer.close()
-            if bar is not None:
-                bar.close()
-        sim_time = world.time
-        events = [e.to_dict() for e in monitor.events]
-        min_phys = monitor.min_clearance
-        frames = camera.frames_checked if camera is not None else 0
-        max_overlap = camera.max_overlap if camera is not None else 0
-    poses = np.array(rows)[:, 1:4]
-    clearance, _ = trajectory_clearance(scene, poses, scene.robot_radius)
-    executed = float(np.sum(np.hypot(*np.diff(poses[:, :2], axis=0).T)))
-    return {
-        "reached": bool(reached),
-        "final_distance_m": math.hypot(rows[-1][1] - scene.goal[0], rows[-1][2] - scene.goal[1]),
-        "contacts": len(events),
-        "contact_steps": monitor.contact_steps,
-        "contact_events": events,
-        "overlap_pixels": int(max_overlap) if camera is not None else None,
-        "frames_checked": int(frames),
-        "min_clearance_m": clearance,
-        "min_clearance_physics_m": None if math.isinf(min_phys) else float(min_phys),
-        "executed_length_m": executed,
-        "max_cross_track_m": cross_track,
-        "margin_m": scene.margin,
-        "sim_time_s": sim_time,
-        "control_hz": CONTROL_HZ,
-        "physics_hz": PHYSICS_HZ,
-        "trajectory": [[r[0], round(r[1], 6), round(r[2], 6), round(r[3], 6)] for r in rows],
-    }
+def _length(waypoints) -> float:
+    w = np.asarray(waypoints, float)
+    return float(np.sum(np.hypot(*np.diff(w, axis=0).T))) if len(w) > 1 else 0.0
+
+
+def _cross_track(result: EpisodeResult) -> float:
+    """Largest distance of the trajectory's rows from the agent's planned path [m]."""
+    track = TrackPath(np.array(result.waypoints))
+    return max(track.distance(np.array(row[1:3])) for row in result.trajectory)
+
+
+def _shown_plan(optimal: PlanResult, result: EpisodeResult) -> PlanResult:
+    """The path the figure draws: the agent's own plan if it has one, else the world's optimum."""
+    if not result.waypoints:
+        return optimal
+    from dataclasses import replace
+
+    return replace(optimal, waypoints=tuple(result.waypoints), length=_length(result.waypoints))
 
 
 def _write_figure(path: Path, scene: Scene, planner: Planner, plan: PlanResult, report: dict, traj) -> None:
@@ -282,7 +233,7 @@ def _write_figure(path: Path, scene: Scene, planner: Planner, plan: PlanResult, 
 
 def run_command(args) -> int:
     from planner.errors import UsageError
-    from sim.robot import MAX_RADIUS, MIN_RADIUS
+    from sim.limits import MAX_RADIUS, MIN_RADIUS
 
     scene = load_scene(args.scene)
     if not (MIN_RADIUS <= scene.robot_radius <= MAX_RADIUS):
@@ -291,19 +242,21 @@ def run_command(args) -> int:
             f"radius, got {scene.robot_radius:g} (qfree plan takes any radius)"
         )
     out = args.out if args.out is not None else Path("runs") / scene.name
-    if args.fps < 1 or args.fps > CONTROL_HZ:
-        raise UsageError(f"qfree run: --fps must be between 1 and the control rate {CONTROL_HZ}")
     cfg = RunConfig(
+        agent=args.agent,
         controller=args.controller,
         video=not args.no_video,
         fps=args.fps,
         size=args.size,
         seed=args.seed,
         max_time=args.max_time,
+        control_hz=args.control_hz,
     )
     report, code = run_scene(scene, out, cfg, progress=True)
     keys = (
         "scene",
+        "agent",
+        "outcome",
         "status",
         "passed",
         "reached",
@@ -313,13 +266,14 @@ def run_command(args) -> int:
         "min_clearance_m",
         "min_clearance_physics_m",
         "max_cross_track_m",
+        "optimal_length_m",
         "planned_length_m",
         "executed_length_m",
         "sim_time_s",
     )
     print(json.dumps({k: report.get(k) for k in keys} | {"timing": report["timing"]}))
     written = [f"{scene.name}.json", f"{scene.name}.png"] + (
-        [f"{scene.name}.mp4"] if cfg.video and report["status"] == "solved" else []
+        [f"{scene.name}.mp4"] if cfg.video and report["trajectory"] and len(report["trajectory"]) > 1 else []
     )
     print(f"wrote {', '.join(written)} in {printable(str(out), 200)}", file=sys.stderr)
     return code

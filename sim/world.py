@@ -25,8 +25,8 @@ import numpy as np
 from planner.cspace import convex_decomposition
 from planner.scene import Scene
 from sim.bullet import pb
+from sim.limits import PHYSICS_HZ  # noqa: E402,F401  (one source)
 
-PHYSICS_HZ = 240
 """Physics step rate [Hz]."""
 WALL_THICKNESS = 0.2
 """Arena wall thickness [m], outside the bounds."""

@@ -10,17 +10,16 @@ import pytest
 from planner.generate import generate_scene
 from planner.scene import load_scene
 from scenegen import closed_room, make, rotated_u_trap
-from sim.compare import Job, run_episode
-
-AGENTS = ("planned", "bug0", "bug1", "bug2", "tangentbug")
+from sim.agents import AGENTS
+from sim.compare import episode_row, job
 
 
 def outcomes(scene, backend="kinematic", agents=AGENTS):
-    return {a: run_episode(Job(a, scene, "test", 0, backend)) for a in agents}
+    return {a: episode_row(job(a, scene, "test", 0, backend)) for a in agents}
 
 
 def assert_u_trap_theory(rows):
-    assert rows["bug0"]["outcome"] in ("loop", "timeout")
+    assert rows["bug0"]["outcome"] == "loop"  # the lecture's trap: Bug0 comes back to its hit point
     for a in ("bug1", "bug2", "tangentbug"):
         assert rows[a]["outcome"] == "success", a
     assert rows["planned"]["outcome"] == "success" and rows["planned"]["spl"] >= 0.9

@@ -7,7 +7,7 @@ from gymnasium.utils.env_checker import check_env
 
 import sim  # noqa: F401  (registers qfree/Nav-v0)
 from planner.scene import load_scene
-from sim.compare import Job, bug_bounds, run_episode, wilson
+from sim.compare import bug_bounds, episode_row, job, wilson
 from sim.env import CONTROL_HZ, NavEnv
 
 
@@ -87,7 +87,7 @@ def test_info_and_reward_signals():
 
 @pytest.mark.parametrize("name", ["lecture_convex", "doorway", "slalom", "rooms_doors"])
 def test_planned_agent_succeeds_with_zero_contacts(name):
-    row = run_episode(Job("planned", load_scene(name), "bundled", 0, "pybullet"))
+    row = episode_row(job("planned", load_scene(name), "bundled", 0, "pybullet"))
     assert row["outcome"] == "success" and row["contacts"] == 0 and row["spl"] >= 0.9
 
 

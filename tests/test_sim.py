@@ -9,10 +9,10 @@ import pytest
 from planner.plan import plan
 from planner.scene import Obstacle, load_scene, parse_scene
 from sim.bullet import pb
-from sim.checks import trajectory_clearance
 from sim.controller import PursuitConfig
+from sim.proofs import trajectory_clearance
 from sim.robot import EMPTY_ARENA, Robot, RobotConfig, steady_state_twist
-from sim.run import RunConfig, drive, run_scene
+from sim.run import RunConfig, run_scene
 from sim.video import read_frame_count
 from sim.world import World
 
@@ -75,7 +75,8 @@ def check_report(report, scene):
     traj = np.array(report["trajectory"])
     assert traj.shape[1] == 4 and np.all(np.diff(traj[:, 0]) > 0)
     clearance, _ = trajectory_clearance(scene, traj[:, 1:], scene.robot_radius)
-    assert clearance >= 0 and clearance == pytest.approx(report["min_clearance_m"], abs=1e-5)
+    # the report's clearance is over every physics substep; the rows (one per control step) sample it
+    assert report["min_clearance_m"] - 1e-6 <= clearance < report["min_clearance_m"] + 0.02
 
 
 @pytest.mark.parametrize("name", ["u_trap", "doorway", "slalom"])
@@ -123,7 +124,7 @@ def test_bundled_scene_with_video_reaches_goal_in_q_free(name, tmp_path):
     again, _ = trajectory_clearance(
         parse_scene(saved["scene_data"]), np.array(saved["trajectory"])[:, 1:4], scene.robot_radius
     )
-    assert again == pytest.approx(saved["min_clearance_m"], abs=2e-6)  # rows are rounded to 1 um
+    assert saved["min_clearance_m"] - 1e-6 <= again < saved["min_clearance_m"] + 0.02  # rows: 1 per step
     assert saved["min_clearance_physics_m"] > 0
 
 
@@ -150,7 +151,8 @@ def test_every_other_reachable_bundled_scene(name):
 
 def test_no_path_scene_reports_and_moves_nothing(tmp_path):
     report, code = run_scene(load_scene("enclosed_goal"), tmp_path, RunConfig())
-    assert code == 3 and report["status"] == "no_path" and report["trajectory"] == []
+    assert code == 3 and report["status"] == "no_path" and report["outcome"] == "no_path"
+    assert len(report["trajectory"]) == 1  # the pose at reset, nothing driven
     assert not (tmp_path / "enclosed_goal.mp4").exists()
     assert json.loads((tmp_path / "enclosed_goal.json").read_text())["status"] == "no_path"
 
@@ -210,8 +212,11 @@ def test_an_unmapped_obstacle_on_the_robot_is_caught_by_all_three_checks():
             + [{"name": box.name, "vertices": [list(v) for v in box.vertices], "height": box.height}],
         }
     )
-    result = plan(scene)
-    report = drive(world_scene, result, RunConfig(controller="plain", size=(320, 240), max_time=5.0))
+    # the world has the box; the planned agent's map (the scene without it) does not
+    report, code = run_scene(
+        world_scene, None, RunConfig(controller="plain", size=(320, 240), max_time=5.0), agent_map=scene
+    )
+    assert code == 4 and report["planned_length_m"] == pytest.approx(plan(scene).length)
     assert report["contacts"] >= 1 and report["contact_events"][0]["body"] == "unmapped"
     assert report["overlap_pixels"] > 0
     assert report["min_clearance_m"] < 0
@@ -237,7 +242,7 @@ def test_a_bad_controller_setting_is_caught():
 
 def test_windowed_robot_render_equals_the_full_frame():
     """The camera renders only a window around the robot; its mask must equal the full frame's."""
-    from sim.checks import TopDownCamera
+    from sim.proofs import TopDownCamera
 
     scene = load_scene("u_trap")
     with World(scene) as world:

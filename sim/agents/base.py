@@ -1,0 +1,242 @@
+"""The agent protocol, its configuration, and the one registry of agents.
+
+An agent is reset with the first observation and what it is given (:class:`Given`: the map, for an agent that
+uses one), then asked for an action every control step. It reports a typed :class:`Status`: ``running`` or
+what it declares (``loop``, ``declared_unreachable``, ``no_path``); the episode ends it on ``success``,
+``collision`` or ``timeout``. The CLI, ``qfree compare``, the env's docs and the tests read the registry
+(:data:`REGISTRY`); adding an agent is one decorated class.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields, replace
+from enum import StrEnum
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from planner.scene import DEFAULT_ROBOT_RADIUS, Scene
+from sim.controller import PursuitConfig
+from sim.limits import COMMAND_OMEGA, COMMAND_SPEED
+
+
+class Status(StrEnum):
+    """What an agent declares about its episode (``running`` until it declares something)."""
+
+    RUNNING = "running"
+    LOOP = "loop"
+    """Back at an earlier hit point with nothing learned (Bug0)."""
+    DECLARED_UNREACHABLE = "declared_unreachable"
+    """The agent proved, from what it sensed, that the goal cannot be reached."""
+    NO_PATH = "no_path"
+    """The agent's map holds no path (the planned agent)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Given:
+    """What an agent is given at reset besides the observation: the map (``None`` for a reactive agent)."""
+
+    map: Scene | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class AgentConfig:
+    """What an agent knows of its body and sensor, and every gain and distance of its behaviour.
+
+    A sweep can vary any field (``AgentConfig.with_overrides``); the defaults are the measured ones in the
+    README.
+    """
+
+    # body and sensor (set from the env by the episode)
+    radius: float = DEFAULT_ROBOT_RADIUS
+    """Robot radius [m]."""
+    angles: tuple[float, ...] = tuple(np.arange(72) * (2 * math.pi / 72))
+    """Lidar ray bearings in the robot frame [rad]."""
+    range_max: float = 4.0
+    """Lidar range [m]."""
+    max_speed: float = COMMAND_SPEED
+    """Speed at action +1 [m/s]."""
+    max_omega: float = COMMAND_OMEGA
+    """Turn rate at action +1 [rad/s]."""
+    dt: float = 0.1
+    """Control period [s]."""
+    # the planned agent
+    controller: str = "regulated"
+    """Path tracker of the planned agent: ``regulated`` or ``plain`` pure pursuit."""
+    pursuit: PursuitConfig | None = None
+    """The tracker's tunables (None: the controller's defaults, with ``max_speed`` and ``max_omega``)."""
+    # reactive motion
+    cruise: float = 0.3
+    """Reactive agents' speed [m/s]."""
+    heading_gain: float = 2.5
+    """Turn rate per radian of heading error when driving to a point [1/s]."""
+    steer_gain: float = 3.0
+    """Turn rate per radian of heading error when steering round sensed points [1/s]."""
+    approach: float = 0.4
+    """Driving to a point slows down over this last distance [m]."""
+    body_margin: float = 0.03
+    """Clearance the body keeps from every sensed point when it moves [m]."""
+    steer_ahead: float = 0.08
+    """How far ahead a candidate heading is tested for that clearance [m]."""
+    goal_reach: float = 1.0
+    """A goal this near, with a straight line to it that the body fits along, is driven to directly [m]."""
+    # the scan
+    pass_margin: float = 0.08
+    """Clearance each side the robot keeps when it passes between two boundaries [m]."""
+    spacing: float = 0.08
+    """Neighbouring lidar returns are joined into the scan polygon with points this dense [m]."""
+    # boundary following
+    follow_distance: float = 0.42
+    """Boundary following keeps the closest followed point this far from the centre [m]."""
+    follow_gain: float = 2.5
+    """Heading correction per metre of following-distance error [rad/m]."""
+    track_radius: float = 0.5
+    """The followed point is the return nearest the previous one within this distance [m]."""
+    hit_repeat: float = 0.3
+    """Bug0: a hit this near an earlier hit point is a loop [m]."""
+    leave_after: float = 0.3
+    """Bug0 and Bug2 leave a boundary only after following it this far [m]."""
+    # closing a loop around a boundary
+    anchor_s: float = 0.3
+    """The loop is closed at the point this far along the boundary from the hit point [m]."""
+    loop_away: float = 0.35
+    """The robot must have gone this far from the anchor before it can be back at it [m]."""
+    loop_near: float = 0.2
+    """Back at the anchor means within this distance [m]..."""
+    loop_min: float = 1.0
+    """...after walking at least this far past it [m]."""
+    best_near: float = 0.15
+    """Bug1 is at its best point within this distance [m]."""
+    improve: float = 0.1
+    """Bug2 leaves at an M-line point this much closer to the goal than the hit point [m]."""
+    mline_near: float = 0.02
+    """Bug2 is on the M-line within this distance [m]."""
+    # TangentBug
+    directions: int = 180
+    """TangentBug evaluates the free-corridor length at this many world-fixed directions [-]."""
+    jump: float = 0.4
+    """A rise of the free length between neighbouring directions this big is a discontinuity [m]."""
+    h_slack: float = 0.2
+    """Rise of the heuristic tolerated before a local minimum is declared [m]."""
+    switch: float = 0.3
+    """A node on the other side of the goal ray must beat the current side by this much [m]."""
+    stall_s: float = 4.0
+    """Motion to goal that has not translated for this long is a local minimum too [s]."""
+    leave: float = 0.1
+    """TangentBug leaves the boundary once d_reach is this much below d_followed [m]."""
+
+    @property
+    def side_clearance(self) -> float:
+        """Half-width of the corridor that must be free ahead: the radius plus the passing margin [m]."""
+        return self.radius + self.pass_margin
+
+    @property
+    def passing(self) -> float:
+        """The robot passes between two boundaries this far apart or more [m]."""
+        return 2 * self.side_clearance
+
+    def with_overrides(self, overrides: dict) -> AgentConfig:
+        """A copy with some fields changed; an unknown field or a value of the wrong kind is a ValueError."""
+        known = {f.name: f for f in fields(self)}
+        clean = {}
+        for k, v in overrides.items():
+            if k not in known:
+                raise ValueError(f"unknown agent setting {k!r} (known: {', '.join(sorted(known))})")
+            want = PursuitConfig if k == "pursuit" else type(getattr(self, k))
+            if k == "pursuit" and v is None:
+                clean[k] = v
+                continue
+            if want is float and isinstance(v, int) and not isinstance(v, bool):
+                v = float(v)
+            if not isinstance(v, want) or isinstance(v, bool) and want is not bool:
+                raise ValueError(f"agent setting {k}: expected {want.__name__}, got {v!r}")
+            if isinstance(v, float) and not math.isfinite(v):
+                raise ValueError(f"agent setting {k}: expected a finite number, got {v!r}")
+            clean[k] = v
+        return replace(self, **clean)
+
+
+@runtime_checkable
+class Agent(Protocol):
+    """What the episode loop needs of an agent."""
+
+    name: str
+    status: Status
+    hits: list[tuple[float, float]]
+    """Hit points (world) where boundary following began."""
+    walked: list[tuple[float, float]]
+    """Boundary points followed (world, one per step of following): the Bug bounds count their obstacles."""
+
+    def reset(self, obs: dict, given: Given) -> None: ...
+
+    def act(self, obs: dict) -> np.ndarray: ...
+
+
+class AgentBase:
+    """Shared state and helpers of the bundled agents (optional: the protocol is the contract)."""
+
+    name = "agent"
+
+    def __init__(self, cfg: AgentConfig = AgentConfig()) -> None:
+        self.cfg = cfg
+        self.status = Status.RUNNING
+        self.hits: list[tuple[float, float]] = []
+        self.walked: list[tuple[float, float]] = []
+
+    def reset(self, obs: dict, given: Given) -> None:
+        self.status = Status.RUNNING
+        self.hits = []
+        self.walked = []
+        x, y, th = obs["pose"]
+        d, b = obs["goal"]
+        self.goal = np.array([x + d * math.cos(th + b), y + d * math.sin(th + b)])
+        self.start = np.array([x, y])
+
+    def action(self, v: float, omega: float) -> np.ndarray:
+        """(v, omega) as the env's normalised action."""
+        c = self.cfg
+        return np.array([np.clip(v / c.max_speed, -1, 1), np.clip(omega / c.max_omega, -1, 1)], np.float32)
+
+
+@dataclass(frozen=True, slots=True)
+class AgentSpec:
+    name: str
+    factory: Callable[[AgentConfig], Agent]
+    uses_map: bool
+    """Given the map at reset (a map-using agent); a reactive agent is given nothing but observations."""
+    summary: str = ""
+    order: int = field(default=0, compare=False)
+
+
+REGISTRY: dict[str, AgentSpec] = {}
+"""Every agent by name, in its ``order`` (the order of tables and charts)."""
+
+
+def register(name: str, *, uses_map: bool = False, order: int = 100):
+    """Class decorator: add an agent class to :data:`REGISTRY` under ``name`` (``order`` places it in
+    tables and charts; ties keep registration order)."""
+
+    def add(cls):
+        if name in REGISTRY:
+            raise ValueError(f"agent {name!r} is registered twice")
+        doc = (cls.__doc__ or "").strip().splitlines()
+        cls.name = name
+        REGISTRY[name] = AgentSpec(name, cls, uses_map, doc[0] if doc else "", order)
+        ordered = sorted(REGISTRY.values(), key=lambda a: a.order)  # sorted() is stable
+        REGISTRY.clear()
+        REGISTRY.update((a.name, a) for a in ordered)
+        return cls
+
+    return add
+
+
+def agent_names() -> tuple[str, ...]:
+    return tuple(REGISTRY)
+
+
+def make_agent(name: str, cfg: AgentConfig = AgentConfig()) -> Agent:
+    if name not in REGISTRY:
+        raise ValueError(f"unknown agent {name!r} (choose from {', '.join(REGISTRY)})")
+    return REGISTRY[name].factory(cfg)

@@ -1,0 +1,224 @@
+"""One lidar observation, read once: returns, the scan polygon, boundaries, corridor tests, free lengths.
+
+A :class:`Scan` is built per observation and never changes; every reactive agent's decision reads it. Its
+parts are computed on first use and kept (``functools.cached_property``), so an agent that asks twice pays
+once.
+
+Boundaries are defined once, here (:attr:`Scan.boundaries`): two returns closer together than the robot
+passes between (its width plus ``pass_margin`` each side) lie on one boundary, and so, transitively, do
+their neighbours. That is the C-space reading of the scan: the robot cannot pass between them, so for it
+they are one obstacle (the Bug bounds of ``qfree compare`` count obstacles the same way).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from sim.agents.base import AgentConfig
+
+
+def wrap(a: float) -> float:
+    """An angle in [-pi, pi]."""
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+def in_corridor(pts: np.ndarray, bearing: float, length: float, half: float) -> np.ndarray:
+    """Which robot-frame points lie in the corridor of half-width ``half`` from the centre along ``bearing``,
+    within ``length`` of the centre."""
+    c, s = math.cos(bearing), math.sin(bearing)
+    along = pts[:, 0] * c + pts[:, 1] * s
+    across = -pts[:, 0] * s + pts[:, 1] * c
+    return (along > 0) & (along < length) & (np.abs(across) < half)
+
+
+def free_length(pts: np.ndarray, dirs: np.ndarray, half: float, range_max: float) -> np.ndarray:
+    """How far a body of half-width ``half`` moves from the centre along each robot-frame direction before it
+    touches one of ``pts`` (at most the sensor's reach less ``half``)."""
+    reach = range_max - half
+    if not len(pts):
+        return np.full(len(dirs), reach)
+    c, s = np.cos(dirs)[:, None], np.sin(dirs)[:, None]
+    along = pts[:, 0][None, :] * c + pts[:, 1][None, :] * s
+    across = -pts[:, 0][None, :] * s + pts[:, 1][None, :] * c
+    inside = np.abs(across) < half
+    contact = along - np.sqrt(np.clip(half * half - across * across, 0.0, None))
+    contact = np.where(inside & (along > -half), np.maximum(contact, 0.0), np.inf)
+    return np.minimum(contact.min(axis=1), reach)
+
+
+@dataclass(frozen=True)
+class Scan:
+    """One observation as a reactive agent reads it. Robot-frame points unless a name says world."""
+
+    ranges: np.ndarray
+    """Lidar ranges [m]; a ray that saw nothing reads ``range_max``."""
+    angles: np.ndarray
+    """Ray bearings in the robot frame [rad]."""
+    pose: tuple[float, float, float]
+    """Odometry (x, y, theta) [m, m, rad]."""
+    goal_distance: float
+    goal_bearing: float
+    """Goal distance [m] and bearing in the robot frame [rad]."""
+    speed: float
+    """Measured forward speed [m/s]."""
+    cfg: AgentConfig
+
+    @classmethod
+    def of(cls, obs: dict, cfg: AgentConfig) -> Scan:
+        x, y, th = (float(q) for q in obs["pose"])
+        return cls(
+            np.asarray(obs["lidar"], float),
+            np.asarray(cfg.angles, float),
+            (x, y, th),
+            float(obs["goal"][0]),
+            float(obs["goal"][1]),
+            float(obs["twist"][0]),
+            cfg,
+        )
+
+    # ---- returns
+
+    @property
+    def position(self) -> np.ndarray:
+        return np.array(self.pose[:2])
+
+    @cached_property
+    def hit(self) -> np.ndarray:
+        """Which rays returned something."""
+        return self.ranges < self.cfg.range_max - 1e-6
+
+    def returns(self, r: np.ndarray | None = None) -> np.ndarray:
+        """Every ray's return point (or the point at range ``r`` along each ray)."""
+        r = self.ranges if r is None else r
+        return np.column_stack([r * np.cos(self.angles), r * np.sin(self.angles)])
+
+    @cached_property
+    def xy(self) -> np.ndarray:
+        """Every ray's return point."""
+        return self.returns()
+
+    def to_world(self, pts: np.ndarray) -> np.ndarray:
+        x, y, th = self.pose
+        c, s = math.cos(th), math.sin(th)
+        return np.column_stack([x + c * pts[:, 0] - s * pts[:, 1], y + s * pts[:, 0] + c * pts[:, 1]])
+
+    @cached_property
+    def world(self) -> np.ndarray:
+        """Every ray's return point, world frame."""
+        return self.to_world(self.xy)
+
+    @cached_property
+    def bearings(self) -> np.ndarray:
+        """Ray bearings wrapped to [-pi, pi]."""
+        return np.arctan2(np.sin(self.angles), np.cos(self.angles))
+
+    # ---- the scan polygon
+
+    @cached_property
+    def points(self) -> np.ndarray:
+        """The sensed boundary: lidar returns, joined where neighbouring rays both hit.
+
+        Neighbouring returns are read as one boundary (the scan polygon): a gap between them that no ray
+        passed through is not known to be free. A passable gap (wider than the robot) is crossed by a ray
+        anywhere within the sensor's range, so joining never closes one; joining does stop a corridor test
+        from slipping between sparse returns on a wall seen at a grazing angle.
+        """
+        hit, xy = self.hit, self.xy
+        nxt = np.roll(xy, -1, axis=0)
+        joined = hit & np.roll(hit, -1)
+        count = np.where(joined, np.ceil(np.hypot(*(nxt - xy).T) / self.cfg.spacing), 1).astype(int)
+        count[~hit] = 0
+        idx = np.repeat(np.arange(len(xy)), count)
+        frac = np.arange(len(idx)) - np.repeat(np.cumsum(count) - count, count)
+        frac = frac / np.repeat(np.maximum(count, 1), count)
+        return xy[idx] + frac[:, None] * (nxt[idx] - xy[idx])
+
+    def corridor_free(self, bearing: float, length: float, half: float | None = None) -> bool:
+        """No sensed point in the corridor of half-width ``half`` (default: the side clearance) from the
+        centre along ``bearing`` for ``length``."""
+        pts = self.points
+        if not len(pts):
+            return True
+        half = self.cfg.side_clearance if half is None else half
+        return not np.any(in_corridor(pts, bearing, length, half))
+
+    def clear_after(self, bearing: float, ahead: float) -> bool:
+        """Whether the body, moved ``ahead`` along ``bearing``, keeps ``body_margin`` from every sensed
+        point."""
+        pts = self.points
+        if not len(pts):
+            return True
+        c = np.array([ahead * math.cos(bearing), ahead * math.sin(bearing)])
+        return bool(np.min(np.hypot(*(pts - c).T)) >= self.cfg.radius + self.cfg.body_margin)
+
+    def free_length(self, dirs: np.ndarray, half: float) -> np.ndarray:
+        """:func:`free_length` of the scan polygon along robot-frame ``dirs``."""
+        return free_length(self.points, dirs, half, self.cfg.range_max)
+
+    def blocking_point(self) -> np.ndarray | None:
+        """The nearest sensed point (world) in the robot-wide corridor toward the goal: the obstacle hit."""
+        pts = self.points
+        if not len(pts):
+            return None
+        inside = np.flatnonzero(
+            in_corridor(pts, self.goal_bearing, self.goal_distance, self.cfg.side_clearance)
+        )
+        if not len(inside):
+            return None
+        return self.to_world(pts[inside[np.argmin(np.hypot(*pts[inside].T))]][None, :])[0]
+
+    # ---- boundaries
+
+    @cached_property
+    def boundaries(self) -> np.ndarray:
+        """Each ray's boundary label; ``-1`` for a ray that saw nothing (see the module docstring)."""
+        labels = np.full(len(self.ranges), -1)
+        idx = np.flatnonzero(self.hit)
+        if not len(idx):
+            return labels
+        xy = self.xy[idx]
+        near = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) < self.cfg.passing
+        lab = np.arange(len(idx))
+        while True:  # propagate the least label through the relation until it settles
+            new = np.where(near, lab[None, :], len(idx)).min(axis=1)
+            if np.array_equal(new, lab):
+                break
+            lab = new
+        labels[idx] = lab
+        return labels
+
+    def nearest_return(self, point: np.ndarray) -> tuple[int, float]:
+        """The ray whose return lies nearest the world ``point``, and that distance [m] (inf without
+        returns)."""
+        gap = np.where(self.hit, np.hypot(*(self.world - point).T), np.inf)
+        k = int(np.argmin(gap))
+        return k, float(gap[k])
+
+    def boundary_of(self, ray: int) -> np.ndarray:
+        """Which rays returned points of the boundary that ray ``ray``'s return lies on."""
+        labels = self.boundaries
+        return labels == labels[ray] if labels[ray] >= 0 else np.zeros(len(labels), bool)
+
+    # ---- the goal
+
+    def goal_in_reach(self) -> bool:
+        """The goal is near (``goal_reach``) and the body fits all the way to it in a straight line.
+
+        The Bug algorithms are stated for a point robot; this one keeps ``follow_distance`` from
+        boundaries, so a goal closer than that to an obstacle would lie off every path it follows.
+        """
+        d, b = self.goal_distance, self.goal_bearing
+        return d < self.cfg.goal_reach and self.corridor_free(
+            b, d, half=self.cfg.radius + self.cfg.body_margin
+        )
+
+    def blocked_ahead(self) -> bool:
+        """Something in the way to the goal, short of it, within the following distance."""
+        if self.goal_in_reach():
+            return False
+        d, b = self.goal_distance, self.goal_bearing
+        return not self.corridor_free(b, min(d, self.cfg.follow_distance + self.cfg.pass_margin))

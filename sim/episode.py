@@ -1,0 +1,195 @@
+"""The one episode loop: any registered agent, in the env, with the proofs of Q_free recorded.
+
+``qfree run``, ``qfree compare`` and the tests all run episodes here. An episode has two scenes: the
+**world** (what PyBullet, or the kinematic double, simulates, and what the proofs check against) and the
+**map** (what a map-using agent such as ``planned`` is given). Here they are two values that may differ; by
+default the map is the world.
+
+The loop: make the env on the world with the proofs asked for, reset it with the seed, give the agent the
+first observation (and the map if it uses one), then step until the env ends the episode (``success``,
+``collision``, ``timeout``) or the agent declares (``loop``, ``declared_unreachable``, ``no_path``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from planner.scene import Scene
+from sim.agents import REGISTRY, AgentConfig, Given, Status, make_agent
+from sim.env import CONTROL_HZ, NavEnv
+
+OUTCOMES = ("success", "timeout", "loop", "declared_unreachable", "no_path", "collision")
+"""Every way an episode ends: the env's (success, collision, timeout) and the agents' declarations."""
+
+
+@dataclass(frozen=True, slots=True)
+class EpisodeSpec:
+    """Everything that decides an episode; the same spec gives the same episode, bit for bit."""
+
+    world: Scene
+    agent: str = "planned"
+    map: Scene | None = None
+    """What a map-using agent is given (None: the world itself)."""
+    seed: int = 0
+    backend: str = "pybullet"
+    control_hz: int = CONTROL_HZ
+    max_steps: int | None = None
+    """Episode limit in control steps (None: the env's, 300 s of simulated time)."""
+    geometry: bool = True
+    """Record the exact geometric clearance of the footprint at every physics substep."""
+    camera: bool = False
+    """Record the camera proof (PyBullet only)."""
+    video: Path | None = None
+    """Write the episode's frames to this MP4 (the camera's frames in PyBullet, drawn ones in the kinematic
+    world)."""
+    fps: int = 30
+    size: tuple[int, int] = (640, 480)
+    agent_settings: tuple[tuple[str, object], ...] = ()
+    """Overrides of :class:`AgentConfig` fields, as (name, value) pairs."""
+
+    @property
+    def agent_map(self) -> Scene:
+        return self.world if self.map is None else self.map
+
+
+@dataclass(slots=True)
+class EpisodeResult:
+    agent: str
+    outcome: str
+    steps: int
+    sim_time: float
+    """Simulated time [s]."""
+    path_length: float
+    """Length driven [m] (sum of the control-step displacements)."""
+    optimal_length: float | None
+    """L*: the world's visibility-graph optimum for the robot's radius + margin [m]."""
+    final_distance: float
+    proofs: dict
+    """:meth:`NavEnv.proof_report`: checks_run, contacts, contact_steps, contact_events, min_clearance_m,
+    overlap_pixels, frames_checked."""
+    trajectory: list[list[float]]
+    """One row [t, x, y, theta] per control step, the first at reset [s, m, m, rad]."""
+    control_hz: int
+    waypoints: list[tuple[float, float]] = field(default_factory=list)
+    """The planned agent's path (empty for an agent without one)."""
+    hits: list[tuple[float, float]] = field(default_factory=list)
+    walked: list[tuple[float, float]] = field(default_factory=list)
+
+    @property
+    def success(self) -> bool:
+        return self.outcome == "success"
+
+    @property
+    def passed(self) -> bool:
+        """Reached the goal and every proof that ran holds: no contact, no overlap pixel, clearance >= 0."""
+        p = self.proofs
+        return (
+            self.success
+            and p["contacts"] == 0
+            and (p["overlap_pixels"] in (None, 0))
+            and (p["min_clearance_m"] is None or p["min_clearance_m"] >= 0)
+        )
+
+
+def agent_config(env: NavEnv, spec: EpisodeSpec) -> AgentConfig:
+    """The agent's body, sensor and rates from the env, with the spec's overrides."""
+    base = AgentConfig(
+        radius=spec.world.robot_radius,
+        angles=tuple(env.lidar.angles.tolist()),
+        range_max=env.lidar.range_max,
+        max_speed=env.limits.max_speed,
+        max_omega=env.limits.max_omega,
+        dt=env.dt,
+    )
+    return base.with_overrides(dict(spec.agent_settings))
+
+
+def run_episode(spec: EpisodeSpec, progress=None) -> EpisodeResult:
+    """Run one episode; ``progress`` (optional) is called with the simulated time after every step.
+
+    With ``spec.video`` the MP4 is complete when this returns, and removed if it raises.
+    """
+    if spec.agent not in REGISTRY:
+        raise ValueError(f"unknown agent {spec.agent!r} (choose from {', '.join(REGISTRY)})")
+    writer = None
+    proofs = ("contacts",) + (("geometry",) if spec.geometry else ()) + (("camera",) if spec.camera else ())
+    kinematic_video = spec.video is not None and spec.backend != "pybullet"
+    if spec.video is not None:
+        from sim.video import Mp4Writer
+
+        writer = Mp4Writer(spec.video, spec.size, spec.fps if not kinematic_video else spec.control_hz)
+    if spec.video is not None and not spec.camera and not kinematic_video:
+        proofs += ("camera",)  # the MP4's frames are the camera's
+    env = NavEnv(
+        scene=spec.world,
+        backend=spec.backend,
+        render_mode="rgb_array" if kinematic_video else None,
+        size=spec.size,
+        max_steps=spec.max_steps,
+        control_hz=spec.control_hz,
+        proofs=proofs,
+        fps=spec.fps,
+        frame_sink=None if writer is None or kinematic_video else writer.write,
+    )
+    try:
+        obs, info = env.reset(seed=spec.seed)
+        agent = make_agent(spec.agent, agent_config(env, spec))
+        agent.reset(obs, Given(map=spec.agent_map if REGISTRY[spec.agent].uses_map else None))
+        plan = getattr(agent, "plan", None)
+        waypoints = [tuple(map(float, w)) for w in plan.waypoints] if plan is not None and plan.solved else []
+        env.show_path(waypoints or None)
+        if kinematic_video:
+            writer.write(env.render())
+        steps = 0
+        outcome = None
+        while True:
+            if agent.status != Status.RUNNING:
+                outcome = str(agent.status)  # what the agent declared
+                break
+            obs, _, terminated, truncated, info = env.step(agent.act(obs))
+            steps += 1
+            if kinematic_video:
+                writer.write(env.render())
+            if progress is not None:
+                progress(info["sim_time"])
+            if terminated or truncated:
+                outcome = info["outcome"]  # success, collision or timeout, as the env ends episodes
+                break
+        env.flush_frames()
+        x, y = env.trail[-1][1:3]
+        result = EpisodeResult(
+            agent=spec.agent,
+            outcome=outcome,
+            steps=steps,
+            sim_time=steps * env.dt,
+            path_length=float(info["path_length"]),
+            optimal_length=info["optimal_path_length"],
+            final_distance=math.hypot(x - spec.world.goal[0], y - spec.world.goal[1]),
+            proofs=env.proof_report(),
+            trajectory=[[round(t, 6), round(a, 6), round(b, 6), round(c, 6)] for t, a, b, c in env.trail],
+            control_hz=spec.control_hz,
+            waypoints=waypoints,
+            hits=list(agent.hits),
+            walked=list(agent.walked),
+        )
+        if writer is not None:
+            writer.close()
+        return result
+    except BaseException:
+        if writer is not None:
+            writer.abort()
+        raise
+    finally:
+        env.close()
+
+
+def executed_length(trajectory) -> float:
+    """Length of a trajectory's rows [m]."""
+    if len(trajectory) < 2:
+        return 0.0
+    xy = np.asarray(trajectory, float)[:, 1:3]
+    return float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))

@@ -1,0 +1,25 @@
+"""The robot's constants, in one place: what the generated robot can do and what agents may command.
+
+Every module that needs one imports it from here (the robot's URDF, the env's action scale, the agents, the
+path tracker), so changing a limit changes it everywhere.
+"""
+
+from planner.scene import DEFAULT_ROBOT_RADIUS
+
+RADIUS = DEFAULT_ROBOT_RADIUS
+"""Default footprint radius [m] (a scene's ``robot.radius`` overrides it)."""
+MIN_RADIUS = 0.1
+"""Smallest footprint radius the generated robot supports [m]: the wheels (5 cm radius) sit 3 cm inside
+the disc, so below this the track narrows to a few centimetres and the robot no longer tracks a turn."""
+MAX_RADIUS = 1.0
+"""Largest footprint radius the generated robot supports [m] (its motors and mass are sized for 0.18 m)."""
+MAX_SPEED = 0.6
+"""The robot's own forward speed limit: commands beyond it are clipped [m/s]."""
+MAX_OMEGA = 2.5
+"""The robot's own turn rate limit [rad/s]."""
+COMMAND_SPEED = 0.5
+"""What an agent may command: the env's action +1 on the first axis [m/s] (inside :data:`MAX_SPEED`)."""
+COMMAND_OMEGA = 2.0
+"""The env's action +1 on the second axis [rad/s] (inside :data:`MAX_OMEGA`)."""
+PHYSICS_HZ = 240
+"""The physics step rate of every world [Hz]; control and camera rates divide it."""
