@@ -299,7 +299,12 @@ def _enclosed_family(rng, name: str) -> dict:
 
 
 def generate_scene(family: str, seed: int, index: int = 0) -> Scene:
-    """The ``index``-th scene of ``family`` for ``seed`` (deterministic)."""
+    """The ``index``-th scene of ``family`` for ``seed`` (deterministic).
+
+    >>> a, b = generate_scene("mazes", 7, 1), generate_scene("mazes", 7, 1)
+    >>> a == b, a.name == generate_scene("mazes", 7, 2).name
+    (True, False)
+    """
     return parse_scene(generate_scene_dict(family, seed, index), f"<{family} seed={seed} index={index}>")
 
 

@@ -308,7 +308,18 @@ def _check_fields(source: str, where: str, obj: Mapping[str, Any], allowed: set[
 
 
 def parse_scene(data: Any, source: str = "<dict>") -> Scene:
-    """Validate a decoded ``qfree-scene/1`` object."""
+    """Validate a decoded ``qfree-scene/1`` object.
+
+    >>> s = parse_scene({"format": "qfree-scene/1", "name": "box", "bounds": [0, 0, 4, 3],
+    ...                  "start": [0.5, 0.5, 0], "goal": [3.5, 2.5],
+    ...                  "obstacles": [{"vertices": [[2, 1], [1.5, 1], [1.5, 2], [2, 2]]}]})
+    >>> s.robot_radius, s.obstacles[0].name, s.obstacles[0].polygon.area
+    (0.18, 'obstacle0', 0.5)
+    >>> parse_scene({"format": "qfree-scene/1", "name": "x", "bounds": [0, 0, 1, 1],
+    ...              "start": [0, 0, 0], "goal": [1, 1], "obstacles": [], "colour": "red"})
+    Traceback (most recent call last):
+    planner.errors.SceneError: <dict>: colour: unknown field (allowed: ...)
+    """
     if not isinstance(data, dict):
         raise SceneError(source, "", f"expected a JSON object at top level, got {_kind(data)}")
     _check_fields(source, "", data, _TOP_FIELDS)

@@ -43,6 +43,11 @@ class SearchResult:
     """Start and goal edges whose visibility was tested [-]."""
 
 
+_START_BATCH, _GOAL_EDGE, _NODE = 0, 1, 2
+"""Kinds of entries in the one search queue; at equal f a pending test comes before an expansion, so the
+goal is never popped while a candidate edge that could give a shorter route waits untested."""
+
+
 def shortest_route(
     adjacency: list[list[tuple[int, float]]],
     nodes: np.ndarray,
@@ -59,65 +64,65 @@ def shortest_route(
 
     ``start_candidates``/``goal_candidates`` are the graph nodes a start or goal edge may join (visibility
     not yet known); ``direct`` is the length of the start-goal segment when it is free, else None.
+
+    One priority queue holds three kinds of entry, each keyed by an f-value: a node to expand; the next
+    batch of start edges (keyed by the least f any of them gives); a goal edge u-goal (keyed by the f it
+    gives). Start candidates are sorted by f once and tested in doubling batches; a goal edge is tested when
+    it reaches the top, together with the next untested goal candidates in order of a lower bound on their
+    f (|start u| + |u goal|), also in doubling batches.
     """
     if search not in SEARCHES:
         raise ValueError(f"unknown search {search!r} (choose from {', '.join(SEARCHES)})")
     if direct is not None:
         return SearchResult((START, GOAL), direct, 0, 0)
     n = len(nodes)
-    if search == "astar" and n:
-        h = np.hypot(nodes[:, 0] - goal[0], nodes[:, 1] - goal[1])
-    else:
-        h = np.zeros(n)
+    h = np.hypot(nodes[:, 0] - goal[0], nodes[:, 1] - goal[1]) if search == "astar" and n else np.zeros(n)
     hl = h.tolist()
+    to_goal = np.hypot(nodes[:, 0] - goal[0], nodes[:, 1] - goal[1]).tolist() if n else []
+
     ds = np.hypot(nodes[start_candidates, 0] - start[0], nodes[start_candidates, 1] - start[1])
     order = np.argsort(ds + h[start_candidates], kind="stable")
-    s_nodes, s_w = start_candidates[order], ds[order]
-    s_f = (ds + h[start_candidates])[order].tolist()
-    s_next = 0
-    s_batch = batch
+    s_nodes, s_w, s_f = start_candidates[order], ds[order], (ds + h[start_candidates])[order].tolist()
+    s_next, s_batch = 0, batch
+
     goal_cand = set(goal_candidates.tolist())
-    goal_pending: list[tuple[float, int, int]] = []  # (f, tie, u): edge u-goal waiting for its test
-    # goal edges are tested in batches, in order of a lower bound on their f: |start u| + |u goal|
     lb = (
         np.hypot(nodes[goal_candidates, 0] - start[0], nodes[goal_candidates, 1] - start[1])
         + h[goal_candidates]
     )
     g_order = goal_candidates[np.argsort(lb, kind="stable")].tolist()
-    g_next = 0
+    g_next, g_batch = 0, batch
     g_known: dict[int, bool] = {}
-    g_batch = batch
 
     g: dict[int, float] = {START: 0.0}
     parent: dict[int, int] = {}
     closed: set[int] = set()
-    tie = count()  # counter breaks ties so heapq never compares nodes
-    heap: list[tuple[float, int, int]] = []
+    tie = count()  # breaks ties so heapq never compares payloads
+    queue: list[tuple[float, int, int, int]] = []  # (f, kind, tie, node)
     expanded = tested = 0
 
-    def push(u: int, v: int, w: float) -> None:
+    def relax(u: int, v: int, w: float) -> None:
         nd = g[u] + w
         if v not in closed and nd < g.get(v, math.inf):
             g[v] = nd
             parent[v] = u
-            heapq.heappush(heap, (nd + (0.0 if v == GOAL else hl[v]), next(tie), v))
+            heapq.heappush(queue, (nd + (0.0 if v == GOAL else hl[v]), _NODE, next(tie), v))
 
-    while True:
-        top = heap[0][0] if heap else math.inf
-        s_top = s_f[s_next] if s_next < len(s_f) else math.inf
-        g_top = goal_pending[0][0] if goal_pending else math.inf
-        if s_top <= top and s_top <= g_top and s_top < math.inf:
+    if s_f:
+        heapq.heappush(queue, (s_f[0], _START_BATCH, next(tie), START))
+    while queue:
+        _, kind, _, u = heapq.heappop(queue)
+        if kind == _START_BATCH:
             take = slice(s_next, s_next + s_batch)
             cand = s_nodes[take]
             ok = visible(START, cand)
             tested += len(cand)
             for v, w in zip(cand[ok].tolist(), s_w[take][ok].tolist(), strict=True):
-                push(START, v, w)
-            s_next += len(cand)
-            s_batch *= 2
-            continue
-        if g_top <= top and g_top < math.inf:
-            _, _, u = heapq.heappop(goal_pending)
+                relax(START, v, w)
+            s_next, s_batch = s_next + len(cand), 2 * s_batch
+            if s_next < len(s_f):
+                heapq.heappush(queue, (s_f[s_next], _START_BATCH, next(tie), START))
+        elif kind == _GOAL_EDGE:
             if u not in g_known:
                 ask = [u]
                 while len(ask) < g_batch and g_next < len(g_order):
@@ -129,26 +134,17 @@ def shortest_route(
                 g_known.update(zip(ask, ok.tolist(), strict=True))
                 g_batch *= 2
             if g_known[u]:
-                push(u, GOAL, math.hypot(nodes[u, 0] - goal[0], nodes[u, 1] - goal[1]))
-            continue
-        if not heap:
-            return SearchResult(None, math.inf, expanded, tested)
-        _, _, u = heapq.heappop(heap)
-        if u in closed:
-            continue
-        closed.add(u)
-        expanded += 1
-        if u == GOAL:
-            route = [GOAL]
-            while route[-1] != START:
-                route.append(parent[route[-1]])
-            return SearchResult(tuple(reversed(route)), g[GOAL], expanded, tested)
-        gu = g[u]
-        for v, w in adjacency[u]:
-            if v not in closed and gu + w < g.get(v, math.inf):
-                g[v] = gu + w
-                parent[v] = u
-                heapq.heappush(heap, (gu + w + hl[v], next(tie), v))
-        if u in goal_cand:
-            w = math.hypot(nodes[u, 0] - goal[0], nodes[u, 1] - goal[1])
-            heapq.heappush(goal_pending, (gu + w, next(tie), u))
+                relax(u, GOAL, to_goal[u])
+        elif u not in closed:
+            closed.add(u)
+            expanded += 1
+            if u == GOAL:
+                route = [GOAL]
+                while route[-1] != START:
+                    route.append(parent[route[-1]])
+                return SearchResult(tuple(reversed(route)), g[GOAL], expanded, tested)
+            for v, w in adjacency[u]:
+                relax(u, v, w)
+            if u in goal_cand:
+                heapq.heappush(queue, (g[u] + to_goal[u], _GOAL_EDGE, next(tie), u))
+    return SearchResult(None, math.inf, expanded, tested)

@@ -40,5 +40,12 @@ class Tolerance:
 
     @classmethod
     def for_bounds(cls, bounds: tuple[float, float, float, float]) -> Tolerance:
+        """The tolerances of a scene with these bounds: its largest side sets the scale.
+
+        >>> Tolerance.for_bounds((0, 0, 1000, 200)).scale
+        1000
+        >>> f"{Tolerance.for_bounds((1e6, 1e6, 1e6 + 1000, 1e6 + 200)).eps:.3g}"  # an offset changes nothing
+        '1e-06'
+        """
         xmin, ymin, xmax, ymax = bounds
         return cls(scale=max(xmax - xmin, ymax - ymin))

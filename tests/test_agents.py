@@ -27,14 +27,12 @@ def assert_u_trap_theory(rows):
     assert rows["bug1"]["bug1_bound_held"] is True and rows["bug2"]["bug2_bound_held"] is True
 
 
-@pytest.mark.parametrize("backend", ["kinematic", "pybullet"])
-def test_bundled_u_trap(backend):
-    assert_u_trap_theory(outcomes(load_scene("u_trap"), backend))
+def test_bundled_u_trap():  # in PyBullet: test_theory_in_pybullet_on_an_unseen_u_trap_and_room
+    assert_u_trap_theory(outcomes(load_scene("u_trap")))
 
 
-@pytest.mark.parametrize("backend", ["kinematic", "pybullet"])
-def test_bundled_enclosed_goal(backend):
-    rows = outcomes(load_scene("enclosed_goal"), backend, ("planned", "bug1", "bug2"))
+def test_bundled_enclosed_goal():
+    rows = outcomes(load_scene("enclosed_goal"), agents=("planned", "bug1", "bug2"))
     assert rows["planned"]["outcome"] == "no_path"
     assert rows["bug1"]["outcome"] == rows["bug2"]["outcome"] == "declared_unreachable"
 

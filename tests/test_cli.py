@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from sim.cli import main
@@ -89,16 +90,54 @@ def test_bad_arguments_exit_2_with_one_line():
         assert len(res.stderr.strip().splitlines()) == 1 and "Traceback" not in res.stderr
 
 
-def test_plan_png_is_written(tmp_path):
-    png = tmp_path / "plan.png"
+def _emptied(tmp_path, name):
+    """The bundled scene ``name`` with its obstacles removed, as a file."""
+    from planner.scene import load_scene
+
+    data = load_scene(name).to_dict() | {"obstacles": []}
+    path = tmp_path / f"{name}_empty.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+def _pixels(path):
+    import cv2
+
+    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    assert img is not None, path
+    return img[:, :, ::-1]  # RGB
+
+
+def _share_of(img, hex_colour, tol=12):
+    rgb = np.array([int(hex_colour[i : i + 2], 16) for i in (1, 3, 5)])
+    return float(np.mean(np.all(np.abs(img.astype(int) - rgb) <= tol, axis=2)))
+
+
+def test_plan_png_draws_the_obstacles(tmp_path):
+    """The figure holds the obstacles' fill; the same figure of the scene emptied of its obstacles has no
+    obstacle pixels, and differs from it."""
+    from sim.figures import OBSTACLE
+
+    png, empty = tmp_path / "plan.png", tmp_path / "empty.png"
     assert main(["plan", "rooms_doors", "--png", str(png)]) == 0
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
+    assert main(["plan", str(_emptied(tmp_path, "rooms_doors")), "--png", str(empty)]) == 0
+    full, bare = _pixels(png), _pixels(empty)
+    assert full.shape == bare.shape
+    assert _share_of(full, OBSTACLE) > 0.02 and _share_of(bare, OBSTACLE) < 0.001
+    assert np.mean(np.any(full != bare, axis=2)) > 0.05
 
 
 def test_cspace_figure(tmp_path):
-    png = tmp_path / "cs.png"
+    from sim.figures import OBSTACLE
+
+    png, empty = tmp_path / "cs.png", tmp_path / "empty.png"
     assert main(["cspace", "lecture_convex", "--slices", "6", "--png", str(png)]) == 0
-    assert png.stat().st_size > 20_000
+    assert (
+        main(["cspace", str(_emptied(tmp_path, "lecture_convex")), "--slices", "6", "--png", str(empty)]) == 0
+    )
+    full, bare = _pixels(png), _pixels(empty)
+    assert full.shape == bare.shape and np.mean(np.any(full != bare, axis=2)) > 0.02
+    assert _share_of(full, OBSTACLE) > 0.005 and _share_of(bare, OBSTACLE) < 0.001
     res = run_cli("cspace", "lecture_convex", "--footprint", "0,0;1,1", "--png", str(png))
     assert res.returncode == 2 and "footprint" in res.stderr
 

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+import shapely.affinity
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import MultiPoint, Point, Polygon
@@ -88,15 +89,16 @@ def test_convex_decomposition_covers_polygon_exactly(poly):
 def test_nonconvex_minkowski_matches_brute_force(obstacle):
     robot = np.array([[-0.4, -0.2], [0.5, -0.1], [0.1, 0.6]])
     got = minkowski_sum(obstacle, [robot])
-    brute = shapely.union_all(
-        [
-            MultiPoint(
-                (np.asarray(Polygon(o).exterior.coords)[:-1, None, :] + robot[None]).reshape(-1, 2)
-            ).convex_hull
-            for o in convex_decomposition(obstacle)
-        ]
-    )
-    assert got.symmetric_difference(brute).area < 1e-9
+    # an oracle that does not decompose: for a convex robot R, x is in O + R iff x - R meets O, so either
+    # x - R meets O's boundary (x in some edge + R, the hull of six points) or lies inside O (x in O + r)
+    ring = np.asarray(Polygon(obstacle).exterior.coords)
+    edge_sums = [
+        MultiPoint(np.vstack([a + robot, b + robot])).convex_hull
+        for a, b in zip(ring[:-1], ring[1:], strict=True)
+    ]
+    oracle = shapely.union_all([*edge_sums, shapely.affinity.translate(Polygon(obstacle), *robot[0])])
+    assert got.symmetric_difference(oracle).area < 1e-9
+    assert got.area > Polygon(obstacle).area
 
 
 def test_disc_inflation_is_conservative_and_tight():

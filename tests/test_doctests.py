@@ -9,15 +9,25 @@ import pytest
 import planner
 
 MODULES = sorted(m.name for m in pkgutil.walk_packages(planner.__path__, "planner."))
+WITH_EXAMPLES = {
+    "planner.cspace": 2,
+    "planner.errors": 1,
+    "planner.generate": 2,
+    "planner.plan": 3,
+    "planner.scene": 3,
+    "planner.tolerance": 2,
+    "planner.visibility.predicates": 5,
+}
+"""Modules whose docstrings hold examples, with how many: a module that loses its examples fails."""
 
 
 @pytest.mark.parametrize("name", MODULES)
 def test_docstring_examples(name):
     module = importlib.import_module(name)
-    failures, _ = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+    failures, attempted = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
     assert failures == 0
+    assert attempted >= WITH_EXAMPLES.get(name, 0), f"{name}: {attempted} examples ran"
 
 
-def test_examples_exist():
-    found = sum(doctest.testmod(importlib.import_module(n)).attempted for n in MODULES)
-    assert found >= 3
+def test_the_example_list_names_real_modules():
+    assert set(WITH_EXAMPLES) <= set(MODULES)

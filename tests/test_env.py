@@ -45,12 +45,25 @@ def test_same_seed_rollouts_are_identical(backend):
 
 
 def test_async_vector_env_of_two_runs():
-    envs = gym.make_vec("qfree/Nav-v0", num_envs=2, vectorization_mode="async", scene="u_trap")
+    """Two envs in worker processes give, step by step, what two envs in this process give."""
+    kwargs = dict(scene="u_trap", random_start=True)
+    envs = gym.make_vec("qfree/Nav-v0", num_envs=2, vectorization_mode="async", **kwargs)
+    local = [gym.make("qfree/Nav-v0", **kwargs) for _ in range(2)]
     obs, info = envs.reset(seed=[1, 2])
+    mine = [e.reset(seed=s)[0] for e, s in zip(local, (1, 2), strict=True)]
+    actions = np.array([[0.5, 0.0], [0.3, -0.6]], np.float32)
     for _ in range(5):
-        obs, reward, term, trunc, info = envs.step(np.tile([[0.5, 0.0]], (2, 1)).astype(np.float32))
-    assert obs["lidar"].shape == (2, 72) and reward.shape == (2,)
+        for k in range(2):
+            assert np.array_equal(obs["pose"][k], mine[k]["pose"])
+            assert np.array_equal(obs["lidar"][k], mine[k]["lidar"])
+        obs, reward, term, trunc, info = envs.step(actions)
+        steps = [e.step(a) for e, a in zip(local, actions, strict=True)]
+        mine = [s[0] for s in steps]
+        assert reward.tolist() == [s[1] for s in steps]
+    assert not np.array_equal(obs["pose"][0], obs["pose"][1])  # two seeds, two episodes
     envs.close()
+    for e in local:
+        e.close()
 
 
 def test_lidar_sees_the_same_world_in_both_backends():

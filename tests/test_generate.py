@@ -17,7 +17,29 @@ def test_same_seed_same_bytes_and_valid(family):
     assert json.dumps(generate_scene_dict(family, 12, 2)) != a
     scene = generate_scene(family, 11, 2)
     assert len(scene.obstacles) >= 1
-    assert plan(scene).status in (Status.SOLVED, Status.NO_PATH)
+    # an independent oracle: a path exists exactly when start and goal lie in one component of the free
+    # space, read from GEOS's union of the obstacles grown by radius + margin (round, not polygonal)
+    status = plan(scene).status
+    assert status is (Status.SOLVED if _same_free_component(scene) else Status.NO_PATH)
+    if family == "enclosed":
+        assert status is Status.NO_PATH
+    elif family == "u-trap":
+        assert status is Status.SOLVED
+
+
+def _same_free_component(scene) -> bool:
+    import shapely
+    from shapely.geometry import box
+
+    r = scene.robot_radius + scene.margin
+    xmin, ymin, xmax, ymax = scene.bounds
+    arena = box(xmin + r, ymin + r, xmax - r, ymax - r)
+    grown = shapely.union_all([o.polygon.buffer(r, quad_segs=64) for o in scene.obstacles])
+    free = arena.difference(grown)
+    start, goal = Point(scene.start[:2]), Point(scene.goal)
+    # 1 um of slack each way: the planner's polygonal disc is circumscribed (slightly larger)
+    parts = [p for p in shapely.get_parts(free) if p.distance(start) < 1e-6]
+    return any(p.distance(goal) < 1e-6 for p in parts)
 
 
 def test_most_generated_scenes_are_solvable():

@@ -227,3 +227,45 @@ def test_sweep_keeps_the_edges_of_a_vertex_next_to_a_nearly_collinear_one():
         visibility_graph(cs.free, scene.scale, "sweep").edge_set()
         == visibility_graph(cs.free, scene.scale, "naive").edge_set()
     )
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("method", ["reduced", "naive"])
+def test_lazy_query_edges_give_the_eager_result(seed, method):
+    """The search tests start and goal edges lazily, in batches; testing every candidate first and running
+    networkx's Dijkstra on the whole graph gives the same length for random queries on random scenes."""
+    import networkx as nx
+
+    from planner.search import GOAL, START
+
+    scene = random_polygons(100 + seed, count=10, star=seed % 2 == 1)
+    planner = Planner.prepare(scene, method)
+    g = planner.graph
+    rng = np.random.default_rng(seed)
+    free = planner.cspace.free
+    base = nx.Graph()
+    base.add_weighted_edges_from(
+        (i, j, w) for (i, j), w in zip(g.edges.tolist(), g.weights.tolist(), strict=True)
+    )
+    checked = 0
+    while checked < 8:
+        pts = rng.uniform(scene.bounds[:2], scene.bounds[2:], (2, 2))
+        s, q = planner.cspace.to_local(pts)
+        if not (free.covers(Point(s)) and free.covers(Point(q))):
+            continue
+        checked += 1
+        G = base.copy()
+        if not g.blocked(s[None], q[None])[0]:
+            G.add_edge(START, GOAL, weight=float(np.hypot(*(q - s))))
+        for end, p in ((START, s), (GOAL, q)):
+            cand = g.query_candidates(p)
+            seen = cand[g.visible_from(p, cand)]
+            G.add_weighted_edges_from((end, int(v), float(np.hypot(*(g.nodes[v] - p)))) for v in seen)
+        try:
+            eager = nx.dijkstra_path_length(G, START, GOAL)
+        except (nx.NetworkXNoPath, nx.NodeNotFound):
+            eager = math.inf
+        for search in ("astar", "dijkstra"):
+            lazy = planner.query(tuple(pts[0]), tuple(pts[1]), search)
+            assert lazy.length == pytest.approx(eager, rel=1e-12), (search, lazy.status)
+            assert lazy.stats.query_edges <= len(g.query_candidates(s)) + len(g.query_candidates(q)) + 1

@@ -1,0 +1,172 @@
+"""The one episode pipeline: every registered agent through ``qfree run`` with the three proofs, a run and
+the matching compare row agree, world and map apart, workers do not change rows, a new agent needs only the
+protocol, and the kinematic double moves as PyBullet does."""
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from planner.scene import load_scene
+from scenegen import make, rotated_u_trap
+from sim.agents import REGISTRY, Given, Status, register
+from sim.cli import main
+from sim.compare import episode_row, job
+from sim.episode import EpisodeSpec, run_episode
+from sim.run import RunConfig, run_scene
+from sim.video import read_frame_count
+
+
+def pillars():
+    """Held-out: two convex pillars between start and goal in a 9 x 6 arena (never bundled)."""
+    return make(
+        [[(3.0, 1.2), (4.1, 1.6), (3.7, 3.4), (2.8, 2.9)], [(5.6, 3.2), (6.5, 3.0), (6.9, 4.8), (5.8, 5.1)]],
+        (1.0, 3.0),
+        (8.0, 3.4),
+        bounds=(0, 0, 9, 6),
+        radius=0.18,
+        margin=0.05,
+        name="pillars",
+    )
+
+
+@pytest.mark.parametrize("agent", list(REGISTRY))
+def test_every_registered_agent_runs_through_qfree_run_with_three_proofs(agent, tmp_path, capsys):
+    path = tmp_path / "pillars.json"
+    path.write_text(json.dumps(pillars().to_dict()))
+    out = tmp_path / "out"
+    code = main(["run", str(path), "--agent", agent, "--out", str(out), "--size", "160x120"])
+    report = json.loads((out / "pillars.json").read_text())
+    assert code == 0, report["outcome"]
+    assert report["agent"] == agent and report["outcome"] == "success" and report["passed"] is True
+    assert report["checks_run"] == ["contacts", "geometry", "camera"]
+    assert report["contacts"] == 0 and report["overlap_pixels"] == 0 and report["min_clearance_m"] >= 0
+    frames, codec = read_frame_count(out / "pillars.mp4")
+    assert codec.startswith("h264") and frames == report["frames_checked"] > 50
+    assert (out / "pillars.png").stat().st_size > 10_000
+    assert (report["waypoints"] != []) == REGISTRY[agent].uses_map
+
+
+def test_a_run_and_the_matching_compare_row_report_the_same_episode(tmp_path):
+    """``qfree run --agent bug2`` (camera on) and ``qfree compare`` (camera off) on one held-out U-trap and
+    seed: same path length, contacts and clearance, so the camera does not touch the physics either."""
+    scene = rotated_u_trap(1.8, 2.0, 0.25, 0.6, 1.2, 1.4)
+    path = tmp_path / "u.json"
+    path.write_text(json.dumps(scene.to_dict()))
+    report, code = run_scene(scene, None, RunConfig(agent="bug2", size=(160, 120), seed=3))
+    assert code == 0
+    out = tmp_path / "cmp"
+    argv = [
+        "compare",
+        "--agents",
+        "bug2",
+        "--scenes",
+        str(path),
+        "--seed",
+        "3",
+        "--out",
+        str(out),
+        "--no-video",
+    ]
+    assert main(argv) == 0
+    (row,) = list(csv.DictReader((out / "episodes.csv").open()))
+    assert row["outcome"] == report["outcome"] == "success"
+    assert float(row["path_length"]) == pytest.approx(report["executed_length_m"], abs=1e-6)
+    assert int(row["contacts"]) == report["contacts"] == 0
+    assert float(row["min_clearance"]) == pytest.approx(report["min_clearance_m"], abs=1e-6)
+    assert int(row["steps"]) == len(report["trajectory"]) - 1
+    assert row["checks_run"] == "contacts+geometry" and row["overlap_pixels"] == ""
+
+
+def test_world_and_map_are_two_values():
+    """The map the planned agent is given decides its plan; the world decides what it meets and what the
+    proofs check: on a map without the U the plan runs straight through the U's back wall."""
+    from dataclasses import replace
+
+    world = load_scene("u_trap")
+    seen = run_episode(EpisodeSpec(world=world, agent="planned", backend="kinematic"))
+    told = run_episode(
+        EpisodeSpec(world=world, agent="planned", map=replace(world, obstacles=()), max_steps=300)
+    )
+    assert seen.outcome == "success" and len(seen.waypoints) > 2 and seen.proofs["contacts"] == 0
+    assert len(told.waypoints) == 2  # a straight line on an empty map
+    assert told.outcome == "collision" and told.proofs["contacts"] >= 1
+    assert told.proofs["min_clearance_m"] < 0.003  # at the wall the world has and the map does not
+
+
+def test_rows_are_identical_with_one_and_two_workers(tmp_path):
+    outs = []
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}"
+        argv = [
+            "compare",
+            "--agents",
+            "planned,bug1,tangentbug",
+            "--family",
+            "convex-sparse",
+            "--episodes",
+            "2",
+        ]
+        argv += [
+            "--seed",
+            "5",
+            "--backend",
+            "kinematic",
+            "--workers",
+            str(workers),
+            "--out",
+            str(out),
+            "--no-video",
+        ]
+        assert main(argv) == 0
+        outs.append((out / "episodes.csv").read_text())
+    assert outs[0] == outs[1] and len(outs[0].splitlines()) == 7
+
+
+class Ram:
+    """Drives straight ahead at full speed, whatever it senses: the protocol, not a subclass."""
+
+    def __init__(self, cfg):
+        self.status, self.hits, self.walked = Status.RUNNING, [], []
+
+    def reset(self, obs, given: Given):
+        pass
+
+    def act(self, obs):
+        return np.array([1.0, 0.0], np.float32)
+
+
+@pytest.fixture
+def ram():
+    register("ram", order=99)(Ram)
+    yield "ram"
+    REGISTRY.pop("ram")
+
+
+def test_a_new_agent_needs_only_the_protocol_and_a_collision_is_an_outcome(ram):
+    row = episode_row(job(ram, load_scene("u_trap"), "test", 0, "pybullet"))
+    assert row["outcome"] == "collision" and row["contacts"] >= 1
+    assert row["min_clearance"] < 0.003  # touching, within Bullet's collision margin
+    assert row["sim_time"] == pytest.approx(5.0 + (6.0 - 1.5 - 0.18) / 0.5, abs=1.5)  # drive there, 5 s stuck
+
+
+def test_kinematic_motion_matches_pybullet_on_the_same_commands():
+    """The kinematic double is the PyBullet robot without dynamics: after a ramp it follows the same
+    commands to within 5 cm and 3 degrees over 6 s of driving (the robot's own lag and slip)."""
+    from sim.env import NavEnv
+
+    scene = make([], (2.0, 2.0), (18.0, 18.0), bounds=(0, 0, 20, 20), radius=0.18, margin=0.05)
+    envs = [NavEnv(scene=scene, backend=b) for b in ("pybullet", "kinematic")]
+    for e in envs:
+        e.reset(seed=0)
+    worst = [0.0, 0.0]
+    for k in range(60):
+        a = np.array([0.6, 0.4 * math.sin(k / 10)]) * min(1.0, (k + 1) / 5)
+        poses = [e.step(a)[0]["pose"] for e in envs]
+        worst[0] = max(worst[0], math.dist(poses[0][:2], poses[1][:2]))
+        worst[1] = max(worst[1], abs(math.remainder(poses[0][2] - poses[1][2], 2 * math.pi)))
+    for e in envs:
+        e.close()
+    assert worst[0] < 0.05 and worst[1] < math.radians(3), worst
