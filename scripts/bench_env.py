@@ -1,9 +1,11 @@
 """Environment benchmark: one ``qfree/Nav-v0`` step against the same physics substeps alone.
 
 Both on the same freshly built world (scene ``--scene``) with the robot driving: (a) ``env.step`` (24
-physics substeps at 240 Hz with the contact step hook, the lidar ray casts, the observation), (b) 24 bare
-``stepSimulation`` calls. Then the same pair 0.12 m from a wall, where the env polls contacts after every
-substep (away from obstacles it proves no contact can start within the step and polls once). Each run
+physics substeps at 240 Hz with the contact step hook, the lidar, the observation), (b) 24 bare
+``stepSimulation`` calls. Then the same pair 0.12 m from a wall, driving along it slowly and at full speed:
+the env polls contacts after every substep at which the robot, from its clearance and a bound on its speed,
+could be touching (far from obstacles, or slowly, it proves no contact can start within the step and polls
+once; at full speed near the wall it polls most substeps). Each run
 times (a) then (b) back to back and gives one ratio; the report is the median of ``--repeats`` ratios (a
 shared machine drifts; paired ratios cancel most of it), with steps/s and the real-time factor.
 
@@ -33,8 +35,7 @@ from sim.env import CONTROL_HZ, NavEnv  # noqa: E402
 
 
 def wall_scene():
-    """A 13 m wall with the robot 0.30 m from it (0.12 m clearance: most substeps polled),
-    driving slowly along it."""
+    """A 13 m wall with the robot 0.30 m from it (0.12 m clearance), facing along it."""
     from planner.scene import parse_scene
 
     return parse_scene(
@@ -92,7 +93,8 @@ def main() -> int:
     rows = []
     for label, scene, action, steps in (
         ("driving in the open", args.scene, (0.3, 0.2), args.steps),
-        ("0.12 m from a wall (most substeps polled)", wall_scene(), (0.15, 0.0), 600),
+        ("0.12 m from a wall, along it at 0.075 m/s", wall_scene(), (0.15, 0.0), 600),
+        ("0.12 m from a wall, along it at 0.5 m/s (most substeps polled)", wall_scene(), (1.0, 0.0), 200),
     ):
         runs = [paired(scene, steps, action) for _ in range(args.repeats)]
         ratios = [e / b for e, b in runs]

@@ -46,7 +46,7 @@ from planner.generate import FAMILIES, generate_scene
 from planner.plan import Planner
 from planner.scene import Scene, load_scene, parse_scene
 from sim.kinematic import KinematicBackend, LidarConfig
-from sim.limits import COMMAND_OMEGA, COMMAND_SPEED
+from sim.limits import COMMAND_OMEGA, COMMAND_SPEED, PHYSICS_HZ
 
 CONTROL_HZ = 10
 """Default control rate of every agent, in the env, ``qfree run`` and ``qfree compare`` [Hz]."""
@@ -94,6 +94,11 @@ class PyBulletBackend:
     as polling after every substep.
     """
 
+    HAS_CAMERA = True
+    """Renders frames with PyBullet's camera: the camera proof can run."""
+    COPYABLE = False
+    """Owns a physics client: a reset env cannot be copied or pickled."""
+
     CONTACT_MARGIN = 0.05
     """Distance at which a contact may be reported: Bullet's 0.02 m contact breaking threshold, the body's
     collision cylinder 1 mm wider than the scene's radius, and slack [m]."""
@@ -105,7 +110,7 @@ class PyBulletBackend:
         from sim.kinematic import scene_edges
         from sim.proofs import ContactMonitor
         from sim.robot import Robot, RobotConfig
-        from sim.world import PHYSICS_HZ, WALL_HEIGHT, World
+        from sim.world import WALL_HEIGHT, World
 
         self.scene = scene
         self.lidar = lidar
@@ -125,8 +130,17 @@ class PyBulletBackend:
         self.lidar_z = top + 0.01 if lowest > top + 0.03 else 0.5 * lowest
         """Height of the lidar's scan plane [m]."""
         self._cos, self._sin = np.cos(lidar.angles), np.sin(lidar.angles)
-        self._r0 = self.radius + 0.005  # rays start just outside the robot's own body
-        edges = scene_edges(scene)  # the clearance bound's segments
+        self._r0 = self.radius + 0.005  # Bullet's rays start just outside the robot's own body
+        casters = {"geometry": self._ranges_geometry, "bullet": self._ranges_bullet}
+        if lidar.caster not in casters:
+            raise ValueError(f"lidar caster must be one of {', '.join(casters)}, got {lidar.caster!r}")
+        self.ranges = casters[lidar.caster]
+        self._step_bare = pb.stepSimulation
+        edges = scene_edges(scene)  # the clearance bound's segments, and the geometric lidar's
+        ox, oy = self.world.origin
+        self._local_edges = edges - np.array([ox, oy, ox, oy])
+        self._edge_lo = np.minimum(self._local_edges[:, :2], self._local_edges[:, 2:])
+        self._edge_hi = np.maximum(self._local_edges[:, :2], self._local_edges[:, 2:])
         a, b = edges[:, :2], edges[:, 2:]
         self._ea, self._eab = a, b - a
         self._eab2 = np.maximum((self._eab * self._eab).sum(axis=1), 1e-300)
@@ -145,6 +159,7 @@ class PyBulletBackend:
         self.on_frame = None
         """Called with (rgb, overlap pixels) for every proof camera frame."""
         self._substeps = 0
+        self._last_cmd = 0.0
         self._sense()
         self._clear, self._clear_pose = -math.inf, self._pose[:2].copy()
 
@@ -202,7 +217,8 @@ class PyBulletBackend:
         return float(d.min()) - self.radius
 
     def apply(self, v: float, omega: float, dt: float) -> None:
-        self.robot.command(v, omega)
+        robot = self.robot
+        robot.command(v, omega)
         before = self.monitor.contact_steps
         substeps = round(dt * self.physics_hz)
         first = 0  # the first substep at which a contact could exist
@@ -214,10 +230,30 @@ class PyBulletBackend:
             if clear <= self.CONTACT_MARGIN + substeps * self.reach:
                 clear = self._clear = self.clearance()
                 self._clear_pose = self._pose[:2].copy()
-            first = max(0, math.floor((clear - self.CONTACT_MARGIN) / self.reach))
-        poses, camera = self.poses, self.camera
+            # the body's fastest point moves at |v| + |omega| r; over this step the wheels go from their
+            # speeds now toward the new command, so the larger of the speed now (measured), the previous
+            # and the new command bounds it, with SPEED_SLACK for the motors' overshoot
+            r = self.radius
+            fastest = max(
+                abs(self._twist[0]) + abs(self._twist[1]) * r,
+                abs(robot.v_cmd) + abs(robot.omega_cmd) * r,
+                self._last_cmd,
+            )
+            reach = min(self.reach, self.SPEED_SLACK * fastest / self.physics_hz + 1e-6)
+            first = max(0, math.floor((clear - self.CONTACT_MARGIN) / reach))
+        self._last_cmd = abs(robot.v_cmd) + abs(robot.omega_cmd) * self.radius
+        poses, camera, world = self.poses, self.camera, self.world
+        if poses is None and camera is None:  # nothing to record: the substeps before ``first`` run bare
+            bare = min(first, substeps - 1)
+            step, cid = self._step_bare, world.client
+            for _ in range(bare):
+                step(physicsClientId=cid)
+            world.step_count += bare
+            for _ in range(substeps - bare):
+                world.step()
+            substeps = 0
         for k in range(substeps):
-            self.world.step(observe=k >= first or k == substeps - 1)
+            world.step(observe=k >= first or k == substeps - 1)
             if poses is not None:
                 poses.append(self.robot.pose())
             if camera is not None:
@@ -227,7 +263,19 @@ class PyBulletBackend:
         self.bump = self.monitor.contact_steps > before
         self._sense()
 
-    def ranges(self) -> np.ndarray:
+    def _ranges_geometry(self) -> np.ndarray:
+        """The scan cast in the scan plane against the edges within the sensor's reach (local frame)."""
+        from sim.kinematic import cast_along
+
+        x, y = self.world.to_local(self._pose[0], self._pose[1])
+        r = self.lidar.range_max
+        near = np.all((self._edge_lo <= (x + r, y + r)) & (self._edge_hi >= (x - r, y - r)), axis=1)
+        ct, st = math.cos(self._pose[2]), math.sin(self._pose[2])
+        cos = self._cos * ct - self._sin * st
+        sin = self._sin * ct + self._cos * st
+        return cast_along((x, y), cos, sin, r, self._local_edges[near])
+
+    def _ranges_bullet(self) -> np.ndarray:
         from sim.bullet import pb
 
         x, y = self.world.to_local(self._pose[0], self._pose[1])  # rays are cast in the local frame
@@ -287,16 +335,14 @@ class NavEnv(gym.Env):
             scene = "u_trap"
         if family is not None and family not in FAMILIES:
             raise ValueError(f"unknown family {family!r} (choose from {', '.join(FAMILIES)})")
-        if backend not in ("pybullet", "kinematic"):
-            raise ValueError(f"backend must be 'pybullet' or 'kinematic', got {backend!r}")
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {', '.join(map(repr, BACKENDS))}, got {backend!r}")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         if max_steps is not None and (
             isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1
         ):
             raise ValueError(f"max_steps must be a whole number >= 1, got {max_steps!r}")
-        from sim.world import PHYSICS_HZ
-
         if (
             isinstance(control_hz, bool)
             or not isinstance(control_hz, int)
@@ -311,7 +357,7 @@ class NavEnv(gym.Env):
         unknown = sorted(set(proofs) - set(PROOFS))
         if unknown or "contacts" not in proofs:
             raise ValueError(f"proofs must include 'contacts' and be among {PROOFS}, got {proofs!r}")
-        if "camera" in proofs and backend != "pybullet":
+        if "camera" in proofs and not BACKENDS[backend].HAS_CAMERA:
             raise ValueError("the camera proof needs backend='pybullet' (the kinematic world has no camera)")
         if isinstance(fps, bool) or not isinstance(fps, int) or fps < 1 or PHYSICS_HZ % fps:
             raise ValueError(
@@ -356,7 +402,7 @@ class NavEnv(gym.Env):
         self._free_cache: OrderedDict[str, object] = OrderedDict()
 
     def __getstate__(self):
-        if self.backend is not None and self.backend_kind == "pybullet":
+        if self.backend is not None and not BACKENDS[self.backend_kind].COPYABLE:
             raise TypeError(
                 "a reset PyBullet NavEnv cannot be copied or pickled: it owns a physics client that a copy "
                 "would share; make a new env with the same arguments and reset it with the same seed"
@@ -437,25 +483,16 @@ class NavEnv(gym.Env):
             self.backend.close()
             self.backend = None
         self.scene = scene
-        if self.backend_kind == "pybullet":
-            self.backend = PyBulletBackend(self.scene, self.lidar)
-        else:
-            self.backend = KinematicBackend(self.scene, self.lidar)
+        self.backend = BACKENDS[self.backend_kind](self.scene, self.lidar)
         self.backend.reset()
         self._overlay = None
         self._pending = None
-        self._kinematic_poses = [tuple(self.backend.pose)] if "geometry" in self.proofs else None
-        if self.backend_kind == "pybullet":
-            from sim.world import PHYSICS_HZ
-
-            self.backend.on_frame = self._frame
-            self._resetting = True  # the frame at reset is drawn once the path to show is known
-            self.backend.record(
-                "geometry" in self.proofs,
-                self.size if "camera" in self.proofs else None,
-                PHYSICS_HZ // self.fps,
-            )
-            self._resetting = False
+        self.backend.on_frame = self._frame
+        self._resetting = True  # the frame at reset is drawn once the path to show is known
+        self.backend.record(
+            "geometry" in self.proofs, self.size if "camera" in self.proofs else None, PHYSICS_HZ // self.fps
+        )
+        self._resetting = False
         self.optimal = self.optimal_length(self.scene)
         self.path_length = 0.0
         self.steps = 0
@@ -507,7 +544,7 @@ class NavEnv(gym.Env):
         from sim.proofs import trajectory_clearance
 
         b = self.backend
-        poses = b.poses if self.backend_kind == "pybullet" else self._kinematic_poses
+        poses = b.poses
         clearance = None
         if poses is not None:
             clearance, _ = trajectory_clearance(self.scene, np.asarray(poses, float), self.scene.robot_radius)
@@ -568,8 +605,6 @@ class NavEnv(gym.Env):
         bx, by = self.trail[-1][1:3]
         self.flush_frames()
         self.backend.apply(v, omega, self.dt)
-        if self._kinematic_poses is not None:
-            self._kinematic_poses.append(tuple(self.backend.pose))
         self.steps += 1
         x, y, th = (float(q) for q in self.backend.pose)
         self.path_length += math.hypot(x - bx, y - by)
@@ -591,14 +626,30 @@ class NavEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array" or self.backend is None:
             return None
-        if self.backend_kind == "pybullet":
-            return self.backend.render(self.size, self.trail)
-        return _kinematic_frame(self.scene, self.backend, self.trail, self.size)
+        return self.backend.render(self.size, self.trail)
 
     def close(self) -> None:
         if self.backend is not None:
             self.backend.close()
             self.backend = None
+
+
+class KinematicEnvBackend(KinematicBackend):
+    """The kinematic double as an env backend: poses recorded per control step, frames drawn in 2-D."""
+
+    HAS_CAMERA = False
+    COPYABLE = True
+
+    def record(self, geometry: bool, camera_size, camera_every: int) -> None:
+        self.poses = [tuple(self.pose)] if geometry else None
+
+    def apply(self, v: float, omega: float, dt: float) -> None:
+        super().apply(v, omega, dt)
+        if self.poses is not None:
+            self.poses.append(tuple(self.pose))
+
+    def render(self, size, trail) -> np.ndarray:
+        return _kinematic_frame(self.scene, self, trail, size)
 
 
 def _kinematic_frame(scene: Scene, backend, trail, size) -> np.ndarray:
@@ -632,6 +683,10 @@ def _kinematic_frame(scene: Scene, backend, trail, size) -> np.ndarray:
 
     overlay = Overlay(cam, scene, np.array([scene.start[:2], scene.goal]), draw_path=False)
     return overlay.draw(img, trail, float(backend.time), float(backend.twist[0]), None, _Counts)
+
+
+BACKENDS = {"pybullet": PyBulletBackend, "kinematic": KinematicEnvBackend}
+"""The env's worlds by name: PyBullet, and its kinematic 2-D test double."""
 
 
 def _as_scene(spec) -> Scene:

@@ -25,6 +25,11 @@ class LidarConfig:
     PyBullet 72 rays took about 90 us a control step on ``rooms_doors``, profiled once)."""
     range_max: float = 4.0
     """Maximum range, measured from the robot's centre [m]."""
+    caster: str = "geometry"
+    """How PyBullet's lidar is cast: ``geometry``, exactly in the scan plane against the world's prisms'
+    cross-sections (the obstacles and walls, all taller than the plane: the same distances, about a
+    quarter of the cost), or ``bullet``, with ``rayTestBatch`` against the simulated bodies (the
+    reference a test holds it to)."""
 
     @property
     def angles(self) -> np.ndarray:
@@ -47,8 +52,13 @@ def scene_edges(scene: Scene) -> np.ndarray:
 
 def cast_rays(origin, angles: np.ndarray, range_max: float, edges: np.ndarray) -> np.ndarray:
     """Distance from ``origin`` along each world angle to the first edge, capped at ``range_max``."""
+    return cast_along(origin, np.cos(angles), np.sin(angles), range_max, edges)
+
+
+def cast_along(origin, cos: np.ndarray, sin: np.ndarray, range_max: float, edges: np.ndarray) -> np.ndarray:
+    """Distance from ``origin`` along each direction (cos, sin) to the first edge, capped at ``range_max``."""
     ox, oy = origin
-    dx, dy = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    dx, dy = cos[:, None], sin[:, None]
     ax, ay, bx, by = (edges[:, k][None, :] for k in range(4))
     ex, ey = bx - ax, by - ay
     den = dx * ey - dy * ex
@@ -72,6 +82,9 @@ class KinematicBackend:
     bump: bool = False
     contacts: int = 0
     time: float = 0.0
+    poses: list | None = None
+    """Poses recorded for the geometric proof (None: not recording)."""
+    on_frame: object = None
 
     def __post_init__(self) -> None:
         self.radius = self.scene.robot_radius

@@ -383,3 +383,33 @@ def test_frames_show_the_whole_overlay_the_walls_and_the_start(backend, size):
     assert (left.max(axis=1) < 80).any()  # and the west wall
     teal = (np.abs(img - np.array([42, 157, 143])).sum(axis=2) < 40).sum()
     assert teal > 5  # the start marker
+
+
+@pytest.mark.parametrize("name", ["rooms_doors", "concave_star", "touching_overlapping"])
+def test_the_geometric_lidar_equals_bullets_ray_casts(name):
+    """The default lidar, cast exactly in the scan plane against the world's prism cross-sections, reads
+    Bullet's rayTestBatch distances at random free poses, but for Bullet's collision margin: its rays stop
+    about 1 mm short of a convex piece (margin / sin(incidence): up to about 1 cm at grazing rays) and
+    exactly at the walls (boxes); never beyond the true surface."""
+    from dataclasses import replace
+
+    from sim.kinematic import LidarConfig
+
+    scene = load_scene(name)
+    envs = [
+        NavEnv(scene=scene, lidar=LidarConfig(caster=c), random_start=True) for c in ("geometry", "bullet")
+    ]
+    hits, diffs = 0, []
+    for seed in range(6):
+        a, b = (e.reset(seed=seed)[0]["lidar"] for e in envs)
+        assert np.array_equal(envs[0].backend.pose, envs[1].backend.pose)
+        seen = (a < 3.99) & (b < 3.99)
+        hits += int(seen.sum())
+        assert np.all(((a < 3.99) == (b < 3.99)) | (np.abs(a - b) < 0.01))  # a miss only at the range's edge
+        diffs += (a[seen].astype(float) - b[seen]).tolist()
+    assert hits > 100
+    assert min(diffs) > -1e-4 and max(diffs) < 0.015 and np.median(np.abs(diffs)) < 0.0015
+    for e in envs:
+        e.close()
+    with pytest.raises(ValueError, match="caster"):
+        NavEnv(scene=scene, lidar=replace(LidarConfig(), caster="sonar")).reset(seed=0)
