@@ -221,11 +221,13 @@ def run_figure(
     fig, ax = plt.subplots(figsize=(9, 9 * (ymax - ymin) / max(xmax - xmin, 1e-9) + 0.8))
     handles = draw_scene(ax, scene, planner, graph_edges=False)
     handles += draw_ends(ax, scene)
+    # the agent's own plan, or (for an agent without a map) the world's optimum for reference
+    shown = "planned" if report.get("planned_length_m") is not None else "optimum L*"
     if plan.solved:
         wp = np.array(plan.waypoints)
         ax.plot(wp[:, 0], wp[:, 1], color=PATH, lw=1.8, ls="--", zorder=6)
         handles.append(
-            plt.Line2D([], [], color=PATH, lw=1.8, ls="--", label=f"planned ({plan.length:.2f} m)")
+            plt.Line2D([], [], color=PATH, lw=1.8, ls="--", label=f"{shown} ({plan.length:.2f} m)")
         )
     if trajectory is not None and len(trajectory):
         tr = np.asarray(trajectory)
@@ -241,9 +243,10 @@ def run_figure(
         ax.plot(e["position"][0], e["position"][1], "x", color="magenta", ms=9, mew=2, zorder=8)
     if report.get("contact_events"):
         handles.append(plt.Line2D([], [], color="magenta", marker="x", ls="", label="contacts"))
-    if plan.solved:
+    if trajectory is not None and len(trajectory) > 1:
         title = (
-            f"{scene.name}: reached={report.get('reached')}  contacts={report.get('contacts')}  "
+            f"{scene.name}, {report.get('agent', 'planned')}: {report.get('outcome')}  "
+            f"contacts={report.get('contacts')}  "
             f"overlap={report.get('overlap_pixels')} px  "
             f"min clearance={report.get('min_clearance_m', 0):.3f} m"
         )

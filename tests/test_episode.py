@@ -170,3 +170,61 @@ def test_kinematic_motion_matches_pybullet_on_the_same_commands():
     for e in envs:
         e.close()
     assert worst[0] < 0.05 and worst[1] < math.radians(3), worst
+
+
+def held_out(seed):
+    """A scene no test or bundle holds: 3 to 5 random convex or L-shaped obstacles in a 12 x 9 arena, at
+    least 1.2 m apart and from the walls, start and goal on opposite sides."""
+    from shapely.geometry import MultiPoint, Polygon
+
+    rng = np.random.default_rng(seed)
+    polys = []
+    while len(polys) < rng.integers(3, 6) and len(polys) < 5:
+        c = rng.uniform((3.0, 1.8), (9.0, 7.2))
+        if rng.random() < 0.3:  # an L
+            a, b, t = rng.uniform(0.8, 1.8), rng.uniform(0.8, 1.8), rng.uniform(0.2, 0.4)
+            p = Polygon([(0, 0), (a, 0), (a, t), (t, t), (t, b), (0, b)])
+            ang = rng.uniform(0, 2 * math.pi)
+            from shapely import affinity
+
+            p = affinity.translate(affinity.rotate(p, ang, origin=(0, 0), use_radians=True), *c)
+        else:
+            p = MultiPoint(c + rng.uniform(-0.8, 0.8, (7, 2))).convex_hull
+        inside = Polygon([(1.2, 1.2), (10.8, 1.2), (10.8, 7.8), (1.2, 7.8)]).contains(p)
+        if p.area > 0.2 and inside and all(p.distance(q) > 1.2 for q in polys):
+            polys.append(p)
+    start, goal = (1.0, float(rng.uniform(1.5, 7.5))), (11.0, float(rng.uniform(1.5, 7.5)))
+    return make(
+        [np.asarray(p.exterior.coords)[:-1] for p in polys],
+        start,
+        goal,
+        bounds=(0, 0, 12, 9),
+        radius=0.18,
+        margin=0.05,
+        name=f"held{seed}",
+    )
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", range(6))
+def test_held_out_scenes_every_agent_but_bug0_reaches_the_goal_in_q_free(seed, tmp_path):
+    """Through ``qfree run --agent`` with all three proofs, and the same outcomes through compare."""
+    scene = held_out(7000 + seed)
+    path = tmp_path / f"{scene.name}.json"
+    path.write_text(json.dumps(scene.to_dict()))
+    agents = ("planned", "bug1", "bug2", "tangentbug")
+    outcomes = {}
+    for a in agents:
+        report, code = run_scene(scene, tmp_path / a, RunConfig(agent=a, size=(160, 120)))
+        assert code == 0, (a, report["outcome"])
+        assert report["contacts"] == 0 and report["overlap_pixels"] == 0 and report["min_clearance_m"] >= 0
+        outcomes[a] = report["outcome"]
+    out = tmp_path / "cmp"
+    assert (
+        main(
+            ["compare", "--agents", ",".join(agents), "--scenes", str(path), "--out", str(out), "--no-video"]
+        )
+        == 0
+    )
+    rows = {r["agent"]: r for r in csv.DictReader((out / "episodes.csv").open())}
+    assert {a: rows[a]["outcome"] for a in agents} == outcomes
