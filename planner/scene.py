@@ -20,7 +20,7 @@ import json
 import math
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -59,7 +59,7 @@ _NAME = re.compile(r"[A-Za-z0-9_\-][A-Za-z0-9._\-]{0,63}")
 
 _TOP_FIELDS = {"format", "name", "units", "bounds", "robot", "margin", "start", "goal", "obstacles"}
 _REQUIRED = ("format", "name", "bounds", "start", "goal", "obstacles")
-_OBSTACLE_FIELDS = {"name", "vertices", "height"}
+_OBSTACLE_FIELDS = {"name", "vertices", "height", "in_map", "in_world"}
 _ROBOT_FIELDS = {"radius"}
 
 Point = tuple[float, float]
@@ -74,10 +74,26 @@ class Obstacle:
     """Counter-clockwise, not closed (first vertex not repeated) [m]."""
     height: float
     """Height of the extruded prism [m]."""
+    in_map: bool = True
+    """In the map a map-using agent is given (False: in the world only, an obstacle the map lacks)."""
+    in_world: bool = True
+    """In the world that is simulated and checked (False: a phantom, in the map only)."""
 
     @property
     def polygon(self) -> Polygon:
         return Polygon(self.vertices)
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "name": self.name,
+            "vertices": [list(v) for v in self.vertices],
+            "height": self.height,
+        }
+        if not self.in_map:
+            out["in_map"] = False
+        if not self.in_world:
+            out["in_world"] = False
+        return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,11 +132,23 @@ class Scene:
             "margin": self.margin,
             "start": list(self.start),
             "goal": list(self.goal),
-            "obstacles": [
-                {"name": o.name, "vertices": [list(v) for v in o.vertices], "height": o.height}
-                for o in self.obstacles
-            ],
+            "obstacles": [o.to_dict() for o in self.obstacles],
         }
+
+    @property
+    def map_is_world(self) -> bool:
+        """Every obstacle is in both the map and the world."""
+        return all(o.in_map and o.in_world for o in self.obstacles)
+
+    def as_world(self) -> Scene:
+        """The world: the obstacles that exist (``in_world``), as a scene whose map is that world."""
+        kept = tuple(replace(o, in_map=True) for o in self.obstacles if o.in_world)
+        return replace(self, obstacles=kept)
+
+    def as_map(self) -> Scene:
+        """The map a map-using agent is given: the obstacles it believes in (``in_map``)."""
+        kept = tuple(replace(o, in_world=True) for o in self.obstacles if o.in_map)
+        return replace(self, obstacles=kept)
 
     def transformed(self, scale: float = 1.0, offset: Point = (0.0, 0.0), name: str | None = None) -> Scene:
         """The same scene scaled about the origin by ``scale`` then shifted by ``offset`` (heights too)."""
@@ -138,7 +166,8 @@ class Scene:
             start=(*tr(self.start), self.start[2]),
             goal=tr(self.goal),
             obstacles=tuple(
-                Obstacle(o.name, tuple(tr(v) for v in o.vertices), o.height * scale) for o in self.obstacles
+                replace(o, vertices=tuple(tr(v) for v in o.vertices), height=o.height * scale)
+                for o in self.obstacles
             ),
             source=self.source,
         )
@@ -475,4 +504,16 @@ def _parse_obstacle(
         raise SceneError(source, vwhere, "polygon has zero area")
     if not poly.exterior.is_ccw:
         cleaned.reverse()
-    return Obstacle(name=name, vertices=tuple(cleaned), height=height)
+    flags = {}
+    for flag in ("in_map", "in_world"):
+        if flag in raw:
+            if not isinstance(raw[flag], bool):
+                raise SceneError(source, f"{where}.{flag}", f"expected true or false, got {_kind(raw[flag])}")
+            flags[flag] = raw[flag]
+    if flags.get("in_map") is False and flags.get("in_world") is False:
+        raise SceneError(
+            source,
+            where,
+            f"obstacle {name!r} is in neither the map nor the world (in_map and in_world false)",
+        )
+    return Obstacle(name=name, vertices=tuple(cleaned), height=height, **flags)

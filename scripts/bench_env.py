@@ -30,6 +30,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from sim.agents import AGENTS  # noqa: E402
 from sim.bullet import pb  # noqa: E402
 from sim.env import CONTROL_HZ, NavEnv  # noqa: E402
 
@@ -139,7 +140,8 @@ def main() -> int:
             subprocess.run(cmd, check=True, cwd=ROOT, capture_output=True)
             wall = time.perf_counter() - t
         lines.append(
-            f"| `qfree compare` 5 agents x {args.compare} convex-sparse scenes, 2 workers, no video "
+            f"| `qfree compare` {len(AGENTS)} agents x {args.compare} convex-sparse scenes, 2 workers, "
+            "no video "
             f"| {wall / 60:.1f} min | |"
         )
     text = "\n".join(lines) + "\n"

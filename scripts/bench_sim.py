@@ -79,9 +79,9 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(args.repeats):
             rep, _ = run_scene(run_scene_obj, Path(tmp), RunConfig(video=True, fps=30, size=(640, 480)))
-            rtf_video.append(rep["realtime_factor"])
+            rtf_video.append(rep["timing"]["realtime_factor"])
             rep, _ = run_scene(run_scene_obj, Path(tmp), RunConfig(video=False))
-            rtf_plain.append(rep["realtime_factor"])
+            rtf_plain.append(rep["timing"]["realtime_factor"])
     sim_time = rep["sim_time_s"]
     lines = [
         f"# Simulation benchmark ({platform.python_implementation()} {platform.python_version()}, "

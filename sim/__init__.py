@@ -6,5 +6,7 @@ Importing ``sim`` registers ``qfree/Nav-v0`` (Gymnasium has no entry-point disco
 
 import gymnasium as _gym
 
+from sim.limits import MAX_EPISODE_STEPS as _STEPS
+
 if "qfree/Nav-v0" not in _gym.registry:
-    _gym.register(id="qfree/Nav-v0", entry_point="sim.env:NavEnv", max_episode_steps=3000)
+    _gym.register(id="qfree/Nav-v0", entry_point="sim.env:NavEnv", max_episode_steps=_STEPS)

@@ -72,6 +72,21 @@ def _divides_physics(text: str) -> int:
     return value
 
 
+def _json_file(text: str) -> Path:
+    path = Path(text)
+    if path.suffix.lower() != ".json":
+        raise argparse.ArgumentTypeError(f"expected a file name ending in .json, got {text!r}")
+    if not path.parent.is_dir():
+        raise argparse.ArgumentTypeError(f"folder {str(path.parent)!r} does not exist")
+    return path
+
+
+def _perturbations(text: str):
+    from planner.perturb import parse_ops
+
+    return parse_ops(text)
+
+
 def _png(text: str) -> Path:
     path = Path(text)
     if path.suffix.lower() != ".png":
@@ -121,6 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--margin", type=_positive_float, help="extra clearance [m] (default: the scene's)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--png", type=_png, help="draw obstacles, C-obstacles, graph, path (a .png file)")
+    p.add_argument("--map", action="store_true", help="plan on the scene's map (default: its world)")
 
     s = sub.add_parser("scenes", help="list bundled scenes or generate random ones")
     ssub = s.add_subparsers(dest="scenes_command", required=True, parser_class=_Parser)
@@ -132,6 +148,13 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=SEED, required=True)
     g.add_argument("--count", type=_int_at_least(1), default=1)
     g.add_argument("--out", type=Path, required=True)
+    pt = ssub.add_parser("perturb", help="make a scene's map wrong (seeded), for replay with qfree run")
+    pt.add_argument("scene")
+    pt.add_argument(
+        "--perturb", type=_perturbations, required=True, help="OP[,OP]: unmapped:F, blocker:K, ..."
+    )
+    pt.add_argument("--seed", type=SEED, default=0)
+    pt.add_argument("--out", type=_json_file, required=True, help="the perturbed scene (a .json file)")
 
     c = sub.add_parser("cspace", help="C-space slices (x, y, theta) of a polygon robot")
     c.add_argument("scene")
@@ -177,6 +200,20 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"episode limit in control steps (default: 300 s, {MAX_EPISODE_STEPS} at {CONTROL_HZ} Hz)",
     )
     m.add_argument("--no-video", action="store_true", help="skip the MP4 of each agent on each scene")
+    m.add_argument("--perturb", type=_perturbations, default=(), help="make every scene's map wrong: OP[,OP]")
+
+    a = sub.add_parser("architectures", help="the lecture's Criteria For Selection table, measured")
+    from sim.architectures import DEFAULT_ERRORS, DEFAULT_FAMILIES
+
+    a.add_argument("--out", type=Path, required=True)
+    a.add_argument("--families", default=",".join(DEFAULT_FAMILIES))
+    a.add_argument(
+        "--errors", default=";".join(DEFAULT_ERRORS), help="map errors, ';'-separated (none: exact)"
+    )
+    a.add_argument("--episodes", type=_int_at_least(1), default=20, help="seeds per family and map error")
+    a.add_argument("--seed", type=SEED, default=0)
+    a.add_argument("--workers", type=_int_at_least(1), default=2)
+    a.add_argument("--backend", choices=("pybullet", "kinematic"), default="pybullet")
     return parser
 
 
@@ -184,7 +221,8 @@ def cmd_plan(args) -> int:
     from planner.plan import Planner
     from planner.scene import load_scene
 
-    scene = load_scene(args.scene)
+    loaded = load_scene(args.scene)
+    scene = loaded.as_map() if args.map else loaded.as_world()
     planner = Planner.prepare(scene, args.method, radius=args.radius, margin=args.margin)
     result = planner.query(scene.start[:2], scene.goal, args.search)
     if args.png:
@@ -219,6 +257,20 @@ def cmd_scenes(args) -> int:
     from planner.generate import generate_scene_dict
     from sim.outputs import OutputSet, output_path, prepare_dir
 
+    if args.scenes_command == "perturb":
+        from planner.perturb import describe, perturb
+        from planner.scene import load_scene
+
+        scene = perturb(load_scene(args.scene), args.perturb, args.seed)
+        with OutputSet(args.out.parent) as files:
+            files.temp(args.out).write_text(json.dumps(scene.to_dict(), indent=1) + "\n", encoding="utf-8")
+            files.commit()
+        world, agent_map = scene.as_world(), scene.as_map()
+        print(
+            f"{args.out}: {describe(args.perturb)} (seed {args.seed}): {len(world.obstacles)} obstacles in "
+            f"the world, {len(agent_map.obstacles)} in the map"
+        )
+        return EXIT_OK
     prepare_dir(args.out)
     with OutputSet(args.out) as files:
         paths = []
@@ -267,6 +319,12 @@ VALUE_OPTIONS_MAY_START_WITH_DASH = ("--footprint",)
 """Options whose value may begin with '-' (a centred footprint starts with a negative x)."""
 
 
+def cmd_architectures(args) -> int:
+    from sim.architectures import architectures_command
+
+    return architectures_command(args)
+
+
 def _join_dashed_values(argv: list[str]) -> list[str]:
     """``--footprint -0.3,...`` as ``--footprint=-0.3,...``: argparse takes a value starting with '-' for
     an option unless it looks like a plain negative number."""
@@ -301,6 +359,7 @@ def main(argv: list[str] | None = None) -> int:
             "cspace": cmd_cspace,
             "run": cmd_run,
             "compare": cmd_compare,
+            "architectures": cmd_architectures,
         }[args.command]
         return handler(args)
     except QfreeError as exc:

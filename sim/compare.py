@@ -37,6 +37,7 @@ FIELDS = [
     "family",
     "scene",
     "seed",
+    "map_error",
     "agent",
     "outcome",
     "path_length",
@@ -48,6 +49,9 @@ FIELDS = [
     "overlap_pixels",
     "min_clearance",
     "checks_run",
+    "near_time",
+    "first_motion",
+    "replans",
     "sim_time",
     "steps",
     "bug1_bound",
@@ -65,6 +69,8 @@ class Job:
 
     spec: EpisodeSpec
     family: str
+    map_error: str = ""
+    """The perturbations that made the scene's map wrong (``""``: the map is the world)."""
 
 
 def job(
@@ -77,8 +83,14 @@ def job(
     max_steps: int | None = None,
     control_hz: int = CONTROL_HZ,
     agent_settings: tuple = (),
+    perturb: tuple = (),
 ) -> Job:
-    """A :class:`Job` of one agent on one scene (the world; the map is the world)."""
+    """A :class:`Job` of one agent on one scene, its map perturbed by ``perturb`` (seeded by ``seed``)."""
+    from planner.perturb import describe
+    from planner.perturb import perturb as apply
+
+    if perturb:
+        scene = apply(scene, tuple(perturb), seed)
     spec = EpisodeSpec(
         world=scene,
         agent=agent,
@@ -92,7 +104,7 @@ def job(
         size=(320, 240),
         agent_settings=tuple(agent_settings),
     )
-    return Job(spec, family)
+    return Job(spec, family, describe(tuple(perturb)))
 
 
 def met_rings(scene: Scene, hits, follow: float, passing: float) -> list[tuple[LineString, float]]:
@@ -144,6 +156,11 @@ def bug_bounds(scene: Scene, hits, follow: float, passing: float) -> tuple[float
 def episode_row(job: Job) -> dict:
     """One episode of one agent through :func:`sim.episode.run_episode`; returns its CSV row (and writes its
     MP4, all or nothing, if the spec asks for one)."""
+    return row_of(job, episode(job))
+
+
+def episode(job: Job) -> EpisodeResult:
+    """One episode of one agent (its MP4 written all or nothing if the spec asks for one)."""
     spec = job.spec
     files = None
     if spec.video is not None:
@@ -160,7 +177,7 @@ def episode_row(job: Job) -> dict:
     finally:
         if files is not None:
             files.discard()
-    return row_of(job, r)
+    return r
 
 
 def row_of(job: Job, r: EpisodeResult) -> dict:
@@ -172,6 +189,7 @@ def row_of(job: Job, r: EpisodeResult) -> dict:
         "family": job.family,
         "scene": spec.world.name,
         "seed": spec.seed,
+        "map_error": job.map_error,
         "agent": spec.agent,
         "outcome": r.outcome,
         "path_length": round(path, 6),
@@ -183,12 +201,16 @@ def row_of(job: Job, r: EpisodeResult) -> dict:
         "overlap_pixels": p["overlap_pixels"],
         "min_clearance": None if p["min_clearance_m"] is None else round(p["min_clearance_m"], 6),
         "checks_run": "+".join(p["checks_run"]),
+        "near_time": round(r.near_s, 3),
+        "first_motion": None if r.first_motion_s is None else round(r.first_motion_s, 3),
+        "replans": r.agent_stats.get("replans"),
         "sim_time": round(r.sim_time, 3),
         "steps": r.steps,
     }
     cfg = AgentConfig().with_overrides(dict(spec.agent_settings))
     met = r.hits + r.walked[::10]  # the points of the boundaries followed
-    b1, b2 = bug_bounds(spec.world, met, cfg.follow_distance, spec.world.robot_radius + cfg.pass_margin)
+    world = spec.world.as_world()
+    b1, b2 = bug_bounds(world, met, cfg.follow_distance, world.robot_radius + cfg.pass_margin)
     row["bug1_bound"] = round(b1, 6) if spec.agent == "bug1" else None
     row["bug1_bound_held"] = (path <= b1) if spec.agent == "bug1" and r.success else None
     row["bug2_bound"] = round(b2, 6) if spec.agent == "bug2" else None
@@ -215,8 +237,8 @@ def summary(rows: list[dict]) -> str:
         "# qfree compare",
         "",
         "| family | agent | episodes | success % [95 % Wilson] | SPL | path/L* median | p90 | max | "
-        "contacts | outcomes |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "contacts | least clearance [m] | overlap px | outcomes |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for (fam, agent), rs in sorted(groups.items(), key=lambda kv: (kv[0][0], AGENTS.index(kv[0][1]))):
         n = len(rs)
@@ -232,12 +254,23 @@ def summary(rows: list[dict]) -> str:
         lines.append(
             f"| {fam} | {agent} | {n} | {100 * k / n:.0f} [{100 * lo:.0f}, {100 * hi:.0f}] | {spl:.3f} | "
             f"{q(0.5)} | {q(0.9)} | {max(ratios) if ratios else '-'} | "
-            f"{sum(r['contacts'] for r in rs)} | {outcomes} |"
+            f"{sum(r['contacts'] for r in rs)} | {_least(rs, 'min_clearance', '.3f')} | "
+            f"{_most(rs, 'overlap_pixels')} | {outcomes} |"
         )
     held = [r for r in rows if r["bug1_bound_held"] is not None or r["bug2_bound_held"] is not None]
     ok = sum(bool(r["bug1_bound_held"] or r["bug2_bound_held"]) for r in held)
     lines += ["", f"Bug bounds held on {ok} of {len(held)} successful Bug1/Bug2 episodes.", ""]
     return "\n".join(lines) + "\n"
+
+
+def _least(rows: list[dict], key: str, fmt: str) -> str:
+    values = [float(r[key]) for r in rows if r.get(key) not in (None, "")]
+    return format(min(values), fmt) if values else "-"
+
+
+def _most(rows: list[dict], key: str) -> str:
+    values = [int(r[key]) for r in rows if r.get(key) not in (None, "")]
+    return str(max(values)) if values else "-"
 
 
 def charts(rows: list[dict], out: Path) -> None:
@@ -301,7 +334,19 @@ def compare_command(args) -> int:
     for family, scene, seed in scenes:
         for a in agents:
             video = None if videos is None else output_path(videos, f"{scene.name}-{a}", ".mp4")
-            jobs.append(job(a, scene, family, seed, args.backend, video, args.max_steps, args.control_hz))
+            jobs.append(
+                job(
+                    a,
+                    scene,
+                    family,
+                    seed,
+                    args.backend,
+                    video,
+                    args.max_steps,
+                    args.control_hz,
+                    perturb=args.perturb,
+                )
+            )
     from tqdm import tqdm
 
     rows = []

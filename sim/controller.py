@@ -18,12 +18,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sim.limits import COMMAND_OMEGA, COMMAND_SPEED
+
 
 @dataclass(frozen=True, slots=True)
 class PursuitConfig:
     """Regulated pure pursuit tunables (SI units)."""
 
-    max_speed: float = 0.5
+    max_speed: float = COMMAND_SPEED
     """Cruise speed [m/s]."""
     lookahead_time: float = 0.5
     """Lookahead = speed * lookahead_time, clamped [s]."""
@@ -49,7 +51,7 @@ class PursuitConfig:
     """Deceleration limit [m/s^2]."""
     max_angular_accel: float = 5.0
     """Angular acceleration limit [rad/s^2]."""
-    max_omega: float = 2.0
+    max_omega: float = COMMAND_OMEGA
     """Turn rate limit [rad/s]."""
     goal_tolerance: float = 0.03
     """Goal reached within this distance [m]."""

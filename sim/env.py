@@ -6,8 +6,8 @@ the ``"sim:"`` prefix makes Gymnasium import it first, which is what a worker st
 forkserver (Stable-Baselines3's ``SubprocVecEnv``) needs.
 
 Observation (``Dict``): ``lidar`` ranges [m] (N rays, ray 0 ahead, counter-clockwise, measured from the
-robot's centre; PyBullet ray casts against the same bodies the robot collides with, in a plane just above
-the robot's body, see :class:`PyBulletBackend`), ``goal`` (distance [m], bearing [rad]) in the robot frame,
+robot's centre; cast exactly in the scan plane against the world's prisms, or with PyBullet's ray casts,
+see :class:`PyBulletBackend`), ``goal`` (distance [m], bearing [rad]) in the robot frame,
 ``pose`` (x [m], y [m], theta [rad] in [-pi, pi]) from odometry, ``twist`` (v [m/s], omega [rad/s]),
 ``bump`` (contact during the last step). Action: ``Box(-1, 1, (2,))`` scaled to (v, omega) within the
 robot's limits; an action of another shape or with a non-finite value is a ``ValueError``. Control at
@@ -46,14 +46,15 @@ from planner.generate import FAMILIES, generate_scene
 from planner.plan import Planner
 from planner.scene import Scene, load_scene, parse_scene
 from sim.kinematic import KinematicBackend, LidarConfig
-from sim.limits import COMMAND_OMEGA, COMMAND_SPEED, PHYSICS_HZ
+from sim.limits import (  # noqa: F401  (CONTROL_HZ and MAX_EPISODE_STEPS re-exported)
+    COMMAND_OMEGA,
+    COMMAND_SPEED,
+    CONTROL_HZ,
+    MAX_EPISODE_S,
+    MAX_EPISODE_STEPS,
+    PHYSICS_HZ,
+)
 
-CONTROL_HZ = 10
-"""Default control rate of every agent, in the env, ``qfree run`` and ``qfree compare`` [Hz]."""
-MAX_EPISODE_S = 300.0
-"""Default episode budget of simulated time [s]."""
-MAX_EPISODE_STEPS = round(MAX_EPISODE_S * CONTROL_HZ)
-"""Registered episode limit: 300 s of simulated time at 10 Hz [-]."""
 PROOFS = ("contacts", "geometry", "camera")
 """The proofs of Q_free an env can record: contact polling (always on), the exact geometric clearance of the
 footprint at every physics substep, and the camera's overlap count (PyBullet only)."""
@@ -78,16 +79,22 @@ class EnvLimits:
 
 
 class PyBulletBackend:
-    """The env's physics: World, Robot, contact monitor, ray-cast lidar. Built at every reset.
+    """The env's physics: World, Robot, contact monitor, lidar. Built at every reset.
 
-    The lidar is mounted just above the robot's body (as a 2-D lidar on a real base is) when every obstacle
+    The lidar (``caster="geometry"``, the default) is cast exactly in its scan plane against the world's
+    obstacle and wall edges within its range: every body is a vertical prism standing on the ground and
+    taller than the plane, so the plane's cross-section is the scene's polygons. With ``caster="bullet"``
+    the rays are PyBullet's ``rayTestBatch`` against the simulated bodies: the same distances but for
+    Bullet's 1 mm collision margin on convex pieces (tested), at about four times the cost. The plane is
+    mounted just above the robot's body (as a 2-D lidar on a real base is) when every obstacle
     and wall is taller than that mount, so its rays never cross the robot's own bounding box (Bullet tests
     every ray that starts inside that box against the robot's shapes: twice the cost); a scene with lower
     obstacles gets the lidar at half the lowest height, where it still sees them.
 
     Contacts are polled after every physics substep at which the robot could be touching something. At
     the start of each control step the robot's exact 2-D clearance from the scene's polygons and walls is
-    known; its body moves at most ``reach`` per substep (its fastest wheel rim, with ``SPEED_SLACK``), and
+    known; its body moves at most ``reach`` per substep (``SPEED_SLACK`` times the fastest point of its body
+    at the larger of its measured twist, the previous and the new command, capped by the robot's limits), and
     Bullet reports a contact from ``CONTACT_MARGIN`` apart; so no contact can begin before substep
     ``(clearance - CONTACT_MARGIN) / reach``, and the substeps before it run without the poll (the last
     substep of a control step is always polled). A test checks this gives the same contacts, step by step,
@@ -435,6 +442,7 @@ class NavEnv(gym.Env):
         else:
             scene_seed = seed if seed is not None else int(self.np_random.integers(0, 2**31 - 1))
             return generate_scene(self.family, scene_seed, 0)
+        scene = scene.as_world()  # the world is simulated; an agent's map is its own business
         if self.random_start or self.random_goal:
             scene = self._randomised(scene)
         return scene

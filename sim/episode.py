@@ -31,9 +31,11 @@ class EpisodeSpec:
     """Everything that decides an episode; the same spec gives the same episode, bit for bit."""
 
     world: Scene
+    """The scene simulated and checked: its ``in_world`` obstacles (a scene with ``in_map``/``in_world``
+    flags gives its world here and its map below)."""
     agent: str = "planned"
     map: Scene | None = None
-    """What a map-using agent is given (None: the world itself)."""
+    """What a map-using agent is given: its ``in_map`` obstacles (None: the map of ``world``)."""
     seed: int = 0
     backend: str = "pybullet"
     control_hz: int = CONTROL_HZ
@@ -50,10 +52,12 @@ class EpisodeSpec:
     size: tuple[int, int] = (640, 480)
     agent_settings: tuple[tuple[str, object], ...] = ()
     """Overrides of :class:`AgentConfig` fields, as (name, value) pairs."""
+    lidar_range: float = 4.0
+    """The lidar's range [m] (the agent is told it)."""
 
     @property
     def agent_map(self) -> Scene:
-        return self.world if self.map is None else self.map
+        return (self.world if self.map is None else self.map).as_map()
 
 
 @dataclass(slots=True)
@@ -78,6 +82,16 @@ class EpisodeResult:
     """The planned agent's path (empty for an agent without one)."""
     hits: list[tuple[float, float]] = field(default_factory=list)
     walked: list[tuple[float, float]] = field(default_factory=list)
+    agent_stats: dict = field(default_factory=dict)
+    """What the agent reports of itself (``stats()``, if it has one: the hybrid's replans)."""
+    first_motion_s: float | None = None
+    """Simulated time of the first non-zero action [s] (None: it never moved)."""
+    near_s: float = 0.0
+    """Simulated time spent within 0.1 m of an obstacle or wall (exact clearance at each control step) [s]."""
+    timing: dict = field(default_factory=dict)
+    """Wall-clock figures (machine-dependent, kept out of every deterministic output): ``reset_ms`` (the
+    agent's reset), ``first_motion_ms`` (reset until the first non-zero action), ``act_ms`` (every
+    ``act()``)."""
 
     @property
     def success(self) -> bool:
@@ -124,8 +138,11 @@ def run_episode(spec: EpisodeSpec, progress=None) -> EpisodeResult:
         writer = Mp4Writer(spec.video, spec.size, spec.fps if not kinematic_video else spec.control_hz)
     if spec.video is not None and not spec.camera and not kinematic_video:
         proofs += ("camera",)  # the MP4's frames are the camera's
+    from sim.kinematic import LidarConfig
+
     env = NavEnv(
-        scene=spec.world,
+        scene=spec.world.as_world(),
+        lidar=LidarConfig(range_max=spec.lidar_range),
         backend=spec.backend,
         render_mode="rgb_array" if kinematic_video else None,
         size=spec.size,
@@ -136,11 +153,17 @@ def run_episode(spec: EpisodeSpec, progress=None) -> EpisodeResult:
         frame_sink=None if writer is None or kinematic_video else writer.write,
     )
     try:
+        import time
+
         obs, info = env.reset(seed=spec.seed)
         agent = make_agent(spec.agent, agent_config(env, spec))
+        t0 = time.perf_counter()
         agent.reset(obs, Given(map=spec.agent_map if REGISTRY[spec.agent].uses_map else None))
-        plan = getattr(agent, "plan", None)
-        waypoints = [tuple(map(float, w)) for w in plan.waypoints] if plan is not None and plan.solved else []
+        reset_ms = 1000 * (time.perf_counter() - t0)
+        act_ms: list[float] = []
+        first_motion_s = first_motion_ms = None
+        # the agent's own plan at the start, if it has one (an agent that replans shows its first)
+        waypoints = [(float(x), float(y)) for x, y in getattr(agent, "waypoints", ())]
         env.show_path(waypoints or None)
         if kinematic_video:
             writer.write(env.render())
@@ -150,7 +173,12 @@ def run_episode(spec: EpisodeSpec, progress=None) -> EpisodeResult:
             if agent.status != Status.RUNNING:
                 outcome = str(agent.status)  # what the agent declared
                 break
-            obs, _, terminated, truncated, info = env.step(agent.act(obs))
+            t1 = time.perf_counter()
+            action = agent.act(obs)
+            act_ms.append(1000 * (time.perf_counter() - t1))
+            if first_motion_s is None and np.any(np.asarray(action) != 0):
+                first_motion_s, first_motion_ms = steps * env.dt, 1000 * (time.perf_counter() - t0)
+            obs, _, terminated, truncated, info = env.step(action)
             steps += 1
             if kinematic_video:
                 writer.write(env.render())
@@ -175,6 +203,10 @@ def run_episode(spec: EpisodeSpec, progress=None) -> EpisodeResult:
             waypoints=waypoints,
             hits=list(agent.hits),
             walked=list(agent.walked),
+            agent_stats=dict(agent.stats()) if hasattr(agent, "stats") else {},
+            first_motion_s=first_motion_s,
+            near_s=_near_time(env.scene, env.trail, env.dt),
+            timing={"reset_ms": reset_ms, "first_motion_ms": first_motion_ms, "act_ms": act_ms},
         )
         if writer is not None:
             writer.close()
@@ -185,6 +217,19 @@ def run_episode(spec: EpisodeSpec, progress=None) -> EpisodeResult:
         raise
     finally:
         env.close()
+
+
+NEAR = 0.1
+"""An episode's time "near an obstacle" counts control steps with a clearance under this [m]."""
+
+
+def _near_time(world: Scene, trail, dt: float) -> float:
+    from sim.proofs import clearances
+
+    if len(trail) < 2:
+        return 0.0
+    c = clearances(world, np.asarray(trail, float)[1:, 1:3], world.robot_radius)
+    return float(np.count_nonzero(c < NEAR)) * dt
 
 
 def executed_length(trajectory) -> float:

@@ -98,12 +98,26 @@ def draw_scene(ax, scene: Scene, planner: Planner | None = None, graph_edges: bo
                 )
             )
     for o in scene.obstacles:
-        ax.add_patch(
-            MplPolygon(
-                o.vertices, closed=True, facecolor=OBSTACLE, edgecolor="black", linewidth=0.6, zorder=2
+        if not o.in_world:  # a phantom: in the map only
+            patch = MplPolygon(
+                o.vertices, closed=True, fill=False, edgecolor=OBSTACLE, ls="--", lw=1.2, zorder=2
             )
-        )
+        else:
+            patch = MplPolygon(
+                o.vertices,
+                closed=True,
+                facecolor=OBSTACLE,
+                edgecolor="black",
+                linewidth=0.6,
+                hatch=None if o.in_map else "///",
+                zorder=2,
+            )
+        ax.add_patch(patch)
     handles.append(Patch(facecolor=OBSTACLE, label="obstacles"))
+    if any(not o.in_map for o in scene.obstacles):
+        handles.append(Patch(facecolor=OBSTACLE, hatch="///", label="not in the map"))
+    if any(not o.in_world for o in scene.obstacles):
+        handles.append(Patch(fill=False, edgecolor=OBSTACLE, ls="--", label="phantom (map only)"))
     ax.set_xlim(xmin - 0.02 * scene.scale, xmax + 0.02 * scene.scale)
     ax.set_ylim(ymin - 0.02 * scene.scale, ymax + 0.02 * scene.scale)
     ax.set_aspect("equal")

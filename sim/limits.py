@@ -21,5 +21,11 @@ COMMAND_SPEED = 0.5
 """What an agent may command: the env's action +1 on the first axis [m/s] (inside :data:`MAX_SPEED`)."""
 COMMAND_OMEGA = 2.0
 """The env's action +1 on the second axis [rad/s] (inside :data:`MAX_OMEGA`)."""
+CONTROL_HZ = 10
+"""Default control rate of every agent, in the env, ``qfree run`` and ``qfree compare`` [Hz]."""
+MAX_EPISODE_S = 300.0
+"""Default episode budget of simulated time [s]."""
+MAX_EPISODE_STEPS = round(MAX_EPISODE_S * CONTROL_HZ)
+"""The registered episode limit of ``qfree/Nav-v0``: 300 s at 10 Hz [-]."""
 PHYSICS_HZ = 240
 """The physics step rate of every world [Hz]; control and camera rates divide it."""

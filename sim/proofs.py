@@ -240,7 +240,14 @@ class TopDownCamera:
 
 
 def trajectory_clearance(scene: Scene, poses: np.ndarray, radius: float) -> tuple[float, int]:
-    """Exact minimum clearance of the footprint disc over all poses (negative = overlap), and its index.
+    """Exact minimum clearance of the footprint disc over all poses (negative = overlap), and its index."""
+    clearance = clearances(scene, poses, radius)
+    k = int(np.argmin(clearance))
+    return float(clearance[k]), k
+
+
+def clearances(scene: Scene, poses: np.ndarray, radius: float) -> np.ndarray:
+    """The exact clearance of the footprint disc at each pose (negative = overlap) [m].
 
     Clearance = distance from the disc centre to the nearest obstacle or outside-of-bounds point, minus the
     radius, computed on the scene's true polygons.
@@ -259,6 +266,4 @@ def trajectory_clearance(scene: Scene, poses: np.ndarray, radius: float) -> tupl
         dist = np.minimum(d, wall)
     else:
         dist = wall
-    clearance = dist - radius
-    k = int(np.argmin(clearance))
-    return float(clearance[k]), k
+    return dist - radius

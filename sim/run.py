@@ -110,7 +110,7 @@ def run_scene(
         finals = {k: output_path(out, scene.name, f".{k}") for k in ("json", "png", "mp4")}
         files = OutputSet(out)
     with files if files is not None else contextlib.nullcontext():
-        planner = Planner.prepare(scene)
+        planner = Planner.prepare(scene.as_world())
         optimal = planner.query(scene.start[:2], scene.goal)
         video = files.temp(finals["mp4"]) if files is not None and cfg.video else None
         settings = dict(cfg.agent_settings) | {"controller": cfg.controller, "pursuit": cfg.pursuit}

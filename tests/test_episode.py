@@ -82,7 +82,7 @@ def test_a_run_and_the_matching_compare_row_report_the_same_episode(tmp_path):
 
 def test_world_and_map_are_two_values():
     """The map the planned agent is given decides its plan; the world decides what it meets and what the
-    proofs check: on a map without the U the plan runs straight through the U's back wall."""
+    proofs check: on a map without the U the plan runs straight at the U's back wall."""
     from dataclasses import replace
 
     world = load_scene("u_trap")
@@ -92,8 +92,9 @@ def test_world_and_map_are_two_values():
     )
     assert seen.outcome == "success" and len(seen.waypoints) > 2 and seen.proofs["contacts"] == 0
     assert len(told.waypoints) == 2  # a straight line on an empty map
-    assert told.outcome == "collision" and told.proofs["contacts"] >= 1
-    assert told.proofs["min_clearance_m"] < 0.003  # at the wall the world has and the map does not
+    # its lidar-checked arc stops it before the wall the map lacks: blocked, never through it
+    assert told.outcome == "blocked" and told.proofs["contacts"] == 0
+    assert 0 <= told.proofs["min_clearance_m"] < 0.1
 
 
 def test_rows_are_identical_with_one_and_two_workers(tmp_path):

@@ -7,7 +7,7 @@ Bug2), :mod:`~sim.agents.tangent_bug`, :mod:`~sim.agents.planned`. Pure Python a
 unchanged in the PyBullet world and in the kinematic test world.
 """
 
-from sim.agents import bug, planned, tangent_bug  # noqa: F401  (each registers its agents)
+from sim.agents import bug, hybrid, planned, tangent_bug  # noqa: F401  (each registers its agents)
 from sim.agents.base import REGISTRY, Agent, AgentConfig, Given, Status, agent_names, make_agent, register
 from sim.agents.bug import ReactiveAgent
 

@@ -32,6 +32,8 @@ class Status(StrEnum):
     """The agent proved, from what it sensed, that the goal cannot be reached."""
     NO_PATH = "no_path"
     """The agent's map holds no path (the planned agent)."""
+    BLOCKED = "blocked"
+    """Stopped before an obstacle its map lacks, for ``blocked_s`` (the planned agent: it does not replan)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,6 +69,17 @@ class AgentConfig:
     """Path tracker of the planned agent: ``regulated`` or ``plain`` pure pursuit."""
     pursuit: PursuitConfig | None = None
     """The tracker's tunables (None: the controller's defaults, with ``max_speed`` and ``max_omega``)."""
+    blocked_s: float = 3.0
+    """The planned agent declares ``blocked`` after its path has been blocked this long [s]."""
+    # the hybrid agent
+    sense_pad: float = 0.03
+    """Sensed returns the map does not explain become obstacles this thick about them [m]."""
+    explained: float = 0.15
+    """A return this near a map obstacle or wall is that obstacle [m]."""
+    lookahead_check: float = 2.5
+    """The path this far ahead is checked against what is sensed: blocked means replan [m]."""
+    retry_s: float = 3.0
+    """In boundary following, the hybrid agent retries its planner this often [s]."""
     # reactive motion
     cruise: float = 0.3
     """Reactive agents' speed [m/s]."""

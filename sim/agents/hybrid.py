@@ -1,0 +1,241 @@
+"""The hybrid agent: deliberative on a map it keeps correcting, reactive when the map fails it.
+
+It plans on its map with the visibility graph and follows the path with regulated pure pursuit, whose
+forward arc check also tests the lidar's sensed points. Every step it reads the scan against the map:
+
+- returns that no map obstacle or wall explains (none within ``explained``) and no sensed obstacle covers
+  are clustered by boundary (:attr:`Scan.boundaries`), cut into runs of a few neighbouring returns, and each
+  run's convex hull, grown by ``sense_pad``, becomes a *sensed* obstacle (convex pieces: the C-space of a
+  convex piece is one edge merge; overlapping pieces are unioned there);
+- a map obstacle that a ray passes through (the free part of the ray, short of its return) is absent: a
+  phantom, or a mis-registered copy, and is dropped from the map.
+
+It replans when the path ahead (``lookahead_check``) comes within the robot's reach of a sensed obstacle,
+when a dropped obstacle may open a shorter way, or after its arc check has blocked it for a second; from a
+pose inside the grown sensed obstacles it plans from the nearest free point. When its map says there is no
+path it does not trust that: it falls back to TangentBug (boundary following, which carves phantoms as it
+sees through them), retries the planner every ``retry_s``, and declares the goal unreachable only when
+TangentBug has proved it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, MultiLineString, MultiPoint, Point, Polygon, box
+from shapely.ops import nearest_points
+
+from planner.plan import Planner
+from planner.scene import Obstacle, Scene
+from sim.agents.base import AgentBase, Given, Status, register
+from sim.agents.planned import clear_of, track
+from sim.agents.scan import Scan
+from sim.agents.tangent_bug import TangentBug
+
+
+@register("hybrid", uses_map=True, order=50)
+class HybridAgent(AgentBase):
+    """Hybrid: plans on its map, adds what it senses, drops phantoms, replans; TangentBug as a fallback."""
+
+    def reset(self, obs: dict, given: Given) -> None:
+        super().reset(obs, given)
+        if given.map is None:
+            raise ValueError("the hybrid agent needs a map (an empty one will do)")
+        self.map: Scene = given.map
+        self.known = [o.polygon for o in self.map.obstacles]
+        """The map's obstacles it still believes in."""
+        xmin, ymin, xmax, ymax = self.map.bounds
+        self.walls = box(xmin - 1, ymin - 1, xmax + 1, ymax + 1).difference(box(*self.map.bounds))
+        self.pieces: list[Polygon] = []
+        """The convex obstacles it has sensed that the map lacks."""
+        self.sensed = Polygon()
+        """Their union (for the coverage and path tests)."""
+        self.replans = 0
+        self.plan_ms: list[float] = []
+        self.dropped = 0
+        self.controller = None
+        self.fallback: TangentBug | None = None
+        self.since_retry = 0.0
+        self.blocked_for = 0.0
+        self.points = np.zeros((0, 2))
+        self.waypoints: list[tuple[float, float]] = []
+        self._explainer = None
+        self.stuck, self.stuck_at = 0, np.array(obs["pose"][:2], float)
+        self._replan(obs, first=True)
+
+    # ---- the map
+
+    def _obstacles(self) -> list[Polygon]:
+        return list(self.known) + self.pieces
+
+    def _scene(self, pose) -> Scene:
+        """The corrected map as a scene, starting at ``pose``."""
+        obstacles = []
+        inside = box(*self.map.bounds)
+        for k, poly in enumerate(self._obstacles()):
+            piece = poly.intersection(inside)
+            for g in shapely.get_parts(piece):
+                if isinstance(g, Polygon) and g.area > 1e-6:
+                    ring = shapely.geometry.polygon.orient(Polygon(g.exterior), 1.0)
+                    pts = tuple((float(x), float(y)) for x, y in np.asarray(ring.exterior.coords)[:-1])
+                    if len(pts) >= 3:
+                        obstacles.append(Obstacle(f"m{k}", pts, 0.5))
+        return replace(self.map, obstacles=tuple(obstacles), start=tuple(float(q) for q in pose))
+
+    def _explained(self, world_pts: np.ndarray) -> np.ndarray:
+        """Which sensed points a believed map obstacle or a wall explains (within ``explained``: maps are
+        imprecise), or an already sensed obstacle covers."""
+        if self._explainer is None:
+            self._explainer = shapely.union_all([self.walls, *self.known])
+            shapely.prepare(self._explainer)
+        pts = shapely.points(world_pts)
+        out = shapely.dwithin(self._explainer, pts, self.cfg.explained)
+        if not self.sensed.is_empty:
+            out |= shapely.dwithin(self.sensed, pts, 0.25 * self.cfg.sense_pad)
+        return out
+
+    def _learn(self, scan: Scan) -> bool:
+        """Add the unexplained returns to the sensed obstacles and drop the map obstacles a ray passes
+        through; True if the map changed."""
+        changed = False
+        hit = scan.hit
+        if hit.any():
+            world = scan.world
+            new = hit.copy()
+            new[hit] = ~self._explained(world[hit])
+            if new.any():
+                labels = scan.boundaries
+                shapes = []
+                for lab in np.unique(labels[new]):
+                    idx = np.flatnonzero(new & (labels == lab))
+                    for run in range(0, len(idx), 3):  # runs of 4 returns, overlapping by one
+                        pts = world[idx[run : run + 4]]
+                        shapes.append(MultiPoint(pts).buffer(self.cfg.sense_pad, quad_segs=2).convex_hull)
+                self.pieces += shapes
+                self.sensed = shapely.union_all([self.sensed, *shapes])
+                changed = True
+        # the free part of every ray: from the robot's body to just short of its return
+        if self.known:
+            x, y, _ = scan.pose
+            far = scan.to_world(scan.returns(np.maximum(scan.ranges - 0.1, 0.0)))
+            rays = MultiLineString([[(x, y), tuple(p)] for p in far])
+            keep = []
+            for poly in self.known:
+                core = poly.buffer(-0.05)
+                if not core.is_empty and rays.intersects(core):
+                    self.dropped += 1
+                    changed = True
+                else:
+                    keep.append(poly)
+            if len(keep) != len(self.known):
+                self.known = keep
+                self._explainer = None
+        return changed
+
+    # ---- planning
+
+    def _replan(self, obs: dict, first: bool = False) -> None:
+        t0 = time.perf_counter()
+        x, y, th = (float(q) for q in obs["pose"])
+        scene = self._scene((x, y, th))
+        planner = Planner.prepare(scene)
+        start = (x, y)
+        lead: list[tuple[float, float]] = []
+        if not planner.is_free(start) and not planner.cspace.free.is_empty:
+            # inside a grown sensed obstacle (it stopped close to one): leave by the nearest free point
+            _, q = nearest_points(Point(planner.cspace.to_local(np.array(start))), planner.cspace.free)
+            near = planner.cspace.to_world(np.array([[q.x, q.y]]))[0]
+            start = (float(near[0]), float(near[1]))
+            lead = [(x, y)]
+        result = planner.query(start, tuple(self.goal))
+        if not first:
+            self.replans += 1
+        self.plan_ms.append(1000 * (time.perf_counter() - t0))
+        self.blocked_for = 0.0
+        self.since_retry = 0.0
+        if not result.solved:
+            self.controller = None
+            self.waypoints = []
+            if self.fallback is None:  # the map says no path: not proof; follow boundaries instead
+                self.fallback = TangentBug(self.cfg)
+                self.fallback.reset(obs, Given())
+            return
+        self.fallback = None
+        self.waypoints = lead + [tuple(w) for w in result.waypoints]
+        solid = shapely.union_all([self.walls, *self._obstacles()])
+        shapely.prepare(solid)
+        keep = self.cfg.radius + self.cfg.body_margin
+        r = self.cfg.radius
+
+        def free(px: float, py: float) -> bool:  # the bare disc off the corrected map, and off the scan
+            off_map = not shapely.dwithin(solid, Point(px, py), r) or math.dist((px, py), (x, y)) < 0.5
+            return off_map and clear_of(self.points, px, py, keep)
+
+        self.controller = track(np.array(self.waypoints), self.cfg, free)
+
+    def _path_blocked(self) -> bool:
+        """The path ahead comes within the robot's reach of a sensed obstacle."""
+        if self.sensed.is_empty or self.controller is None:
+            return False
+        track_path = self.controller.path
+        s0 = self.controller.s
+        ahead = [
+            track_path.at(s)
+            for s in np.arange(s0, min(track_path.length, s0 + self.cfg.lookahead_check), 0.1)
+        ]
+        if len(ahead) < 2:
+            return False
+        reach = self.cfg.radius + self.map.margin * 0.5
+        return bool(self.sensed.distance(LineString(ahead)) < reach)
+
+    def stats(self) -> dict:
+        """Replans, map obstacles dropped as absent, sensed pieces (all deterministic)."""
+        return {"replans": self.replans, "dropped": self.dropped, "sensed_pieces": len(self.pieces)}
+
+    # ---- acting
+
+    def act(self, obs: dict) -> np.ndarray:
+        c = self.cfg
+        scan = Scan.of(obs, c)
+        self.points = scan.to_world(scan.points)
+        changed = self._learn(scan)
+        if self.fallback is not None:
+            self.since_retry += c.dt
+            if self.since_retry >= c.retry_s - 1e-9 or (changed and self.dropped):
+                self._replan(obs)
+            if self.fallback is not None:
+                out = self.fallback.act(obs)
+                self.hits, self.walked = self.fallback.hits, self.fallback.walked
+                if self.fallback.status != Status.RUNNING:
+                    self.status = self.fallback.status  # TangentBug's proof that the goal is unreachable
+                return out
+        if self.controller is None:
+            return self.action(0.0, 0.0)
+        if changed and self._path_blocked():
+            self._replan(obs)
+            if self.controller is None:
+                return self.act_fallback(obs)
+        cmd = self.controller.step(scan.pose, c.dt)
+        self.blocked_for = self.blocked_for + c.dt if cmd.blocked else 0.0
+        if self.blocked_for >= 1.0 - 1e-9:
+            here = scan.position
+            self.stuck = self.stuck + 1 if math.dist(here, self.stuck_at) < 0.1 else 0
+            self.stuck_at = here
+            if self.stuck >= 3:  # replanning does not free it: follow the boundary for a while
+                self.stuck = 0
+                self.controller, self.waypoints = None, []
+                self.fallback = TangentBug(self.cfg)
+                self.fallback.reset(obs, Given())
+                return self.act_fallback(obs)
+            self._replan(obs)
+            if self.controller is None:
+                return self.act_fallback(obs)
+            cmd = self.controller.step(scan.pose, c.dt)
+        return self.action(cmd.v, cmd.omega)
+
+    def act_fallback(self, obs: dict) -> np.ndarray:
+        return self.fallback.act(obs) if self.fallback is not None else self.action(0.0, 0.0)
