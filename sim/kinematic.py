@@ -67,7 +67,7 @@ def cast_along(origin, cos: np.ndarray, sin: np.ndarray, range_max: float, edges
         u = ((ax - ox) * dy - (ay - oy) * dx) / den
     hit = (np.abs(den) > 1e-15) & (t >= 0) & (u >= 0) & (u <= 1)
     t = np.where(hit, t, np.inf)
-    return np.minimum(t.min(axis=1), range_max)
+    return np.minimum(t.min(axis=1, initial=np.inf), range_max)
 
 
 @dataclass

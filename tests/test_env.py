@@ -413,3 +413,14 @@ def test_the_geometric_lidar_equals_bullets_ray_casts(name):
         e.close()
     with pytest.raises(ValueError, match="caster"):
         NavEnv(scene=scene, lidar=replace(LidarConfig(), caster="sonar")).reset(seed=0)
+
+
+@pytest.mark.parametrize("backend", ["pybullet", "kinematic"])
+def test_a_short_lidar_far_from_everything_reads_its_range(backend):
+    """No edge within the sensor's reach (the geometric lidar culls them all): every ray reads the range."""
+    from sim.kinematic import LidarConfig
+
+    env = NavEnv(scene="rooms_doors", backend=backend, lidar=LidarConfig(range_max=0.3))
+    obs, _ = env.reset(seed=0)
+    assert np.all(obs["lidar"] == np.float32(0.3))
+    env.close()
