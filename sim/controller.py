@@ -56,7 +56,9 @@ class PursuitConfig:
     goal_tolerance: float = 0.03
     """Goal reached within this distance [m]."""
     collision_horizon: float = 0.6
-    """Forward collision check looks this far ahead along the commanded arc [s]."""
+    """Forward collision check looks this far ahead along the commanded arc [s]..."""
+    min_check: float = 0.1
+    """...and at least this far [m]: a robot blocked at a crawl does not creep up on what blocks it."""
 
 
 PLAIN = PursuitConfig(max_speed=0.4, min_lookahead=0.5, max_lookahead=0.5)
@@ -154,6 +156,8 @@ class RegulatedPurePursuit:
             return True
         x, y, th = pose
         dt = 0.05
+        scale = max(1.0, self.cfg.min_check / (v * self.cfg.collision_horizon))
+        v, omega = v * scale, omega * scale  # the same arc, checked at least min_check far
         for _ in range(int(self.cfg.collision_horizon / dt)):
             th += omega * dt / 2
             x += v * math.cos(th) * dt

@@ -94,7 +94,7 @@ def test_world_and_map_are_two_values():
     assert len(told.waypoints) == 2  # a straight line on an empty map
     # its lidar-checked arc stops it before the wall the map lacks: blocked, never through it
     assert told.outcome == "blocked" and told.proofs["contacts"] == 0
-    assert 0 <= told.proofs["min_clearance_m"] < 0.1
+    assert 0 <= told.proofs["min_clearance_m"] < 0.2  # stopped just short of it
 
 
 def test_rows_are_identical_with_one_and_two_workers(tmp_path):

@@ -177,6 +177,19 @@ class HybridAgent(AgentBase):
 
         self.controller = track(np.array(self.waypoints), self.cfg, free)
 
+    def _close_gap(self, scan: Scan) -> None:
+        """Blocked by its arc check where its map saw a way: the sensed points that block it are grown by the
+        passing margin and added as obstacles, so the replan does not send it through the same gap."""
+        x, y, th = scan.pose
+        ahead = np.array([x + 0.15 * np.cos(th), y + 0.15 * np.sin(th)])
+        near = self.points[np.hypot(*(self.points - ahead).T) < self.cfg.radius + self.cfg.pass_margin + 0.1]
+        every = max(1, len(near) // 12)
+        pieces = [Point(p).buffer(self.cfg.pass_margin, quad_segs=2) for p in near[::every]]
+        pieces = [g for g in pieces if g.distance(Point(x, y)) > self.cfg.radius]  # never over the robot
+        if pieces:
+            self.pieces += pieces
+            self.sensed = shapely.union_all([self.sensed, *pieces])
+
     def _path_blocked(self) -> bool:
         """The path ahead comes within the robot's reach of a sensed obstacle."""
         if self.sensed.is_empty or self.controller is None:
@@ -222,6 +235,7 @@ class HybridAgent(AgentBase):
         cmd = self.controller.step(scan.pose, c.dt)
         self.blocked_for = self.blocked_for + c.dt if cmd.blocked else 0.0
         if self.blocked_for >= 1.0 - 1e-9:
+            self._close_gap(scan)
             here = scan.position
             self.stuck = self.stuck + 1 if math.dist(here, self.stuck_at) < 0.1 else 0
             self.stuck_at = here
