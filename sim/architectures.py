@@ -27,12 +27,11 @@ import statistics
 import sys
 import time
 from collections import defaultdict
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
-from sim.compare import FIELDS, Job, episode, job, row_of, wilson
+from sim.compare import FIELDS, Job, episode, job, row_of, run_all, wilson
 
 ARCHITECTURES = (
     ("deliberative", ("planned",)),
@@ -148,23 +147,7 @@ def architectures_command(args) -> int:
     wall0 = time.perf_counter()
     keyed, cells = grid_jobs(families, errors, args.episodes, args.seed, args.backend)
     jobs = [j for _, j in keyed]
-    from tqdm import tqdm
-
-    bar = tqdm(total=len(jobs), desc="episodes", file=sys.stderr, disable=not sys.stderr.isatty())
-    results: list[tuple[dict, dict]] = []
-    if args.workers > 1:
-        pool = ProcessPoolExecutor(args.workers)
-        try:
-            for res in pool.map(_run, jobs, chunksize=4):
-                results.append(res)
-                bar.update()
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
-    else:
-        for j in jobs:
-            results.append(_run(j))
-            bar.update()
-    bar.close()
+    results: list[tuple[dict, dict]] = run_all(_run, jobs, args.workers, chunksize=4)
     rows = []
     for k, (row, _) in enumerate(results):
         for error, lidar in cells[k]:

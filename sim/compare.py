@@ -218,6 +218,31 @@ def row_of(job: Job, r: EpisodeResult) -> dict:
     return row
 
 
+def run_all(fn, jobs: list, workers: int, chunksize: int = 1) -> list:
+    """``[fn(j) for j in jobs]``, in order, on ``workers`` processes, with a progress bar on a terminal; an
+    interrupt cancels what has not started."""
+    from tqdm import tqdm
+
+    out = []
+    bar = tqdm(total=len(jobs), desc="episodes", file=sys.stderr, disable=not sys.stderr.isatty())
+    try:
+        if workers > 1:
+            pool = ProcessPoolExecutor(workers)
+            try:
+                for res in pool.map(fn, jobs, chunksize=chunksize):
+                    out.append(res)
+                    bar.update()
+            finally:
+                pool.shutdown(wait=True, cancel_futures=True)
+        else:
+            for j in jobs:
+                out.append(fn(j))
+                bar.update()
+    finally:
+        bar.close()
+    return out
+
+
 def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     """95 % Wilson score interval of a proportion k/n."""
     if n == 0:
@@ -347,23 +372,7 @@ def compare_command(args) -> int:
                     perturb=args.perturb,
                 )
             )
-    from tqdm import tqdm
-
-    rows = []
-    bar = tqdm(total=len(jobs), desc="episodes", file=sys.stderr, disable=not sys.stderr.isatty())
-    if args.workers > 1:
-        pool = ProcessPoolExecutor(args.workers)
-        try:
-            for row in pool.map(episode_row, jobs):
-                rows.append(row)
-                bar.update()
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
-    else:
-        for j in jobs:
-            rows.append(episode_row(j))
-            bar.update()
-    bar.close()
+    rows = run_all(episode_row, jobs, args.workers)
     import io
 
     text = io.StringIO(newline="")
