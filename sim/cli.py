@@ -72,28 +72,28 @@ def _divides_physics(text: str) -> int:
     return value
 
 
-def _json_file(text: str) -> Path:
-    path = Path(text)
-    if path.suffix.lower() != ".json":
-        raise argparse.ArgumentTypeError(f"expected a file name ending in .json, got {text!r}")
-    if not path.parent.is_dir():
-        raise argparse.ArgumentTypeError(f"folder {str(path.parent)!r} does not exist")
-    return path
+def _file_ending(suffix: str):
+    """An argparse type: a file name ending in ``suffix`` in a folder that exists."""
+
+    def parse(text: str) -> Path:
+        path = Path(text)
+        if path.suffix.lower() != suffix:
+            raise argparse.ArgumentTypeError(f"expected a file name ending in {suffix}, got {text!r}")
+        if not path.parent.is_dir():
+            raise argparse.ArgumentTypeError(f"folder {str(path.parent)!r} does not exist")
+        return path
+
+    return parse
+
+
+_json_file = _file_ending(".json")
+_png = _file_ending(".png")
 
 
 def _perturbations(text: str):
     from planner.perturb import parse_ops
 
     return parse_ops(text)
-
-
-def _png(text: str) -> Path:
-    path = Path(text)
-    if path.suffix.lower() != ".png":
-        raise argparse.ArgumentTypeError(f"expected a file name ending in .png, got {text!r}")
-    if not path.parent.is_dir():
-        raise argparse.ArgumentTypeError(f"folder {str(path.parent)!r} does not exist")
-    return path
 
 
 def _size(text: str) -> tuple[int, int]:
