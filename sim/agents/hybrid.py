@@ -36,6 +36,9 @@ from sim.agents.planned import clear_of, track
 from sim.agents.scan import Scan
 from sim.agents.tangent_bug import TangentBug
 
+MAX_PIECES = 600
+"""Most sensed pieces the hybrid keeps adding when it closes gaps (its replans plan over all of them) [-]."""
+
 
 @register("hybrid", uses_map=True, order=50)
 class HybridAgent(AgentBase):
@@ -183,6 +186,10 @@ class HybridAgent(AgentBase):
         x, y, th = scan.pose
         ahead = np.array([x + 0.15 * np.cos(th), y + 0.15 * np.sin(th)])
         near = self.points[np.hypot(*(self.points - ahead).T) < self.cfg.radius + self.cfg.pass_margin + 0.1]
+        if len(near) and not self.sensed.is_empty:  # a place already closed is not closed again
+            near = near[~shapely.dwithin(self.sensed, shapely.points(near), 0.5 * self.cfg.pass_margin)]
+        if len(self.pieces) >= MAX_PIECES:
+            return
         every = max(1, len(near) // 12)
         pieces = [Point(p).buffer(self.cfg.pass_margin, quad_segs=2) for p in near[::every]]
         pieces = [g for g in pieces if g.distance(Point(x, y)) > self.cfg.radius]  # never over the robot
