@@ -65,7 +65,6 @@ NEEDS = {
     "hybrid": "a map (may be wrong or empty), localisation, lidar",
 }
 FIELDS_ALL = [*FIELDS[:5], "lidar_range", *FIELDS[5:]]
-MAP_AGENTS = ("planned", "hybrid")
 
 
 def _uses_map(agent: str) -> bool:
@@ -76,7 +75,7 @@ def _uses_map(agent: str) -> bool:
 
 def grid_jobs(
     families, errors, episodes: int, seed: int, backend: str
-) -> tuple[list[tuple[str, Job]], dict[int, list[tuple[str, float]]]]:
+) -> tuple[list[Job], dict[int, list[tuple[str, float]]]]:
     """The grid's distinct jobs (keyed by what they share) and, per job, the (map error, range) cells it
     stands for."""
     from planner.generate import generate_scene
@@ -107,7 +106,7 @@ def grid_jobs(
                             distinct[key] = len(jobs)
                             jobs.append(j)
                         cells[distinct[key]].append((error, lidar))
-    return [(str(k), j) for k, j in enumerate(jobs)], cells
+    return jobs, cells
 
 
 def _run(j: Job) -> tuple[dict, dict]:
@@ -145,8 +144,7 @@ def architectures_command(args) -> int:
         errors.insert(0, "")
     out = prepare_dir(args.out)
     wall0 = time.perf_counter()
-    keyed, cells = grid_jobs(families, errors, args.episodes, args.seed, args.backend)
-    jobs = [j for _, j in keyed]
+    jobs, cells = grid_jobs(families, errors, args.episodes, args.seed, args.backend)
     results: list[tuple[dict, dict]] = run_all(_run, jobs, args.workers, chunksize=4)
     rows = []
     for k, (row, _) in enumerate(results):

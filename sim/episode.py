@@ -22,9 +22,6 @@ from planner.scene import Scene
 from sim.agents import REGISTRY, AgentConfig, Given, Status, make_agent
 from sim.env import CONTROL_HZ, NavEnv
 
-OUTCOMES = ("success", "timeout", "loop", "declared_unreachable", "no_path", "collision")
-"""Every way an episode ends: the env's (success, collision, timeout) and the agents' declarations."""
-
 
 @dataclass(frozen=True, slots=True)
 class EpisodeSpec:
