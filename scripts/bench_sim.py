@@ -3,8 +3,8 @@
 1. The same world (robot + 20 obstacles, 240 Hz) stepped with bare ``stepSimulation`` and with the World's
    step hook running the ContactMonitor (contacts every step, distance queries every 8 steps), while the
    robot drives; steps/s for each, medians of ``--repeats`` runs, in one process, alternating.
-2. The real ``qfree run`` code path (``sim.run.run_scene``) on the default scene, with 640x480 video at 30 fps
-   and with no video: real-time factor = simulated time / wall time, medians of ``--repeats`` runs.
+2. The real ``qfree run`` code path (``sim.runner.run_scene``) on the default scene, with 640x480 video at
+   30 fps and with no video: real-time factor = simulated time / wall time, medians of ``--repeats`` runs.
 
     python scripts/bench_sim.py            # writes bench-out/sim.md
 """
@@ -28,7 +28,7 @@ from planner.scene import load_scene, parse_scene  # noqa: E402
 from sim.bullet import pb  # noqa: E402
 from sim.proofs import ContactMonitor  # noqa: E402
 from sim.robot import Robot, RobotConfig  # noqa: E402
-from sim.run import RunConfig, run_scene  # noqa: E402
+from sim.runner import RunConfig, run_scene  # noqa: E402
 from sim.world import World  # noqa: E402
 
 DEFAULT_SCENE = "u_trap"

@@ -1,12 +1,32 @@
 """qfree simulation: PyBullet world, robot, controller, sensors, verification, Gymnasium env.
 
+The public Python API (:mod:`sim.api`) is importable from here: ``from sim import run, assert_q_free``.
+
 Importing ``sim`` registers ``qfree/Nav-v0`` (Gymnasium has no entry-point discovery); make it as
 ``gymnasium.make("sim:qfree/Nav-v0")``, which imports ``sim`` first in any process.
 """
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
 
 import gymnasium as _gym
 
 from sim.limits import MAX_EPISODE_STEPS as _STEPS
 
+if TYPE_CHECKING:
+    from sim.api import Contact, Report, assert_q_free, failure_message, load_scene, plan, run
+
+__all__ = ["Contact", "Report", "assert_q_free", "failure_message", "load_scene", "plan", "run"]
+
 if "qfree/Nav-v0" not in _gym.registry:
     _gym.register(id="qfree/Nav-v0", entry_point="sim.env:NavEnv", max_episode_steps=_STEPS)
+
+
+def __getattr__(name: str):
+    """The API's names, imported on first use (``import sim`` stays light)."""
+    if name in __all__:
+        import sim.api
+
+        return getattr(sim.api, name)
+    raise AttributeError(f"module 'sim' has no attribute {name!r}")

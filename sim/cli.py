@@ -88,6 +88,7 @@ def _file_ending(suffix: str):
 
 _json_file = _file_ending(".json")
 _png = _file_ending(".png")
+_xml_file = _file_ending(".xml")
 
 
 def _perturbations(text: str):
@@ -181,6 +182,17 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--size", type=_size, default=(640, 480))
     r.add_argument("--seed", type=SEED, default=0)
     r.add_argument("--max-time", type=_positive_float, default=None, help="simulated time budget [s]")
+
+    k = sub.add_parser("check", help="scenes as regression tests: all three proofs, JUnit XML for CI")
+    k.add_argument("scenes", nargs="+", metavar="SCENE_OR_DIR", help="scene files, bundled names or folders")
+    k.add_argument("--agent", choices=AGENTS, default="planned")
+    k.add_argument("--controller", choices=("regulated", "plain"), default="regulated")
+    k.add_argument("--workers", type=_int_at_least(1), default=1)
+    k.add_argument(
+        "--junit", type=_xml_file, help="write JUnit XML (one testcase per scene) to this .xml file"
+    )
+    k.add_argument("--out", type=Path, help="write each scene's JSON, PNG and MP4 into this folder")
+    k.add_argument("--max-time", type=_positive_float, default=None, help="simulated time budget [s]")
 
     m = sub.add_parser("compare", help="planned vs reactive agents on the same seeded scenes")
     m.add_argument("--agents", default=",".join(AGENTS))
@@ -304,9 +316,15 @@ def cmd_cspace(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from sim.run import run_command
+    from sim.runner import run_command
 
     return run_command(args)
+
+
+def cmd_check(args) -> int:
+    from sim.check import check_command
+
+    return check_command(args)
 
 
 def cmd_compare(args) -> int:
@@ -358,6 +376,7 @@ def main(argv: list[str] | None = None) -> int:
             "scenes": cmd_scenes,
             "cspace": cmd_cspace,
             "run": cmd_run,
+            "check": cmd_check,
             "compare": cmd_compare,
             "architectures": cmd_architectures,
         }[args.command]

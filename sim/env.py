@@ -161,8 +161,12 @@ class PyBulletBackend:
         """Skip the contact poll on substeps that cannot hold a contact (False: poll after every one)."""
         self.poses: list[tuple[float, float, float]] | None = None
         """With the geometric proof on: the base pose after every physics substep (world frame)."""
+        self.pose_dt = 1.0 / PHYSICS_HZ
+        """Time between recorded poses [s]."""
         self.camera = None
         self.camera_every = 0
+        self.first_overlap: tuple[float, float, float, int] | None = None
+        """The first camera frame with robot pixels on obstacle pixels: (t, x, y, pixels)."""
         self.on_frame = None
         """Called with (rgb, overlap pixels) for every proof camera frame."""
         self._substeps = 0
@@ -191,6 +195,8 @@ class PyBulletBackend:
         x, y, _ = self.robot.pose()
         rgb, robot_px = self.camera.render((x, y, self.radius + 0.02))
         overlap = self.camera.check(robot_px)
+        if overlap and self.first_overlap is None:
+            self.first_overlap = (self.world.time, x, y, overlap)
         if self.on_frame is not None:
             self.on_frame(rgb, overlap)
 
@@ -548,16 +554,22 @@ class NavEnv(gym.Env):
     def proof_report(self) -> dict:
         """The episode's proofs so far: contacts always; the exact geometric clearance of the footprint at
         every recorded pose [m] (negative: an overlap) with the geometric proof; the most robot pixels on
-        obstacle pixels in one frame, and the frames checked, with the camera proof (else ``None``)."""
-        from sim.proofs import trajectory_clearance
+        obstacle pixels in one frame, and the frames checked, with the camera proof (else ``None``). Where
+        each proof first failed: ``contact_events[0]``, ``geometry_first_overlap`` (t, position, depth_m,
+        body) and ``camera_first_overlap`` (t, position, pixels), None where it did not."""
+        from sim.proofs import first_overlap, trajectory_clearance
 
         b = self.backend
         poses = b.poses
-        clearance = None
+        clearance = overlap = None
         if poses is not None:
-            clearance, _ = trajectory_clearance(self.scene, np.asarray(poses, float), self.scene.robot_radius)
+            xy = np.asarray(poses, float)
+            clearance, _ = trajectory_clearance(self.scene, xy, self.scene.robot_radius)
+            if clearance < 0.0:
+                overlap = first_overlap(self.scene, xy, self.scene.robot_radius, b.pose_dt)
         camera = getattr(b, "camera", None)
         monitor = getattr(b, "monitor", None)
+        seen = getattr(b, "first_overlap", None)
         return {
             "checks_run": list(self.proofs),
             "contacts": int(b.contacts),
@@ -569,6 +581,14 @@ class NavEnv(gym.Env):
             ),
             "overlap_pixels": None if camera is None else int(camera.max_overlap),
             "frames_checked": 0 if camera is None else int(camera.frames_checked),
+            "geometry_first_overlap": overlap,
+            "camera_first_overlap": None
+            if seen is None
+            else {
+                "t": round(seen[0], 6),
+                "position": [round(seen[1], 6), round(seen[2], 6)],
+                "pixels": int(seen[3]),
+            },
         }
 
     def _goal_distance(self) -> float:
@@ -650,9 +670,11 @@ class KinematicEnvBackend(KinematicBackend):
 
     def record(self, geometry: bool, camera_size, camera_every: int) -> None:
         self.poses = [tuple(self.pose)] if geometry else None
+        self.pose_dt = 0.0
 
     def apply(self, v: float, omega: float, dt: float) -> None:
         super().apply(v, omega, dt)
+        self.pose_dt = dt  # a pose per control step
         if self.poses is not None:
             self.poses.append(tuple(self.pose))
 

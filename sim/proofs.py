@@ -246,6 +246,43 @@ def trajectory_clearance(scene: Scene, poses: np.ndarray, radius: float) -> tupl
     return float(clearance[k]), k
 
 
+def first_overlap(scene: Scene, poses: np.ndarray, radius: float, dt: float) -> dict | None:
+    """Where the geometric proof first fails: the first pose whose footprint disc overlaps an obstacle or a
+    wall, as {t, position, depth_m, body} (pose k is taken at t = k dt), or None if none does."""
+    clearance = clearances(scene, poses, radius)
+    bad = np.flatnonzero(clearance < 0.0)
+    if not len(bad):
+        return None
+    k = int(bad[0])
+    x, y = (float(v) for v in np.asarray(poses, float)[k, :2])
+    return {
+        "t": round(k * dt, 6),
+        "position": [round(x, 6), round(y, 6)],
+        "depth_m": round(float(-clearance[k]), 6),
+        "body": nearest_body(scene, (x, y)),
+    }
+
+
+def nearest_body(scene: Scene, xy: tuple[float, float]) -> str:
+    """The name of the obstacle or wall (``wall_south`` ... as the World names them) nearest a point."""
+    from shapely.geometry import Point
+
+    p = Point(xy)
+    xmin, ymin, xmax, ymax = scene.bounds
+    walls = {
+        "wall_south": xy[1] - ymin,
+        "wall_north": ymax - xy[1],
+        "wall_west": xy[0] - xmin,
+        "wall_east": xmax - xy[0],
+    }
+    best, name = min((d, n) for n, d in walls.items())
+    for o in scene.obstacles:
+        d = o.polygon.distance(p)
+        if d < best:
+            best, name = d, o.name
+    return name
+
+
 def clearances(scene: Scene, poses: np.ndarray, radius: float) -> np.ndarray:
     """The exact clearance of the footprint disc at each pose (negative = overlap) [m].
 

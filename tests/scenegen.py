@@ -153,3 +153,16 @@ def nearly_collinear(seed, count=5, size=100.0, offset=(0.0, 0.0)):
         (base.goal[0] + offset[0], base.goal[1] + offset[1]),
         (x0 + offset[0], y0 + offset[1], x1 + offset[0], y1 + offset[1]),
     )
+
+
+def pillars():
+    """Held-out: two convex pillars between start and goal in a 9 x 6 arena (never bundled)."""
+    return make(
+        [[(3.0, 1.2), (4.1, 1.6), (3.7, 3.4), (2.8, 2.9)], [(5.6, 3.2), (6.5, 3.0), (6.9, 4.8), (5.8, 5.1)]],
+        (1.0, 3.0),
+        (8.0, 3.4),
+        bounds=(0, 0, 9, 6),
+        radius=0.18,
+        margin=0.05,
+        name="pillars",
+    )

@@ -10,26 +10,13 @@ import numpy as np
 import pytest
 
 from planner.scene import load_scene
-from scenegen import make, rotated_u_trap
+from scenegen import make, pillars, rotated_u_trap
 from sim.agents import REGISTRY, Given, Status, register
 from sim.cli import main
 from sim.compare import episode_row, job
 from sim.episode import EpisodeSpec, run_episode
-from sim.run import RunConfig, run_scene
+from sim.runner import RunConfig, run_scene
 from sim.video import read_frame_count
-
-
-def pillars():
-    """Held-out: two convex pillars between start and goal in a 9 x 6 arena (never bundled)."""
-    return make(
-        [[(3.0, 1.2), (4.1, 1.6), (3.7, 3.4), (2.8, 2.9)], [(5.6, 3.2), (6.5, 3.0), (6.9, 4.8), (5.8, 5.1)]],
-        (1.0, 3.0),
-        (8.0, 3.4),
-        bounds=(0, 0, 9, 6),
-        radius=0.18,
-        margin=0.05,
-        name="pillars",
-    )
 
 
 @pytest.mark.parametrize("agent", list(REGISTRY))

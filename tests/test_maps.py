@@ -12,7 +12,7 @@ from planner.plan import Status, plan
 from planner.scene import load_scene, parse_scene
 from sim.cli import main
 from sim.episode import EpisodeSpec, run_episode
-from sim.run import RunConfig, run_scene
+from sim.runner import RunConfig, run_scene
 
 
 def scene_dict(obstacles, start=(1.0, 3.0), goal=(9.0, 3.0), bounds=(0, 0, 10, 6), name="held"):

@@ -12,7 +12,7 @@ from sim.bullet import pb
 from sim.controller import PursuitConfig
 from sim.proofs import trajectory_clearance
 from sim.robot import EMPTY_ARENA, Robot, RobotConfig, steady_state_twist
-from sim.run import RunConfig, run_scene
+from sim.runner import RunConfig, run_scene
 from sim.video import read_frame_count
 from sim.world import World
 

@@ -37,6 +37,9 @@ class RunConfig:
     controller: str = "regulated"
     """The planned agent's path tracker."""
     video: bool = True
+    """Write the MP4 (with ``out``); it needs the camera, so it turns the camera proof on."""
+    camera: bool = False
+    """Run the camera proof even without video (video always runs it)."""
     fps: int = 30
     """Camera frames (and MP4 frames) per simulated second; divides the physics rate."""
     size: tuple[int, int] = (640, 480)
@@ -123,7 +126,7 @@ def run_scene(
             control_hz=cfg.control_hz,
             max_steps=steps,
             geometry=True,
-            camera=cfg.video,
+            camera=cfg.video or cfg.camera,
             video=video,
             fps=cfg.fps,
             size=cfg.size,
@@ -165,6 +168,8 @@ def run_scene(
             "overlap_pixels": p["overlap_pixels"],
             "frames_checked": p["frames_checked"],
             "min_clearance_m": p["min_clearance_m"],
+            "geometry_first_overlap": p["geometry_first_overlap"],
+            "camera_first_overlap": p["camera_first_overlap"],
             "executed_length_m": executed_length(result.trajectory),
             "max_cross_track_m": _cross_track(result) if result.waypoints else None,
             "margin_m": scene.margin,

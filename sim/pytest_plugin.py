@@ -1,0 +1,48 @@
+"""qfree's pytest plugin (the ``pytest11`` entry point ``qfree``; disable with ``-p no:qfree``).
+
+While a test runs, :func:`sim.assert_q_free` saves each run's MP4, PNG and JSON in a fresh folder under the
+test session's temporary folder (``--basetemp``; pytest keeps the last three sessions'), named for the test.
+The ``q_free`` fixture is :func:`sim.assert_q_free` with the files saved under the test's ``tmp_path``.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+
+test_folder: Callable[[str], Path] | None = None
+"""While a test runs: a fresh folder for one scene's run, under the session's temporary folder."""
+
+
+@pytest.fixture(autouse=True)
+def _qfree_test_folder(
+    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
+) -> Iterator[None]:
+    """Tell :func:`sim.assert_q_free` where this test's runs go (a folder is made only when one runs)."""
+    global test_folder
+    test = re.sub(r"[^A-Za-z0-9_-]+", "_", request.node.name)[:40] or "test"
+
+    def folder(scene: str) -> Path:
+        return tmp_path_factory.mktemp(f"{test}-{scene[:40]}", numbered=True)
+
+    test_folder = folder
+    try:
+        yield
+    finally:
+        test_folder = None
+
+
+@pytest.fixture
+def q_free(tmp_path: Path) -> Callable:
+    """``q_free(scene, **options)``: :func:`sim.assert_q_free` saving its files under ``tmp_path``/<scene>."""
+    from sim.api import _scene, assert_q_free
+
+    def check(scene, **options):
+        world = _scene(scene)
+        options.setdefault("out", tmp_path / world.name)
+        return assert_q_free(world, **options)
+
+    return check
