@@ -268,7 +268,9 @@ def configuration_space(
         footprint = Footprint.disc(r + m, config)
         overshoot = config.disc_overshoot(r + m)
     ox, oy = origin
-    local_obstacles = tuple(Polygon([(x - ox, y - oy) for x, y in o.vertices]) for o in scene.obstacles)
+    local_obstacles = tuple(  # a moving obstacle is not planned around: where it will be is not known
+        Polygon([(x - ox, y - oy) for x, y in o.vertices]) for o in scene.obstacles if o.motion is None
+    )
     fx0, fy0, fx1, fy1 = footprint.extent
     ax0, ay0 = xmin - ox - fx0, ymin - oy - fy0
     ax1, ay1 = xmax - ox - fx1, ymax - oy - fy1

@@ -15,6 +15,10 @@ Families:
   random size, wall thickness, arm lengths and rotation; the start in front of the mouth or inside it;
 - ``enclosed``: a closed wall ring (a random star-shaped polygon, cut into two touching pieces) around the
   goal or around the start: no path exists;
+- ``long-wall``: the lost cow's fence: a straight wall 44.4 m long across the way from the start to the
+  goal, 2 m in front of the start, with one opening (0.7 to 1.0 m wide) whose near edge is at a random
+  offset x from the start's foot point, 1.2 m <= |x| <= 11.6 m either way (:func:`long_wall_scene`,
+  :func:`long_wall_gate`);
 - ``bench``: disjoint convex and star-shaped polygons in a 1000 m box for a point robot, with a total
   vertex count (the planner benchmark's scenes).
 """
@@ -41,6 +45,7 @@ FAMILIES = (
     "mazes",
     "u-trap",
     "enclosed",
+    "long-wall",
 )
 _FAMILY_ID = {name: k for k, name in enumerate((*FAMILIES[:5], "bench", *FAMILIES[5:]))}
 """Seed-stream ids: a new family takes the next id, so older families' scenes never change."""
@@ -298,6 +303,40 @@ def _enclosed_family(rng, name: str) -> dict:
     return _place(pieces, start, goal, 0.0, name)
 
 
+LONG_WALL_HALF = 22.2
+"""Half the long wall's length: past the 16u excursion of u = 1.2 m with 3 m to spare [m]."""
+
+
+def long_wall_scene(offset: float, width: float = 0.8, name: str = "long-wall") -> dict:
+    """A straight wall along x, 2 m in front of the start (which faces it), the goal 2 m behind it, straight
+    across; one opening ``width`` wide whose near edge lies ``offset`` along the wall from the start's foot
+    point (> 0: to the right of a robot facing the wall)."""
+    h, t = LONG_WALL_HALF, 0.2
+    foot, wall_y = h + 2.0, 4.0
+    if offset >= 0:
+        g0, g1 = foot + offset, foot + offset + width
+    else:
+        g0, g1 = foot + offset - width, foot + offset
+    pieces = [_rect(foot - h, wall_y, g0, wall_y + t), _rect(g1, wall_y, foot + h, wall_y + t)]
+    d = _base(name, (0, 0, _r(2 * h + 4.0), 8.0), pieces, names=["fence_a", "fence_b"])
+    return {**d, "start": [_r(foot), 2.0, _r(math.pi / 2)], "goal": [_r(foot), 6.2]}
+
+
+def long_wall_gate(scene: Scene) -> float:
+    """The signed offset along the wall of a long-wall scene's opening's near edge from the start's foot
+    point (> 0: to the right of a robot facing the wall) [m]."""
+    parts = {o.name: o for o in scene.obstacles}
+    g0 = max(x for x, _ in parts["fence_a"].vertices)
+    g1 = min(x for x, _ in parts["fence_b"].vertices)
+    foot = scene.start[0]
+    return g0 - foot if g0 > foot else g1 - foot
+
+
+def _long_wall_family(rng, name: str) -> dict:
+    side = 1.0 if rng.random() < 0.5 else -1.0
+    return long_wall_scene(_r(side * rng.uniform(1.2, 11.6)), _r(rng.uniform(0.7, 1.0)), name)
+
+
 def generate_scene(family: str, seed: int, index: int = 0) -> Scene:
     """The ``index``-th scene of ``family`` for ``seed`` (deterministic).
 
@@ -326,6 +365,8 @@ def generate_scene_dict(family: str, seed: int, index: int = 0) -> dict:
             return _u_trap_family(rng, name)
         elif family == "enclosed":
             return _enclosed_family(rng, name)
+        elif family == "long-wall":
+            return _long_wall_family(rng, name)
         else:
             return _maze_family(rng, name)
         placed = _place_ends(rng, d)

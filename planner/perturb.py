@@ -13,7 +13,19 @@ obstacle kept with ``in_map: false`` plus its map copy with ``in_world: false``.
 - ``jitter:S``: every map vertex moved by Gaussian noise of S m;
 - ``shift:D``, ``rotate:A``: the whole map mis-registered by D m in a random direction, or A degrees about the
   arena's centre;
-- ``no_map``: the map holds no obstacle.
+- ``no_map``: the map holds no obstacle;
+- ``dynamic:K,V``: K moving discs (0.25 m radius, never in a map) that cross the map's optimal path back and
+  forth at V m/s, each sweeping 3 m across it at a seeded place along it (30 to 70 % of its length) and
+  starting at a seeded point of its sweep, clear of the start and the goal.
+
+Three more operations are not about the map but about the robot's senses and wheels; they leave the scene
+as it is and are applied by the episode (:class:`sim.noise.Noise`), seeded by its seed:
+
+- ``lidar_noise:S,P``: Gaussian noise of S m on every lidar range, and each ray lost (reading its maximum
+  range) with probability P;
+- ``odom:S``: the ``pose`` observation drifts by a random walk of S m per square root of metre travelled (the
+  goal's distance and bearing are read from that pose);
+- ``actuation:G``: each wheel's speed off by a gain error drawn once per episode, uniform in [-G, G].
 
 Deterministic per (scene, operations, seed). The walls are always known.
 """
@@ -32,8 +44,12 @@ from shapely.geometry import LineString, Point, Polygon, box
 from planner.errors import UsageError
 from planner.scene import Obstacle, Scene
 
-OPS = ("unmapped", "blocker", "phantom", "jitter", "shift", "rotate", "no_map")
+NOISE_OPS = ("lidar_noise", "odom", "actuation")
+"""The operations on the robot's senses and wheels (the episode applies them; the scene is unchanged)."""
+OPS = ("unmapped", "blocker", "phantom", "jitter", "shift", "rotate", "no_map", "dynamic", *NOISE_OPS)
 """The perturbation operations."""
+TWO_VALUES = ("lidar_noise", "dynamic")
+"""Operations that take two numbers (``name:A,B``)."""
 MAX_COUNT = 50
 """Most blockers or phantoms one operation places [-]."""
 
@@ -42,17 +58,36 @@ MAX_COUNT = 50
 class Op:
     name: str
     value: float = 0.0
+    value2: float | None = None
+    """The second number of a two-number operation (``lidar_noise:S,P``)."""
 
     def __str__(self) -> str:
-        return self.name if self.name == "no_map" else f"{self.name}:{self.value:g}"
+        if self.name == "no_map":
+            return self.name
+        return f"{self.name}:{self.value:g}" + ("" if self.value2 is None else f",{self.value2:g}")
+
+    @property
+    def is_noise(self) -> bool:
+        return self.name in NOISE_OPS
+
+
+def _parts(text: str) -> list[str]:
+    """The operations' texts: commas separate them, except the one inside ``lidar_noise:S,P``."""
+    out: list[str] = []
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        if ":" not in part and out and out[-1].partition(":")[0] in TWO_VALUES and "," not in out[-1]:
+            out[-1] = f"{out[-1]},{part}"
+        else:
+            out.append(part)
+    return out
 
 
 def parse_ops(text: str, where: str = "--perturb") -> tuple[Op, ...]:
     """``"unmapped:0.25,blocker:1"`` as operations; a malformed one is a :class:`UsageError` naming it."""
     ops = []
-    for part in (p.strip() for p in text.split(",")):
-        if not part:
-            continue
+    for part in _parts(text):
         name, _, arg = part.partition(":")
         if name not in OPS:
             raise UsageError(f"{where}: unknown perturbation {name!r} (choose from {', '.join(OPS)})")
@@ -61,12 +96,33 @@ def parse_ops(text: str, where: str = "--perturb") -> tuple[Op, ...]:
                 raise UsageError(f"{where}: no_map takes no value, got {part!r}")
             ops.append(Op(name))
             continue
-        try:
-            value = float(arg)
-        except ValueError:
-            raise UsageError(f"{where}: {name} needs a number, as in {name}:1, got {part!r}") from None
-        if not math.isfinite(value) or value < 0:
-            raise UsageError(f"{where}: {name} needs a finite number >= 0, got {arg!r}")
+        if name in TWO_VALUES:
+            first, comma, second = arg.partition(",")
+            if not comma:
+                raise UsageError(f"{where}: {name} needs two numbers, as in {name}:0.02,0.05, got {part!r}")
+            value, value2 = _number(where, name, first, part), _number(where, name, second, part)
+            if name == "dynamic":
+                if value != int(value) or value > MAX_COUNT:
+                    raise UsageError(
+                        f"{where}: dynamic's count is a whole number from 0 to {MAX_COUNT}, got {value:g}"
+                    )
+                if not 0 < value2 <= 2.0:
+                    raise UsageError(
+                        f"{where}: dynamic's speed is more than 0 and at most 2 m/s, got {value2:g}"
+                    )
+                ops.append(Op(name, value, value2))
+                continue
+            if value > 1.0:
+                raise UsageError(f"{where}: {name}'s range noise is at most 1 m, got {value:g}")
+            if value2 >= 1.0:
+                raise UsageError(f"{where}: {name}'s dropout is a probability below 1, got {value2:g}")
+            ops.append(Op(name, value, value2))
+            continue
+        value = _number(where, name, arg, part)
+        if name == "odom" and value > 1.0:
+            raise UsageError(f"{where}: odom is at most 1 m per square root of metre, got {value:g}")
+        if name == "actuation" and value > 0.5:
+            raise UsageError(f"{where}: actuation is a gain error of at most 0.5, got {value:g}")
         if name == "unmapped" and value > 1:
             raise UsageError(f"{where}: unmapped is a fraction from 0 to 1, got {value:g}")
         if name in ("blocker", "phantom") and (value != int(value) or value > MAX_COUNT):
@@ -77,6 +133,16 @@ def parse_ops(text: str, where: str = "--perturb") -> tuple[Op, ...]:
             raise UsageError(f"{where}: rotate is at most 180 degrees, got {value:g}")
         ops.append(Op(name, value))
     return tuple(ops)
+
+
+def _number(where: str, name: str, arg: str, part: str) -> float:
+    try:
+        value = float(arg)
+    except ValueError:
+        raise UsageError(f"{where}: {name} needs a number, as in {name}:1, got {part!r}") from None
+    if not math.isfinite(value) or value < 0:
+        raise UsageError(f"{where}: {name} needs a finite number >= 0, got {arg!r}")
+    return value
 
 
 def describe(ops: tuple[Op, ...]) -> str:
@@ -91,9 +157,12 @@ def perturb(scene: Scene, ops: tuple[Op, ...] | str, seed: int) -> Scene:
     from planner.scene import parse_scene
 
     source = scene.source
-    for k, op in enumerate(ops):
+    for k, op in enumerate(o for o in ops if not o.is_noise):  # noise leaves the scene as it is
         rng = np.random.default_rng([seed, k, zlib.crc32(f"{scene.name}/{op}".encode())])
-        scene = _APPLY[op.name](scene, op.value, rng)
+        if op.name == "dynamic":
+            scene = _dynamic(scene, op.value, float(op.value2 or 0.0), rng)
+        else:
+            scene = _APPLY[op.name](scene, op.value, rng)
     return parse_scene(scene.to_dict(), source)  # the perturbed scene is a valid scene file
 
 
@@ -152,6 +221,52 @@ def _blocker(scene: Scene, count: float, rng) -> Scene:
             if plan(world).status is Status.SOLVED:
                 added.append(candidate)
                 break
+    return replace(scene, obstacles=scene.obstacles + tuple(added))
+
+
+DYNAMIC_RADIUS = 0.25
+"""Radius of a ``dynamic`` disc [m]."""
+DYNAMIC_SWEEP = 3.0
+"""Length of a ``dynamic`` disc's sweep across the path [m]."""
+
+
+def _dynamic(scene: Scene, count: float, speed: float, rng) -> Scene:
+    """Moving discs crossing the map's optimal path (in the world, never in a map)."""
+    from planner.scene import Motion
+
+    path = _optimal_path(scene.as_map())
+    if path is None:
+        return scene
+    xmin, ymin, xmax, ymax = scene.bounds
+    rad = DYNAMIC_RADIUS
+    clear = scene.robot_radius + rad + 0.3
+    added: list[Obstacle] = []
+    ring = [(rad * math.cos(a), rad * math.sin(a)) for a in np.arange(12) * (2 * math.pi / 12)]
+    for k in range(int(count)):
+        for _ in range(30):
+            s = float(rng.uniform(0.3, 0.7)) * path.length
+            p = path.interpolate(s)
+            a, b = path.interpolate(max(0.0, s - 0.05)), path.interpolate(min(path.length, s + 0.05))
+            heading = math.atan2(b.y - a.y, b.x - a.x)
+            nx, ny = -math.sin(heading), math.cos(heading)
+            half = DYNAMIC_SWEEP / 2
+            ends = [(p.x - half * nx, p.y - half * ny), (p.x + half * nx, p.y + half * ny)]
+            ends = [
+                (min(max(x, xmin + rad), xmax - rad), min(max(y, ymin + rad), ymax - rad)) for x, y in ends
+            ]
+            sweep = LineString(ends)
+            if (
+                sweep.length < 1.0
+                or sweep.distance(Point(scene.start[:2])) < clear
+                or sweep.distance(Point(scene.goal)) < clear
+            ):
+                continue
+            begin = sweep.interpolate(float(rng.uniform(0.0, 1.0)) * sweep.length)
+            waypoints = ((begin.x, begin.y), ends[1], ends[0])  # from a seeded point, then back and forth
+            verts = tuple((round(begin.x + x, 6), round(begin.y + y, 6)) for x, y in ring)
+            motion = Motion(tuple((round(x, 6), round(y, 6)) for x, y in waypoints), speed)
+            added.append(Obstacle(f"dynamic{k}", verts, 0.5, in_map=False, motion=motion))
+            break
     return replace(scene, obstacles=scene.obstacles + tuple(added))
 
 

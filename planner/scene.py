@@ -25,6 +25,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
@@ -59,10 +60,55 @@ _NAME = re.compile(r"[A-Za-z0-9_\-][A-Za-z0-9._\-]{0,63}")
 
 _TOP_FIELDS = {"format", "name", "units", "bounds", "robot", "margin", "start", "goal", "obstacles"}
 _REQUIRED = ("format", "name", "bounds", "start", "goal", "obstacles")
-_OBSTACLE_FIELDS = {"name", "vertices", "height", "in_map", "in_world"}
+_OBSTACLE_FIELDS = {"name", "vertices", "height", "in_map", "in_world", "motion"}
+_MOTION_FIELDS = {"waypoints", "speed"}
+MAX_MOTION_WAYPOINTS = 100
+"""Most waypoints of one moving obstacle's motion [-]."""
+MAX_MOTION_SPEED = 2.0
+"""Fastest a moving obstacle may go [m/s]."""
 _ROBOT_FIELDS = {"radius"}
 
 Point = tuple[float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class Motion:
+    """An obstacle that moves back and forth along ``waypoints`` at ``speed``: at time t it is its polygon
+    translated by p(t) - waypoints[0], where p(t) runs from the first waypoint to the last and back."""
+
+    waypoints: tuple[Point, ...]
+    """At least two; the first is where the polygon is as given [m]."""
+    speed: float
+    """[m/s]"""
+
+    @property
+    def length(self) -> float:
+        """The polyline's length, one way [m]."""
+        w = np.asarray(self.waypoints, float)
+        return float(np.sum(np.hypot(*np.diff(w, axis=0).T)))
+
+    def offset(self, t) -> np.ndarray:
+        """The translation at time(s) ``t`` [s]: shape (2,) for a scalar, (n, 2) for n times [m].
+
+        Examples:
+            >>> Motion(((0.0, 0.0), (2.0, 0.0)), 1.0).offset([0.5, 2.0, 3.5]).tolist()
+            [[0.5, 0.0], [2.0, 0.0], [0.5, 0.0]]
+        """
+        w = np.asarray(self.waypoints, float)
+        seg = np.hypot(*np.diff(w, axis=0).T)
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        total = cum[-1]
+        ts = np.atleast_1d(np.asarray(t, float))
+        s = np.mod(ts * self.speed, 2 * total)
+        s = np.where(s > total, 2 * total - s, s)
+        k = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(seg) - 1)
+        frac = (s - cum[k]) / np.where(seg[k] > 0, seg[k], 1.0)
+        pos = w[k] + frac[:, None] * (w[k + 1] - w[k])
+        out = pos - w[0]
+        return out[0] if np.ndim(t) == 0 else out
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"waypoints": [list(p) for p in self.waypoints], "speed": self.speed}
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,10 +124,19 @@ class Obstacle:
     """In the map a map-using agent is given (False: in the world only, an obstacle the map lacks)."""
     in_world: bool = True
     """In the world that is simulated and checked (False: a phantom, in the map only)."""
+    motion: Motion | None = None
+    """How it moves (None: it does not); a moving obstacle is never in a map, and the planner ignores it."""
 
     @property
     def polygon(self) -> Polygon:
         return Polygon(self.vertices)
+
+    def polygon_at(self, t: float) -> Polygon:
+        """The polygon at time ``t`` [s] (itself if it does not move)."""
+        if self.motion is None:
+            return self.polygon
+        dx, dy = self.motion.offset(float(t))
+        return Polygon([(x + dx, y + dy) for x, y in self.vertices])
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -93,6 +148,8 @@ class Obstacle:
             out["in_map"] = False
         if not self.in_world:
             out["in_world"] = False
+        if self.motion is not None:
+            out["motion"] = self.motion.to_dict()
         return out
 
 
@@ -137,12 +194,13 @@ class Scene:
 
     @property
     def map_is_world(self) -> bool:
-        """Every obstacle is in both the map and the world."""
+        """Every obstacle is in both the map and the world (a moving one never is)."""
         return all(o.in_map and o.in_world for o in self.obstacles)
 
     def as_world(self) -> Scene:
-        """The world: the obstacles that exist (``in_world``), as a scene whose map is that world."""
-        kept = tuple(replace(o, in_map=True) for o in self.obstacles if o.in_world)
+        """The world: the obstacles that exist (``in_world``), as a scene whose map is that world (but for the
+        moving obstacles, which no map holds)."""
+        kept = tuple(replace(o, in_map=o.motion is None) for o in self.obstacles if o.in_world)
         return replace(self, obstacles=kept)
 
     def as_map(self) -> Scene:
@@ -516,4 +574,46 @@ def _parse_obstacle(
             where,
             f"obstacle {name!r} is in neither the map nor the world (in_map and in_world false)",
         )
-    return Obstacle(name=name, vertices=tuple(cleaned), height=height, **flags)
+    motion = None
+    if "motion" in raw:
+        motion = _parse_motion(source, f"{where}.motion", raw["motion"], poly, bounds, eps)
+        if flags.get("in_map") is True:
+            raise SceneError(source, f"{where}.in_map", "a moving obstacle is never in a map (must be false)")
+        if flags.get("in_world") is False:
+            raise SceneError(source, f"{where}.in_world", "a moving obstacle is in the world (must be true)")
+        flags["in_map"] = False
+    return Obstacle(name=name, vertices=tuple(cleaned), height=height, motion=motion, **flags)
+
+
+def _parse_motion(source: str, where: str, raw: Any, poly: Polygon, bounds, eps: float) -> Motion:
+    if not isinstance(raw, dict):
+        raise SceneError(source, where, f"expected an object, got {_kind(raw)}")
+    _check_fields(source, where, raw, _MOTION_FIELDS)
+    for key in ("waypoints", "speed"):
+        if key not in raw:
+            raise SceneError(source, f"{where}.{key}", "missing required field")
+    speed = _number(source, f"{where}.speed", raw["speed"], positive=True)
+    if speed > MAX_MOTION_SPEED:
+        raise SceneError(source, f"{where}.speed", f"at most {MAX_MOTION_SPEED:g} m/s, got {speed:g}")
+    pts = raw["waypoints"]
+    if not isinstance(pts, list):
+        raise SceneError(source, f"{where}.waypoints", f"expected a list of [x, y], got {_kind(pts)}")
+    if not (2 <= len(pts) <= MAX_MOTION_WAYPOINTS):
+        raise SceneError(
+            source, f"{where}.waypoints", f"needs 2 to {MAX_MOTION_WAYPOINTS} waypoints, got {len(pts)}"
+        )
+    waypoints = [_numbers(source, f"{where}.waypoints[{k}]", v, 2, "[x, y]") for k, v in enumerate(pts)]
+    x0, y0 = waypoints[0]
+    bx0, by0, bx1, by1 = bounds
+    px0, py0, px1, py1 = poly.bounds
+    for k, (x, y) in enumerate(waypoints):
+        dx, dy = x - x0, y - y0
+        inside_x = bx0 - eps <= px0 + dx and px1 + dx <= bx1 + eps
+        if not (inside_x and by0 - eps <= py0 + dy and py1 + dy <= by1 + eps):
+            raise SceneError(
+                source, f"{where}.waypoints[{k}]", f"moves the obstacle outside bounds at ({x:g}, {y:g})"
+            )
+    motion = Motion(tuple((float(x), float(y)) for x, y in waypoints), speed)
+    if motion.length <= eps:
+        raise SceneError(source, f"{where}.waypoints", "the waypoints do not go anywhere (zero length)")
+    return motion

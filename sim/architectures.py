@@ -91,7 +91,8 @@ def grid_jobs(
             scene = generate_scene(family, seed, i)
             for error in (*errors, *knowledge):
                 ops = parse_ops(error) if error else ()
-                world_changes = any(o.name == "blocker" for o in ops)
+                # a blocker or a moving disc changes the world, noise every agent's episode: not shared
+                world_changes = any(o.name in ("blocker", "dynamic") or o.is_noise for o in ops)
                 for agent in AGENT_ORDER:
                     ranges = (4.0,) + (RANGES if error == "" and i < RANGE_SEEDS else ())
                     for lidar in ranges:

@@ -59,6 +59,14 @@ SEED = _int_at_least(0)
 """Seeds are whole numbers >= 0 (numpy's generators take no negative seed)."""
 
 
+def _lidar_range(text: str) -> float:
+    """A lidar range [m], 0.5 to 30 m."""
+    value = _positive_float(text)
+    if not (0.5 <= value <= 30.0):
+        raise argparse.ArgumentTypeError(f"must be 0.5 to 30 m, got {text!r}")
+    return value
+
+
 def _divides_physics(text: str) -> int:
     """A rate [Hz] that divides the physics rate (a whole number of substeps per period)."""
     from sim.limits import PHYSICS_HZ
@@ -205,6 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--out", type=Path, default=Path("compare-out"))
     m.add_argument("--backend", choices=("pybullet", "kinematic"), default="pybullet")
     m.add_argument("--control-hz", type=_divides_physics, default=CONTROL_HZ, help="agent control rate [Hz]")
+    m.add_argument("--lidar-range", type=_lidar_range, default=4.0, help="the lidar's range [m]")
     m.add_argument(
         "--max-steps",
         type=_int_at_least(1),

@@ -58,9 +58,11 @@ FIELDS = [
     "bug1_bound_held",
     "bug2_bound",
     "bug2_bound_held",
+    "search_ratio",
 ]
 """The CSV's columns. ``min_clearance`` is the exact geometric clearance of the footprint over the episode
-[m], signed (negative: an overlap); ``overlap_pixels`` is empty when no video (camera) was recorded."""
+[m], signed (negative: an overlap); ``overlap_pixels`` is empty when no video (camera) was recorded;
+``search_ratio`` is the lost cow's W/|x| on a long-wall scene (:func:`wall_search`), else empty."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,10 +86,12 @@ def job(
     control_hz: int = CONTROL_HZ,
     agent_settings: tuple = (),
     perturb: tuple = (),
+    lidar_range: float = 4.0,
 ) -> Job:
     """A :class:`Job` of one agent on one scene, its map perturbed by ``perturb`` (seeded by ``seed``)."""
     from planner.perturb import describe
     from planner.perturb import perturb as apply
+    from sim.noise import Noise
 
     if perturb:
         scene = apply(scene, tuple(perturb), seed)
@@ -103,6 +107,8 @@ def job(
         video=video,
         size=(320, 240),
         agent_settings=tuple(agent_settings),
+        lidar_range=lidar_range,
+        noise=Noise.from_ops(perturb),
     )
     return Job(spec, family, describe(tuple(perturb)))
 
@@ -215,7 +221,38 @@ def row_of(job: Job, r: EpisodeResult) -> dict:
     row["bug1_bound_held"] = (path <= b1) if spec.agent == "bug1" and r.success else None
     row["bug2_bound"] = round(b2, 6) if spec.agent == "bug2" else None
     row["bug2_bound_held"] = (path <= b2) if spec.agent == "bug2" and r.success else None
+    search = wall_search(world, r.trajectory)
+    row["search_ratio"] = None if search is None else round(search[0] / search[1], 6)
     return row
+
+
+LONG_WALL_BAND = 0.8
+"""On a long-wall scene the search begins at the first trajectory row this near the wall's face [m]."""
+
+
+def wall_search(world: Scene, trajectory) -> tuple[float, float] | None:
+    """The lost cow's (W, |x|) on a long-wall scene: W is the walk along the wall (the sum of |dx| over the
+    trajectory's rows) from the first row within ``LONG_WALL_BAND`` of the wall's face until the first row
+    whose x has reached the opening's near edge, x that edge's offset from the start's foot point. None for
+    another scene, or a trajectory that never reached the opening along the wall."""
+    from planner.generate import long_wall_gate
+
+    names = {o.name for o in world.obstacles}
+    if not {"fence_a", "fence_b"} <= names or not trajectory:
+        return None
+    gate = long_wall_gate(world)
+    face = min(y for o in world.obstacles if o.name == "fence_a" for _, y in o.vertices)
+    foot = world.start[0]
+    rows = np.asarray(trajectory, float)
+    near = np.flatnonzero(rows[:, 2] >= face - LONG_WALL_BAND)
+    if not len(near):
+        return None
+    rows = rows[near[0] :]
+    reached = np.flatnonzero(math.copysign(1.0, gate) * (rows[:, 1] - foot) >= abs(gate))
+    if not len(reached) or np.any(rows[: reached[0] + 1, 2] > face):  # along the wall, not round its back
+        return None
+    walk = float(np.sum(np.abs(np.diff(rows[: reached[0] + 1, 1]))))
+    return walk, abs(gate)
 
 
 def run_all(fn, jobs: list, workers: int, chunksize: int = 1) -> list:
@@ -282,6 +319,23 @@ def summary(rows: list[dict]) -> str:
             f"{sum(r['contacts'] for r in rs)} | {_least(rs, 'min_clearance', '.3f')} | "
             f"{_most(rs, 'overlap_pixels')} | {outcomes} |"
         )
+    searched = [r for r in rows if r.get("search_ratio") not in (None, "")]
+    if searched:
+        lines += [
+            "",
+            "The lost cow's ratio on long-wall scenes, W/|x| (the walk along the wall until the opening, "
+            "over the opening's offset; the doubling search's bound is 9 - 2u/|x|):",
+            "",
+            "| agent | episodes reaching the opening along the wall | W/\\|x\\| median | max |",
+            "|---|---|---|---|",
+        ]
+        by_agent = defaultdict(list)
+        for r in searched:
+            by_agent[r["agent"]].append(float(r["search_ratio"]))
+        for agent, ratios in sorted(by_agent.items(), key=lambda kv: AGENTS.index(kv[0])):
+            n = sum(r["agent"] == agent and r["family"] == "long-wall" for r in rows)
+            med, top = statistics.median(ratios), max(ratios)
+            lines.append(f"| {agent} | {len(ratios)} of {n} | {med:.2f} | {top:.2f} |")
     held = [r for r in rows if r["bug1_bound_held"] is not None or r["bug2_bound_held"] is not None]
     ok = sum(bool(r["bug1_bound_held"] or r["bug2_bound_held"]) for r in held)
     lines += ["", f"Bug bounds held on {ok} of {len(held)} successful Bug1/Bug2 episodes.", ""]
@@ -370,6 +424,7 @@ def compare_command(args) -> int:
                     args.max_steps,
                     args.control_hz,
                     perturb=args.perturb,
+                    lidar_range=args.lidar_range,
                 )
             )
     rows = run_all(episode_row, jobs, args.workers)

@@ -157,8 +157,12 @@ class PyBulletBackend:
         cfg = self.robot.cfg
         self.reach = self.SPEED_SLACK * (cfg.max_speed + cfg.max_omega * cfg.track / 2) / PHYSICS_HZ
         """Bound on the body's travel in one physics substep [m]."""
-        self.gate = True
-        """Skip the contact poll on substeps that cannot hold a contact (False: poll after every one)."""
+        self.gate = not self.world.movers
+        """Skip the contact poll on substeps that cannot hold a contact (False: poll after every one; always
+        with moving obstacles, which the clearance bound does not follow)."""
+        from sim.moving import Movers
+
+        self.movers = Movers(scene)
         self.poses: list[tuple[float, float, float]] | None = None
         """With the geometric proof on: the base pose after every physics substep (world frame)."""
         self.pose_dt = 1.0 / PHYSICS_HZ
@@ -256,7 +260,7 @@ class PyBulletBackend:
             first = max(0, math.floor((clear - self.CONTACT_MARGIN) / reach))
         self._last_cmd = abs(robot.v_cmd) + abs(robot.omega_cmd) * self.radius
         poses, camera, world = self.poses, self.camera, self.world
-        if poses is None and camera is None:  # nothing to record: the substeps before ``first`` run bare
+        if poses is None and camera is None and not self.movers:  # the substeps before ``first`` run bare
             bare = min(first, substeps - 1)
             step, cid = self._step_bare, world.client
             for _ in range(bare):
@@ -286,7 +290,11 @@ class PyBulletBackend:
         ct, st = math.cos(self._pose[2]), math.sin(self._pose[2])
         cos = self._cos * ct - self._sin * st
         sin = self._sin * ct + self._cos * st
-        return cast_along((x, y), cos, sin, r, self._local_edges[near])
+        edges = self._local_edges[near]
+        if self.movers:  # where they are now, in the local frame
+            ox, oy = self.world.origin
+            edges = np.vstack([edges, self.movers.edges(self.world.time, (-ox, -oy))])
+        return cast_along((x, y), cos, sin, r, edges)
 
     def _ranges_bullet(self) -> np.ndarray:
         from sim.bullet import pb
@@ -341,6 +349,7 @@ class NavEnv(gym.Env):
         proofs: tuple[str, ...] = ("contacts",),
         fps: int = 30,
         frame_sink=None,
+        noise=None,
     ) -> None:
         if scene is not None and family is not None:
             raise ValueError("give scene or family, not both (a family draws a new scene each reset)")
@@ -394,6 +403,11 @@ class NavEnv(gym.Env):
         self.fps = fps
         self.frame_sink = frame_sink
         """Called with each proof camera frame, drawn with the overlay (an MP4 writer's ``write``)."""
+        from sim.noise import Noise
+
+        self.noise = noise if noise is not None else Noise()
+        """What the agent's senses and wheels get wrong (:mod:`sim.noise`; off by default)."""
+        self._noise = None
         self.shown_path = None
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_space = spaces.Dict(
@@ -514,7 +528,18 @@ class NavEnv(gym.Env):
         self.outcome = "running"
         self.trail = [[0.0, *(float(q) for q in self.backend.pose)]]
         self._last_dist = self._goal_distance()
+        self._noise = None
+        if self.noise.active:
+            from sim.noise import NoiseState
+            from sim.robot import RobotConfig
+
+            track = RobotConfig(radius=self.scene.robot_radius).track
+            self._noise = NoiseState(self.noise, np.random.default_rng(self.np_random.integers(2**63)), track)
         return self._obs(), self._info(0)
+
+    def noise_report(self) -> dict | None:
+        """What the episode's noise drew (wheel gains, the pose observation's drift now), or None."""
+        return None if self._noise is None else self._noise.record()
 
     # ------------------------------------------------------------------ proofs
 
@@ -564,7 +589,7 @@ class NavEnv(gym.Env):
         clearance = overlap = None
         if poses is not None:
             xy = np.asarray(poses, float)
-            clearance, _ = trajectory_clearance(self.scene, xy, self.scene.robot_radius)
+            clearance, _ = trajectory_clearance(self.scene, xy, self.scene.robot_radius, b.pose_dt)
             if clearance < 0.0:
                 overlap = first_overlap(self.scene, xy, self.scene.robot_radius, b.pose_dt)
         camera = getattr(b, "camera", None)
@@ -597,12 +622,16 @@ class NavEnv(gym.Env):
 
     def _obs(self, pose=None) -> dict:
         x, y, th = self.backend.pose if pose is None else pose
+        ranges = self.backend.ranges()
+        if self._noise is not None:  # what the agent senses: its odometry drifts, its lidar is noisy
+            x, y = x + float(self._noise.drift[0]), y + float(self._noise.drift[1])
+            ranges = self._noise.ranges(ranges, self.lidar.range_max)
         th = math.atan2(math.sin(th), math.cos(th))  # inside the observation space whatever the start theta
         gx, gy = self.scene.goal
         bearing = math.atan2(gy - y, gx - x) - th
         bearing = math.atan2(math.sin(bearing), math.cos(bearing))
         return {
-            "lidar": np.asarray(self.backend.ranges(), np.float32).clip(0, self.lidar.range_max),
+            "lidar": np.asarray(ranges, np.float32).clip(0, self.lidar.range_max),
             "goal": np.array([math.hypot(gx - x, gy - y), bearing], np.float64),
             "pose": np.array([x, y, th], np.float64),
             "twist": np.array(self.backend.twist, np.float64).clip(-10.0, 10.0),
@@ -632,10 +661,14 @@ class NavEnv(gym.Env):
         v, omega = float(a[0]) * self.limits.max_speed, float(a[1]) * self.limits.max_omega
         bx, by = self.trail[-1][1:3]
         self.flush_frames()
+        if self._noise is not None:
+            v, omega = self._noise.command(v, omega)
         self.backend.apply(v, omega, self.dt)
         self.steps += 1
         x, y, th = (float(q) for q in self.backend.pose)
         self.path_length += math.hypot(x - bx, y - by)
+        if self._noise is not None:
+            self._noise.moved(math.hypot(x - bx, y - by))
         self.trail.append([self.steps * self.dt, x, y, th])
         dist = math.hypot(self.scene.goal[0] - x, self.scene.goal[1] - y)
         cost = int(self.backend.bump)
@@ -722,9 +755,13 @@ BACKENDS = {"pybullet": PyBulletBackend, "kinematic": KinematicEnvBackend}
 def _as_scene(spec) -> Scene:
     """A scene from a bundled name or path, a ``qfree-scene/1`` dict, or a Scene; anything else is refused."""
     if isinstance(spec, Scene):
-        return spec
-    if isinstance(spec, dict):
-        return parse_scene(spec, "<scene dict>")
-    if isinstance(spec, str | Path):
-        return load_scene(spec)
-    raise TypeError(f"a scene is a bundled name, a path, a scene dict or a Scene, got {type(spec).__name__}")
+        scene = spec
+    elif isinstance(spec, dict):
+        scene = parse_scene(spec, "<scene dict>")
+    elif isinstance(spec, str | Path):
+        scene = load_scene(spec)
+    else:
+        raise TypeError(
+            f"a scene is a bundled name, a path, a scene dict or a Scene, got {type(spec).__name__}"
+        )
+    return scene

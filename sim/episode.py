@@ -21,6 +21,7 @@ import numpy as np
 from planner.scene import Scene
 from sim.agents import REGISTRY, AgentConfig, Given, Status, make_agent
 from sim.env import CONTROL_HZ, NavEnv
+from sim.noise import Noise
 
 
 @dataclass(frozen=True, slots=True)
@@ -51,6 +52,8 @@ class EpisodeSpec:
     """Overrides of :class:`AgentConfig` fields, as (name, value) pairs."""
     lidar_range: float = 4.0
     """The lidar's range [m] (the agent is told it)."""
+    noise: Noise = Noise()
+    """What the agent's senses and wheels get wrong (:mod:`sim.noise`), drawn from the seed."""
 
     @property
     def agent_map(self) -> Scene:
@@ -85,6 +88,8 @@ class EpisodeResult:
     """Simulated time of the first non-zero action [s] (None: it never moved)."""
     near_s: float = 0.0
     """Simulated time spent within 0.1 m of an obstacle or wall (exact clearance at each control step) [s]."""
+    noise: dict | None = None
+    """What the spec's noise drew (:meth:`NavEnv.noise_report`), None without noise."""
     timing: dict = field(default_factory=dict)
     """Wall-clock figures (machine-dependent, kept out of every deterministic output): ``reset_ms`` (the
     agent's reset), ``first_motion_ms`` (reset until the first non-zero action), ``act_ms`` (every
@@ -148,6 +153,7 @@ def run_episode(spec: EpisodeSpec, progress=None) -> EpisodeResult:
         proofs=proofs,
         fps=spec.fps,
         frame_sink=None if writer is None or kinematic_video else writer.write,
+        noise=spec.noise,
     )
     try:
         import time
@@ -203,6 +209,7 @@ def run_episode(spec: EpisodeSpec, progress=None) -> EpisodeResult:
             agent_stats=dict(agent.stats()) if hasattr(agent, "stats") else {},
             first_motion_s=first_motion_s,
             near_s=_near_time(env.scene, env.trail, env.dt),
+            noise=env.noise_report(),
             timing={"reset_ms": reset_ms, "first_motion_ms": first_motion_ms, "act_ms": act_ms},
         )
         if writer is not None:
@@ -225,7 +232,8 @@ def _near_time(world: Scene, trail, dt: float) -> float:
 
     if len(trail) < 2:
         return 0.0
-    c = clearances(world, np.asarray(trail, float)[1:, 1:3], world.robot_radius)
+    rows = np.asarray(trail, float)[1:]
+    c = clearances(world, rows[:, 1:3], world.robot_radius, rows[:, 0])
     return float(np.count_nonzero(c < NEAR)) * dt
 
 

@@ -38,11 +38,12 @@ class LidarConfig:
 
 
 def scene_edges(scene: Scene) -> np.ndarray:
-    """All obstacle and wall edges as rows ``[ax, ay, bx, by]``."""
+    """All still obstacle and wall edges as rows ``[ax, ay, bx, by]`` (the moving ones:
+    :class:`sim.moving.Movers`)."""
     rows = []
     xmin, ymin, xmax, ymax = scene.bounds
     rings = [[(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)]]
-    rings += [list(o.vertices) for o in scene.obstacles]
+    rings += [list(o.vertices) for o in scene.obstacles if o.motion is None]
     for ring in rings:
         for i in range(len(ring)):
             (ax, ay), (bx, by) = ring[i], ring[(i + 1) % len(ring)]
@@ -87,12 +88,14 @@ class KinematicBackend:
     on_frame: object = None
 
     def __post_init__(self) -> None:
+        from sim.moving import Movers
+
         self.radius = self.scene.robot_radius
         self.edges = scene_edges(self.scene)
+        self.movers = Movers(self.scene)
         xmin, ymin, xmax, ymax = self.scene.bounds
-        obstacles = (
-            shapely.union_all([o.polygon for o in self.scene.obstacles]) if self.scene.obstacles else None
-        )
+        still = [o.polygon for o in self.scene.obstacles if o.motion is None]
+        obstacles = shapely.union_all(still) if still else None
         walls = box(xmin - 1, ymin - 1, xmax + 1, ymax + 1).difference(box(xmin, ymin, xmax, ymax))
         self.solid = walls if obstacles is None else shapely.union_all([walls, obstacles])
         shapely.prepare(self.solid)
@@ -105,8 +108,13 @@ class KinematicBackend:
         self.time = 0.0
         self._touching = False
 
-    def _free(self, x: float, y: float) -> bool:
-        return self.solid.distance(shapely.Point(x, y)) >= self.radius
+    def _free(self, x: float, y: float, t: float | None = None) -> bool:
+        p = shapely.Point(x, y)
+        if self.solid.distance(p) < self.radius:
+            return False
+        return not self.movers or all(
+            poly.distance(p) >= self.radius for poly in self.movers.polygons(self.time if t is None else t)
+        )
 
     def apply(self, v: float, omega: float, dt: float) -> None:
         x, y, th = self.pose
@@ -118,6 +126,14 @@ class KinematicBackend:
             nx, ny = x + v * math.cos(th) * dt, y + v * math.sin(th) * dt
         nth = math.atan2(math.sin(th + omega * dt), math.cos(th + omega * dt))
         self.time += dt
+        if self.movers and not self._free(x, y):  # a moving obstacle ran into the robot where it stands
+            self.pose = np.array([x, y, nth])
+            self.twist = np.array([0.0, omega])
+            self.bump = True
+            if not self._touching:
+                self.contacts += 1
+            self._touching = True
+            return
         if self._free(nx, ny):
             self.pose = np.array([nx, ny, nth])
             self.twist = np.array([v, omega])
@@ -133,7 +149,8 @@ class KinematicBackend:
 
     def ranges(self) -> np.ndarray:
         x, y, th = self.pose
-        return cast_rays((x, y), th + self.lidar.angles, self.lidar.range_max, self.edges)
+        edges = self.edges if not self.movers else np.vstack([self.edges, self.movers.edges(self.time)])
+        return cast_rays((x, y), th + self.lidar.angles, self.lidar.range_max, edges)
 
     def close(self) -> None:
         pass

@@ -135,6 +135,8 @@ class TopDownCamera:
         self._V = np.array(self.view).reshape(4, 4).T
         self._P = np.array(self.proj).reshape(4, 4).T
         self.static_rgb, self.obstacle_mask = self._static_layer()
+        self.moving_mask = np.zeros_like(self.obstacle_mask)
+        """This frame's moving-obstacle pixels (all False in a world without one)."""
         self.max_overlap = 0
         self.frames_checked = 0
 
@@ -178,6 +180,8 @@ class TopDownCamera:
         nlinks = pb.getNumJoints(self.robot_id, physicsClientId=cid)
         for link in range(-1, nlinks):
             pb.changeVisualShape(self.robot_id, link, rgbaColor=[0, 0, 0, 0], physicsClientId=cid)
+        for body in self.world.moving_ids:  # not in the static picture: each frame renders them
+            pb.changeVisualShape(body, -1, rgbaColor=[0, 0, 0, 0], physicsClientId=cid)
         rgb, obj, hit = self._raw()
         mask = hit & np.isin(obj, np.array(self.world.static_ids))
         for link in range(-1, nlinks):
@@ -196,6 +200,8 @@ class TopDownCamera:
         """
         frame = self.static_rgb.copy()
         robot = np.zeros((self.h, self.w), bool)
+        if self.world.moving_ids:
+            self._moving_layer(frame)
         if near is not None:
             x, y, r = near
             (c0, r0), (c1, r1) = self.to_pixels(np.array([[x - r, y + r], [x + r, y - r]]), z=0.0)
@@ -221,9 +227,30 @@ class TopDownCamera:
         np.copyto(frame, rgb, where=robot[:, :, None])
         return frame, robot
 
+    def _moving_layer(self, frame: np.ndarray) -> None:
+        """Render the moving obstacles alone (robot hidden, the static bodies already transparent): their
+        pixels go into ``frame`` and ``moving_mask``; then hide them again for the robot's render."""
+        from sim.robot import ROBOT_RGBA
+        from sim.world import OBSTACLE_RGBA
+
+        cid = self.world.client
+        nlinks = pb.getNumJoints(self.robot_id, physicsClientId=cid)
+        for link in range(-1, nlinks):
+            pb.changeVisualShape(self.robot_id, link, rgbaColor=[0, 0, 0, 0], physicsClientId=cid)
+        for body in self.world.moving_ids:
+            pb.changeVisualShape(body, -1, rgbaColor=list(OBSTACLE_RGBA), physicsClientId=cid)
+        rgb, obj, hit = self._raw()
+        self.moving_mask = hit & np.isin(obj, np.array(self.world.moving_ids))
+        np.copyto(frame, rgb, where=self.moving_mask[:, :, None])
+        for body in self.world.moving_ids:
+            pb.changeVisualShape(body, -1, rgbaColor=[0, 0, 0, 0], physicsClientId=cid)
+        for link in range(-1, nlinks):
+            rgba = ROBOT_RGBA if link in (-1, self.marker_link) else (0.1, 0.1, 0.1, 1.0)
+            pb.changeVisualShape(self.robot_id, link, rgbaColor=list(rgba), physicsClientId=cid)
+
     def check(self, robot: np.ndarray) -> int:
-        """Robot pixels on obstacle pixels in this frame; tracks the maximum over frames."""
-        overlap = int(np.count_nonzero(robot & self.obstacle_mask))
+        """Robot pixels on obstacle pixels (still or moving) in this frame; tracks the maximum over frames."""
+        overlap = int(np.count_nonzero(robot & (self.obstacle_mask | self.moving_mask)))
         self.max_overlap = max(self.max_overlap, overlap)
         self.frames_checked += 1
         return overlap
@@ -239,9 +266,12 @@ class TopDownCamera:
         return np.column_stack([col, row])
 
 
-def trajectory_clearance(scene: Scene, poses: np.ndarray, radius: float) -> tuple[float, int]:
-    """Exact minimum clearance of the footprint disc over all poses (negative = overlap), and its index."""
-    clearance = clearances(scene, poses, radius)
+def trajectory_clearance(
+    scene: Scene, poses: np.ndarray, radius: float, dt: float | None = None
+) -> tuple[float, int]:
+    """Exact minimum clearance of the footprint disc over all poses (negative = overlap), and its index
+    (pose k taken at t = k dt: needed when obstacles move)."""
+    clearance = clearances(scene, poses, radius, None if dt is None else np.arange(len(poses)) * dt)
     k = int(np.argmin(clearance))
     return float(clearance[k]), k
 
@@ -249,7 +279,7 @@ def trajectory_clearance(scene: Scene, poses: np.ndarray, radius: float) -> tupl
 def first_overlap(scene: Scene, poses: np.ndarray, radius: float, dt: float) -> dict | None:
     """Where the geometric proof first fails: the first pose whose footprint disc overlaps an obstacle or a
     wall, as {t, position, depth_m, body} (pose k is taken at t = k dt), or None if none does."""
-    clearance = clearances(scene, poses, radius)
+    clearance = clearances(scene, poses, radius, np.arange(len(poses)) * dt)
     bad = np.flatnonzero(clearance < 0.0)
     if not len(bad):
         return None
@@ -259,12 +289,13 @@ def first_overlap(scene: Scene, poses: np.ndarray, radius: float, dt: float) -> 
         "t": round(k * dt, 6),
         "position": [round(x, 6), round(y, 6)],
         "depth_m": round(float(-clearance[k]), 6),
-        "body": nearest_body(scene, (x, y)),
+        "body": nearest_body(scene, (x, y), k * dt),
     }
 
 
-def nearest_body(scene: Scene, xy: tuple[float, float]) -> str:
-    """The name of the obstacle or wall (``wall_south`` ... as the World names them) nearest a point."""
+def nearest_body(scene: Scene, xy: tuple[float, float], t: float = 0.0) -> str:
+    """The name of the obstacle (where it is at time ``t``) or wall (``wall_south`` ... as the World names
+    them) nearest a point."""
     from shapely.geometry import Point
 
     p = Point(xy)
@@ -277,30 +308,43 @@ def nearest_body(scene: Scene, xy: tuple[float, float]) -> str:
     }
     best, name = min((d, n) for n, d in walls.items())
     for o in scene.obstacles:
-        d = o.polygon.distance(p)
+        d = o.polygon_at(t).distance(p)
         if d < best:
             best, name = d, o.name
     return name
 
 
-def clearances(scene: Scene, poses: np.ndarray, radius: float) -> np.ndarray:
+def _signed_distance(region, pts) -> np.ndarray:
+    """Distance of points to a region, negative inside (minus the distance to its boundary)."""
+    shapely.prepare(region)
+    d = shapely.distance(pts, region)
+    return np.where(shapely.contains(region, pts), -shapely.distance(pts, region.boundary), d)
+
+
+def clearances(scene: Scene, poses: np.ndarray, radius: float, times: np.ndarray | None = None) -> np.ndarray:
     """The exact clearance of the footprint disc at each pose (negative = overlap) [m].
 
     Clearance = distance from the disc centre to the nearest obstacle or outside-of-bounds point, minus the
-    radius, computed on the scene's true polygons.
+    radius, computed on the scene's true polygons; a moving obstacle where it is at each pose's time
+    (``times`` [s], required when one moves).
     """
     xmin, ymin, xmax, ymax = scene.bounds
-    obstacles = shapely.union_all([o.polygon for o in scene.obstacles]) if scene.obstacles else None
+    still = [o.polygon for o in scene.obstacles if o.motion is None]
+    moving = [o for o in scene.obstacles if o.motion is not None]
     arena = box(xmin, ymin, xmax, ymax)
-    pts = shapely.points(np.asarray(poses, float)[:, :2])
+    xy = np.asarray(poses, float)[:, :2]
+    pts = shapely.points(xy)
     wall = shapely.distance(pts, arena.exterior)
     inside = shapely.contains(arena, pts)
-    wall = np.where(inside, wall, -wall)
-    if obstacles is not None and not obstacles.is_empty:
-        shapely.prepare(obstacles)
-        d = shapely.distance(pts, obstacles)
-        d = np.where(shapely.contains(obstacles, pts), -shapely.distance(pts, obstacles.boundary), d)
-        dist = np.minimum(d, wall)
-    else:
-        dist = wall
+    dist = np.where(inside, wall, -wall)
+    if still:
+        obstacles = shapely.union_all(still)
+        if not obstacles.is_empty:
+            dist = np.minimum(dist, _signed_distance(obstacles, pts))
+    if moving:
+        if times is None or len(times) != len(xy):
+            raise ValueError("clearances: a scene with moving obstacles needs each pose's time")
+        for o in moving:  # the pose relative to the obstacle is the pose moved back by its offset
+            rel = shapely.points(xy - o.motion.offset(np.asarray(times, float)))
+            dist = np.minimum(dist, _signed_distance(o.polygon, rel))
     return dist - radius

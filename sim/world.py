@@ -123,6 +123,8 @@ class World:
         )
         pb.setGravity(0, 0, -9.81, physicsClientId=cid)
         self.bodies: dict[int, Body] = {}
+        self.movers: list[tuple[int, np.ndarray, object]] = []
+        """(body id, its base position (local frame) at t = 0, its Motion) of every moving obstacle."""
         plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=cid)
         self.ground = pb.createMultiBody(0, plane, -1, physicsClientId=cid)
         # a body without a visual is drawn from its collision shape; a transparent ground renders ~6x faster
@@ -173,7 +175,11 @@ class World:
             pb.GEOM_MESH, vertices=mv, indices=mi, rgbaColor=OBSTACLE_RGBA, physicsClientId=self.client
         )
         bid = pb.createMultiBody(0, col, vis, [centre[0], centre[1], 0.0], physicsClientId=self.client)
-        self.bodies[bid] = Body(bid, o.name, "obstacle")
+        if o.motion is None:
+            self.bodies[bid] = Body(bid, o.name, "obstacle")
+        else:  # a kinematic body: placed where its motion says before every physics step
+            self.bodies[bid] = Body(bid, o.name, "moving")
+            self.movers.append((bid, np.array([centre[0], centre[1], 0.0]), o.motion))
 
     def to_local(self, x: float, y: float) -> tuple[float, float]:
         return x - self.origin[0], y - self.origin[1]
@@ -192,9 +198,20 @@ class World:
         """Simulated time [s]."""
         return self.step_count * self.dt
 
+    def place_movers(self, t: float) -> None:
+        """Put every moving obstacle where its motion has it at time ``t``."""
+        for bid, base, motion in self.movers:
+            dx, dy = motion.offset(t)
+            pb.resetBasePositionAndOrientation(
+                bid, [base[0] + dx, base[1] + dy, base[2]], [0, 0, 0, 1], physicsClientId=self.client
+            )
+
     def step(self, observe: bool = True) -> None:
         """One physics step, then every observer (unless ``observe`` is False: a caller that has proved
-        nothing can happen for the observers to see, such as the env's contact gate)."""
+        nothing can happen for the observers to see, such as the env's contact gate). Moving obstacles are
+        first put where they are at the end of the step."""
+        if self.movers:
+            self.place_movers((self.step_count + 1) * self.dt)
         pb.stepSimulation(physicsClientId=self.client)
         self.step_count += 1
         if observe:
@@ -203,7 +220,12 @@ class World:
 
     @property
     def static_ids(self) -> list[int]:
-        return sorted(self.bodies)
+        """The walls and the obstacles that do not move."""
+        return sorted(b for b, body in self.bodies.items() if body.kind != "moving")
+
+    @property
+    def moving_ids(self) -> list[int]:
+        return sorted(b for b, body in self.bodies.items() if body.kind == "moving")
 
     @property
     def max_height(self) -> float:

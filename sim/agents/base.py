@@ -95,6 +95,22 @@ class AgentConfig:
     """How far ahead a candidate heading is tested for that clearance [m]."""
     goal_reach: float = 1.0
     """A goal this near, with a straight line to it that the body fits along, is driven to directly [m]."""
+    # the vector field histogram
+    vfh_window: float = 2.0
+    """VFH counts returns within this range [m]."""
+    vfh_threshold: float = 1.0
+    """A sector whose smoothed density is below this is free [-]."""
+    vfh_smoothing: int = 2
+    """Half-width l of VFH's smoothing window [sectors]."""
+    vfh_wide: int = 18
+    """A valley wider than this is wide (the paper's s_max) [sectors]."""
+    vfh_slow: float = 3.0
+    """The density ahead at which VFH stops (h_m) [-]."""
+    # the doubling search
+    search_unit: float = 1.2
+    """The doubling agent's first excursion along the wall, u; then 2u the other way, 4u, ... [m]."""
+    search_speed: float = 0.5
+    """The doubling agent's speed along the wall [m/s]."""
     # the scan
     pass_margin: float = 0.08
     """Clearance each side the robot keeps when it passes between two boundaries [m]."""
