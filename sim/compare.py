@@ -216,11 +216,12 @@ def row_of(job: Job, r: EpisodeResult) -> dict:
     cfg = AgentConfig().with_overrides(dict(spec.agent_settings))
     met = r.hits + r.walked[::10]  # the points of the boundaries followed
     world = spec.world.as_world()
+    still = all(o.motion is None for o in world.obstacles)  # the bounds are for a world that stands still
     b1, b2 = bug_bounds(world, met, cfg.follow_distance, world.robot_radius + cfg.pass_margin)
-    row["bug1_bound"] = round(b1, 6) if spec.agent == "bug1" else None
-    row["bug1_bound_held"] = (path <= b1) if spec.agent == "bug1" and r.success else None
-    row["bug2_bound"] = round(b2, 6) if spec.agent == "bug2" else None
-    row["bug2_bound_held"] = (path <= b2) if spec.agent == "bug2" and r.success else None
+    row["bug1_bound"] = round(b1, 6) if spec.agent == "bug1" and still else None
+    row["bug1_bound_held"] = (path <= b1) if spec.agent == "bug1" and r.success and still else None
+    row["bug2_bound"] = round(b2, 6) if spec.agent == "bug2" and still else None
+    row["bug2_bound_held"] = (path <= b2) if spec.agent == "bug2" and r.success and still else None
     search = wall_search(world, r.trajectory)
     row["search_ratio"] = None if search is None else round(search[0] / search[1], 6)
     return row

@@ -126,15 +126,8 @@ class KinematicBackend:
             nx, ny = x + v * math.cos(th) * dt, y + v * math.sin(th) * dt
         nth = math.atan2(math.sin(th + omega * dt), math.cos(th + omega * dt))
         self.time += dt
-        if self.movers and not self._free(x, y):  # a moving obstacle ran into the robot where it stands
-            self.pose = np.array([x, y, nth])
-            self.twist = np.array([0.0, omega])
-            self.bump = True
-            if not self._touching:
-                self.contacts += 1
-            self._touching = True
-            return
-        if self._free(nx, ny):
+        # a moving obstacle that ran into the robot where it stands is a contact, as a refused move is
+        if (not self.movers or self._free(x, y)) and self._free(nx, ny):
             self.pose = np.array([nx, ny, nth])
             self.twist = np.array([v, omega])
             self.bump = False

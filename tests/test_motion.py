@@ -161,3 +161,14 @@ def test_dynamic_discs_cross_the_maps_path_clear_of_start_and_goal():
             reach = scene.robot_radius + DYNAMIC_RADIUS
             assert sweep.distance(start) > reach and sweep.distance(goal) > reach
         assert plan(scene).length == pytest.approx(plan(base).length)  # the planner ignores them
+
+
+def test_the_bug_bounds_are_not_claimed_for_a_world_that_moves():
+    from planner.perturb import parse_ops
+    from sim.compare import episode_row, job
+
+    ops = parse_ops("dynamic:1,0.3")
+    moving = episode_row(job("bug2", load_scene("u_trap"), "t", 0, "kinematic", perturb=ops))
+    still = episode_row(job("bug2", load_scene("u_trap"), "t", 0, "kinematic"))
+    assert moving["bug2_bound"] is None and moving["bug2_bound_held"] is None
+    assert still["bug2_bound"] is not None and still["bug2_bound_held"] is True
