@@ -157,12 +157,12 @@ class PyBulletBackend:
         cfg = self.robot.cfg
         self.reach = self.SPEED_SLACK * (cfg.max_speed + cfg.max_omega * cfg.track / 2) / PHYSICS_HZ
         """Bound on the body's travel in one physics substep [m]."""
-        self.gate = not self.world.movers
-        """Skip the contact poll on substeps that cannot hold a contact (False: poll after every one; always
-        with moving obstacles, which the clearance bound does not follow)."""
         from sim.moving import Movers
 
         self.movers = Movers(scene)
+        self.gate = not self.movers
+        """Skip the contact poll on substeps that cannot hold a contact (False: poll after every one; always
+        with moving obstacles, which the clearance bound does not follow)."""
         self.poses: list[tuple[float, float, float]] | None = None
         """With the geometric proof on: the base pose after every physics substep (world frame)."""
         self.pose_dt = 1.0 / PHYSICS_HZ

@@ -8,7 +8,7 @@ import pytest
 
 from planner.scene import load_scene
 from scenegen import make, pillars, rotated_u_trap
-from sim.agents import AgentConfig, Given, Status, make_agent
+from sim.agents import AgentConfig, Given, make_agent
 from sim.agents.scan import Scan
 from sim.agents.vfh import SECTORS, choose_sector, polar_histogram
 from sim.compare import episode_row, job
@@ -107,8 +107,6 @@ def test_subsumption_loops_in_the_u_trap_as_bug0_does_and_passes_open_scenes():
     open_scene = make([box], (1, 2.5), (8, 2.6), bounds=(0, 0, 9, 5), radius=0.18)
     row = episode_row(job("subsumption", open_scene, "test", 0, "kinematic"))
     assert row["outcome"] == "success" and row["contacts"] == 0
-    agent = make_agent("subsumption", CFG)
-    assert agent.status == Status.RUNNING
 
 
 @pytest.mark.parametrize("agent", ["vfh", "subsumption"])

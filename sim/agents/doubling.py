@@ -67,12 +67,9 @@ class DoublingAgent(ReactiveAgent):
         self.normal = np.zeros(2)
         """Unit vectors along the wall (excursion 0 goes this way) and from the wall toward the robot."""
         self.origin = np.zeros(2)
-        """The hit point's foot on the track line (s = 0)."""
-        self.face = 0.0
-        """Offset of the wall's face along ``normal`` from ``origin`` (negative: the wall lies behind it)."""
+        """The hit point's foot on the track line (s = 0), ``follow_distance`` off the wall's face."""
         self.s = 0.0
         self.near: float | None = None
-        self.far: float | None = None
         self.gate: float | None = None
         self.through_s = 0.0
         self.blocked_s = 0.0
@@ -97,26 +94,28 @@ class DoublingAgent(ReactiveAgent):
         p = scan.position
         if float(np.dot(p - centre, n)) < 0:
             n = -n
-        x, y, th = scan.pose
+        th = scan.pose[2]
         right = np.array([math.sin(th), -math.cos(th)])
         if float(np.dot(t, right)) < 0:
             t = -t
         self.tangent, self.normal = t, n
         d = float(np.dot(p - centre, n))  # the robot's distance from the face
         self.origin = p - (d - self.cfg.follow_distance) * n  # its foot on the track line
-        self.face = -self.cfg.follow_distance
         return True
+
+    def _from_face(self, p: np.ndarray) -> float:
+        """How far ``p`` is in front of the wall's face, along its normal (negative: behind it) [m]."""
+        return float(np.dot(p - self.origin, self.normal)) + self.cfg.follow_distance
 
     def _s(self, p: np.ndarray) -> float:
         return float(np.dot(p - self.origin, self.tangent))
 
     def _sees_through(self, scan: Scan) -> bool:
         """A ray within the gate cone of the wall's normal passes the wall's face line."""
-        x, y, th = scan.pose
-        toward = math.atan2(-self.normal[1], -self.normal[0]) - th
+        toward = math.atan2(-self.normal[1], -self.normal[0]) - scan.pose[2]
         off = np.abs(np.arctan2(np.sin(scan.angles - toward), np.cos(scan.angles - toward)))
         cone = off <= GATE_CONE + 1e-9
-        d_face = float(np.dot(scan.position - self.origin, self.normal)) - self.face
+        d_face = self._from_face(scan.position)
         if d_face <= 0:
             return True  # past the face already
         expect = d_face / np.cos(off[cone])
@@ -191,13 +190,12 @@ class DoublingAgent(ReactiveAgent):
         if self.mode == "gate":  # along the opening to its far edge (or far enough past a wall's end)
             beyond = direction * (self.s - self.near)
             if not self._sees_through(scan) or beyond >= self.cfg.passing + 0.2:
-                self.far = self.s
                 if beyond < self.cfg.passing:  # too narrow to pass: go on searching
-                    self.near = self.far = None
+                    self.near = None
                     self.mode = "search"
                     return self.action(0.0, 0.0)
-                if beyond < self.cfg.passing + 0.2:
-                    self.gate = (self.near + self.far) / 2
+                if beyond < self.cfg.passing + 0.2:  # the far edge is here: the middle
+                    self.gate = (self.near + self.s) / 2
                 else:  # no far edge yet: a wall's end; pass it well clear of the end
                     self.gate = self.near + direction * (self.cfg.side_clearance + 0.1)
                 self.mode = "to_gate"
@@ -212,8 +210,7 @@ class DoublingAgent(ReactiveAgent):
         # through it along the wall's normal, steering clear of what is sensed, until well past the face;
         # then (or if that takes too long) TangentBug the rest of the way
         self.through_s += self.cfg.dt
-        behind = -(float(np.dot(scan.position - self.origin, self.normal)) - self.face)
-        if behind >= self.cfg.radius + 0.5 or self.through_s > THROUGH_S:
+        if -self._from_face(scan.position) >= self.cfg.radius + 0.5 or self.through_s > THROUGH_S:
             return self._hand_over(obs)
         want = -self.normal
         return self.action(*steer(scan, wrap(math.atan2(want[1], want[0]) - scan.pose[2])))
