@@ -1,9 +1,11 @@
 """``qfree architectures``: the second lecture's "Criteria For Selection" table, filled with measurements.
 
 MIT 6.141 "Control Architectures" names four architectures and leaves its selection table empty. Here each
-is represented by agents (deliberative: ``planned``; reactive: ``bug0``; behavior-based: ``bug1``, ``bug2``,
-``tangentbug``; hybrid: ``hybrid``), run paired over a grid of scene families x map errors (seeded
-perturbations of the map, :mod:`planner.perturb`), and the four criteria are measured:
+is represented by agents (deliberative: ``planned``; reactive: ``bug0``, ``vfh``; behavior-based: ``bug1``,
+``bug2``, ``tangentbug``, ``subsumption``; hybrid: ``hybrid``), run paired over a grid of scene families x
+map errors (seeded perturbations of the map, :mod:`planner.perturb`) and, on the first
+``COMPLICATION_SEEDS`` seeds of each family with the exact map, the complications beyond the map (moving
+discs, noisy lidar, odometry drift, wheel-gain error), and the four criteria are measured:
 
 - task and environment: success % [95 % Wilson], SPL and median path/L*, contact onsets per 100 episodes,
   % of time within 0.1 m of an obstacle;
@@ -12,7 +14,8 @@ perturbations of the map, :mod:`planner.perturb`), and the four criteria are mea
   dependent, so kept out of the deterministic files);
 - correctness and completeness: correct ``no_path``/``declared_unreachable`` on ``enclosed``, false ones
   where the world has a path (under phantoms, and in all), Bug bound violations;
-- hardware: what each needs, and success with a lidar of 1, 2 and 4 m range.
+- hardware: what each needs, success with a lidar of 1, 2 and 4 m range, and success against odometry
+  drift and lidar noise.
 
 A reactive agent ignores the map, so its episode on a world is run once and shared by every map error that
 leaves that world unchanged (all but ``blocker``, which adds obstacles to the world). ``episodes.csv``,
@@ -35,8 +38,8 @@ from sim.compare import FIELDS, Job, episode, job, row_of, run_all, wilson
 
 ARCHITECTURES = (
     ("deliberative", ("planned",)),
-    ("reactive", ("bug0",)),
-    ("behavior-based", ("bug1", "bug2", "tangentbug")),
+    ("reactive", ("bug0", "vfh")),
+    ("behavior-based", ("bug1", "bug2", "tangentbug", "subsumption")),
     ("hybrid", ("hybrid",)),
 )
 """The lecture's architectures and the agents that stand for them."""
@@ -52,6 +55,11 @@ KNOWLEDGE = (
     ("", 1.0),
 )
 """Map errors by the fraction of the world's obstacles the map knows, for ``knowledge.png``."""
+COMPLICATIONS = ("dynamic:3,0.3", "lidar_noise:0.02,0.05", "odom:0.05", "actuation:0.1")
+"""Complications beyond the map, each run with the exact map (none of them shares an episode)."""
+COMPLICATION_SEEDS = 5
+"""Seeds per family of the complication runs (every agent's episode is its own: 5 keeps the default grid
+within an hour on two workers) [-]."""
 RANGES = (1.0, 2.0)
 """Lidar ranges of the hardware row besides the default 4 m [m]."""
 RANGE_SEEDS = 5
@@ -62,6 +70,8 @@ NEEDS = {
     "bug1": "goal bearing, odometry, lidar",
     "bug2": "goal bearing, odometry, lidar",
     "tangentbug": "goal bearing, odometry, lidar (range matters)",
+    "vfh": "goal bearing, odometry, lidar",
+    "subsumption": "goal bearing, odometry, lidar",
     "hybrid": "a map (may be wrong or empty), localisation, lidar",
 }
 FIELDS_ALL = [*FIELDS[:5], "lidar_range", *FIELDS[5:]]
@@ -74,10 +84,10 @@ def _uses_map(agent: str) -> bool:
 
 
 def grid_jobs(
-    families, errors, episodes: int, seed: int, backend: str
+    families, errors, episodes: int, seed: int, backend: str, complications=COMPLICATIONS
 ) -> tuple[list[Job], dict[int, list[tuple[str, float]]]]:
     """The grid's distinct jobs (keyed by what they share) and, per job, the (map error, range) cells it
-    stands for."""
+    stands for; the complications run on the first :data:`COMPLICATION_SEEDS` seeds."""
     from planner.generate import generate_scene
     from planner.perturb import parse_ops
 
@@ -89,7 +99,9 @@ def grid_jobs(
         for i in range(episodes):
             scene_seed = seed + i
             scene = generate_scene(family, seed, i)
-            for error in (*errors, *knowledge):
+            first = i < COMPLICATION_SEEDS and family != "enclosed"  # enclosed: scored on correctness only
+            extra = [c for c in complications if c not in errors] if first else []
+            for error in (*errors, *knowledge, *extra):
                 ops = parse_ops(error) if error else ()
                 # a blocker or a moving disc changes the world, noise every agent's episode: not shared
                 world_changes = any(o.name in ("blocker", "dynamic") or o.is_noise for o in ops)
@@ -145,7 +157,8 @@ def architectures_command(args) -> int:
         errors.insert(0, "")
     out = prepare_dir(args.out)
     wall0 = time.perf_counter()
-    jobs, cells = grid_jobs(families, errors, args.episodes, args.seed, args.backend)
+    complications = _complications(args)
+    jobs, cells = grid_jobs(families, errors, args.episodes, args.seed, args.backend, complications)
     results: list[tuple[dict, dict]] = run_all(_run, jobs, args.workers, chunksize=4)
     rows = []
     for k, (row, _) in enumerate(results):
@@ -165,7 +178,7 @@ def architectures_command(args) -> int:
     w = csv.DictWriter(text, fieldnames=FIELDS_ALL)
     w.writeheader()
     w.writerows(rows)
-    table = criteria(rows, errors, args)
+    table = criteria(rows, errors, args, complications)
     with OutputSet(out) as files:
         files.temp(output_path(out, "episodes", ".csv")).write_text(text.getvalue())
         knowledge_chart(rows, files.temp(output_path(out, "knowledge", ".png")))
@@ -182,8 +195,18 @@ def architectures_command(args) -> int:
     return 0
 
 
+def _complications(args) -> tuple[str, ...]:
+    from planner.perturb import parse_ops
+
+    text = getattr(args, "complications", ";".join(COMPLICATIONS))
+    out = tuple(c.strip() for c in text.split(";") if c.strip() and c.strip() != "none")
+    for c in out:
+        parse_ops(c, "--complications")
+    return out
+
+
 def _order(errors, e: str) -> int:
-    known = [*errors, *(k for k, _ in KNOWLEDGE if k not in errors)]
+    known = [*errors, *(k for k, _ in KNOWLEDGE if k not in errors), *COMPLICATIONS]
     return known.index(e) if e in known else len(known)
 
 
@@ -207,7 +230,7 @@ def _num(r, key):
     return None if v in (None, "") else float(v)
 
 
-def criteria(rows: list[dict], errors: list[str], args) -> str:
+def criteria(rows: list[dict], errors: list[str], args, complications=()) -> str:
     grid = [r for r in rows if r["lidar_range"] == 4.0 and r["map_error"] in errors]
     open_rows = [r for r in grid if r["family"] != "enclosed"]
     by = defaultdict(list)
@@ -218,8 +241,10 @@ def criteria(rows: list[dict], errors: list[str], args) -> str:
         "# Criteria For Selection, measured",
         "",
         f'`qfree architectures --out DIR --families {args.families} --errors "{args.errors}" --episodes '
-        f"{args.episodes} --seed {args.seed} --backend {args.backend}`: every agent on the same seeded "
-        "scenes and map errors; `enclosed` is scored only under correctness (its goals are unreachable).",
+        f'{args.episodes} --seed {args.seed} --backend {args.backend} --complications "'
+        f'{";".join(complications) or "none"}"`: every agent on the same seeded scenes and map errors; '
+        "`enclosed` is scored only under correctness (its goals are unreachable); the complications run with "
+        f"the exact map on the first {COMPLICATION_SEEDS} seeds of each family.",
         "",
         "| " + " | ".join(header) + " |",
         "|" + "---|" * len(header),
@@ -259,6 +284,33 @@ def criteria(rows: list[dict], errors: list[str], args) -> str:
             return _pct(sum(r["outcome"] == "success" for r in rs), len(rs))
 
         row(f"success, map: {e or 'exact'}", cell)
+
+    def first_seeds(a, e):
+        return [
+            r
+            for r in rows
+            if r["agent"] == a
+            and r["map_error"] == e
+            and r["lidar_range"] == 4.0
+            and r["family"] != "enclosed"
+            and int(r["seed"]) - args.seed < COMPLICATION_SEEDS
+        ]
+
+    def complication(e, clean=False):
+        def cell(a):
+            rs = first_seeds(a, e)
+            ok = [r["outcome"] == "success" and (not clean or int(r["contacts"]) == 0) for r in rs]
+            return _pct(sum(ok), len(rs))
+
+        return cell
+
+    if complications:
+        row(f"success, exact map (first {COMPLICATION_SEEDS} seeds)", complication(""))
+    for e in complications:
+        if e.startswith("dynamic") or e.startswith("actuation"):
+            row(f"success, exact map + `{e}` (first {COMPLICATION_SEEDS} seeds)", complication(e))
+        if e.startswith("dynamic"):
+            row(f"success with 0 contacts, `{e}`", complication(e, clean=True))
 
     def first_motion(a):
         v = [_num(r, "first_motion") for r in by[a] if _num(r, "first_motion") is not None]
@@ -322,6 +374,9 @@ def criteria(rows: list[dict], errors: list[str], args) -> str:
             return _pct(sum(r["outcome"] == "success" for r in rs), len(rs))
 
         row(f"success, exact map, lidar {rng:g} m (first {RANGE_SEEDS} seeds)", at)
+    for e in complications:
+        if e.startswith("odom") or e.startswith("lidar_noise"):
+            row(f"success, exact map + `{e}` (first {COMPLICATION_SEEDS} seeds)", complication(e))
     counts = defaultdict(lambda: defaultdict(int))
     for r in open_rows:
         counts[r["agent"]][r["outcome"]] += 1

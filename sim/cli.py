@@ -224,7 +224,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--perturb", type=_perturbations, default=(), help="make every scene's map wrong: OP[,OP]")
 
     a = sub.add_parser("architectures", help="the lecture's Criteria For Selection table, measured")
-    from sim.architectures import DEFAULT_ERRORS, DEFAULT_FAMILIES
+    from sim.architectures import COMPLICATIONS, DEFAULT_ERRORS, DEFAULT_FAMILIES
 
     a.add_argument("--out", type=Path, required=True)
     a.add_argument("--families", default=",".join(DEFAULT_FAMILIES))
@@ -235,6 +235,11 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--seed", type=SEED, default=0)
     a.add_argument("--workers", type=_int_at_least(1), default=2)
     a.add_argument("--backend", choices=("pybullet", "kinematic"), default="pybullet")
+    a.add_argument(
+        "--complications",
+        default=";".join(COMPLICATIONS),
+        help="complications run with the exact map on the first seeds, ';'-separated (none: no such runs)",
+    )
     return parser
 
 

@@ -16,7 +16,7 @@ import numpy as np
 @dataclass(frozen=True, slots=True)
 class Noise:
     lidar_sigma: float = 0.0
-    """Gaussian noise on every lidar range [m]."""
+    """Gaussian noise on every lidar return (a ray that saw nothing still reads the maximum) [m]."""
     lidar_dropout: float = 0.0
     """Probability that a ray is lost (reads the lidar's maximum range) [-]."""
     odom_sigma: float = 0.0
@@ -75,8 +75,11 @@ class NoiseState:
         if n.lidar_sigma == 0 and n.lidar_dropout == 0:
             return ranges
         out = np.asarray(ranges, float)
-        if n.lidar_sigma > 0:
-            out = out + self.rng.normal(0.0, n.lidar_sigma, len(out))
+        if n.lidar_sigma > 0:  # a ray that saw nothing reads the maximum, noise or not
+            seen = out < range_max - 1e-6
+            out = np.where(
+                seen, np.minimum(out + self.rng.normal(0.0, n.lidar_sigma, len(out)), range_max - 1e-3), out
+            )
         if n.lidar_dropout > 0:
             out = np.where(self.rng.random(len(out)) < n.lidar_dropout, range_max, out)
         return np.clip(out, 0.0, range_max)

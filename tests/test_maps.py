@@ -216,10 +216,13 @@ def test_the_criteria_table_is_deterministic(tmp_path):
             "2",
         ]
         argv += ["--errors", "none;blocker:1;no_map", "--backend", "kinematic"]
+        argv += ["--complications", "odom:0.05"]
         assert main(argv) == 0
         outs.append([(out / f).read_bytes() for f in ("episodes.csv", "criteria.md", "knowledge.png")])
     assert outs[0] == outs[1]
     table = outs[0][1].decode()
     assert "| **correctness and completeness** |" in table and "hybrid: hybrid" in table
+    assert "reactive: vfh" in table and "behavior-based: subsumption" in table
+    assert "| success, exact map + `odom:0.05` (first 5 seeds) |" in table
     rows = outs[0][0].decode().splitlines()
     assert rows[0].startswith("family,scene,seed,map_error,agent,lidar_range,outcome")

@@ -49,6 +49,15 @@ def test_lidar_noise_has_the_stated_spread_and_dropout():
     assert (NoiseState(Noise(), np.random.default_rng(1), 0.3).ranges(true, 4.0) == true).all()
 
 
+def test_a_ray_that_saw_nothing_still_reads_the_maximum_and_a_return_stays_a_return():
+    state = NoiseState(Noise(lidar_sigma=0.05), np.random.default_rng(2), 0.3)
+    true = np.array([4.0, 3.99, 1.0] * 24)
+    reads = np.array([state.ranges(true, 4.0) for _ in range(500)])
+    assert (reads[:, 0::3] == 4.0).all()  # noise never invents a return at the sensor's reach
+    assert (reads[:, 1::3] < 4.0).all()  # nor loses one near it
+    assert reads[:, 2::3].std() == pytest.approx(0.05, rel=0.05)
+
+
 def test_odometry_drift_grows_as_the_square_root_of_the_distance():
     finals = []
     for k in range(3000):

@@ -3,12 +3,18 @@
 It plans on its map with the visibility graph and follows the path with regulated pure pursuit, whose
 forward arc check also tests the lidar's sensed points. Every step it reads the scan against the map:
 
-- returns that no map obstacle or wall explains (none within ``explained``) and no sensed obstacle covers
-  are clustered by boundary (:attr:`Scan.boundaries`), cut into runs of a few neighbouring returns, and each
-  run's convex hull, grown by ``sense_pad``, becomes a *sensed* obstacle (convex pieces: the C-space of a
-  convex piece is one edge merge; overlapping pieces are unioned there);
-- a map obstacle that a ray passes through (the free part of the ray, short of its return) is absent: a
-  phantom, or a mis-registered copy, and is dropped from the map.
+- the mover watch (:mod:`sim.agents.movers`) sets apart the returns of obstacles it has seen move; they
+  are never learned, and every command is vetted against their predicted motion;
+- the still returns that no map obstacle or wall explains (none within ``explained``) and no sensed obstacle
+  covers (within :data:`COVERED`) are clustered by boundary (:attr:`Scan.boundaries`), cut into runs of a
+  few neighbouring returns, and each run's convex hull, grown by ``sense_pad``, becomes a *sensed* obstacle
+  (convex pieces: the C-space of a convex piece is one edge merge; overlapping pieces are unioned there); a
+  sensed piece whose centre two scans see as free space is removed (something that moved before it was seen
+  to, or a noisy return);
+- a map obstacle that two rays pass through (the free part of a ray, short of its return; a ray that saw
+  nothing is trusted only as far as a neighbour that saw something, and not to the sensor's last 0.2 m), on
+  two steps running, is absent: a phantom, or a mis-registered copy, and is dropped from the map. A lost
+  return (lidar dropout) reads as nothing seen; these rules keep one from carving a real obstacle.
 
 It replans when the path ahead (``lookahead_check``) comes within the robot's reach of a sensed obstacle,
 when a dropped obstacle may open a shorter way, or after its arc check has blocked it for a second; from a
@@ -26,18 +32,22 @@ from dataclasses import replace
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, MultiLineString, MultiPoint, Point, Polygon, box
+from shapely.geometry import LineString, MultiPoint, Point, Polygon, box
 from shapely.ops import nearest_points
 
 from planner.plan import Planner
 from planner.scene import Obstacle, Scene
 from sim.agents.base import AgentBase, Given, Status, register
+from sim.agents.movers import MoverWatch
 from sim.agents.planned import clear_of, track
 from sim.agents.scan import Scan
 from sim.agents.tangent_bug import TangentBug
 
 MAX_PIECES = 600
 """Most sensed pieces the hybrid keeps adding when it closes gaps (its replans plan over all of them) [-]."""
+COVERED = 0.06
+"""A return this near a sensed piece adds nothing (two standard deviations of 2 cm range noise beyond the
+pieces' pad) [m]."""
 
 
 @register("hybrid", uses_map=True, order=50)
@@ -55,6 +65,12 @@ class HybridAgent(AgentBase):
         self.walls = box(xmin - 1, ymin - 1, xmax + 1, ymax + 1).difference(box(*self.map.bounds))
         self.pieces: list[Polygon] = []
         """The convex obstacles it has sensed that the map lacks."""
+        self.carvable: list[bool] = []
+        """Which pieces were sensed returns (not gap closures): those free space later seen removes."""
+        self.carved = 0
+        self.suspect: set[int] = set()
+        """Map obstacles a ray passed through on the last step (dropped if one does again)."""
+        self.watch = MoverWatch(self.cfg)
         self.sensed = Polygon()
         """Their union (for the coverage and path tests)."""
         self.replans = 0
@@ -91,21 +107,24 @@ class HybridAgent(AgentBase):
 
     def _explained(self, world_pts: np.ndarray) -> np.ndarray:
         """Which sensed points a believed map obstacle or a wall explains (within ``explained``: maps are
-        imprecise), or an already sensed obstacle covers."""
+        imprecise), or an already sensed obstacle covers (within ``COVERED``: ranges are noisy)."""
         if self._explainer is None:
             self._explainer = shapely.union_all([self.walls, *self.known])
             shapely.prepare(self._explainer)
         pts = shapely.points(world_pts)
         out = shapely.dwithin(self._explainer, pts, self.cfg.explained)
         if not self.sensed.is_empty:
-            out |= shapely.dwithin(self.sensed, pts, 0.25 * self.cfg.sense_pad)
+            out |= shapely.dwithin(self.sensed, pts, COVERED)
         return out
 
-    def _learn(self, scan: Scan) -> bool:
-        """Add the unexplained returns to the sensed obstacles and drop the map obstacles a ray passes
-        through; True if the map changed."""
-        changed = False
-        hit = scan.hit
+    def _learn(self, scan: Scan, hit: np.ndarray) -> tuple[bool, bool]:
+        """Add the unexplained still returns (``hit``) to the sensed obstacles, remove sensed pieces where
+        free space is now seen, and drop the map obstacles a ray passes through on two steps running;
+        whether the map changed, and whether it lost an obstacle."""
+        changed = lost = False
+        if self.pieces:
+            lost = self._carve()
+            changed = lost
         if hit.any():
             world = scan.world
             new = hit.copy()
@@ -119,25 +138,46 @@ class HybridAgent(AgentBase):
                         pts = world[idx[run : run + 4]]
                         shapes.append(MultiPoint(pts).buffer(self.cfg.sense_pad, quad_segs=2).convex_hull)
                 self.pieces += shapes
+                self.carvable += [True] * len(shapes)
                 self.sensed = shapely.union_all([self.sensed, *shapes])
                 changed = True
-        # the free part of every ray: from the robot's body to just short of its return
+        # the free part of every ray (Scan.trusted): from the robot's body to just short of its return
         if self.known:
             x, y, _ = scan.pose
-            far = scan.to_world(scan.returns(np.maximum(scan.ranges - 0.1, 0.0)))
-            rays = MultiLineString([[(x, y), tuple(p)] for p in far])
-            keep = []
+            far = scan.to_world(scan.returns(np.maximum(scan.trusted - 0.1, 0.0)))
+            rays = shapely.linestrings([[[x, y], [px, py]] for px, py in far])
+            keep, suspect = [], set()
             for poly in self.known:
                 core = poly.buffer(-0.05)
-                if not core.is_empty and rays.intersects(core):
-                    self.dropped += 1
-                    changed = True
-                else:
-                    keep.append(poly)
+                if not core.is_empty and np.count_nonzero(shapely.intersects(rays, core)) >= 2:
+                    if id(poly) in self.suspect:
+                        self.dropped += 1
+                        changed = lost = True
+                        continue
+                    suspect.add(id(poly))
+                keep.append(poly)
+            self.suspect = suspect
             if len(keep) != len(self.known):
                 self.known = keep
                 self._explainer = None
-        return changed
+        return changed, lost
+
+    def _carve(self) -> bool:
+        """Remove the sensed pieces whose centre the last scan and the one two steps before both saw as
+        free space (a moving obstacle learned before it was seen to move, or a noisy return)."""
+        history = self.watch.history
+        if len(history) < 3:
+            return False
+        centres = np.array([[g.centroid.x, g.centroid.y] for g in self.pieces])
+        free = self.watch.seen_free(centres, history[-1]) & self.watch.seen_free(centres, history[-3])
+        free &= np.array(self.carvable)
+        if not free.any():
+            return False
+        self.carved += int(free.sum())
+        self.pieces = [g for g, f in zip(self.pieces, free, strict=True) if not f]
+        self.carvable = [c for c, f in zip(self.carvable, free, strict=True) if not f]
+        self.sensed = shapely.union_all(self.pieces) if self.pieces else Polygon()
+        return True
 
     # ---- planning
 
@@ -195,6 +235,7 @@ class HybridAgent(AgentBase):
         pieces = [g for g in pieces if g.distance(Point(x, y)) > self.cfg.radius]  # never over the robot
         if pieces:
             self.pieces += pieces
+            self.carvable += [False] * len(pieces)
             self.sensed = shapely.union_all([self.sensed, *pieces])
 
     def _path_blocked(self) -> bool:
@@ -213,19 +254,36 @@ class HybridAgent(AgentBase):
         return bool(self.sensed.distance(LineString(ahead)) < reach)
 
     def stats(self) -> dict:
-        """Replans, map obstacles dropped as absent, sensed pieces (all deterministic)."""
-        return {"replans": self.replans, "dropped": self.dropped, "sensed_pieces": len(self.pieces)}
+        """Replans, map obstacles dropped as absent, sensed pieces kept and carved, movers tracked, control
+        steps spent evading them (all deterministic)."""
+        return {
+            "replans": self.replans,
+            "dropped": self.dropped,
+            "sensed_pieces": len(self.pieces),
+            "carved": self.carved,
+            "movers": self.watch.movers_seen,
+            "evasions": self.watch.evasions,
+        }
 
     # ---- acting
 
     def act(self, obs: dict) -> np.ndarray:
+        """Decide on the corrected map (or by the fallback), then let the mover watch vet the command."""
         c = self.cfg
         scan = Scan.of(obs, c)
-        self.points = scan.to_world(scan.points)
-        changed = self._learn(scan)
+        still = scan.hit & ~self.watch.observe(scan)
+        self.points = scan.to_world(scan.joined(still))
+        out = self._decide(obs, scan, still)
+        v, omega = float(out[0]) * c.max_speed, float(out[1]) * c.max_omega
+        v, omega = self.watch.evade(scan, v, omega, self.points)
+        return self.action(v, omega)
+
+    def _decide(self, obs: dict, scan: Scan, still: np.ndarray) -> np.ndarray:
+        c = self.cfg
+        changed, lost = self._learn(scan, still)
         if self.fallback is not None:
             self.since_retry += c.dt
-            if self.since_retry >= c.retry_s - 1e-9 or (changed and self.dropped):
+            if self.since_retry >= c.retry_s - 1e-9 or lost:
                 self._replan(obs)
             if self.fallback is not None:
                 out = self.fallback.act(obs)

@@ -20,6 +20,9 @@ import numpy as np
 
 from sim.agents.base import AgentConfig
 
+LOST_MARGIN = 0.2
+"""A ray that saw nothing is not trusted to be free this near the sensor's reach [m]."""
+
 
 def wrap(a: float) -> float:
     """An angle in [-pi, pi]."""
@@ -91,6 +94,15 @@ class Scan:
         """Which rays returned something."""
         return self.ranges < self.cfg.range_max - 1e-6
 
+    @cached_property
+    def trusted(self) -> np.ndarray:
+        """How far each ray is known to be free [m]: to its return; a ray that saw nothing may have lost
+        its return (lidar dropout), so it is trusted only as far as a neighbour that saw something, and
+        never into the sensor's last ``LOST_MARGIN`` (where a neighbour may see nothing for real)."""
+        seen = np.where(self.hit, self.ranges, np.inf)
+        beside = np.minimum(np.roll(seen, 1), np.roll(seen, -1))
+        return np.where(self.hit, self.ranges, np.minimum(self.ranges - LOST_MARGIN, beside))
+
     def returns(self, r: np.ndarray | None = None) -> np.ndarray:
         """Every ray's return point (or the point at range ``r`` along each ray)."""
         r = self.ranges if r is None else r
@@ -127,7 +139,12 @@ class Scan:
         anywhere within the sensor's range, so joining never closes one; joining does stop a corridor test
         from slipping between sparse returns on a wall seen at a grazing angle.
         """
-        hit, xy = self.hit, self.xy
+        return self.joined(self.hit)
+
+    def joined(self, hit: np.ndarray) -> np.ndarray:
+        """:attr:`points` of the rays in ``hit`` only (a subset of :attr:`hit`): an agent that sets some
+        returns apart, a moving obstacle's, reads the rest with this."""
+        xy = self.xy
         nxt = np.roll(xy, -1, axis=0)
         joined = hit & np.roll(hit, -1)
         count = np.where(joined, np.ceil(np.hypot(*(nxt - xy).T) / self.cfg.spacing), 1).astype(int)
