@@ -1,0 +1,582 @@
+"""The disc robot exactly: C-obstacles bounded by offset edges and circular arcs, shortest paths made of
+tangent segments and arc pieces.
+
+A disc of radius R (robot radius + margin) touches a polygon where its centre lies at distance R from it, so
+the C-obstacle of a polygon is the polygon grown by R: its edges pushed out by R and, at each convex corner,
+an arc of radius R about the corner spanning the corner's exterior angle (from the outward normal of the
+incoming edge to that of the outgoing edge). Overlapping obstacles are unioned first, so an arc that would
+end inside a neighbour's C-obstacle is cut there by the visibility tests below.
+
+A shortest path among such generalized polygons is a sequence of straight segments tangent to the arcs and of
+arc pieces between tangent points (the tangent graph of Liu and Arimoto, "Path planning using a tangent
+graph for mobile robots among polygonal and curved obstacles", IJRR 11(4), 1992; the structure is that of
+shortest paths among curved obstacles, Latombe 1991 ch. 4). Its nodes are the tangent points, on the circles
+of convex corners, of the free common tangents of two circles (two outer tangents of equal circles, and two
+inner ones when the circles are more than 2R apart) whose tangent points lie inside both arcs' angular
+ranges; its edges are those tangent segments and the arc pieces between angularly neighbouring tangent points
+on one arc. The start and the goal join by their tangents to the circles (and by the straight segment between
+them). An offset edge is the outer tangent of its two end corners' circles, so paths along it are included.
+
+Exact tests, one tolerance (:mod:`planner.tolerance`): a segment is free when its distance to every
+obstacle is at least R - eps (GEOS segment-to-polygon distances) and its ends lie in the arena shrunk by R; an
+arc piece is free when its exact distance to every obstacle edge (:func:`arc_segment_distance`) is at least
+R - eps and it stays in the shrunk arena. Candidate pairs of circles are generated and tested in blocks of
+:data:`BLOCK`, so memory stays bounded on large scenes.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+from shapely.geometry.polygon import orient
+
+TAU = 2.0 * math.pi
+BLOCK = 200_000
+"""Candidate tangents generated and tested at once [-]."""
+ANGLE_EPS = 1e-9
+"""A tangent point this close (in angle) to the end of an arc's range is on the arc [rad]."""
+
+
+@dataclass(frozen=True, slots=True)
+class Arc:
+    """A piece of a circle: from ``start`` turning by ``sweep`` (counter-clockwise if positive) [m, rad]."""
+
+    centre: tuple[float, float]
+    radius: float
+    start: float
+    sweep: float
+
+    @property
+    def length(self) -> float:
+        return abs(self.sweep) * self.radius
+
+    def points(self, step: float) -> np.ndarray:
+        """Points along the arc, ends included, at most ``step`` apart along the circle."""
+        n = max(1, math.ceil(self.length / step))
+        a = self.start + self.sweep * np.arange(n + 1) / n
+        return np.column_stack(
+            [self.centre[0] + self.radius * np.cos(a), self.centre[1] + self.radius * np.sin(a)]
+        )
+
+    def to_dict(self) -> dict:
+        return {
+            "centre": [float(self.centre[0]), float(self.centre[1])],
+            "radius": float(self.radius),
+            "start_angle": float(self.start),
+            "sweep": float(self.sweep),
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class ArcPath:
+    """A path of straight segments and arcs, in order (local frame unless shifted)."""
+
+    length: float
+    points: tuple[tuple[float, float], ...]
+    """The ends of its pieces: start, tangent points ..., goal."""
+    arcs: tuple[Arc | None, ...]
+    """Per piece (between points k and k+1): the arc it follows, or None for a straight segment."""
+
+    def shifted(self, dx: float, dy: float) -> ArcPath:
+        pts = tuple((x + dx, y + dy) for x, y in self.points)
+        arcs = tuple(
+            None if a is None else Arc((a.centre[0] + dx, a.centre[1] + dy), a.radius, a.start, a.sweep)
+            for a in self.arcs
+        )
+        return ArcPath(self.length, pts, arcs)
+
+    def waypoints(self, chord: float = 1e-3) -> list[tuple[float, float]]:
+        """The path as a polyline for a controller: each arc replaced by a polyline *circumscribing* it
+        (its vertices at R / cos(delta / 2), so every chord is tangent to the arc and the polyline keeps at
+        least R from the arc's centre), its outward error at most ``chord`` [m]."""
+        out = [self.points[0]]
+        for k, arc in enumerate(self.arcs):
+            end = self.points[k + 1]
+            if arc is None or arc.length == 0.0:
+                out.append(end)
+                continue
+            # sagitta of the circumscribed polyline: R (1 / cos(d / 2) - 1) <= chord
+            delta = 2.0 * math.acos(1.0 / (1.0 + chord / arc.radius))
+            n = max(1, math.ceil(abs(arc.sweep) / delta))
+            d = arc.sweep / n
+            r_out = arc.radius / math.cos(d / 2)
+            for i in range(n):
+                a = arc.start + d * (i + 0.5)
+                out.append((arc.centre[0] + r_out * math.cos(a), arc.centre[1] + r_out * math.sin(a)))
+            out.append(end)
+        clean = [out[0]]
+        for p in out[1:]:
+            if math.dist(p, clean[-1]) > 1e-12:
+                clean.append(p)
+        return [(float(x), float(y)) for x, y in clean]
+
+
+def _unit(a: np.ndarray) -> np.ndarray:
+    return np.column_stack([np.cos(a), np.sin(a)])
+
+
+def _offset(angle: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """Angle measured counter-clockwise from ``start``, in [0, 2 pi)."""
+    return np.mod(angle - start, TAU)
+
+
+def _on_arc(angle: np.ndarray, start: np.ndarray, sweep: np.ndarray) -> np.ndarray:
+    """The offset of a tangent point on its arc, in [0, sweep] (a point just outside an end, within
+    :data:`ANGLE_EPS`, is put on that end)."""
+    off = _offset(angle, start)
+    return np.where(off <= sweep, off, np.where(off > 0.5 * (sweep + TAU), 0.0, sweep))
+
+
+def _in_range(angle: np.ndarray, start: np.ndarray, sweep: np.ndarray) -> np.ndarray:
+    off = _offset(angle, start)
+    return (off <= sweep + ANGLE_EPS) | (off >= TAU - ANGLE_EPS)
+
+
+def point_arc_distance(
+    p: np.ndarray, c: np.ndarray, r: float, start: np.ndarray, sweep: np.ndarray
+) -> np.ndarray:
+    """Distance from points ``p`` to arcs (centres ``c``, radius ``r``, ranges ``start`` + [0, sweep])."""
+    v = p - c
+    d = np.hypot(v[:, 0], v[:, 1])
+    inside = _in_range(np.arctan2(v[:, 1], v[:, 0]), start, sweep)
+    e0 = c + r * _unit(start)
+    e1 = c + r * _unit(start + sweep)
+    ends = np.minimum(np.hypot(*(p - e0).T), np.hypot(*(p - e1).T))
+    return np.where(inside, np.abs(d - r), ends)
+
+
+def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ab = b - a
+    L2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
+    t = np.clip(((p - a) * ab).sum(axis=1) / L2, 0.0, 1.0)
+    q = a + t[:, None] * ab
+    return np.hypot(*(p - q).T)
+
+
+def arc_segment_distance(
+    c: np.ndarray, r: float, start: np.ndarray, sweep: np.ndarray, a: np.ndarray, b: np.ndarray
+) -> np.ndarray:
+    """Exact distance between arcs and segments a-b, row by row.
+
+    The minimum lies at an end of one of them, or where the line joining them is normal to both (on the
+    radius through the foot of the centre on the segment), or is zero where the segment crosses the arc.
+    """
+    e0 = c + r * _unit(start)
+    e1 = c + r * _unit(start + sweep)
+    best = np.minimum(point_segment_distance(e0, a, b), point_segment_distance(e1, a, b))
+    best = np.minimum(best, point_arc_distance(a, c, r, start, sweep))
+    best = np.minimum(best, point_arc_distance(b, c, r, start, sweep))
+    ab = b - a
+    L2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
+    t = ((c - a) * ab).sum(axis=1) / L2
+    foot = a + np.clip(t, 0.0, 1.0)[:, None] * ab
+    fv = foot - c
+    fd = np.hypot(fv[:, 0], fv[:, 1])
+    on = (t >= 0) & (t <= 1) & _in_range(np.arctan2(fv[:, 1], fv[:, 0]), start, sweep)
+    best = np.where(on, np.minimum(best, np.abs(fd - r)), best)
+    # crossings of the circle within the arc's range
+    line = a + t[:, None] * ab - c  # from the centre to the foot on the segment's line
+    h2 = r * r - (line * line).sum(axis=1)
+    cross = h2 >= 0
+    h = np.sqrt(np.maximum(h2, 0.0) / L2)
+    for sign in (-1.0, 1.0):
+        tt = t + sign * h
+        q = a + tt[:, None] * ab
+        ok = (
+            cross
+            & (tt >= 0)
+            & (tt <= 1)
+            & _in_range(np.arctan2(q[:, 1] - c[:, 1], q[:, 0] - c[:, 0]), start, sweep)
+        )
+        best = np.where(ok, 0.0, best)
+    return best
+
+
+@dataclass
+class TangentGraph:
+    """The tangent graph of a scene for a disc of radius ``R`` (local frame)."""
+
+    R: float
+    eps: float
+    arena: tuple[float, float, float, float]
+    """Where the disc's centre may be: the bounds shrunk by R (local frame)."""
+    centres: np.ndarray
+    """Convex corners, one circle each [m]."""
+    starts: np.ndarray
+    sweeps: np.ndarray
+    """Each circle's arc: from angle ``starts`` counter-clockwise by ``sweeps`` [rad]."""
+    obstacles: list[Polygon]
+    node_circle: list[int] = field(default_factory=list)
+    node_angle: list[float] = field(default_factory=list)
+    adjacency: list[list[tuple[int, float, int]]] = field(default_factory=list)
+    """Per node: (neighbour, length, kind) with kind 0 a tangent segment, 1 an arc piece."""
+    on_circle: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    """Per circle: its nodes' angle offsets from the arc's start (sorted) and node ids."""
+    tangents: int = 0
+    """Free tangent segments between circles [-]."""
+    candidates: int = 0
+    """Candidate tangents tested for freedom [-]."""
+    _tree: Any = field(default=None, repr=False)
+    _obstacle_array: Any = field(default=None, repr=False)
+    _inner_tree: Any = field(default=None, repr=False)
+    _outer_tree: Any = field(default=None, repr=False)
+    _edges: Any = field(default=None, repr=False)
+    _edge_tree: Any = field(default=None, repr=False)
+
+    # ---- construction
+
+    @classmethod
+    def build(
+        cls, obstacles: list[Polygon], arena: tuple[float, float, float, float], R: float, eps: float
+    ) -> TangentGraph:
+        union = shapely.union_all(obstacles) if obstacles else Polygon()
+        centres, starts, sweeps = [], [], []
+        for poly in shapely.get_parts(union):
+            if not isinstance(poly, Polygon) or poly.is_empty:
+                continue
+            poly = orient(poly, 1.0)  # exterior counter-clockwise, holes clockwise: the obstacle on the left
+            for ring in (poly.exterior, *poly.interiors):
+                pts = np.asarray(ring.coords)[:-1]
+                if len(pts) < 3:
+                    continue
+                d_in = pts - np.roll(pts, 1, axis=0)
+                d_out = np.roll(pts, -1, axis=0) - pts
+                n_in = np.hypot(*d_in.T)
+                n_out = np.hypot(*d_out.T)
+                keep = (n_in > eps) & (n_out > eps)
+                cross = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0]
+                dot = (d_in * d_out).sum(axis=1)
+                turn = np.arctan2(cross, dot)
+                convex = keep & (cross > 1e-9 * np.maximum(n_in * n_out, 1e-300))
+                theta_in = np.arctan2(-d_in[:, 0], d_in[:, 1])  # outward (right) normal of the incoming edge
+                centres.append(pts[convex])
+                starts.append(theta_in[convex])
+                sweeps.append(turn[convex])
+        g = cls(
+            R=R,
+            eps=eps,
+            arena=arena,
+            centres=np.vstack(centres) if centres else np.zeros((0, 2)),
+            starts=np.concatenate(starts) if starts else np.zeros(0),
+            sweeps=np.concatenate(sweeps) if sweeps else np.zeros(0),
+            obstacles=list(shapely.get_parts(union)) if not union.is_empty else [],
+        )
+        g._tree = shapely.STRtree(g.obstacles)
+        g._obstacle_array = np.asarray(g.obstacles, dtype=object)
+        # inscribed and circumscribed polygonal C-obstacles (8 sides a circle): certain and possible hits
+        inner = [o.buffer(R * math.cos(math.pi / 8) - 2 * eps, quad_segs=2) for o in g.obstacles]
+        outer = [o.buffer(R / math.cos(math.pi / 8) + 2 * eps, quad_segs=2) for o in g.obstacles]
+        g._inner_tree = shapely.STRtree(inner)
+        g._outer_tree = shapely.STRtree(outer)
+        edges = [np.asarray(ls.coords) for p in g.obstacles for ls in (p.exterior, *p.interiors)]
+        segs = [np.stack([e[:-1], e[1:]], axis=1) for e in edges]
+        g._edges = np.vstack(segs) if segs else np.zeros((0, 2, 2))
+        g._edge_tree = shapely.STRtree(shapely.linestrings(g._edges)) if len(g._edges) else None
+        g._connect_circles()
+        return g
+
+    def _free_segments(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Which segments p-q keep the disc clear of every obstacle and inside the arena."""
+        x0, y0, x1, y1 = self.arena
+        e = self.eps
+        inside = np.ones(len(p), bool)
+        for pts in (p, q):
+            inside &= (
+                (pts[:, 0] >= x0 - e) & (pts[:, 0] <= x1 + e) & (pts[:, 1] >= y0 - e) & (pts[:, 1] <= y1 + e)
+            )
+        free = inside.copy()
+        idx = np.flatnonzero(inside)
+        if len(idx) and self.obstacles:
+            lines = shapely.linestrings(np.stack([p[idx], q[idx]], axis=1))
+            # inside the exact C-obstacle: blocked for certain (cheap, an intersection test)
+            hit, _ = self._inner_tree.query(lines, predicate="intersects")
+            blocked = np.zeros(len(idx), bool)
+            blocked[hit] = True
+            # near it: the exact distance decides
+            rest = np.flatnonzero(~blocked)
+            if len(rest):
+                li, oi = self._outer_tree.query(lines[rest], predicate="intersects")
+                if len(li):
+                    d = shapely.distance(lines[rest][li], self._obstacle_array[oi])
+                    blocked[rest[np.unique(li[d < self.R - e])]] = True
+            free[idx[blocked]] = False
+        return free
+
+    def _free_arcs(self, k: np.ndarray, a0: np.ndarray, sweep: np.ndarray) -> np.ndarray:
+        """Which arc pieces on circles ``k`` (from angle ``a0`` by ``sweep`` >= 0) keep the disc clear."""
+        free = np.ones(len(k), bool)
+        if not len(k):
+            return free
+        c = self.centres[k]
+        R, e = self.R, self.eps
+        x0, y0, x1, y1 = self.arena
+        # the arena: the arc's extreme points (its ends and any axis direction it passes)
+        for ang in (a0, a0 + sweep):
+            q = c + R * _unit(ang)
+            free &= (q[:, 0] >= x0 - e) & (q[:, 0] <= x1 + e) & (q[:, 1] >= y0 - e) & (q[:, 1] <= y1 + e)
+        for axis, lim in (
+            (0.0, (x1, 0)),
+            (math.pi / 2, (y1, 1)),
+            (math.pi, (x0, 0)),
+            (-math.pi / 2, (y0, 1)),
+        ):
+            passes = _offset(np.full(len(k), axis), a0) <= sweep
+            q = c + R * _unit(np.full(len(k), axis))
+            bound, dim = lim
+            out = q[:, dim] > bound + e if axis in (0.0, math.pi / 2) else q[:, dim] < bound - e
+            free &= ~(passes & out)
+        if self._edge_tree is None:
+            return free
+        boxes = shapely.box(c[:, 0] - 2 * R, c[:, 1] - 2 * R, c[:, 0] + 2 * R, c[:, 1] + 2 * R)
+        ai, ei = self._edge_tree.query(boxes)
+        if len(ai):
+            seg = self._edges[ei]
+            d = arc_segment_distance(c[ai], R, a0[ai], sweep[ai], seg[:, 0], seg[:, 1])
+            bad = np.unique(ai[d < R - e])
+            free[bad] = False
+        return free
+
+    def _add_node(self, circle: int, angle: float) -> int:
+        self.node_circle.append(circle)
+        self.node_angle.append(angle)
+        self.adjacency.append([])
+        return len(self.node_circle) - 1
+
+    def _connect_circles(self) -> None:
+        n = len(self.centres)
+        R = self.R
+        iu, ju = np.triu_indices(n, k=1) if n > 1 else (np.zeros(0, int), np.zeros(0, int))
+        step = max(1, BLOCK // 4)
+        ends: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        for s in range(0, len(iu), step):
+            i, j = iu[s : s + step], ju[s : s + step]
+            v = self.centres[j] - self.centres[i]
+            d = np.hypot(v[:, 0], v[:, 1])
+            ok = d > self.eps
+            i, j, v, d = i[ok], j[ok], v[ok], d[ok]
+            base = np.arctan2(v[:, 1], v[:, 0])
+            kinds = []
+            for sign in (1.0, -1.0):  # outer tangents: the same normal at both ends
+                w = base + sign * math.pi / 2
+                kinds.append((i, j, w, w))
+            far = d > 2 * R + self.eps
+            if far.any():
+                alpha = np.arccos(np.clip(2 * R / d[far], -1.0, 1.0))
+                for sign in (1.0, -1.0):  # inner tangents: opposite normals
+                    w = base[far] + sign * alpha
+                    kinds.append((i[far], j[far], w, w + math.pi))
+            for ki, kj, wi, wj in kinds:
+                ok = _in_range(wi, self.starts[ki], self.sweeps[ki]) & _in_range(
+                    wj, self.starts[kj], self.sweeps[kj]
+                )
+                ki, kj, wi, wj = ki[ok], kj[ok], wi[ok], wj[ok]
+                if not len(ki):
+                    continue
+                p = self.centres[ki] + R * _unit(wi)
+                q = self.centres[kj] + R * _unit(wj)
+                self.candidates += len(ki)
+                free = self._free_segments(p, q)
+                ends.append((ki[free], kj[free], wi[free], wj[free], np.hypot(*(q[free] - p[free]).T)))
+        for ki, kj, wi, wj, length in ends:
+            for a, b, x, y, L in zip(
+                ki.tolist(), kj.tolist(), wi.tolist(), wj.tolist(), length.tolist(), strict=True
+            ):
+                na, nb = self._add_node(a, x), self._add_node(b, y)
+                self.adjacency[na].append((nb, L, 0))
+                self.adjacency[nb].append((na, L, 0))
+                self.tangents += 1
+        # arc pieces between neighbouring tangent points on each circle
+        circles = np.asarray(self.node_circle, int)
+        angles = np.asarray(self.node_angle, float)
+        order = np.lexsort((_offset(angles, self.starts[circles]) if len(circles) else angles, circles))
+        pk, pa, pb, ps, pe = [], [], [], [], []
+        start = 0
+        while start < len(order):
+            k = circles[order[start]]
+            stop = start
+            while stop < len(order) and circles[order[stop]] == k:
+                stop += 1
+            ids = order[start:stop]
+            off = _on_arc(angles[ids], self.starts[k], self.sweeps[k])
+            srt = np.argsort(off, kind="stable")
+            ids, off = ids[srt], off[srt]
+            self.on_circle[int(k)] = (off, ids)
+            for m in range(len(ids) - 1):
+                pk.append(k)
+                pa.append(ids[m])
+                pb.append(ids[m + 1])
+                ps.append(off[m])
+                pe.append(off[m + 1])
+            start = stop
+        if pk:
+            k = np.asarray(pk)
+            a0 = self.starts[k] + np.asarray(ps)
+            sweep = np.asarray(pe) - np.asarray(ps)
+            free = self._free_arcs(k, a0, sweep)
+            for a, b, sw, f in zip(pa, pb, sweep.tolist(), free.tolist(), strict=True):
+                if f:
+                    L = self.R * sw
+                    self.adjacency[int(a)].append((int(b), L, 1))
+                    self.adjacency[int(b)].append((int(a), L, 1))
+
+    # ---- queries
+
+    def _off(self, k: int, angle: float) -> float:
+        return float(_on_arc(np.array([angle]), self.starts[k : k + 1], self.sweeps[k : k + 1])[0])
+
+    def point_free(self, p: np.ndarray) -> bool:
+        x0, y0, x1, y1 = self.arena
+        e = self.eps
+        if not (x0 - e <= p[0] <= x1 + e and y0 - e <= p[1] <= y1 + e):
+            return False
+        if not self.obstacles:
+            return True
+        hit = self._tree.query(shapely.points(p[0], p[1]), predicate="dwithin", distance=self.R - e)
+        return len(hit) == 0
+
+    def _point_tangents(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The free tangents from point ``p`` to the circles: circle, angle of the tangent point, length."""
+        R = self.R
+        v = p - self.centres
+        d = np.hypot(v[:, 0], v[:, 1])
+        ok = d > R + self.eps
+        k = np.flatnonzero(ok)
+        base = np.arctan2(v[k, 1], v[k, 0])
+        beta = np.arccos(np.clip(R / d[k], -1.0, 1.0))
+        ks, ws = [], []
+        for sign in (1.0, -1.0):
+            w = base + sign * beta
+            good = _in_range(w, self.starts[k], self.sweeps[k])
+            ks.append(k[good])
+            ws.append(w[good])
+        # a point on a circle (d == R): the point itself is the tangent point
+        at = np.flatnonzero(np.abs(d - R) <= self.eps)
+        if len(at):
+            w = np.arctan2(v[at, 1], v[at, 0])
+            good = _in_range(w, self.starts[at], self.sweeps[at])
+            ks.append(at[good])
+            ws.append(w[good])
+        kk, ww = np.concatenate(ks), np.concatenate(ws)
+        q = self.centres[kk] + R * _unit(ww)
+        free = self._free_segments(np.broadcast_to(p, q.shape).copy(), q)
+        return kk[free], ww[free], np.hypot(*(q[free] - p).T)
+
+    def shortest(self, s: tuple[float, float], g: tuple[float, float]) -> ArcPath | None:
+        """The shortest path from ``s`` to ``g`` (local frame), or None (both ends must be free)."""
+        s_, g_ = np.asarray(s, float), np.asarray(g, float)
+        n0 = len(self.node_circle)
+        extra: dict[int, list[tuple[int, float, int]]] = {}
+        angle: dict[int, tuple[int, float]] = {}
+        START, GOAL = -1, -2
+
+        def link(a: int, b: int, L: float, kind: int) -> None:
+            extra.setdefault(a, []).append((b, L, kind))
+            extra.setdefault(b, []).append((a, L, kind))
+
+        direct = self._free_segments(s_[None], g_[None])[0]
+        if direct:
+            link(START, GOAL, float(np.hypot(*(g_ - s_))), 0)
+        next_id = n0
+        for end, p in ((START, s_), (GOAL, g_)):
+            ks, ws, Ls = self._point_tangents(p)
+            arcs_k, arcs_a0, arcs_sw, arcs_pair = [], [], [], []
+            for k, w, L in zip(ks.tolist(), ws.tolist(), Ls.tolist(), strict=True):
+                node = next_id
+                next_id += 1
+                angle[node] = (k, w)
+                link(end, node, L, 0)
+                off = self._off(k, w)
+                offs, ids = self.on_circle.get(k, (np.zeros(0), np.zeros(0, int)))
+                at = int(np.searchsorted(offs, off))
+                for m in (at - 1, at):
+                    if 0 <= m < len(ids):
+                        lo, hi = sorted((off, float(offs[m])))
+                        arcs_k.append(k)
+                        arcs_a0.append(self.starts[k] + lo)
+                        arcs_sw.append(hi - lo)
+                        arcs_pair.append((node, int(ids[m])))
+            if arcs_k:
+                free = self._free_arcs(np.asarray(arcs_k), np.asarray(arcs_a0), np.asarray(arcs_sw))
+                for (a, b), sw, f in zip(arcs_pair, arcs_sw, free.tolist(), strict=True):
+                    if f:
+                        link(a, b, self.R * sw, 1)
+        # query nodes of the start and of the goal on the same circle
+        by_circle: dict[int, list[int]] = {}
+        for node, (k, _) in angle.items():
+            by_circle.setdefault(k, []).append(node)
+        pk, pa0, psw, pairs = [], [], [], []
+        for k, nodes in by_circle.items():
+            for x in range(len(nodes)):
+                for y in range(x + 1, len(nodes)):
+                    lo, hi = sorted((self._off(k, angle[nodes[x]][1]), self._off(k, angle[nodes[y]][1])))
+                    pk.append(k)
+                    pa0.append(self.starts[k] + lo)
+                    psw.append(hi - lo)
+                    pairs.append((nodes[x], nodes[y]))
+        if pk:
+            free = self._free_arcs(np.asarray(pk), np.asarray(pa0), np.asarray(psw))
+            for (a, b), sw, f in zip(pairs, psw, free.tolist(), strict=True):
+                if f:
+                    link(a, b, self.R * sw, 1)
+
+        def pos(node: int) -> np.ndarray:
+            if node == START:
+                return s_
+            if node == GOAL:
+                return g_
+            k, w = angle[node] if node >= n0 else (self.node_circle[node], self.node_angle[node])
+            return self.centres[k] + self.R * np.array([math.cos(w), math.sin(w)])
+
+        def neighbours(node: int):
+            if 0 <= node < n0:
+                yield from self.adjacency[node]
+            yield from extra.get(node, ())
+
+        def h(node: int) -> float:
+            return float(np.hypot(*(pos(node) - g_)))
+
+        dist = {START: 0.0}
+        prev: dict[int, tuple[int, int]] = {}
+        heap = [(h(START), 0.0, START)]
+        done: set[int] = set()
+        while heap:
+            _, d, u = heapq.heappop(heap)
+            if u in done:
+                continue
+            done.add(u)
+            if u == GOAL:
+                break
+            for v, L, kind in neighbours(u):
+                nd = d + L
+                if nd < dist.get(v, math.inf) - 1e-15:
+                    dist[v] = nd
+                    prev[v] = (u, kind)
+                    heapq.heappush(heap, (nd + h(v), nd, v))
+        if GOAL not in done:
+            return None
+        route = [GOAL]
+        kinds = []
+        while route[-1] != START:
+            u, kind = prev[route[-1]]
+            kinds.append(kind)
+            route.append(u)
+        route.reverse()
+        kinds.reverse()
+        points = [(float(pos(u)[0]), float(pos(u)[1])) for u in route]
+        arcs: list[Arc | None] = []
+        for (u, v), kind in zip(zip(route[:-1], route[1:], strict=True), kinds, strict=True):
+            if kind == 0:
+                arcs.append(None)
+                continue
+            ku, wu = angle[u] if u >= n0 else (self.node_circle[u], self.node_angle[u])
+            _, wv = angle[v] if v >= n0 else (self.node_circle[v], self.node_angle[v])
+            ou, ov = self._off(ku, wu), self._off(ku, wv)
+            c = self.centres[ku]
+            arcs.append(Arc((float(c[0]), float(c[1])), self.R, float(self.starts[ku] + ou), ov - ou))
+        return ArcPath(float(dist[GOAL]), tuple(points), tuple(arcs))

@@ -1,0 +1,81 @@
+"""The disc robot's exact tangent graph (planner/arcs.py): lengths between an inscribed 256-gon's (a lower
+bound) and the circumscribed 32-gon's (an upper bound), computed by the independent polygonal planner on
+bundled and held-out scenes; exact arc distances against dense sampling; a controller polyline that keeps
+the margin."""
+
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import LineString, Polygon
+
+from planner.arcs import TangentGraph, arc_segment_distance
+from planner.cspace import Footprint, regular_polygon
+from planner.generate import generate_scene
+from planner.plan import Planner
+from planner.scene import load_scene
+from planner.tolerance import Tolerance
+
+
+def _exact(scene):
+    xmin, ymin, xmax, ymax = scene.bounds
+    ox, oy = (xmin + xmax) / 2, (ymin + ymax) / 2
+    R = scene.robot_radius + scene.margin
+    obs = [Polygon([(x - ox, y - oy) for x, y in o.vertices]) for o in scene.as_map().obstacles]
+    arena = (xmin - ox + R, ymin - oy + R, xmax - ox - R, ymax - oy - R)
+    g = TangentGraph.build(obs, arena, R, Tolerance.for_bounds(scene.bounds).eps)
+    path = g.shortest((scene.start[0] - ox, scene.start[1] - oy), (scene.goal[0] - ox, scene.goal[1] - oy))
+    return path, obs, R
+
+
+def _bounds(scene):
+    R = scene.robot_radius + scene.margin
+    m = scene.as_map()
+    up = Planner.prepare(m).query(m.start[:2], m.goal)
+    inscribed = Footprint(pieces=(regular_polygon(R, 256, circumscribed=False),), extent=(-R, -R, R, R))
+    lo = Planner.prepare(m, footprint=inscribed).query(m.start[:2], m.goal)
+    return lo, up
+
+
+BUNDLED = ("lecture_convex", "collinear_rects", "touching_overlapping", "maze", "spiral")
+FAMILIES = ("convex-dense", "concave-traps", "rooms-corridors")
+SCENES = [load_scene(n) for n in BUNDLED] + [generate_scene(f, 8181, i) for f in FAMILIES for i in range(3)]
+
+
+@pytest.mark.parametrize("scene", SCENES, ids=lambda s: s.name)
+def test_the_exact_length_lies_between_the_inscribed_and_circumscribed_polygons(scene):
+    path, obs, R = _exact(scene)
+    lo, up = _bounds(scene)
+    if path is None:
+        assert not up.solved  # the circumscribed C-obstacles are larger: no path there either
+        return
+    assert lo.solved
+    tol = 1e-9 * scene.scale
+    assert lo.length - tol <= path.length <= up.length + tol
+    # the length is the length of its pieces, and every piece keeps the disc off every obstacle
+    pieces = sum(
+        math.dist(a, b) if arc is None else arc.length
+        for a, b, arc in zip(path.points[:-1], path.points[1:], path.arcs, strict=True)
+    )
+    assert pieces == pytest.approx(path.length, rel=1e-12)
+    line = LineString(path.waypoints(chord=1e-3)) if len(path.points) > 1 else None
+    if line is not None and line.length > 0:
+        assert min(o.distance(line) for o in obs) >= R - 1e-9 * scene.scale
+
+
+def test_arc_segment_distance_is_exact():
+    rng = np.random.default_rng(5)
+    n = 400
+    c = rng.uniform(-1, 1, (n, 2))
+    start = rng.uniform(-math.pi, math.pi, n)
+    sweep = rng.uniform(0.05, math.pi, n)
+    a = rng.uniform(-2, 2, (n, 2))
+    b = rng.uniform(-2, 2, (n, 2))
+    r = 0.7
+    d = arc_segment_distance(c, r, start, sweep, a, b)
+    t = np.linspace(0, 1, 2001)
+    for k in range(n):
+        arc = c[k] + r * np.column_stack([np.cos(start[k] + sweep[k] * t), np.sin(start[k] + sweep[k] * t)])
+        sampled = LineString(arc).distance(LineString([a[k], b[k]]))
+        sagitta = r * (1 - math.cos(sweep[k] / 4000))  # the sampled polyline is off the arc by at most this
+        assert abs(d[k] - sampled) <= sagitta + 1e-12
