@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -38,7 +38,15 @@ from shapely.geometry.polygon import orient
 
 TAU = 2.0 * math.pi
 BLOCK = 200_000
-"""Candidate tangents generated and tested at once [-]."""
+"""Pairs of circles generated, and candidate tangents tested, at once [-]."""
+OUTER = 1.0 / math.cos(math.pi / 8)
+"""The obstacles grown by ``OUTER * R`` with a GEOS buffer of 8 segments a quarter circle contain their
+exact C-obstacles: GEOS rounds a corner's segment count, so its chords span up to about twice 11.25
+degrees (measured: a chord then touches the radius-R circle at 1 / cos(11.25 deg)); at 1 / cos(22.5 deg)
+they stay clear of it by 7 % of R (a test samples random polygons) [-]."""
+END = 0.5
+"""The ends of a tangent segment tested exactly, in units of R: beyond 0.42 R from its tangent point the
+segment has left the corner's circumscribed octagon (whose corners lie 1.083 R from its centre) [-]."""
 ANGLE_EPS = 1e-9
 """A tangent point this close (in angle) to the end of an arc's range is on the arc [rad]."""
 
@@ -198,6 +206,21 @@ def arc_segment_distance(
     return best
 
 
+def _grid(polys: list[Polygon], arena, R: float, eps: float):
+    """The boundary of the region outside ``polys`` (within the arena grown by 2R) and its edge grid, for
+    the point robot's crossing test (:mod:`planner.visibility`)."""
+    from planner.visibility.boundary import Boundary
+    from planner.visibility.grid import EdgeGrid
+
+    x0, y0, x1, y1 = arena
+    room = shapely.box(x0 - 2 * R, y0 - 2 * R, x1 + 2 * R, y1 + 2 * R)
+    free = room.difference(shapely.union_all(polys)) if polys else room
+    parts = [orient(g, 1.0) for g in shapely.get_parts(free) if isinstance(g, Polygon) and not g.is_empty]
+    bd = Boundary.from_free(shapely.MultiPolygon(parts), max(x1 - x0, y1 - y0) + 4 * R)
+    bd = replace(bd, eps=eps)
+    return bd, EdgeGrid.build(bd)
+
+
 @dataclass
 class TangentGraph:
     """The tangent graph of a scene for a disc of radius ``R`` (local frame)."""
@@ -214,8 +237,12 @@ class TangentGraph:
     obstacles: list[Polygon]
     node_circle: list[int] = field(default_factory=list)
     node_angle: list[float] = field(default_factory=list)
-    adjacency: list[list[tuple[int, float, int]]] = field(default_factory=list)
-    """Per node: (neighbour, length, kind) with kind 0 a tangent segment, 1 an arc piece."""
+    _indptr: Any = field(default=None, repr=False)
+    _nbr: Any = field(default=None, repr=False)
+    _len: Any = field(default=None, repr=False)
+    _kind: Any = field(default=None, repr=False)
+    """The graph, compressed: node u's edges are rows ``_indptr[u]:_indptr[u + 1]`` (neighbour, length,
+    kind: 0 a tangent segment, 1 an arc piece)."""
     on_circle: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     """Per circle: its nodes' angle offsets from the arc's start (sorted) and node ids."""
     tangents: int = 0
@@ -224,8 +251,10 @@ class TangentGraph:
     """Candidate tangents tested for freedom [-]."""
     _tree: Any = field(default=None, repr=False)
     _obstacle_array: Any = field(default=None, repr=False)
-    _inner_tree: Any = field(default=None, repr=False)
-    _outer_tree: Any = field(default=None, repr=False)
+    _inner_bd: Any = field(default=None, repr=False)
+    _inner_grid: Any = field(default=None, repr=False)
+    _outer_bd: Any = field(default=None, repr=False)
+    _outer_grid: Any = field(default=None, repr=False)
     _edges: Any = field(default=None, repr=False)
     _edge_tree: Any = field(default=None, repr=False)
 
@@ -269,11 +298,11 @@ class TangentGraph:
         )
         g._tree = shapely.STRtree(g.obstacles)
         g._obstacle_array = np.asarray(g.obstacles, dtype=object)
-        # inscribed and circumscribed polygonal C-obstacles (8 sides a circle): certain and possible hits
-        inner = [o.buffer(R * math.cos(math.pi / 8) - 2 * eps, quad_segs=2) for o in g.obstacles]
-        outer = [o.buffer(R / math.cos(math.pi / 8) + 2 * eps, quad_segs=2) for o in g.obstacles]
-        g._inner_tree = shapely.STRtree(inner)
-        g._outer_tree = shapely.STRtree(outer)
+        # a segment that crosses an obstacle is blocked for certain; one that stays out of the obstacles
+        # grown a little more than R (:data:`OUTER`) is free for certain
+        outer = list(shapely.buffer(np.asarray(g.obstacles, dtype=object), OUTER * R + 2 * eps, quad_segs=8))
+        g._inner_bd, g._inner_grid = _grid(g.obstacles, arena, R, eps)
+        g._outer_bd, g._outer_grid = _grid(outer, arena, R, eps)
         edges = [np.asarray(ls.coords) for p in g.obstacles for ls in (p.exterior, *p.interiors)]
         segs = [np.stack([e[:-1], e[1:]], axis=1) for e in edges]
         g._edges = np.vstack(segs) if segs else np.zeros((0, 2, 2))
@@ -293,20 +322,49 @@ class TangentGraph:
         free = inside.copy()
         idx = np.flatnonzero(inside)
         if len(idx) and self.obstacles:
-            lines = shapely.linestrings(np.stack([p[idx], q[idx]], axis=1))
-            # inside the exact C-obstacle: blocked for certain (cheap, an intersection test)
-            hit, _ = self._inner_tree.query(lines, predicate="intersects")
-            blocked = np.zeros(len(idx), bool)
-            blocked[hit] = True
-            # near it: the exact distance decides
-            rest = np.flatnonzero(~blocked)
-            if len(rest):
-                li, oi = self._outer_tree.query(lines[rest], predicate="intersects")
-                if len(li):
-                    d = shapely.distance(lines[rest][li], self._obstacle_array[oi])
-                    blocked[rest[np.unique(li[d < self.R - e])]] = True
-            free[idx[blocked]] = False
+            free[idx[~self._clear(p[idx], q[idx])]] = False
         return free
+
+    def _exact(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Segments at distance R - eps or more from every obstacle (GEOS distances)."""
+        out = np.ones(len(p), bool)
+        if len(p):
+            lines = shapely.linestrings(np.stack([p, q], axis=1))
+            hit, _ = self._tree.query(lines, predicate="dwithin", distance=self.R - self.eps)
+            out[hit] = False
+        return out
+
+    def _clear(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """:meth:`_exact`, decided cheaply where it can be (the point robot's crossing test on edge grids):
+        a segment that crosses an obstacle is blocked, and one whose middle stays out of the circumscribed
+        polygonal C-obstacles is free if its two ends (:data:`END` R long: near its own corners, inside
+        their circumscribed polygons) are."""
+        n = len(p)
+        blocked = self._inner_grid.blocked(self._inner_bd, p, q)
+        out = ~blocked
+        rest = np.flatnonzero(out)
+        if not len(rest):
+            return out
+        u = q[rest] - p[rest]
+        L = np.hypot(u[:, 0], u[:, 1])
+        delta = END * self.R
+        long = L > 2 * delta
+        short = rest[~long]
+        out[short] = self._exact(p[short], q[short])
+        lr = rest[long]
+        if len(lr):
+            dirs = u[long] / L[long][:, None]
+            a = p[lr] + delta * dirs
+            b = q[lr] - delta * dirs
+            near = self._outer_grid.blocked(self._outer_bd, a, b)
+            unsure = lr[near]
+            out[unsure] = self._exact(p[unsure], q[unsure])
+            sure = ~near
+            ends = self._exact(np.vstack([p[lr][sure], b[sure]]), np.vstack([a[sure], q[lr][sure]]))
+            k = int(sure.sum())
+            out[lr[sure]] = ends[:k] & ends[k:]
+        del n
+        return out
 
     def _free_arcs(self, k: np.ndarray, a0: np.ndarray, sweep: np.ndarray) -> np.ndarray:
         """Which arc pieces on circles ``k`` (from angle ``a0`` by ``sweep`` >= 0) keep the disc clear."""
@@ -342,20 +400,39 @@ class TangentGraph:
             free[bad] = False
         return free
 
-    def _add_node(self, circle: int, angle: float) -> int:
-        self.node_circle.append(circle)
-        self.node_angle.append(angle)
-        self.adjacency.append([])
-        return len(self.node_circle) - 1
+    def _pairs(self):
+        """Every pair of circles (i < j), about :data:`BLOCK` pairs at a time."""
+        n = len(self.centres)
+        i0 = 0
+        while i0 < n - 1:
+            i1 = i0 + 1
+            count = n - 1 - i0
+            while i1 < n - 1 and count + (n - 1 - i1) <= BLOCK:
+                count += n - 1 - i1
+                i1 += 1
+            rows = np.arange(i0, i1)
+            lengths = n - 1 - rows
+            i = np.repeat(rows, lengths)
+            j = np.arange(len(i)) - np.repeat(np.cumsum(lengths) - lengths, lengths) + i + 1
+            yield i, j
+            i0 = i1
 
     def _connect_circles(self) -> None:
-        n = len(self.centres)
         R = self.R
-        iu, ju = np.triu_indices(n, k=1) if n > 1 else (np.zeros(0, int), np.zeros(0, int))
-        step = max(1, BLOCK // 4)
         ends: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
-        for s in range(0, len(iu), step):
-            i, j = iu[s : s + step], ju[s : s + step]
+        pending: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+
+        def flush() -> None:
+            ki, kj, wi, wj = (np.concatenate([c[m] for c in pending]) for m in range(4))
+            pending.clear()
+            p = self.centres[ki] + R * _unit(wi)
+            q = self.centres[kj] + R * _unit(wj)
+            self.candidates += len(ki)
+            free = self._free_segments(p, q)
+            ends.append((ki[free], kj[free], wi[free], wj[free], np.hypot(*(q[free] - p[free]).T)))
+
+        waiting = 0
+        for i, j in self._pairs():
             v = self.centres[j] - self.centres[i]
             d = np.hypot(v[:, 0], v[:, 1])
             ok = d > self.eps
@@ -372,58 +449,59 @@ class TangentGraph:
                     w = base[far] + sign * alpha
                     kinds.append((i[far], j[far], w, w + math.pi))
             for ki, kj, wi, wj in kinds:
-                ok = _in_range(wi, self.starts[ki], self.sweeps[ki]) & _in_range(
-                    wj, self.starts[kj], self.sweeps[kj]
-                )
+                ok = _in_range(wi, self.starts[ki], self.sweeps[ki])
                 ki, kj, wi, wj = ki[ok], kj[ok], wi[ok], wj[ok]
-                if not len(ki):
-                    continue
-                p = self.centres[ki] + R * _unit(wi)
-                q = self.centres[kj] + R * _unit(wj)
-                self.candidates += len(ki)
-                free = self._free_segments(p, q)
-                ends.append((ki[free], kj[free], wi[free], wj[free], np.hypot(*(q[free] - p[free]).T)))
-        for ki, kj, wi, wj, length in ends:
-            for a, b, x, y, L in zip(
-                ki.tolist(), kj.tolist(), wi.tolist(), wj.tolist(), length.tolist(), strict=True
-            ):
-                na, nb = self._add_node(a, x), self._add_node(b, y)
-                self.adjacency[na].append((nb, L, 0))
-                self.adjacency[nb].append((na, L, 0))
-                self.tangents += 1
+                ok = _in_range(wj, self.starts[kj], self.sweeps[kj])
+                if ok.any():
+                    pending.append((ki[ok], kj[ok], wi[ok], wj[ok]))
+                    waiting += int(ok.sum())
+            if waiting >= BLOCK:
+                flush()
+                waiting = 0
+        if pending:
+            flush()
+        ki = np.concatenate([e[0] for e in ends]) if ends else np.zeros(0, int)
+        kj = np.concatenate([e[1] for e in ends]) if ends else np.zeros(0, int)
+        wi = np.concatenate([e[2] for e in ends]) if ends else np.zeros(0)
+        wj = np.concatenate([e[3] for e in ends]) if ends else np.zeros(0)
+        tl = np.concatenate([e[4] for e in ends]) if ends else np.zeros(0)
+        t = len(ki)
+        self.tangents = t
+        # tangent t joins nodes 2t (on circle ki) and 2t + 1 (on circle kj)
+        circles = np.empty(2 * t, int)
+        circles[0::2], circles[1::2] = ki, kj
+        angles = np.empty(2 * t)
+        angles[0::2], angles[1::2] = wi, wj
+        self.node_circle, self.node_angle = circles.tolist(), angles.tolist()
+        eu = [np.arange(0, 2 * t, 2), np.arange(1, 2 * t, 2)]
+        ev = [np.arange(1, 2 * t, 2), np.arange(0, 2 * t, 2)]
+        el = [tl, tl]
+        ek = [np.zeros(t, np.int8), np.zeros(t, np.int8)]
         # arc pieces between neighbouring tangent points on each circle
-        circles = np.asarray(self.node_circle, int)
-        angles = np.asarray(self.node_angle, float)
-        order = np.lexsort((_offset(angles, self.starts[circles]) if len(circles) else angles, circles))
-        pk, pa, pb, ps, pe = [], [], [], [], []
-        start = 0
-        while start < len(order):
-            k = circles[order[start]]
-            stop = start
-            while stop < len(order) and circles[order[stop]] == k:
-                stop += 1
-            ids = order[start:stop]
-            off = _on_arc(angles[ids], self.starts[k], self.sweeps[k])
-            srt = np.argsort(off, kind="stable")
-            ids, off = ids[srt], off[srt]
-            self.on_circle[int(k)] = (off, ids)
-            for m in range(len(ids) - 1):
-                pk.append(k)
-                pa.append(ids[m])
-                pb.append(ids[m + 1])
-                ps.append(off[m])
-                pe.append(off[m + 1])
-            start = stop
-        if pk:
-            k = np.asarray(pk)
-            a0 = self.starts[k] + np.asarray(ps)
-            sweep = np.asarray(pe) - np.asarray(ps)
+        off = _on_arc(angles, self.starts[circles], self.sweeps[circles]) if t else np.zeros(0)
+        order = np.lexsort((off, circles))
+        c_sorted, o_sorted = circles[order], off[order]
+        bounds = np.flatnonzero(np.diff(c_sorted)) + 1
+        for lo, hi in zip(np.r_[0, bounds], np.r_[bounds, len(order)], strict=True):
+            if hi > lo:
+                self.on_circle[int(c_sorted[lo])] = (o_sorted[lo:hi], order[lo:hi])
+        same = np.flatnonzero(c_sorted[1:] == c_sorted[:-1]) if len(order) > 1 else np.zeros(0, int)
+        if len(same):
+            k = c_sorted[same]
+            a0 = self.starts[k] + o_sorted[same]
+            sweep = o_sorted[same + 1] - o_sorted[same]
             free = self._free_arcs(k, a0, sweep)
-            for a, b, sw, f in zip(pa, pb, sweep.tolist(), free.tolist(), strict=True):
-                if f:
-                    L = self.R * sw
-                    self.adjacency[int(a)].append((int(b), L, 1))
-                    self.adjacency[int(b)].append((int(a), L, 1))
+            a, b, L = order[same][free], order[same + 1][free], self.R * sweep[free]
+            eu += [a, b]
+            ev += [b, a]
+            el += [L, L]
+            ek += [np.ones(len(a), np.int8), np.ones(len(a), np.int8)]
+        u, v = np.concatenate(eu), np.concatenate(ev)
+        srt = np.argsort(u, kind="stable")
+        self._indptr = np.searchsorted(u[srt], np.arange(2 * t + 1))
+        self._nbr = v[srt]
+        self._len = np.concatenate(el)[srt]
+        self._kind = np.concatenate(ek)[srt]
 
     # ---- queries
 
@@ -533,9 +611,13 @@ class TangentGraph:
             k, w = angle[node] if node >= n0 else (self.node_circle[node], self.node_angle[node])
             return self.centres[k] + self.R * np.array([math.cos(w), math.sin(w)])
 
+        nbr, lens, kinds_ = self._nbr.tolist(), self._len.tolist(), self._kind.tolist()
+        indptr = self._indptr.tolist()
+
         def neighbours(node: int):
             if 0 <= node < n0:
-                yield from self.adjacency[node]
+                for e in range(indptr[node], indptr[node + 1]):
+                    yield nbr[e], lens[e], kinds_[e]
             yield from extra.get(node, ())
 
         def h(node: int) -> float:

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from shapely.geometry import Point
 
+from planner.arcs import TangentGraph
 from planner.cspace import DEFAULT_CSPACE, CSpace, CSpaceConfig, Footprint, configuration_space
 from planner.scene import Scene
 from planner.search import GOAL, START, Search, shortest_route
@@ -57,16 +58,32 @@ class PlanResult:
     method: Method
     search: Search
     stats: PlanStats
+    arcs: tuple = ()
+    """``cspace="exact"``: per piece of the path between its tangent points (``pieces``), the
+    :class:`planner.arcs.Arc` it follows or None for a straight segment (world frame)."""
+    pieces: tuple[tuple[float, float], ...] = ()
+    """``cspace="exact"``: the ends of the path's pieces (``waypoints`` densify its arcs)."""
+    cspace: str = "polygonal"
 
     @property
     def solved(self) -> bool:
         return self.status is Status.SOLVED
 
     def to_dict(self) -> dict:
+        extra = {}
+        if self.cspace == "exact":
+            extra = {
+                "pieces": [
+                    {"from": list(a), "to": list(b), "arc": None if arc is None else arc.to_dict()}
+                    for a, b, arc in zip(self.pieces[:-1], self.pieces[1:], self.arcs, strict=True)
+                ]
+            }
         return {
             "status": self.status.value,
             "length": self.length if self.solved else None,
             "path": [list(p) for p in self.waypoints],
+            "cspace": self.cspace,
+            **extra,
             "method": self.method,
             "search": self.search,
             "graph": {"vertices": self.stats.vertices, "edges": self.stats.edges},
@@ -186,3 +203,87 @@ def plan(
     """Shortest collision-free path for the scene's disc robot (or ``footprint``) from start to goal."""
     planner = Planner.prepare(scene, method, footprint=footprint, radius=radius, margin=margin, config=config)
     return planner.query(scene.start[:2], scene.goal, search)
+
+
+CSPACES = ("polygonal", "exact")
+"""How a disc robot's C-obstacles are drawn: circumscribed polygons (:class:`Planner`) or exactly, with
+circular arcs (:class:`ExactPlanner`)."""
+
+
+@dataclass
+class ExactPlanner:
+    """The disc robot's exact C-space and tangent graph (:mod:`planner.arcs`), prepared once."""
+
+    graph: TangentGraph
+    origin: tuple[float, float]
+    scale: float
+    radius: float
+    cspace_s: float = 0.0
+    build_s: float = 0.0
+
+    @classmethod
+    def prepare(cls, scene: Scene, radius: float | None = None, margin: float | None = None) -> ExactPlanner:
+        from shapely.geometry import Polygon
+
+        from planner.tolerance import Tolerance
+
+        r = scene.robot_radius if radius is None else radius
+        m = scene.margin if margin is None else margin
+        R = r + m
+        if R <= 0:
+            raise ValueError("the exact C-space is for a disc of positive radius + margin")
+        xmin, ymin, xmax, ymax = scene.bounds
+        ox, oy = 0.5 * (xmin + xmax), 0.5 * (ymin + ymax)
+        t0 = time.perf_counter()
+        obstacles = [
+            Polygon([(x - ox, y - oy) for x, y in o.vertices]) for o in scene.obstacles if o.motion is None
+        ]
+        arena = (xmin - ox + R, ymin - oy + R, xmax - ox - R, ymax - oy - R)
+        eps = Tolerance.for_bounds(scene.bounds).eps
+        t1 = time.perf_counter()
+        if arena[2] < arena[0] or arena[3] < arena[1]:
+            graph = TangentGraph.build([], (0.0, 0.0, -1.0, -1.0), R, eps)
+        else:
+            graph = TangentGraph.build(obstacles, arena, R, eps)
+        return cls(graph, (ox, oy), scene.scale, R, t1 - t0, time.perf_counter() - t1)
+
+    def _local(self, p) -> np.ndarray:
+        return np.asarray(p[:2], float) - np.asarray(self.origin)
+
+    def is_free(self, p_world) -> bool:
+        """Whether a world point keeps the disc off every obstacle and inside the bounds (exactly)."""
+        return self.graph.point_free(self._local(p_world))
+
+    def query(self, start, goal, search: Search = "astar", chord: float = 1e-3) -> PlanResult:
+        """The shortest path; its ``waypoints`` circumscribe each arc within ``chord`` [m]."""
+        t0 = time.perf_counter()
+        g = self.graph
+
+        def result(status: Status, path=None) -> PlanResult:
+            stats = PlanStats(
+                vertices=len(g.node_circle),
+                edges=int(len(g._nbr) // 2) if g._nbr is not None else 0,
+                query_edges=0,
+                expanded=0,
+                cspace_s=self.cspace_s,
+                graph_s=self.build_s,
+                query_s=time.perf_counter() - t0,
+            )
+            if path is None:
+                return PlanResult(status, (), math.inf, "reduced", search, stats, cspace="exact")
+            world = path.shifted(*self.origin)
+            wps = world.waypoints(chord)
+            if len(wps) == 1:
+                wps.append(wps[0])
+            return PlanResult(
+                status, tuple(wps), world.length, "reduced", search, stats, world.arcs, world.points, "exact"
+            )
+
+        if not self.is_free(start):
+            return result(Status.INVALID_START)
+        if not self.is_free(goal):
+            return result(Status.INVALID_GOAL)
+        path = g.shortest(tuple(self._local(start)), tuple(self._local(goal)))
+        if path is None:
+            return result(Status.NO_PATH)
+        return result(Status.SOLVED, path)

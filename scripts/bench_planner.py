@@ -10,12 +10,21 @@ their own (``--anchor-venv``, created on first use with pip) through ``scripts/_
 
     python scripts/bench_planner.py                      # N = 200 ... 3200, writes bench-out/planner.md
     python scripts/bench_planner.py --sizes 200,400 --queries 10
+
+``--robots`` compares robots instead, each in a subprocess of its own (its peak memory is its own): the point
+robot (``--radius 0 --margin 0``), the default disc (0.18 m + 0.05 m) with circumscribed 32-gons
+(``--cspace polygonal``) and exactly (``--cspace exact``: the tangent graph), on the same scenes and queries
+(drawn free for the disc), with graph sizes and peak RSS; ``--pentagons K`` adds a scene of K random disjoint
+pentagons:
+
+    python scripts/bench_planner.py --robots --sizes 1600 --pentagons 1000 --out bench-out/robots.md
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import statistics
@@ -110,6 +119,143 @@ def agree(a, b, rel=1e-6):
     return out
 
 
+DISC = (0.18, 0.05)
+"""The default disc robot: radius and margin [m]."""
+
+
+def robot_worker(kind: str, scene_path: str, query_path: str, repeats: str) -> int:
+    """One robot on one scene: builds (median of ``repeats``), queries, graph size, peak RSS."""
+    import resource
+
+    from planner.plan import ExactPlanner
+    from planner.scene import load_scene
+
+    scene = load_scene(scene_path)
+    queries = [(np.array(s), np.array(g)) for s, g in json.loads(Path(query_path).read_text())]
+    builds, planner = [], None
+    for _ in range(int(repeats)):
+        t = time.perf_counter()
+        if kind == "point":
+            planner = Planner.prepare(scene, "reduced", radius=0.0, margin=0.0)
+        elif kind == "disc-polygonal":
+            planner = Planner.prepare(scene, "reduced", radius=DISC[0], margin=DISC[1])
+        else:
+            planner = ExactPlanner.prepare(scene, radius=DISC[0], margin=DISC[1])
+        builds.append(time.perf_counter() - t)
+    qs, lengths, vertices, edges = [], [], 0, 0
+    for s, g in queries:
+        t = time.perf_counter()
+        r = planner.query(s, g)
+        qs.append(time.perf_counter() - t)
+        lengths.append(r.length if r.solved else None)
+        vertices, edges = r.stats.vertices, r.stats.edges
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(
+        json.dumps(
+            {
+                "build_s": builds,
+                "query_s": qs,
+                "lengths": lengths,
+                "vertices": vertices,
+                "edges": edges,
+                "rss_mb": rss,
+            }
+        )
+    )
+    return 0
+
+
+def pentagons_scene(count: int, seed: int, size: float = 1000.0):
+    """``count`` random disjoint pentagons in a ``size`` box (point robot; the disc's start and goal are
+    drawn free)."""
+    from dataclasses import replace
+
+    from shapely.geometry import Polygon
+
+    rng = np.random.default_rng([seed, count, 5])
+    radius = size * math.sqrt(0.12 / (math.pi * count))
+    polys: list[Polygon] = []
+    from shapely import STRtree
+
+    while len(polys) < count:
+        c = rng.uniform(radius, size - radius, 2)
+        ang = np.sort(rng.uniform(0, 2 * math.pi, 5))
+        r = radius * rng.uniform(0.5, 1.0, 5)
+        p = Polygon(np.column_stack([c[0] + r * np.cos(ang), c[1] + r * np.sin(ang)]))
+        if not p.is_valid or p.area < 0.05 * radius * radius:
+            continue
+        if polys and len(STRtree(polys).query(p, predicate="dwithin", distance=0.1 * radius)):
+            continue
+        polys.append(p)
+    base = benchmark_scene(3, seed, size)
+    from planner.scene import Obstacle
+
+    obstacles = tuple(
+        Obstacle(f"p{i}", tuple((float(x), float(y)) for x, y in np.asarray(p.exterior.coords)[:-1]), 0.5)
+        for i, p in enumerate(polys)
+    )
+    return replace(base, name=f"pentagons-{count}-s{seed}", obstacles=obstacles)
+
+
+def robots(args) -> int:
+    from dataclasses import replace
+
+    sizes = [int(s) for s in args.sizes.split(",") if s]
+    scenes = [benchmark_scene(n, args.seed) for n in sizes]
+    if args.pentagons:
+        scenes.append(pentagons_scene(args.pentagons, args.seed))
+    lines = [
+        f"# Planner benchmark, robots ({platform.python_implementation()} {platform.python_version()}, "
+        f"{os.cpu_count()} cores, seed {args.seed}, {args.queries} queries)",
+        "",
+        "Command: `python scripts/bench_planner.py " + " ".join(sys.argv[1:]) + "`",
+        "",
+        "| scene | vertices | robot | build s (median) | query ms (median) | graph nodes | graph edges | "
+        "peak RSS MB | build / point robot's |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    with tempfile.TemporaryDirectory() as tmpdir:
+        tmp = Path(tmpdir)
+        for scene in scenes:
+            disc = replace(scene, robot_radius=DISC[0], margin=DISC[1])
+            pts = random_free_points(disc, 2 * args.queries, args.seed)
+            queries = list(zip(pts[: args.queries], pts[args.queries :], strict=True))
+            scene_path, query_path = write_inputs(scene, queries, tmp)
+            nv = sum(len(o.vertices) for o in scene.obstacles)
+            point_b = None
+            for kind in ("point", "disc-polygonal", "disc-exact"):
+                res = subprocess.run(
+                    [
+                        sys.executable,
+                        __file__,
+                        "--robot-worker",
+                        kind,
+                        str(scene_path),
+                        str(query_path),
+                        str(args.repeats),
+                    ],
+                    capture_output=True,
+                    text=True,
+                    timeout=3600,
+                    check=True,
+                )
+                r = json.loads(res.stdout)
+                b = statistics.median(r["build_s"])
+                point_b = b if kind == "point" else point_b
+                lines.append(
+                    f"| {scene.name} | {nv} | {kind} | {b:.3f} ({len(r['build_s'])} runs) | "
+                    f"{statistics.median(r['query_s']) * 1e3:.1f} | {r['vertices']} | {r['edges']} | "
+                    f"{r['rss_mb']:.0f} | {b / point_b:.2f}x |"
+                )
+                print(lines[-1], file=sys.stderr, flush=True)
+    lines += ["", "Build = C-space + graph; the disc's queries start and end where the disc is free."]
+    text = "\n".join(lines) + "\n"
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(text)
+    print(text)
+    return 0
+
+
 def worker(method: str, scene_path: str, query_path: str, repeats: str) -> int:
     from planner.scene import load_scene
 
@@ -122,6 +268,8 @@ def worker(method: str, scene_path: str, query_path: str, repeats: str) -> int:
 def main() -> int:
     if len(sys.argv) > 1 and sys.argv[1] == "--worker":
         return worker(*sys.argv[2:6])
+    if len(sys.argv) > 1 and sys.argv[1] == "--robot-worker":
+        return robot_worker(*sys.argv[2:6])
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", default="200,400,800,1600,3200")
     ap.add_argument("--seed", type=int, default=1)
@@ -136,7 +284,11 @@ def main() -> int:
     ap.add_argument("--anchor-venv", type=Path, default=ROOT / ".bench-venv")
     ap.add_argument("--no-anchors", action="store_true")
     ap.add_argument("--out", type=Path, default=ROOT / "bench-out" / "planner.md")
+    ap.add_argument("--robots", action="store_true", help="point vs disc (polygonal, exact) instead")
+    ap.add_argument("--pentagons", type=int, default=0, help="with --robots: add K random pentagons")
     args = ap.parse_args()
+    if args.robots:
+        return robots(args)
     sizes = [int(s) for s in args.sizes.split(",")]
     py = None if args.no_anchors else ensure_anchor_venv(args.anchor_venv)
     rows = []

@@ -146,6 +146,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--png", type=_png, help="draw obstacles, C-obstacles, graph, path (a .png file)")
     p.add_argument("--map", action="store_true", help="plan on the scene's map (default: its world)")
+    p.add_argument(
+        "--cspace",
+        choices=("polygonal", "exact"),
+        default="polygonal",
+        help="a disc's C-obstacles: circumscribed 32-gons, or exact (arcs; tangent graph, A*)",
+    )
 
     s = sub.add_parser("scenes", help="list bundled scenes or generate random ones")
     ssub = s.add_subparsers(dest="scenes_command", required=True, parser_class=_Parser)
@@ -249,6 +255,22 @@ def cmd_plan(args) -> int:
 
     loaded = load_scene(args.scene)
     scene = loaded.as_map() if args.map else loaded.as_world()
+    if args.cspace == "exact":
+        from planner.errors import UsageError
+        from planner.plan import ExactPlanner
+
+        r = scene.robot_radius if args.radius is None else args.radius
+        m = scene.margin if args.margin is None else args.margin
+        if r + m <= 0:
+            raise UsageError("qfree plan: --cspace exact: the robot is a point (radius + margin is 0)")
+        if args.png or args.method != "reduced" or args.search != "astar":  # noqa: E501
+            raise UsageError(
+                "qfree plan: --cspace exact: the tangent graph takes no --png, --method or --search"
+            )
+        exact = ExactPlanner.prepare(scene, radius=args.radius, margin=args.margin)
+        result = exact.query(scene.start[:2], scene.goal)
+        _print_plan(scene, result, args.json)
+        return EXIT_OK if result.solved else EXIT_NO_PATH
     planner = Planner.prepare(scene, args.method, radius=args.radius, margin=args.margin)
     result = planner.query(scene.start[:2], scene.goal, args.search)
     if args.png:
@@ -258,19 +280,24 @@ def cmd_plan(args) -> int:
         with OutputSet(args.png.parent) as files:
             plan_figure(scene, planner, result, files.temp(args.png))
             files.commit()
-    if args.json:
-        print(json.dumps({"scene": scene.name, **result.to_dict()}))
-    else:
-        st = result.stats
-        print(f"{scene.name}: {result.status.value}", end="")
-        if result.solved:
-            print(f", length {result.length:.6f} m, {len(result.waypoints)} waypoints", end="")
-        print(
-            f" [{result.method}/{result.search}: {st.vertices} vertices, {st.edges} edges, "
-            f"C-space {st.cspace_s * 1e3:.1f} ms, graph {st.graph_s * 1e3:.1f} ms, "
-            f"query {st.query_s * 1e3:.2f} ms]"
-        )
+    _print_plan(scene, result, args.json)
     return EXIT_OK if result.solved else EXIT_NO_PATH
+
+
+def _print_plan(scene, result, as_json: bool) -> None:
+    if as_json:
+        print(json.dumps({"scene": scene.name, **result.to_dict()}))
+        return
+    st = result.stats
+    print(f"{scene.name}: {result.status.value}", end="")
+    if result.solved:
+        print(f", length {result.length:.6f} m, {len(result.waypoints)} waypoints", end="")
+    graph = "exact/tangent graph" if result.cspace == "exact" else f"{result.method}/{result.search}"
+    print(
+        f" [{graph}: {st.vertices} vertices, {st.edges} edges, "
+        f"C-space {st.cspace_s * 1e3:.1f} ms, graph {st.graph_s * 1e3:.1f} ms, "
+        f"query {st.query_s * 1e3:.2f} ms]"
+    )
 
 
 def cmd_scenes(args) -> int:

@@ -79,3 +79,25 @@ def test_arc_segment_distance_is_exact():
         sampled = LineString(arc).distance(LineString([a[k], b[k]]))
         sagitta = r * (1 - math.cos(sweep[k] / 4000))  # the sampled polyline is off the arc by at most this
         assert abs(d[k] - sampled) <= sagitta + 1e-12
+
+
+def test_qfree_plan_exact_lists_its_arcs_and_keeps_its_exit_codes(capsys):
+    import json
+
+    from sim.cli import main
+
+    assert main(["plan", "u_trap", "--cspace", "exact", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["cspace"] == "exact"
+    arcs = [p["arc"] for p in out["pieces"] if p["arc"] is not None]
+    assert arcs and all(a["radius"] == pytest.approx(0.23) for a in arcs)
+    total = sum(
+        math.dist(p["from"], p["to"]) if p["arc"] is None else p["arc"]["radius"] * abs(p["arc"]["sweep"])
+        for p in out["pieces"]
+    )
+    assert total == pytest.approx(out["length"], rel=1e-12)
+    lo, up = _bounds(load_scene("u_trap"))
+    assert lo.length <= out["length"] <= up.length
+    assert main(["plan", "narrow_passage", "--cspace", "exact"]) == 3  # no path: an outcome
+    assert main(["plan", "u_trap", "--cspace", "exact", "--radius", "0", "--margin", "0"]) == 2
+    assert "the robot is a point" in capsys.readouterr().err
