@@ -263,12 +263,17 @@ def cmd_plan(args) -> int:
         m = scene.margin if args.margin is None else args.margin
         if r + m <= 0:
             raise UsageError("qfree plan: --cspace exact: the robot is a point (radius + margin is 0)")
-        if args.png or args.method != "reduced" or args.search != "astar":  # noqa: E501
-            raise UsageError(
-                "qfree plan: --cspace exact: the tangent graph takes no --png, --method or --search"
-            )
+        if args.method != "reduced" or args.search != "astar":
+            raise UsageError("qfree plan: --cspace exact: the tangent graph takes no --method or --search")
         exact = ExactPlanner.prepare(scene, radius=args.radius, margin=args.margin)
         result = exact.query(scene.start[:2], scene.goal)
+        if args.png:
+            from sim.figures import tangent_figure
+            from sim.outputs import OutputSet
+
+            with OutputSet(args.png.parent) as files:
+                tangent_figure(scene, exact, result, files.temp(args.png))
+                files.commit()
         _print_plan(scene, result, args.json)
         return EXIT_OK if result.solved else EXIT_NO_PATH
     planner = Planner.prepare(scene, args.method, radius=args.radius, margin=args.margin)

@@ -11,6 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+import shapely  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 from matplotlib.patches import Polygon as MplPolygon  # noqa: E402
 from shapely.geometry import MultiPolygon, Polygon  # noqa: E402
@@ -159,6 +160,58 @@ def plan_figure(scene: Scene, planner: Planner, result: PlanResult, path: Path) 
         ax.plot(wp[:, 0], wp[:, 1], color=PATH, lw=2.2, zorder=6)
         handles.append(plt.Line2D([], [], color=PATH, lw=2.2, label=f"shortest path ({result.length:.3f} m)"))
     ax.set_title(f"{scene.name}: {result.status.value} ({result.method}, {result.search})")
+    ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130, format="png")
+    plt.close(fig)
+
+
+def tangent_figure(scene: Scene, planner, result: PlanResult, path: Path) -> None:
+    """The disc's exact C-obstacles (offset edges and arcs), its tangent graph (free bitangents and the arc
+    pieces between tangent points) and the shortest path (:class:`planner.plan.ExactPlanner`)."""
+    from matplotlib.collections import LineCollection
+
+    g = planner.graph
+    ox, oy = planner.origin
+    R = planner.radius
+    xmin, ymin, xmax, ymax = scene.bounds
+    fig, ax = plt.subplots(figsize=(8, 8 * (ymax - ymin) / max(xmax - xmin, 1e-9) + 0.6))
+    handles = draw_scene(ax, scene)
+    still = [o.polygon for o in scene.obstacles if o.motion is None]
+    grown = shapely.union_all([p.buffer(R, quad_segs=64) for p in still])  # drawn only: the tests are exact
+    frame = Polygon(scene_box_local(scene, (0.0, 0.0)))
+    band = frame.difference(frame.buffer(-R, join_style="mitre"))
+    for geom in (band, grown):  # apart: the band's hole would be drawn over the obstacles inside it
+        draw_geometry(ax, geom, facecolor=C_OBSTACLE, alpha=0.45, edgecolor=C_OBSTACLE)
+    handles.append(Patch(facecolor=C_OBSTACLE, alpha=0.45, label=f"exact C-obstacles (R = {R:.2f} m)"))
+    circles = np.asarray(g.node_circle, int)
+    angles = np.asarray(g.node_angle, float)
+    if len(circles):
+        pos = g.centres[circles] + R * np.column_stack([np.cos(angles), np.sin(angles)]) + (ox, oy)
+        u = np.repeat(np.arange(len(circles)), np.diff(g._indptr))
+        v, kind = g._nbr, g._kind
+        tang = (kind == 0) & (u < v)
+        segs = np.stack([pos[u[tang]], pos[v[tang]]], axis=1)
+        ax.add_collection(LineCollection(segs, colors=GRAPH, linewidths=0.5, zorder=1))
+        arcs = np.flatnonzero((kind == 1) & (u < v))
+        pieces = []
+        for e in arcs:
+            k = int(circles[u[e]])
+            a0, a1 = (g.starts[k] + g._off(k, float(angles[w[e]])) for w in (u, v))
+            t = np.linspace(a0, a1, 12)
+            cx, cy = g.centres[k, 0] + ox, g.centres[k, 1] + oy
+            pieces.append(np.column_stack([cx + R * np.cos(t), cy + R * np.sin(t)]))
+        if pieces:
+            ax.add_collection(LineCollection(pieces, colors="#2a9d8f", linewidths=1.2, zorder=2))
+        ax.plot(pos[:, 0], pos[:, 1], ".", color="#2a9d8f", ms=3, zorder=3)
+        handles.append(plt.Line2D([], [], color=GRAPH, lw=1, label=f"free bitangents ({g.tangents})"))
+        handles.append(plt.Line2D([], [], color="#2a9d8f", lw=1.2, label=f"arc pieces ({len(arcs)})"))
+    handles += draw_ends(ax, scene)
+    if result.solved:
+        wp = np.array(result.waypoints)
+        ax.plot(wp[:, 0], wp[:, 1], color=PATH, lw=2.2, zorder=6)
+        handles.append(plt.Line2D([], [], color=PATH, lw=2.2, label=f"shortest path ({result.length:.4f} m)"))
+    ax.set_title(f"{scene.name}: {result.status.value} (exact C-space, tangent graph)")
     ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
     fig.tight_layout()
     fig.savefig(path, dpi=130, format="png")

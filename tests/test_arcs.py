@@ -101,3 +101,11 @@ def test_qfree_plan_exact_lists_its_arcs_and_keeps_its_exit_codes(capsys):
     assert main(["plan", "narrow_passage", "--cspace", "exact"]) == 3  # no path: an outcome
     assert main(["plan", "u_trap", "--cspace", "exact", "--radius", "0", "--margin", "0"]) == 2
     assert "the robot is a point" in capsys.readouterr().err
+
+
+def test_qfree_plan_exact_draws_its_tangent_graph(tmp_path):
+    from sim.cli import main
+
+    png = tmp_path / "t.png"
+    assert main(["plan", "lecture_convex", "--cspace", "exact", "--png", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
