@@ -37,8 +37,10 @@ from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 
 TAU = 2.0 * math.pi
-BLOCK = 200_000
-"""Pairs of circles generated, and candidate tangents tested, at once [-]."""
+BLOCK = 1 << 18
+"""Pairs of circles generated at once [-]."""
+TEST = 1 << 15
+"""Candidate tangents tested at once (the grid march's arrays grow with the batch) [-]."""
 OUTER = 1.0 / math.cos(math.pi / 8)
 """The obstacles grown by ``OUTER * R`` with a GEOS buffer of 8 segments a quarter circle contain their
 exact C-obstacles: GEOS rounds a corner's segment count, so its chords span up to about twice 11.25
@@ -428,7 +430,9 @@ class TangentGraph:
             p = self.centres[ki] + R * _unit(wi)
             q = self.centres[kj] + R * _unit(wj)
             self.candidates += len(ki)
-            free = self._free_segments(p, q)
+            free = np.concatenate(
+                [self._free_segments(p[s : s + TEST], q[s : s + TEST]) for s in range(0, len(p), TEST)]
+            )
             ends.append((ki[free], kj[free], wi[free], wj[free], np.hypot(*(q[free] - p[free]).T)))
 
         waiting = 0
@@ -455,7 +459,7 @@ class TangentGraph:
                 if ok.any():
                     pending.append((ki[ok], kj[ok], wi[ok], wj[ok]))
                     waiting += int(ok.sum())
-            if waiting >= BLOCK:
+            if waiting >= TEST:
                 flush()
                 waiting = 0
         if pending:

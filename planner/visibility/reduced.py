@@ -1,6 +1,6 @@
 """The reduced (bitangent) visibility graph (Latombe 1991, ch. 4): only edges that can lie on a shortest
 path, between convex corners of C-obstacles, tangent at both ends, found visible by the grid march.
-O(n^2) candidate pairs in the worst case, each marched through the grid."""
+O(n^2) candidate pairs in the worst case, each marched through the grid, :data:`BLOCK` at a time."""
 
 from __future__ import annotations
 
@@ -9,6 +9,9 @@ import numpy as np
 from planner.tolerance import REL_TOL
 from planner.visibility.boundary import Boundary, _cross
 from planner.visibility.grid import EdgeGrid
+
+BLOCK = 1 << 15
+"""Candidate edges marched through the grid at once: the march's arrays grow with the batch [-]."""
 
 
 def reduced_edges(bd: Boundary, grid: EdgeGrid, chunk: int = 1 << 21) -> tuple[np.ndarray, np.ndarray]:
@@ -48,13 +51,20 @@ def reduced_edges(bd: Boundary, grid: EdgeGrid, chunk: int = 1 << 21) -> tuple[n
     ci, cj = bd.node_of[oi], bd.node_of[oj]
     lo, hi = np.minimum(ci, cj), np.maximum(ci, cj)
     pairs = np.column_stack([lo, hi])
+    vis = np.zeros(len(pairs), bool)
     if len(node_ids) < len(conv_occ):  # a pinch point: several corners share a node; test every edge
         pairs = np.unique(pairs, axis=0)
         pairs = pairs[pairs[:, 0] != pairs[:, 1]]
-        vis = ~grid.blocked(bd, bd.nodes[pairs[:, 0]], bd.nodes[pairs[:, 1]])
+        vis = np.zeros(len(pairs), bool)
+        for s in range(0, len(pairs), BLOCK):
+            b = pairs[s : s + BLOCK]
+            vis[s : s + BLOCK] = ~grid.blocked(bd, bd.nodes[b[:, 0]], bd.nodes[b[:, 1]])
     else:
         # edge k leaves occurrence k: the edges leaving the two tangent end corners cannot block
-        vis = ~grid.blocked(bd, bd.nodes[ci], bd.nodes[cj], skip=np.column_stack([oi, oj]))
+        for s in range(0, len(pairs), BLOCK):
+            e = slice(s, s + BLOCK)
+            skip = np.column_stack([oi[e], oj[e]])
+            vis[e] = ~grid.blocked(bd, bd.nodes[ci[e]], bd.nodes[cj[e]], skip=skip)
     pairs = pairs[vis]
     remap = np.full(len(bd.nodes), -1, np.int64)
     remap[node_ids] = np.arange(len(node_ids))
