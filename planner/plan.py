@@ -210,6 +210,16 @@ CSPACES = ("polygonal", "exact")
 circular arcs (:class:`ExactPlanner`)."""
 
 
+def prepare(scene: Scene, cspace: str = "polygonal") -> Planner | ExactPlanner:
+    """The scene's planner for its disc robot: :class:`Planner` (``polygonal``) or :class:`ExactPlanner`
+    (``exact``; a point robot, radius + margin 0, has no arcs and gets the polygonal one)."""
+    if cspace not in CSPACES:
+        raise ValueError(f"cspace must be one of {', '.join(CSPACES)}, got {cspace!r}")
+    if cspace == "exact" and scene.robot_radius + scene.margin > 0:
+        return ExactPlanner.prepare(scene)
+    return Planner.prepare(scene)
+
+
 @dataclass
 class ExactPlanner:
     """The disc robot's exact C-space and tangent graph (:mod:`planner.arcs`), prepared once."""

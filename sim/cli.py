@@ -31,6 +31,9 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
+CSPACE_HELP = "the disc's C-obstacles for L* and the planned agent: circumscribed 32-gons or exact (arcs)"
+
+
 def _positive_float(text: str) -> float:
     try:
         value = float(text)
@@ -196,6 +199,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--size", type=_size, default=(640, 480))
     r.add_argument("--seed", type=SEED, default=0)
     r.add_argument("--max-time", type=_positive_float, default=None, help="simulated time budget [s]")
+    r.add_argument("--cspace", choices=("polygonal", "exact"), default="polygonal", help=CSPACE_HELP)
 
     k = sub.add_parser("check", help="scenes as regression tests: all three proofs, JUnit XML for CI")
     k.add_argument("scenes", nargs="+", metavar="SCENE_OR_DIR", help="scene files, bundled names or folders")
@@ -228,6 +232,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     m.add_argument("--no-video", action="store_true", help="skip the MP4 of each agent on each scene")
     m.add_argument("--perturb", type=_perturbations, default=(), help="make every scene's map wrong: OP[,OP]")
+    m.add_argument("--cspace", choices=("polygonal", "exact"), default="polygonal", help=CSPACE_HELP)
 
     a = sub.add_parser("architectures", help="the lecture's Criteria For Selection table, measured")
     from sim.architectures import COMPLICATIONS, DEFAULT_ERRORS, DEFAULT_FAMILIES

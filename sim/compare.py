@@ -87,6 +87,7 @@ def job(
     agent_settings: tuple = (),
     perturb: tuple = (),
     lidar_range: float = 4.0,
+    cspace: str = "polygonal",
 ) -> Job:
     """A :class:`Job` of one agent on one scene, its map perturbed by ``perturb`` (seeded by ``seed``)."""
     from planner.perturb import describe
@@ -109,6 +110,7 @@ def job(
         agent_settings=tuple(agent_settings),
         lidar_range=lidar_range,
         noise=Noise.from_ops(perturb),
+        cspace=cspace,
     )
     return Job(spec, family, describe(tuple(perturb)))
 
@@ -426,6 +428,7 @@ def compare_command(args) -> int:
                     args.control_hz,
                     perturb=args.perturb,
                     lidar_range=args.lidar_range,
+                    cspace=args.cspace,
                 )
             )
     rows = run_all(episode_row, jobs, args.workers)

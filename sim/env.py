@@ -43,7 +43,6 @@ import numpy as np
 from gymnasium import spaces
 
 from planner.generate import FAMILIES, generate_scene
-from planner.plan import Planner
 from planner.scene import Scene, load_scene, parse_scene
 from sim.kinematic import KinematicBackend, LidarConfig
 from sim.limits import (  # noqa: F401  (CONTROL_HZ and MAX_EPISODE_STEPS re-exported)
@@ -350,6 +349,7 @@ class NavEnv(gym.Env):
         fps: int = 30,
         frame_sink=None,
         noise=None,
+        cspace: str = "polygonal",
     ) -> None:
         if scene is not None and family is not None:
             raise ValueError("give scene or family, not both (a family draws a new scene each reset)")
@@ -385,6 +385,12 @@ class NavEnv(gym.Env):
             raise ValueError(
                 f"fps must be a whole number dividing the physics rate {PHYSICS_HZ}, got {fps!r}"
             )
+        from planner.plan import CSPACES
+
+        if cspace not in CSPACES:
+            raise ValueError(f"cspace must be one of {', '.join(CSPACES)}, got {cspace!r}")
+        self.cspace = cspace
+        """How L* draws the disc's C-obstacles (``polygonal`` or ``exact``)."""
         self.fixed_scene = None if scene is None else _as_scene(scene)
         """The scene every reset uses (validated here, not at the first reset), or None for a family."""
         self.family = family
@@ -498,7 +504,9 @@ class NavEnv(gym.Env):
         if key in self._plan_cache:
             self._plan_cache.move_to_end(key)
         else:
-            r = Planner.prepare(scene).query(scene.start[:2], scene.goal)
+            from planner.plan import prepare
+
+            r = prepare(scene, self.cspace).query(scene.start[:2], scene.goal)
             self._plan_cache[key] = r.length if r.solved else None
             while len(self._plan_cache) > PLAN_CACHE:
                 self._plan_cache.popitem(last=False)

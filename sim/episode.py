@@ -54,6 +54,8 @@ class EpisodeSpec:
     """The lidar's range [m] (the agent is told it)."""
     noise: Noise = Noise()
     """What the agent's senses and wheels get wrong (:mod:`sim.noise`), drawn from the seed."""
+    cspace: str = "polygonal"
+    """How L* and the planned agent draw the disc's C-obstacles: ``polygonal`` or ``exact``."""
 
     @property
     def agent_map(self) -> Scene:
@@ -121,7 +123,7 @@ def agent_config(env: NavEnv, spec: EpisodeSpec) -> AgentConfig:
         max_omega=env.limits.max_omega,
         dt=env.dt,
     )
-    return base.with_overrides(dict(spec.agent_settings))
+    return base.with_overrides({"cspace": spec.cspace} | dict(spec.agent_settings))
 
 
 def run_episode(spec: EpisodeSpec, progress=None) -> EpisodeResult:
@@ -154,6 +156,7 @@ def run_episode(spec: EpisodeSpec, progress=None) -> EpisodeResult:
         fps=spec.fps,
         frame_sink=None if writer is None or kinematic_video else writer.write,
         noise=spec.noise,
+        cspace=spec.cspace,
     )
     try:
         import time

@@ -51,6 +51,8 @@ class RunConfig:
     control_hz: int = CONTROL_HZ
     agent_settings: tuple[tuple[str, object], ...] = ()
     """Other :class:`~sim.agents.AgentConfig` overrides."""
+    cspace: str = "polygonal"
+    """How L* and the planned agent draw the disc's C-obstacles: ``polygonal`` or ``exact``."""
 
 
 def versions() -> dict:
@@ -113,8 +115,12 @@ def run_scene(
         finals = {k: output_path(out, scene.name, f".{k}") for k in ("json", "png", "mp4")}
         files = OutputSet(out)
     with files if files is not None else contextlib.nullcontext():
-        planner = Planner.prepare(scene.as_world())
-        optimal = planner.query(scene.start[:2], scene.goal)
+        from planner.plan import prepare
+
+        planner = Planner.prepare(scene.as_world())  # the figure draws its C-obstacles
+        optimal = (planner if cfg.cspace == "polygonal" else prepare(scene.as_world(), cfg.cspace)).query(
+            scene.start[:2], scene.goal
+        )
         video = files.temp(finals["mp4"]) if files is not None and cfg.video else None
         settings = dict(cfg.agent_settings) | {"controller": cfg.controller, "pursuit": cfg.pursuit}
         steps = None if cfg.max_time is None else max(1, math.ceil(cfg.max_time * cfg.control_hz - 1e-9))
@@ -131,6 +137,7 @@ def run_scene(
             fps=cfg.fps,
             size=cfg.size,
             agent_settings=tuple(settings.items()),
+            cspace=cfg.cspace,
         )
         bar = _progress_bar(scene, progress)
         try:
@@ -256,6 +263,7 @@ def run_command(args) -> int:
         seed=args.seed,
         max_time=args.max_time,
         control_hz=args.control_hz,
+        cspace=args.cspace,
     )
     report, code = run_scene(scene, out, cfg, progress=True)
     keys = (

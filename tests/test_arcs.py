@@ -109,3 +109,19 @@ def test_qfree_plan_exact_draws_its_tangent_graph(tmp_path):
     png = tmp_path / "t.png"
     assert main(["plan", "lecture_convex", "--cspace", "exact", "--png", str(png)]) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
+
+
+@pytest.mark.parametrize(
+    "scene",
+    [load_scene("slalom"), load_scene("touching_overlapping"), generate_scene("concave-traps", 8282, 0)],
+    ids=lambda s: s.name,
+)
+def test_qfree_run_on_the_exact_path_keeps_every_proof(scene, tmp_path):
+    from sim.runner import RunConfig, run_scene
+
+    report, code = run_scene(scene, tmp_path, RunConfig(size=(320, 240), cspace="exact"))
+    path, _, _ = _exact(scene)
+    assert code == 0 and report["passed"] and report["contacts"] == 0 and report["overlap_pixels"] == 0
+    assert report["min_clearance_m"] >= 0 and report["optimal_length_m"] == pytest.approx(path.length)
+    lo, up = _bounds(scene)
+    assert lo.length - 1e-9 <= report["optimal_length_m"] <= up.length + 1e-9

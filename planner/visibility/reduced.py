@@ -62,9 +62,9 @@ def reduced_edges(bd: Boundary, grid: EdgeGrid, chunk: int = 1 << 21) -> tuple[n
     else:
         # edge k leaves occurrence k: the edges leaving the two tangent end corners cannot block
         for s in range(0, len(pairs), BLOCK):
-            e = slice(s, s + BLOCK)
-            skip = np.column_stack([oi[e], oj[e]])
-            vis[e] = ~grid.blocked(bd, bd.nodes[ci[e]], bd.nodes[cj[e]], skip=skip)
+            part = slice(s, s + BLOCK)
+            skip = np.column_stack([oi[part], oj[part]])
+            vis[part] = ~grid.blocked(bd, bd.nodes[ci[part]], bd.nodes[cj[part]], skip=skip)
     pairs = pairs[vis]
     remap = np.full(len(bd.nodes), -1, np.int64)
     remap[node_ids] = np.arange(len(node_ids))

@@ -65,6 +65,8 @@ class AgentConfig:
     dt: float = 0.1
     """Control period [s]."""
     # the planned agent
+    cspace: str = "polygonal"
+    """How the planned agent draws its map's C-obstacles: ``polygonal`` or ``exact`` (:mod:`planner.arcs`)."""
     controller: str = "regulated"
     """Path tracker of the planned agent: ``regulated`` or ``plain`` pure pursuit."""
     pursuit: PursuitConfig | None = None

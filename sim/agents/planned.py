@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from planner.cspace import configuration_space, free_point_test
-from planner.plan import Planner, PlanResult
+from planner.plan import PlanResult, prepare
 from sim.agents.base import AgentBase, AgentConfig, Given, Status, register
 from sim.agents.scan import Scan
 from sim.controller import PLAIN, PlainPursuit, PursuitConfig, RegulatedPurePursuit
@@ -50,7 +50,8 @@ class PlannedAgent(AgentBase):
             raise ValueError("the planned agent needs the map")
         scene = given.map
         x, y, _ = obs["pose"]
-        self.plan: PlanResult = Planner.prepare(scene).query((float(x), float(y)), tuple(self.goal))
+        planner = prepare(scene, self.cfg.cspace)
+        self.plan: PlanResult = planner.query((float(x), float(y)), tuple(self.goal))
         self.controller = None
         self.sensed = np.zeros((0, 2))
         self.blocked_for = 0.0
