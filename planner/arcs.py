@@ -243,6 +243,7 @@ class TangentGraph:
     _nbr: Any = field(default=None, repr=False)
     _len: Any = field(default=None, repr=False)
     _kind: Any = field(default=None, repr=False)
+    _lists: Any = field(default=None, repr=False)
     """The graph, compressed: node u's edges are rows ``_indptr[u]:_indptr[u + 1]`` (neighbour, length,
     kind: 0 a tangent segment, 1 an arc piece)."""
     on_circle: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
@@ -615,8 +616,9 @@ class TangentGraph:
             k, w = angle[node] if node >= n0 else (self.node_circle[node], self.node_angle[node])
             return self.centres[k] + self.R * np.array([math.cos(w), math.sin(w)])
 
-        nbr, lens, kinds_ = self._nbr.tolist(), self._len.tolist(), self._kind.tolist()
-        indptr = self._indptr.tolist()
+        if self._lists is None:  # Python lists for the search, made once
+            self._lists = (self._nbr.tolist(), self._len.tolist(), self._kind.tolist(), self._indptr.tolist())
+        nbr, lens, kinds_, indptr = self._lists
 
         def neighbours(node: int):
             if 0 <= node < n0:
