@@ -255,14 +255,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_plan(args) -> int:
-    from planner.plan import Planner
+    from planner.plan import ExactPlanner, Planner
     from planner.scene import load_scene
 
     loaded = load_scene(args.scene)
     scene = loaded.as_map() if args.map else loaded.as_world()
     if args.cspace == "exact":
         from planner.errors import UsageError
-        from planner.plan import ExactPlanner
 
         r = scene.robot_radius if args.radius is None else args.radius
         m = scene.margin if args.margin is None else args.margin
@@ -270,25 +269,18 @@ def cmd_plan(args) -> int:
             raise UsageError("qfree plan: --cspace exact: the robot is a point (radius + margin is 0)")
         if args.method != "reduced" or args.search != "astar":
             raise UsageError("qfree plan: --cspace exact: the tangent graph takes no --method or --search")
-        exact = ExactPlanner.prepare(scene, radius=args.radius, margin=args.margin)
-        result = exact.query(scene.start[:2], scene.goal)
-        if args.png:
-            from sim.figures import tangent_figure
-            from sim.outputs import OutputSet
-
-            with OutputSet(args.png.parent) as files:
-                tangent_figure(scene, exact, result, files.temp(args.png))
-                files.commit()
-        _print_plan(scene, result, args.json)
-        return EXIT_OK if result.solved else EXIT_NO_PATH
-    planner = Planner.prepare(scene, args.method, radius=args.radius, margin=args.margin)
-    result = planner.query(scene.start[:2], scene.goal, args.search)
+        planner: Planner | ExactPlanner = ExactPlanner.prepare(scene, radius=args.radius, margin=args.margin)
+        result = planner.query(scene.start[:2], scene.goal)
+    else:
+        planner = Planner.prepare(scene, args.method, radius=args.radius, margin=args.margin)
+        result = planner.query(scene.start[:2], scene.goal, args.search)
     if args.png:
-        from sim.figures import plan_figure
+        from sim.figures import plan_figure, tangent_figure
         from sim.outputs import OutputSet
 
+        draw = tangent_figure if args.cspace == "exact" else plan_figure
         with OutputSet(args.png.parent) as files:
-            plan_figure(scene, planner, result, files.temp(args.png))
+            draw(scene, planner, result, files.temp(args.png))
             files.commit()
     _print_plan(scene, result, args.json)
     return EXIT_OK if result.solved else EXIT_NO_PATH

@@ -154,12 +154,17 @@ def plan_figure(scene: Scene, planner: Planner, result: PlanResult, path: Path) 
         )
     )
     handles = draw_scene(ax, scene, planner)
+    _finish_plan(fig, ax, handles, scene, result, f"{result.method}, {result.search}", path)
+
+
+def _finish_plan(fig, ax, handles: list, scene: Scene, result: PlanResult, how: str, path: Path) -> None:
+    """Start, goal and the shortest path drawn over a plan figure, its legend and title; saved and closed."""
     handles += draw_ends(ax, scene)
     if result.solved:
         wp = np.array(result.waypoints)
         ax.plot(wp[:, 0], wp[:, 1], color=PATH, lw=2.2, zorder=6)
-        handles.append(plt.Line2D([], [], color=PATH, lw=2.2, label=f"shortest path ({result.length:.3f} m)"))
-    ax.set_title(f"{scene.name}: {result.status.value} ({result.method}, {result.search})")
+        handles.append(plt.Line2D([], [], color=PATH, lw=2.2, label=f"shortest path ({result.length:.4f} m)"))
+    ax.set_title(f"{scene.name}: {result.status.value} ({how})")
     ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
     fig.tight_layout()
     fig.savefig(path, dpi=130, format="png")
@@ -206,16 +211,7 @@ def tangent_figure(scene: Scene, planner, result: PlanResult, path: Path) -> Non
         ax.plot(pos[:, 0], pos[:, 1], ".", color="#2a9d8f", ms=3, zorder=3)
         handles.append(plt.Line2D([], [], color=GRAPH, lw=1, label=f"free bitangents ({g.tangents})"))
         handles.append(plt.Line2D([], [], color="#2a9d8f", lw=1.2, label=f"arc pieces ({len(arcs)})"))
-    handles += draw_ends(ax, scene)
-    if result.solved:
-        wp = np.array(result.waypoints)
-        ax.plot(wp[:, 0], wp[:, 1], color=PATH, lw=2.2, zorder=6)
-        handles.append(plt.Line2D([], [], color=PATH, lw=2.2, label=f"shortest path ({result.length:.4f} m)"))
-    ax.set_title(f"{scene.name}: {result.status.value} (exact C-space, tangent graph)")
-    ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130, format="png")
-    plt.close(fig)
+    _finish_plan(fig, ax, handles, scene, result, "exact C-space, tangent graph", path)
 
 
 def cspace_slices_figure(scene: Scene, slices: Sequence, footprint: np.ndarray, path: Path) -> None:
