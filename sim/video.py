@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +31,13 @@ class Mp4Writer:
         self._gen.send(None)
 
     def write(self, frame: np.ndarray) -> None:
-        self._gen.send(np.ascontiguousarray(frame, dtype=np.uint8))
+        """One frame. SIGINT and SIGTERM wait until it is written: delivered inside imageio-ffmpeg's
+        generator, mid-write, they would leave ffmpeg a torn frame and surface as its OSError instead."""
+        held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+        try:
+            self._gen.send(np.ascontiguousarray(frame, dtype=np.uint8))
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
         self.frames += 1
 
     def close(self) -> None:

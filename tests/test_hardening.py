@@ -242,12 +242,12 @@ def test_an_interrupted_run_leaves_the_previous_complete_set(tmp_path, sig, code
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     assert set(before) == {"spiral.json", "spiral.png", "spiral.mp4"}
     tmp_before = set(Path("/tmp").glob("qfree-world-*"))
-    second = run_cli("run", "spiral", "--out", str(out), "--size", "160x120")
+    # a slow second run (120 camera frames a second at 320x240: about 11 s here, against 3.5 s for the first)
+    second = run_cli("run", "spiral", "--out", str(out), "--size", "320x240", "--fps", "120")
     deadline = time.time() + 60
     while time.time() < deadline and not any(p.name.startswith(".qfree-tmp-") for p in out.iterdir()):
         time.sleep(0.05)
-    time.sleep(1.0)  # inside the simulation: a complete spiral run takes a few seconds here; had it ended
-    # before the signal, the exit code below would be 0 and the test would fail
+    time.sleep(1.0)  # inside the episode; had the run ended before the signal, the exit code below would be 0
     second.send_signal(sig)
     _, err = second.communicate(timeout=60)
     assert second.returncode == code, err
