@@ -19,6 +19,12 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENE = json.loads((ROOT / "scenes" / "doorway.json").read_text())
 
 
+def _default_sigint() -> None:
+    # a test suite started in the background (``cmd &``) inherits SIGINT ignored, and Python then installs no
+    # KeyboardInterrupt handler: give the command the default disposition a user's terminal gives it
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def run_cli(*args, cwd=None, **kw):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     return subprocess.Popen(
@@ -28,6 +34,7 @@ def run_cli(*args, cwd=None, **kw):
         text=True,
         cwd=cwd or ROOT,
         env=env,
+        preexec_fn=_default_sigint,
         **kw,
     )
 
