@@ -342,7 +342,6 @@ class TangentGraph:
         a segment that crosses an obstacle is blocked, and one whose middle stays out of the circumscribed
         polygonal C-obstacles is free if its two ends (:data:`END` R long: near its own corners, inside
         their circumscribed polygons) are."""
-        n = len(p)
         blocked = self._inner_grid.blocked(self._inner_bd, p, q)
         out = ~blocked
         rest = np.flatnonzero(out)
@@ -366,7 +365,6 @@ class TangentGraph:
             ends = self._exact(np.vstack([p[lr][sure], b[sure]]), np.vstack([a[sure], q[lr][sure]]))
             k = int(sure.sum())
             out[lr[sure]] = ends[:k] & ends[k:]
-        del n
         return out
 
     def _free_arcs(self, k: np.ndarray, a0: np.ndarray, sweep: np.ndarray) -> np.ndarray:
