@@ -16,6 +16,9 @@ from __future__ import annotations
 import os
 import re
 import signal
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from planner.errors import UsageError
@@ -25,12 +28,52 @@ _STEM = re.compile(r"[A-Za-z0-9_\-][A-Za-z0-9._\-]{0,127}")
 TMP_PREFIX = ".qfree-tmp-"
 
 
-class Terminated(Exception):
-    """SIGTERM arrived: the command ends cleanly (temporary files removed) with exit 143."""
+class Terminated(BaseException):
+    """SIGTERM arrived: the command ends cleanly (temporary files removed) with exit 143.
+
+    A ``BaseException``, like ``KeyboardInterrupt``: library code that wraps ``except Exception``
+    (imageio-ffmpeg turns any exception inside its frame write into an ``OSError``) must not swallow or
+    rename it."""
 
 
 def _raise_terminated(signum, frame) -> None:
     raise Terminated()
+
+
+@contextmanager
+def signals_held() -> Iterator[None]:
+    """SIGINT and SIGTERM that arrive inside the block take effect when it ends (in the main thread; elsewhere
+    Python runs no signal handlers, so there is nothing to hold).
+
+    Done with Python-level handlers, not ``pthread_sigmask``: a mask holds the signal off one thread only, and
+    the kernel then hands a process-directed signal to another (an OpenBLAS or ffmpeg-reader thread), whose C
+    handler trips the main thread's Python handler at its next bytecode, inside the block after all."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    names = (signal.SIGINT, signal.SIGTERM)
+    saved = {s: signal.getsignal(s) for s in names}
+    if any(h is None for h in saved.values()):  # a handler not set from Python: it cannot be restored
+        yield
+        return
+    pending: list[int] = []
+
+    def defer(signum, frame) -> None:
+        pending.append(signum)
+
+    for s in names:
+        signal.signal(s, defer)
+    try:
+        yield
+    finally:
+        for s in names:
+            signal.signal(s, saved[s])
+        if pending:
+            first, handler = pending[0], saved[pending[0]]
+            if callable(handler):
+                handler(first, None)
+            elif handler == signal.SIG_DFL:
+                signal.raise_signal(first)
 
 
 def handle_sigterm() -> None:
@@ -103,8 +146,7 @@ class OutputSet:
     def commit(self, replaces: list[Path] = ()) -> None:
         """Rename every file into place (the last one added last) and remove ``replaces`` files of the
         previous set that the new one does not have; SIGINT and SIGTERM wait until it is done."""
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
-        try:
+        with signals_held():
             finals = {final for _, final in self._pending}
             for path in replaces:
                 if path not in finals and path.exists():
@@ -112,8 +154,6 @@ class OutputSet:
             for tmp, final in self._pending:
                 os.replace(tmp, final)
             self._pending = []
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
     def forget(self, tmp: Path) -> None:
         """Drop one temporary file from the set (removing it if it was written)."""

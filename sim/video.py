@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
-import signal
+import logging
 from pathlib import Path
 
 import numpy as np
+
+from sim.outputs import signals_held
 
 
 class Mp4Writer:
@@ -27,17 +29,15 @@ class Mp4Writer:
             macro_block_size=2,
             quality=None,
             output_params=["-crf", "23", "-preset", "ultrafast", "-tune", "animation"],
+            ffmpeg_log_level="error",  # an aborted file's "output file is empty" is not the user's concern
         )
         self._gen.send(None)
 
     def write(self, frame: np.ndarray) -> None:
         """One frame. SIGINT and SIGTERM wait until it is written: delivered inside imageio-ffmpeg's
         generator, mid-write, they would leave ffmpeg a torn frame and surface as its OSError instead."""
-        held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
-        try:
+        with signals_held():
             self._gen.send(np.ascontiguousarray(frame, dtype=np.uint8))
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, held)
         self.frames += 1
 
     def close(self) -> None:
@@ -49,10 +49,15 @@ class Mp4Writer:
         """Stop the encoder after an interruption; the (incomplete) file is the caller's to remove."""
         if self._gen is not None:
             gen, self._gen = self._gen, None
+            log = logging.getLogger("imageio_ffmpeg")
+            level = log.level
+            log.setLevel(logging.ERROR)  # "no frames have been written": we know
             try:
                 gen.close()
             except Exception:  # ffmpeg may already have gone with the same signal (broken pipe)
                 pass
+            finally:
+                log.setLevel(level)
 
     def __enter__(self) -> Mp4Writer:
         return self

@@ -8,12 +8,14 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
 import pytest
 
 from sim.cli import main
+from sim.outputs import Terminated, _raise_terminated, signals_held
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = json.loads((ROOT / "scenes" / "doorway.json").read_text())
@@ -238,6 +240,58 @@ def test_names_are_printed_without_control_characters(tmp_path):
     assert "\x1b" not in line and "\\x1b" in line
 
 
+def test_a_signal_the_kernel_hands_to_another_thread_still_waits_for_the_held_block():
+    """A process-directed SIGTERM goes to any thread that does not mask it (a qfree run has OpenBLAS
+    threads; here a bystander waits); Python then runs the handler in the main thread at its next bytecode,
+    so a mask on the main thread alone does not hold it (it did not: CI failed so). Held, it runs when the
+    block ends."""
+    seen = []
+    old = signal.signal(signal.SIGTERM, lambda signum, frame: seen.append(signum))
+    release = threading.Event()
+    bystander = threading.Thread(target=release.wait, args=(10,))
+    bystander.start()
+    try:
+        with signals_held():
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(50):
+                time.sleep(0.001)
+            inside = list(seen)
+        assert inside == [] and seen == [signal.SIGTERM]
+    finally:
+        release.set()
+        bystander.join()
+        signal.signal(signal.SIGTERM, old)
+
+
+def test_sigterm_is_not_renamed_by_code_that_catches_exception():
+    """imageio-ffmpeg turns any ``Exception`` raised inside its frame write into an ``OSError``: the exception
+    SIGTERM becomes must pass through such code as itself."""
+
+    def writer():
+        while True:
+            yield
+            try:
+                signal.raise_signal(signal.SIGTERM)
+            except Exception as err:
+                raise OSError(f"FFMPEG: {err}") from err
+
+    old = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        gen = writer()
+        gen.send(None)
+        with pytest.raises(Terminated):
+            gen.send(b"frame")
+        gen = writer()
+        gen.send(None)
+        with pytest.raises(Terminated):  # held: raised after the frame, outside the writer
+            with signals_held():
+                gen.send(b"frame")
+                survived = True
+        assert survived
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
 @pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_an_interrupted_run_leaves_the_previous_complete_set(tmp_path, sig, code):
     """A first run completes; a second, interrupted mid-run, leaves the first run's files as they were and no
@@ -261,6 +315,33 @@ def test_an_interrupted_run_leaves_the_previous_complete_set(tmp_path, sig, code
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert set(Path("/tmp").glob("qfree-world-*")) <= tmp_before
+
+
+@pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_to_the_whole_process_group_of_a_parallel_check_ends_in_one_line(tmp_path, sig, code):
+    """Ctrl-C in a terminal (or a CI runner's timeout) signals every process of the group: the workers and
+    their encoders too. The command still ends with one line and its exit code, and writes no report."""
+    out = tmp_path / "o"
+    p = run_cli(
+        "check",
+        "scenes/",
+        "--workers",
+        "2",
+        "--out",
+        str(out),
+        "--junit",
+        str(tmp_path / "r.xml"),
+        start_new_session=True,
+    )
+    deadline = time.time() + 60
+    while time.time() < deadline and not (out.exists() and any(out.glob(".qfree-tmp-*"))):
+        time.sleep(0.05)
+    time.sleep(1.0)
+    os.killpg(p.pid, sig)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == code, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "r.xml").exists()
 
 
 def test_a_run_killed_outright_leaves_only_hidden_temporaries_that_the_next_run_removes(tmp_path):
