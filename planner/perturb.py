@@ -185,15 +185,15 @@ def _no_map(scene: Scene, _value: float, _rng) -> Scene:
 
 
 def _optimal_path(scene: Scene) -> LineString | None:
-    from planner.plan import plan
+    from planner.plan import prepare
 
-    result = plan(scene)
+    result = prepare(scene).query(scene.start[:2], scene.goal)
     return LineString(result.waypoints) if result.solved and result.length > 0 else None
 
 
 def _blocker(scene: Scene, count: float, rng) -> Scene:
     """Unmapped slabs across the map's optimal path, each where the world keeps a path."""
-    from planner.plan import Status, plan
+    from planner.plan import Status, prepare
 
     added: list[Obstacle] = []
     r = scene.robot_radius + scene.margin
@@ -218,7 +218,7 @@ def _blocker(scene: Scene, count: float, rng) -> Scene:
                 continue
             candidate = Obstacle(f"blocker{k}", _ring(slab), 0.5, in_map=False)
             world = replace(current, obstacles=current.obstacles + (candidate,)).as_world()
-            if plan(world).status is Status.SOLVED:
+            if prepare(world).query(world.start[:2], world.goal).status is Status.SOLVED:
                 added.append(candidate)
                 break
     return replace(scene, obstacles=scene.obstacles + tuple(added))

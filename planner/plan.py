@@ -209,8 +209,11 @@ CSPACES = ("polygonal", "exact")
 """How a disc robot's C-obstacles are drawn: circumscribed polygons (:class:`Planner`) or exactly, with
 circular arcs (:class:`ExactPlanner`)."""
 
+DISC_CSPACE = "exact"
+"""The default everywhere (``qfree plan``/``run``/``compare``, the env's L*, the planned agent)."""
 
-def prepare(scene: Scene, cspace: str = "polygonal") -> Planner | ExactPlanner:
+
+def prepare(scene: Scene, cspace: str = DISC_CSPACE) -> Planner | ExactPlanner:
     """The scene's planner for its disc robot: :class:`Planner` (``polygonal``) or :class:`ExactPlanner`
     (``exact``; a point robot, radius + margin 0, has no arcs and gets the polygonal one)."""
     if cspace not in CSPACES:

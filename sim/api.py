@@ -28,7 +28,7 @@ from pathlib import Path
 from types import MappingProxyType
 
 from planner.plan import PlanResult
-from planner.scene import Scene, load_scene
+from planner.scene import Scene, load_scene, printable
 
 __all__ = [
     "Contact",
@@ -126,13 +126,38 @@ def _scene(scene: SceneLike) -> Scene:
     return scene if isinstance(scene, Scene) else load_scene(scene)
 
 
-def plan(scene: SceneLike, method: str = "reduced", search: str = "astar") -> PlanResult:
-    """The shortest collision-free path of the scene's robot from its start to its goal (its map's obstacles)
-    on the visibility graph built by ``method`` (``naive``, ``sweep``, ``reduced``), searched by ``search``
-    (``astar``, ``dijkstra``). "No path" is ``result.status``, not an exception."""
+def plan(
+    scene: SceneLike, method: str | None = None, search: str | None = None, cspace: str | None = None
+) -> PlanResult:
+    """The shortest collision-free path of the scene's robot from its start to its goal (its map's obstacles).
+
+    A disc robot's C-obstacles are exact by default (``cspace="exact"``: arcs, the tangent graph, A*); with
+    ``cspace="polygonal"``, or a ``method`` (``naive``, ``sweep``, ``reduced``) or ``search`` (``astar``,
+    ``dijkstra``) given, they are circumscribed 32-gons and the path is found on that visibility graph, as
+    ``qfree plan`` does. "No path" is ``result.status``, not an exception."""
+    from planner.errors import UsageError
+    from planner.plan import CSPACES, DISC_CSPACE, prepare
     from planner.plan import plan as plan_scene
 
-    return plan_scene(_scene(scene).as_map(), method, search)  # type: ignore[arg-type]
+    world = _scene(scene).as_map()
+    graph_options = method is not None or search is not None
+    chosen = cspace or ("polygonal" if graph_options else DISC_CSPACE)
+    from planner.search import SEARCHES
+    from planner.visibility import METHODS
+
+    for name, value, allowed in (
+        ("cspace", chosen, CSPACES),
+        ("method", method, METHODS),
+        ("search", search, SEARCHES),
+    ):
+        if value is not None and value not in allowed:
+            shown = printable(str(value))
+            raise UsageError(f"plan: {name}: must be one of {', '.join(allowed)}, got {shown}")
+    if chosen == "exact":
+        if graph_options:
+            raise UsageError("plan: cspace exact: the tangent graph takes no method or search")
+        return prepare(world, "exact").query(world.start[:2], world.goal)
+    return plan_scene(world, method or "reduced", search or "astar")  # type: ignore[arg-type]
 
 
 def run(

@@ -24,6 +24,7 @@ from planner.errors import (  # one source for every exit code
     QfreeError,
     UsageError,
 )
+from planner.plan import CSPACES, DISC_CSPACE
 
 
 class _Parser(argparse.ArgumentParser):
@@ -142,8 +143,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("plan", help="shortest collision-free path of a scene")
     p.add_argument("scene", help="bundled scene name or path to a scene JSON file")
-    p.add_argument("--method", choices=METHODS, default="reduced")
-    p.add_argument("--search", choices=SEARCHES, default="astar")
+    p.add_argument("--method", choices=METHODS, help="visibility graph (polygonal C-space; default reduced)")
+    p.add_argument("--search", choices=SEARCHES, help="graph search (polygonal C-space; default astar)")
     p.add_argument("--radius", type=_positive_float, help="robot radius [m] (default: the scene's)")
     p.add_argument("--margin", type=_positive_float, help="extra clearance [m] (default: the scene's)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -151,9 +152,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--map", action="store_true", help="plan on the scene's map (default: its world)")
     p.add_argument(
         "--cspace",
-        choices=("polygonal", "exact"),
-        default="polygonal",
-        help="a disc's C-obstacles: circumscribed 32-gons, or exact (arcs; tangent graph, A*)",
+        choices=CSPACES,
+        help="a disc's C-obstacles: exact (arcs; tangent graph, A*; the default) or circumscribed 32-gons "
+        "(polygonal; the default when --method or --search is given)",
     )
 
     s = sub.add_parser("scenes", help="list bundled scenes or generate random ones")
@@ -199,7 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--size", type=_size, default=(640, 480))
     r.add_argument("--seed", type=SEED, default=0)
     r.add_argument("--max-time", type=_positive_float, default=None, help="simulated time budget [s]")
-    r.add_argument("--cspace", choices=("polygonal", "exact"), default="polygonal", help=CSPACE_HELP)
+    r.add_argument("--cspace", choices=CSPACES, default=DISC_CSPACE, help=CSPACE_HELP)
 
     k = sub.add_parser("check", help="scenes as regression tests: all three proofs, JUnit XML for CI")
     k.add_argument("scenes", nargs="+", metavar="SCENE_OR_DIR", help="scene files, bundled names or folders")
@@ -232,7 +233,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     m.add_argument("--no-video", action="store_true", help="skip the MP4 of each agent on each scene")
     m.add_argument("--perturb", type=_perturbations, default=(), help="make every scene's map wrong: OP[,OP]")
-    m.add_argument("--cspace", choices=("polygonal", "exact"), default="polygonal", help=CSPACE_HELP)
+    m.add_argument("--cspace", choices=CSPACES, default=DISC_CSPACE, help=CSPACE_HELP)
 
     a = sub.add_parser("architectures", help="the lecture's Criteria For Selection table, measured")
     from sim.architectures import COMPLICATIONS, DEFAULT_ERRORS, DEFAULT_FAMILIES
@@ -260,25 +261,25 @@ def cmd_plan(args) -> int:
 
     loaded = load_scene(args.scene)
     scene = loaded.as_map() if args.map else loaded.as_world()
-    if args.cspace == "exact":
+    graph_options = args.method is not None or args.search is not None
+    cspace = args.cspace or ("polygonal" if graph_options else DISC_CSPACE)
+    if cspace == "exact" and graph_options:
         from planner.errors import UsageError
 
-        r = scene.robot_radius if args.radius is None else args.radius
-        m = scene.margin if args.margin is None else args.margin
-        if r + m <= 0:
-            raise UsageError("qfree plan: --cspace exact: the robot is a point (radius + margin is 0)")
-        if args.method != "reduced" or args.search != "astar":
-            raise UsageError("qfree plan: --cspace exact: the tangent graph takes no --method or --search")
+        raise UsageError("qfree plan: --cspace exact: the tangent graph takes no --method or --search")
+    r = scene.robot_radius if args.radius is None else args.radius
+    m = scene.margin if args.margin is None else args.margin
+    if cspace == "exact" and r + m > 0:
         planner: Planner | ExactPlanner = ExactPlanner.prepare(scene, radius=args.radius, margin=args.margin)
         result = planner.query(scene.start[:2], scene.goal)
-    else:
-        planner = Planner.prepare(scene, args.method, radius=args.radius, margin=args.margin)
-        result = planner.query(scene.start[:2], scene.goal, args.search)
+    else:  # a point robot's visibility graph is exact already
+        planner = Planner.prepare(scene, args.method or "reduced", radius=args.radius, margin=args.margin)
+        result = planner.query(scene.start[:2], scene.goal, args.search or "astar")
     if args.png:
         from sim.figures import plan_figure, tangent_figure
         from sim.outputs import OutputSet
 
-        draw = tangent_figure if args.cspace == "exact" else plan_figure
+        draw = tangent_figure if isinstance(planner, ExactPlanner) else plan_figure
         with OutputSet(args.png.parent) as files:
             draw(scene, planner, result, files.temp(args.png))
             files.commit()

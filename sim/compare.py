@@ -28,6 +28,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, box
 
+from planner.plan import DISC_CSPACE
 from planner.scene import Scene, load_scene
 from sim.agents import AGENTS, AgentConfig
 from sim.env import CONTROL_HZ
@@ -87,7 +88,7 @@ def job(
     agent_settings: tuple = (),
     perturb: tuple = (),
     lidar_range: float = 4.0,
-    cspace: str = "polygonal",
+    cspace: str = DISC_CSPACE,
 ) -> Job:
     """A :class:`Job` of one agent on one scene, its map perturbed by ``perturb`` (seeded by ``seed``)."""
     from planner.perturb import describe

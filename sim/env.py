@@ -43,6 +43,7 @@ import numpy as np
 from gymnasium import spaces
 
 from planner.generate import FAMILIES, generate_scene
+from planner.plan import DISC_CSPACE
 from planner.scene import Scene, load_scene, parse_scene
 from sim.kinematic import KinematicBackend, LidarConfig
 from sim.limits import (  # noqa: F401  (CONTROL_HZ and MAX_EPISODE_STEPS re-exported)
@@ -349,7 +350,7 @@ class NavEnv(gym.Env):
         fps: int = 30,
         frame_sink=None,
         noise=None,
-        cspace: str = "polygonal",
+        cspace: str = DISC_CSPACE,
     ) -> None:
         if scene is not None and family is not None:
             raise ValueError("give scene or family, not both (a family draws a new scene each reset)")

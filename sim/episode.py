@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.plan import DISC_CSPACE
 from planner.scene import Scene
 from sim.agents import REGISTRY, AgentConfig, Given, Status, make_agent
 from sim.env import CONTROL_HZ, NavEnv
@@ -54,7 +55,7 @@ class EpisodeSpec:
     """The lidar's range [m] (the agent is told it)."""
     noise: Noise = Noise()
     """What the agent's senses and wheels get wrong (:mod:`sim.noise`), drawn from the seed."""
-    cspace: str = "polygonal"
+    cspace: str = DISC_CSPACE
     """How L* and the planned agent draw the disc's C-obstacles: ``polygonal`` or ``exact``."""
 
     @property

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from planner.errors import EXIT_CHECK_FAILED, EXIT_NO_PATH, EXIT_OK
-from planner.plan import Planner, PlanResult
+from planner.plan import DISC_CSPACE, Planner, PlanResult
 from planner.scene import Scene, load_scene, printable
 from sim.agents import REGISTRY
 from sim.controller import Path as TrackPath
@@ -51,7 +51,7 @@ class RunConfig:
     control_hz: int = CONTROL_HZ
     agent_settings: tuple[tuple[str, object], ...] = ()
     """Other :class:`~sim.agents.AgentConfig` overrides."""
-    cspace: str = "polygonal"
+    cspace: str = DISC_CSPACE
     """How L* and the planned agent draw the disc's C-obstacles: ``polygonal`` or ``exact``."""
 
 

@@ -48,6 +48,25 @@ def test_public_names_are_listed_and_importable_from_sim():
         sim.no_such_name  # noqa: B018
 
 
+def test_plan_is_exact_for_a_disc_unless_a_graph_is_asked_for():
+    from planner.errors import UsageError
+    from sim.api import plan
+
+    exact, polygonal = plan("u_trap"), plan("u_trap", cspace="polygonal")
+    assert exact.cspace == "exact" and polygonal.cspace == "polygonal"
+    assert exact.length < polygonal.length  # the 32-gons' detour at each corner turned
+    naive = plan("u_trap", method="naive", search="dijkstra")
+    assert naive.length == pytest.approx(polygonal.length, rel=1e-9)
+    for kwargs, problem in (
+        ({"cspace": "arcs"}, "cspace: must be one of"),
+        ({"method": "bogus"}, "method: must be one of"),
+        ({"search": "bfs"}, "search: must be one of"),
+        ({"cspace": "exact", "method": "naive"}, "takes no method or search"),
+    ):
+        with pytest.raises(UsageError, match=problem):
+            plan("u_trap", **kwargs)
+
+
 def test_run_report_is_the_json_report_typed(tmp_path):
     report = run("u_trap", out=tmp_path)
     on_disk = json.loads((tmp_path / "u_trap.json").read_text())

@@ -86,7 +86,7 @@ def test_qfree_plan_exact_lists_its_arcs_and_keeps_its_exit_codes(capsys):
 
     from sim.cli import main
 
-    assert main(["plan", "u_trap", "--cspace", "exact", "--json"]) == 0
+    assert main(["plan", "u_trap", "--json"]) == 0  # exact is the default for a disc
     out = json.loads(capsys.readouterr().out)
     assert out["cspace"] == "exact"
     arcs = [p["arc"] for p in out["pieces"] if p["arc"] is not None]
@@ -99,8 +99,16 @@ def test_qfree_plan_exact_lists_its_arcs_and_keeps_its_exit_codes(capsys):
     lo, up = _bounds(load_scene("u_trap"))
     assert lo.length <= out["length"] <= up.length
     assert main(["plan", "narrow_passage", "--cspace", "exact"]) == 3  # no path: an outcome
-    assert main(["plan", "u_trap", "--cspace", "exact", "--radius", "0", "--margin", "0"]) == 2
-    assert "the robot is a point" in capsys.readouterr().err
+    capsys.readouterr()
+    # a point has no arcs: its visibility graph is the exact answer, with or without --cspace exact
+    assert main(["plan", "u_trap", "--cspace", "exact", "--radius", "0", "--margin", "0", "--json"]) == 0
+    point = json.loads(capsys.readouterr().out)
+    assert main(["plan", "u_trap", "--method", "naive", "--radius", "0", "--margin", "0", "--json"]) == 0
+    assert point["length"] == pytest.approx(json.loads(capsys.readouterr().out)["length"], rel=1e-12)
+    assert main(["plan", "u_trap", "--method", "naive", "--json"]) == 0  # a graph option: polygonal
+    assert json.loads(capsys.readouterr().out)["cspace"] == "polygonal"
+    assert main(["plan", "u_trap", "--cspace", "exact", "--search", "dijkstra"]) == 2
+    assert "takes no --method or --search" in capsys.readouterr().err
 
 
 def test_qfree_plan_exact_draws_its_tangent_graph(tmp_path):

@@ -28,8 +28,12 @@ def run_cli(*args, cwd=None):
 
 def test_plan_json_fields_and_exit_codes(capsys):
     assert main(["plan", "u_trap", "--json"]) == 0
+    exact = json.loads(capsys.readouterr().out)
+    assert exact["status"] == "solved" and exact["cspace"] == "exact"
+    assert main(["plan", "u_trap", "--json", "--method", "reduced"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["status"] == "solved" and out["method"] == "reduced"
+    assert out["status"] == "solved" and out["method"] == "reduced" and out["cspace"] == "polygonal"
+    assert exact["length"] < out["length"]  # the circumscribed polygons' detour
     assert set(out) >= {"status", "length", "path", "method", "graph", "timing"}
     assert set(out["graph"]) == {"vertices", "edges"} and set(out["timing"]) == {
         "cspace_s",
@@ -118,13 +122,17 @@ def test_plan_png_draws_the_obstacles(tmp_path):
     obstacle pixels, and differs from it."""
     from sim.figures import OBSTACLE
 
-    png, empty = tmp_path / "plan.png", tmp_path / "empty.png"
-    assert main(["plan", "rooms_doors", "--png", str(png)]) == 0
-    assert main(["plan", str(_emptied(tmp_path, "rooms_doors")), "--png", str(empty)]) == 0
-    full, bare = _pixels(png), _pixels(empty)
-    assert full.shape == bare.shape
-    assert _share_of(full, OBSTACLE) > 0.02 and _share_of(bare, OBSTACLE) < 0.001
-    assert np.mean(np.any(full != bare, axis=2)) > 0.05
+    for cspace in ("exact", "polygonal"):  # the tangent graph's figure and the visibility graph's
+        png, empty = tmp_path / f"plan-{cspace}.png", tmp_path / f"empty-{cspace}.png"
+        assert main(["plan", "rooms_doors", "--cspace", cspace, "--png", str(png)]) == 0
+        emptied = str(_emptied(tmp_path, "rooms_doors"))
+        assert main(["plan", emptied, "--cspace", cspace, "--png", str(empty)]) == 0
+        full, bare = _pixels(png), _pixels(empty)
+        assert full.shape == bare.shape
+        # the bare figure's few are anti-aliased text
+        share = _share_of(full, OBSTACLE)
+        assert share > 0.02 and _share_of(bare, OBSTACLE) < 0.05 * share
+        assert np.mean(np.any(full != bare, axis=2)) > 0.05
 
 
 def test_cspace_figure(tmp_path):

@@ -89,7 +89,8 @@ def test_info_and_reward_signals():
         "cost",
         "sim_time",
     }
-    assert info["optimal_path_length"] == pytest.approx(9.0038, abs=1e-3)
+    # the exact disc optimum (the circumscribed 32-gons give 9.0038)
+    assert info["optimal_path_length"] == pytest.approx(9.0026, abs=2e-4)
     # drive straight at the U's back wall: progress is rewarded, then the bump costs
     costs = []
     for _ in range(400):

@@ -125,7 +125,15 @@ def test_qfree_scenes_perturb_writes_a_replayable_scene(tmp_path, capsys):
     assert main(["plan", str(out), "--map", "--json"]) == 0 and main(["plan", str(out), "--json"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
     on_map, on_world = json.loads(lines[-2]), json.loads(lines[-1])
-    assert on_world["length"] > on_map["length"]  # the world has the blocker, the map does not
+    # the blocker lies across the map's optimal path; the world's avoids it (here by the U's mirror image,
+    # of the same length: the world's optimum is never shorter than the map's)
+    from shapely.geometry import LineString, Polygon
+
+    blocker = Polygon(next(o["vertices"] for o in data["obstacles"] if o.get("in_map") is False))
+    assert LineString(on_map["path"]).intersects(blocker)
+    r = data["robot"]["radius"] + data["margin"]
+    assert LineString(on_world["path"]).distance(blocker) >= r - 1e-6
+    assert on_world["length"] >= on_map["length"] - 1e-9
 
 
 # ---- the agents under wrong maps (held-out scenes, PyBullet, all three proofs)

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from planner.plan import plan
+from planner.plan import prepare
 from planner.scene import Obstacle, load_scene, parse_scene
 from sim.bullet import pb
 from sim.controller import PursuitConfig
@@ -216,7 +216,9 @@ def test_an_unmapped_obstacle_on_the_robot_is_caught_by_all_three_checks():
     report, code = run_scene(
         world_scene, None, RunConfig(controller="plain", size=(320, 240), max_time=5.0), agent_map=scene
     )
-    assert code == 4 and report["planned_length_m"] == pytest.approx(plan(scene).length)
+    followed = np.array(prepare(scene).query(scene.start[:2], scene.goal).waypoints)
+    polyline = float(np.sum(np.hypot(*np.diff(followed, axis=0).T)))  # the exact path's densified arcs
+    assert code == 4 and report["planned_length_m"] == pytest.approx(polyline, rel=1e-12)
     assert report["contacts"] >= 1 and report["contact_events"][0]["body"] == "unmapped"
     assert report["overlap_pixels"] > 0
     assert report["min_clearance_m"] < 0

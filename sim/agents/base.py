@@ -17,6 +17,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from planner.plan import DISC_CSPACE
 from planner.scene import DEFAULT_ROBOT_RADIUS, Scene
 from sim.controller import PursuitConfig
 from sim.limits import COMMAND_OMEGA, COMMAND_SPEED
@@ -65,7 +66,7 @@ class AgentConfig:
     dt: float = 0.1
     """Control period [s]."""
     # the planned agent
-    cspace: str = "polygonal"
+    cspace: str = DISC_CSPACE
     """How the planned agent draws its map's C-obstacles: ``polygonal`` or ``exact`` (:mod:`planner.arcs`)."""
     controller: str = "regulated"
     """Path tracker of the planned agent: ``regulated`` or ``plain`` pure pursuit."""
