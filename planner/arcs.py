@@ -49,6 +49,11 @@ they stay clear of it by 7 % of R (a test samples random polygons) [-]."""
 END = 0.5
 """The ends of a tangent segment tested exactly, in units of R: beyond 0.42 R from its tangent point the
 segment has left the corner's circumscribed octagon (whose corners lie 1.083 R from its centre) [-]."""
+ALONE = 2.25
+"""A corner is alone when no obstacle edge but its own two comes within ``ALONE * R`` of it. Then every
+point of its arc, and of a tangent segment within ``END * R`` of its tangent point, keeps R from every
+obstacle, decided without a test: its two edges lie behind the tangent line (the tangent's normal is in the
+corner's normal cone), and the rest is farther than (ALONE - sqrt(1 + END^2)) R > R [-]."""
 ANGLE_EPS = 1e-9
 """A tangent point this close (in angle) to the end of an arc's range is on the arc [rad]."""
 
@@ -260,6 +265,8 @@ class TangentGraph:
     _outer_grid: Any = field(default=None, repr=False)
     _edges: Any = field(default=None, repr=False)
     _edge_tree: Any = field(default=None, repr=False)
+    _alone: Any = field(default=None, repr=False)
+    """Per circle: its corner is alone (:data:`ALONE`)."""
 
     # ---- construction
 
@@ -310,11 +317,30 @@ class TangentGraph:
         segs = [np.stack([e[:-1], e[1:]], axis=1) for e in edges]
         g._edges = np.vstack(segs) if segs else np.zeros((0, 2, 2))
         g._edge_tree = shapely.STRtree(shapely.linestrings(g._edges)) if len(g._edges) else None
+        g._alone = g._corners_alone()
         g._connect_circles()
         return g
 
-    def _free_segments(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """Which segments p-q keep the disc clear of every obstacle and inside the arena."""
+    def _corners_alone(self) -> np.ndarray:
+        n = len(self.centres)
+        if not n or self._edge_tree is None:
+            return np.ones(n, bool)
+        pts = shapely.points(self.centres)
+        ci, ei = self._edge_tree.query(pts, predicate="dwithin", distance=ALONE * self.R)
+        seg = self._edges[ei]
+        touching = point_segment_distance(self.centres[ci], seg[:, 0], seg[:, 1]) <= self.eps
+        hits = np.bincount(ci, minlength=n)
+        touches = np.bincount(ci, weights=touching, minlength=n)
+        return (hits == 2) & (touches == 2)
+
+    def _alone_at(self, k: np.ndarray | None, n: int) -> np.ndarray:
+        return np.zeros(n, bool) if k is None else (k >= 0) & self._alone[np.maximum(k, 0)]
+
+    def _free_segments(
+        self, p: np.ndarray, q: np.ndarray, kp: np.ndarray | None = None, kq: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Which segments p-q keep the disc clear of every obstacle and inside the arena; ``kp``, ``kq``: the
+        circle each end is the tangent point of (-1 or None: a free point)."""
         x0, y0, x1, y1 = self.arena
         e = self.eps
         inside = np.ones(len(p), bool)
@@ -325,7 +351,8 @@ class TangentGraph:
         free = inside.copy()
         idx = np.flatnonzero(inside)
         if len(idx) and self.obstacles:
-            free[idx[~self._clear(p[idx], q[idx])]] = False
+            ap, aq = self._alone_at(kp, len(p))[idx], self._alone_at(kq, len(p))[idx]
+            free[idx[~self._clear(p[idx], q[idx], ap, aq)]] = False
         return free
 
     def _exact(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -337,11 +364,12 @@ class TangentGraph:
             out[hit] = False
         return out
 
-    def _clear(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    def _clear(self, p: np.ndarray, q: np.ndarray, ap: np.ndarray, aq: np.ndarray) -> np.ndarray:
         """:meth:`_exact`, decided cheaply where it can be (the point robot's crossing test on edge grids):
         a segment that crosses an obstacle is blocked, and one whose middle stays out of the circumscribed
         polygonal C-obstacles is free if its two ends (:data:`END` R long: near its own corners, inside
-        their circumscribed polygons) are."""
+        their circumscribed polygons) are; the end at a corner that is alone (``ap``, ``aq``; :data:`ALONE`)
+        is."""
         blocked = self._inner_grid.blocked(self._inner_bd, p, q)
         out = ~blocked
         rest = np.flatnonzero(out)
@@ -352,6 +380,7 @@ class TangentGraph:
         delta = END * self.R
         long = L > 2 * delta
         short = rest[~long]
+        short = short[~(ap[short] & aq[short])]  # within END R of one of two lone corners
         out[short] = self._exact(p[short], q[short])
         lr = rest[long]
         if len(lr):
@@ -361,10 +390,13 @@ class TangentGraph:
             near = self._outer_grid.blocked(self._outer_bd, a, b)
             unsure = lr[near]
             out[unsure] = self._exact(p[unsure], q[unsure])
-            sure = ~near
-            ends = self._exact(np.vstack([p[lr][sure], b[sure]]), np.vstack([a[sure], q[lr][sure]]))
-            k = int(sure.sum())
-            out[lr[sure]] = ends[:k] & ends[k:]
+            sure = np.flatnonzero(~near)
+            test_p, test_q = sure[~ap[lr[sure]]], sure[~aq[lr[sure]]]
+            ends = self._exact(np.vstack([p[lr][test_p], b[test_q]]), np.vstack([a[test_p], q[lr][test_q]]))
+            ok = np.ones(len(lr), bool)
+            ok[test_p] &= ends[: len(test_p)]
+            ok[test_q] &= ends[len(test_p) :]
+            out[lr[sure]] = ok[sure]
         return out
 
     def _free_arcs(self, k: np.ndarray, a0: np.ndarray, sweep: np.ndarray) -> np.ndarray:
@@ -392,13 +424,15 @@ class TangentGraph:
             free &= ~(passes & out)
         if self._edge_tree is None:
             return free
+        crowded = np.flatnonzero(~self._alone[k])  # a lone corner's arc keeps R from everything (ALONE)
+        c = c[crowded]
         boxes = shapely.box(c[:, 0] - 2 * R, c[:, 1] - 2 * R, c[:, 0] + 2 * R, c[:, 1] + 2 * R)
         ai, ei = self._edge_tree.query(boxes)
         if len(ai):
             seg = self._edges[ei]
-            d = arc_segment_distance(c[ai], R, a0[ai], sweep[ai], seg[:, 0], seg[:, 1])
-            bad = np.unique(ai[d < R - e])
-            free[bad] = False
+            w = crowded[ai]
+            d = arc_segment_distance(c[ai], R, a0[w], sweep[w], seg[:, 0], seg[:, 1])
+            free[np.unique(w[d < R - e])] = False
         return free
 
     def _pairs(self):
@@ -430,7 +464,10 @@ class TangentGraph:
             q = self.centres[kj] + R * _unit(wj)
             self.candidates += len(ki)
             free = np.concatenate(
-                [self._free_segments(p[s : s + TEST], q[s : s + TEST]) for s in range(0, len(p), TEST)]
+                [
+                    self._free_segments(p[s : s + TEST], q[s : s + TEST], ki[s : s + TEST], kj[s : s + TEST])
+                    for s in range(0, len(p), TEST)
+                ]
             )
             ends.append((ki[free], kj[free], wi[free], wj[free], np.hypot(*(q[free] - p[free]).T)))
 
