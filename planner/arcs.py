@@ -41,6 +41,7 @@ BLOCK = 1 << 18
 """Pairs of circles generated at once [-]."""
 TEST = 1 << 15
 """Candidate tangents tested at once (the grid march's arrays grow with the batch) [-]."""
+QUAD = 8
 OUTER = 1.0 / math.cos(math.pi / 8)
 """The obstacles grown by ``OUTER * R`` with a GEOS buffer of 8 segments a quarter circle contain their
 exact C-obstacles: GEOS rounds a corner's segment count, so its chords span up to about twice 11.25
@@ -54,6 +55,9 @@ ALONE = 2.25
 point of its arc, and of a tangent segment within ``END * R`` of its tangent point, keeps R from every
 obstacle, decided without a test: its two edges lie behind the tangent line (the tangent's normal is in the
 corner's normal cone), and the rest is farther than (ALONE - sqrt(1 + END^2)) R > R [-]."""
+CONE_SLACK = 1e-7
+"""The cross-product prefilter of a tangent's normal against a corner's normal cone admits normals up to
+about this far outside it (in angle, rad), a superset of :data:`ANGLE_EPS` [-]."""
 ANGLE_EPS = 1e-9
 """A tangent point this close (in angle) to the end of an arc's range is on the arc [rad]."""
 
@@ -310,7 +314,9 @@ class TangentGraph:
         g._obstacle_array = np.asarray(g.obstacles, dtype=object)
         # a segment that crosses an obstacle is blocked for certain; one that stays out of the obstacles
         # grown a little more than R (:data:`OUTER`) is free for certain
-        outer = list(shapely.buffer(np.asarray(g.obstacles, dtype=object), OUTER * R + 2 * eps, quad_segs=8))
+        outer = list(
+            shapely.buffer(np.asarray(g.obstacles, dtype=object), OUTER * R + 2 * eps, quad_segs=QUAD)
+        )
         g._inner_bd, g._inner_grid = _grid(g.obstacles, arena, R, eps)
         g._outer_bd, g._outer_grid = _grid(outer, arena, R, eps)
         edges = [np.asarray(ls.coords) for p in g.obstacles for ls in (p.exterior, *p.interiors)]
@@ -452,6 +458,64 @@ class TangentGraph:
             yield i, j
             i0 = i1
 
+    def _candidates(self):
+        """The candidate tangents, a block at a time: circles ``ki``, ``kj`` and the normals ``wi``, ``wj`` at
+        their tangent points, for every pair of circles whose common tangent touches both arcs."""
+        R = self.R
+        # a tangent's normal must lie in both corners' normal cones (from unit vector a to unit vector b,
+        # less than pi): first a cheap, slightly loose test by cross products, written with the pair's
+        # direction u (no angles; most pairs fail it), then the exact one (:func:`_in_range`) on the rest
+        a_cone, b_cone = _unit(self.starts), _unit(self.starts + self.sweeps)
+        ax, ay, bx, by = (np.ascontiguousarray(c) for c in (*a_cone.T, *b_cone.T))
+        slack = -CONE_SLACK
+
+        for i, j in self._pairs():
+            v = self.centres[j] - self.centres[i]
+            d = np.hypot(v[:, 0], v[:, 1])
+            ok = d > self.eps
+            i, j, v, d = i[ok], j[ok], v[ok], d[ok]
+            ux, uy = v[:, 0] / d, v[:, 1] / d
+            # per end: a.u, a x u, b.u, u x b
+            ends_uv = []
+            for k in (i, j):
+                kax, kay, kbx, kby = ax[k], ay[k], bx[k], by[k]
+                ends_uv.append(
+                    (kax * ux + kay * uy, kax * uy - kay * ux, kbx * ux + kby * uy, ux * kby - uy * kbx)
+                )
+            (au_i, axu_i, bu_i, uxb_i), (au_j, axu_j, bu_j, uxb_j) = ends_uv
+            kinds = []
+            for sign in (1.0, -1.0):  # outer tangents: the same normal at both ends, sign * perp(u)
+                m = np.flatnonzero(
+                    (sign * au_i >= slack)
+                    & (-sign * bu_i >= slack)
+                    & (sign * au_j >= slack)
+                    & (-sign * bu_j >= slack)
+                )
+                w = np.arctan2(v[m, 1], v[m, 0]) + sign * math.pi / 2
+                kinds.append((i[m], j[m], w, w))
+            far = np.flatnonzero(d > 2 * R + self.eps)
+            if len(far):
+                cos_a = np.clip(2 * R / d[far], -1.0, 1.0)
+                sin_a = np.sqrt(1.0 - cos_a * cos_a)
+                fa_i, fx_i, fb_i, fu_i = au_i[far], axu_i[far], bu_i[far], uxb_i[far]
+                fa_j, fx_j, fb_j, fu_j = au_j[far], axu_j[far], bu_j[far], uxb_j[far]
+                for sign in (1.0, -1.0):  # inner tangents: n = u turned by sign * alpha at i, -n at j
+                    ss = sign * sin_a
+                    m = np.flatnonzero(
+                        (ss * fa_i + cos_a * fx_i >= slack)
+                        & (cos_a * fu_i - ss * fb_i >= slack)
+                        & (-(ss * fa_j + cos_a * fx_j) >= slack)
+                        & (-(cos_a * fu_j - ss * fb_j) >= slack)
+                    )
+                    w = np.arctan2(v[far[m], 1], v[far[m], 0]) + sign * np.arccos(cos_a[m])
+                    kinds.append((i[far[m]], j[far[m]], w, w + math.pi))
+            for ki, kj, wi, wj in kinds:
+                ok = _in_range(wi, self.starts[ki], self.sweeps[ki])
+                ki, kj, wi, wj = ki[ok], kj[ok], wi[ok], wj[ok]
+                ok = _in_range(wj, self.starts[kj], self.sweeps[kj])
+                if ok.any():
+                    yield ki[ok], kj[ok], wi[ok], wj[ok]
+
     def _connect_circles(self) -> None:
         R = self.R
         ends: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
@@ -472,29 +536,9 @@ class TangentGraph:
             ends.append((ki[free], kj[free], wi[free], wj[free], np.hypot(*(q[free] - p[free]).T)))
 
         waiting = 0
-        for i, j in self._pairs():
-            v = self.centres[j] - self.centres[i]
-            d = np.hypot(v[:, 0], v[:, 1])
-            ok = d > self.eps
-            i, j, v, d = i[ok], j[ok], v[ok], d[ok]
-            base = np.arctan2(v[:, 1], v[:, 0])
-            kinds = []
-            for sign in (1.0, -1.0):  # outer tangents: the same normal at both ends
-                w = base + sign * math.pi / 2
-                kinds.append((i, j, w, w))
-            far = d > 2 * R + self.eps
-            if far.any():
-                alpha = np.arccos(np.clip(2 * R / d[far], -1.0, 1.0))
-                for sign in (1.0, -1.0):  # inner tangents: opposite normals
-                    w = base[far] + sign * alpha
-                    kinds.append((i[far], j[far], w, w + math.pi))
-            for ki, kj, wi, wj in kinds:
-                ok = _in_range(wi, self.starts[ki], self.sweeps[ki])
-                ki, kj, wi, wj = ki[ok], kj[ok], wi[ok], wj[ok]
-                ok = _in_range(wj, self.starts[kj], self.sweeps[kj])
-                if ok.any():
-                    pending.append((ki[ok], kj[ok], wi[ok], wj[ok]))
-                    waiting += int(ok.sum())
+        for block in self._candidates():
+            pending.append(block)
+            waiting += len(block[0])
             if waiting >= TEST:
                 flush()
                 waiting = 0

@@ -63,6 +63,108 @@ def test_the_exact_length_lies_between_the_inscribed_and_circumscribed_polygons(
         assert min(o.distance(line) for o in obs) >= R - 1e-9 * scene.scale
 
 
+def _pentagons(count, seed, size=60.0):
+    """Random disjoint pentagons, some far apart and some crowded (a corner alone or not)."""
+    rng = np.random.default_rng(seed)
+    polys = []
+    while len(polys) < count:
+        c = rng.uniform(2, size - 2, 2)
+        ang = np.sort(rng.uniform(0, 2 * math.pi, 5))
+        r = rng.uniform(0.2, 1.5, 5)
+        p = Polygon(np.column_stack([c[0] + r * np.cos(ang), c[1] + r * np.sin(ang)]))
+        if p.is_valid and all(p.distance(q) > 0.05 for q in polys):
+            polys.append(p)
+    return polys
+
+
+def _graph_of(obs, size, R=0.23):
+    eps = Tolerance.for_bounds((0.0, 0.0, size, size)).eps
+    return TangentGraph.build(obs, (R, R, size - R, size - R), R, eps)
+
+
+CHEAP_CASES = [("pentagons", s) for s in (11, 12)] + [
+    (n, 0) for n in ("touching_overlapping", "maze", "spiral")
+]
+
+
+@pytest.mark.parametrize("case", CHEAP_CASES, ids=lambda c: f"{c[0]}-{c[1]}")
+def test_the_cheap_tests_decide_every_candidate_as_the_exact_distance_does(case):
+    """The tangent graph decides most candidate tangents by two grid marches and most arc pieces and
+    tangent ends by a lone corner's geometry (ALONE): on every candidate of these scenes the answer is the
+    exact GEOS distance test's (>= R - eps to every obstacle, in the shrunk arena), and on random arc pieces
+    the exact distance to every edge's."""
+    name, seed = case
+    if name == "pentagons":
+        g = _graph_of(_pentagons(70, seed), 60.0)
+    else:
+        path, obs, R = _exact(load_scene(name))
+        scene = load_scene(name)
+        xmin, ymin, xmax, ymax = scene.bounds
+        hx, hy = (xmax - xmin) / 2, (ymax - ymin) / 2
+        g = TangentGraph.build(
+            obs, (-hx + R, -hy + R, hx - R, hy - R), R, Tolerance.for_bounds(scene.bounds).eps
+        )
+    if name == "pentagons":  # some corners alone, some not (thin walls leave none alone in the maze)
+        assert g._alone.any() and not g._alone.all()
+    blocks = list(g._candidates())
+    ki, kj, wi, wj = (np.concatenate([b[m] for b in blocks]) for m in range(4))
+    p = g.centres[ki] + g.R * np.column_stack([np.cos(wi), np.sin(wi)])
+    q = g.centres[kj] + g.R * np.column_stack([np.cos(wj), np.sin(wj)])
+    cheap = g._free_segments(p, q, ki, kj)
+    x0, y0, x1, y1 = g.arena
+    e = g.eps
+    inside = np.all(
+        [
+            (a[:, 0] >= x0 - e) & (a[:, 0] <= x1 + e) & (a[:, 1] >= y0 - e) & (a[:, 1] <= y1 + e)
+            for a in (p, q)
+        ],
+        axis=0,
+    )
+    truth = inside & g._exact(p, q)
+    assert truth.any() and (~truth).any()
+    assert np.array_equal(cheap, truth), f"{int(np.sum(cheap != truth))} of {len(p)} candidates differ"
+    # arc pieces: random sub-ranges of every circle's arc, against every edge
+    rng = np.random.default_rng(seed)
+    k = np.repeat(np.arange(len(g.centres)), 4)
+    t0, t1 = np.sort(rng.uniform(0, 1, (2, len(k))), axis=0)
+    a0, sweep = g.starts[k] + t0 * g.sweeps[k], (t1 - t0) * g.sweeps[k]
+    cheap_arcs = g._free_arcs(k, a0, sweep)
+    n_e = len(g._edges)
+    rows = np.repeat(np.arange(len(k)), n_e)
+    d = arc_segment_distance(
+        g.centres[k][rows], g.R, a0[rows], sweep[rows], *np.tile(g._edges, (len(k), 1, 1)).transpose(1, 0, 2)
+    )
+    near = (d < g.R - e).reshape(len(k), n_e).any(axis=1)
+    ends = [g.centres[k] + g.R * np.column_stack([np.cos(a), np.sin(a)]) for a in (a0, a0 + sweep)]
+    in_arena = np.all(
+        [(a[:, 0] >= x0 - e) & (a[:, 0] <= x1 + e) & (a[:, 1] >= y0 - e) & (a[:, 1] <= y1 + e) for a in ends],
+        axis=0,
+    )
+    assert np.array_equal(cheap_arcs & in_arena, ~near & in_arena)
+
+
+def test_the_outer_buffer_contains_the_exact_c_obstacle():
+    """The sure-free test's GEOS buffer (OUTER R, QUAD segments a quarter circle) keeps its boundary at
+    least R from its polygon, for random convex and non-convex polygons, small and large, near and far from
+    0."""
+    from planner.arcs import OUTER, QUAD
+
+    rng = np.random.default_rng(4242)
+    worst = np.inf
+    for _ in range(400):
+        k = int(rng.integers(3, 10))
+        ang = np.sort(rng.uniform(0, 2 * math.pi, k))
+        r = rng.uniform(0.02, 4.0, k)
+        c = rng.uniform(-1000, 1000, 2)
+        poly = Polygon(np.column_stack([c[0] + r * np.cos(ang), c[1] + r * np.sin(ang)]))
+        if not poly.is_valid:
+            continue
+        R = float(rng.uniform(0.05, 1.0))
+        grown = poly.buffer(OUTER * R, quad_segs=QUAD)
+        worst = min(worst, grown.exterior.distance(poly) / R)
+    assert worst >= 1.05  # with room to spare (about 7 % of R)
+
+
 def test_arc_segment_distance_is_exact():
     rng = np.random.default_rng(5)
     n = 400
