@@ -41,20 +41,11 @@ BLOCK = 1 << 18
 """Pairs of circles generated at once [-]."""
 TEST = 1 << 15
 """Candidate tangents tested at once (the grid march's arrays grow with the batch) [-]."""
-QUAD = 8
-OUTER = 1.0 / math.cos(math.pi / 8)
-"""The obstacles grown by ``OUTER * R`` with a GEOS buffer of 8 segments a quarter circle contain their
-exact C-obstacles: GEOS rounds a corner's segment count, so its chords span up to about twice 11.25
-degrees (measured: a chord then touches the radius-R circle at 1 / cos(11.25 deg)); at 1 / cos(22.5 deg)
-they stay clear of it by 7 % of R (a test samples random polygons) [-]."""
-END = 0.5
-"""The ends of a tangent segment tested exactly, in units of R: beyond 0.42 R from its tangent point the
-segment has left the corner's circumscribed octagon (whose corners lie 1.083 R from its centre) [-]."""
-ALONE = 2.25
+ALONE = 2.1
 """A corner is alone when no obstacle edge but its own two comes within ``ALONE * R`` of it. Then every
-point of its arc, and of a tangent segment within ``END * R`` of its tangent point, keeps R from every
-obstacle, decided without a test: its two edges lie behind the tangent line (the tangent's normal is in the
-corner's normal cone), and the rest is farther than (ALONE - sqrt(1 + END^2)) R > R [-]."""
+point of its arc keeps R from every obstacle, decided without a test: its two edges lie behind the arc's
+tangent lines (their normals are in the corner's normal cone), and the rest is farther than
+(ALONE - 1) R > R [-]."""
 CONE_SLACK = 1e-7
 """The cross-product prefilter of a tangent's normal against a corner's normal cone admits normals up to
 about this far outside it (in angle, rad), a superset of :data:`ANGLE_EPS` [-]."""
@@ -217,7 +208,7 @@ def arc_segment_distance(
     return best
 
 
-def _grid(polys: list[Polygon], arena, R: float, eps: float):
+def _grid(polys: list[Polygon], arena, R: float, eps: float, reach: float = 0.0):
     """The boundary of the region outside ``polys`` (within the arena grown by 2R) and its edge grid, for
     the point robot's crossing test (:mod:`planner.visibility`)."""
     from planner.visibility.boundary import Boundary
@@ -229,7 +220,7 @@ def _grid(polys: list[Polygon], arena, R: float, eps: float):
     parts = [orient(g, 1.0) for g in shapely.get_parts(free) if isinstance(g, Polygon) and not g.is_empty]
     bd = Boundary.from_free(shapely.MultiPolygon(parts), max(x1 - x0, y1 - y0) + 4 * R)
     bd = replace(bd, eps=eps)
-    return bd, EdgeGrid.build(bd)
+    return bd, EdgeGrid.build(bd, reach=reach)
 
 
 @dataclass
@@ -263,12 +254,11 @@ class TangentGraph:
     """Candidate tangents tested for freedom [-]."""
     _tree: Any = field(default=None, repr=False)
     _obstacle_array: Any = field(default=None, repr=False)
-    _inner_bd: Any = field(default=None, repr=False)
-    _inner_grid: Any = field(default=None, repr=False)
-    _outer_bd: Any = field(default=None, repr=False)
-    _outer_grid: Any = field(default=None, repr=False)
+    _bd: Any = field(default=None, repr=False)
+    _grid: Any = field(default=None, repr=False)
     _edges: Any = field(default=None, repr=False)
     _edge_tree: Any = field(default=None, repr=False)
+    _corner_edges: Any = field(default=None, repr=False)
     _alone: Any = field(default=None, repr=False)
     """Per circle: its corner is alone (:data:`ALONE`)."""
 
@@ -312,18 +302,15 @@ class TangentGraph:
         )
         g._tree = shapely.STRtree(g.obstacles)
         g._obstacle_array = np.asarray(g.obstacles, dtype=object)
-        # a segment that crosses an obstacle is blocked for certain; one that stays out of the obstacles
-        # grown a little more than R (:data:`OUTER`) is free for certain
-        outer = list(
-            shapely.buffer(np.asarray(g.obstacles, dtype=object), OUTER * R + 2 * eps, quad_segs=QUAD)
-        )
-        g._inner_bd, g._inner_grid = _grid(g.obstacles, arena, R, eps)
-        g._outer_bd, g._outer_grid = _grid(outer, arena, R, eps)
+        # one grid over the obstacle edges, each listed in every cell within R of it: a segment's march meets
+        # every edge that could come within R of it
+        g._bd, g._grid = _grid(g.obstacles, arena, R, eps, reach=R)
         edges = [np.asarray(ls.coords) for p in g.obstacles for ls in (p.exterior, *p.interiors)]
         segs = [np.stack([e[:-1], e[1:]], axis=1) for e in edges]
         g._edges = np.vstack(segs) if segs else np.zeros((0, 2, 2))
         g._edge_tree = shapely.STRtree(shapely.linestrings(g._edges)) if len(g._edges) else None
         g._alone = g._corners_alone()
+        g._corner_edges = g._edges_at_corners()
         g._connect_circles()
         return g
 
@@ -339,8 +326,21 @@ class TangentGraph:
         touches = np.bincount(ci, weights=touching, minlength=n)
         return (hits == 2) & (touches == 2)
 
-    def _alone_at(self, k: np.ndarray | None, n: int) -> np.ndarray:
-        return np.zeros(n, bool) if k is None else (k >= 0) & self._alone[np.maximum(k, 0)]
+    def _edges_at_corners(self) -> np.ndarray:
+        """Per circle: the ids (in the grid's boundary) of the two edges that meet at its corner, -1 where
+        the corner is not one ring vertex of the boundary (a pinch)."""
+        bd = self._bd
+        starts: dict[tuple[float, float], list[int]] = {}
+        ends: dict[tuple[float, float], list[int]] = {}
+        for k, (a, b) in enumerate(zip(map(tuple, bd.A), map(tuple, bd.B), strict=True)):
+            starts.setdefault(a, []).append(k)
+            ends.setdefault(b, []).append(k)
+        out = np.full((len(self.centres) + 1, 2), -1)  # the extra row: no circle (index -1)
+        for i, c in enumerate(map(tuple, self.centres)):
+            s, e = starts.get(c, []), ends.get(c, [])
+            if len(s) == 1 and len(e) == 1:
+                out[i] = (s[0], e[0])
+        return out
 
     def _free_segments(
         self, p: np.ndarray, q: np.ndarray, kp: np.ndarray | None = None, kq: np.ndarray | None = None
@@ -357,8 +357,9 @@ class TangentGraph:
         free = inside.copy()
         idx = np.flatnonzero(inside)
         if len(idx) and self.obstacles:
-            ap, aq = self._alone_at(kp, len(p))[idx], self._alone_at(kq, len(p))[idx]
-            free[idx[~self._clear(p[idx], q[idx], ap, aq)]] = False
+            none = np.full(len(p), -1)
+            kp, kq = (none if k is None else np.asarray(k) for k in (kp, kq))
+            free[idx[~self._clear(p[idx], q[idx], kp[idx], kq[idx])]] = False
         return free
 
     def _exact(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -370,40 +371,12 @@ class TangentGraph:
             out[hit] = False
         return out
 
-    def _clear(self, p: np.ndarray, q: np.ndarray, ap: np.ndarray, aq: np.ndarray) -> np.ndarray:
-        """:meth:`_exact`, decided cheaply where it can be (the point robot's crossing test on edge grids):
-        a segment that crosses an obstacle is blocked, and one whose middle stays out of the circumscribed
-        polygonal C-obstacles is free if its two ends (:data:`END` R long: near its own corners, inside
-        their circumscribed polygons) are; the end at a corner that is alone (``ap``, ``aq``; :data:`ALONE`)
-        is."""
-        blocked = self._inner_grid.blocked(self._inner_bd, p, q)
-        out = ~blocked
-        rest = np.flatnonzero(out)
-        if not len(rest):
-            return out
-        u = q[rest] - p[rest]
-        L = np.hypot(u[:, 0], u[:, 1])
-        delta = END * self.R
-        long = L > 2 * delta
-        short = rest[~long]
-        short = short[~(ap[short] & aq[short])]  # within END R of one of two lone corners
-        out[short] = self._exact(p[short], q[short])
-        lr = rest[long]
-        if len(lr):
-            dirs = u[long] / L[long][:, None]
-            a = p[lr] + delta * dirs
-            b = q[lr] - delta * dirs
-            near = self._outer_grid.blocked(self._outer_bd, a, b)
-            unsure = lr[near]
-            out[unsure] = self._exact(p[unsure], q[unsure])
-            sure = np.flatnonzero(~near)
-            test_p, test_q = sure[~ap[lr[sure]]], sure[~aq[lr[sure]]]
-            ends = self._exact(np.vstack([p[lr][test_p], b[test_q]]), np.vstack([a[test_p], q[lr][test_q]]))
-            ok = np.ones(len(lr), bool)
-            ok[test_p] &= ends[: len(test_p)]
-            ok[test_q] &= ends[len(test_p) :]
-            out[lr[sure]] = ok[sure]
-        return out
+    def _clear(self, p: np.ndarray, q: np.ndarray, kp: np.ndarray, kq: np.ndarray) -> np.ndarray:
+        """:meth:`_exact` by one march of the edge grid: no obstacle edge closer than R - eps. The two edges
+        of the corner a tangent touches lie behind its tangent line (its normal is in the corner's normal
+        cone), at R or more: they need no test."""
+        skip = np.concatenate([self._corner_edges[kp], self._corner_edges[kq]], axis=1)  # row -1: none
+        return ~self._grid.near(self._bd, p, q, self.R - self.eps, skip)
 
     def _free_arcs(self, k: np.ndarray, a0: np.ndarray, sweep: np.ndarray) -> np.ndarray:
         """Which arc pieces on circles ``k`` (from angle ``a0`` by ``sweep`` >= 0) keep the disc clear."""

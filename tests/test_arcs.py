@@ -89,10 +89,10 @@ CHEAP_CASES = [("pentagons", s) for s in (11, 12)] + [
 
 @pytest.mark.parametrize("case", CHEAP_CASES, ids=lambda c: f"{c[0]}-{c[1]}")
 def test_the_cheap_tests_decide_every_candidate_as_the_exact_distance_does(case):
-    """The tangent graph decides most candidate tangents by two grid marches and most arc pieces and
-    tangent ends by a lone corner's geometry (ALONE): on every candidate of these scenes the answer is the
-    exact GEOS distance test's (>= R - eps to every obstacle, in the shrunk arena), and on random arc pieces
-    the exact distance to every edge's."""
+    """The tangent graph decides candidate tangents by one march of an edge grid (exact distances to the
+    edges it meets, its corners' own edges skipped) and most arc pieces by a lone corner's geometry (ALONE):
+    on every candidate of these scenes the answer is the GEOS distance test's (>= R - eps to every
+    obstacle, in the shrunk arena), and on random arc pieces the exact distance to every edge's."""
     name, seed = case
     if name == "pentagons":
         g = _graph_of(_pentagons(70, seed), 60.0)
@@ -141,28 +141,6 @@ def test_the_cheap_tests_decide_every_candidate_as_the_exact_distance_does(case)
         axis=0,
     )
     assert np.array_equal(cheap_arcs & in_arena, ~near & in_arena)
-
-
-def test_the_outer_buffer_contains_the_exact_c_obstacle():
-    """The sure-free test's GEOS buffer (OUTER R, QUAD segments a quarter circle) keeps its boundary at
-    least R from its polygon, for random convex and non-convex polygons, small and large, near and far from
-    0."""
-    from planner.arcs import OUTER, QUAD
-
-    rng = np.random.default_rng(4242)
-    worst = np.inf
-    for _ in range(400):
-        k = int(rng.integers(3, 10))
-        ang = np.sort(rng.uniform(0, 2 * math.pi, k))
-        r = rng.uniform(0.02, 4.0, k)
-        c = rng.uniform(-1000, 1000, 2)
-        poly = Polygon(np.column_stack([c[0] + r * np.cos(ang), c[1] + r * np.sin(ang)]))
-        if not poly.is_valid:
-            continue
-        R = float(rng.uniform(0.05, 1.0))
-        grown = poly.buffer(OUTER * R, quad_segs=QUAD)
-        worst = min(worst, grown.exterior.distance(poly) / R)
-    assert worst >= 1.05  # with room to spare (about 7 % of R)
 
 
 def test_arc_segment_distance_is_exact():

@@ -10,7 +10,7 @@ from typing import ClassVar
 import numpy as np
 
 from planner.visibility.boundary import Boundary
-from planner.visibility.predicates import _blocked_pairs, _pack_segments
+from planner.visibility.predicates import _blocked_pairs, _near_pairs, _pack_segments
 
 
 @dataclass(frozen=True)
@@ -30,14 +30,16 @@ class EdgeGrid:
     """Below this many (segment, edge) pairs the march hands over to one all-edges test [-]."""
 
     @classmethod
-    def build(cls, bd: Boundary, cells_per_edge: float = 2.0) -> EdgeGrid:
+    def build(cls, bd: Boundary, cells_per_edge: float = 2.0, reach: float = 0.0) -> EdgeGrid:
+        """``reach``: each edge is also listed in every cell within that distance of it [m] (for
+        :meth:`near`)."""
         pts = np.vstack([bd.A, bd.B]) if bd.size else np.zeros((1, 2))
         lo = pts.min(axis=0)
         hi = pts.max(axis=0)
         span = max(float(np.max(hi - lo)), bd.eps * 1e3)
         side = max(1, int(math.sqrt(max(bd.size, 1) * cells_per_edge)))
         h = span / side * (1 + 1e-9)
-        pad = span * 1e-7
+        pad = span * 1e-7 + reach
         x0, y0 = lo[0] - pad, lo[1] - pad
         nx = int((hi[0] - x0 + pad) / h) + 1
         ny = int((hi[1] - y0 + pad) / h) + 1
@@ -72,6 +74,20 @@ class EdgeGrid:
         offs = np.repeat(s - np.concatenate([[0], np.cumsum(cnt)[:-1]]), cnt)
         return rep, self.items[offs + np.arange(total)], cnt
 
+    def near(
+        self, bd: Boundary, P: np.ndarray, Q: np.ndarray, within: float, skip: np.ndarray | None = None
+    ) -> np.ndarray:
+        """For each segment P[i] -> Q[i]: does any boundary edge come closer than ``within``? Exact float64
+        segment-to-segment distances (after a float32 band filter); the grid must be built with
+        ``reach >= within``. ``skip[i]`` (optional, edge ids, -1 for none) names edges known to be far enough
+        from segment i."""
+        S = _pack_segments(P, Q, bd.eps + within, bd.extent)
+
+        def pairs(seg, edge, side):
+            return _near_pairs(S, bd.packed, seg, edge, within, side, skip)
+
+        return self._march(bd, P, Q, S, pairs)
+
     def blocked(
         self, bd: Boundary, P: np.ndarray, Q: np.ndarray, skip: np.ndarray | None = None
     ) -> np.ndarray:
@@ -83,6 +99,16 @@ class EdgeGrid:
         All segments advance through the grid together, one cell per round (Amanatides & Woo 1987,
         vectorised); a segment leaves the march at its first blocking edge or at its last cell.
         """
+        S = _pack_segments(P, Q, bd.eps, bd.extent)
+        Ed = bd.packed
+
+        def pairs(seg, edge, side):
+            return _blocked_pairs(S, Ed, seg, edge, bd.eps, side, skip)
+
+        return self._march(bd, P, Q, S, pairs)
+
+    def _march(self, bd: Boundary, P: np.ndarray, Q: np.ndarray, S, pairs) -> np.ndarray:
+        """Every segment's cells, in rounds, until ``pairs(seg, edge, side)`` finds a hit or it ends."""
         n = len(P)
         out = np.zeros(n, bool)
         if n == 0 or bd.size == 0:
@@ -106,24 +132,19 @@ class EdgeGrid:
             tmx = np.where(dx > 0, (ix + 1 - fx) * tdx, np.where(dx < 0, (fx - ix) * tdx, np.inf))
             tmy = np.where(dy > 0, (iy + 1 - fy) * tdy, np.where(dy < 0, (fy - iy) * tdy, np.inf))
 
-        S = _pack_segments(P, Q, bd.eps, bd.extent)
-        Ed = bd.packed
-
         def test(seg, cell):
             rep, edge, cnt = self._gather(seg, cell)
             if not len(rep):
                 return
             side = np.repeat(S[1][seg], cnt, axis=0)  # runs, not a random gather
-            hit = _blocked_pairs(S, Ed, rep, edge, bd.eps, side, skip)
-            out[rep[hit]] = True
+            out[rep[pairs(rep, edge, side)]] = True
 
         def finish(segs):
             # a few segments left: one vectorised test against every edge beats many small rounds
             m = bd.size
             rep = np.repeat(segs, m)
             edge = np.tile(np.arange(m), len(segs))
-            hit = _blocked_pairs(S, Ed, rep, edge, bd.eps, None, skip)
-            out[segs] = hit.reshape(len(segs), m).any(axis=1)
+            out[segs] = pairs(rep, edge, None).reshape(len(segs), m).any(axis=1)
 
         idx = np.arange(n)
         if n * bd.size <= self.TAIL_PAIRS:

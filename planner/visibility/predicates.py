@@ -137,6 +137,59 @@ def _blocked_pairs(
     return out
 
 
+def _point_segment(px, py, ax, ay, bx, by):
+    ex, ey = bx - ax, by - ay
+    L2 = ex * ex + ey * ey
+    t = np.clip(((px - ax) * ex + (py - ay) * ey) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
+    return np.hypot(px - ax - t * ex, py - ay - t * ey)
+
+
+def _near_pairs(
+    S: tuple[np.ndarray, np.ndarray],
+    Ed: tuple[np.ndarray, np.ndarray],
+    seg: np.ndarray,
+    edge: np.ndarray,
+    within: float,
+    side: np.ndarray | None = None,
+    skip: np.ndarray | None = None,
+) -> np.ndarray:
+    """For pairs (segment seg[i], edge edge[i]): closer than ``within``? ``S`` packed with a margin of
+    ``within`` (:meth:`EdgeGrid.near`): an edge wholly on one side of the segment's line beyond it cannot
+    be; nor can the edges ``skip[seg]`` names (-1: none); the rest is decided by exact float64 distances (0
+    where they cross; else the least of the four end-to-segment distances)."""
+    out = np.zeros(len(seg), bool)
+    s = S[1][seg] if side is None else side
+    e = Ed[1][edge]
+    dx, dy, c, tl = s[:, 0], s[:, 1], s[:, 2], s[:, 3]
+    o1 = dx * e[:, 1] - dy * e[:, 0] - c
+    o2 = dx * e[:, 3] - dy * e[:, 2] - c
+    k = np.flatnonzero(((o1 <= tl) | (o2 <= tl)) & ((o1 >= -tl) | (o2 >= -tl)))
+    if skip is not None and len(k):
+        sk, ek = skip[seg[k]], edge[k]
+        k = k[np.all(sk != ek[:, None], axis=1)]
+    if not len(k):
+        return out
+    s, e = S[0][seg[k]], Ed[0][edge[k]]
+    px, py, qx, qy = s[:, 0], s[:, 1], s[:, 2], s[:, 3]
+    ax, ay, bx, by = e[:, 0], e[:, 1], e[:, 2], e[:, 3]
+    d1 = _cross(qx - px, qy - py, ax - px, ay - py)
+    d2 = _cross(qx - px, qy - py, bx - px, by - py)
+    d3 = _cross(bx - ax, by - ay, px - ax, py - ay)
+    d4 = _cross(bx - ax, by - ay, qx - ax, qy - ay)
+    crossing = (((d1 > 0) & (d2 < 0)) | ((d1 < 0) & (d2 > 0))) & (
+        ((d3 > 0) & (d4 < 0)) | ((d3 < 0) & (d4 > 0))
+    )
+    out[k[crossing]] = True
+    r = np.flatnonzero(~crossing)
+    px, py, qx, qy, ax, ay, bx, by = (a[r] for a in (px, py, qx, qy, ax, ay, bx, by))
+    near = _point_segment(ax, ay, px, py, qx, qy) < within
+    near |= _point_segment(bx, by, px, py, qx, qy) < within
+    near |= _point_segment(px, py, ax, ay, bx, by) < within
+    near |= _point_segment(qx, qy, ax, ay, bx, by) < within
+    out[k[r[near]]] = True
+    return out
+
+
 @dataclass(frozen=True)
 class _Occ:
     occ: np.ndarray
