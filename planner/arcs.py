@@ -18,7 +18,9 @@ on one arc. The start and the goal join by their tangents to the circles (and by
 them). An offset edge is the outer tangent of its two end corners' circles, so paths along it are included.
 
 Exact tests, one tolerance (:mod:`planner.tolerance`): a segment is free when its distance to every
-obstacle is at least R - eps (GEOS segment-to-polygon distances) and its ends lie in the arena shrunk by R; an
+obstacle edge is at least R - eps (float64 segment distances to the edges an edge grid's march meets; an
+end is a free point or within R of a corner outside every other obstacle, so a segment inside an obstacle
+comes within R of its edges) and its ends lie in the arena shrunk by R; an
 arc piece is free when its exact distance to every obstacle edge (:func:`arc_segment_distance`) is at least
 R - eps and it stays in the shrunk arena. Candidate pairs of circles are generated and tested in blocks of
 :data:`BLOCK`, so memory stays bounded on large scenes.
@@ -253,7 +255,6 @@ class TangentGraph:
     candidates: int = 0
     """Candidate tangents tested for freedom [-]."""
     _tree: Any = field(default=None, repr=False)
-    _obstacle_array: Any = field(default=None, repr=False)
     _bd: Any = field(default=None, repr=False)
     _grid: Any = field(default=None, repr=False)
     _edges: Any = field(default=None, repr=False)
@@ -301,7 +302,6 @@ class TangentGraph:
             obstacles=list(shapely.get_parts(union)) if not union.is_empty else [],
         )
         g._tree = shapely.STRtree(g.obstacles)
-        g._obstacle_array = np.asarray(g.obstacles, dtype=object)
         # one grid over the obstacle edges, each listed in every cell within R of it: a segment's march meets
         # every edge that could come within R of it
         g._bd, g._grid = _grid(g.obstacles, arena, R, eps, reach=R)
@@ -362,17 +362,8 @@ class TangentGraph:
             free[idx[~self._clear(p[idx], q[idx], kp[idx], kq[idx])]] = False
         return free
 
-    def _exact(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """Segments at distance R - eps or more from every obstacle (GEOS distances)."""
-        out = np.ones(len(p), bool)
-        if len(p):
-            lines = shapely.linestrings(np.stack([p, q], axis=1))
-            hit, _ = self._tree.query(lines, predicate="dwithin", distance=self.R - self.eps)
-            out[hit] = False
-        return out
-
     def _clear(self, p: np.ndarray, q: np.ndarray, kp: np.ndarray, kq: np.ndarray) -> np.ndarray:
-        """:meth:`_exact` by one march of the edge grid: no obstacle edge closer than R - eps. The two edges
+        """Which segments keep R - eps from every obstacle edge, by one march of the edge grid. The two edges
         of the corner a tangent touches lie behind its tangent line (its normal is in the corner's normal
         cone), at R or more: they need no test."""
         skip = np.concatenate([self._corner_edges[kp], self._corner_edges[kq]], axis=1)  # row -1: none

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 from shapely.geometry import LineString, Polygon
 
 from planner.arcs import TangentGraph, arc_segment_distance
@@ -120,7 +121,10 @@ def test_the_cheap_tests_decide_every_candidate_as_the_exact_distance_does(case)
         ],
         axis=0,
     )
-    truth = inside & g._exact(p, q)
+    lines = shapely.linestrings(np.stack([p, q], axis=1))
+    close, _ = shapely.STRtree(g.obstacles).query(lines, predicate="dwithin", distance=g.R - g.eps)
+    truth = inside.copy()
+    truth[close] = False
     assert truth.any() and (~truth).any()
     assert np.array_equal(cheap, truth), f"{int(np.sum(cheap != truth))} of {len(p)} candidates differ"
     # arc pieces: random sub-ranges of every circle's arc, against every edge
