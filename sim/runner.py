@@ -162,6 +162,7 @@ def run_scene(
             "seed": cfg.seed,
             "versions": versions(),
             "optimal_length_m": optimal.length if optimal.solved else None,
+            "cspace": optimal.cspace,
             "planned_length_m": _length(result.waypoints) if result.waypoints else None,
             "waypoints": [[round(x, 9), round(y, 9)] for x, y in result.waypoints],
             "passed": bool(result.passed and drove),

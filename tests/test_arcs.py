@@ -215,5 +215,6 @@ def test_qfree_run_on_the_exact_path_keeps_every_proof(scene, tmp_path):
     path, _, _ = _exact(scene)
     assert code == 0 and report["passed"] and report["contacts"] == 0 and report["overlap_pixels"] == 0
     assert report["min_clearance_m"] >= 0 and report["optimal_length_m"] == pytest.approx(path.length)
+    assert report["cspace"] == "exact"
     lo, up = _bounds(scene)
     assert lo.length - 1e-9 <= report["optimal_length_m"] <= up.length + 1e-9
