@@ -69,6 +69,21 @@ def _pack_segments(
     return np.column_stack([P, Q, d, eps * ln]), np.column_stack([d, c, margin]).astype(np.float32)
 
 
+def _straddling(S, Ed, seg, edge, side, skip) -> np.ndarray:
+    """The pairs (indices into ``seg``, ``edge``) whose edge is not wholly on one side of the segment's line
+    beyond the packed margin (float32 signed distances times |d| of the edge's ends), less the edges
+    ``skip[seg]`` names (any number a segment, -1 for none)."""
+    s = S[1][seg] if side is None else side
+    e = Ed[1][edge]
+    dx, dy, c, tl = s[:, 0], s[:, 1], s[:, 2], s[:, 3]
+    o1 = dx * e[:, 1] - dy * e[:, 0] - c
+    o2 = dx * e[:, 3] - dy * e[:, 2] - c
+    k = np.flatnonzero(((o1 <= tl) | (o2 <= tl)) & ((o1 >= -tl) | (o2 >= -tl)))
+    if skip is not None and len(k):
+        k = k[np.all(skip[seg[k]] != edge[k][:, None], axis=1)]
+    return k
+
+
 def _blocked_pairs(
     S: tuple[np.ndarray, np.ndarray],
     Ed: tuple[np.ndarray, np.ndarray],
@@ -84,19 +99,9 @@ def _blocked_pairs(
     ``skip[s]`` lists two edges that cannot block segment s (see :meth:`EdgeGrid.blocked`).
     """
     out = np.zeros(len(seg), bool)
-    s = S[1][seg] if side is None else side
-    e = Ed[1][edge]
-    dx, dy, c, tl = s[:, 0], s[:, 1], s[:, 2], s[:, 3]
-    # signed distances (times |d|) of the edge's ends from the segment's line, in float32: an edge that is
-    # on one side by more than the rounding margin can do none of the three things; the rest (a small
-    # fraction) is decided below in float64 from scratch
-    o1 = dx * e[:, 1] - dy * e[:, 0] - c
-    o2 = dx * e[:, 3] - dy * e[:, 2] - c
-    k = np.flatnonzero(((o1 <= tl) | (o2 <= tl)) & ((o1 >= -tl) | (o2 >= -tl)))
-    if skip is not None and len(k):
-        sk = skip[seg[k]]
-        ek = edge[k]
-        k = k[(ek != sk[:, 0]) & (ek != sk[:, 1])]
+    # an edge on one side of the segment's line by more than the rounding margin can do none of the three
+    # things; the rest (a small fraction) is decided below in float64 from scratch
+    k = _straddling(S, Ed, seg, edge, side, skip)
     if not len(k):
         return out
     s, e = S[0][seg[k]], Ed[0][edge[k]]
@@ -158,15 +163,7 @@ def _near_pairs(
     be; nor can the edges ``skip[seg]`` names (-1: none); the rest is decided by exact float64 distances (0
     where they cross; else the least of the four end-to-segment distances)."""
     out = np.zeros(len(seg), bool)
-    s = S[1][seg] if side is None else side
-    e = Ed[1][edge]
-    dx, dy, c, tl = s[:, 0], s[:, 1], s[:, 2], s[:, 3]
-    o1 = dx * e[:, 1] - dy * e[:, 0] - c
-    o2 = dx * e[:, 3] - dy * e[:, 2] - c
-    k = np.flatnonzero(((o1 <= tl) | (o2 <= tl)) & ((o1 >= -tl) | (o2 >= -tl)))
-    if skip is not None and len(k):
-        sk, ek = skip[seg[k]], edge[k]
-        k = k[np.all(sk != ek[:, None], axis=1)]
+    k = _straddling(S, Ed, seg, edge, side, skip)
     if not len(k):
         return out
     s, e = S[0][seg[k]], Ed[0][edge[k]]
