@@ -611,13 +611,13 @@ class TangentGraph:
         next_id = n0
         for end, p in ((START, s_), (GOAL, g_)):
             ks, ws, Ls = self._point_tangents(p)
+            offs_all = _on_arc(ws, self.starts[ks], self.sweeps[ks]) if len(ks) else np.zeros(0)
             arcs_k, arcs_a0, arcs_sw, arcs_pair = [], [], [], []
-            for k, w, L in zip(ks.tolist(), ws.tolist(), Ls.tolist(), strict=True):
+            for k, w, L, off in zip(ks.tolist(), ws.tolist(), Ls.tolist(), offs_all.tolist(), strict=True):
                 node = next_id
                 next_id += 1
                 angle[node] = (k, w)
                 link(end, node, L, 0)
-                off = self._off(k, w)
                 offs, ids = self.on_circle.get(k, (np.zeros(0), np.zeros(0, int)))
                 at = int(np.searchsorted(offs, off))
                 for m in (at - 1, at):
@@ -660,8 +660,17 @@ class TangentGraph:
             return self.centres[k] + self.R * np.array([math.cos(w), math.sin(w)])
 
         if self._lists is None:  # Python lists for the search, made once
-            self._lists = (self._nbr.tolist(), self._len.tolist(), self._kind.tolist(), self._indptr.tolist())
-        nbr, lens, kinds_, indptr = self._lists
+            xy = self.centres[np.asarray(self.node_circle, int)] + self.R * _unit(np.asarray(self.node_angle))
+            self._lists = (
+                self._nbr.tolist(),
+                self._len.tolist(),
+                self._kind.tolist(),
+                self._indptr.tolist(),
+                xy[:, 0].tolist(),
+                xy[:, 1].tolist(),
+            )
+        nbr, lens, kinds_, indptr, node_x, node_y = self._lists
+        gx, gy = float(g_[0]), float(g_[1])
 
         def neighbours(node: int):
             if 0 <= node < n0:
@@ -670,7 +679,10 @@ class TangentGraph:
             yield from extra.get(node, ())
 
         def h(node: int) -> float:
-            return float(np.hypot(*(pos(node) - g_)))
+            if 0 <= node < n0:
+                return math.hypot(node_x[node] - gx, node_y[node] - gy)
+            x, y = pos(node)
+            return math.hypot(float(x) - gx, float(y) - gy)
 
         dist = {START: 0.0}
         prev: dict[int, tuple[int, int]] = {}

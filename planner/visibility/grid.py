@@ -172,8 +172,9 @@ class EdgeGrid:
                 keep = ~done
                 walking, ix, iy, tmx, tmy = walking[keep], ix[keep], iy[keep], tmx[keep], tmy[keep]
                 stepx = tmx < tmy
-                ix = np.where(stepx, ix + sx[walking], ix).clip(0, nx - 1)
-                iy = np.where(stepx, iy, iy + sy[walking]).clip(0, ny - 1)
+                # np.minimum/np.maximum: ndarray.clip's Python wrapper costs more than the work here
+                ix = np.minimum(np.maximum(np.where(stepx, ix + sx[walking], ix), 0), nx - 1)
+                iy = np.minimum(np.maximum(np.where(stepx, iy, iy + sy[walking]), 0), ny - 1)
                 tmx = np.where(stepx, tmx + tdx[walking], tmx)
                 tmy = np.where(stepx, tmy, tmy + tdy[walking])
             test(np.concatenate(segs), np.concatenate(cells))

@@ -145,7 +145,7 @@ def _blocked_pairs(
 def _point_segment(px, py, ax, ay, bx, by):
     ex, ey = bx - ax, by - ay
     L2 = ex * ex + ey * ey
-    t = np.clip(((px - ax) * ex + (py - ay) * ey) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
+    t = np.minimum(np.maximum(((px - ax) * ex + (py - ay) * ey) / np.where(L2 > 0, L2, 1.0), 0.0), 1.0)
     return np.hypot(px - ax - t * ex, py - ay - t * ey)
 
 
