@@ -173,13 +173,15 @@ def run(
     control_hz: int = 10,
     fps: int = 30,
     size: tuple[int, int] = (640, 480),
+    cspace: str = "exact",
 ) -> Report:
     """Run ``agent`` (any of ``sim.agents.REGISTRY``) on ``scene`` in PyBullet with the three proofs of Q_free
     (physics contacts, the exact geometric clearance, the camera's pixels) and return its :class:`Report`.
 
-    ``map`` is what a map-using agent is given (default: the scene's own map). With ``out`` (a folder), the
-    run writes ``<scene>.json``, ``.png`` and (with ``video``) ``.mp4`` into it, all or none. The same
-    arguments give the same report, bit for bit, but for its ``timing``. Bad input raises
+    ``map`` is what a map-using agent is given (default: the scene's own map); ``cspace`` how the disc's
+    C-obstacles are drawn for L* and the planned agent (``exact`` arcs, or ``polygonal`` 32-gons). With
+    ``out`` (a folder), the run writes ``<scene>.json``, ``.png`` and (with ``video``) ``.mp4`` into it, all
+    or none. The same arguments give the same report, bit for bit, but for its ``timing``. Bad input raises
     :class:`~planner.errors.QfreeError` (a one-line message naming the file, the field and the problem).
     """
     from planner.errors import UsageError
@@ -195,6 +197,10 @@ def run(
             f"{world.source}: robot.radius: the simulator builds robots of {MIN_RADIUS:g} to "
             f"{MAX_RADIUS:g} m radius, got {world.robot_radius:g}"
         )
+    from planner.plan import CSPACES
+
+    if cspace not in CSPACES:
+        raise UsageError(f"run: cspace: must be one of {', '.join(CSPACES)}, got {printable(str(cspace))}")
     if max_time is not None and not (math.isfinite(max_time) and max_time > 0):
         raise UsageError(f"run: max_time: must be a positive number of seconds, got {max_time!r}")
     cfg = RunConfig(
@@ -207,6 +213,7 @@ def run(
         seed=seed,
         max_time=max_time,
         control_hz=control_hz,
+        cspace=cspace,
     )
     folder = None if out is None else Path(out)
     report, code = run_scene(world, folder, cfg, agent_map=None if map is None else _scene(map))

@@ -158,7 +158,12 @@ def check_command(args) -> int:
         prepare_dir(args.junit.parent, "--junit")
         if args.junit.exists() and not args.junit.is_file():
             raise UsageError(f"--junit: {printable(str(args.junit), 200)} exists and is not a file")
-    options = {"agent": args.agent, "controller": args.controller, "video": out is not None}
+    options = {
+        "agent": args.agent,
+        "controller": args.controller,
+        "video": out is not None,
+        "cspace": args.cspace,
+    }
     if args.max_time is not None:
         if not args.max_time > 0:
             raise UsageError(f"qfree check: --max-time: must be more than 0 s, got {args.max_time:g}")

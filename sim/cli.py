@@ -212,6 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     k.add_argument("--out", type=Path, help="write each scene's JSON, PNG and MP4 into this folder")
     k.add_argument("--max-time", type=_positive_float, default=None, help="simulated time budget [s]")
+    k.add_argument("--cspace", choices=CSPACES, default=DISC_CSPACE, help=CSPACE_HELP)
 
     m = sub.add_parser("compare", help="planned vs reactive agents on the same seeded scenes")
     m.add_argument("--agents", default=",".join(AGENTS))

@@ -67,6 +67,19 @@ def test_plan_is_exact_for_a_disc_unless_a_graph_is_asked_for():
             plan("u_trap", **kwargs)
 
 
+def test_run_and_check_take_the_c_space(tmp_path):
+    from planner.errors import UsageError
+
+    with pytest.raises(UsageError, match="cspace: must be one of"):
+        run("u_trap", cspace="arcs")
+    polygonal = run("u_trap", cspace="polygonal", max_time=1.0, size=(160, 120))
+    exact = run("u_trap", max_time=1.0, size=(160, 120))
+    assert polygonal.data["cspace"] == "polygonal" and exact.data["cspace"] == "exact"
+    assert exact.data["optimal_length_m"] < polygonal.data["optimal_length_m"]
+    assert main(["check", "u_trap", "--cspace", "polygonal", "--max-time", "1", "--out", str(tmp_path)]) == 4
+    assert json.loads((tmp_path / "u_trap.json").read_text())["cspace"] == "polygonal"
+
+
 def test_run_report_is_the_json_report_typed(tmp_path):
     report = run("u_trap", out=tmp_path)
     on_disk = json.loads((tmp_path / "u_trap.json").read_text())
