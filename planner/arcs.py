@@ -315,6 +315,7 @@ class TangentGraph:
         return g
 
     def _corners_alone(self) -> np.ndarray:
+        """Per circle: no edge but its corner's own two within ``ALONE * R`` of the corner (:data:`ALONE`)."""
         n = len(self.centres)
         if not n or self._edge_tree is None:
             return np.ones(n, bool)
