@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 
-from planner.plan import PlanResult
+from planner.plan import DISC_CSPACE, PlanResult
 from planner.scene import Scene, load_scene, printable
 
 __all__ = [
@@ -173,7 +173,7 @@ def run(
     control_hz: int = 10,
     fps: int = 30,
     size: tuple[int, int] = (640, 480),
-    cspace: str = "exact",
+    cspace: str = DISC_CSPACE,
 ) -> Report:
     """Run ``agent`` (any of ``sim.agents.REGISTRY``) on ``scene`` in PyBullet with the three proofs of Q_free
     (physics contacts, the exact geometric clearance, the camera's pixels) and return its :class:`Report`.
