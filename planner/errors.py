@@ -15,6 +15,9 @@ EXIT_NO_PATH = 3
 unreachable."""
 EXIT_CHECK_FAILED = 4
 """The goal was not reached, or a proof of Q_free failed."""
+EXIT_SWEEP_ERRORS = 5
+"""A sweep (``qfree compare``) finished, but some episodes ended in an error: one raised, or its worker died,
+on both tries (the ``error`` column says why; ``--resume`` runs them again)."""
 EXIT_INTERNAL = 70
 """An internal error (a bug)."""
 EXIT_SIGINT, EXIT_SIGTERM = 130, 143

@@ -59,6 +59,19 @@ def _int_at_least(low: int):
     return parse
 
 
+def _int_in(low: int, high: int):
+    at_least = _int_at_least(low)
+
+    def parse(text: str) -> int:
+        value = at_least(text)
+        if value > high:
+            raise argparse.ArgumentTypeError(f"must be at most {high}, got {value}")
+        return value
+
+    parse.__name__ = f"integer from {low} to {high}"
+    return parse
+
+
 SEED = _int_at_least(0)
 """Seeds are whole numbers >= 0 (numpy's generators take no negative seed)."""
 
@@ -221,7 +234,26 @@ def build_parser() -> argparse.ArgumentParser:
     which.add_argument("--family", choices=FAMILIES)
     m.add_argument("--episodes", type=_int_at_least(1), default=10, help="scenes drawn from --family")
     m.add_argument("--seed", type=SEED, default=0)
-    m.add_argument("--workers", type=_int_at_least(1), default=1)
+    from sim.sweep import MAX_LOCAL_WORKERS, cluster_address
+
+    m.add_argument(
+        "--workers",
+        type=_int_in(1, MAX_LOCAL_WORKERS),
+        default=1,
+        help="worker processes of the crash-safe pool on this machine",
+    )
+    m.add_argument(
+        "--cluster",
+        type=cluster_address,
+        default=None,
+        help='run on Dask (pip install "qfree[cluster]"): local:K starts K workers here, tcp://HOST:8786 '
+        "uses a running scheduler (--workers is then unused)",
+    )
+    m.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the episodes already in --out's episodes.csv (same sweep) and run the rest",
+    )
     m.add_argument("--out", type=Path, default=Path("compare-out"))
     m.add_argument("--backend", choices=("pybullet", "kinematic"), default="pybullet")
     m.add_argument("--control-hz", type=_divides_physics, default=CONTROL_HZ, help="agent control rate [Hz]")

@@ -19,6 +19,7 @@ import csv
 import math
 import statistics
 import sys
+import time
 from collections import Counter, defaultdict
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -60,10 +61,18 @@ FIELDS = [
     "bug2_bound",
     "bug2_bound_held",
     "search_ratio",
+    "error",
 ]
 """The CSV's columns. ``min_clearance`` is the exact geometric clearance of the footprint over the episode
 [m], signed (negative: an overlap); ``overlap_pixels`` is empty when no video (camera) was recorded;
-``search_ratio`` is the lost cow's W/|x| on a long-wall scene (:func:`wall_search`), else empty."""
+``search_ratio`` is the lost cow's W/|x| on a long-wall scene (:func:`wall_search`), else empty; ``error`` is
+the one-line reason of an episode whose outcome is ``error`` (it raised, or its worker died, twice)."""
+
+KEY_FIELDS = ("family", "scene", "seed", "agent", "map_error")
+"""The columns that name an episode: one row each in a sweep, the key ``--resume`` skips by."""
+INT_FIELDS = frozenset({"seed", "contacts", "contact_steps", "overlap_pixels", "replans", "steps"})
+BOOL_FIELDS = frozenset({"bug1_bound_held", "bug2_bound_held"})
+TEXT_FIELDS = frozenset({"family", "scene", "map_error", "agent", "outcome", "checks_run", "error"})
 
 
 @dataclass(frozen=True, slots=True)
@@ -284,6 +293,43 @@ def run_all(fn, jobs: list, workers: int, chunksize: int = 1) -> list:
     return out
 
 
+def error_row(job: Job, error: str) -> dict:
+    """The row of an episode that gave no result: its key, outcome ``error`` and the reason."""
+    spec = job.spec
+    return {
+        "family": job.family,
+        "scene": spec.world.name,
+        "seed": spec.seed,
+        "map_error": job.map_error,
+        "agent": spec.agent,
+        "outcome": "error",
+        "error": error,
+    }
+
+
+def parse_row(values: dict[str, str]) -> dict:
+    """A row read back from episodes.csv with its types: what :func:`row_of` made (empty cells are None)."""
+    row: dict = {}
+    for f, v in values.items():
+        if f in TEXT_FIELDS:
+            row[f] = v
+        elif v == "":
+            row[f] = None
+        elif f in INT_FIELDS:
+            row[f] = int(v)
+        elif f in BOOL_FIELDS:
+            row[f] = v == "True"
+        else:
+            row[f] = float(v)
+    return row
+
+
+def key_of(job: Job) -> tuple[str, ...]:
+    """An episode's key as its CSV cells read (:data:`KEY_FIELDS`)."""
+    spec = job.spec
+    return (job.family, spec.world.name, str(spec.seed), spec.agent, job.map_error)
+
+
 def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     """95 % Wilson score interval of a proportion k/n."""
     if n == 0:
@@ -306,7 +352,10 @@ def summary(rows: list[dict]) -> str:
         "contacts | least clearance [m] | overlap px | outcomes |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for (fam, agent), rs in sorted(groups.items(), key=lambda kv: (kv[0][0], AGENTS.index(kv[0][1]))):
+    errors = 0
+    for (fam, agent), every in sorted(groups.items(), key=lambda kv: (kv[0][0], AGENTS.index(kv[0][1]))):
+        rs = [r for r in every if r["outcome"] != "error"]
+        errors += len(every) - len(rs)
         n = len(rs)
         k = sum(r["outcome"] == "success" for r in rs)
         lo, hi = wilson(k, n)
@@ -316,13 +365,21 @@ def summary(rows: list[dict]) -> str:
         def q(p, ratios=ratios):
             return f"{np.quantile(ratios, p):.2f}" if ratios else "-"
 
-        outcomes = ", ".join(f"{o} {c}" for o, c in sorted(Counter(r["outcome"] for r in rs).items()))
+        outcomes = ", ".join(f"{o} {c}" for o, c in sorted(Counter(r["outcome"] for r in every).items()))
+        rate = f"{100 * k / n:.0f} [{100 * lo:.0f}, {100 * hi:.0f}]" if n else "-"
         lines.append(
-            f"| {fam} | {agent} | {n} | {100 * k / n:.0f} [{100 * lo:.0f}, {100 * hi:.0f}] | {spl:.3f} | "
+            f"| {fam} | {agent} | {n} | {rate} | {spl:.3f} | "
             f"{q(0.5)} | {q(0.9)} | {max(ratios) if ratios else '-'} | "
             f"{sum(r['contacts'] for r in rs)} | {_least(rs, 'min_clearance', '.3f')} | "
             f"{_most(rs, 'overlap_pixels')} | {outcomes} |"
         )
+    if errors:
+        lines += [
+            "",
+            f"{errors} episode{'' if errors == 1 else 's'} ended in an error (raised, or lost its worker, "
+            "twice: see the error column of episodes.csv), left out of the table; `--resume` runs "
+            f"{'it' if errors == 1 else 'them'} again.",
+        ]
     searched = [r for r in rows if r.get("search_ratio") not in (None, "")]
     if searched:
         lines += [
@@ -363,6 +420,7 @@ def charts(rows: list[dict], out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    rows = [r for r in rows if r["outcome"] != "error"]
     agents = [a for a in AGENTS if any(r["agent"] == a for r in rows)]
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     rates = [100 * np.mean([r["outcome"] == "success" for r in rows if r["agent"] == a]) for a in agents]
@@ -373,7 +431,11 @@ def charts(rows: list[dict], out: Path) -> None:
     data = [
         [r["path_ratio"] for r in rows if r["agent"] == a and r["path_ratio"] is not None] for a in agents
     ]
-    axes[1].boxplot([d if d else [np.nan] for d in data], tick_labels=agents)
+    if agents:
+        axes[1].boxplot([d if d else [np.nan] for d in data], tick_labels=agents)
+    else:
+        for ax in axes:
+            ax.text(0.5, 0.5, "no episode gave a result", ha="center", va="center", transform=ax.transAxes)
     axes[1].axhline(1.0, color="k", lw=0.8, ls="--")
     axes[1].set_ylabel("path length / L*")
     axes[1].set_title("empirical competitive ratio (successful episodes)")
@@ -397,8 +459,13 @@ def scenes_from(args) -> list[tuple[str, Scene, int]]:
 
 
 def compare_command(args) -> int:
-    from planner.errors import UsageError
+    import json
+
+    from planner.errors import EXIT_OK, EXIT_SWEEP_ERRORS, UsageError
+    from planner.perturb import describe
     from sim.outputs import OutputSet, output_path, prepare_dir
+    from sim.report import report_html
+    from sim.sweep import Failure, csv_line, read_log, run_job, sweep
 
     agents = [a for a in args.agents.split(",") if a]
     if not agents:
@@ -408,6 +475,9 @@ def compare_command(args) -> int:
             raise UsageError(
                 f"qfree compare: --agents: unknown agent {a!r} (choose from {', '.join(AGENTS)})"
             )
+    for a in agents:
+        if agents.count(a) > 1:
+            raise UsageError(f"qfree compare: --agents: {a} is named twice")
     out = prepare_dir(args.out)
     scenes = scenes_from(args)
     if not scenes:
@@ -432,17 +502,144 @@ def compare_command(args) -> int:
                     cspace=args.cspace,
                 )
             )
-    rows = run_all(episode_row, jobs, args.workers)
-    import io
-
-    text = io.StringIO(newline="")
-    w = csv.DictWriter(text, fieldnames=FIELDS)
-    w.writeheader()
-    w.writerows(rows)
+    index: dict[tuple, int] = {}
+    for k, j in enumerate(jobs):
+        if index.setdefault(key_of(j), k) != k:
+            raise UsageError(
+                f"qfree compare: --scenes: two scenes are named {printable_name(j.spec.world.name)}"
+                f" (an episode is keyed by family, scene, seed, agent and map error)"
+            )
+    manifest = {
+        "agents": agents,
+        "scenes": [[family, scene.name, seed, _digest(scene)] for family, scene, seed in scenes],
+        "backend": args.backend,
+        "control_hz": args.control_hz,
+        "max_steps": args.max_steps,
+        "lidar_range": args.lidar_range,
+        "perturb": describe(tuple(args.perturb)),
+        "cspace": args.cspace,
+        "video": videos is not None,
+        "fields": FIELDS,
+    }
+    log_path = output_path(out, "episodes", ".csv")
+    state_path = output_path(out, "sweep", ".json")
+    done: dict[int, str] = {}
+    if args.resume and (log_path.exists() or state_path.exists()):
+        _same_sweep(state_path, manifest)
+        if log_path.exists():
+            done = read_log(log_path, FIELDS, KEY_FIELDS, index)
+        if videos is not None:  # an episode whose video is gone runs again
+            done = {k: line for k, line in done.items() if Path(jobs[k].spec.video).exists()}
+    header = csv_line(dict(zip(FIELDS, FIELDS, strict=True)), FIELDS)
+    stale = [output_path(out, *f) for f in (("summary", ".md"), ("compare", ".png"), ("report", ".html"))]
     with OutputSet(out) as files:
-        files.temp(output_path(out, "episodes", ".csv")).write_text(text.getvalue())
-        charts(rows, files.temp(output_path(out, "compare", ".png")))
-        files.temp(output_path(out, "summary", ".md")).write_text(summary(rows))
+        files.temp(state_path).write_text(json.dumps(manifest | {"complete": False}, indent=1) + "\n")
+        files.temp(log_path).write_text(header + "".join(done[k] for k in sorted(done)), newline="")
+        files.commit(replaces=stale)
+    todo = [k for k in range(len(jobs)) if k not in done]
+    failed = 0  # error rows of an earlier run were dropped from the log: they run again
+    from sim.sweep import engine
+
+    wall0 = time.perf_counter()
+    bar = progress(len(jobs), len(done))
+    runner = engine(args.workers, args.cluster)
+    try:
+        with open(log_path, "a", newline="", encoding="utf-8") as log:
+            results = sweep(run_job, jobs, runner, todo)
+            try:
+                for k, result in results:
+                    if isinstance(result, Failure):
+                        row, mp4 = error_row(jobs[k], result.error), None
+                        failed += 1
+                    else:
+                        row, mp4 = result
+                    if mp4 is not None:  # the video first, so a row in the log has its video
+                        with OutputSet(videos) as clip:
+                            clip.temp(Path(jobs[k].spec.video)).write_bytes(mp4)
+                            clip.commit()
+                    done[k] = csv_line(row, FIELDS)
+                    log.write(done[k])
+                    log.flush()
+                    bar.update()
+                    bar.set_postfix_str(f"failed {failed}", refresh=False)
+            finally:
+                results.close()
+    finally:
+        runner.close()
+        bar.close()
+    text = header + "".join(done[k] for k in range(len(jobs)))
+    rows = [parse_row(r) for r in csv.DictReader(text.splitlines())]
+    table = summary(rows)
+    with OutputSet(out) as files:
+        files.temp(log_path).write_text(text, newline="")
+        chart = files.temp(output_path(out, "compare", ".png"))
+        charts(rows, chart)
+        files.temp(output_path(out, "summary", ".md")).write_text(table)
+        files.temp(output_path(out, "report", ".html")).write_text(
+            report_html(rows, table, chart.read_bytes(), manifest, [j.spec.video for j in jobs], out)
+        )
+        files.temp(state_path).write_text(json.dumps(manifest | {"complete": True}, indent=1) + "\n")
         files.commit()
-    print(summary(rows))
-    return 0
+    print(table)
+    errors = sum(r["outcome"] == "error" for r in rows)
+    print(
+        f"{len(todo)} episodes run in {time.perf_counter() - wall0:.1f} s ({len(done) - len(todo)} resumed"
+        f", {errors} errors) on {runner!r}",
+        file=sys.stderr,
+    )
+    return EXIT_SWEEP_ERRORS if errors else EXIT_OK
+
+
+def progress(total: int, initial: int = 0, file=None):
+    """The sweep's progress bar on the terminal that runs it: episodes done of all, failed ones (postfix) and
+    the time left at the rate so far (nothing when the stream is not a terminal)."""
+    from tqdm import tqdm
+
+    file = sys.stderr if file is None else file
+    return tqdm(
+        total=total,
+        initial=initial,
+        desc="episodes",
+        unit="ep",
+        file=file,
+        disable=not file.isatty(),
+        postfix="failed 0",
+        bar_format="{desc}: {n}/{total} done{postfix} |{bar}| {elapsed}<{remaining} left, {rate_fmt}",
+    )
+
+
+def printable_name(name: str) -> str:
+    from planner.scene import printable
+
+    return printable(repr(name), 80)
+
+
+def _digest(scene: Scene) -> str:
+    import hashlib
+    import json
+
+    return hashlib.sha256(json.dumps(scene.to_dict(), sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _same_sweep(state_path: Path, manifest: dict) -> None:
+    """Refuse ``--resume`` into a folder whose sweep had other parameters (rows of two sweeps would mix)."""
+    import json
+
+    from planner.errors import UsageError
+    from planner.scene import printable
+
+    shown = printable(str(state_path), 200)
+    try:
+        old = json.loads(state_path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise UsageError(f"--resume: {shown}: missing, so the episodes beside it cannot be trusted") from None
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        raise UsageError(f"--resume: {shown}: unreadable ({exc.__class__.__name__})") from None
+    if not isinstance(old, dict):
+        raise UsageError(f"--resume: {shown}: not a sweep's state")
+    for name, value in manifest.items():
+        if json.loads(json.dumps(value)) != old.get(name):
+            raise UsageError(
+                f"--resume: {shown}: {name}: the sweep there had {printable(repr(old.get(name)), 60)}, "
+                f"this one {printable(repr(value), 60)}"
+            )

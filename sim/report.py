@@ -1,0 +1,166 @@
+"""``report.html`` of a sweep: one page that needs no network to view.
+
+It holds the summary tables (the same text as ``summary.md``, as HTML tables), the charts (the PNG inlined as
+a ``data:`` URI), the sweep's parameters and every episode's row with its video. The videos are played from
+``videos/`` beside the page (relative links: a sweep of thousands of episodes would make a page of gigabytes
+if they were inlined), so the output folder is what to copy or serve; the page itself loads nothing else.
+Only the first :data:`PRELOADED` videos load their first frame when the page opens; the others load on play.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import re
+from pathlib import Path
+from urllib.parse import quote
+
+PRELOADED = 24
+"""Videos whose metadata and first frame load with the page (``preload="metadata"``); the rest wait."""
+
+STYLE = """
+body { font: 14px/1.45 system-ui, sans-serif; margin: 1.5em auto; max-width: 110em; padding: 0 1em; }
+table { border-collapse: collapse; margin: 0.8em 0; }
+th, td { border: 1px solid #ccc; padding: 0.2em 0.5em; text-align: right; white-space: nowrap; }
+th { background: #f1f3f5; position: sticky; top: 0; }
+td.text { text-align: left; }
+tr.error td { background: #fff0f0; }
+code { background: #f1f3f5; padding: 0 0.2em; }
+img.chart { max-width: 100%; border: 1px solid #ddd; }
+video { width: 240px; display: block; }
+.scroll { overflow-x: auto; }
+"""
+
+_CELL = re.compile(r"(?<!\\)\|")
+
+
+def _inline(text: str) -> str:
+    """Escaped text, with `code` spans and the markdown escapes of summary.md undone."""
+    out = html.escape(text.replace("\\|", "|"), quote=False)
+    return re.sub(r"`([^`]+)`", r"<code>\1</code>", out)
+
+
+def markdown_tables(text: str) -> str:
+    """The subset of markdown that ``summary.md`` uses (a ``#`` title, paragraphs and pipe tables) as HTML."""
+    parts: list[str] = []
+    block: list[str] = []
+
+    def flush() -> None:
+        if not block:
+            return
+        if block[0].startswith("|"):
+            rows = [[c.strip() for c in _CELL.split(line.strip())[1:-1]] for line in block]
+            body = [r for r in rows[2:]]  # rows[1] is the |---| rule
+            head = "".join(f"<th>{_inline(c)}</th>" for c in rows[0])
+            trs = "".join(
+                "<tr>" + "".join(f'<td class="{_kind(c)}">{_inline(c)}</td>' for c in r) + "</tr>"
+                for r in body
+            )
+            parts.append(
+                f'<div class="scroll"><table><thead><tr>{head}</tr></thead><tbody>{trs}</tbody></table></div>'
+            )
+        elif block[0].startswith("# "):
+            parts.append(f"<h1>{_inline(block[0][2:])}</h1>")
+            block[:] = block[1:]
+            if block:
+                parts.append(f"<p>{_inline(' '.join(block))}</p>")
+        else:
+            parts.append(f"<p>{_inline(' '.join(block))}</p>")
+        block.clear()
+
+    for line in text.splitlines():
+        if not line.strip():
+            flush()
+        elif block and block[0].startswith("|") != line.startswith("|"):
+            flush()
+            block.append(line)
+        else:
+            block.append(line)
+    flush()
+    return "\n".join(parts)
+
+
+def _kind(cell: str) -> str:
+    try:
+        float(cell.split(" ")[0])
+        return "num"
+    except ValueError:
+        return "text"
+
+
+def report_html(
+    rows: list[dict],
+    summary_md: str,
+    chart_png: bytes,
+    manifest: dict,
+    videos: list[Path | None],
+    out: Path,
+) -> str:
+    """The page: ``rows`` (in the CSV's order, typed), the summary's markdown, the chart's PNG bytes, the
+    sweep's parameters and each row's video path (None: no video), linked relative to ``out``."""
+    from sim.compare import FIELDS
+
+    chart = base64.b64encode(chart_png).decode("ascii")
+    shown = {k: v for k, v in manifest.items() if k not in ("fields", "scenes")}
+    params = "".join(
+        f'<tr><td class="text">{html.escape(k)}</td>'
+        f'<td class="text"><code>{html.escape(json.dumps(v))}</code></td></tr>'
+        for k, v in shown.items()
+    )
+    head = "".join(f"<th>{html.escape(f)}</th>" for f in FIELDS)
+    has_video = any(v is not None for v in videos)
+    if has_video:
+        head += "<th>video</th>"
+    trs = []
+    loaded = 0
+    for row, video in zip(rows, videos, strict=True):
+        cells = []
+        for f in FIELDS:
+            v = row.get(f)
+            text = "" if v is None else str(v)
+            cls = "text" if isinstance(v, str) else "num"
+            cells.append(f'<td class="{cls}">{html.escape(text)}</td>')
+        if has_video:
+            if video is not None and Path(video).exists():
+                rel = quote(Path(video).relative_to(out).as_posix())
+                preload = "metadata" if loaded < PRELOADED else "none"
+                loaded += 1
+                cells.append(
+                    f'<td><video controls muted playsinline preload="{preload}" src="{rel}"></video></td>'
+                )
+            else:
+                cells.append('<td class="text">(none)</td>')
+        css = ' class="error"' if row.get("outcome") == "error" else ""
+        trs.append(f"<tr{css}>{''.join(cells)}</tr>")
+    return f"""<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>qfree compare: {len(rows)} episodes</title>
+<style>{STYLE}</style>
+</head>
+<body>
+<section id="summary">
+{markdown_tables(summary_md)}
+</section>
+<section id="charts">
+<h2>Charts</h2>
+<img class="chart" alt="success rate and path length over the optimum, by agent"
+ src="data:image/png;base64,{chart}">
+</section>
+<section id="parameters">
+<h2>Sweep</h2>
+<table>{params}</table>
+<p>{len(manifest.get("scenes", []))} scenes; the rows below are episodes.csv's, in its order.</p>
+</section>
+<section id="episodes">
+<h2>Episodes</h2>
+<div class="scroll"><table><thead><tr>{head}</tr></thead><tbody>
+{chr(10).join(trs)}
+</tbody></table></div>
+</section>
+</body>
+</html>
+"""

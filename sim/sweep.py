@@ -1,0 +1,336 @@
+"""Sweeps of many episodes that survive their workers: crash-safe, resumable, on one machine or on Dask.
+
+An engine runs one episode a task and hands back a ``concurrent.futures.Future``:
+
+- :class:`Pool` (the default) is the standard library's process pool on this machine. A worker that dies (a
+  segfault, an out-of-memory kill) breaks the whole pool; the sweep rebuilds it and runs each episode that was
+  in flight then again, alone, so the one that killed its worker is known: dying a second time makes it an
+  ``error`` row, and the sweep goes on.
+- :class:`Dask` is ``dask.distributed`` (``pip install "qfree[cluster]"``): ``local:K`` starts a local
+  cluster of K single-threaded worker processes, ``tcp://HOST:PORT`` joins a running scheduler. Dask itself
+  re-runs the task of a worker that died (the local cluster allows one such retry, ``allowed-failures`` 1; a
+  remote scheduler has its own setting), then fails it with ``KilledWorker``. Dask blames every task the dead
+  worker held, so the sweep runs such an episode once more, alone; dying then makes it an ``error`` row.
+
+On either engine an episode that raises is run once more, then becomes an ``error`` row with the exception's
+one-line summary. Videos come back to the machine that runs the sweep as bytes in the task's result (the
+workers share no folder with it), and are written there, each all or nothing, before the episode's row.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import os
+import signal
+import tempfile
+import time
+from collections import Counter, deque
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from planner.errors import UsageError
+from planner.scene import printable
+
+RETRIES = 1
+"""How many times an episode that raised (or whose worker died) is run again before it is an ``error`` row."""
+MAX_LOCAL_WORKERS = 256
+"""The most workers ``--workers`` or ``--cluster local:K`` may start on one machine."""
+
+
+@dataclass(frozen=True, slots=True)
+class Failure:
+    """An episode that did not give a result: the one-line reason."""
+
+    error: str
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception as one printable line: its type and the first line of its message."""
+    text = str(exc).strip().splitlines()
+    return printable(f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__, 200)
+
+
+def run_job(job) -> tuple[dict, bytes | None]:
+    """The worker's part of one episode (a :class:`sim.compare.Job`): its CSV row and, when the job asks for a
+    video, the MP4's bytes (``None`` if the episode wrote none). The MP4 is written in a folder of the
+    worker's own and removed there."""
+    from sim.compare import episode_row
+
+    if job.spec.video is None:
+        return episode_row(job), None
+    with tempfile.TemporaryDirectory(prefix="qfree-video-") as folder:
+        local = Path(folder) / "episode.mp4"
+        row = episode_row(replace(job, spec=replace(job.spec, video=local)))
+        return row, local.read_bytes() if local.exists() else None
+
+
+def _die_with_parent(parent: int) -> None:
+    """A pool worker's initializer: the kernel kills it when the sweep's process dies (even by SIGKILL), so no
+    orphan goes on running episodes nobody will collect. SIGINT is left to the sweep's process, which stops
+    the workers itself (a Ctrl-C to the whole process group would otherwise print each worker's traceback)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    libc = ctypes.util.find_library("c")
+    if libc:
+        PR_SET_PDEATHSIG = 1
+        ctypes.CDLL(libc, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    if os.getppid() != parent:  # the parent died before the request was made
+        os._exit(1)
+
+
+class Pool:
+    """The standard-library process pool on this machine, rebuilt when a worker dies."""
+
+    restarts = True
+    """A dead worker breaks the whole pool: the sweep rebuilds it and isolates the episodes in flight."""
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+        self.slots = workers
+        self._pool: ProcessPoolExecutor | None = None
+        self.start()
+
+    def __repr__(self) -> str:
+        return f"Pool({self.workers})"
+
+    def start(self) -> None:
+        self._pool = ProcessPoolExecutor(self.workers, initializer=_die_with_parent, initargs=(os.getpid(),))
+
+    def submit(self, fn: Callable, arg) -> Future:
+        assert self._pool is not None
+        return self._pool.submit(fn, arg)
+
+    @staticmethod
+    def died(exc: BaseException) -> bool:
+        return isinstance(exc, BrokenProcessPool)
+
+    def restart(self) -> None:
+        self.close()
+        self.start()
+
+    def close(self) -> None:
+        """Stop at once: cancel what has not started and kill the workers (a running episode is not waited
+        for; ``ProcessPoolExecutor`` has no public way to do this before Python 3.14)."""
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        processes = list(getattr(pool, "_processes", None) or {})
+        pool.shutdown(wait=False, cancel_futures=True)
+        for pid in processes:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+        pool.shutdown(wait=True)
+
+
+class Dask:
+    """``dask.distributed`` through ``Client.get_executor()``: ``local:K`` or a scheduler's address."""
+
+    restarts = False
+    """Dask re-runs a dead worker's task itself and keeps its other workers: nothing to rebuild."""
+
+    def __init__(self, address: str) -> None:
+        try:
+            import dask
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise UsageError('qfree compare: --cluster: needs Dask: pip install "qfree[cluster]"') from None
+        self.address = address
+        self._cluster = None
+        if address.startswith("local:"):
+            import logging
+
+            with dask.config.set({"distributed.scheduler.allowed-failures": RETRIES}):
+                self._cluster = LocalCluster(
+                    n_workers=int(address[6:]),
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                )
+            self.client = Client(self._cluster)
+        else:
+            try:
+                self.client = Client(address, timeout="10s")
+            except (OSError, TimeoutError) as exc:
+                raise UsageError(
+                    f"qfree compare: --cluster: cannot reach the scheduler at {printable(address, 120)} "
+                    f"({one_line(exc)})"
+                ) from None
+        self._executor = self.client.get_executor(pure=False)
+        self._slots, self._asked = 1, -1e9
+
+    def __repr__(self) -> str:
+        return f"Dask({self.address})"
+
+    @property
+    def slots(self) -> int:
+        """Tasks to keep in flight: one a worker thread, so a worker holds no task but the one it runs and a
+        worker that dies takes no other episode's retry with it (the cluster's size is looked up every 5 s, so
+        workers that join or leave are used or spared; a task's round trip is a few ms against an episode's
+        0.1-10 s)."""
+        now = time.monotonic()
+        if now - self._asked > 5.0:
+            self._asked = now
+            self._slots = max(1, sum(self.client.nthreads().values()))
+        return self._slots
+
+    def submit(self, fn: Callable, arg) -> Future:
+        return self._executor.submit(fn, arg)
+
+    @staticmethod
+    def died(exc: BaseException) -> bool:
+        from distributed.scheduler import KilledWorker
+
+        return isinstance(exc, KilledWorker)
+
+    def restart(self) -> None:  # pragma: no cover - Dask does not need it (restarts is False)
+        raise NotImplementedError
+
+    def close(self) -> None:
+        self._executor.shutdown(wait=False)
+        self.client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def engine(workers: int, cluster: str | None) -> Pool | Dask:
+    """The engine ``--workers`` / ``--cluster`` ask for."""
+    return Dask(cluster) if cluster else Pool(workers)
+
+
+def cluster_address(text: str) -> str:
+    """``--cluster``'s value: ``local:K`` (1 <= K <= 256) or ``tcp://HOST:PORT`` / ``tls://HOST:PORT``."""
+    import argparse
+
+    if text.startswith("local:"):
+        k = text[6:]
+        if not (k.isascii() and k.isdigit()) or not 1 <= int(k) <= MAX_LOCAL_WORKERS:
+            raise argparse.ArgumentTypeError(
+                f"local:K needs a whole number of workers from 1 to {MAX_LOCAL_WORKERS}, got {printable(k)!r}"
+            )
+        return f"local:{int(k)}"
+    scheme, sep, rest = text.partition("://")
+    host, colon, port = rest.rpartition(":")
+    if not sep or scheme not in ("tcp", "tls") or not colon or not host or not port.isdigit():
+        raise argparse.ArgumentTypeError(
+            f"expected local:K or tcp://HOST:PORT (a Dask scheduler's address), got {printable(text)!r}"
+        )
+    if not 0 < int(port) < 65536:
+        raise argparse.ArgumentTypeError(f"port {port} is not from 1 to 65535")
+    return text
+
+
+def sweep(
+    fn: Callable, jobs: Sequence, engine: Pool | Dask, todo: Iterable[int], retries: int = RETRIES
+) -> Iterator[tuple[int, object]]:
+    """Run ``fn(jobs[k])`` for each k of ``todo`` on ``engine``; yield ``(k, result)`` as each completes, or
+    ``(k, Failure)`` for one that raised, or whose worker died, on ``retries + 1`` tries. Each k is yielded
+    exactly once. Closing the generator (an interrupt) cancels what has not started."""
+    queue = deque(todo)
+    tries: Counter[int] = Counter()
+    inflight: dict[Future, tuple[int, bool]] = {}  # future -> (k, run alone after a worker died)
+    suspects: deque[int] = deque()  # in flight when a worker died: each runs again alone
+    try:
+        while queue or inflight or suspects:
+            if suspects:
+                if not inflight:
+                    k = suspects.popleft()
+                    inflight[engine.submit(fn, jobs[k])] = (k, True)
+            else:
+                slots = engine.slots
+                while queue and len(inflight) < slots:
+                    k = queue.popleft()
+                    inflight[engine.submit(fn, jobs[k])] = (k, False)
+            done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
+            broken = False
+            for f in done:
+                k, alone = inflight.pop(f)
+                exc = f.exception()
+                if exc is None:
+                    yield k, f.result()
+                elif engine.died(exc):
+                    broken = True
+                    tries[k] += 1
+                    if alone:
+                        yield k, Failure(f"its worker died ({one_line(exc)})")
+                    else:
+                        suspects.append(k)
+                else:
+                    tries[k] += 1
+                    if tries[k] > retries:
+                        yield k, Failure(one_line(exc))
+                    else:
+                        queue.appendleft(k)
+            if broken and engine.restarts:
+                # the pool is gone: every other episode in it fails too; collect them and rebuild it
+                for f in list(inflight):
+                    k, _ = inflight.pop(f)
+                    exc = f.exception()
+                    if exc is None:
+                        yield k, f.result()
+                    else:
+                        tries[k] += 1
+                        suspects.append(k)
+                engine.restart()
+    finally:
+        for f in inflight:
+            f.cancel()
+
+
+def csv_line(row: dict, fields: Sequence[str]) -> str:
+    """A row as the one CSV line ``csv.DictWriter`` writes for it (missing fields empty)."""
+    import csv
+    import io
+
+    text = io.StringIO(newline="")
+    csv.DictWriter(text, fieldnames=fields).writerow(row)
+    return text.getvalue()
+
+
+def read_log(path: Path, fields: Sequence[str], key_fields: Sequence[str], index: dict[tuple, int]) -> dict:
+    """A previous sweep's ``episodes.csv`` as {job index: its CSV line}, for ``--resume``.
+
+    Only complete lines count: a last line cut short (a kill mid-write) is dropped. Rows whose outcome is
+    ``error`` are dropped too, so they run again. A header of other columns, a line of the wrong width, an
+    episode that is not in this sweep or one that appears twice is refused with a one-line error."""
+    import csv
+
+    shown = printable(str(path), 200)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError:
+        raise UsageError(f"--resume: {shown}: is not UTF-8 text") from None
+    except OSError as exc:
+        raise UsageError(f"--resume: {shown}: cannot read it ({exc.strerror})") from None
+    text = text[: text.rfind("\n") + 1]  # a torn last line is no row
+    lines = text.splitlines(keepends=True)
+    if not lines:
+        return {}
+    if next(csv.reader([lines[0]])) != list(fields):
+        raise UsageError(f"--resume: {shown}: line 1: its columns are not this version's episodes.csv")
+    at = [fields.index(f) for f in key_fields]
+    out: dict[int, str] = {}
+    seen: set[int] = set()
+    for n, line in enumerate(lines[1:], start=2):
+        values = next(csv.reader([line]), [])
+        if len(values) != len(fields):
+            raise UsageError(f"--resume: {shown}: line {n}: {len(values)} fields, expected {len(fields)}")
+        key = tuple(values[i] for i in at)
+        k = index.get(key)
+        if k is None:
+            raise UsageError(
+                f"--resume: {shown}: line {n}: episode {printable(repr(key), 120)} is not in this sweep"
+            )
+        if k in seen:
+            raise UsageError(
+                f"--resume: {shown}: line {n}: episode {printable(repr(key), 120)} appears twice"
+            )
+        seen.add(k)
+        if values[fields.index("outcome")] != "error":
+            out[k] = line.rstrip("\r\n") + "\r\n"
+    return out
