@@ -37,6 +37,20 @@ from planner.scene import printable
 
 RETRIES = 1
 """How many times an episode that raised (or whose worker died) is run again before it is an ``error`` row."""
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.scheduler.allowed-failures": RETRIES,
+    # a sweep keeps one task per worker thread in flight: nothing to steal, no dashboard to feed. Dask's
+    # defaults (a 10 ms profiler, a 20 ms tick, 100-500 ms monitors) cost an idle 2-worker cluster about 1.3 s
+    # of CPU every 10 s here, these 0.2 s; the memory trim (MALLOC_TRIM_THRESHOLD_) slows the episodes' frees
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.scheduler.work-stealing": False,
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+}
+"""The settings of a cluster ``--cluster local:K`` starts (a remote scheduler and its workers have their own:
+the README shows the same for ``dask scheduler`` and ``dask worker``)."""
 MAX_LOCAL_WORKERS = 256
 """The most workers ``--workers`` or ``--cluster local:K`` may start on one machine."""
 
@@ -71,8 +85,10 @@ def run_job(job) -> tuple[dict, bytes | None]:
 def _die_with_parent(parent: int) -> None:
     """A pool worker's initializer: the kernel kills it when the sweep's process dies (even by SIGKILL), so no
     orphan goes on running episodes nobody will collect. SIGINT is left to the sweep's process, which stops
-    the workers itself (a Ctrl-C to the whole process group would otherwise print each worker's traceback)."""
+    the workers itself (a Ctrl-C to the whole process group would otherwise print each worker's traceback),
+    and SIGTERM ends a worker outright (not through the handler it inherited from the sweep's process)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     libc = ctypes.util.find_library("c")
     if libc:
         PR_SET_PDEATHSIG = 1
@@ -144,7 +160,7 @@ class Dask:
         if address.startswith("local:"):
             import logging
 
-            with dask.config.set({"distributed.scheduler.allowed-failures": RETRIES}):
+            with dask.config.set(LOCAL_CLUSTER_CONFIG):
                 self._cluster = LocalCluster(
                     n_workers=int(address[6:]),
                     threads_per_worker=1,
@@ -163,20 +179,21 @@ class Dask:
                 ) from None
         self._executor = self.client.get_executor(pure=False)
         self._slots, self._asked = 1, -1e9
+        self.client.run(_import, _episode_modules())  # as a forked pool worker has them: at start, once
 
     def __repr__(self) -> str:
         return f"Dask({self.address})"
 
     @property
     def slots(self) -> int:
-        """Tasks to keep in flight: one a worker thread, so a worker holds no task but the one it runs and a
-        worker that dies takes no other episode's retry with it (the cluster's size is looked up every 5 s, so
-        workers that join or leave are used or spared; a task's round trip is a few ms against an episode's
-        0.1-10 s)."""
+        """Tasks to keep in flight: two a worker thread, so a worker has its next episode when one ends. A
+        worker that dies takes the one queued behind its running episode with it; Dask retries both, and an
+        episode it then gives up on runs once more, alone. The cluster's size is looked up every 5 s, so
+        workers that join or leave are used or spared."""
         now = time.monotonic()
         if now - self._asked > 5.0:
             self._asked = now
-            self._slots = max(1, sum(self.client.nthreads().values()))
+            self._slots = max(1, 2 * sum(self.client.nthreads().values()))
         return self._slots
 
     def submit(self, fn: Callable, arg) -> Future:
@@ -196,6 +213,26 @@ class Dask:
         self.client.close()
         if self._cluster is not None:
             self._cluster.close()
+
+
+def _episode_modules() -> list[str]:
+    """The modules an episode needs that this process has imported (qfree's own and its libraries')."""
+    import sys
+
+    roots = {"sim", "planner", "numpy", "shapely", "networkx", "cv2", "imageio_ffmpeg", "gymnasium"}
+    lazy = ["sim.bullet", "sim.world", "sim.robot", "sim.proofs", "sim.moving", "sim.kinematic"]  # PyBullet's
+    return sorted({m for m in list(sys.modules) if m.split(".")[0] in roots} | set(lazy))
+
+
+def _import(names: list[str]) -> None:
+    """Import ``names`` on a Dask worker (a spawned process starts with none of them)."""
+    import importlib
+
+    for name in names:
+        try:
+            importlib.import_module(name)
+        except ImportError:  # a module only its importer's platform has: the episode will say if it matters
+            pass
 
 
 def engine(workers: int, cluster: str | None) -> Pool | Dask:

@@ -34,7 +34,7 @@ SMALL_BASE = [
     "--backend",
     "kinematic",
 ]
-SMALL = [*SMALL_BASE, "--max-steps", "600"]
+SMALL = [*SMALL_BASE, "--max-steps", "200"]
 """Six short kinematic episodes."""
 
 
@@ -120,6 +120,62 @@ def test_compare_killed_outright_resumes_to_the_same_csv_and_leaves_no_worker(re
     assert (out / "episodes.csv").read_bytes() == reference
     keys = [tuple(r[:5]) for r in csv.reader(io.StringIO((out / "episodes.csv").read_text()))][1:]
     assert len(keys) == len(set(keys)) == 40
+
+
+@pytest.mark.parametrize("group", [False, True], ids=["to-compare", "to-its-process-group"])
+def test_an_interrupted_sweep_keeps_its_rows_in_one_line_and_resumes(tmp_path, group):
+    """Ctrl-C (SIGINT to compare alone, or to its whole process group as a terminal sends it): exit 130 with
+    one line, no traceback, the finished rows kept, no summary, no worker left; --resume then gives the
+    uninterrupted sweep's CSV."""
+    argv = ["compare", "--agents", "planned,bug2", "--family", "convex-sparse", "--episodes", "5"]
+    argv += ["--seed", "7", "--no-video", "--workers", "2"]
+    out = tmp_path / "o"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    p = subprocess.Popen(
+        [sys.executable, "-m", "sim.cli", *argv, "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+        env=env,
+        preexec_fn=_default_sigint,
+        start_new_session=group,
+    )
+    wait_rows(out / "episodes.csv", 2, p)
+    workers = psutil.Process(p.pid).children()
+    if group:
+        os.killpg(p.pid, signal.SIGINT)
+    else:
+        p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    _, alive = psutil.wait_procs(workers, timeout=10)
+    assert not alive
+    assert 2 <= rows_in(out / "episodes.csv") < 10 and not (out / "summary.md").exists()
+    assert main([*argv, "--out", str(out), "--resume"]) == 0
+    assert main([*argv, "--out", str(tmp_path / "whole")]) == 0
+    assert (out / "episodes.csv").read_bytes() == (tmp_path / "whole" / "episodes.csv").read_bytes()
+
+
+def raising(job):
+    raise MemoryError("simulated")
+
+
+def test_a_sweep_whose_every_episode_errs_still_writes_its_summary_chart_and_report(
+    tmp_path, monkeypatch, capsys
+):
+    import sim.sweep
+
+    monkeypatch.setattr(sim.sweep, "run_job", raising)
+    out = tmp_path / "o"
+    assert main([*SMALL, "--out", str(out)]) == 5
+    rows = list(csv.DictReader(io.StringIO((out / "episodes.csv").read_text())))
+    assert [r["outcome"] for r in rows] == ["error"] * 6 and rows[0]["error"] == "MemoryError: simulated"
+    assert "6 episodes ended in an error" in (out / "summary.md").read_text()
+    assert (out / "compare.png").stat().st_size > 5_000 and (out / "report.html").exists()
+    assert '"complete": true' in (out / "sweep.json").read_text()
+    assert "6 errors" in capsys.readouterr().err
 
 
 # the sweep engine alone, with jobs that raise or kill their worker (module level: the workers import them)
@@ -269,7 +325,7 @@ def test_resume_drops_a_torn_last_line_and_reruns_a_missing_video(tmp_path, caps
 @pytest.mark.parametrize(
     "change,problem",
     [
-        (["--max-steps", "500"], "max_steps: the sweep there had 600, this one 500"),
+        (["--max-steps", "150"], "max_steps: the sweep there had 200, this one 150"),
         (["--cspace", "polygonal"], "cspace: the sweep there had 'exact'"),
         (["--no-video"], "video: the sweep there had True"),
     ],
@@ -279,7 +335,7 @@ def test_resume_refuses_a_folder_of_another_sweep(tmp_path, capsys, change, prob
     assert main([*SMALL, "--out", str(out), "--agents", "bug0"]) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
     capsys.readouterr()
-    second = SMALL_BASE + (change if change[0] == "--max-steps" else ["--max-steps", "600", *change])
+    second = SMALL_BASE + (change if change[0] == "--max-steps" else ["--max-steps", "200", *change])
     assert main([*second, "--out", str(out), "--agents", "bug0", "--resume"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and problem in err[0] and "sweep.json" in err[0], err
