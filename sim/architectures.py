@@ -159,7 +159,7 @@ def architectures_command(args) -> int:
     wall0 = time.perf_counter()
     complications = _complications(args)
     jobs, cells = grid_jobs(families, errors, args.episodes, args.seed, args.backend, complications)
-    results: list[tuple[dict, dict]] = run_all(_run, jobs, args.workers, chunksize=4)
+    results: list[tuple[dict, dict]] = run_all(_run, jobs, args.workers)
     rows = []
     for k, (row, _) in enumerate(results):
         for error, lidar in cells[k]:

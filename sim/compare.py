@@ -21,7 +21,6 @@ import statistics
 import sys
 import time
 from collections import Counter, defaultdict
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -268,27 +267,28 @@ def wall_search(world: Scene, trajectory) -> tuple[float, float] | None:
     return walk, abs(gate)
 
 
-def run_all(fn, jobs: list, workers: int, chunksize: int = 1) -> list:
-    """``[fn(j) for j in jobs]``, in order, on ``workers`` processes, with a progress bar on a terminal; an
-    interrupt cancels what has not started."""
-    from tqdm import tqdm
+def run_all(fn, jobs: list, workers: int) -> list:
+    """``[fn(j) for j in jobs]``, in order, on the crash-safe pool of ``workers`` processes
+    (:func:`sim.sweep.sweep`: an episode that raises, or whose worker dies, runs again), with a progress bar
+    on a terminal. An episode that fails twice ends the run with a one-line error naming it."""
+    from sim.sweep import Failure, Pool, sweep
 
-    out = []
-    bar = tqdm(total=len(jobs), desc="episodes", file=sys.stderr, disable=not sys.stderr.isatty())
+    out: list = [None] * len(jobs)
+    bar = progress(len(jobs))
+    pool = Pool(workers)
     try:
-        if workers > 1:
-            pool = ProcessPoolExecutor(workers)
-            try:
-                for res in pool.map(fn, jobs, chunksize=chunksize):
-                    out.append(res)
-                    bar.update()
-            finally:
-                pool.shutdown(wait=True, cancel_futures=True)
-        else:
-            for j in jobs:
-                out.append(fn(j))
+        results = sweep(fn, jobs, pool, range(len(jobs)))
+        try:
+            for k, result in results:
+                if isinstance(result, Failure):
+                    name = "/".join(key_of(jobs[k])) if isinstance(jobs[k], Job) else str(k)
+                    raise RuntimeError(f"episode {name} failed twice: {result.error}")
+                out[k] = result
                 bar.update()
+        finally:
+            results.close()
     finally:
+        pool.close()
         bar.close()
     return out
 

@@ -158,6 +158,18 @@ def test_an_interrupted_sweep_keeps_its_rows_in_one_line_and_resumes(tmp_path, g
     assert (out / "episodes.csv").read_bytes() == (tmp_path / "whole" / "episodes.csv").read_bytes()
 
 
+def test_run_all_of_the_architectures_grid_names_an_episode_that_fails_twice():
+    from planner.scene import load_scene
+    from sim.compare import job, run_all
+
+    jobs = [job(a, load_scene("u_trap"), "bundled", 0, "kinematic", max_steps=20) for a in ("bug2", "bug0")]
+    with pytest.raises(
+        RuntimeError, match=r"episode bundled/u_trap/0/bug0/ failed twice: RuntimeError: a simu"
+    ):
+        run_all(failing, jobs, 2)
+    assert [r[0]["outcome"] for r in run_all(run_job, jobs, 2)] == ["timeout", "timeout"]
+
+
 def raising(job):
     raise MemoryError("simulated")
 
