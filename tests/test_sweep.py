@@ -17,6 +17,7 @@ from pathlib import Path
 
 import psutil
 import pytest
+from test_hardening import run_cli
 
 from sim.cli import main
 from sim.sweep import Dask, Failure, Pool, run_job, sweep
@@ -36,23 +37,6 @@ SMALL_BASE = [
 ]
 SMALL = [*SMALL_BASE, "--max-steps", "200"]
 """Six short kinematic episodes."""
-
-
-def _default_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
-def run_cli(*args):
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.Popen(
-        [sys.executable, "-m", "sim.cli", *args],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        cwd=ROOT,
-        env=env,
-        preexec_fn=_default_sigint,
-    )
 
 
 def rows_in(path: Path) -> int:
@@ -130,17 +114,7 @@ def test_an_interrupted_sweep_keeps_its_rows_in_one_line_and_resumes(tmp_path, g
     argv = ["compare", "--agents", "planned,bug2", "--family", "convex-sparse", "--episodes", "5"]
     argv += ["--seed", "7", "--no-video", "--workers", "2"]
     out = tmp_path / "o"
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    p = subprocess.Popen(
-        [sys.executable, "-m", "sim.cli", *argv, "--out", str(out)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        cwd=ROOT,
-        env=env,
-        preexec_fn=_default_sigint,
-        start_new_session=group,
-    )
+    p = run_cli(*argv, "--out", str(out), start_new_session=group)
     wait_rows(out / "episodes.csv", 2, p)
     workers = psutil.Process(p.pid).children()
     if group:
