@@ -29,7 +29,7 @@ import shapely
 from shapely.geometry import LineString, Point, box
 
 from planner.plan import DISC_CSPACE
-from planner.scene import Scene, load_scene
+from planner.scene import Scene, load_scene, printable
 from sim.agents import AGENTS, AgentConfig
 from sim.env import CONTROL_HZ
 from sim.episode import EpisodeResult, EpisodeSpec, run_episode
@@ -465,7 +465,7 @@ def compare_command(args) -> int:
     from planner.perturb import describe
     from sim.outputs import OutputSet, output_path, prepare_dir
     from sim.report import report_html
-    from sim.sweep import Failure, csv_line, read_log, run_job, sweep
+    from sim.sweep import Failure, csv_line, engine, read_log, run_job, sweep
 
     agents = [a for a in args.agents.split(",") if a]
     if not agents:
@@ -506,7 +506,7 @@ def compare_command(args) -> int:
     for k, j in enumerate(jobs):
         if index.setdefault(key_of(j), k) != k:
             raise UsageError(
-                f"qfree compare: --scenes: two scenes are named {printable_name(j.spec.world.name)}"
+                f"qfree compare: --scenes: two scenes are named {printable(repr(j.spec.world.name))}"
                 f" (an episode is keyed by family, scene, seed, agent and map error)"
             )
     manifest = {
@@ -538,8 +538,6 @@ def compare_command(args) -> int:
         files.commit(replaces=stale)
     todo = [k for k in range(len(jobs)) if k not in done]
     failed = 0  # error rows of an earlier run were dropped from the log: they run again
-    from sim.sweep import engine
-
     wall0 = time.perf_counter()
     bar = progress(len(jobs), len(done))
     runner = engine(args.workers, args.cluster)
@@ -608,12 +606,6 @@ def progress(total: int, initial: int = 0, file=None):
     )
 
 
-def printable_name(name: str) -> str:
-    from planner.scene import printable
-
-    return printable(repr(name), 80)
-
-
 def _digest(scene: Scene) -> str:
     import hashlib
     import json
@@ -626,7 +618,6 @@ def _same_sweep(state_path: Path, manifest: dict) -> None:
     import json
 
     from planner.errors import UsageError
-    from planner.scene import printable
 
     shown = printable(str(state_path), 200)
     try:
