@@ -28,20 +28,23 @@ RECT = [(-0.15, -0.15), (0.45, -0.15), (0.45, 0.15), (-0.15, 0.15)]
 L_SHAPE = [(-0.2, -0.2), (0.5, -0.2), (0.5, 0.0), (0.1, 0.0), (0.1, 0.4), (-0.2, 0.4)]
 
 
-def two_rooms(width: float) -> dict:
-    """Two 4 x 4 m rooms joined by a straight 2 m corridor of ``width``, start and goal in the rooms."""
-    lo, hi = 2.0 - width / 2, 2.0 + width / 2
+def two_rooms(width: float, room: float = 4.0) -> dict:
+    """Two square rooms of side ``room`` joined by a straight 2 m corridor of ``width``; the robot starts in
+    the first, 1.5 m from its far wall (or in its middle), heading across the corridor."""
+    c = room / 2
+    lo, hi = c - width / 2, c + width / 2
+    x0 = min(1.5, c)
     return {
         "format": "qfree-scene/1",
         "name": f"rooms_{width:g}",
-        "bounds": [0, 0, 10, 4],
+        "bounds": [0, 0, 2 * room + 2, room],
         "robot": {"radius": 0.18},
         "margin": 0.05,
-        "start": [1.5, 2.0, math.pi / 2],
-        "goal": [8.5, 2.0],
+        "start": [x0, c, math.pi / 2],
+        "goal": [2 * room + 2 - x0, c],
         "obstacles": [
-            {"name": "wall_low", "vertices": [[4, 0], [6, 0], [6, lo], [4, lo]]},
-            {"name": "wall_high", "vertices": [[4, hi], [6, hi], [6, 4], [4, 4]]},
+            {"name": "wall_low", "vertices": [[room, 0], [room + 2, 0], [room + 2, lo], [room, lo]]},
+            {"name": "wall_high", "vertices": [[room, hi], [room + 2, hi], [room + 2, room], [room, room]]},
         ],
     }
 

@@ -1,0 +1,144 @@
+"""Planning a rectangular robot in (x, y, theta) (planner/rotation.py): it turns in a room and drives through
+a corridor its circumscribed disc cannot enter, and along a corridor with two bends; every motion is
+re-checked against the true obstacles by placing the footprint every millimetre and every tenth of a degree;
+a corridor narrower than the inscribed disc is no path, proved by the disc."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import box
+from test_footprint import RECT, two_rooms
+
+from planner.cspace import convex_decomposition
+from planner.footprint import disc_bounds, footprint_at
+from planner.plan import Status
+from planner.rotation import plan_footprint
+from planner.scene import parse_scene
+
+
+def placements(vertices, motions, start) -> list:
+    """The footprint placed every 1 mm of driving and every 0.1 degree of turning along the motions."""
+    x, y, theta = start
+    out = [footprint_at(vertices, x, y, theta)]
+    for m in motions:
+        if m.kind == "rotate":
+            assert math.hypot(m.x - x, m.y - y) < 1e-9, "a turn must happen where the robot is"
+            sweep = (m.theta - theta) % (2 * math.pi) if m.turn > 0 else -((theta - m.theta) % (2 * math.pi))
+            for a in np.linspace(0, sweep, max(2, int(abs(sweep) / math.radians(0.1)) + 1)):
+                out.append(footprint_at(vertices, x, y, theta + a))
+            theta = m.theta
+        else:
+            d = math.hypot(m.x - x, m.y - y)
+            assert d < 1e-12 or abs(math.remainder(math.atan2(m.y - y, m.x - x) - theta, 2 * math.pi)) < 1e-9
+            for t in np.linspace(0, 1, max(2, int(d / 1e-3) + 1)):
+                out.append(footprint_at(vertices, x + t * (m.x - x), y + t * (m.y - y), theta))
+            x, y = m.x, m.y
+    return out
+
+
+def replay(scene, vertices, motions, start) -> float:
+    """The least gap [m] of the footprint to the obstacles and walls over the motions (0: a touch or an
+    overlap), each placement checked exactly, independently of the planner's slices."""
+    placed = np.array(placements(vertices, motions, start), dtype=object)
+    arena = box(*scene.bounds)
+    assert all(shapely.contains(arena, placed)), "the footprint left the arena"
+    bodies = shapely.union_all([shapely.Polygon(o.vertices) for o in scene.obstacles] + [arena.exterior])
+    shapely.prepare(bodies)
+    assert not any(shapely.intersects(bodies, placed)), "the footprint overlaps an obstacle"
+    return float(np.min(shapely.distance(bodies, placed)))
+
+
+def two_bends(width: float) -> dict:
+    """Room A, a corridor east, a junction, a corridor north, a junction, a corridor east, room B; the
+    junctions are 1.4 m squares (the turning robot needs 1.05 m); the walls are the rest of the arena."""
+    free = shapely.union_all(
+        [
+            box(0.2, 0.2, 3.0, 3.8),
+            box(3.0, 2.0 - width / 2, 6.0, 2.0 + width / 2),
+            box(6.0, 1.3, 7.4, 2.7),
+            box(6.7 - width / 2, 2.7, 6.7 + width / 2, 5.5),
+            box(6.0, 5.5, 7.4, 6.9),
+            box(7.4, 6.2 - width / 2, 10.0, 6.2 + width / 2),
+            box(10.0, 4.2, 13.8, 7.8),
+        ]
+    )
+    walls = box(0, 0, 14, 8).difference(free)
+    pieces = [p for part in shapely.get_parts(walls) for p in convex_decomposition(part)]
+    return {
+        "format": "qfree-scene/1",
+        "name": "two_bends",
+        "bounds": [0, 0, 14, 8],
+        "robot": {"radius": 0.18},
+        "margin": 0.05,
+        "start": [1.5, 2.0, math.pi / 2],
+        "goal": [12.0, 6.0],
+        "obstacles": [
+            {"name": f"w{k}", "vertices": [list(v) for v in p[:-1] if True]} for k, p in enumerate(pieces)
+        ],
+    }
+
+
+@pytest.mark.parametrize("width", [0.5, 0.7])
+def test_a_robot_across_a_corridor_its_disc_cannot_enter_turns_and_drives_through(width):
+    scene = parse_scene(two_rooms(width))
+    assert disc_bounds(scene, RECT).verdict == "undecided"  # the circumscribed disc has no path
+    plan = plan_footprint(scene, RECT)
+    assert plan.status is Status.SOLVED and plan.how == "slices", plan.meaning
+    assert plan.motions[0].kind == "rotate" and plan.motions[-1].kind == "drive"
+    assert (plan.motions[-1].x, plan.motions[-1].y) == pytest.approx(scene.goal[:2])
+    assert replay(scene, RECT, plan.motions, scene.start) >= scene.margin - 1e-9
+    assert plan.length == pytest.approx(7.0, abs=0.2) and plan.turned == pytest.approx(math.pi / 2, abs=0.2)
+
+
+@pytest.mark.slow  # 18 s here: a 14 x 8 m lattice of 72 slices
+def test_a_corridor_with_two_bends_turning_at_the_junctions():
+    scene = parse_scene(two_bends(0.6))
+    assert disc_bounds(scene, RECT).verdict == "undecided"
+    plan = plan_footprint(scene, RECT, goal_heading=math.pi)
+    assert plan.status is Status.SOLVED, plan.meaning
+    assert replay(scene, RECT, plan.motions, scene.start) >= scene.margin - 1e-9
+    last = plan.motions[-1]
+    assert last.kind == "rotate" and (last.x, last.y) == pytest.approx(scene.goal[:2])
+    assert math.remainder(last.theta - math.pi, 2 * math.pi) == pytest.approx(0, abs=1e-12)
+    turns = [m for m in plan.motions if m.kind == "rotate"]
+    assert len(turns) >= 3  # out of the first room's heading, at each junction, and to the goal's heading
+
+
+def test_a_corridor_narrower_than_the_inscribed_disc_is_no_path_proved_by_the_disc():
+    plan = plan_footprint(parse_scene(two_rooms(0.38)), RECT)
+    assert plan.status is Status.NO_PATH and plan.how == "inscribed_disc" and "a proof" in plan.meaning
+    assert plan.motions == () and plan.expanded == 0
+
+
+def test_a_corridor_the_swept_slices_cannot_pass_is_no_path_at_that_resolution():
+    """0.42 m: wider than the footprint plus margin (0.40 m) but not than its sweep over a 5-degree slice;
+    1-degree slices pass it."""
+    scene = parse_scene(two_rooms(0.42, room=2.2))
+    plan = plan_footprint(scene, RECT)
+    assert plan.status is Status.NO_PATH and plan.how == "slices"
+    assert "no path in 72 orientation slices on a 0.05 m lattice" in plan.meaning
+    finer = plan_footprint(scene, RECT, k_count=360)
+    assert finer.status is Status.SOLVED and finer.how == "slices"
+    assert replay(scene, RECT, finer.motions, scene.start) >= scene.margin - 1e-9
+
+
+def test_a_goal_heading_the_footprint_cannot_take_there_is_an_invalid_goal():
+    data = two_rooms(0.7, room=2.2)
+    data["goal"] = [3.2, 1.1]  # in the corridor: across it the rectangle does not fit
+    plan = plan_footprint(parse_scene(data), RECT, goal_heading=math.pi / 2)
+    assert plan.status is Status.INVALID_GOAL and plan.how == "slices"
+    along = plan_footprint(parse_scene(data), RECT, goal_heading=0.0)
+    assert along.status is Status.SOLVED
+    assert replay(parse_scene(data), RECT, along.motions, tuple(data["start"])) >= 0.05 - 1e-9
+
+
+def test_an_open_scene_follows_the_circumscribed_disc_at_any_heading():
+    scene = parse_scene(two_rooms(1.6))
+    plan = plan_footprint(scene, RECT, goal_heading=-math.pi / 2)
+    assert plan.status is Status.SOLVED and plan.how == "circumscribed_disc"
+    assert replay(scene, RECT, plan.motions, scene.start) >= scene.margin - 2e-3  # the arcs' chords
+    assert plan.motions[-1].theta == pytest.approx(-math.pi / 2)
