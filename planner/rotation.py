@@ -89,6 +89,21 @@ class RotationPlan:
     expanded: int = 0
     timing: dict = field(default_factory=dict)
 
+    def to_dict(self) -> dict:
+        return {
+            "status": self.status.value,
+            "robot": "footprint",
+            "how": self.how,
+            "meaning": self.meaning,
+            "length": self.length if self.status is Status.SOLVED else None,
+            "turned": self.turned,
+            "motions": [m.to_dict() for m in self.motions],
+            "slices": self.slices,
+            "resolution": self.resolution,
+            "expanded": self.expanded,
+            "timing": self.timing,
+        }
+
     @property
     def meaning(self) -> str:
         """What the status means at this resolution."""
@@ -294,18 +309,23 @@ def _search(slices: Slices, start, goal, goal_heading, h: float):
 
     togo = _grid_distances(np.asarray(mask.any(axis=0)), ((gx - sx) / h - i0, (gy - sy) / h - j0), h)
 
-    def heuristic(i: int, j: int) -> float:
+    def heuristic(i: int, j: int, k: int) -> float:
+        """Driving still to do (the grid's geodesic, at least the straight line), plus the turn to the goal's
+        heading that remains whatever the way (the slice's heading is within half a slice of the robot's)."""
         x, y = xy(i, j)
         euclid = math.hypot(gx - x, gy - y)
         a, b = i - i0, j - j0
         grid = togo[a, b] if 0 <= a < ni and 0 <= b < nj else math.inf
-        return euclid if grid == math.inf else max(euclid, grid)
+        drive = euclid if grid == math.inf else max(euclid, grid)
+        if goal_heading is None:
+            return drive
+        return drive + TURN_COST * max(0.0, abs(_wrap(goal_heading - k * slices.width)) - slices.width / 2)
 
     start_node = (0, 0, k_start)
     done = (0, 0, -1)  # the goal's node: no slice is -1
     best: dict[tuple[int, int, int], float] = {start_node: 0.0}
     parent: dict = {start_node: None}
-    heap: list[tuple[float, float, tuple[int, int, int]]] = [(heuristic(0, 0), 0.0, start_node)]
+    heap: list[tuple[float, float, tuple[int, int, int]]] = [(heuristic(0, 0, k_start), 0.0, start_node)]
     goal_done: tuple | None = None
     expanded = 0
 
@@ -348,7 +368,7 @@ def _search(slices: Slices, start, goal, goal_heading, h: float):
                 if g2 < best.get(nxt, math.inf):
                     best[nxt] = g2
                     parent[nxt] = node
-                    heapq.heappush(heap, (g2 + heuristic(i, j), g2, nxt))
+                    heapq.heappush(heap, (g2 + heuristic(i, j, k2), g2, nxt))
         for a, b in prims[k]:
             nxt = (i + a, j + b, k)
             if not free(i + a, j + b, k):
@@ -360,7 +380,7 @@ def _search(slices: Slices, start, goal, goal_heading, h: float):
                 continue
             best[nxt] = g2
             parent[nxt] = node
-            heapq.heappush(heap, (g2 + heuristic(i + a, j + b), g2, nxt))
+            heapq.heappush(heap, (g2 + heuristic(i + a, j + b, k), g2, nxt))
     search_s = time.perf_counter() - t0
     if goal_done is None:
         return None, (math.inf, 0.0), expanded, search_s

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 import shapely
 from shapely.geometry import Polygon
+from shapely.validation import explain_validity
 
 from planner.errors import SceneError
 from planner.tolerance import REL_TOL
@@ -66,7 +67,9 @@ MAX_MOTION_WAYPOINTS = 100
 """Most waypoints of one moving obstacle's motion [-]."""
 MAX_MOTION_SPEED = 2.0
 """Fastest a moving obstacle may go [m/s]."""
-_ROBOT_FIELDS = {"radius"}
+_ROBOT_FIELDS = {"radius", "footprint"}
+MAX_FOOTPRINT_VERTICES = 64
+"""The most vertices a robot footprint may have."""
 
 Point = tuple[float, float]
 
@@ -161,7 +164,8 @@ class Scene:
     bounds: tuple[float, float, float, float]
     """Arena ``(xmin, ymin, xmax, ymax)`` [m]; its walls are obstacles too."""
     robot_radius: float
-    """Disc footprint radius [m]."""
+    """Disc footprint radius [m]; for a ``footprint`` robot its circumscribed radius (the disc about the
+    axle's midpoint that holds the footprint), so that code planning discs stays on the safe side."""
     margin: float
     """Extra clearance added to the inflation [m]."""
     start: tuple[float, float, float]
@@ -171,6 +175,11 @@ class Scene:
     obstacles: tuple[Obstacle, ...]
     source: str = field(default="<scene>", compare=False)
     """Where the scene came from (file path or ``<dict>``), for error messages."""
+    footprint: tuple[Point, ...] | None = None
+    """A polygon robot: its vertices in the robot frame (x forward, y left, the origin at the midpoint of the
+    wheel axle) [m]; None for a disc of ``robot_radius``."""
+    goal_heading: float | None = None
+    """The heading the robot must have at the goal [rad]; None: any."""
 
     @property
     def scale(self) -> float:
@@ -185,10 +194,14 @@ class Scene:
             "name": self.name,
             "units": "m",
             "bounds": list(self.bounds),
-            "robot": {"radius": self.robot_radius},
+            "robot": (
+                {"footprint": [list(v) for v in self.footprint]}
+                if self.footprint is not None
+                else {"radius": self.robot_radius}
+            ),
             "margin": self.margin,
             "start": list(self.start),
-            "goal": list(self.goal),
+            "goal": list(self.goal) + ([self.goal_heading] if self.goal_heading is not None else []),
             "obstacles": [o.to_dict() for o in self.obstacles],
         }
 
@@ -228,6 +241,10 @@ class Scene:
                 for o in self.obstacles
             ),
             source=self.source,
+            footprint=None
+            if self.footprint is None
+            else tuple((x * scale, y * scale) for x, y in self.footprint),
+            goal_heading=self.goal_heading,
         )
 
 
@@ -442,16 +459,28 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
     eps = REL_TOL * side
 
     radius = DEFAULT_ROBOT_RADIUS
+    footprint = None
     if "robot" in data:
         robot = data["robot"]
         if not isinstance(robot, dict):
             raise SceneError(source, "robot", f"expected an object, got {_kind(robot)}")
         _check_fields(source, "robot", robot, _ROBOT_FIELDS)
+        if "radius" in robot and "footprint" in robot:
+            raise SceneError(source, "robot", "give radius (a disc) or footprint (a polygon), not both")
         if "radius" in robot:
             radius = _number(source, "robot.radius", robot["radius"], nonneg=True)
             if radius > side:
                 raise SceneError(
                     source, "robot.radius", f"{radius:g} m is larger than the bounds ({side:g} m)"
+                )
+        if "footprint" in robot:
+            footprint = _footprint(source, robot["footprint"])
+            radius = max(math.hypot(x, y) for x, y in footprint)
+            if radius > side:
+                raise SceneError(
+                    source,
+                    "robot.footprint",
+                    f"reaches {radius:g} m from the axle, more than the bounds ({side:g} m)",
                 )
     margin = _number(source, "margin", data["margin"], nonneg=True) if "margin" in data else DEFAULT_MARGIN
     if margin > side:
@@ -459,7 +488,9 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
 
     # a start or goal outside the bounds is well-formed input: planning reports invalid_start / invalid_goal
     start = _numbers(source, "start", data["start"], 3, "[x, y, theta]")
-    goal = _numbers(source, "goal", data["goal"], 2, "[x, y]")
+    raw_goal = data["goal"]
+    with_heading = isinstance(raw_goal, list) and len(raw_goal) == 3
+    goal = _numbers(source, "goal", raw_goal, 3 if with_heading else 2, "[x, y] or [x, y, heading]")
     for where, pt in (("start", start), ("goal", goal)):
         for k in range(2):
             if abs(pt[k]) > reach:
@@ -493,7 +524,25 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
         goal=(goal[0], goal[1]),
         obstacles=obstacles,
         source=source,
+        footprint=footprint,
+        goal_heading=goal[2] if with_heading else None,
     )
+
+
+def _footprint(source: str, raw: Any) -> tuple[Point, ...]:
+    """``robot.footprint``: 3 to 64 [x, y] vertices of a simple polygon with a positive area."""
+    where = "robot.footprint"
+    if not isinstance(raw, list):
+        raise SceneError(source, where, f"expected a list of [x, y] vertices, got {_kind(raw)}")
+    if not 3 <= len(raw) <= MAX_FOOTPRINT_VERTICES:
+        raise SceneError(source, where, f"needs 3 to {MAX_FOOTPRINT_VERTICES} vertices, got {len(raw)}")
+    vertices = tuple(_numbers(source, f"{where}[{k}]", v, 2, "[x, y]") for k, v in enumerate(raw))
+    poly = Polygon(vertices)
+    if not poly.is_valid:
+        raise SceneError(source, where, f"polygon is not simple ({printable(explain_validity(poly), 80)})")
+    if not poly.area > 0:
+        raise SceneError(source, where, "polygon has no area")
+    return tuple((float(x), float(y)) for x, y in vertices)
 
 
 def _parse_obstacle(

@@ -26,7 +26,7 @@ LABELS = {EXIT_OK: "PASS", EXIT_NO_PATH: "NO PATH", EXIT_CHECK_FAILED: "FAIL"}
 def collect(items: list[str]) -> tuple[list[Scene], list[str]]:
     """The scenes named (files, bundled names, or folders: every ``*.json`` in one, sorted by name, not
     recursive), and one error line per scene that cannot be checked."""
-    from sim.limits import MAX_RADIUS, MIN_RADIUS
+    from sim.limits import robot_problem
 
     scenes: list[Scene] = []
     errors: list[str] = []
@@ -47,11 +47,9 @@ def collect(items: list[str]) -> tuple[list[Scene], list[str]]:
             except QfreeError as exc:
                 errors.append(str(exc))
                 continue
-            if not (MIN_RADIUS <= scene.robot_radius <= MAX_RADIUS):
-                errors.append(
-                    f"{scene.source}: robot.radius: the simulator builds robots of {MIN_RADIUS:g} to "
-                    f"{MAX_RADIUS:g} m radius, got {scene.robot_radius:g}"
-                )
+            problem = robot_problem(scene)
+            if problem:
+                errors.append(problem)
                 continue
             scenes.append(scene)
     seen: dict[str, Scene] = {}

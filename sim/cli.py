@@ -169,6 +169,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="a disc's C-obstacles: exact (arcs; tangent graph, A*; the default) or circumscribed 32-gons "
         "(polygonal; the default when --method or --search is given)",
     )
+    from planner.rotation import RESOLUTION, SLICES
+
+    p.add_argument(
+        "--slices",
+        type=_int_in(8, 720),
+        default=SLICES,
+        help=f"a footprint robot's orientation slices (default {SLICES})",
+    )
+    p.add_argument(
+        "--resolution",
+        type=_positive_float,
+        default=RESOLUTION,
+        help=f"a footprint robot's lattice spacing [m] (default {RESOLUTION:g})",
+    )
 
     s = sub.add_parser("scenes", help="list bundled scenes or generate random ones")
     ssub = s.add_subparsers(dest="scenes_command", required=True, parser_class=_Parser)
@@ -294,6 +308,8 @@ def cmd_plan(args) -> int:
 
     loaded = load_scene(args.scene)
     scene = loaded.as_map() if args.map else loaded.as_world()
+    if scene.footprint is not None:
+        return _plan_footprint(scene, args)
     graph_options = args.method is not None or args.search is not None
     cspace = args.cspace or ("polygonal" if graph_options else DISC_CSPACE)
     if cspace == "exact" and graph_options:
@@ -318,6 +334,58 @@ def cmd_plan(args) -> int:
             files.commit()
     _print_plan(scene, result, args.json)
     return EXIT_OK if result.solved else EXIT_NO_PATH
+
+
+MAX_LATTICE = 50_000_000
+"""The most (point, slice) states a footprint plan may hold: slices x lattice points of the bounds."""
+
+
+def _plan_footprint(scene, args) -> int:
+    """``qfree plan`` of a footprint robot: rotate and drive motions in (x, y, theta)."""
+    from planner.errors import UsageError
+    from planner.rotation import plan_footprint
+
+    for flag, given in (
+        ("--method", args.method),
+        ("--search", args.search),
+        ("--cspace", args.cspace),
+        ("--radius", args.radius),
+        ("--png", args.png),
+    ):
+        if given is not None:
+            raise UsageError(
+                f"qfree plan: {flag}: {scene.source} has a footprint robot, planned in (x, y, theta) "
+                "(--slices, --resolution, --margin)"
+            )
+    xmin, ymin, xmax, ymax = scene.bounds
+    states = args.slices * ((xmax - xmin) / args.resolution + 1) * ((ymax - ymin) / args.resolution + 1)
+    if states > MAX_LATTICE:
+        raise UsageError(
+            f"qfree plan: --resolution: {args.resolution:g} m with {args.slices} slices makes {states:.3g} "
+            f"states on {scene.source}'s bounds, more than {MAX_LATTICE:.0e}: take a coarser lattice"
+        )
+    if args.margin is not None:
+        from dataclasses import replace
+
+        scene = replace(scene, margin=args.margin)
+    result = plan_footprint(scene, scene.footprint, scene.goal_heading, args.slices, args.resolution)
+    if args.json:
+        print(json.dumps({"scene": scene.name, **result.to_dict()}))
+    else:
+        print(
+            f"{scene.name}: {result.status.value}"
+            + (
+                f", {result.length:.3f} m driven, {result.turned:.3f} rad turned, "
+                f"{len(result.motions)} motions"
+                if result.status.value == "solved"
+                else ""
+            )
+            + f" [{result.how}: {result.meaning}; {result.slices} slices, {result.resolution:g} m lattice, "
+            f"{result.expanded} nodes, "
+            + ", ".join(f"{k[:-2]} {v * 1e3:.0f} ms" for k, v in result.timing.items())
+            + "]"
+        )
+    return EXIT_OK if result.status.value == "solved" else EXIT_NO_PATH
 
 
 def _print_plan(scene, result, as_json: bool) -> None:

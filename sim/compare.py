@@ -482,6 +482,12 @@ def compare_command(args) -> int:
     scenes = scenes_from(args)
     if not scenes:
         raise UsageError("qfree compare: --scenes: name at least one scene")
+    from sim.limits import robot_problem
+
+    for _, scene, _ in scenes:
+        problem = robot_problem(scene, "qfree compare")
+        if problem:
+            raise UsageError(problem)
     videos = None if args.no_video else prepare_dir(out / "videos", "--out (videos)")
     jobs = []
     for family, scene, seed in scenes:

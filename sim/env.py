@@ -773,4 +773,8 @@ def _as_scene(spec) -> Scene:
         raise TypeError(
             f"a scene is a bundled name, a path, a scene dict or a Scene, got {type(spec).__name__}"
         )
+    if scene.footprint is not None:
+        from sim.limits import robot_problem
+
+        raise ValueError(robot_problem(scene, "qfree/Nav-v0"))
     return scene

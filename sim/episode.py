@@ -134,6 +134,11 @@ def run_episode(spec: EpisodeSpec, progress=None) -> EpisodeResult:
     """
     if spec.agent not in REGISTRY:
         raise ValueError(f"unknown agent {spec.agent!r} (choose from {', '.join(REGISTRY)})")
+    if spec.world.footprint is not None:
+        from planner.errors import UsageError
+        from sim.limits import robot_problem
+
+        raise UsageError(robot_problem(spec.world) or "")
     writer = None
     proofs = ("contacts",) + (("geometry",) if spec.geometry else ()) + (("camera",) if spec.camera else ())
     kinematic_video = spec.video is not None and spec.backend != "pybullet"

@@ -29,3 +29,18 @@ MAX_EPISODE_STEPS = round(MAX_EPISODE_S * CONTROL_HZ)
 """The registered episode limit of ``qfree/Nav-v0``: 300 s at 10 Hz [-]."""
 PHYSICS_HZ = 240
 """The physics step rate of every world [Hz]; control and camera rates divide it."""
+
+
+def robot_problem(scene, command: str = "the simulator") -> str | None:
+    """Why ``command`` cannot build the scene's robot, as one line naming the file and the field, or None."""
+    if scene.footprint is not None:
+        return (
+            f"{scene.source}: robot.footprint: {command} builds disc robots only; a footprint robot is "
+            "planned (qfree plan) but not yet driven"
+        )
+    if not (MIN_RADIUS <= scene.robot_radius <= MAX_RADIUS):
+        return (
+            f"{scene.source}: robot.radius: {command} builds robots of {MIN_RADIUS:g} to {MAX_RADIUS:g} m "
+            f"radius, got {scene.robot_radius:g} (qfree plan takes any radius)"
+        )
+    return None

@@ -246,14 +246,12 @@ def _write_figure(path: Path, scene: Scene, planner: Planner, plan: PlanResult, 
 
 def run_command(args) -> int:
     from planner.errors import UsageError
-    from sim.limits import MAX_RADIUS, MIN_RADIUS
+    from sim.limits import robot_problem
 
     scene = load_scene(args.scene)
-    if not (MIN_RADIUS <= scene.robot_radius <= MAX_RADIUS):
-        raise UsageError(
-            f"{scene.source}: robot.radius: qfree run builds robots of {MIN_RADIUS:g} to {MAX_RADIUS:g} m "
-            f"radius, got {scene.robot_radius:g} (qfree plan takes any radius)"
-        )
+    problem = robot_problem(scene, "qfree run")
+    if problem:
+        raise UsageError(problem)
     out = args.out if args.out is not None else Path("runs") / scene.name
     cfg = RunConfig(
         agent=args.agent,

@@ -142,3 +142,90 @@ def test_an_open_scene_follows_the_circumscribed_disc_at_any_heading():
     assert plan.status is Status.SOLVED and plan.how == "circumscribed_disc"
     assert replay(scene, RECT, plan.motions, scene.start) >= scene.margin - 2e-3  # the arcs' chords
     assert plan.motions[-1].theta == pytest.approx(-math.pi / 2)
+
+
+# the scene format and the command line
+
+
+def footprint_scene(width: float, room: float = 2.2, heading: float | None = None) -> dict:
+    data = two_rooms(width, room=room)
+    data["robot"] = {"footprint": [list(v) for v in RECT]}
+    if heading is not None:
+        data["goal"] = [*data["goal"], heading]
+    return data
+
+
+def test_a_footprint_scene_round_trips_and_names_its_bad_fields(tmp_path):
+    import json
+
+    from planner.errors import SceneError
+
+    scene = parse_scene(footprint_scene(0.7, heading=1.0))
+    assert scene.footprint == tuple(RECT) and scene.goal_heading == 1.0
+    assert scene.robot_radius == pytest.approx(math.hypot(0.45, 0.15))  # the disc that holds it
+    assert parse_scene(json.loads(json.dumps(scene.to_dict()))) == scene
+    assert scene.transformed(2.0).footprint == tuple((2 * x, 2 * y) for x, y in RECT)
+    bad = [
+        ({"footprint": [[0, 0], [1, 1], [1, 0], [0, 1]]}, "robot.footprint: polygon is not simple"),
+        ({"footprint": [[0, 0], [1, 0]]}, "robot.footprint: needs 3 to 64 vertices, got 2"),
+        ({"footprint": [[0, 0], [1, 0], [0, "x"]]}, "robot.footprint[2][1]: expected a number"),
+        ({"footprint": [[0, 0], [1, 0], [2, 0]]}, "robot.footprint: polygon"),
+        ({"footprint": [list(v) for v in RECT], "radius": 0.2}, "robot: give radius (a disc) or footprint"),
+        ({"footprint": [[0, 0], [90, 0], [0, 1]]}, "robot.footprint: reaches 90 m from the axle"),
+    ]
+    for robot, problem in bad:
+        data = footprint_scene(0.7)
+        data["robot"] = robot
+        with pytest.raises(SceneError) as caught:
+            parse_scene(data, "s.json")
+        assert str(caught.value).startswith("s.json: ") and problem in str(caught.value)
+    data = footprint_scene(0.7)
+    data["goal"] = [1, 2, 3, 4]
+    with pytest.raises(SceneError, match=r"goal: expected \[x, y\] or \[x, y, heading\]"):
+        parse_scene(data, "s.json")
+
+
+def test_qfree_plan_lists_a_footprints_motions_and_proves_no_path_in_json(tmp_path, capsys):
+    import json
+
+    from sim.cli import main
+
+    path = tmp_path / "rooms.json"
+    path.write_text(json.dumps(footprint_scene(0.7)))
+    assert main(["plan", str(path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "solved" and out["robot"] == "footprint" and out["how"] == "slices"
+    assert [m["motion"] for m in out["motions"]] == ["rotate", "drive"] and out["motions"][0]["turn"] in (
+        "cw",
+        "ccw",
+    )
+    assert out["slices"] == 72 and out["resolution"] == 0.05
+    narrow = tmp_path / "narrow.json"
+    narrow.write_text(json.dumps(footprint_scene(0.38)))
+    assert main(["plan", str(narrow)]) == 3
+    assert "no path at all: the inscribed disc about the axle has none (a proof)" in capsys.readouterr().out
+    for extra, flag in ((["--radius", "0.2"], "--radius"), (["--method", "naive"], "--method")):
+        assert main(["plan", str(path), *extra]) == 2
+        assert f"qfree plan: {flag}: " in capsys.readouterr().err
+    assert main(["plan", str(path), "--resolution", "0.0001"]) == 2
+    assert "take a coarser lattice" in capsys.readouterr().err
+
+
+def test_the_simulator_refuses_a_footprint_robot_in_one_line(tmp_path, capsys):
+    import json
+
+    from sim.cli import main
+    from sim.env import NavEnv
+
+    path = tmp_path / "rooms.json"
+    path.write_text(json.dumps(footprint_scene(0.7)))
+    for argv in (
+        ["run", str(path), "--no-video", "--out", str(tmp_path / "r")],
+        ["check", str(path)],
+        ["compare", "--scenes", str(path), "--agents", "bug0", "--no-video", "--out", str(tmp_path / "c")],
+    ):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "robot.footprint: " in err[0] and "builds disc robots only" in err[0], err
+    with pytest.raises(ValueError, match="robot.footprint: qfree/Nav-v0 builds disc robots only"):
+        NavEnv(scene=footprint_scene(0.7))
