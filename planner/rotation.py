@@ -6,10 +6,12 @@ and *drive straight to (x, y)* (heading = the segment's direction). The planner:
 1. the exact disc bounds (:mod:`planner.footprint`): no path for the inscribed disc is no path at all; a path
    for the circumscribed disc is valid at any heading, the robot turning where the path bends;
 2. otherwise K orientation slices: slice k holds the headings I_k = [theta_k - pi/K, theta_k + pi/K] and its
-   free set Free_k is where the footprint, grown by the margin and swept over *all* of I_k, touches nothing
-   (the sweep sampled at ``SWEEP_STEPS`` headings and grown by 2 rho sin(delta/4), rho the footprint's
-   circumscribed radius: no point of the true sweep is farther than that from a sample; buffers are taken
-   circumscribing their arcs, so every set is a superset of the true one and every check is sound);
+   free set Free_k is where the footprint, grown by the margin and swept over *all* of I_k, touches nothing.
+   Each convex piece of the footprint is swept as the convex hull of its copies at ``SWEEP_STEPS`` + 1
+   headings, grown by the margin plus 2 rho sin(delta/4) (rho the grown footprint's circumscribed radius:
+   no point of the true sweep is farther than that from a sample) as a polygon circumscribing that disc; the
+   C-obstacle is the union of the convex sums of the obstacles' convex pieces with these. Every set is a
+   superset of the true one, so every check is sound;
 3. a lattice anchored at the start, spacing h: a node is (grid point, slice); it rotates to a neighbouring
    slice where the point is free in both (every heading between is then free), and drives along an integer
    grid vector whose direction lies in I_k when the segment lies in Free_k (the footprint at any heading of
@@ -33,7 +35,8 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon
 
-from planner.cspace import convex_decomposition, minkowski_sum_convex, rotate
+from planner.cspace import _ccw_array as _ccw
+from planner.cspace import convex_decomposition, minkowski_sum_convex, regular_polygon, rotate
 from planner.footprint import circumscribed_radius, disc_bounds, footprint_polygon
 from planner.plan import Status
 from planner.scene import Scene
@@ -142,19 +145,23 @@ class Slices:
         self.width = 2 * math.pi / k_count
         delta = self.width / SWEEP_STEPS
         grow = m + 2 * rho * math.sin(delta / 4)
-        quad = 8
-        grow_out = grow / math.cos(math.pi / (4 * quad))  # the buffer's polygon circumscribes its arcs
+        disc = regular_polygon(grow, 16)  # circumscribes the disc of radius grow
         xmin, ymin, xmax, ymax = scene.bounds
         self.free: list = []
         for k in range(k_count):
             lo = k * self.width - self.width / 2
             angles = [lo + i * delta for i in range(SWEEP_STEPS + 1)]
-            turned = [rotate(p, a) for a in angles for p in pieces]
-            sums = [Polygon(minkowski_sum_convex(b, -t)) for b in body_pieces for t in turned]
-            c_obs = shapely.union_all(sums).buffer(grow_out, quad_segs=quad) if sums else Polygon()
-            sweep = np.vstack(turned)
-            fx0, fy0 = sweep.min(axis=0) - grow_out
-            fx1, fy1 = sweep.max(axis=0) + grow_out
+            # each convex piece of the footprint swept over the slice: the convex hull of its samples, grown
+            swept = []
+            for p in pieces:
+                samples = np.vstack([rotate(p, a) for a in angles])
+                hull = np.asarray(shapely.convex_hull(shapely.multipoints(samples)).exterior.coords)[:-1]
+                swept.append(minkowski_sum_convex(_ccw(hull), disc))
+            sums = [Polygon(minkowski_sum_convex(b, -t)) for b in body_pieces for t in swept]
+            c_obs = shapely.union_all(sums) if sums else Polygon()
+            sweep = np.vstack(swept)
+            fx0, fy0 = sweep.min(axis=0)
+            fx1, fy1 = sweep.max(axis=0)
             arena = shapely.box(xmin - fx0, ymin - fy0, xmax - fx1, ymax - fy1)
             if arena.is_empty or xmax - fx1 <= xmin - fx0 or ymax - fy1 <= ymin - fy0:
                 free = Polygon()
@@ -206,9 +213,11 @@ def plan_footprint(
     goal_heading: float | None = None,
     k_count: int = SLICES,
     resolution: float = RESOLUTION,
+    slices: Slices | None = None,
 ) -> RotationPlan:
     """Rotate and drive motions taking the footprint from the scene's start (heading ``start[2]``) to its
-    goal (heading ``goal_heading``, or any)."""
+    goal (heading ``goal_heading``, or any). ``slices``: the scene's slices built already (for many queries
+    of one scene; their count wins over ``k_count``)."""
     t0 = time.perf_counter()
     sx, sy, s_theta = scene.start
     gx, gy = scene.goal[:2]
@@ -232,7 +241,9 @@ def plan_footprint(
             0,
             {"bounds_s": t_bounds},
         )
-    slices = Slices(scene, vertices, k_count)
+    if slices is None:
+        slices = Slices(scene, vertices, k_count)
+    k_count = slices.k_count
     found = _search(slices, (sx, sy, s_theta), (gx, gy), goal_heading, resolution)
     timing = {"bounds_s": t_bounds, "slices_s": slices.build_s, "search_s": found[3]}
     if found[0] is None:

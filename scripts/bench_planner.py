@@ -265,6 +265,65 @@ def worker(method: str, scene_path: str, query_path: str, repeats: str) -> int:
     return 0
 
 
+def rotation(args) -> int:
+    """A rectangular footprint planned in (x, y, theta): the slices' build time against K, and the time of a
+    query (the disc bounds, then the lattice search on the slices built), on scenes of about 50, 200 and 800
+    obstacle vertices (random pentagons in a 20 m box)."""
+    from dataclasses import replace
+
+    from planner.rotation import Slices, plan_footprint, slice_of
+
+    rect = [(-0.15, -0.15), (0.45, -0.15), (0.45, 0.15), (-0.15, 0.15)]
+    ks = [int(k) for k in args.slices.split(",")]
+    lines = [
+        "# Footprint planning in (x, y, theta)",
+        "",
+        f"`python scripts/bench_planner.py --rotation --slices {args.slices} --queries {args.queries} "
+        f"--repeats {args.repeats}`: a 0.6 x 0.3 m rectangle (axle 0.15 m from its back), margin 0.05 m, "
+        "0.05 m lattice; random pentagons in a 20 m box; build = median of the repeats; query = the disc "
+        "bounds, then (when they do not decide) the lattice search on the slices built, between random "
+        f"starts and goals free for the footprint (seed {args.seed}); {platform.machine()}, "
+        f"{os.cpu_count()} cores.",
+        "",
+        "| obstacle vertices | K | slices build [s] | queries | decided by | query median [s] | max [s] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for count in (10, 40, 160):
+        scene = pentagons_scene(count, args.seed, size=20.0)
+        scene = replace(scene, robot_radius=0.18, margin=0.05)
+        nv = sum(len(o.vertices) for o in scene.obstacles)
+        for k in ks:
+            builds = []
+            for _ in range(args.repeats):
+                t0 = time.perf_counter()
+                sl = Slices(scene, rect, k)
+                builds.append(time.perf_counter() - t0)
+            rng = np.random.default_rng([args.seed, count, k])
+            times: dict[str, list[float]] = {}
+            done = 0
+            while done < args.queries:
+                sx, sy, gx, gy = rng.uniform(1.0, 19.0, 4)
+                st, gt = rng.uniform(-math.pi, math.pi, 2)
+                if not (sl.point_free(slice_of(st, k), sx, sy) and sl.point_free(slice_of(gt, k), gx, gy)):
+                    continue
+                q = replace(scene, start=(float(sx), float(sy), float(st)), goal=(float(gx), float(gy)))
+                t0 = time.perf_counter()
+                result = plan_footprint(q, rect, None, k, slices=sl)
+                times.setdefault(f"{result.how} ({result.status.value})", []).append(time.perf_counter() - t0)
+                done += 1
+            for how, ts in sorted(times.items()):
+                lines.append(
+                    f"| {nv} | {k} | {statistics.median(builds):.2f} | {len(ts)} | {how} | "
+                    f"{statistics.median(ts):.3f} | {max(ts):.3f} |"
+                )
+            print(lines[-1], file=sys.stderr, flush=True)
+    text = "\n".join(lines) + "\n"
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(text)
+    print(text)
+    return 0
+
+
 def main() -> int:
     if len(sys.argv) > 1 and sys.argv[1] == "--worker":
         return worker(*sys.argv[2:6])
@@ -286,7 +345,11 @@ def main() -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "bench-out" / "planner.md")
     ap.add_argument("--robots", action="store_true", help="point vs disc (polygonal, exact) instead")
     ap.add_argument("--pentagons", type=int, default=0, help="with --robots: add K random pentagons")
+    ap.add_argument("--rotation", action="store_true", help="a footprint robot in (x, y, theta) instead")
+    ap.add_argument("--slices", default="36,72,144", help="with --rotation: the slice counts K")
     args = ap.parse_args()
+    if args.rotation:
+        return rotation(args)
     if args.robots:
         return robots(args)
     sizes = [int(s) for s in args.sizes.split(",")]

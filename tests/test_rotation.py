@@ -94,7 +94,7 @@ def test_a_robot_across_a_corridor_its_disc_cannot_enter_turns_and_drives_throug
     assert plan.length == pytest.approx(7.0, abs=0.2) and plan.turned == pytest.approx(math.pi / 2, abs=0.2)
 
 
-@pytest.mark.slow  # 18 s here: a 14 x 8 m lattice of 72 slices
+@pytest.mark.slow  # 7 s here: a 14 x 8 m lattice of 72 slices
 def test_a_corridor_with_two_bends_turning_at_the_junctions():
     scene = parse_scene(two_bends(0.6))
     assert disc_bounds(scene, RECT).verdict == "undecided"
