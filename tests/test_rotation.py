@@ -229,3 +229,74 @@ def test_the_simulator_refuses_a_footprint_robot_in_one_line(tmp_path, capsys):
         assert len(err) == 1 and "robot.footprint: " in err[0] and "builds disc robots only" in err[0], err
     with pytest.raises(ValueError, match="robot.footprint: qfree/Nav-v0 builds disc robots only"):
         NavEnv(scene=footprint_scene(0.7))
+
+
+# an independent cross-check: OMPL's RRT-Connect in SE(2) with an exact validity checker
+
+
+def ompl_path(scene, vertices, goal_heading: float, budget: float = 2.0):
+    """OMPL's RRT-Connect path in SE(2) for the footprint (clear by the margin), re-checked exactly along
+    its interpolation; None when OMPL found none in ``budget`` s or its path fails the exact check (its
+    discrete motion checks can miss a thin obstacle)."""
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    from planner.footprint import gap
+
+    space = ob.SE2StateSpace()
+    limits = ob.RealVectorBounds(2)
+    xmin, ymin, xmax, ymax = scene.bounds
+    limits.setLow(0, xmin)
+    limits.setHigh(0, xmax)
+    limits.setLow(1, ymin)
+    limits.setHigh(1, ymax)
+    space.setBounds(limits)
+    setup = og.SimpleSetup(space)
+
+    def valid(x, y, theta) -> bool:
+        return gap(scene, footprint_at(vertices, x, y, theta)) >= scene.margin
+
+    setup.setStateValidityChecker(lambda s: valid(s.getX(), s.getY(), s.getYaw()))
+    ends = []
+    for x, y, theta in (scene.start, (*scene.goal[:2], goal_heading)):
+        s = space.allocState()
+        s.setX(x)
+        s.setY(y)
+        s.setYaw(theta)
+        ends.append(s)
+    setup.setStartAndGoalStates(*ends)
+    setup.getSpaceInformation().setStateValidityCheckingResolution(0.002)
+    setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
+    if not setup.solve(budget) or not setup.haveExactSolutionPath():
+        return None
+    path = setup.getSolutionPath()
+    path.interpolate(3000)
+    states = [
+        (path.getState(i).getX(), path.getState(i).getY(), path.getState(i).getYaw())
+        for i in range(path.getStateCount())
+    ]
+    return states if all(valid(*s) for s in states) else None
+
+
+def test_whenever_ompl_finds_a_path_qfree_finds_one_and_every_qfree_path_replays_clear():
+    rng = np.random.default_rng(14)
+    ompl_found = both_failed = 0
+    for case in range(8):
+        width = float(rng.uniform(0.34, 0.9))
+        data = two_rooms(width, room=2.2)
+        data["start"] = [*rng.uniform(0.6, 1.6, 2).tolist(), float(rng.uniform(-math.pi, math.pi))]
+        data["goal"] = [float(rng.uniform(4.8, 5.8)), float(rng.uniform(0.6, 1.6))]
+        heading = float(rng.uniform(-math.pi, math.pi))
+        scene = parse_scene(data)
+        plan = plan_footprint(scene, RECT, goal_heading=heading)
+        if plan.status is Status.SOLVED:
+            assert replay(scene, RECT, plan.motions, scene.start) >= scene.margin - 1e-9, case
+        other = ompl_path(scene, RECT, heading)
+        if other is not None:
+            ompl_found += 1
+            if plan.status is not Status.SOLVED:  # at 72 slices; the stated resolution is to blame, or qfree
+                finer = plan_footprint(scene, RECT, goal_heading=heading, k_count=360)
+                assert finer.status is Status.SOLVED, (case, width, plan.meaning)
+        elif plan.status is not Status.SOLVED:
+            both_failed += 1
+    assert ompl_found >= 3 and both_failed >= 1, (ompl_found, both_failed)  # neither side is vacuous
