@@ -181,6 +181,23 @@ class Slices:
         return bool(self.free[k].covers(LineString([a, b])))
 
 
+def route_states(start, motions) -> list[tuple[float, float, float]]:
+    """The (x, y, theta) states the motions pass, every 2 degrees of a turn (theta unwrapped, so a drawing
+    of the route in (x, y, theta) is continuous)."""
+    x, y, theta = start
+    out = [(x, y, theta)]
+    for m in motions:
+        if m.kind == "rotate":
+            sweep = (m.theta - theta) % (2 * math.pi) if m.turn > 0 else -((theta - m.theta) % (2 * math.pi))
+            steps = max(1, int(abs(sweep) / math.radians(2)))
+            out += [(x, y, theta + sweep * i / steps) for i in range(1, steps + 1)]
+            theta += sweep
+        else:
+            x, y = m.x, m.y
+            out.append((x, y, theta))
+    return out
+
+
 def _turn(slices: Slices, x: float, y: float, k0: int, k1: int) -> list[int] | None:
     """The slices a turn at (x, y) from slice k0 to k1 passes, the shorter way that is free, or None."""
     n = slices.k_count

@@ -207,10 +207,16 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument(
         "--footprint",
         type=_footprint,
-        default="-0.3,-0.15;0.3,-0.15;0.3,0.15;-0.3,0.15",
-        help="robot polygon around its reference point, 'x,y;x,y;...' [m]",
+        default=None,
+        help="robot polygon around its reference point, 'x,y;x,y;...' [m] (default: the scene's "
+        "robot.footprint, else a 0.6 x 0.3 m rectangle about its centre)",
     )
-    c.add_argument("--slices", type=_int_at_least(1), default=16)
+    c.add_argument(
+        "--path",
+        action="store_true",
+        help="plan the footprint in (x, y, theta) (72 slices) and draw its path through the slices",
+    )
+    c.add_argument("--slices", type=_int_in(1, 720), default=16)
     c.add_argument("--png", type=_png, required=True)
 
     from sim.agents import AGENTS
@@ -449,14 +455,29 @@ def cmd_cspace(args) -> int:
     from sim.outputs import OutputSet
 
     scene = load_scene(args.scene)
+    footprint = args.footprint
+    if footprint is None:
+        import numpy as np
+
+        footprint = np.asarray(
+            scene.footprint or [(-0.3, -0.15), (0.3, -0.15), (0.3, 0.15), (-0.3, 0.15)], float
+        )
     try:
-        slices = cspace_slices(scene, args.footprint, args.slices)
+        slices = cspace_slices(scene, footprint, args.slices)
     except ValueError as exc:
         raise UsageError(f"qfree cspace: --footprint: {exc}") from None
+    route, said = None, ""
+    if args.path:
+        from planner.rotation import plan_footprint, route_states
+
+        result = plan_footprint(scene, [tuple(v) for v in footprint], scene.goal_heading)
+        said = f"; path: {result.status.value} ({result.how}: {result.meaning})"
+        if result.motions:
+            route = route_states(scene.start, result.motions)
     with OutputSet(args.png.parent) as files:
-        cspace_slices_figure(scene, slices, args.footprint, files.temp(args.png))
+        cspace_slices_figure(scene, slices, footprint, files.temp(args.png), route)
         files.commit()
-    print(f"{scene.name}: {args.slices} C-space slices -> {args.png}")
+    print(f"{scene.name}: {args.slices} C-space slices -> {args.png}{said}")
     return EXIT_OK
 
 

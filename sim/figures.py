@@ -214,8 +214,11 @@ def tangent_figure(scene: Scene, planner, result: PlanResult, path: Path) -> Non
     _finish_plan(fig, ax, handles, scene, result, "exact C-space, tangent graph", path)
 
 
-def cspace_slices_figure(scene: Scene, slices: Sequence, footprint: np.ndarray, path: Path) -> None:
-    """The lecture's 3-D C-space picture: C-obstacle slices stacked along theta, plus two flat slices."""
+def cspace_slices_figure(
+    scene: Scene, slices: Sequence, footprint: np.ndarray, path: Path, route: Sequence | None = None
+) -> None:
+    """The lecture's 3-D C-space picture: C-obstacle slices stacked along theta, plus two flat slices; with
+    ``route`` ((x, y, theta) states), the robot's path through them and its footprint along it."""
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     fig = plt.figure(figsize=(13, 6))
@@ -238,6 +241,9 @@ def cspace_slices_figure(scene: Scene, slices: Sequence, footprint: np.ndarray, 
                 )
             )
     xmin, ymin, xmax, ymax = scene.bounds
+    if route is not None:
+        r = np.asarray(route, float)
+        ax3.plot(r[:, 0], r[:, 1], np.mod(r[:, 2], 2 * math.pi), color="red", lw=2.0, zorder=10)
     ax3.set_xlim(xmin, xmax)
     ax3.set_ylim(ymin, ymax)
     ax3.set_zlim(0, 2 * math.pi)
@@ -267,10 +273,19 @@ def cspace_slices_figure(scene: Scene, slices: Sequence, footprint: np.ndarray, 
                 rob + np.array(scene.start[:2]), closed=True, fill=False, edgecolor="red", lw=1.2, zorder=4
             )
         )
+    title = "slices theta = 0 and theta = pi/2 (robot drawn at the start)"
+    if route is not None:
+        r = np.asarray(route, float)
+        ax2.plot(r[:, 0], r[:, 1], color="red", lw=1.5, zorder=5)
+        for x, y, theta in r[:: max(1, len(r) // 40)]:
+            c, s = math.cos(theta), math.sin(theta)
+            rob = np.asarray(footprint) @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+            ax2.add_patch(MplPolygon(rob, closed=True, fill=False, edgecolor="#c1121f", lw=0.6, zorder=5))
+        title = "slices theta = 0 and pi/2, the robot at the start;\nits path (red), the footprint along it"
     ax2.set_xlim(xmin, xmax)
     ax2.set_ylim(ymin, ymax)
     ax2.set_aspect("equal")
-    ax2.set_title("slices theta = 0 and theta = pi/2 (robot drawn at the start)")
+    ax2.set_title(title)
     fig.tight_layout()
     fig.savefig(path, dpi=120, format="png")
     plt.close(fig)

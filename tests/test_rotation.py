@@ -211,6 +211,20 @@ def test_qfree_plan_lists_a_footprints_motions_and_proves_no_path_in_json(tmp_pa
     assert "take a coarser lattice" in capsys.readouterr().err
 
 
+def test_qfree_cspace_draws_a_footprint_scenes_slices_with_its_path(tmp_path, capsys):
+    import json
+
+    from sim.cli import main
+
+    path = tmp_path / "rooms.json"
+    path.write_text(json.dumps(footprint_scene(0.7)))
+    png = tmp_path / "cs.png"
+    assert main(["cspace", str(path), "--slices", "8", "--path", "--png", str(png)]) == 0
+    assert "path: solved (slices: " in capsys.readouterr().out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 30_000
+    assert main(["cspace", str(path), "--slices", "721", "--png", str(png)]) == 2
+
+
 def test_the_simulator_refuses_a_footprint_robot_in_one_line(tmp_path, capsys):
     import json
 
