@@ -114,6 +114,11 @@ class RotationPlan:
             return "a path, every motion checked against the footprint swept over its headings"
         if self.how == "inscribed_disc":
             return "no path at all: the inscribed disc about the axle has none (a proof)"
+        if self.expanded > MAX_NODES:
+            return (
+                f"no path found before the search's limit of {MAX_NODES:,} nodes ({self.slices} slices, "
+                f"{self.resolution:g} m lattice): undecided"
+            )
         return (
             f"no path in {self.slices} orientation slices on a {self.resolution:g} m lattice "
             "(a finer resolution may find one; the inscribed disc has a path)"

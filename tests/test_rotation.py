@@ -126,6 +126,15 @@ def test_a_corridor_the_swept_slices_cannot_pass_is_no_path_at_that_resolution()
     assert replay(scene, RECT, finer.motions, scene.start) >= scene.margin - 1e-9
 
 
+def test_a_search_stopped_at_its_node_limit_says_undecided(monkeypatch):
+    import planner.rotation
+
+    monkeypatch.setattr(planner.rotation, "MAX_NODES", 1000)
+    plan = plan_footprint(parse_scene(two_rooms(0.42, room=2.2)), RECT)
+    assert plan.status is Status.NO_PATH and plan.expanded == 1001
+    assert "before the search's limit of 1,000 nodes" in plan.meaning and "undecided" in plan.meaning
+
+
 def test_a_goal_heading_the_footprint_cannot_take_there_is_an_invalid_goal():
     data = two_rooms(0.7, room=2.2)
     data["goal"] = [3.2, 1.1]  # in the corridor: across it the rectangle does not fit
