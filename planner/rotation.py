@@ -402,18 +402,21 @@ def _search(slices: Slices, start, goal, goal_heading, h: float):
                     best[nxt] = g2
                     parent[nxt] = node
                     heapq.heappush(heap, (g2 + heuristic(i, j, k2), g2, nxt))
+        moves = []
         for a, b in prims[k]:
             nxt = (i + a, j + b, k)
-            if not free(i + a, j + b, k):
-                continue
             g2 = g + h * math.hypot(a, b)
-            if g2 >= best.get(nxt, math.inf):
-                continue
-            if not slices.segment_free(k, (x, y), xy(i + a, j + b)):
-                continue
-            best[nxt] = g2
-            parent[nxt] = node
-            heapq.heappush(heap, (g2 + heuristic(i + a, j + b, k), g2, nxt))
+            if free(i + a, j + b, k) and g2 < best.get(nxt, math.inf):
+                moves.append((nxt, g2))
+        if not moves:
+            continue
+        segs = np.array([[(x, y), xy(n2[0], n2[1])] for n2, _ in moves])
+        clear = shapely.covers(slices.free[k], shapely.linestrings(segs))  # one call for every drive
+        for (nxt, g2), ok in zip(moves, clear, strict=True):
+            if ok and g2 < best.get(nxt, math.inf):
+                best[nxt] = g2
+                parent[nxt] = node
+                heapq.heappush(heap, (g2 + heuristic(nxt[0], nxt[1], k), g2, nxt))
     search_s = time.perf_counter() - t0
     if goal_done is None:
         return None, (math.inf, 0.0), expanded, search_s
