@@ -251,7 +251,8 @@ def plan_footprint(
             status, (), math.inf, 0.0, "inscribed_disc", k_count, resolution, 0, {"bounds_s": t_bounds}
         )
     if bounds.verdict == "any_heading" and bounds.path is not None:
-        motions, length, turned = _follow(bounds.path, s_theta, goal_heading)
+        # any heading is free along it: turn the shorter way where it bends
+        motions, length, turned = _motions([(p, 0) for p in bounds.path], s_theta, goal_heading, 1)
         return RotationPlan(
             Status.SOLVED,
             motions,
@@ -277,29 +278,6 @@ def plan_footprint(
     return RotationPlan(
         Status.SOLVED, motions, length, turned, "slices", k_count, resolution, found[2], timing
     )
-
-
-def _follow(path, theta0: float, goal_heading: float | None) -> tuple[tuple[Motion, ...], float, float]:
-    """Rotate-and-drive motions along a polyline, turning the shorter way at each vertex."""
-    motions: list[Motion] = []
-    heading, length, turned = theta0, 0.0, 0.0
-    for (ax, ay), (bx, by) in zip(path[:-1], path[1:], strict=True):
-        d = math.hypot(bx - ax, by - ay)
-        if d <= 1e-12:
-            continue
-        phi = math.atan2(by - ay, bx - ax)
-        if abs(_wrap(phi - heading)) > 1e-12:
-            motions.append(Motion("rotate", float(ax), float(ay), phi, 1 if _wrap(phi - heading) > 0 else -1))
-            turned += abs(_wrap(phi - heading))
-            heading = phi
-        motions.append(Motion("drive", float(bx), float(by), phi))
-        length += d
-    if goal_heading is not None and abs(_wrap(goal_heading - heading)) > 1e-12:
-        end = path[-1]
-        sign = 1 if _wrap(goal_heading - heading) > 0 else -1
-        motions.append(Motion("rotate", float(end[0]), float(end[1]), _wrap(goal_heading), sign))
-        turned += abs(_wrap(goal_heading - heading))
-    return tuple(motions), length, turned
 
 
 def _search(slices: Slices, start, goal, goal_heading, h: float):
@@ -433,7 +411,7 @@ def _search(slices: Slices, start, goal, goal_heading, h: float):
     steps.append(((gx, gy), turn[-1]))
     if end_turn is not None:
         steps += [((gx, gy), k) for k in end_turn[1:]]
-    motions, length, turned = _motions(steps, s_theta, goal_heading, slices)
+    motions, length, turned = _motions(steps, s_theta, goal_heading, slices.k_count)
     return motions, (length, turned), expanded, search_s
 
 
@@ -483,11 +461,10 @@ def _grid_distances(free: np.ndarray, goal: tuple[float, float], h: float) -> np
     return np.maximum(dist / KNIGHT_RATIO - h * math.sqrt(2), 0.0)
 
 
-def _motions(steps, theta0: float, goal_heading, slices: Slices):
+def _motions(steps, theta0: float, goal_heading, n: int):
     """Motions from the search's (point, slice) steps: at a point, the turn goes the way the steps' slices
     go (the way the search found free), to the next drive's exact direction; a drive goes straight on to the
-    next point; drives straight on in one direction are merged."""
-    n = slices.k_count
+    next point; drives straight on in one direction are merged. ``n``: the number of slices."""
     motions: list[Motion] = []
     heading, length, turned = theta0, 0.0, 0.0
     sign = 0  # the way the slices went at this point

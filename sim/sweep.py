@@ -205,8 +205,8 @@ class Dask:
 
         return isinstance(exc, KilledWorker)
 
-    def restart(self) -> None:  # pragma: no cover - Dask does not need it (restarts is False)
-        raise NotImplementedError
+    def restart(self) -> None:
+        """Nothing to rebuild: the sweep calls this only for an engine whose ``restarts`` is True."""
 
     def close(self) -> None:
         self._executor.shutdown(wait=False)

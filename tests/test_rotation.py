@@ -77,7 +77,7 @@ def two_bends(width: float) -> dict:
         "start": [1.5, 2.0, math.pi / 2],
         "goal": [12.0, 6.0],
         "obstacles": [
-            {"name": f"w{k}", "vertices": [list(v) for v in p[:-1] if True]} for k, p in enumerate(pieces)
+            {"name": f"w{k}", "vertices": [[float(x), float(y)] for x, y in p]} for k, p in enumerate(pieces)
         ],
     }
 
