@@ -26,8 +26,10 @@ inscribed disc's "no path" is a proof).
 from __future__ import annotations
 
 import heapq
+import json
 import math
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -229,6 +231,11 @@ def _primitives(k_count: int, width: float) -> list[list[tuple[int, int]]]:
     return out
 
 
+PLAN_CACHE = 8
+"""Plans kept (a run plans its scene for the report, the env's L* and the agent: one search each)."""
+_plans: OrderedDict[str, RotationPlan] = OrderedDict()
+
+
 def plan_footprint(
     scene: Scene,
     vertices,
@@ -239,7 +246,34 @@ def plan_footprint(
 ) -> RotationPlan:
     """Rotate and drive motions taking the footprint from the scene's start (heading ``start[2]``) to its
     goal (heading ``goal_heading``, or any). ``slices``: the scene's slices built already (for many queries
-    of one scene; their count wins over ``k_count``)."""
+    of one scene; their count wins over ``k_count``).
+
+    Deterministic, so the last ``PLAN_CACHE`` plans (without ``slices``) are kept and returned again for
+    the same scene, footprint, goal heading and resolution (timings those of the search that ran)."""
+    if slices is not None:
+        return _plan_footprint(scene, vertices, goal_heading, k_count, resolution, slices)
+    key = json.dumps(
+        [
+            scene.to_dict(),
+            [list(map(float, v)) for v in vertices],
+            goal_heading,
+            k_count,
+            resolution,
+            MAX_NODES,
+        ],
+        sort_keys=True,
+    )
+    if key in _plans:
+        _plans.move_to_end(key)
+        return _plans[key]
+    plan = _plan_footprint(scene, vertices, goal_heading, k_count, resolution, None)
+    _plans[key] = plan
+    while len(_plans) > PLAN_CACHE:
+        _plans.popitem(last=False)
+    return plan
+
+
+def _plan_footprint(scene, vertices, goal_heading, k_count, resolution, slices) -> RotationPlan:
     t0 = time.perf_counter()
     sx, sy, s_theta = scene.start
     gx, gy = scene.goal[:2]

@@ -186,17 +186,15 @@ def run(
     """
     from planner.errors import UsageError
     from sim.agents import REGISTRY
-    from sim.limits import MAX_RADIUS, MIN_RADIUS
+    from sim.limits import robot_problem
     from sim.runner import RunConfig, run_scene
 
     world = _scene(scene)
     if agent not in REGISTRY:
         raise UsageError(f"run: agent: unknown agent {agent!r} (choose from {', '.join(REGISTRY)})")
-    if not (MIN_RADIUS <= world.robot_radius <= MAX_RADIUS):
-        raise UsageError(
-            f"{world.source}: robot.radius: the simulator builds robots of {MIN_RADIUS:g} to "
-            f"{MAX_RADIUS:g} m radius, got {world.robot_radius:g}"
-        )
+    problem = robot_problem(world, "the simulator", [agent])
+    if problem:
+        raise UsageError(problem)
     from planner.plan import CSPACES
 
     if cspace not in CSPACES:

@@ -23,9 +23,9 @@ MAX_SCENES = 10_000
 LABELS = {EXIT_OK: "PASS", EXIT_NO_PATH: "NO PATH", EXIT_CHECK_FAILED: "FAIL"}
 
 
-def collect(items: list[str]) -> tuple[list[Scene], list[str]]:
+def collect(items: list[str], agent: str | None = None) -> tuple[list[Scene], list[str]]:
     """The scenes named (files, bundled names, or folders: every ``*.json`` in one, sorted by name, not
-    recursive), and one error line per scene that cannot be checked."""
+    recursive), and one error line per scene that cannot be checked (with ``agent``: by it)."""
     from sim.limits import robot_problem
 
     scenes: list[Scene] = []
@@ -47,7 +47,7 @@ def collect(items: list[str]) -> tuple[list[Scene], list[str]]:
             except QfreeError as exc:
                 errors.append(str(exc))
                 continue
-            problem = robot_problem(scene)
+            problem = robot_problem(scene, "qfree check", None if agent is None else [agent])
             if problem:
                 errors.append(problem)
                 continue
@@ -146,7 +146,7 @@ def junit_xml(results: list[tuple[Scene, dict, dict[str, str], int, float]], age
 def check_command(args) -> int:
     from sim.outputs import OutputSet, prepare_dir
 
-    scenes, errors = collect(args.scenes)
+    scenes, errors = collect(args.scenes, args.agent)
     if errors:
         for e in errors:
             print(f"error: {e}", file=sys.stderr)

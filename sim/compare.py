@@ -485,7 +485,7 @@ def compare_command(args) -> int:
     from sim.limits import robot_problem
 
     for _, scene, _ in scenes:
-        problem = robot_problem(scene, "qfree compare")
+        problem = robot_problem(scene, "qfree compare", agents)
         if problem:
             raise UsageError(problem)
     videos = None if args.no_video else prepare_dir(out / "videos", "--out (videos)")

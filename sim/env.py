@@ -14,7 +14,8 @@ robot's limits; an action of another shape or with a non-finite value is a ``Val
 ``control_hz`` (10 Hz) with 240 Hz physics substeps.
 
 Reward: progress toward the goal [m] each step, +10 on success, -1 per step in contact. An episode
-terminates on success (within ``goal_tolerance``) or on ``collision`` (in contact for ``STUCK_S`` without a
+terminates on success (within ``goal_tolerance``; a footprint robot whose scene gives a goal heading also
+within ``heading_tolerance`` of it) or on ``collision`` (in contact for ``STUCK_S`` without a
 break), and is truncated at the step limit (the registered ``max_episode_steps``, 3000 = 300 s, or the
 ``max_steps`` argument). ``info`` (nothing from the wall clock):
 
@@ -23,7 +24,13 @@ break), and is truncated at the step limit (the registered ``max_episode_steps``
 - ``cost``: 1 for a step with any contact, else 0 (the safety-gymnasium convention: ``sum(cost)`` is the
   number of steps in contact);
 - ``path_length`` [m] driven so far, ``optimal_path_length`` [m] (the visibility-graph optimum for the
-  robot's radius + margin, ``None`` when there is no path), ``sim_time`` [s] simulated so far.
+  robot's radius + margin; for a footprint robot the length driven by its (x, y, theta) lattice plan, at that
+  plan's resolution: not a proven optimum; ``None`` when there is no path), ``sim_time`` [s] simulated so far.
+
+Robots: a disc (``robot.radius``) or a polygon footprint (``robot.footprint``), built in PyBullet from it
+(:mod:`sim.robot`); the lidar sits at the axle's midpoint (the pose's origin) either way, and the geometric
+proof places the footprint polygon at every recorded pose. In the kinematic world a footprint robot's move is
+refused when the polygon at the new pose would overlap something.
 
 Scenes: ``scene=NAME_OR_PATH_OR_SCENE`` (fixed), or ``family=F`` (a generated scene per ``reset(seed=...)``),
 or ``reset(options={"scene": NAME_OR_PATH, a scene dict or a Scene})`` to replay one. On a fixed scene every
@@ -76,6 +83,8 @@ class EnvLimits:
     """Action +1 on the second axis [rad/s]."""
     goal_tolerance: float = 0.1
     """Success within this distance of the goal [m]."""
+    heading_tolerance: float = 0.05
+    """... and, for a footprint robot whose scene gives a goal heading, within this of it [rad]."""
 
 
 class PyBulletBackend:
@@ -122,7 +131,9 @@ class PyBulletBackend:
         self.scene = scene
         self.lidar = lidar
         self.world = World(scene)
-        self.robot = Robot(self.world, scene.start, RobotConfig(radius=scene.robot_radius))
+        self.robot = Robot(
+            self.world, scene.start, RobotConfig(radius=scene.robot_radius, footprint=scene.footprint)
+        )
         self.monitor = ContactMonitor(self.robot.id, self.world.bodies, clearance_every=10**9)
         self.world.subscribe(self.monitor)
         self.physics_hz = PHYSICS_HZ
@@ -155,7 +166,10 @@ class PyBulletBackend:
         self._camera = None
         self._overlay = None
         cfg = self.robot.cfg
-        self.reach = self.SPEED_SLACK * (cfg.max_speed + cfg.max_omega * cfg.track / 2) / PHYSICS_HZ
+        # a disc's rim is near its wheels (SPEED_SLACK covers it, tested); a footprint's farthest point may be
+        # far outside the track, so its circumscribed radius is the lever
+        lever = cfg.track / 2 if scene.footprint is None else max(cfg.track / 2, self.radius)
+        self.reach = self.SPEED_SLACK * (cfg.max_speed + cfg.max_omega * lever) / PHYSICS_HZ
         """Bound on the body's travel in one physics substep [m]."""
         from sim.moving import Movers
 
@@ -505,10 +519,16 @@ class NavEnv(gym.Env):
         if key in self._plan_cache:
             self._plan_cache.move_to_end(key)
         else:
-            from planner.plan import prepare
+            if scene.footprint is not None:  # the lattice plan's length, at its resolution
+                from planner.rotation import plan_footprint
 
-            r = prepare(scene, self.cspace).query(scene.start[:2], scene.goal)
-            self._plan_cache[key] = r.length if r.solved else None
+                f = plan_footprint(scene, scene.footprint, scene.goal_heading)
+                self._plan_cache[key] = f.length if f.motions else None
+            else:
+                from planner.plan import prepare
+
+                r = prepare(scene, self.cspace).query(scene.start[:2], scene.goal)
+                self._plan_cache[key] = r.length if r.solved else None
             while len(self._plan_cache) > PLAN_CACHE:
                 self._plan_cache.popitem(last=False)
         return self._plan_cache[key]
@@ -542,7 +562,7 @@ class NavEnv(gym.Env):
             from sim.noise import NoiseState
             from sim.robot import RobotConfig
 
-            track = RobotConfig(radius=self.scene.robot_radius).track
+            track = RobotConfig(radius=self.scene.robot_radius, footprint=self.scene.footprint).track
             self._noise = NoiseState(self.noise, np.random.default_rng(self.np_random.integers(2**63)), track)
         return self._obs(), self._info(0)
 
@@ -598,9 +618,10 @@ class NavEnv(gym.Env):
         clearance = overlap = None
         if poses is not None:
             xy = np.asarray(poses, float)
-            clearance, _ = trajectory_clearance(self.scene, xy, self.scene.robot_radius, b.pose_dt)
+            fp = self.scene.footprint
+            clearance, _ = trajectory_clearance(self.scene, xy, self.scene.robot_radius, b.pose_dt, fp)
             if clearance < 0.0:
-                overlap = first_overlap(self.scene, xy, self.scene.robot_radius, b.pose_dt)
+                overlap = first_overlap(self.scene, xy, self.scene.robot_radius, b.pose_dt, fp)
         camera = getattr(b, "camera", None)
         monitor = getattr(b, "monitor", None)
         seen = getattr(b, "first_overlap", None)
@@ -683,7 +704,7 @@ class NavEnv(gym.Env):
         cost = int(self.backend.bump)
         self.stuck = self.stuck + 1 if cost else 0
         terminated = truncated = False
-        if dist <= self.limits.goal_tolerance:
+        if dist <= self.limits.goal_tolerance and self._heading_reached(th):
             self.outcome, terminated = "success", True
         elif self.stuck * self.dt >= STUCK_S - 1e-9:
             self.outcome, terminated = "collision", True
@@ -692,6 +713,14 @@ class NavEnv(gym.Env):
         reward = (self._last_dist - dist) - 1.0 * cost + (10.0 if self.outcome == "success" else 0.0)
         self._last_dist = dist
         return self._obs((x, y, th)), float(reward), terminated, truncated, self._info(cost)
+
+    def _heading_reached(self, theta: float) -> bool:
+        """A footprint robot with a goal heading must also face it (a disc turns freely: its goal heading is
+        not part of success)."""
+        h = self.scene.goal_heading
+        if h is None or self.scene.footprint is None:
+            return True
+        return abs(math.remainder(theta - h, 2 * math.pi)) <= self.limits.heading_tolerance
 
     def render(self):
         if self.render_mode != "rgb_array" or self.backend is None:
@@ -745,9 +774,15 @@ def _kinematic_frame(scene: Scene, backend, trail, size) -> np.ndarray:
     cv2.rectangle(img, (int(c0), int(r0)), (int(c1), int(r1)), (255, 255, 255), -1)
     for o in scene.obstacles:
         cv2.fillPoly(img, [px(o.vertices)], (77, 77, 84))
-    x, y, _ = backend.pose
-    c = px([[x, y]])[0]
-    cv2.circle(img, (int(c[0]), int(c[1])), max(1, int(scene.robot_radius / cam.mpp)), (217, 38, 38), -1)
+    x, y, th = backend.pose
+    if scene.footprint is not None:
+        from planner.footprint import footprint_at
+
+        body = footprint_at(scene.footprint, x, y, th)
+        cv2.fillPoly(img, [px(np.asarray(body.exterior.coords))], (217, 38, 38))
+    else:
+        c = px([[x, y]])[0]
+        cv2.circle(img, (int(c[0]), int(c[1])), max(1, int(scene.robot_radius / cam.mpp)), (217, 38, 38), -1)
 
     class _Counts:
         count = int(backend.contacts)
@@ -773,8 +808,9 @@ def _as_scene(spec) -> Scene:
         raise TypeError(
             f"a scene is a bundled name, a path, a scene dict or a Scene, got {type(spec).__name__}"
         )
-    if scene.footprint is not None:
-        from sim.limits import robot_problem
+    from sim.limits import robot_problem
 
-        raise ValueError(robot_problem(scene, "qfree/Nav-v0"))
+    problem = robot_problem(scene, "qfree/Nav-v0")
+    if problem and scene.footprint is not None:
+        raise ValueError(problem)
     return scene

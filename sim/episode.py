@@ -118,6 +118,7 @@ def agent_config(env: NavEnv, spec: EpisodeSpec) -> AgentConfig:
     """The agent's body, sensor and rates from the env, with the spec's overrides."""
     base = AgentConfig(
         radius=spec.world.robot_radius,
+        footprint=spec.world.footprint,
         angles=tuple(env.lidar.angles.tolist()),
         range_max=env.lidar.range_max,
         max_speed=env.limits.max_speed,
@@ -134,11 +135,13 @@ def run_episode(spec: EpisodeSpec, progress=None) -> EpisodeResult:
     """
     if spec.agent not in REGISTRY:
         raise ValueError(f"unknown agent {spec.agent!r} (choose from {', '.join(REGISTRY)})")
-    if spec.world.footprint is not None:
-        from planner.errors import UsageError
-        from sim.limits import robot_problem
+    from sim.limits import robot_problem
 
-        raise UsageError(robot_problem(spec.world) or "")
+    problem = robot_problem(spec.world, "the simulator", [spec.agent])
+    if problem:
+        from planner.errors import UsageError
+
+        raise UsageError(problem)
     writer = None
     proofs = ("contacts",) + (("geometry",) if spec.geometry else ()) + (("camera",) if spec.camera else ())
     kinematic_video = spec.video is not None and spec.backend != "pybullet"
@@ -242,7 +245,7 @@ def _near_time(world: Scene, trail, dt: float) -> float:
     if len(trail) < 2:
         return 0.0
     rows = np.asarray(trail, float)[1:]
-    c = clearances(world, rows[:, 1:3], world.robot_radius, rows[:, 0])
+    c = clearances(world, rows[:, 1:4], world.robot_radius, rows[:, 0], world.footprint, exact_below=NEAR)
     return float(np.count_nonzero(c < NEAR)) * dt
 
 

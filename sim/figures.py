@@ -135,7 +135,18 @@ def draw_ends(ax, scene: Scene) -> list:
     sx, sy, th = scene.start
     gx, gy = scene.goal
     r = max(scene.robot_radius, 0.01 * scene.scale)
-    ax.add_patch(plt.Circle((sx, sy), r, fill=False, color="green", lw=1.5, zorder=4))
+    if scene.footprint is not None:
+        from planner.footprint import footprint_at
+
+        body = footprint_at(scene.footprint, sx, sy, th)
+        ax.add_patch(
+            MplPolygon(
+                np.asarray(body.exterior.coords), closed=True, fill=False, color="green", lw=1.5, zorder=4
+            )
+        )
+        r = max(0.01 * scene.scale, max(x for x, _ in scene.footprint))  # the arrow to its front
+    else:
+        ax.add_patch(plt.Circle((sx, sy), r, fill=False, color="green", lw=1.5, zorder=4))
     ax.plot([sx, sx + r * math.cos(th)], [sy, sy + r * math.sin(th)], color="green", lw=1.5, zorder=4)
     ax.plot([gx], [gy], marker="*", color="gold", markeredgecolor="black", markersize=14, zorder=5)
     return [
@@ -292,12 +303,12 @@ def cspace_slices_figure(
 
 
 def run_figure(
-    scene: Scene, planner: Planner, plan: PlanResult, trajectory, report: dict, path: Path
+    scene: Scene, planner: Planner | None, plan: PlanResult, trajectory, report: dict, path: Path
 ) -> None:
     """The final picture of a run: planned path against the executed trajectory, with a legend."""
     xmin, ymin, xmax, ymax = scene.bounds
     fig, ax = plt.subplots(figsize=(9, 9 * (ymax - ymin) / max(xmax - xmin, 1e-9) + 0.8))
-    handles = draw_scene(ax, scene, planner, graph_edges=False)
+    handles = draw_scene(ax, scene, None if scene.footprint is not None else planner, graph_edges=False)
     handles += draw_ends(ax, scene)
     # the agent's own plan, or (for an agent without a map) the world's optimum for reference
     shown = "planned" if report.get("planned_length_m") is not None else "optimum L*"
@@ -316,7 +327,26 @@ def run_figure(
             )
         )
         x, y = tr[-1, 1], tr[-1, 2]
-        ax.add_patch(plt.Circle((x, y), scene.robot_radius, fill=False, color=TRAJ, lw=1.2, zorder=7))
+        if scene.footprint is None:
+            ax.add_patch(plt.Circle((x, y), scene.robot_radius, fill=False, color=TRAJ, lw=1.2, zorder=7))
+        else:  # the polygon every second of the run, and where it ended
+            from planner.footprint import footprint_at
+
+            hz = report.get("control_hz") or 10
+            for row in [*tr[:: max(1, int(hz)), :], tr[-1]]:
+                body = footprint_at(scene.footprint, row[1], row[2], row[3])
+                ax.add_patch(
+                    MplPolygon(
+                        np.asarray(body.exterior.coords),
+                        closed=True,
+                        fill=False,
+                        color=TRAJ,
+                        lw=0.6,
+                        alpha=0.45,
+                        zorder=7,
+                    )
+                )
+            handles.append(Patch(fill=False, edgecolor=TRAJ, label="footprint, every second"))
     for e in report.get("contact_events", []):
         ax.plot(e["position"][0], e["position"][1], "x", color="magenta", ms=9, mew=2, zorder=8)
     if report.get("contact_events"):

@@ -108,7 +108,17 @@ class KinematicBackend:
         self.time = 0.0
         self._touching = False
 
-    def _free(self, x: float, y: float, t: float | None = None) -> bool:
+    def _free(self, x: float, y: float, t: float | None = None, theta: float | None = None) -> bool:
+        fp = self.scene.footprint
+        if fp is not None:  # the polygon at the pose, not the disc that holds it
+            from planner.footprint import footprint_at
+
+            body = footprint_at(fp, x, y, self.pose[2] if theta is None else theta)
+            if self.solid.intersects(body):
+                return False
+            return not self.movers or not any(
+                poly.intersects(body) for poly in self.movers.polygons(self.time if t is None else t)
+            )
         p = shapely.Point(x, y)
         if self.solid.distance(p) < self.radius:
             return False
@@ -127,14 +137,15 @@ class KinematicBackend:
         nth = math.atan2(math.sin(th + omega * dt), math.cos(th + omega * dt))
         self.time += dt
         # a moving obstacle that ran into the robot where it stands is a contact, as a refused move is
-        if (not self.movers or self._free(x, y)) and self._free(nx, ny):
+        if (not self.movers or self._free(x, y)) and self._free(nx, ny, theta=nth):
             self.pose = np.array([nx, ny, nth])
             self.twist = np.array([v, omega])
             self.bump = False
             self._touching = False
-        else:  # refuse the translation, allow turning in place
-            self.pose = np.array([x, y, nth])
-            self.twist = np.array([0.0, omega])
+        else:  # refuse the translation, allow turning in place (a footprint: if the turn is free)
+            turn = self.scene.footprint is None or self._free(x, y, theta=nth)
+            self.pose = np.array([x, y, nth if turn else th])
+            self.twist = np.array([0.0, omega if turn else 0.0])
             self.bump = True
             if not self._touching:
                 self.contacts += 1

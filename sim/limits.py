@@ -31,13 +31,43 @@ PHYSICS_HZ = 240
 """The physics step rate of every world [Hz]; control and camera rates divide it."""
 
 
-def robot_problem(scene, command: str = "the simulator") -> str | None:
-    """Why ``command`` cannot build the scene's robot, as one line naming the file and the field, or None."""
+MIN_INSCRIBED = 0.1
+"""A footprint robot's wheels and casters sit inside its inscribed disc about the axle's midpoint: the
+smallest it may be [m] (as :data:`MIN_RADIUS` for a disc)."""
+MAX_FOOTPRINT_RADIUS = 1.5
+"""A footprint robot's farthest point from the axle's midpoint at most [m] (its motors are sized for
+0.18 m discs; a longer body turns a heavier moment)."""
+
+
+def robot_problem(scene, command: str = "the simulator", agents=None) -> str | None:
+    """Why ``command`` cannot build the scene's robot, or drive it with ``agents`` (names; None: any
+    agent that drives it is fine), as one line naming the file and the field, or None."""
     if scene.footprint is not None:
-        return (
-            f"{scene.source}: robot.footprint: {command} builds disc robots only; a footprint robot is "
-            "planned (qfree plan) but not yet driven"
-        )
+        from planner.footprint import inscribed_radius
+
+        r_in = inscribed_radius(scene.footprint)
+        if r_in < MIN_INSCRIBED:
+            return (
+                f"{scene.source}: robot.footprint: {command} puts the wheels and casters inside the disc of "
+                f"{MIN_INSCRIBED:g} m about the axle's midpoint, but the footprint holds only "
+                f"{r_in:.3g} m (qfree plan takes any footprint)"
+            )
+        if scene.robot_radius > MAX_FOOTPRINT_RADIUS:
+            return (
+                f"{scene.source}: robot.footprint: {command} builds footprints reaching at most "
+                f"{MAX_FOOTPRINT_RADIUS:g} m from the axle, got {scene.robot_radius:.3g} m (qfree plan takes "
+                "any footprint)"
+            )
+        from sim.agents import REGISTRY
+
+        refused = [a for a in agents or () if a in REGISTRY and not REGISTRY[a].footprints]
+        if refused:
+            able = ", ".join(a for a, spec in REGISTRY.items() if spec.footprints)
+            return (
+                f"{scene.source}: robot.footprint: agent {refused[0]} keeps its distances from a disc robot; "
+                f"a footprint robot is driven by {able} only"
+            )
+        return None
     if not (MIN_RADIUS <= scene.robot_radius <= MAX_RADIUS):
         return (
             f"{scene.source}: robot.radius: {command} builds robots of {MIN_RADIUS:g} to {MAX_RADIUS:g} m "

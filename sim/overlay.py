@@ -15,15 +15,17 @@ class Overlay:
 
     def __init__(self, camera, scene: Scene, waypoints: np.ndarray, draw_path: bool = True) -> None:
         self.camera = camera
-        cs = configuration_space(scene)
-        ox, oy = cs.origin
         self.c_rings = []
-        for poly in shapely.get_parts(cs.c_obstacles):
-            for ring in [poly.exterior, *poly.interiors]:
-                pts = np.asarray(ring.coords) + (ox, oy)
-                self.c_rings.append(self._px(pts))
-        arena = np.asarray(cs.arena.exterior.coords) + (ox, oy) if not cs.arena.is_empty else None
-        self.arena = None if arena is None else self._px(arena)
+        self.arena = None
+        if scene.footprint is None:  # a polygon's C-obstacles depend on its heading: none are drawn
+            cs = configuration_space(scene)
+            ox, oy = cs.origin
+            for poly in shapely.get_parts(cs.c_obstacles):
+                for ring in [poly.exterior, *poly.interiors]:
+                    pts = np.asarray(ring.coords) + (ox, oy)
+                    self.c_rings.append(self._px(pts))
+            arena = np.asarray(cs.arena.exterior.coords) + (ox, oy) if not cs.arena.is_empty else None
+            self.arena = None if arena is None else self._px(arena)
         self.path = self._px(waypoints) if draw_path else None
         self.goal = self._px(np.array([scene.goal]))[0]
         self.start = self._px(np.array([scene.start[:2]]))[0]

@@ -1,4 +1,5 @@
-"""A differential-drive robot built from the scene's radius: a disc body, two driven wheels, two casters.
+"""A differential-drive robot built from the scene's robot: a disc body (``robot.radius``) or an extruded
+polygon (``robot.footprint``), two driven wheels, two casters.
 
 The URDF is generated for each radius. What made it track commanded (v, omega) (see FIELD-NOTES): real
 cylinders (``URDF_USE_IMPLICIT_CYLINDER``); wheel lateral friction 1 and no spinning/rolling friction;
@@ -6,8 +7,13 @@ frictionless casters; three-point support (front caster on the ground, rear cast
 centre of mass ahead of the axle. The wheels sit inside the disc, so the disc is the whole footprint and its
 centre (the base frame origin, on the axle) is the configuration (x, y, theta) the planner reasons about.
 
-A visual-only disc of the footprint's radius rides above the tallest obstacle: the top-down camera always
-sees the robot, and its pixels are the footprint in the overlap check.
+A footprint robot's body is the footprint extruded, one convex collision mesh per piece of its convex
+decomposition (a concave footprint stays concave; Bullet hulls each mesh). Its wheels sit on the axle at the
+origin, inside the footprint's inscribed disc, and its casters on the x axis inside that disc too; the
+footprint is the whole outline.
+
+A visual-only copy of the footprint (the disc, or the polygon's pieces) rides above the tallest obstacle: the
+top-down camera always sees the robot, and its pixels are the footprint in the overlap check.
 """
 
 from __future__ import annotations
@@ -19,6 +25,9 @@ from pathlib import Path
 
 from sim.bullet import pb
 from sim.limits import MAX_OMEGA, MAX_RADIUS, MAX_SPEED, MIN_RADIUS, RADIUS  # noqa: F401  (re-exported)
+
+WHEEL_INSET = 0.01
+"""A footprint robot's wheels keep this far inside its inscribed disc [m]."""
 
 ROBOT_RGBA = (0.85, 0.15, 0.15, 1.0)
 EMPTY_ARENA = {
@@ -37,7 +46,9 @@ class RobotConfig:
     """Geometry and drive limits of the differential-drive robot."""
 
     radius: float = RADIUS
-    """Footprint (disc) radius [m]."""
+    """Footprint (disc) radius [m]; for a polygon footprint its circumscribed radius."""
+    footprint: tuple[tuple[float, float], ...] | None = None
+    """The polygon footprint in the robot frame (x forward, y left, origin on the axle) [m]; None: a disc."""
     wheel_radius: float = 0.05
     """Driven wheel radius [m]."""
     wheel_width: float = 0.025
@@ -54,13 +65,44 @@ class RobotConfig:
     """Turn rate limit [rad/s]."""
 
     @property
+    def inner(self) -> float:
+        """The radius of the disc about the axle's midpoint inside the body [m]."""
+        if self.footprint is None:
+            return self.radius
+        from planner.footprint import inscribed_radius
+
+        return inscribed_radius(self.footprint)
+
+    @property
     def track(self) -> float:
         """Distance between the wheel contact centres [m]."""
-        return 2 * (self.radius - 0.03 - self.wheel_width / 2)
+        if self.footprint is None:
+            return 2 * (self.radius - 0.03 - self.wheel_width / 2)
+        # the wheel's rectangle (2 wheel radii long, its width wide) inside the inscribed disc
+        outer = math.sqrt(max(self.inner**2 - self.wheel_radius**2, 0.0)) - WHEEL_INSET
+        return 2 * (outer - self.wheel_width / 2)
 
 
-def robot_urdf(cfg: RobotConfig, marker_z: float) -> str:
-    r = cfg.radius
+def prism_pieces(footprint, z0: float, height: float) -> list[str]:
+    """OBJ texts, one closed convex prism per convex piece of the footprint, from z0 to z0 + height."""
+    from planner.cspace import convex_decomposition
+    from planner.footprint import footprint_polygon
+
+    out = []
+    for piece in convex_decomposition(footprint_polygon(footprint)):
+        n = len(piece)
+        lines = [f"v {x:.9f} {y:.9f} {z0:.9f}" for x, y in piece]
+        lines += [f"v {x:.9f} {y:.9f} {z0 + height:.9f}" for x, y in piece]
+        lines.append("f " + " ".join(str(i + 1) for i in reversed(range(n))))
+        lines.append("f " + " ".join(str(n + i + 1) for i in range(n)))
+        lines += [f"f {i + 1} {(i + 1) % n + 1} {n + (i + 1) % n + 1} {n + i + 1}" for i in range(n)]
+        out.append("\n".join(lines) + "\n")
+    return out
+
+
+def robot_urdf(cfg: RobotConfig, marker_z: float, meshes: Path | None = None) -> str:
+    """The robot's URDF; a footprint robot's meshes are written into the directory ``meshes``."""
+    r = cfg.radius if cfg.footprint is None else cfg.inner
     wr, ww = cfg.wheel_radius, cfg.wheel_width
     y = cfg.track / 2
     caster_r = 0.02
@@ -71,6 +113,25 @@ def robot_urdf(cfg: RobotConfig, marker_z: float) -> str:
     m = cfg.mass
     ixx = m * (3 * r * r + cfg.body_height**2) / 12
     izz = m * r * r / 2
+    body = f"""<collision><origin xyz="0 0 {body_z:.6f}"/><geometry><cylinder radius="{r}" length="{cfg.body_height}"/></geometry></collision>
+    <visual><origin xyz="0 0 {body_z:.6f}"/><geometry><cylinder radius="{r}" length="{cfg.body_height}"/></geometry></visual>"""
+    marker = f'<visual><geometry><cylinder radius="{r}" length="0.002"/></geometry></visual>'
+    if cfg.footprint is not None:
+        if meshes is None:
+            raise ValueError("a footprint robot's URDF needs a directory for its meshes")
+        izz, ixx = _polygon_inertia(cfg.footprint, m)
+        ixx += m * cfg.body_height**2 / 12
+        body, marker = "", ""
+        bottom = body_z - cfg.body_height / 2
+        for k, text in enumerate(prism_pieces(cfg.footprint, bottom, cfg.body_height)):
+            path = meshes / f"body{k}.obj"
+            path.write_text(text)
+            mesh = f'<geometry><mesh filename="{path}"/></geometry>'
+            body += f"<collision>{mesh}</collision><visual>{mesh}</visual>"
+        for k, text in enumerate(prism_pieces(cfg.footprint, 0.0, 0.002)):
+            path = meshes / f"marker{k}.obj"
+            path.write_text(text)
+            marker += f'<visual><geometry><mesh filename="{path}"/></geometry></visual>'
 
     def wheel(name: str, side: float) -> str:
         return f"""
@@ -88,20 +149,33 @@ def robot_urdf(cfg: RobotConfig, marker_z: float) -> str:
   <link name="base">
     <inertial><origin xyz="{com_x:.6f} 0 {body_z:.6f}"/><mass value="{m}"/>
       <inertia ixx="{ixx:.6f}" iyy="{ixx:.6f}" izz="{izz:.6f}" ixy="0" ixz="0" iyz="0"/></inertial>
-    <collision><origin xyz="0 0 {body_z:.6f}"/><geometry><cylinder radius="{r}" length="{cfg.body_height}"/></geometry></collision>
-    <visual><origin xyz="0 0 {body_z:.6f}"/><geometry><cylinder radius="{r}" length="{cfg.body_height}"/></geometry></visual>
+    {body}
     <collision><origin xyz="{caster_x:.6f} 0 {caster_z:.6f}"/><geometry><sphere radius="{caster_r}"/></geometry></collision>
     <collision><origin xyz="{-caster_x:.6f} 0 {caster_z + 0.003:.6f}"/><geometry><sphere radius="{caster_r}"/></geometry></collision>
   </link>{wheel("wheel_left", 1.0)}{wheel("wheel_right", -1.0)}
   <link name="marker">
     <inertial><mass value="0.001"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><geometry><cylinder radius="{r}" length="0.002"/></geometry></visual>
+    {marker}
   </link>
   <joint name="marker_joint" type="fixed">
     <parent link="base"/><child link="marker"/><origin xyz="0 0 {marker_z - wr:.6f}"/>
   </joint>
 </robot>
 """
+
+
+def _polygon_inertia(footprint, mass: float) -> tuple[float, float]:
+    """(izz, ixx) of a uniform plate of ``mass`` with the footprint's outline, about the axle's midpoint
+    (izz) and the x axis (ixx) [kg m^2]."""
+    p = [(float(x), float(y)) for x, y in footprint]
+    area = jx = jy = 0.0
+    for (x0, y0), (x1, y1) in zip(p, p[1:] + p[:1], strict=True):
+        c = x0 * y1 - x1 * y0
+        area += c / 2
+        jx += c * (y0 * y0 + y0 * y1 + y1 * y1) / 12  # second moment about the x axis
+        jy += c * (x0 * x0 + x0 * x1 + x1 * x1) / 12
+    density = mass / area
+    return density * (jx + jy), density * jx
 
 
 class Robot:
@@ -113,7 +187,7 @@ class Robot:
         cid = world.client
         self._tmp = tempfile.TemporaryDirectory(prefix="qfree-robot-")
         path = Path(self._tmp.name) / "robot.urdf"
-        path.write_text(robot_urdf(cfg, world.max_height + 0.05))
+        path.write_text(robot_urdf(cfg, world.max_height + 0.05, Path(self._tmp.name)))
         x, y = world.to_local(pose[0], pose[1])
         theta = pose[2]
         self.id = pb.loadURDF(

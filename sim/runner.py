@@ -117,10 +117,15 @@ def run_scene(
     with files if files is not None else contextlib.nullcontext():
         from planner.plan import prepare
 
-        planner = Planner.prepare(scene.as_world())  # the figure draws its C-obstacles
-        optimal = (planner if cfg.cspace == "polygonal" else prepare(scene.as_world(), cfg.cspace)).query(
-            scene.start[:2], scene.goal
-        )
+        motion_plan = None
+        if scene.footprint is not None:  # planned in (x, y, theta); the figure draws no disc C-obstacles
+            planner = None
+            optimal, motion_plan = footprint_optimum(scene.as_world())
+        else:
+            planner = Planner.prepare(scene.as_world())  # the figure draws its C-obstacles
+            optimal = (planner if cfg.cspace == "polygonal" else prepare(scene.as_world(), cfg.cspace)).query(
+                scene.start[:2], scene.goal
+            )
         video = files.temp(finals["mp4"]) if files is not None and cfg.video else None
         settings = dict(cfg.agent_settings) | {"controller": cfg.controller, "pursuit": cfg.pursuit}
         steps = None if cfg.max_time is None else max(1, math.ceil(cfg.max_time * cfg.control_hz - 1e-9))
@@ -184,6 +189,7 @@ def run_scene(
             "sim_time_s": result.sim_time,
             "control_hz": cfg.control_hz,
             "physics_hz": PHYSICS_HZ,
+            "robot": _robot(scene, motion_plan, result),
             "trajectory_columns": TRAJECTORY_COLUMNS,
             "trajectory": result.trajectory,
             "scene_data": scene.to_dict(),
@@ -208,6 +214,40 @@ def run_scene(
                 files.forget(video)  # nothing driven: no video
             files.commit(replaces=list(finals.values()))
     return report, code
+
+
+def footprint_optimum(scene: Scene):
+    """A footprint scene's reference plan in (x, y, theta) (:func:`planner.rotation.plan_footprint`), as the
+    :class:`PlanResult` the report and figure read (its drive ends as waypoints; ``cspace`` "footprint"),
+    and the plan itself."""
+    from planner.plan import PlanStats
+    from planner.rotation import plan_footprint
+
+    plan = plan_footprint(scene, scene.footprint, scene.goal_heading)
+    drives = [(m.x, m.y) for m in plan.motions if m.kind == "drive"]
+    waypoints = (tuple(scene.start[:2]), *drives) if drives else ()
+    t = plan.timing
+    stats = PlanStats(0, 0, 0, plan.expanded, t.get("slices_s", 0.0), 0.0, t.get("search_s", 0.0))
+    result = PlanResult(plan.status, waypoints, plan.length, "slices", "astar", stats, cspace="footprint")
+    return result, plan
+
+
+def _robot(scene: Scene, plan, result: EpisodeResult) -> dict:
+    """The report's robot: a disc's radius, or a footprint's polygon with its reference plan (the motions,
+    the orientation resolution and what its status means) and the agent's own plan's figures."""
+    if scene.footprint is None:
+        return {"kind": "disc", "radius_m": scene.robot_radius}
+    from planner.footprint import inscribed_radius
+
+    return {
+        "kind": "footprint",
+        "footprint": [list(v) for v in scene.footprint],
+        "inscribed_radius_m": inscribed_radius(scene.footprint),
+        "circumscribed_radius_m": scene.robot_radius,
+        "goal_heading": scene.goal_heading,
+        "plan": {k: v for k, v in plan.to_dict().items() if k != "timing"},
+        "agent": dict(result.agent_stats),
+    }
 
 
 def _progress_bar(scene: Scene, progress: bool):
@@ -238,7 +278,9 @@ def _shown_plan(optimal: PlanResult, result: EpisodeResult) -> PlanResult:
     return replace(optimal, waypoints=tuple(result.waypoints), length=_length(result.waypoints))
 
 
-def _write_figure(path: Path, scene: Scene, planner: Planner, plan: PlanResult, report: dict, traj) -> None:
+def _write_figure(
+    path: Path, scene: Scene, planner: Planner | None, plan: PlanResult, report: dict, traj
+) -> None:
     from sim.figures import run_figure
 
     run_figure(scene, planner, plan, traj, report, path)
@@ -249,7 +291,7 @@ def run_command(args) -> int:
     from sim.limits import robot_problem
 
     scene = load_scene(args.scene)
-    problem = robot_problem(scene, "qfree run")
+    problem = robot_problem(scene, "qfree run", [args.agent])
     if problem:
         raise UsageError(problem)
     out = args.out if args.out is not None else Path("runs") / scene.name

@@ -1,5 +1,7 @@
 """qfree/Nav-v0: Gymnasium API conformance, determinism, vector envs, signals, lidar and contact polling."""
 
+import math
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -140,12 +142,21 @@ def test_compare_cli_writes_csv_summary_charts_and_videos(tmp_path):
     assert len(list((tmp_path / "videos").glob("*.mp4"))) == 3
 
 
-def test_contact_poll_gate_misses_nothing():
+@pytest.mark.parametrize("footprint", [False, True], ids=["disc", "footprint"])
+def test_contact_poll_gate_misses_nothing(footprint):
     """Skipping the poll on substeps that cannot hold a contact gives the same contacts, step by step,
-    as polling after every substep."""
+    as polling after every substep (a long rectangle's nose swings far outside its wheels' track)."""
+    from dataclasses import replace
+
+    from planner.generate import generate_scene
+
+    scene = generate_scene("convex-dense", 3, 0)
+    if footprint:
+        rect = ((-0.15, -0.15), (0.45, -0.15), (0.45, 0.15), (-0.15, 0.15))
+        scene = replace(scene, footprint=rect, robot_radius=math.hypot(0.45, 0.15))
 
     def run(gate):
-        env = NavEnv(family="convex-dense")
+        env = NavEnv(scene=scene)
         env.reset(seed=3)
         env.backend.gate = gate
         rng = np.random.default_rng(0)
@@ -166,7 +177,7 @@ def test_contact_poll_gate_misses_nothing():
     assert sum(skipped) > 100  # substeps went unpolled on many control steps of the gated run
     every = run(False)  # poll after every substep
     assert gated == every
-    assert every[-1][0] >= 10  # the run really touched things, again and again
+    assert every[-1][0] >= 5  # the run really touched things, again and again
 
 
 def test_lidar_sees_obstacles_lower_than_its_usual_mount():

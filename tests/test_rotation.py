@@ -234,26 +234,6 @@ def test_qfree_cspace_draws_a_footprint_scenes_slices_with_its_path(tmp_path, ca
     assert main(["cspace", str(path), "--slices", "721", "--png", str(png)]) == 2
 
 
-def test_the_simulator_refuses_a_footprint_robot_in_one_line(tmp_path, capsys):
-    import json
-
-    from sim.cli import main
-    from sim.env import NavEnv
-
-    path = tmp_path / "rooms.json"
-    path.write_text(json.dumps(footprint_scene(0.7)))
-    for argv in (
-        ["run", str(path), "--no-video", "--out", str(tmp_path / "r")],
-        ["check", str(path)],
-        ["compare", "--scenes", str(path), "--agents", "bug0", "--no-video", "--out", str(tmp_path / "c")],
-    ):
-        assert main(argv) == 2
-        err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and "robot.footprint: " in err[0] and "builds disc robots only" in err[0], err
-    with pytest.raises(ValueError, match="robot.footprint: qfree/Nav-v0 builds disc robots only"):
-        NavEnv(scene=footprint_scene(0.7))
-
-
 # an independent cross-check: OMPL's RRT-Connect in SE(2) with an exact validity checker
 
 

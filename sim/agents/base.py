@@ -54,7 +54,9 @@ class AgentConfig:
 
     # body and sensor (set from the env by the episode)
     radius: float = DEFAULT_ROBOT_RADIUS
-    """Robot radius [m]."""
+    """Robot radius [m] (a footprint robot's circumscribed radius)."""
+    footprint: tuple[tuple[float, float], ...] | None = None
+    """A polygon robot's footprint in its frame (None: a disc of ``radius``)."""
     angles: tuple[float, ...] = tuple(np.arange(72) * (2 * math.pi / 72))
     """Lidar ray bearings in the robot frame [rad]."""
     range_max: float = 4.0
@@ -240,13 +242,15 @@ class AgentSpec:
     """Given the map at reset (a map-using agent); a reactive agent is given nothing but observations."""
     summary: str = ""
     order: int = field(default=0, compare=False)
+    footprints: bool = False
+    """Drives a polygon footprint robot (``robot.footprint``); the others keep their distances from a disc."""
 
 
 REGISTRY: dict[str, AgentSpec] = {}
 """Every agent by name, in its ``order`` (the order of tables and charts)."""
 
 
-def register(name: str, *, uses_map: bool = False, order: int = 100):
+def register(name: str, *, uses_map: bool = False, order: int = 100, footprints: bool = False):
     """Class decorator: add an agent class to :data:`REGISTRY` under ``name`` (``order`` places it in
     tables and charts; ties keep registration order)."""
 
@@ -255,7 +259,7 @@ def register(name: str, *, uses_map: bool = False, order: int = 100):
             raise ValueError(f"agent {name!r} is registered twice")
         doc = (cls.__doc__ or "").strip().splitlines()
         cls.name = name
-        REGISTRY[name] = AgentSpec(name, cls, uses_map, doc[0] if doc else "", order)
+        REGISTRY[name] = AgentSpec(name, cls, uses_map, doc[0] if doc else "", order, footprints)
         ordered = sorted(REGISTRY.values(), key=lambda a: a.order)  # sorted() is stable
         REGISTRY.clear()
         REGISTRY.update((a.name, a) for a in ordered)

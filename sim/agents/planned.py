@@ -5,17 +5,29 @@ The regulated tracker's forward collision check tests the commanded arc against 
 C-space and against the lidar's sensed points: under a wrong map the agent stops before an obstacle its map
 lacks (and declares ``blocked`` after ``blocked_s``), never drives through it; on a map with no path (a
 phantom wall) it declares ``no_path``. The plain tracker, the baseline, has no collision check.
+
+A footprint robot (a polygon, :mod:`planner.rotation`) is planned in (x, y, theta) on the map and its rotate
+and drive motions are executed by :class:`~sim.controller.MotionTracker`; its forward check stops it when a
+sensed point falls in the footprint (grown by ``body_margin``) swept over what is left of the current drive,
+up to ``min_check`` ahead.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import replace
+
 import numpy as np
+import shapely
 
 from planner.cspace import configuration_space, free_point_test
 from planner.plan import PlanResult, prepare
 from sim.agents.base import AgentBase, AgentConfig, Given, Status, register
 from sim.agents.scan import Scan
-from sim.controller import PLAIN, PlainPursuit, PursuitConfig, RegulatedPurePursuit
+from sim.controller import PLAIN, MotionTracker, PlainPursuit, PursuitConfig, RegulatedPurePursuit
+
+FOOTPRINT_CHECK = 0.15
+"""How far ahead along a drive a footprint robot's forward check looks [m]."""
 
 
 def track(waypoints: np.ndarray, cfg: AgentConfig, is_free):
@@ -40,7 +52,22 @@ def clear_of(points: np.ndarray, x: float, y: float, keep: float) -> bool:
     return bool(np.min((points[:, 0] - x) ** 2 + (points[:, 1] - y) ** 2) >= keep * keep)
 
 
-@register("planned", uses_map=True, order=0)
+def swept_ahead(footprint, ahead: float, pad: float):
+    """The robot-frame footprint swept ``ahead`` metres forward, grown by ``pad``: the union over its convex
+    pieces of each piece's hull with its translate (a prepared shapely geometry)."""
+    from planner.cspace import convex_decomposition
+    from planner.footprint import footprint_polygon
+
+    pieces = []
+    for piece in convex_decomposition(footprint_polygon(footprint)):
+        pts = np.vstack([piece, piece + (ahead, 0.0)])
+        pieces.append(shapely.MultiPoint(pts).convex_hull)
+    region = shapely.union_all(pieces).buffer(pad)
+    shapely.prepare(region)
+    return region
+
+
+@register("planned", uses_map=True, order=0, footprints=True)
 class PlannedAgent(AgentBase):
     """Planned: the visibility-graph shortest path on the map, tracked with regulated pure pursuit."""
 
@@ -49,7 +76,11 @@ class PlannedAgent(AgentBase):
         if given.map is None:
             raise ValueError("the planned agent needs the map")
         scene = given.map
-        x, y, _ = obs["pose"]
+        x, y, th = obs["pose"]
+        self.motion_plan = None
+        if scene.footprint is not None:
+            self._reset_footprint(scene, (float(x), float(y), float(th)))
+            return
         planner = prepare(scene, self.cfg.cspace)
         self.plan: PlanResult = planner.query((float(x), float(y)), tuple(self.goal))
         self.controller = None
@@ -68,7 +99,66 @@ class PlannedAgent(AgentBase):
             lambda x, y: bare(x, y) and clear_of(self.sensed, x, y, keep),
         )
 
+    def _reset_footprint(self, scene, pose) -> None:
+        from planner.rotation import plan_footprint
+
+        self.sensed = np.zeros((0, 2))
+        self.blocked_for = 0.0
+        self.controller = None
+        plan = plan_footprint(replace(scene, start=pose), scene.footprint, scene.goal_heading)
+        self.motion_plan = plan
+        self.map_footprint = scene.footprint
+        drives = [(m.x, m.y) for m in plan.motions if m.kind == "drive"]
+        self.waypoints = [(float(a), float(b)) for a, b in [pose[:2], *drives]] if drives else []
+        if not plan.motions:
+            self.status = Status.NO_PATH
+            return
+        self.tracker = MotionTracker(pose[:2], plan.motions)
+        self._ahead = {}
+
+    def _footprint_blocked(self, scan: Scan) -> bool:
+        """A sensed point in the footprint swept over what is left of this drive (at most FOOTPRINT_CHECK)."""
+        t = self.tracker
+        if t.done or t.motions[t.index].kind != "drive" or not np.any(scan.hit):
+            return False
+        m = t.motions[t.index]
+        x, y, th = scan.pose
+        left = (m.x - x) * math.cos(m.theta) + (m.y - y) * math.sin(m.theta)
+        ahead = round(min(FOOTPRINT_CHECK, max(left, 0.0)), 2)
+        if ahead not in self._ahead:
+            self._ahead[ahead] = swept_ahead(self.map_footprint, ahead, self.cfg.body_margin)
+        pts = scan.points
+        return bool(np.any(shapely.contains_xy(self._ahead[ahead], pts[:, 0], pts[:, 1])))
+
+    def _act_footprint(self, obs: dict) -> np.ndarray:
+        scan = Scan.of(obs, self.cfg)
+        cmd = self.tracker.step(scan.pose, self.cfg.dt)
+        if cmd.done:
+            return self.action(0.0, 0.0)
+        blocked = cmd.v > 0 and self._footprint_blocked(scan)
+        self.blocked_for = self.blocked_for + self.cfg.dt if blocked else 0.0
+        if self.blocked_for >= self.cfg.blocked_s - 1e-9:
+            self.status = Status.BLOCKED
+            return self.action(0.0, 0.0)
+        return self.action(0.0 if blocked else cmd.v, cmd.omega)
+
+    def stats(self) -> dict:
+        """The footprint plan's resolution and what it decided (empty for a disc robot)."""
+        p = self.motion_plan
+        if p is None:
+            return {}
+        return {
+            "plan_how": p.how,
+            "plan_slices": p.slices,
+            "plan_resolution": p.resolution,
+            "plan_turned_rad": p.turned,
+            "plan_meaning": p.meaning,
+            "max_lateral_m": self.tracker.max_lateral if p.motions else None,
+        }
+
     def act(self, obs: dict) -> np.ndarray:
+        if self.motion_plan is not None:
+            return self._act_footprint(obs) if self.motion_plan.motions else self.action(0.0, 0.0)
         if self.controller is None:
             return self.action(0.0, 0.0)
         scan = Scan.of(obs, self.cfg)

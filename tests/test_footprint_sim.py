@@ -1,0 +1,236 @@
+"""A polygon robot in PyBullet: its body is the footprint, it tracks (v, omega) as the disc robot does, and
+the planned agent drives its rotate and drive motions through a corridor its circumscribed disc cannot enter
+and along a corridor with two bends, with all three proofs on the footprint (contacts, camera pixels of the
+footprint, the polygon's exact clearance at every physics step)."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+
+import numpy as np
+import pytest
+import shapely
+from test_footprint import RECT, two_rooms
+from test_hardening import run_cli as _popen
+from test_rotation import two_bends
+
+from planner.footprint import disc_bounds, footprint_at
+from planner.scene import parse_scene
+from sim.episode import EpisodeSpec, run_episode
+from sim.proofs import footprint_clearances
+from sim.robot import EMPTY_ARENA, Robot, RobotConfig, steady_state_twist
+
+NOTCHED = [
+    (-0.15, -0.15),
+    (0.45, -0.15),
+    (0.45, 0.15),
+    (0.3, 0.15),
+    (0.3, 0.05),
+    (0.1, 0.05),
+    (0.1, 0.15),
+    (-0.15, 0.15),
+]
+"""A concave footprint: the rectangle with a notch in its left side."""
+
+
+def run_cli(argv) -> tuple[int, str, str]:
+    proc = _popen(*argv)
+    out, err = proc.communicate(timeout=600)
+    return proc.returncode, out, err
+
+
+def with_footprint(data: dict, footprint, heading: float | None = None) -> dict:
+    data = dict(data, robot={"footprint": [list(v) for v in footprint]})
+    if heading is not None:
+        data["goal"] = [*data["goal"][:2], heading]
+    return data
+
+
+@pytest.mark.parametrize("footprint", [RECT, NOTCHED], ids=["rectangle", "notched"])
+def test_the_robot_body_is_the_footprint_with_its_wheels_and_casters_inside(footprint):
+    from sim.bullet import pb
+    from sim.world import World
+
+    scene = parse_scene(with_footprint(EMPTY_ARENA, footprint))
+    cfg = RobotConfig(radius=scene.robot_radius, footprint=scene.footprint)
+    with World(scene) as world:
+        robot = Robot(world, (0.0, 0.0, 0.0), cfg)
+        for _ in range(120):
+            world.step()
+        cid = world.client
+        lo, hi = pb.getAABB(robot.id, -1, physicsClientId=cid)  # the base: body prisms and casters
+        ox, oy = world.to_world(0.0, 0.0)
+        xs, ys = [x for x, _ in footprint], [y for _, y in footprint]
+        # Bullet pads an AABB by its collision margin (a few mm)
+        assert lo[0] - ox == pytest.approx(min(xs), abs=0.03) and hi[0] - ox == pytest.approx(
+            max(xs), abs=0.03
+        )
+        assert lo[1] - oy == pytest.approx(min(ys), abs=0.03) and hi[1] - oy == pytest.approx(
+            max(ys), abs=0.03
+        )
+        body = shapely.Polygon(footprint)
+        for link in (robot.left, robot.right):  # each wheel's outline seen from above is inside the footprint
+            wlo, whi = pb.getAABB(robot.id, link, physicsClientId=cid)
+            outline = shapely.box(
+                wlo[0] - ox + 0.004, wlo[1] - oy + 0.004, whi[0] - ox - 0.004, whi[1] - oy - 0.004
+            )
+            assert body.contains(outline)
+        x, y, th = robot.pose()
+        assert math.hypot(x, y) < 2e-3 and abs(th) < 2e-3  # it stands on its three points
+
+
+@pytest.mark.parametrize("v,omega", [(0.4, 0.0), (0.3, 1.0), (0.0, 1.0)])
+def test_a_footprint_robot_tracks_commanded_twist_as_the_disc_robot_does(v, omega):
+    cfg = RobotConfig(radius=math.hypot(0.45, 0.15), footprint=tuple(RECT))
+    v_m, omega_m = steady_state_twist(v, omega, cfg)
+    if v > 0:
+        assert v_m == pytest.approx(v, rel=0.05)
+    else:
+        assert abs(v_m) < 0.05 * abs(omega) * cfg.track / 2 + 0.02
+    assert omega_m == pytest.approx(omega, rel=0.05, abs=1e-3)
+
+
+def test_the_footprints_clearance_is_exact_where_it_can_be_the_least():
+    """Against shapely at every pose: equal where the bound says it may be the minimum, never above the true
+    value, and the minimum and every overlap are the true ones."""
+    scene = parse_scene(with_footprint(two_rooms(0.5), NOTCHED))
+    rng = np.random.default_rng(3)
+    poses = np.column_stack(
+        [rng.uniform(0, 10, 400), rng.uniform(0, 4, 400), rng.uniform(-math.pi, math.pi, 400)]
+    )
+    got = footprint_clearances(scene, poses, NOTCHED)
+    arena = shapely.box(*scene.bounds)
+    solid = shapely.union_all([o.polygon for o in scene.obstacles])
+    true = []
+    for x, y, th in poses:
+        body = footprint_at(NOTCHED, x, y, th)
+        overlap = body.intersects(solid) or not arena.contains(body)
+        true.append(-1.0 if overlap else min(body.distance(solid), body.distance(arena.exterior)))
+    true = np.array(true)
+    assert np.array_equal(got < 0, true < 0) and np.any(true < 0)
+    clear = true >= 0
+    assert np.all(got[clear] <= true[clear] + 1e-9)
+    # the least clearance over a trajectory that stays clear is the true one
+    assert footprint_clearances(scene, poses[clear], NOTCHED).min() == pytest.approx(
+        true[clear].min(), abs=1e-9
+    )
+    touching = np.flatnonzero(clear & (got <= 0.1 + 1e-9))
+    exact = footprint_clearances(scene, poses, NOTCHED, exact_below=0.1)
+    assert np.allclose(exact[touching], true[touching], atol=1e-9)
+
+
+def test_a_robot_across_a_corridor_narrower_than_its_disc_rotates_drives_through_and_faces_the_goal(tmp_path):
+    data = with_footprint(two_rooms(0.5), RECT, heading=math.pi / 2)
+    scene = parse_scene(data)
+    assert disc_bounds(scene, RECT).verdict == "undecided"  # the circumscribed disc has no path
+    path = tmp_path / "rooms.json"
+    path.write_text(json.dumps(data))
+    out = tmp_path / "out"
+    code, stdout, err = run_cli(["run", str(path), "--out", str(out)])
+    assert code == 0, err
+    report = json.loads((out / "rooms_0.5.json").read_text())
+    assert (
+        report["passed"]
+        and report["outcome"] == "success"
+        and report["checks_run"]
+        == [
+            "contacts",
+            "geometry",
+            "camera",
+        ]
+    )
+    assert report["contacts"] == 0 and report["overlap_pixels"] == 0 and report["frames_checked"] > 600
+    assert 0.09 <= report["min_clearance_m"] <= 0.1 + 1e-6  # the corridor leaves 0.1 m beside the body
+    robot = report["robot"]
+    assert robot["kind"] == "footprint" and robot["plan"]["how"] == "slices" and robot["plan"]["slices"] == 72
+    assert [m["motion"] for m in robot["plan"]["motions"]] == ["rotate", "drive", "rotate"]
+    assert robot["agent"]["max_lateral_m"] < scene.margin
+    t, x, y, theta = report["trajectory"][-1]
+    assert abs(math.remainder(theta - math.pi / 2, 2 * math.pi)) <= 0.05 and math.hypot(x - 8.5, y - 2) <= 0.1
+    for ext in ("png", "mp4"):
+        assert (out / f"rooms_0.5.{ext}").stat().st_size > 10_000
+
+
+def test_a_concave_robot_drives_the_corridor_in_pybullet_and_in_the_kinematic_world():
+    scene = parse_scene(with_footprint(two_rooms(0.5), NOTCHED))
+    for backend in ("pybullet", "kinematic"):
+        r = run_episode(EpisodeSpec(world=scene, backend=backend))
+        assert r.passed, (backend, r.outcome, r.proofs)
+        assert r.proofs["min_clearance_m"] == pytest.approx(0.1, abs=0.01)
+
+
+def test_a_corridor_with_two_bends_is_driven_with_every_proof_holding():
+    scene = parse_scene(with_footprint(two_bends(0.7), RECT))
+    assert disc_bounds(scene, RECT).verdict == "undecided"
+    r = run_episode(EpisodeSpec(world=scene, camera=True, fps=10))
+    p = r.proofs
+    assert r.passed and p["contacts"] == 0 and p["overlap_pixels"] == 0 and p["min_clearance_m"] >= 0, p
+    assert r.agent_stats["plan_how"] == "slices" and r.agent_stats["max_lateral_m"] < scene.margin
+
+
+def test_a_corridor_narrower_than_the_inscribed_disc_is_no_path_exit_3_within_a_second(tmp_path):
+    path = tmp_path / "narrow.json"
+    path.write_text(json.dumps(with_footprint(two_rooms(0.28), RECT)))
+    for argv in (["plan", str(path)], ["run", str(path), "--no-video", "--out", str(tmp_path / "o")]):
+        t0 = time.perf_counter()
+        code, stdout, err = run_cli(argv)
+        # a subprocess: its interpreter start and imports are in the time
+        assert code == 3 and time.perf_counter() - t0 < 1.0 + 2.5 * (argv[0] == "run"), (argv, err)
+    report = json.loads((tmp_path / "o" / "rooms_0.28.json").read_text())
+    assert report["status"] == "no_path" and report["outcome"] == "no_path"
+    assert report["robot"]["plan"]["how"] == "inscribed_disc"
+    assert "a proof" in report["robot"]["plan"]["meaning"]
+
+
+def test_agents_that_keep_their_distance_from_a_disc_refuse_a_footprint_in_one_line(tmp_path):
+    from sim.env import NavEnv
+
+    path = tmp_path / "rooms.json"
+    path.write_text(json.dumps(with_footprint(two_rooms(0.7), RECT)))
+    thin = tmp_path / "thin.json"
+    thin.write_text(
+        json.dumps(with_footprint(two_rooms(0.7), [(-0.05, -0.05), (0.4, -0.05), (0.4, 0.05), (-0.05, 0.05)]))
+    )
+    for argv, says in (
+        (["run", str(path), "--agent", "bug2", "--no-video"], "agent bug2 keeps its distances from a disc"),
+        (
+            [
+                "compare",
+                "--scenes",
+                str(path),
+                "--agents",
+                "planned,bug0",
+                "--no-video",
+                "--out",
+                str(tmp_path / "c"),
+            ],
+            "agent bug0 keeps its distances from a disc",
+        ),
+        (["run", str(thin), "--no-video"], "puts the wheels and casters inside the disc of 0.1 m"),
+    ):
+        code, stdout, err = run_cli(argv)
+        lines = err.strip().splitlines()
+        assert code == 2 and len(lines) == 1 and "robot.footprint: " in lines[0] and says in lines[0], err
+    env = NavEnv(scene=str(path), backend="kinematic")  # the env itself takes the footprint robot
+    obs, info = env.reset(seed=0)
+    assert info["optimal_path_length"] == pytest.approx(7.0, abs=0.2)  # the lattice plan's length
+    env.close()
+
+
+def test_the_kinematic_world_refuses_a_move_that_only_the_polygon_would_collide_in():
+    """Heading into a wall nose first: the inscribed disc would pass, the footprint's nose stops it."""
+    from sim.env import NavEnv
+
+    data = with_footprint(two_rooms(0.7), RECT)
+    data["start"] = [3.3, 1.0, 0.0]  # 0.7 m from the corridor's wall: the nose (0.45 m) reaches it first
+    env = NavEnv(scene=parse_scene(data), backend="kinematic", max_steps=40)
+    env.reset(seed=0)
+    bumped = False
+    for _ in range(30):
+        obs, _, terminated, truncated, info = env.step(np.array([0.4, 0.0], np.float32))
+        bumped |= bool(obs["bump"])
+    x = float(obs["pose"][0])
+    assert bumped and 3.5 < x < 4.0 - 0.45 + 1e-9
+    env.close()
