@@ -234,3 +234,27 @@ def test_the_kinematic_world_refuses_a_move_that_only_the_polygon_would_collide_
     x = float(obs["pose"][0])
     assert bumped and 3.5 < x < 4.0 - 0.45 + 1e-9
     env.close()
+
+
+def test_a_footprint_run_is_the_same_report_twice_and_its_clearance_sees_a_moving_obstacle():
+    from sim.runner import RunConfig, run_scene
+
+    scene = parse_scene(with_footprint(two_rooms(0.7), NOTCHED))
+    a, _ = run_scene(scene, None, RunConfig(video=False))
+    b, _ = run_scene(scene, None, RunConfig(video=False))
+    a.pop("timing"), b.pop("timing")
+    assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True) and a["passed"]
+    # a moving obstacle: the clearance follows it to where it is at each pose's time
+    data = with_footprint(two_rooms(0.7), RECT)
+    data["obstacles"].append(
+        {
+            "name": "box",
+            "vertices": [[1.6, 0.5], [2.0, 0.5], [2.0, 0.9], [1.6, 0.9]],
+            "motion": {"waypoints": [[0.0, 0.0], [0.0, 1.0]], "speed": 0.5},
+        }
+    )
+    moving = parse_scene(data)
+    poses = np.array([[1.5, 2.0, 0.0]] * 3)
+    times = np.array([0.0, 1.0, 2.0])  # the box's top edge at y = 0.9, 1.4 and 1.9: the body spans 1.85-2.15
+    got = footprint_clearances(moving, poses, RECT, times, exact_below=2.0)
+    assert got[:2] == pytest.approx([0.95, 0.45], abs=1e-9) and got[2] < 0
