@@ -258,3 +258,16 @@ def test_a_footprint_run_is_the_same_report_twice_and_its_clearance_sees_a_movin
     times = np.array([0.0, 1.0, 2.0])  # the box's top edge at y = 0.9, 1.4 and 1.9: the body spans 1.85-2.15
     got = footprint_clearances(moving, poses, RECT, times, exact_below=2.0)
     assert got[:2] == pytest.approx([0.95, 0.45], abs=1e-9) and got[2] < 0
+
+
+def test_a_footprint_robot_stops_before_an_obstacle_its_map_lacks_and_declares_blocked():
+    data = with_footprint(two_rooms(0.7), RECT)
+    data["start"] = [1.5, 2.0, 0.0]
+    data["obstacles"].append(
+        {"name": "unmapped", "vertices": [[2.6, 1.6], [2.9, 1.6], [2.9, 2.4], [2.6, 2.4]], "in_map": False}
+    )
+    world = parse_scene(data)
+    r = run_episode(EpisodeSpec(world=world))
+    assert r.outcome == "blocked" and r.proofs["contacts"] == 0 and r.proofs["min_clearance_m"] > 0
+    x, y, _ = r.trajectory[-1][1:]
+    assert 2.6 - 0.45 - 0.2 < x < 2.6 - 0.45  # stopped with its nose short of the box

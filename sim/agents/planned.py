@@ -9,7 +9,7 @@ phantom wall) it declares ``no_path``. The plain tracker, the baseline, has no c
 A footprint robot (a polygon, :mod:`planner.rotation`) is planned in (x, y, theta) on the map and its rotate
 and drive motions are executed by :class:`~sim.controller.MotionTracker`; its forward check stops it when a
 sensed point falls in the footprint (grown by ``body_margin``) swept over what is left of the current drive,
-up to ``min_check`` ahead.
+up to ``FOOTPRINT_CHECK`` ahead (and it declares ``blocked`` after ``blocked_s``, as the disc's does).
 """
 
 from __future__ import annotations
