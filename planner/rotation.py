@@ -114,6 +114,19 @@ class RotationPlan:
         """What the status means at this resolution."""
         if self.status is Status.SOLVED:
             return "a path, every motion checked against the footprint swept over its headings"
+        where = {Status.INVALID_START: "start", Status.INVALID_GOAL: "goal"}.get(self.status)
+        if where is not None:
+            if self.how == "inscribed_disc":
+                return f"invalid {where}: even the inscribed disc about the axle is not clear there (a proof)"
+            heading = (
+                "the start heading's slice"
+                if where == "start"
+                else "the goal heading's slice (or every slice)"
+            )
+            return (
+                f"invalid {where}: the footprint grown by the margin and swept over {heading} of "
+                f"{self.slices} is not clear there (finer slices may find the exact heading clear)"
+            )
         if self.how == "inscribed_disc":
             return "no path at all: the inscribed disc about the axle has none (a proof)"
         if self.expanded > MAX_NODES:

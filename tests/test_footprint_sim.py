@@ -271,3 +271,18 @@ def test_a_footprint_robot_stops_before_an_obstacle_its_map_lacks_and_declares_b
     assert r.outcome == "blocked" and r.proofs["contacts"] == 0 and r.proofs["min_clearance_m"] > 0
     x, y, _ = r.trajectory[-1][1:]
     assert 2.6 - 0.45 - 0.2 < x < 2.6 - 0.45  # stopped with its nose short of the box
+
+
+def test_a_start_pose_whose_footprint_overlaps_a_wall_is_an_invalid_start_not_a_missing_path():
+    from planner.plan import Status
+    from planner.rotation import plan_footprint
+    from sim.runner import RunConfig, run_scene
+
+    data = with_footprint(two_rooms(0.7), RECT)
+    data["start"] = [3.7, 1.0, 0.0]  # the centre is clear of the wall at x = 4, the nose 0.45 m ahead is not
+    scene = parse_scene(data)
+    plan = plan_footprint(scene, RECT)
+    assert plan.status is Status.INVALID_START and plan.meaning.startswith("invalid start: the footprint")
+    report, code = run_scene(scene, None, RunConfig(video=False))
+    assert code == 3 and report["status"] == "invalid_start" and report["outcome"] == "no_path"
+    assert report["robot"]["agent"]["plan_meaning"].startswith("invalid start")
