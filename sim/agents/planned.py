@@ -28,6 +28,9 @@ from sim.controller import PLAIN, MotionTracker, PlainPursuit, PursuitConfig, Re
 
 FOOTPRINT_CHECK = 0.15
 """How far ahead along a drive a footprint robot's forward check looks [m]."""
+START_SNAP = 1e-3
+"""A footprint robot whose first pose is this near the map's start (in metres and radians) plans from the
+map's start: the same search as the run's reference plan and the env's L* (the margin absorbs it)."""
 
 
 def track(waypoints: np.ndarray, cfg: AgentConfig, is_free):
@@ -105,15 +108,23 @@ class PlannedAgent(AgentBase):
         self.sensed = np.zeros((0, 2))
         self.blocked_for = 0.0
         self.controller = None
-        plan = plan_footprint(replace(scene, start=pose), scene.footprint, scene.goal_heading)
+        sx, sy, sth = scene.start
+        if (
+            math.hypot(pose[0] - sx, pose[1] - sy) <= START_SNAP
+            and abs(math.remainder(pose[2] - sth, math.tau)) <= START_SNAP
+        ):
+            start = scene.start  # where the map says it starts (one search for the run: plans are cached)
+        else:
+            start = pose
+        plan = plan_footprint(replace(scene, start=start), scene.footprint, scene.goal_heading)
         self.motion_plan = plan
         self.map_footprint = scene.footprint
         drives = [(m.x, m.y) for m in plan.motions if m.kind == "drive"]
-        self.waypoints = [(float(a), float(b)) for a, b in [pose[:2], *drives]] if drives else []
+        self.waypoints = [(float(a), float(b)) for a, b in [start[:2], *drives]] if drives else []
         if not plan.motions:
             self.status = Status.NO_PATH
             return
-        self.tracker = MotionTracker(pose[:2], plan.motions)
+        self.tracker = MotionTracker(start[:2], plan.motions)
         self._ahead = {}
 
     def _footprint_blocked(self, scan: Scan) -> bool:
