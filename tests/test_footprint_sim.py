@@ -213,10 +213,17 @@ def test_agents_that_keep_their_distance_from_a_disc_refuse_a_footprint_in_one_l
         code, stdout, err = run_cli(argv)
         lines = err.strip().splitlines()
         assert code == 2 and len(lines) == 1 and "robot.footprint: " in lines[0] and says in lines[0], err
+    from gymnasium.utils.env_checker import check_env
+
     env = NavEnv(scene=str(path), backend="kinematic")  # the env itself takes the footprint robot
     obs, info = env.reset(seed=0)
     assert info["optimal_path_length"] == pytest.approx(7.0, abs=0.2)  # the lattice plan's length
     env.close()
+    import gymnasium
+
+    made = gymnasium.make("sim:qfree/Nav-v0", scene=str(path), backend="kinematic", render_mode="rgb_array")
+    check_env(made.unwrapped)  # and keeps the contract RL libraries rely on
+    made.close()
 
 
 def test_the_kinematic_world_refuses_a_move_that_only_the_polygon_would_collide_in():
