@@ -296,8 +296,11 @@ def cspace_slices_figure(
     ax2.set_xlim(xmin, xmax)
     ax2.set_ylim(ymin, ymax)
     ax2.set_aspect("equal")
+    ax2.set_xlabel("x [m]")
+    ax2.set_ylabel("y [m]")
     ax2.set_title(title)
     fig.tight_layout()
+    fig.subplots_adjust(wspace=0.3)  # the 3-D axes' theta label clear of the flat panel
     fig.savefig(path, dpi=120, format="png")
     plt.close(fig)
 
