@@ -148,7 +148,7 @@ class PyBulletBackend:
         self.lidar_z = top + 0.01 if lowest > top + 0.03 else 0.5 * lowest
         """Height of the lidar's scan plane [m]."""
         self._cos, self._sin = np.cos(lidar.angles), np.sin(lidar.angles)
-        self._r0 = self.radius + 0.005  # Bullet's rays start just outside the robot's own body
+        self._r0 = _ray_starts(scene, lidar.angles)  # Bullet's rays start just outside the robot's own body
         casters = {"geometry": self._ranges_geometry, "bullet": self._ranges_bullet}
         if lidar.caster not in casters:
             raise ValueError(f"lidar caster must be one of {', '.join(casters)}, got {lidar.caster!r}")
@@ -321,9 +321,11 @@ class PyBulletBackend:
         u[:, 1] = self._sin * ct + self._cos * st
         centre = np.array([x, y, self.lidar_z])
         r0, r1 = self._r0, self.lidar.range_max
+        r0 = np.reshape(r0, (-1, 1)) if np.ndim(r0) else r0
         froms, tos = (centre + r0 * u).tolist(), (centre + r1 * u).tolist()
         hits = pb.rayTestBatch(froms, tos, physicsClientId=self.world.client)
         frac = np.array([h[2] for h in hits])  # a miss reports fraction 1.0
+        r0 = np.ravel(r0) if np.ndim(r0) else r0
         return r0 + frac * (r1 - r0)
 
     def render(self, size: tuple[int, int], trail) -> np.ndarray:
@@ -790,6 +792,26 @@ def _kinematic_frame(scene: Scene, backend, trail, size) -> np.ndarray:
 
     overlay = Overlay(cam, scene, np.array([scene.start[:2], scene.goal]), draw_path=False)
     return overlay.draw(img, trail, float(backend.time), float(backend.twist[0]), None, _Counts)
+
+
+def _ray_starts(scene: Scene, angles: np.ndarray) -> np.ndarray | float:
+    """Where each lidar ray leaves the robot's body, plus 5 mm [m]: the disc's radius, or along each bearing
+    the farthest crossing of the footprint's boundary (a long body's sides are nearer than its reach)."""
+    if scene.footprint is None:
+        return scene.robot_radius + 0.005
+    import shapely
+    from shapely.geometry import LineString
+
+    from planner.footprint import footprint_polygon
+
+    edge = footprint_polygon(scene.footprint).boundary
+    far = 2 * scene.robot_radius + 1.0
+    out = []
+    for a in np.asarray(angles, float):
+        cut = LineString([(0.0, 0.0), (far * math.cos(a), far * math.sin(a))]).intersection(edge)
+        pts = shapely.get_coordinates(cut)
+        out.append(float(np.max(np.hypot(pts[:, 0], pts[:, 1]))) if len(pts) else 0.0)
+    return np.array(out) + 0.005
 
 
 BACKENDS = {"pybullet": PyBulletBackend, "kinematic": KinematicEnvBackend}

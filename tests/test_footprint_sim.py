@@ -293,3 +293,19 @@ def test_a_start_pose_whose_footprint_overlaps_a_wall_is_an_invalid_start_not_a_
     report, code = run_scene(scene, None, RunConfig(video=False))
     assert code == 3 and report["status"] == "invalid_start" and report["outcome"] == "no_path"
     assert report["robot"]["agent"]["plan_meaning"].startswith("invalid start")
+
+
+def test_bullets_ray_casts_see_a_corridor_wall_nearer_than_the_footprints_reach():
+    """In a 0.5 m corridor the walls are 0.25 m from the lidar, the nose 0.45 m: Bullet's rays start where
+    each leaves the footprint, not outside its circumscribed disc, and read what the geometric lidar reads."""
+    from sim.env import NavEnv
+    from sim.kinematic import LidarConfig
+
+    data = with_footprint(two_rooms(0.5), NOTCHED)
+    data["start"] = [5.0, 2.0, 0.1]
+    scene = parse_scene(data)
+    a, b = (NavEnv(scene=scene, lidar=LidarConfig(caster=c)) for c in ("geometry", "bullet"))
+    ra, rb = a.reset(seed=0)[0]["lidar"], b.reset(seed=0)[0]["lidar"]
+    side = np.abs(np.sin(np.asarray(a.lidar.angles))) > 0.9  # the rays across the corridor
+    assert np.all(ra[side] < 0.3) and np.allclose(ra, rb, atol=0.015)
+    a.close(), b.close()
