@@ -39,6 +39,7 @@ from shapely.geometry import LineString, Polygon
 
 from planner.cspace import _ccw_array as _ccw
 from planner.cspace import convex_decomposition, minkowski_sum_convex, regular_polygon, rotate
+from planner.errors import SceneError
 from planner.footprint import circumscribed_radius, disc_bounds, footprint_polygon
 from planner.plan import Status
 from planner.scene import Scene
@@ -55,6 +56,9 @@ MAX_PRIMITIVE = 24
 """The longest grid vector a drive primitive may be [cells]."""
 JOIN_RANGE = 2.0
 """Nodes this near the goal [m] try to turn and drive straight to it (the lattice gets that near first)."""
+MAX_LATTICE = 50_000_000
+"""The most (point, slice) states a lattice may hold (its mask takes a byte each): the scene's bounds, the
+resolution and the slices decide it, so a larger one is refused (``SceneError`` on ``bounds``), not built."""
 MAX_NODES = 2_000_000
 """The lattice search gives up (no path at this resolution, said so) past this many expanded nodes."""
 
@@ -314,7 +318,10 @@ def _plan_footprint(scene, vertices, goal_heading, k_count, resolution, slices) 
     if slices is None:
         slices = Slices(scene, vertices, k_count)
     k_count = slices.k_count
-    found = _search(slices, (sx, sy, s_theta), (gx, gy), goal_heading, resolution)
+    try:
+        found = _search(slices, (sx, sy, s_theta), (gx, gy), goal_heading, resolution)
+    except LatticeTooLarge as exc:
+        raise SceneError(scene.source, "bounds", str(exc)) from None
     timing = {"bounds_s": t_bounds, "slices_s": slices.build_s, "search_s": found[3]}
     if found[0] is None:
         status = {-1: Status.INVALID_START, -2: Status.INVALID_GOAL}.get(found[2], Status.NO_PATH)
@@ -325,6 +332,17 @@ def _plan_footprint(scene, vertices, goal_heading, k_count, resolution, slices) 
     return RotationPlan(
         Status.SOLVED, motions, length, turned, "slices", k_count, resolution, found[2], timing
     )
+
+
+class LatticeTooLarge(ValueError):
+    """The lattice over the scene's bounds would hold more than :data:`MAX_LATTICE` states."""
+
+    def __init__(self, states: int, slices: int, resolution: float) -> None:
+        self.states = states
+        super().__init__(
+            f"a lattice of {slices} slices at {resolution:g} m over these bounds holds {states:.3g} states, "
+            f"more than {MAX_LATTICE:.0e}: take a coarser lattice (qfree plan --resolution) or fewer slices"
+        )
 
 
 def _search(slices: Slices, start, goal, goal_heading, h: float):
@@ -345,6 +363,9 @@ def _search(slices: Slices, start, goal, goal_heading, h: float):
     xmin, ymin, xmax, ymax = slices.bounds
     i0, i1 = math.floor((xmin - sx) / h), math.ceil((xmax - sx) / h)
     j0, j1 = math.floor((ymin - sy) / h), math.ceil((ymax - sy) / h)
+    states = n * (i1 - i0 + 1) * (j1 - j0 + 1)
+    if states > MAX_LATTICE:
+        raise LatticeTooLarge(states, n, h)
     gx_, gy_ = np.meshgrid(sx + h * np.arange(i0, i1 + 1), sy + h * np.arange(j0, j1 + 1), indexing="ij")
     # every lattice point's membership of every slice's free set, at once
     mask = np.stack([shapely.intersects_xy(f, gx_, gy_) for f in slices.free])

@@ -342,10 +342,6 @@ def cmd_plan(args) -> int:
     return EXIT_OK if result.solved else EXIT_NO_PATH
 
 
-MAX_LATTICE = 50_000_000
-"""The most (point, slice) states a footprint plan may hold: slices x lattice points of the bounds."""
-
-
 def _plan_footprint(scene, args) -> int:
     """``qfree plan`` of a footprint robot: rotate and drive motions in (x, y, theta)."""
     from planner.errors import UsageError
@@ -363,13 +359,6 @@ def _plan_footprint(scene, args) -> int:
                 f"qfree plan: {flag}: {scene.source} has a footprint robot, planned in (x, y, theta) "
                 "(--slices, --resolution, --margin)"
             )
-    xmin, ymin, xmax, ymax = scene.bounds
-    states = args.slices * ((xmax - xmin) / args.resolution + 1) * ((ymax - ymin) / args.resolution + 1)
-    if states > MAX_LATTICE:
-        raise UsageError(
-            f"qfree plan: --resolution: {args.resolution:g} m with {args.slices} slices makes {states:.3g} "
-            f"states on {scene.source}'s bounds, more than {MAX_LATTICE:.0e}: take a coarser lattice"
-        )
     if args.margin is not None:
         from dataclasses import replace
 

@@ -309,3 +309,21 @@ def test_bullets_ray_casts_see_a_corridor_wall_nearer_than_the_footprints_reach(
     side = np.abs(np.sin(np.asarray(a.lidar.angles))) > 0.9  # the rays across the corridor
     assert np.all(ra[side] < 0.3) and np.allclose(ra, rb, atol=0.015)
     a.close(), b.close()
+
+
+def test_a_lattice_the_bounds_make_too_large_is_refused_in_one_line_before_it_is_built(tmp_path):
+    """A 2 km arena whose only way is a corridor the circumscribed disc cannot enter: the lattice over its
+    bounds would hold 1e11 states; qfree run says so (exit 2) instead of allocating them."""
+    data = with_footprint(two_rooms(0.5), RECT)
+    data["bounds"] = [0, 0, 2000, 2000]
+    data["obstacles"][1]["vertices"] = [[4, 2.25], [6, 2.25], [6, 2000], [4, 2000]]
+    path = tmp_path / "huge.json"
+    path.write_text(json.dumps(data))
+    t0 = time.perf_counter()
+    code, _, err = run_cli(["run", str(path), "--no-video", "--out", str(tmp_path / "o")])
+    lines = err.strip().splitlines()
+    assert (
+        code == 2 and len(lines) == 1 and "huge.json: bounds: a lattice of 72 slices at 0.05 m" in lines[0]
+    ), err
+    assert "take a coarser lattice" in lines[0] and time.perf_counter() - t0 < 30
+    assert not (tmp_path / "o" / "rooms_0.5.json").exists()  # nothing half-written
