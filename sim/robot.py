@@ -84,20 +84,13 @@ class RobotConfig:
 
 
 def prism_pieces(footprint, z0: float, height: float) -> list[str]:
-    """OBJ texts, one closed convex prism per convex piece of the footprint, from z0 to z0 + height."""
+    """OBJ texts, one closed convex prism per convex piece of the footprint, from z0 to z0 + height (a file
+    each: one collision mesh per piece)."""
     from planner.cspace import convex_decomposition
     from planner.footprint import footprint_polygon
+    from sim.world import prism_obj
 
-    out = []
-    for piece in convex_decomposition(footprint_polygon(footprint)):
-        n = len(piece)
-        lines = [f"v {x:.9f} {y:.9f} {z0:.9f}" for x, y in piece]
-        lines += [f"v {x:.9f} {y:.9f} {z0 + height:.9f}" for x, y in piece]
-        lines.append("f " + " ".join(str(i + 1) for i in reversed(range(n))))
-        lines.append("f " + " ".join(str(n + i + 1) for i in range(n)))
-        lines += [f"f {i + 1} {(i + 1) % n + 1} {n + (i + 1) % n + 1} {n + i + 1}" for i in range(n)]
-        out.append("\n".join(lines) + "\n")
-    return out
+    return [prism_obj([piece], height, z0) for piece in convex_decomposition(footprint_polygon(footprint))]
 
 
 def robot_urdf(cfg: RobotConfig, marker_z: float, meshes: Path | None = None) -> str:

@@ -47,17 +47,19 @@ class Body:
     """``obstacle`` or ``wall``."""
 
 
-def _prism_obj(pieces: list[np.ndarray], height: float) -> str:
-    """Wavefront OBJ text: one closed convex prism per piece, each its own ``o`` group."""
+def prism_obj(pieces: list[np.ndarray], height: float, z0: float = 0.0) -> str:
+    """Wavefront OBJ text: one closed convex prism per piece (from ``z0`` up ``height``), each its own ``o``
+    group."""
     lines = []
     base = 1
     for k, piece in enumerate(pieces):
         n = len(piece)
         lines.append(f"o piece{k}")
+        bottom = "0" if z0 == 0.0 else f"{z0:.9f}"  # (the world's obstacles stand on the ground)
         for x, y in piece:
-            lines.append(f"v {x:.9f} {y:.9f} 0")
+            lines.append(f"v {x:.9f} {y:.9f} {bottom}")
         for x, y in piece:
-            lines.append(f"v {x:.9f} {y:.9f} {height:.9f}")
+            lines.append(f"v {x:.9f} {y:.9f} {z0 + height:.9f}")
         bottom = " ".join(str(base + i) for i in reversed(range(n)))
         top = " ".join(str(base + n + i) for i in range(n))
         lines.append(f"f {bottom}")
@@ -168,7 +170,7 @@ class World:
         local = verts - centre  # mesh near its body origin keeps Bullet's float32 math accurate
         pieces = convex_decomposition(Polygon(local))
         path = Path(self._tmp.name) / f"obstacle{k}.obj"
-        path.write_text(_prism_obj(pieces, o.height))
+        path.write_text(prism_obj(pieces, o.height))
         col = pb.createCollisionShape(pb.GEOM_MESH, fileName=str(path), physicsClientId=self.client)
         mv, mi = _visual_mesh(local, o.height)
         vis = pb.createVisualShape(
