@@ -321,11 +321,9 @@ class PyBulletBackend:
         u[:, 1] = self._sin * ct + self._cos * st
         centre = np.array([x, y, self.lidar_z])
         r0, r1 = self._r0, self.lidar.range_max
-        r0 = np.reshape(r0, (-1, 1)) if np.ndim(r0) else r0
-        froms, tos = (centre + r0 * u).tolist(), (centre + r1 * u).tolist()
+        froms, tos = (centre + r0[:, None] * u).tolist(), (centre + r1 * u).tolist()
         hits = pb.rayTestBatch(froms, tos, physicsClientId=self.world.client)
         frac = np.array([h[2] for h in hits])  # a miss reports fraction 1.0
-        r0 = np.ravel(r0) if np.ndim(r0) else r0
         return r0 + frac * (r1 - r0)
 
     def render(self, size: tuple[int, int], trail) -> np.ndarray:
@@ -794,11 +792,11 @@ def _kinematic_frame(scene: Scene, backend, trail, size) -> np.ndarray:
     return overlay.draw(img, trail, float(backend.time), float(backend.twist[0]), None, _Counts)
 
 
-def _ray_starts(scene: Scene, angles: np.ndarray) -> np.ndarray | float:
+def _ray_starts(scene: Scene, angles: np.ndarray) -> np.ndarray:
     """Where each lidar ray leaves the robot's body, plus 5 mm [m]: the disc's radius, or along each bearing
     the farthest crossing of the footprint's boundary (a long body's sides are nearer than its reach)."""
     if scene.footprint is None:
-        return scene.robot_radius + 0.005
+        return np.full(len(angles), scene.robot_radius + 0.005)
     import shapely
     from shapely.geometry import LineString
 
