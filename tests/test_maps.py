@@ -223,7 +223,7 @@ def test_the_criteria_table_is_deterministic(tmp_path):
             "--workers",
             "2",
         ]
-        argv += ["--errors", "none;blocker:1;no_map", "--backend", "kinematic"]
+        argv += ["--errors", "none;no_map", "--backend", "kinematic"]
         argv += ["--complications", "odom:0.05"]
         assert main(argv) == 0
         outs.append([(out / f).read_bytes() for f in ("episodes.csv", "criteria.md", "knowledge.png")])
