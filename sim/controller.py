@@ -279,11 +279,8 @@ class MotionConfig:
 class MotionCommand:
     v: float
     omega: float
-    index: int
-    """The motion being executed (len(motions) when all are done)."""
-    lateral: float
-    """Distance off the current drive's line [m] (0 on a rotation)."""
     done: bool
+    """Every motion is done (v and omega are 0)."""
 
 
 class MotionTracker:
@@ -325,7 +322,7 @@ class MotionTracker:
                     self._advance()
                     continue
                 omega = math.copysign(min(c.turn_speed, max(c.min_turn, c.turn_gain * abs(err))), err)
-                return MotionCommand(0.0, omega, self.index, 0.0, False)
+                return MotionCommand(0.0, omega, False)
             ox, oy = self.origin
             ux, uy = math.cos(m.theta), math.sin(m.theta)
             length = (m.x - ox) * ux + (m.y - oy) * uy
@@ -341,5 +338,5 @@ class MotionTracker:
             herr = math.atan2(math.sin(m.theta + lean - th), math.cos(m.theta + lean - th))
             omega = c.heading_gain * herr
             self.v = v
-            return MotionCommand(v, omega, self.index, lateral, False)
-        return MotionCommand(0.0, 0.0, self.index, 0.0, True)
+            return MotionCommand(v, omega, False)
+        return MotionCommand(0.0, 0.0, True)

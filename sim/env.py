@@ -828,9 +828,10 @@ def _as_scene(spec) -> Scene:
         raise TypeError(
             f"a scene is a bundled name, a path, a scene dict or a Scene, got {type(spec).__name__}"
         )
-    from sim.limits import robot_problem
+    if scene.footprint is not None:  # (a disc of any radius runs; the CLI refuses what it cannot build)
+        from sim.limits import robot_problem
 
-    problem = robot_problem(scene, "qfree/Nav-v0")
-    if problem and scene.footprint is not None:
-        raise ValueError(problem)
+        problem = robot_problem(scene, "qfree/Nav-v0")
+        if problem:
+            raise ValueError(problem)
     return scene

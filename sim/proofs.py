@@ -408,9 +408,11 @@ def footprint_clearances(
         raise ValueError("footprint_clearances: poses need a heading column (x, y, theta)")
     centre = clearances(scene, poses, 0.0, times)
     r_in, r_out = inscribed_radius(footprint), circumscribed_radius(footprint)
-    lower, upper = centre - r_out, centre - r_in
+    lower = centre - r_out
+    # the inscribed disc bounds the clearance above only about an origin inside the footprint
+    upper = centre - r_in if r_in > 0 else np.full(len(poses), np.inf)
     out = lower.copy()
-    todo = np.flatnonzero(lower <= max(float(upper.min()), exact_below, 0.0))
+    todo = np.flatnonzero(lower <= max(float(upper.min()), exact_below, 0.0))  # all of them without r_in
     if not len(todo):
         return out
     placed = _placed(footprint, poses[todo])

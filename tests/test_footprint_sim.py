@@ -92,20 +92,25 @@ def test_a_footprint_robot_tracks_commanded_twist_as_the_disc_robot_does(v, omeg
     assert omega_m == pytest.approx(omega, rel=0.05, abs=1e-3)
 
 
-def test_the_footprints_clearance_is_exact_where_it_can_be_the_least():
+AHEAD = [(0.1, -0.1), (0.5, -0.1), (0.5, 0.1), (0.1, 0.1)]
+"""A footprint whose origin is outside it (no inscribed disc: the bound from above does not hold)."""
+
+
+@pytest.mark.parametrize("shape", [NOTCHED, AHEAD], ids=["notched", "origin-outside"])
+def test_the_footprints_clearance_is_exact_where_it_can_be_the_least(shape):
     """Against shapely at every pose: equal where the bound says it may be the minimum, never above the true
     value, and the minimum and every overlap are the true ones."""
-    scene = parse_scene(with_footprint(two_rooms(0.5), NOTCHED))
+    scene = parse_scene(with_footprint(two_rooms(0.5), shape))
     rng = np.random.default_rng(3)
     poses = np.column_stack(
         [rng.uniform(0, 10, 400), rng.uniform(0, 4, 400), rng.uniform(-math.pi, math.pi, 400)]
     )
-    got = footprint_clearances(scene, poses, NOTCHED)
+    got = footprint_clearances(scene, poses, shape)
     arena = shapely.box(*scene.bounds)
     solid = shapely.union_all([o.polygon for o in scene.obstacles])
     true = []
     for x, y, th in poses:
-        body = footprint_at(NOTCHED, x, y, th)
+        body = footprint_at(shape, x, y, th)
         overlap = body.intersects(solid) or not arena.contains(body)
         true.append(-1.0 if overlap else min(body.distance(solid), body.distance(arena.exterior)))
     true = np.array(true)
@@ -113,11 +118,11 @@ def test_the_footprints_clearance_is_exact_where_it_can_be_the_least():
     clear = true >= 0
     assert np.all(got[clear] <= true[clear] + 1e-9)
     # the least clearance over a trajectory that stays clear is the true one
-    assert footprint_clearances(scene, poses[clear], NOTCHED).min() == pytest.approx(
+    assert footprint_clearances(scene, poses[clear], shape).min() == pytest.approx(
         true[clear].min(), abs=1e-9
     )
     touching = np.flatnonzero(clear & (got <= 0.1 + 1e-9))
-    exact = footprint_clearances(scene, poses, NOTCHED, exact_below=0.1)
+    exact = footprint_clearances(scene, poses, shape, exact_below=0.1)
     assert np.allclose(exact[touching], true[touching], atol=1e-9)
 
 
@@ -247,7 +252,10 @@ def test_a_footprint_run_is_the_same_report_twice_and_its_clearance_sees_a_movin
     from sim.runner import RunConfig, run_scene
 
     scene = parse_scene(with_footprint(two_rooms(0.7), NOTCHED))
+    import planner.rotation
+
     a, _ = run_scene(scene, None, RunConfig(video=False))
+    planner.rotation._plans.clear()  # the second run searches again, not from the cache
     b, _ = run_scene(scene, None, RunConfig(video=False))
     a.pop("timing"), b.pop("timing")
     assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True) and a["passed"]
@@ -327,3 +335,12 @@ def test_a_lattice_the_bounds_make_too_large_is_refused_in_one_line_before_it_is
     ), err
     assert "take a coarser lattice" in lines[0] and time.perf_counter() - t0 < 30
     assert not (tmp_path / "o" / "rooms_0.5.json").exists()  # nothing half-written
+
+
+def test_a_footprint_ahead_of_its_origin_gets_its_least_clearance_exactly():
+    """The origin 2 cm from a wall, the body 12 cm from it; elsewhere the body 10 cm from a wall, the origin
+    60 cm: the origin's distance is no bound from above, so both are measured and the least is 0.10 m."""
+    scene = parse_scene(with_footprint(two_rooms(0.5), AHEAD))
+    poses = np.array([[0.02, 2.0, 0.0], [0.6, 2.0, math.pi]])
+    got = footprint_clearances(scene, poses, AHEAD)
+    assert got == pytest.approx([0.12, 0.1], abs=1e-9)

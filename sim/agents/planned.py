@@ -105,7 +105,6 @@ class PlannedAgent(AgentBase):
     def _reset_footprint(self, scene, pose) -> None:
         from planner.rotation import plan_footprint
 
-        self.sensed = np.zeros((0, 2))
         self.blocked_for = 0.0
         self.controller = None
         sx, sy, sth = scene.start
@@ -133,7 +132,7 @@ class PlannedAgent(AgentBase):
         if t.done or t.motions[t.index].kind != "drive" or not np.any(scan.hit):
             return False
         m = t.motions[t.index]
-        x, y, th = scan.pose
+        x, y, _ = scan.pose
         left = (m.x - x) * math.cos(m.theta) + (m.y - y) * math.sin(m.theta)
         ahead = round(min(FOOTPRINT_CHECK, max(left, 0.0)), 2)
         if ahead not in self._ahead:
