@@ -99,7 +99,7 @@ def junit_xml(results: list[tuple[Scene, dict, dict[str, str], int, float]], age
     """JUnit XML: a ``testsuites`` root holding one ``testsuite``, one ``testcase`` per scene, a ``failure``
     (message: the first failed proof; type: its kind) for each scene that did not pass."""
     from sim.api import first_failure
-    from sim.runner import versions
+    from sim.provenance import versions
 
     failures = sum(code != EXIT_OK for *_, code, _ in results)
     total = sum(wall for *_, wall in results)
@@ -114,7 +114,7 @@ def junit_xml(results: list[tuple[Scene, dict, dict[str, str], int, float]], age
     suite = ET.SubElement(root, "testsuite", {"name": f"qfree check [{agent}]", **counts})
     props = ET.SubElement(suite, "properties")
     for k, v in versions().items():
-        ET.SubElement(props, "property", {"name": k, "value": v})
+        ET.SubElement(props, "property", {"name": k, "value": v or ""})
     for scene, report, files, code, wall in results:
         case = ET.SubElement(
             suite,

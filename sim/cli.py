@@ -32,6 +32,19 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
+class _Version(argparse.Action):
+    """``--version``: computed only when asked (it may run git)."""
+
+    def __init__(self, option_strings, dest, help=None) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        from sim.provenance import version_line
+
+        print(version_line())
+        parser.exit(0)
+
+
 CSPACE_HELP = "the disc's C-obstacles for L* and the planned agent: circumscribed 32-gons or exact (arcs)"
 
 
@@ -152,6 +165,11 @@ def build_parser() -> argparse.ArgumentParser:
     from planner.visibility import METHODS
 
     parser = _Parser(prog="qfree", description="C-space, visibility graphs, PyBullet runs and Bug agents.")
+    parser.add_argument(
+        "--version",
+        action=_Version,
+        help="print the version, the git commit (from a checkout) and the source digest, and exit",
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("plan", help="shortest collision-free path of a scene")
@@ -266,8 +284,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--cluster",
         type=cluster_address,
         default=None,
-        help='run on Dask (pip install "qfree[cluster]"): local:K starts K workers here, tcp://HOST:8786 '
-        "uses a running scheduler (--workers is then unused)",
+        help='run on Dask (pip install ".[cluster]" in qfree\'s folder; every worker must run the same '
+        "qfree: README, Sweeps): local:K starts K workers here, tcp://HOST:8786 uses a running scheduler "
+        "(--workers is then unused; default: the pool of --workers)",
     )
     m.add_argument(
         "--resume",

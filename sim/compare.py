@@ -465,7 +465,7 @@ def compare_command(args) -> int:
     from planner.perturb import describe
     from sim.outputs import OutputSet, output_path, prepare_dir
     from sim.report import report_html
-    from sim.sweep import Failure, csv_line, engine, read_log, run_job, sweep
+    from sim.sweep import Failure, csv_line, engine, read_log, run_job, same_qfree, sweep
 
     agents = [a for a in args.agents.split(",") if a]
     if not agents:
@@ -538,39 +538,43 @@ def compare_command(args) -> int:
             done = {k: line for k, line in done.items() if Path(jobs[k].spec.video).exists()}
     header = csv_line(dict(zip(FIELDS, FIELDS, strict=True)), FIELDS)
     stale = [output_path(out, *f) for f in (("summary", ".md"), ("compare", ".png"), ("report", ".html"))]
-    with OutputSet(out) as files:
-        files.temp(state_path).write_text(json.dumps(manifest | {"complete": False}, indent=1) + "\n")
-        files.temp(log_path).write_text(header + "".join(done[k] for k in sorted(done)), newline="")
-        files.commit(replaces=stale)
-    todo = [k for k in range(len(jobs)) if k not in done]
-    failed = 0  # error rows of an earlier run were dropped from the log: they run again
-    wall0 = time.perf_counter()
-    bar = progress(len(jobs), len(done))
+    # the engine first: a cluster whose workers run another qfree is refused before any file is written
     runner = engine(args.workers, args.cluster)
     try:
-        with open(log_path, "a", newline="", encoding="utf-8") as log:
-            results = sweep(run_job, jobs, runner, todo)
-            try:
-                for k, result in results:
-                    if isinstance(result, Failure):
-                        row, mp4 = error_row(jobs[k], result.error), None
-                        failed += 1
-                    else:
-                        row, mp4 = result
-                    if mp4 is not None:  # the video first, so a row in the log has its video
-                        with OutputSet(videos) as clip:
-                            clip.temp(Path(jobs[k].spec.video)).write_bytes(mp4)
-                            clip.commit()
-                    done[k] = csv_line(row, FIELDS)
-                    log.write(done[k])
-                    log.flush()
-                    bar.update()
-                    bar.set_postfix_str(f"failed {failed}", refresh=False)
-            finally:
-                results.close()
+        with OutputSet(out) as files:
+            files.temp(state_path).write_text(json.dumps(manifest | {"complete": False}, indent=1) + "\n")
+            files.temp(log_path).write_text(header + "".join(done[k] for k in sorted(done)), newline="")
+            files.commit(replaces=stale)
+        todo = [k for k in range(len(jobs)) if k not in done]
+        failed = 0  # error rows of an earlier run were dropped from the log: they run again
+        wall0 = time.perf_counter()
+        bar = progress(len(jobs), len(done))
+        try:
+            with open(log_path, "a", newline="", encoding="utf-8") as log:
+                results = sweep(run_job, jobs, runner, todo)
+                try:
+                    for k, result in results:
+                        if isinstance(result, Failure):
+                            row, mp4 = error_row(jobs[k], result.error), None
+                            failed += 1
+                        else:
+                            row, mp4, ran = result
+                            same_qfree(f"the worker that ran episode {'/'.join(key_of(jobs[k]))}", ran)
+                        if mp4 is not None:  # the video first, so a row in the log has its video
+                            with OutputSet(videos) as clip:
+                                clip.temp(Path(jobs[k].spec.video)).write_bytes(mp4)
+                                clip.commit()
+                        done[k] = csv_line(row, FIELDS)
+                        log.write(done[k])
+                        log.flush()
+                        bar.update()
+                        bar.set_postfix_str(f"failed {failed}", refresh=False)
+                finally:
+                    results.close()
+        finally:
+            bar.close()
     finally:
         runner.close()
-        bar.close()
     text = header + "".join(done[k] for k in range(len(jobs)))
     rows = [parse_row(r) for r in csv.DictReader(text.splitlines())]
     table = summary(rows)

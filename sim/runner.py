@@ -10,7 +10,6 @@ import contextlib
 import hashlib
 import json
 import math
-import platform
 import sys
 import time
 from dataclasses import dataclass
@@ -26,6 +25,7 @@ from sim.controller import Path as TrackPath
 from sim.controller import PursuitConfig
 from sim.env import CONTROL_HZ
 from sim.episode import EpisodeResult, EpisodeSpec, executed_length, run_episode
+from sim.provenance import versions
 
 REPORT_FORMAT = "qfree-report/1"
 
@@ -53,24 +53,6 @@ class RunConfig:
     """Other :class:`~sim.agents.AgentConfig` overrides."""
     cspace: str = DISC_CSPACE
     """How L* and the planned agent draw the disc's C-obstacles: ``polygonal`` or ``exact``."""
-
-
-def versions() -> dict:
-    import importlib.metadata as md
-
-    def v(pkg: str) -> str:
-        try:
-            return md.version(pkg)
-        except md.PackageNotFoundError:
-            return "unknown"
-
-    return {
-        "qfree": v("qfree"),
-        "python": platform.python_version(),
-        "pybullet": v("pybullet"),
-        "numpy": v("numpy"),
-        "shapely": v("shapely"),
-    }
 
 
 def scene_digest(scene: Scene) -> str:

@@ -6,8 +6,11 @@ An engine runs one episode a task and hands back a ``concurrent.futures.Future``
   segfault, an out-of-memory kill) breaks the whole pool; the sweep rebuilds it and runs each episode that was
   in flight then again, alone, so the one that killed its worker is known: dying a second time makes it an
   ``error`` row, and the sweep goes on.
-- :class:`Dask` is ``dask.distributed`` (``pip install "qfree[cluster]"``): ``local:K`` starts a local
-  cluster of K single-threaded worker processes, ``tcp://HOST:PORT`` joins a running scheduler. Dask itself
+- :class:`Dask` is ``dask.distributed`` (``pip install ".[cluster]"`` from this project's folder):
+  ``local:K`` starts a local cluster of K single-threaded worker processes, ``tcp://HOST:PORT`` joins a
+  running scheduler. Every worker must run the same qfree as the sweep's machine (the same version and the
+  same source digest, :mod:`sim.provenance`): the workers are asked at the start, and each episode's result
+  says which source ran it, so a worker of another qfree stops the sweep with a one-line error. Dask itself
   re-runs the task of a worker that died (the local cluster allows one such retry, ``allowed-failures`` 1; a
   remote scheduler has its own setting), then fails it with ``KilledWorker``. Dask blames every task the dead
   worker held, so the sweep runs such an episode once more, alone; dying then makes it an ``error`` row.
@@ -34,6 +37,7 @@ from pathlib import Path
 
 from planner.errors import UsageError
 from planner.scene import printable
+from sim.provenance import identity
 
 RETRIES = 1
 """How many times an episode that raised (or whose worker died) is run again before it is an ``error`` row."""
@@ -68,18 +72,30 @@ def one_line(exc: BaseException) -> str:
     return printable(f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__, 200)
 
 
-def run_job(job) -> tuple[dict, bytes | None]:
-    """The worker's part of one episode (a :class:`sim.compare.Job`): its CSV row and, when the job asks for a
-    video, the MP4's bytes (``None`` if the episode wrote none). The MP4 is written in a folder of the
-    worker's own and removed there."""
+def run_job(job) -> tuple[dict, bytes | None, dict]:
+    """The worker's part of one episode (a :class:`sim.compare.Job`): its CSV row, when the job asks for a
+    video the MP4's bytes (``None`` if the episode wrote none), and which qfree ran it
+    (:func:`sim.provenance.identity`). The MP4 is written in a folder of the worker's own, removed there."""
     from sim.compare import episode_row
 
     if job.spec.video is None:
-        return episode_row(job), None
+        return episode_row(job), None, identity()
     with tempfile.TemporaryDirectory(prefix="qfree-video-") as folder:
         local = Path(folder) / "episode.mp4"
         row = episode_row(replace(job, spec=replace(job.spec, video=local)))
-        return row, local.read_bytes() if local.exists() else None
+        return row, local.read_bytes() if local.exists() else None, identity()
+
+
+def same_qfree(where: str, theirs: dict, option: str = "--cluster") -> None:
+    """Refuse, in one line, a worker whose qfree (version and source digest) is not this process's."""
+    mine = identity()
+    if (theirs.get("qfree"), theirs.get("source")) != (mine["qfree"], mine["source"]):
+        version, source = (printable(str(theirs.get(k))) for k in ("qfree", "source"))
+        raise UsageError(
+            f"qfree compare: {option}: {printable(where, 80)} runs qfree {version} (source {source}), this "
+            f"machine qfree {mine['qfree']} (source {mine['source']}): install the same wheel on every "
+            "worker (README: Sweeps)"
+        )
 
 
 def _die_with_parent(parent: int) -> None:
@@ -154,7 +170,9 @@ class Dask:
             import dask
             from distributed import Client, LocalCluster
         except ImportError:
-            raise UsageError('qfree compare: --cluster: needs Dask: pip install "qfree[cluster]"') from None
+            raise UsageError(
+                'qfree compare: --cluster: needs Dask: pip install ".[cluster]" in qfree\'s folder'
+            ) from None
         self.address = address
         self._cluster = None
         if address.startswith("local:"):
@@ -177,12 +195,29 @@ class Dask:
                     f"qfree compare: --cluster: cannot reach the scheduler at {printable(address, 120)} "
                     f"({one_line(exc)})"
                 ) from None
+        try:
+            self._same_qfree()
+        except BaseException:
+            self.close()
+            raise
         self._executor = self.client.get_executor(pure=False)
         self._slots, self._asked = 1, -1e9
         self.client.run(_import, _episode_modules())  # as a forked pool worker has them: at start, once
 
     def __repr__(self) -> str:
         return f"Dask({self.address})"
+
+    def _same_qfree(self) -> None:
+        """Every worker connected now runs this qfree (one that joins later is checked by its results)."""
+        try:
+            theirs = self.client.run(identity)
+        except Exception as exc:
+            raise UsageError(
+                f"qfree compare: --cluster: a worker cannot run this qfree ({one_line(exc)}): install the "
+                "same wheel on every worker (README: Sweeps)"
+            ) from None
+        for address, ident in sorted(theirs.items()):
+            same_qfree(f"worker {address}", ident)
 
     @property
     def slots(self) -> int:
@@ -209,7 +244,9 @@ class Dask:
         """Nothing to rebuild: the sweep calls this only for an engine whose ``restarts`` is True."""
 
     def close(self) -> None:
-        self._executor.shutdown(wait=False)
+        executor = getattr(self, "_executor", None)
+        if executor is not None:
+            executor.shutdown(wait=False)
         self.client.close()
         if self._cluster is not None:
             self._cluster.close()

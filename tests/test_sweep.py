@@ -426,3 +426,60 @@ def test_report_html_renders_tables_charts_and_a_playing_video_in_headless_chrom
             assert all(u.startswith(("file://", "data:")) for u in requests), requests
         finally:
             browser.close()
+
+
+def test_a_worker_running_another_qfree_stops_the_sweep_in_one_line(tmp_path, capsys):
+    """A Dask worker that imports a qfree whose source differs by one comment (another version, on another
+    machine): ``qfree compare --cluster`` refuses it before any episode runs or any file is written."""
+    import re
+
+    from distributed import Client, LocalCluster
+
+    other = tmp_path / "other-qfree"
+    for package in ("planner", "sim", "scenes"):
+        shutil.copytree(ROOT / package, other / package, ignore=shutil.ignore_patterns("__pycache__"))
+    with open(other / "sim" / "limits.py", "a") as f:
+        f.write("\n# another qfree\n")
+    with LocalCluster(n_workers=0, dashboard_address=None, scheduler_port=0) as cluster:
+        address = cluster.scheduler_address
+        env = {**os.environ, "PYTHONPATH": str(other)}
+        cmd = [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1"]
+        worker = subprocess.Popen([*cmd, "--no-dashboard"], env=env, cwd=tmp_path, stderr=subprocess.DEVNULL)
+        try:
+            with Client(address) as client:
+                client.wait_for_workers(1, timeout=60)
+                (theirs,) = client.run(lambda: __import__("sim.provenance").provenance.source_digest()).values()
+            code = main([*SMALL, "--no-video", "--out", str(tmp_path / "o"), "--cluster", address])
+        finally:
+            worker.terminate()
+            worker.wait(30)
+    from sim.provenance import source_digest
+
+    assert theirs != source_digest()  # the worker really imported the other copy
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert re.fullmatch(
+        rf"error: qfree compare: --cluster: worker tcp://\S+ runs qfree \S+ \(source {theirs}\), this machine "
+        rf"qfree \S+ \(source {source_digest()}\): install the same wheel on every worker \(README: Sweeps\)",
+        err[0],
+    ), err[0]
+    assert not any(p.is_file() for p in (tmp_path / "o").rglob("*"))  # nothing written
+
+
+def test_version_names_the_distribution_the_commit_and_the_source(capsys):
+    import importlib.metadata
+    import re
+
+    from sim.provenance import commit, source_digest, versions
+
+    version = importlib.metadata.version("qfree")
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--version"])
+    assert exit_info.value.code == 0
+    line = capsys.readouterr().out.strip()
+    where = f"commit {commit()}" if commit() else "not a git checkout"
+    assert line == f"qfree {version} ({where}; source {source_digest()})"
+    assert re.fullmatch(r"[0-9a-f]{16}", source_digest())
+    v = versions()
+    assert (v["qfree"], v["commit"], v["source"]) == (version, commit(), source_digest())
