@@ -144,7 +144,7 @@ def junit_xml(results: list[tuple[Scene, dict, dict[str, str], int, float]], age
 
 
 def check_command(args) -> int:
-    from sim.outputs import OutputSet, prepare_dir
+    from sim.outputs import OutputSet, prepare_dir, prepare_file
 
     scenes, errors = collect(args.scenes, args.agent)
     if errors:
@@ -153,9 +153,7 @@ def check_command(args) -> int:
         return EXIT_BAD_INPUT
     out = prepare_dir(args.out) if args.out is not None else None
     if args.junit is not None:
-        prepare_dir(args.junit.parent, "--junit")
-        if args.junit.exists() and not args.junit.is_file():
-            raise UsageError(f"--junit: {printable(str(args.junit), 200)} exists and is not a file")
+        prepare_file(args.junit, "--junit")
     options = {
         "agent": args.agent,
         "controller": args.controller,

@@ -111,14 +111,13 @@ def _divides_physics(text: str) -> int:
 
 
 def _file_ending(suffix: str):
-    """An argparse type: a file name ending in ``suffix`` in a folder that exists."""
+    """An argparse type: a file name ending in ``suffix`` (the command checks that it can be written,
+    :func:`sim.outputs.prepare_file`, before any work)."""
 
     def parse(text: str) -> Path:
         path = Path(text)
         if path.suffix.lower() != suffix:
             raise argparse.ArgumentTypeError(f"expected a file name ending in {suffix}, got {text!r}")
-        if not path.parent.is_dir():
-            raise argparse.ArgumentTypeError(f"folder {str(path.parent)!r} does not exist")
         return path
 
     return parse
@@ -331,6 +330,10 @@ def cmd_plan(args) -> int:
     from planner.plan import ExactPlanner, Planner
     from planner.scene import load_scene
 
+    if args.png is not None:
+        from sim.outputs import prepare_file
+
+        prepare_file(args.png, "--png")
     loaded = load_scene(args.scene)
     scene = loaded.as_map() if args.map else loaded.as_world()
     if scene.footprint is not None:
@@ -431,7 +434,9 @@ def cmd_scenes(args) -> int:
     if args.scenes_command == "perturb":
         from planner.perturb import describe, perturb
         from planner.scene import load_scene
+        from sim.outputs import prepare_file
 
+        prepare_file(args.out, "--out")
         scene = perturb(load_scene(args.scene), args.perturb, args.seed)
         with OutputSet(args.out.parent) as files:
             files.temp(args.out).write_text(json.dumps(scene.to_dict(), indent=1) + "\n", encoding="utf-8")
@@ -460,8 +465,9 @@ def cmd_cspace(args) -> int:
     from planner.cspace import cspace_slices
     from planner.scene import load_scene
     from sim.figures import cspace_slices_figure
-    from sim.outputs import OutputSet
+    from sim.outputs import OutputSet, prepare_file
 
+    prepare_file(args.png, "--png")
     scene = load_scene(args.scene)
     footprint = args.footprint
     if footprint is None:
@@ -565,10 +571,17 @@ def main(argv: list[str] | None = None) -> int:
         print("terminated (SIGTERM): nothing half-written was left", file=sys.stderr)
         return EXIT_SIGTERM
     except Exception as exc:
-        if os.environ.get("QFREE_DEBUG"):
-            raise
         from planner.scene import printable
+        from sim.outputs import unwritable
 
+        problem = unwritable(exc) if isinstance(exc, OSError) else None
+        if problem is not None:  # an output that could not be written after all: bad input, as before
+            print(f"error: {problem}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        if os.environ.get("QFREE_DEBUG"):  # the traceback, and the same exit code
+            import traceback
+
+            traceback.print_exc()
         print(
             f"error: internal error, please report: {exc.__class__.__name__}: {printable(str(exc), 200)}",
             file=sys.stderr,

@@ -88,13 +88,9 @@ def prepare_dir(out: Path, option: str = "--out") -> Path:
         raise UsageError(f"{option}: {shown} exists and is not a folder")
     try:
         out.mkdir(parents=True, exist_ok=True)
-        probe = out / f"{TMP_PREFIX}probe-{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
     except OSError as exc:
-        raise UsageError(
-            f"{option}: cannot write to {shown} ({exc.strerror or exc.__class__.__name__})"
-        ) from None
+        raise UsageError(f"{option}: cannot write to {shown} ({_reason(exc)})") from None
+    _probe(out, f"{option}: cannot write to {shown}")
     for stale in out.glob(f"{TMP_PREFIX}*"):  # left by a run that was killed outright
         if not _alive(stale.name):
             try:
@@ -102,6 +98,50 @@ def prepare_dir(out: Path, option: str = "--out") -> Path:
             except OSError:
                 pass
     return out
+
+
+def prepare_file(path: Path, option: str) -> Path:
+    """A single output file (``--png``, ``--junit``, ``scenes perturb --out``): its folder must exist and be
+    writable now, and the path must not name a folder or a device, before any work is done."""
+    shown = printable(str(path), 200)
+    folder = path.parent
+    if not folder.exists():
+        raise UsageError(f"{option}: folder {printable(str(folder), 200)} does not exist")
+    if not folder.is_dir():
+        raise UsageError(f"{option}: {printable(str(folder), 200)} is not a folder")
+    if path.exists() and not path.is_file():
+        raise UsageError(f"{option}: {shown} exists and is not a regular file")
+    _probe(folder, f"{option}: cannot write {shown}")
+    return path
+
+
+def _probe(folder: Path, problem: str) -> None:
+    """Write and remove an empty hidden file in ``folder``: an output that cannot be written fails now, as
+    ``problem (the reason)``."""
+    probe = folder / f"{TMP_PREFIX}probe-{os.getpid()}"
+    try:
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise UsageError(f"{problem} ({_reason(exc)})") from None
+
+
+def _reason(exc: OSError) -> str:
+    return exc.strerror or exc.__class__.__name__
+
+
+def unwritable(exc: OSError) -> str | None:
+    """The one-line error for an :class:`OSError` raised on one of qfree's temporary output files (a disk
+    that filled, a folder made read-only after the checks), naming the file it was to become; None for
+    another error."""
+    name = getattr(exc, "filename", None)
+    if not name:
+        return None
+    tmp = Path(os.fsdecode(name))
+    if not tmp.name.startswith(TMP_PREFIX):
+        return None
+    final = tmp.with_name(re.sub(rf"^{re.escape(TMP_PREFIX)}\d+-\d+-", "", tmp.name))
+    return f"cannot write {printable(str(final), 200)} ({_reason(exc)})"
 
 
 def _alive(temp_name: str) -> bool:

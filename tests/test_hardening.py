@@ -169,7 +169,7 @@ def test_every_file_written_lands_under_out(tmp_path, capsys):
             "exists and is not a folder",
         ),
         (["run", "doorway", "--no-video", "--out", "/proc/qfree-test"], "cannot write to /proc/qfree-test"),
-        (["plan", "doorway", "--png", "/nonexistent/x.png"], "folder '/nonexistent' does not exist"),
+        (["plan", "doorway", "--png", "/nonexistent/x.png"], "--png: folder /nonexistent does not exist"),
         (["plan", "doorway", "--png", "{tmp}/x.foo"], "ending in .png"),
         (["cspace", "doorway", "--png", "/nonexistent/x.png"], "does not exist"),
         (["cspace", "doorway", "--png", "{tmp}/x.foo"], "ending in .png"),
@@ -370,3 +370,73 @@ def test_another_runs_temporaries_are_left_alone(tmp_path):
     dead.write_text("")
     prepare_dir(tmp_path)
     assert live.exists() and not dead.exists()
+
+
+# ---- outputs that cannot be written: one line naming the path, exit 2, before any work
+
+UNWRITABLE_FILE = [
+    ["plan", "u_trap", "--png", "{x}.png"],
+    ["cspace", "u_trap", "--png", "{x}.png"],
+    ["scenes", "perturb", "u_trap", "--perturb", "unmapped:0.5", "--out", "{x}.json"],
+    ["check", "doorway", "--junit", "{x}.xml"],
+]
+UNWRITABLE_DIR = [
+    ["scenes", "generate", "--family", "mazes", "--seed", "0", "--out", "{x}"],
+    ["run", "doorway", "--no-video", "--out", "{x}"],
+    ["check", "doorway", "--out", "{x}"],
+    ["compare", "--agents", "bug0", "--scenes", "doorway", "--backend", "kinematic", "--out", "{x}"],
+    ["architectures", "--families", "convex-sparse", "--episodes", "1", "--out", "{x}"],
+]
+
+
+@pytest.mark.parametrize("place", ["proc", "under_a_file"])
+@pytest.mark.parametrize("argv", UNWRITABLE_FILE + UNWRITABLE_DIR, ids=lambda a: " ".join(a[:2]))
+def test_an_output_that_cannot_be_written_is_one_line_and_exit_2(tmp_path, capsys, argv, place):
+    """Every command that writes a file, given a place in /proc (where nothing can be created, even as
+    root) or a path under a regular file: exit 2 and one line naming the output, before any work."""
+    regular = tmp_path / "regular"
+    regular.write_text("a file, not a folder")
+    base = "/proc/qfree-test" if place == "proc" else str(regular / "qfree-test")
+    t0 = time.perf_counter()
+    code = main([a.format(x=base) for a in argv])
+    err = one_error_line(capsys.readouterr().err)
+    assert code == 2, err
+    assert "internal error" not in err
+    option = next(a for a in argv if a.startswith("--") and "{x}" in argv[argv.index(a) + 1])
+    assert err.startswith(f"error: {option}: "), err
+    assert ("/proc" if place == "proc" else str(regular)) in err, err
+    assert time.perf_counter() - t0 < 10  # refused before the run, the sweep or the grid
+
+
+def test_an_output_that_fails_while_it_is_written_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch):
+    """A disk that fills after the checks: the OSError on qfree's temporary file is reported as the file it
+    was to become, exit 2, and nothing half-written stays."""
+    import errno
+
+    import sim.figures
+
+    def full(scene, planner, plan, trajectory, report, path):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(sim.figures, "run_figure", full)
+    out = tmp_path / "o"
+    assert main(["run", "doorway", "--no-video", "--out", str(out)]) == 2
+    err = one_error_line(capsys.readouterr().err)
+    assert err == f"error: cannot write {out / 'doorway.png'} (No space left on device)", err
+    assert not any(out.iterdir())
+
+
+def test_qfree_debug_prints_the_traceback_and_keeps_exit_70(capsys, monkeypatch):
+    import sim.cli
+
+    def broken(args):
+        raise ZeroDivisionError("a bug")
+
+    monkeypatch.setattr(sim.cli, "cmd_plan", broken)
+    assert main(["plan", "u_trap"]) == 70
+    assert capsys.readouterr().err == "error: internal error, please report: ZeroDivisionError: a bug\n"
+    monkeypatch.setenv("QFREE_DEBUG", "1")
+    assert main(["plan", "u_trap"]) == 70
+    err = capsys.readouterr().err
+    assert err.startswith("Traceback (most recent call last):") and "ZeroDivisionError: a bug" in err
+    assert err.endswith("error: internal error, please report: ZeroDivisionError: a bug\n")

@@ -428,6 +428,12 @@ def test_report_html_renders_tables_charts_and_a_playing_video_in_headless_chrom
             browser.close()
 
 
+def _their_source() -> str:
+    from sim.provenance import source_digest
+
+    return source_digest()
+
+
 def test_a_worker_running_another_qfree_stops_the_sweep_in_one_line(tmp_path, capsys):
     """A Dask worker that imports a qfree whose source differs by one comment (another version, on another
     machine): ``qfree compare --cluster`` refuses it before any episode runs or any file is written."""
@@ -448,7 +454,7 @@ def test_a_worker_running_another_qfree_stops_the_sweep_in_one_line(tmp_path, ca
         try:
             with Client(address) as client:
                 client.wait_for_workers(1, timeout=60)
-                (theirs,) = client.run(lambda: __import__("sim.provenance").provenance.source_digest()).values()
+                (theirs,) = client.run(_their_source).values()
             code = main([*SMALL, "--no-video", "--out", str(tmp_path / "o"), "--cluster", address])
         finally:
             worker.terminate()
@@ -460,8 +466,9 @@ def test_a_worker_running_another_qfree_stops_the_sweep_in_one_line(tmp_path, ca
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err
     assert re.fullmatch(
-        rf"error: qfree compare: --cluster: worker tcp://\S+ runs qfree \S+ \(source {theirs}\), this machine "
-        rf"qfree \S+ \(source {source_digest()}\): install the same wheel on every worker \(README: Sweeps\)",
+        rf"error: qfree compare: --cluster: worker tcp://\S+ runs qfree \S+ \(source {theirs}\), this "
+        rf"machine qfree \S+ \(source {source_digest()}\): install the same wheel on every worker "
+        r"\(README: Sweeps\)",
         err[0],
     ), err[0]
     assert not any(p.is_file() for p in (tmp_path / "o").rglob("*"))  # nothing written
