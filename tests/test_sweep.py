@@ -428,18 +428,14 @@ def test_report_html_renders_tables_charts_and_a_playing_video_in_headless_chrom
             browser.close()
 
 
-def _their_source() -> str:
-    from sim.provenance import source_digest
-
-    return source_digest()
-
-
 def test_a_worker_running_another_qfree_stops_the_sweep_in_one_line(tmp_path, capsys):
     """A Dask worker that imports a qfree whose source differs by one comment (another version, on another
     machine): ``qfree compare --cluster`` refuses it before any episode runs or any file is written."""
     import re
 
     from distributed import Client, LocalCluster
+
+    from sim.provenance import source_digest
 
     other = tmp_path / "other-qfree"
     for package in ("planner", "sim", "scenes"):
@@ -454,13 +450,11 @@ def test_a_worker_running_another_qfree_stops_the_sweep_in_one_line(tmp_path, ca
         try:
             with Client(address) as client:
                 client.wait_for_workers(1, timeout=60)
-                (theirs,) = client.run(_their_source).values()
+                (theirs,) = client.run(source_digest).values()  # pickled by name: the copy's
             code = main([*SMALL, "--no-video", "--out", str(tmp_path / "o"), "--cluster", address])
         finally:
             worker.terminate()
             worker.wait(30)
-    from sim.provenance import source_digest
-
     assert theirs != source_digest()  # the worker really imported the other copy
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
