@@ -211,7 +211,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=SEED, required=True)
     g.add_argument("--count", type=_int_at_least(1), default=1)
     g.add_argument("--out", type=Path, required=True)
-    pt = ssub.add_parser("perturb", help="make a scene's map wrong (seeded), for replay with qfree run")
+    pt = ssub.add_parser(
+        "perturb", help="make a scene's map wrong, or add moving obstacles (seeded), to replay with qfree run"
+    )
     pt.add_argument("scene")
     pt.add_argument(
         "--perturb", type=_perturbations, required=True, help="OP[,OP]: unmapped:F, blocker:K, ..."
@@ -436,6 +438,13 @@ def cmd_scenes(args) -> int:
         from planner.scene import load_scene
         from sim.outputs import prepare_file
 
+        noise = [str(op) for op in args.perturb if op.is_noise]
+        if noise:  # nothing the user asked for is dropped without a word
+            raise UsageError(
+                f"qfree scenes perturb: --perturb: {', '.join(noise)} changes what the robot senses or how "
+                "its wheels obey, not the scene, and a scene file holds no such condition: give it to qfree "
+                "compare --perturb or qfree architectures --complications"
+            )
         prepare_file(args.out, "--out")
         scene = perturb(load_scene(args.scene), args.perturb, args.seed)
         with OutputSet(args.out.parent) as files:

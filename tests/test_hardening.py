@@ -440,3 +440,24 @@ def test_qfree_debug_prints_the_traceback_and_keeps_exit_70(capsys, monkeypatch)
     err = capsys.readouterr().err
     assert err.startswith("Traceback (most recent call last):") and "ZeroDivisionError: a bug" in err
     assert err.endswith("error: internal error, please report: ZeroDivisionError: a bug\n")
+
+
+@pytest.mark.parametrize("ops", ["lidar_noise:0.02,0.05", "unmapped:0.5,odom:0.05", "actuation:0.1"])
+def test_scenes_perturb_refuses_what_a_scene_file_cannot_hold(tmp_path, capsys, ops):
+    out = tmp_path / "s.json"
+    assert main(["scenes", "perturb", "u_trap", "--perturb", ops, "--out", str(out)]) == 2
+    err = one_error_line(capsys.readouterr().err)
+    named = [op for op in ops.replace("0.02,0.05", "0.02;0.05").split(",") if not op.startswith("unmapped")]
+    assert all(op.replace(";", ",") in err for op in named), err
+    assert "not the scene" in err and not out.exists()
+
+
+def test_scenes_perturb_writes_map_errors_and_movers_it_can_replay(tmp_path, capsys):
+    from planner.scene import load_scene
+
+    out = tmp_path / "s.json"
+    ops = "unmapped:0.5,dynamic:1,0.3"
+    assert main(["scenes", "perturb", "u_trap", "--perturb", ops, "--out", str(out)]) == 0
+    scene = load_scene(out)
+    assert any(not o.in_map and o.motion is None for o in scene.obstacles)
+    assert sum(o.motion is not None for o in scene.obstacles) == 1
