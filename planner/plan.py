@@ -15,6 +15,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import shapely
 from shapely.geometry import Point
 
 from planner.arcs import TangentGraph
@@ -64,6 +65,9 @@ class PlanResult:
     pieces: tuple[tuple[float, float], ...] = ()
     """``cspace="exact"``: the ends of the path's pieces (``waypoints`` densify its arcs)."""
     cspace: str = "polygonal"
+    detail: str | None = None
+    """For an invalid start or goal: what it runs into, with the depth or the distance
+    (:func:`invalid_reason`), e.g. "goal (4, 4) is inside obstacle 'u_back' (0.12 m deep)"."""
 
     @property
     def solved(self) -> bool:
@@ -80,6 +84,7 @@ class PlanResult:
             }
         return {
             "status": self.status.value,
+            "detail": self.detail,
             "length": self.length if self.solved else None,
             "path": [list(p) for p in self.waypoints],
             "cspace": self.cspace,
@@ -203,6 +208,94 @@ def plan(
     """Shortest collision-free path for the scene's disc robot (or ``footprint``) from start to goal."""
     planner = Planner.prepare(scene, method, footprint=footprint, radius=radius, margin=margin, config=config)
     return planner.query(scene.start[:2], scene.goal, search)
+
+
+WALLS = ("wall_west", "wall_east", "wall_south", "wall_north")
+"""The arena's walls, by the names contacts report them with."""
+
+
+def invalid_reason(
+    scene: Scene,
+    status: Status,
+    radius: float | None = None,
+    margin: float | None = None,
+    footprint=None,
+    heading: float | None = None,
+) -> str | None:
+    """Why the scene's start (``invalid_start``) or goal (``invalid_goal``) is not in the robot's free space,
+    naming the obstacle or wall it runs into and by how much; None for another status.
+
+    The robot is a disc of ``radius`` + ``margin`` (the scene's by default), or ``footprint`` (robot-frame
+    vertices) placed at the start's heading, or at ``heading`` at the goal (without one: its axle's midpoint).
+
+    Examples:
+        >>> from planner.scene import load_scene
+        >>> s = load_scene("u_trap")
+        >>> from dataclasses import replace
+        >>> invalid_reason(replace(s, goal=(6.2, 4.0)), Status.INVALID_GOAL)
+        "goal (6.2, 4) is inside obstacle 'u_back' (0.2 m deep)"
+        >>> invalid_reason(replace(s, goal=(6.5, 4.0)), Status.INVALID_GOAL)
+        "goal (6.5, 4) is 0.1 m from obstacle 'u_back': the robot needs 0.23 m (radius 0.18 + margin 0.05)"
+    """
+    if status not in (Status.INVALID_START, Status.INVALID_GOAL):
+        return None
+    which = "start" if status is Status.INVALID_START else "goal"
+    r = scene.robot_radius if radius is None else radius
+    m = scene.margin if margin is None else margin
+    x, y = (scene.start if which == "start" else scene.goal)[:2]
+    theta = scene.start[2] if which == "start" else heading
+    where = f"{which} ({x:g}, {y:g})"
+    xmin, ymin, xmax, ymax = scene.bounds
+    still = [o for o in scene.obstacles if o.motion is None]
+    if footprint is not None and theta is not None:
+        from planner.footprint import footprint_at
+
+        body = footprint_at(footprint, x, y, theta)
+        where = f"{which} ({x:g}, {y:g}, {theta:g} rad)"
+        deep = []
+        for o in still:
+            cut = o.polygon.intersection(body)
+            if cut.area > 0:
+                corners = shapely.get_coordinates(cut)
+                depth = max(o.polygon.exterior.distance(Point(c)) for c in corners)
+                deep.append((depth, o.name))
+        if deep:
+            depth, name = max(deep)
+            return f"{where} puts the footprint {depth:.3g} m deep into obstacle {name!r}"
+        bx0, by0, bx1, by1 = body.bounds
+        out = [(xmin - bx0, "wall_west"), (bx1 - xmax, "wall_east"), (ymin - by0, "wall_south")]
+        out.append((by1 - ymax, "wall_north"))
+        depth, wall = max(out)
+        if depth > 0:
+            return f"{where} puts the footprint {depth:.3g} m into {wall}"
+        near = [(o.polygon.distance(body), f"obstacle {o.name!r}") for o in still]
+        near += [(-d, w) for d, w in out]
+        d, what = min(near)
+        return (
+            f"{where}: the footprint is {d:.3g} m from {what}, not clear of it by its {m:g} m margin over "
+            "the orientation slice it is planned in"
+        )
+    p = Point(x, y)
+    inside = [(o.polygon.exterior.distance(p), o.name) for o in still if o.polygon.covers(p)]
+    if inside:
+        depth, name = max(inside)
+        return f"{where} is inside obstacle {name!r} ({depth:.3g} m deep)"
+    reach = r + m if footprint is None else m  # a footprint without a heading: its axle's midpoint
+    near = [(o.polygon.distance(p), f"obstacle {o.name!r}") for o in still]
+    near += list(zip((x - xmin, xmax - x, y - ymin, ymax - y), WALLS, strict=True))
+    d, what = min(near)
+    body = "the robot's" if footprint is None else "the footprint's"
+    if footprint is None and d < reach:
+        return f"{where} is {d:.3g} m from {what}: the robot needs {reach:g} m (radius {r:g} + margin {m:g})"
+    return f"{where} is {d:.3g} m from {what}: {body} free space does not hold it"
+
+
+def explained(result: PlanResult, scene: Scene, radius: float | None = None, margin: float | None = None):
+    """``result`` with its :attr:`PlanResult.detail` filled in for an invalid start or goal."""
+    from dataclasses import replace
+
+    reason = invalid_reason(scene, result.status, radius, margin)
+    return result if reason is None else replace(result, detail=reason)
 
 
 CSPACES = ("polygonal", "exact")

@@ -486,19 +486,20 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
     if margin > side:
         raise SceneError(source, "margin", f"{margin:g} m is larger than the bounds ({side:g} m)")
 
-    # a start or goal outside the bounds is well-formed input: planning reports invalid_start / invalid_goal
+    # a start or goal outside the arena is no world to plan in: bad input (inside it but in an obstacle, or
+    # too near one for the robot, is an outcome: invalid_start / invalid_goal)
     start = _numbers(source, "start", data["start"], 3, "[x, y, theta]")
     raw_goal = data["goal"]
     with_heading = isinstance(raw_goal, list) and len(raw_goal) == 3
     goal = _numbers(source, "goal", raw_goal, 3 if with_heading else 2, "[x, y] or [x, y, heading]")
     for where, pt in (("start", start), ("goal", goal)):
-        for k in range(2):
-            if abs(pt[k]) > reach:
-                raise SceneError(
-                    source,
-                    f"{where}[{k}]",
-                    f"{pt[k]:g} is outside the supported coordinate range (+-{reach:g} m)",
-                )
+        x, y = pt[0], pt[1]
+        if not (bx0 - eps <= x <= bx1 + eps and by0 - eps <= y <= by1 + eps):
+            raise SceneError(
+                source,
+                where,
+                f"({x:g}, {y:g}) is outside the bounds [{bx0:g}, {by0:g}, {bx1:g}, {by1:g}]",
+            )
 
     raw_obstacles = data["obstacles"]
     if not isinstance(raw_obstacles, list):

@@ -134,9 +134,10 @@ def plan(
     A disc robot's C-obstacles are exact by default (``cspace="exact"``: arcs, the tangent graph, A*); with
     ``cspace="polygonal"``, or a ``method`` (``naive``, ``sweep``, ``reduced``) or ``search`` (``astar``,
     ``dijkstra``) given, they are circumscribed 32-gons and the path is found on that visibility graph, as
-    ``qfree plan`` does. "No path" is ``result.status``, not an exception."""
+    ``qfree plan`` does. "No path" is ``result.status``, not an exception; for an invalid start or goal,
+    ``result.detail`` names the obstacle or wall it runs into and how deep or how near."""
     from planner.errors import UsageError
-    from planner.plan import CSPACES, DISC_CSPACE, prepare
+    from planner.plan import CSPACES, DISC_CSPACE, explained, prepare
     from planner.plan import plan as plan_scene
 
     world = _scene(scene).as_map()
@@ -156,8 +157,8 @@ def plan(
     if chosen == "exact":
         if graph_options:
             raise UsageError("plan: cspace exact: the tangent graph takes no method or search")
-        return prepare(world, "exact").query(world.start[:2], world.goal)
-    return plan_scene(world, method or "reduced", search or "astar")  # type: ignore[arg-type]
+        return explained(prepare(world, "exact").query(world.start[:2], world.goal), world)
+    return explained(plan_scene(world, method or "reduced", search or "astar"), world)  # type: ignore[arg-type]
 
 
 def run(
@@ -269,6 +270,8 @@ def first_failure(report: Mapping) -> tuple[str, str] | None:
         return kind, text
     outcome = report["outcome"]
     if outcome == "no_path":
+        if report.get("status_detail"):  # the start or goal itself is not free (in the world)
+            return "no_path", f"no path: {report['status_detail']}"
         return "no_path", "no path: the agent's map has no collision-free path from the start to the goal"
     if not report["checks_run"]:
         return "not_driven", f"nothing was driven ({outcome})"

@@ -329,7 +329,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_plan(args) -> int:
-    from planner.plan import ExactPlanner, Planner
+    from planner.plan import ExactPlanner, Planner, explained
     from planner.scene import load_scene
 
     if args.png is not None:
@@ -354,6 +354,7 @@ def cmd_plan(args) -> int:
     else:  # a point robot's visibility graph is exact already
         planner = Planner.prepare(scene, args.method or "reduced", radius=args.radius, margin=args.margin)
         result = planner.query(scene.start[:2], scene.goal, args.search or "astar")
+    result = explained(result, scene, args.radius, args.margin)
     if args.png:
         from sim.figures import plan_figure, tangent_figure
         from sim.outputs import OutputSet
@@ -369,6 +370,7 @@ def cmd_plan(args) -> int:
 def _plan_footprint(scene, args) -> int:
     """``qfree plan`` of a footprint robot: rotate and drive motions in (x, y, theta)."""
     from planner.errors import UsageError
+    from planner.plan import invalid_reason
     from planner.rotation import plan_footprint
 
     for flag, given in (
@@ -388,11 +390,13 @@ def _plan_footprint(scene, args) -> int:
 
         scene = replace(scene, margin=args.margin)
     result = plan_footprint(scene, scene.footprint, scene.goal_heading, args.slices, args.resolution)
+    detail = invalid_reason(scene, result.status, footprint=scene.footprint, heading=scene.goal_heading)
     if args.json:
-        print(json.dumps({"scene": scene.name, **result.to_dict()}))
+        print(json.dumps({"scene": scene.name, **result.to_dict(), "detail": detail}))
     else:
         print(
             f"{scene.name}: {result.status.value}"
+            + (f": {detail}" if detail else "")
             + (
                 f", {result.length:.3f} m driven, {result.turned:.3f} rad turned, "
                 f"{len(result.motions)} motions"
@@ -412,7 +416,7 @@ def _print_plan(scene, result, as_json: bool) -> None:
         print(json.dumps({"scene": scene.name, **result.to_dict()}))
         return
     st = result.stats
-    print(f"{scene.name}: {result.status.value}", end="")
+    print(f"{scene.name}: {result.status.value}" + (f": {result.detail}" if result.detail else ""), end="")
     if result.solved:
         print(f", length {result.length:.6f} m, {len(result.waypoints)} waypoints", end="")
     graph = "exact/tangent graph" if result.cspace == "exact" else f"{result.method}/{result.search}"

@@ -97,7 +97,7 @@ def run_scene(
         finals = {k: output_path(out, scene.name, f".{k}") for k in ("json", "png", "mp4")}
         files = OutputSet(out)
     with files if files is not None else contextlib.nullcontext():
-        from planner.plan import prepare
+        from planner.plan import explained, prepare
 
         motion_plan = None
         if scene.footprint is not None:  # planned in (x, y, theta); the figure draws no disc C-obstacles
@@ -108,6 +108,7 @@ def run_scene(
             optimal = (planner if cfg.cspace == "polygonal" else prepare(scene.as_world(), cfg.cspace)).query(
                 scene.start[:2], scene.goal
             )
+            optimal = explained(optimal, scene.as_world())
         video = files.temp(finals["mp4"]) if files is not None and cfg.video else None
         settings = dict(cfg.agent_settings) | {"controller": cfg.controller, "pursuit": cfg.pursuit}
         steps = None if cfg.max_time is None else max(1, math.ceil(cfg.max_time * cfg.control_hz - 1e-9))
@@ -145,6 +146,7 @@ def run_scene(
             "agent": cfg.agent,
             "outcome": result.outcome,
             "status": optimal.status.value,
+            "status_detail": optimal.detail,
             "controller": cfg.controller if planned else None,
             "seed": cfg.seed,
             "versions": versions(),
@@ -202,7 +204,7 @@ def footprint_optimum(scene: Scene):
     """A footprint scene's reference plan in (x, y, theta) (:func:`planner.rotation.plan_footprint`), as the
     :class:`PlanResult` the report and figure read (its drive ends as waypoints; ``cspace`` "footprint"),
     and the plan itself."""
-    from planner.plan import PlanStats
+    from planner.plan import PlanStats, invalid_reason
     from planner.rotation import plan_footprint
 
     plan = plan_footprint(scene, scene.footprint, scene.goal_heading)
@@ -210,7 +212,10 @@ def footprint_optimum(scene: Scene):
     waypoints = (tuple(scene.start[:2]), *drives) if drives else ()
     t = plan.timing
     stats = PlanStats(0, 0, 0, plan.expanded, t.get("slices_s", 0.0), 0.0, t.get("search_s", 0.0))
-    result = PlanResult(plan.status, waypoints, plan.length, "slices", "astar", stats, cspace="footprint")
+    detail = invalid_reason(scene, plan.status, footprint=scene.footprint, heading=scene.goal_heading)
+    result = PlanResult(
+        plan.status, waypoints, plan.length, "slices", "astar", stats, cspace="footprint", detail=detail
+    )
     return result, plan
 
 

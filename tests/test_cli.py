@@ -182,3 +182,36 @@ def test_scene_reachable_by_name_from_another_directory(tmp_path):
     res = run_cli("plan", "maze", "--json", cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     assert json.loads(res.stdout)["status"] == "solved"
+
+
+def test_plan_and_run_name_the_obstacle_an_invalid_goal_is_in(tmp_path, capsys):
+    import json as json_
+
+    d = json_.loads((Path(__file__).resolve().parents[1] / "scenes" / "u_trap.json").read_text())
+    d["goal"], d["name"] = [6.2, 4.0], "goal_in_obst"
+    scene = tmp_path / "goal_in_obst.json"
+    scene.write_text(json_.dumps(d))
+    said = "goal (6.2, 4) is inside obstacle 'u_back' (0.2 m deep)"
+    assert main(["plan", str(scene)]) == 3
+    assert capsys.readouterr().out.startswith(f"goal_in_obst: invalid_goal: {said} [")
+    assert main(["plan", str(scene), "--json"]) == 3
+    assert json_.loads(capsys.readouterr().out)["detail"] == said
+    assert main(["run", str(scene), "--no-video", "--out", str(tmp_path / "o")]) == 3
+    report = json_.loads((tmp_path / "o" / "goal_in_obst.json").read_text())
+    assert report["status_detail"] == said and report["outcome"] == "no_path"
+    from sim.api import failure_message
+
+    assert failure_message(report) == f"no path: {said}"
+
+
+def test_a_footprint_start_in_a_wall_names_the_wall_and_the_depth(tmp_path, capsys):
+    import json as json_
+
+    d = json_.loads((Path(__file__).resolve().parents[1] / "scenes" / "long_robot_corridor.json").read_text())
+    d["start"] = [0.1, 2.0, 0.0]
+    scene = tmp_path / "fp.json"
+    scene.write_text(json_.dumps(d))
+    assert main(["plan", str(scene), "--json"]) == 3
+    out = json_.loads(capsys.readouterr().out)
+    assert out["status"] == "invalid_start"
+    assert out["detail"] == "start (0.1, 2, 0 rad) puts the footprint 0.05 m into wall_west"

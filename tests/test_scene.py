@@ -114,11 +114,43 @@ def test_missing_file_is_a_scene_error(tmp_path):
         load_scene(tmp_path / "nope.json")
 
 
-def test_start_or_goal_outside_bounds_is_an_outcome_not_an_error():
-    from planner.plan import Status, plan
+def test_start_or_goal_outside_bounds_is_bad_input_naming_the_field():
+    with pytest.raises(SceneError, match=r"^<dict>: start: \(-3, 1\) is outside the bounds \[0, 0, 10, 10\]"):
+        parse_scene(with_(["start"], [-3, 1, 0]))
+    with pytest.raises(SceneError, match=r"^<dict>: goal: \(11, 5\) is outside the bounds"):
+        parse_scene(with_(["goal"], [11, 5]))
+    assert parse_scene(with_(["goal"], [10, 10])).goal == (10, 10)  # on the boundary: inside, and invalid
 
-    assert plan(parse_scene(with_(["start"], [-3, 1, 0]))).status is Status.INVALID_START
-    assert plan(parse_scene(with_(["goal"], [11, 5]))).status is Status.INVALID_GOAL
+
+@pytest.mark.parametrize(
+    "change,status,detail",
+    [
+        (["goal"], [6.2, 4], "goal (6.2, 4) is inside obstacle 'u_back' (0.2 m deep)"),
+        (
+            ["start"],
+            [0.1, 4, 0],
+            "start (0.1, 4) is 0.1 m from wall_west: the robot needs 0.23 m (radius 0.18 + margin 0.05)",
+        ),
+        (
+            ["goal"],
+            [6.5, 4],
+            "goal (6.5, 4) is 0.1 m from obstacle 'u_back': the robot needs 0.23 m "
+            "(radius 0.18 + margin 0.05)",
+        ),
+    ],
+)
+def test_an_invalid_start_or_goal_names_what_it_runs_into(change, status, detail):
+    from planner.plan import Status
+    from sim.api import plan
+
+    d = load_scene("u_trap").to_dict()
+    d[change[0]] = status
+    scene = parse_scene(d)
+    for cspace in ("exact", "polygonal"):
+        result = plan(scene, cspace=cspace)
+        assert result.status in (Status.INVALID_START, Status.INVALID_GOAL)
+        assert result.detail == detail
+    assert plan("u_trap").detail is None
 
 
 def test_orientation_and_closing_vertex_are_normalised():
