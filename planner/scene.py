@@ -317,13 +317,24 @@ def resolve_scene(name_or_path: str) -> Path:
     raise SceneError(printable(name_or_path), "", f"no such scene file or bundled scene (bundled: {known})")
 
 
+def _shown(path: Path) -> str:
+    """How errors and reports name a scene file: ``bundled:NAME`` for a bundled scene (the same on every
+    machine, wherever the package is installed), else the path as given."""
+    try:
+        if path.suffix == ".json" and path.resolve().parent == scenes_dir().resolve():
+            return f"bundled:{path.stem}"
+    except OSError:
+        pass
+    return printable(str(path), 200)
+
+
 def load_scene(name_or_path: str | Path) -> Scene:
     """Load and validate a scene by bundled name or file path.
 
     Only a regular file of at most :data:`MAX_FILE_BYTES` is read; UTF-8 with or without a byte-order mark.
     """
     path = resolve_scene(str(name_or_path))
-    source = printable(str(path), 200)
+    source = _shown(path)
     try:
         if not path.exists():
             raise SceneError(source, "", "file not found")

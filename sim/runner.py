@@ -62,14 +62,6 @@ def scene_digest(scene: Scene) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _source(scene: Scene) -> str:
-    """Where the scene came from, the same on every machine for a bundled one (``bundled:NAME``)."""
-    from planner.scene import scenes_dir
-
-    path = Path(scene.source)
-    return f"bundled:{path.stem}" if path.parent == scenes_dir() else scene.source
-
-
 TRAJECTORY_COLUMNS = ["t", "x", "y", "theta"]
 """Columns of the report's ``trajectory`` rows [s, m, m, rad]."""
 
@@ -141,7 +133,7 @@ def run_scene(
         report: dict = {
             "format": REPORT_FORMAT,
             "scene": scene.name,
-            "scene_source": _source(scene),
+            "scene_source": scene.source,
             "scene_sha256": scene_digest(scene),
             "agent": cfg.agent,
             "outcome": result.outcome,

@@ -359,3 +359,21 @@ def test_assert_q_free_outside_pytest_saves_to_a_new_folder(monkeypatch):
     import shutil
 
     shutil.rmtree(Path(saved).parent)
+
+
+def test_a_bundled_scene_is_named_bundled_in_errors_junit_and_reports(tmp_path, capsys):
+    """Wherever qfree is installed (a site-packages path differs per machine), a bundled scene is named
+    ``bundled:NAME``; a scene file elsewhere keeps the path given."""
+    from planner.scene import scenes_dir
+
+    assert load_scene("u_trap").source == "bundled:u_trap"
+    assert load_scene(scenes_dir() / "u_trap.json").source == "bundled:u_trap"
+    copy = tmp_path / "u_trap.json"
+    copy.write_text((scenes_dir() / "u_trap.json").read_text())
+    assert load_scene(copy).source == str(copy)
+    assert main(["run", "long_robot_corridor", "--agent", "bug2", "--out", str(tmp_path / "x")]) == 2
+    assert capsys.readouterr().err.startswith("error: bundled:long_robot_corridor: robot.footprint: ")
+    xml = tmp_path / "r.xml"
+    assert main(["check", "doorway", str(copy), "--max-time", "0.5", "--junit", str(xml)]) == 4
+    files = {case.name: case._elem.get("file") for case in next(iter(JUnitXml.fromfile(str(xml))))}
+    assert files == {"doorway": "bundled:doorway", "u_trap": str(copy)}
