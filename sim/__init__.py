@@ -20,7 +20,16 @@ if TYPE_CHECKING:
 __all__ = ["Contact", "Report", "assert_q_free", "failure_message", "load_scene", "plan", "run"]
 
 if "qfree/Nav-v0" not in _gym.registry:
-    _gym.register(id="qfree/Nav-v0", entry_point="sim.env:NavEnv", max_episode_steps=_STEPS)
+    # Gymnasium's TimeLimit (which make() adds, with the registered or a given max_episode_steps) truncates
+    # outside the env; the outermost wrapper then says "timeout", as the env's own step limit does
+    _gym.register(
+        id="qfree/Nav-v0",
+        entry_point="sim.env:NavEnv",
+        max_episode_steps=_STEPS,
+        additional_wrappers=(
+            _gym.envs.registration.WrapperSpec("OutcomeAtTimeLimit", "sim.env:OutcomeAtTimeLimit", {}),
+        ),
+    )
 
 
 def __getattr__(name: str):

@@ -436,3 +436,28 @@ def test_a_short_lidar_far_from_everything_reads_its_range(backend):
     obs, _ = env.reset(seed=0)
     assert np.all(obs["lidar"] == np.float32(0.3))
     env.close()
+
+
+@pytest.mark.parametrize("backend", ["kinematic", "pybullet"])
+def test_a_time_limit_from_make_ends_the_episode_as_timeout(backend):
+    """``gymnasium.make(..., max_episode_steps=5)`` truncates through Gymnasium's TimeLimit, outside the env:
+    the last step's outcome is "timeout", as with the env's own limit; without a limit to hit, "running"."""
+    env = gym.make("sim:qfree/Nav-v0", scene="u_trap", backend=backend, max_episode_steps=5)
+    try:
+        env.reset(seed=0)
+        outcomes = []
+        for _ in range(5):
+            _, _, terminated, truncated, info = env.step(np.zeros(2, np.float32))
+            outcomes.append((terminated, truncated, info["outcome"], info["is_success"]))
+        assert outcomes[:4] == [(False, False, "running", False)] * 4
+        assert outcomes[4] == (False, True, "timeout", False)
+        assert env.spec.max_episode_steps == 5
+    finally:
+        env.close()
+    own = gym.make("sim:qfree/Nav-v0", scene="u_trap", backend=backend, max_steps=3, max_episode_steps=-1)
+    try:
+        own.reset(seed=0)
+        infos = [own.step(np.zeros(2, np.float32))[4]["outcome"] for _ in range(3)]
+        assert infos == ["running", "running", "timeout"]
+    finally:
+        own.close()
