@@ -51,9 +51,13 @@ MAX_SIDE = 1e7
 """Largest side of the bounds [m]."""
 MIN_SIDE = 1e-6
 """Smallest side of the bounds [m]."""
-MAX_OFFSET = 1e5
+MAX_OFFSET = 1e6
 """Coordinates lie within this many times the bounds' largest side of the origin [-]: float64 rounding of
-such a coordinate (2.2e-16 x 1e5 = 2.2e-11 of the side) stays 45 times under the length tolerance."""
+such a coordinate (2.2e-16 x 1e6 = 2.2e-10 of the side) stays 4.5 times under the length tolerance, so a
+scene's numbers as given resolve every decision the tolerance policy makes (a 10 m arena may lie 1e7 m out:
+map and UTM coordinates). The geometry itself runs in the bounds' local frame (:mod:`planner.tolerance`)."""
+MAX_COORDINATE = 1e7
+"""No coordinate lies farther than this from the origin [m] (the observation space's bound)."""
 MAX_HEIGHT = 100.0
 """Tallest obstacle [m] (the top-down camera sits 500 m above the ground)."""
 NAME_RULE = "1-64 characters of letters, digits, '.', '_' or '-', not starting with a dot"
@@ -459,6 +463,9 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
         )
     reach = MAX_OFFSET * side
     for k, v in enumerate((bx0, by0, bx1, by1)):
+        if abs(v) > MAX_COORDINATE:
+            problem = f"{v:g} is more than {MAX_COORDINATE:g} m from the origin"
+            raise SceneError(source, f"bounds[{k}]", problem)
         if abs(v) > reach:
             raise SceneError(
                 source,

@@ -51,7 +51,7 @@ from gymnasium import spaces
 
 from planner.generate import FAMILIES, generate_scene
 from planner.plan import DISC_CSPACE
-from planner.scene import Scene, load_scene, parse_scene
+from planner.scene import MAX_COORDINATE, Scene, load_scene, parse_scene
 from sim.kinematic import KinematicBackend, LidarConfig
 from sim.limits import (  # noqa: F401  (CONTROL_HZ and MAX_EPISODE_STEPS re-exported)
     COMMAND_OMEGA,
@@ -65,7 +65,7 @@ from sim.limits import (  # noqa: F401  (CONTROL_HZ and MAX_EPISODE_STEPS re-exp
 PROOFS = ("contacts", "geometry", "camera")
 """The proofs of Q_free an env can record: contact polling (always on), the exact geometric clearance of the
 footprint at every physics substep, and the camera's overlap count (PyBullet only)."""
-WORLD = 1e7
+WORLD = MAX_COORDINATE
 """Bound of the pose and goal-distance observations [m] (scenes may sit far from the origin)."""
 STUCK_S = 5.0
 """An episode ends as ``collision`` after this long in continuous contact [s]."""

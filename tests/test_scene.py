@@ -211,7 +211,8 @@ WRONG_FIELD_BLAMED = [
     (with_(["robot", "radius"], 1e308), "robot.radius", "larger than the bounds"),
     (with_(["obstacles", 0, "height"], 1e308), "obstacles[0].height", "at most 100 m"),
     (with_(["bounds"], [1e300, 0, 1e300 + 1e290, 10]), "bounds", "largest side"),
-    (with_(["bounds"], [1e12, 0, 1e12 + 10, 10]), "bounds[0]", "times the bounds' largest side"),
+    (with_(["bounds"], [1e12, 0, 1e12 + 10, 10]), "bounds[0]", "is more than 1e+07 m from the origin"),
+    (with_(["bounds"], [2e6, 0, 2e6 + 1, 1]), "bounds[0]", "times the bounds' largest side"),
 ]
 
 

@@ -9,6 +9,7 @@ import pytest
 from planner.plan import prepare
 from planner.scene import Obstacle, load_scene, parse_scene
 from sim.bullet import pb
+from sim.cli import main
 from sim.controller import PursuitConfig
 from sim.proofs import trajectory_clearance
 from sim.robot import EMPTY_ARENA, Robot, RobotConfig, steady_state_twist
@@ -183,7 +184,7 @@ def test_a_no_path_report_says_it_did_not_pass(tmp_path):
     assert code == 3 and saved["passed"] is False and saved["checks_run"] == []
 
 
-@pytest.mark.parametrize("offset", [(1e6, -1e6), (-3e5, 7e5)])
+@pytest.mark.parametrize("offset", [(1e6, -1e6), (-3e5, 7e5), (5e5, 4e6)])
 def test_a_scene_far_from_the_origin_runs_as_it_does_at_the_origin(offset):
     """PyBullet computes in single precision: the world is simulated about the centre of its bounds, so an
     offset changes no check (at 0423e76 an offset of 1e6 m gave clearance -3.2 mm and exit 4)."""
@@ -192,8 +193,36 @@ def test_a_scene_far_from_the_origin_runs_as_it_does_at_the_origin(offset):
     b, code_b = run_scene(scene.transformed(offset=offset), None, RunConfig(video=True, size=(160, 120)))
     assert code_a == code_b == 0
     assert b["contacts"] == 0 and b["overlap_pixels"] == 0 and b["min_clearance_m"] >= 0
-    assert b["min_clearance_m"] == pytest.approx(a["min_clearance_m"], abs=2e-4)
+    assert b["min_clearance_m"] == pytest.approx(a["min_clearance_m"], abs=1e-4)
     assert b["executed_length_m"] == pytest.approx(a["executed_length_m"], abs=1e-3)
+
+
+def test_a_scene_file_in_utm_coordinates_loads_runs_and_reports_in_them(tmp_path, capsys):
+    """A scene written in map coordinates (easting 500 km, northing 4000 km) is accepted by the scene rules
+    (within 1e6 times its side and 1e7 m of the origin), and ``qfree run`` gives the outcome and clearance
+    of the same scene at the origin, its trajectory in the file's coordinates."""
+    from planner.errors import SceneError
+    from planner.scene import MAX_OFFSET
+
+    scene = load_scene("doorway")
+    far = tmp_path / "doorway_utm.json"
+    far.write_text(json.dumps(scene.transformed(offset=(5e5, 4e6), name="doorway_utm").to_dict()))
+    assert main(["run", str(far), "--no-video", "--out", str(tmp_path / "far")]) == 0
+    assert main(["run", "doorway", "--no-video", "--out", str(tmp_path / "near")]) == 0
+    a = json.loads((tmp_path / "near" / "doorway.json").read_text())
+    b = json.loads((tmp_path / "far" / "doorway_utm.json").read_text())
+    assert (a["outcome"], a["contacts"]) == (b["outcome"], b["contacts"]) == ("success", 0)
+    assert abs(a["min_clearance_m"] - b["min_clearance_m"]) < 1e-4
+    assert abs(a["optimal_length_m"] - b["optimal_length_m"]) < 1e-6
+    assert b["trajectory"][0][1:3] == [5e5 + scene.start[0], 4e6 + scene.start[1]]
+    xmax = scene.bounds[2]
+    for offset, problem in (
+        (1.1e7, r"is more than 1e\+07 m from the origin"),
+        (1.2 * MAX_OFFSET * xmax, "times the bounds' largest side from the origin"),
+    ):
+        d = scene.transformed(offset=(offset, 0.0)).to_dict()
+        with pytest.raises(SceneError, match=problem):
+            parse_scene(d)
 
 
 def test_an_unmapped_obstacle_on_the_robot_is_caught_by_all_three_checks():
