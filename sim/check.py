@@ -16,6 +16,7 @@ from xml.etree import ElementTree as ET
 
 from planner.errors import EXIT_BAD_INPUT, EXIT_CHECK_FAILED, EXIT_NO_PATH, EXIT_OK, QfreeError, UsageError
 from planner.scene import Scene, load_scene, printable
+from sim.progress import episodes_bar
 
 MAX_SCENES = 10_000
 """Most scenes one check runs (a folder is untrusted: its size decides the time spent) [-]."""
@@ -168,12 +169,17 @@ def check_command(args) -> int:
     results = []
     wall0 = time.perf_counter()
     pool = ProcessPoolExecutor(args.workers) if args.workers > 1 and len(jobs) > 1 else None
+    bar = episodes_bar(len(jobs), what="scenes")
     try:
         outputs = pool.map(_run_one, jobs) if pool is not None else map(_run_one, jobs)
         for scene, (report, files, code, wall) in zip(scenes, outputs, strict=True):
-            print(line(report, code), flush=True)
+            bar.write(line(report, code), file=sys.stdout)  # above the bar, which stays on the last line
+            sys.stdout.flush()
             results.append((scene, report, files, code, wall))
+            bar.update()
+            bar.set_postfix_str(f"failed {sum(c != EXIT_OK for *_, c, _ in results)}", refresh=False)
     finally:
+        bar.close()
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)
     codes = [code for *_, code, _ in results]

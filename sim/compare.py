@@ -33,6 +33,7 @@ from planner.scene import Scene, load_scene, printable
 from sim.agents import AGENTS, AgentConfig
 from sim.env import CONTROL_HZ
 from sim.episode import EpisodeResult, EpisodeSpec, run_episode
+from sim.progress import episodes_bar
 
 FIELDS = [
     "family",
@@ -274,7 +275,7 @@ def run_all(fn, jobs: list, workers: int) -> list:
     from sim.sweep import Failure, Pool, sweep
 
     out: list = [None] * len(jobs)
-    bar = progress(len(jobs))
+    bar = episodes_bar(len(jobs))
     pool = Pool(workers)
     try:
         results = sweep(fn, jobs, pool, range(len(jobs)))
@@ -548,7 +549,7 @@ def compare_command(args) -> int:
         todo = [k for k in range(len(jobs)) if k not in done]
         failed = 0  # error rows of an earlier run were dropped from the log: they run again
         wall0 = time.perf_counter()
-        bar = progress(len(jobs), len(done))
+        bar = episodes_bar(len(jobs), len(done))
         try:
             with open(log_path, "a", newline="", encoding="utf-8") as log:
                 results = sweep(run_job, jobs, runner, todo)
@@ -596,24 +597,6 @@ def compare_command(args) -> int:
         file=sys.stderr,
     )
     return EXIT_SWEEP_ERRORS if errors else EXIT_OK
-
-
-def progress(total: int, initial: int = 0, file=None):
-    """The sweep's progress bar on the terminal that runs it: episodes done of all, failed ones (postfix) and
-    the time left at the rate so far (nothing when the stream is not a terminal)."""
-    from tqdm import tqdm
-
-    file = sys.stderr if file is None else file
-    return tqdm(
-        total=total,
-        initial=initial,
-        desc="episodes",
-        unit="ep",
-        file=file,
-        disable=not file.isatty(),
-        postfix="failed 0",
-        bar_format="{desc}: {n}/{total} done{postfix} |{bar}| {elapsed}<{remaining} left, {rate_fmt}",
-    )
 
 
 def _digest(scene: Scene) -> str:

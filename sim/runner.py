@@ -119,11 +119,15 @@ def run_scene(
             agent_settings=tuple(settings.items()),
             cspace=cfg.cspace,
         )
-        bar = _progress_bar(scene, progress)
+        bar = None
+        if progress:
+            from sim.limits import MAX_EPISODE_S
+            from sim.progress import advance, episode_bar
+
+            limit = MAX_EPISODE_S if steps is None else steps / cfg.control_hz
+            bar = episode_bar(f"{scene.name} [{cfg.agent}]", limit)
         try:
-            result = run_episode(
-                spec, progress=None if bar is None else lambda t: bar.update(round(t - bar.n, 1))
-            )
+            result = run_episode(spec, progress=None if bar is None else lambda t: advance(bar, t))
         finally:
             if bar is not None:
                 bar.close()
@@ -227,14 +231,6 @@ def _robot(scene: Scene, plan, result: EpisodeResult) -> dict:
         "plan": {k: v for k, v in plan.to_dict().items() if k != "timing"},
         "agent": dict(result.agent_stats),
     }
-
-
-def _progress_bar(scene: Scene, progress: bool):
-    if not progress:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(unit="s", desc=scene.name, file=sys.stderr, disable=not sys.stderr.isatty(), leave=False)
 
 
 def _length(waypoints) -> float:
