@@ -30,6 +30,7 @@ import statistics
 import sys
 import time
 from collections import defaultdict
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -83,38 +84,82 @@ def _uses_map(agent: str) -> bool:
     return REGISTRY[agent].uses_map
 
 
-def grid_jobs(
-    families, errors, episodes: int, seed: int, backend: str, complications=COMPLICATIONS
-) -> tuple[list[Job], dict[int, list[tuple[str, float]]]]:
+@dataclass(frozen=True, slots=True)
+class Grid:
+    """What one ``qfree architectures`` run measures: exactly these cells, and every sentence of
+    ``criteria.md`` is said of them."""
+
+    families: tuple[str, ...] = DEFAULT_FAMILIES
+    errors: tuple[str, ...] = DEFAULT_ERRORS
+    """Map errors of the table (``""``: the exact map), in this order."""
+    knowledge: tuple[str, ...] = ("unmapped:0.75",)
+    """Map errors run only for ``knowledge.png`` (not in the table)."""
+    ranges: tuple[float, ...] = RANGES
+    """Lidar ranges of the hardware row besides 4 m (exact map, the first :data:`RANGE_SEEDS` seeds) [m]."""
+    complications: tuple[str, ...] = COMPLICATIONS
+    """Complications beyond the map, with the exact map on the first :data:`COMPLICATION_SEEDS` seeds."""
+    episodes: int = 20
+    """Seeds per family [-]."""
+    seed: int = 0
+    backend: str = "pybullet"
+
+    @property
+    def complication_seeds(self) -> int:
+        return min(COMPLICATION_SEEDS, self.episodes)
+
+    @property
+    def range_seeds(self) -> int:
+        return min(RANGE_SEEDS, self.episodes)
+
+    def command(self) -> str:
+        """The command line that runs this grid."""
+
+        def listed(values, sep=";") -> str:
+            return sep.join(v or "none" for v in values) or "none"
+
+        ranges = ",".join(f"{r:g}" for r in self.ranges) or "none"
+        return (
+            f'qfree architectures --out DIR --families {",".join(self.families)} --errors "'
+            f'{listed(self.errors)}" --knowledge "{listed(self.knowledge)}" --ranges {ranges} '
+            f'--complications "{listed(self.complications)}" --episodes {self.episodes} --seed {self.seed} '
+            f"--backend {self.backend}"
+        )
+
+
+def _seeds(n: int) -> str:
+    return "the first seed" if n == 1 else f"the first {n} seeds"
+
+
+def grid_jobs(grid: Grid) -> tuple[list[Job], dict[int, list[tuple[str, float]]]]:
     """The grid's distinct jobs (keyed by what they share) and, per job, the (map error, range) cells it
-    stands for; the complications run on the first :data:`COMPLICATION_SEEDS` seeds."""
+    stands for."""
     from planner.generate import generate_scene
     from planner.perturb import parse_ops
 
     distinct: dict[tuple, int] = {}
     jobs: list[Job] = []
     cells: dict[int, list[tuple[str, float]]] = defaultdict(list)
-    knowledge = [e for e, _ in KNOWLEDGE if e not in errors]
-    for family in families:
-        for i in range(episodes):
-            scene_seed = seed + i
-            scene = generate_scene(family, seed, i)
+    knowledge = [e for e in grid.knowledge if e not in grid.errors]
+    for family in grid.families:
+        for i in range(grid.episodes):
+            scene_seed = grid.seed + i
+            scene = generate_scene(family, grid.seed, i)
             first = i < COMPLICATION_SEEDS and family != "enclosed"  # enclosed: scored on correctness only
-            extra = [c for c in complications if c not in errors] if first else []
-            for error in (*errors, *knowledge, *extra):
+            extra = [c for c in grid.complications if c not in grid.errors] if first else []
+            for error in (*grid.errors, *knowledge, *extra):
                 ops = parse_ops(error) if error else ()
                 # a blocker or a moving disc changes the world, noise every agent's episode: not shared
                 world_changes = any(o.name in ("blocker", "dynamic") or o.is_noise for o in ops)
                 for agent in AGENT_ORDER:
-                    ranges = (4.0,) + (RANGES if error == "" and i < RANGE_SEEDS else ())
+                    ranges = (4.0,) + (grid.ranges if error == "" and i < RANGE_SEEDS else ())
                     for lidar in ranges:
                         shared = _uses_map(agent) or world_changes
                         key = (family, i, agent, lidar, error if shared else "")
                         if key not in distinct:
-                            j = job(agent, scene, family, scene_seed, backend, perturb=ops if shared else ())
+                            j = job(
+                                agent, scene, family, scene_seed, grid.backend, perturb=ops if shared else ()
+                            )
                             if lidar != 4.0:
-                                from dataclasses import replace
-
                                 j = replace(j, spec=replace(j.spec, lidar_range=lidar))
                             distinct[key] = len(jobs)
                             jobs.append(j)
@@ -136,29 +181,78 @@ def _run(j: Job) -> tuple[dict, dict]:
     return row_of(j, r), timing
 
 
-def architectures_command(args) -> int:
+def _listed(text: str, option: str, parse=None) -> tuple[str, ...]:
+    """A ';'-separated list of perturbations (``none`` alone: no such cells; in ``--errors``, ``none`` is
+    also the exact map)."""
+    from planner.perturb import parse_ops
+
+    items = tuple(t.strip() for t in text.split(";"))
+    if option == "--errors":
+        items = tuple("" if t in ("", "none", "exact") else t for t in items)
+    else:
+        items = tuple(t for t in items if t and t != "none")
+    for t in items:
+        if t:
+            parse_ops(t, option)
+    seen = [t for k, t in enumerate(items) if t in items[:k]]
+    if seen:
+        from planner.errors import UsageError
+
+        raise UsageError(f"qfree architectures: {option}: {seen[0] or 'none'} is named twice")
+    return items
+
+
+def _ranges(text: str) -> tuple[float, ...]:
+    from planner.errors import UsageError
+
+    if text.strip() in ("", "none"):
+        return ()
+    out = []
+    for part in text.split(","):
+        try:
+            value = float(part)
+        except ValueError:
+            raise UsageError(f"qfree architectures: --ranges: expected numbers [m], got {part!r}") from None
+        if not 0.5 <= value <= 30.0 or value == 4.0:
+            raise UsageError(
+                f"qfree architectures: --ranges: each is 0.5 to 30 m and not the default 4 m, got {part}"
+            )
+        out.append(value)
+    return tuple(out)
+
+
+def grid_of(args) -> Grid:
+    """The grid the command line asks for (every list checked, in one line naming the option)."""
     from planner.errors import UsageError
     from planner.generate import FAMILIES
-    from planner.perturb import parse_ops
-    from sim.outputs import OutputSet, output_path, prepare_dir
 
-    families = [f for f in args.families.split(",") if f]
+    families = tuple(f for f in args.families.split(",") if f)
     for f in families:
         if f not in FAMILIES:
             raise UsageError(
                 f"qfree architectures: --families: unknown family {f!r} (choose from {', '.join(FAMILIES)})"
             )
-    errors = [e.strip() for e in args.errors.split(";")]
-    errors = ["" if e in ("", "none") else e for e in errors]
-    for e in errors:
-        if e:
-            parse_ops(e, "--errors")
-    if "" not in errors:
-        errors.insert(0, "")
+    if not families:
+        raise UsageError("qfree architectures: --families: name at least one family")
+    return Grid(
+        families=families,
+        errors=_listed(args.errors, "--errors"),
+        knowledge=_listed(args.knowledge, "--knowledge"),
+        ranges=_ranges(args.ranges),
+        complications=_listed(args.complications, "--complications"),
+        episodes=args.episodes,
+        seed=args.seed,
+        backend=args.backend,
+    )
+
+
+def architectures_command(args) -> int:
+    from sim.outputs import OutputSet, output_path, prepare_dir
+
+    grid = grid_of(args)
     out = prepare_dir(args.out)
     wall0 = time.perf_counter()
-    complications = _complications(args)
-    jobs, cells = grid_jobs(families, errors, args.episodes, args.seed, args.backend, complications)
+    jobs, cells = grid_jobs(grid)
     results: list[tuple[dict, dict]] = run_all(_run, jobs, args.workers)
     rows = []
     for k, (row, _) in enumerate(results):
@@ -166,9 +260,9 @@ def architectures_command(args) -> int:
             rows.append(row | {"map_error": error, "lidar_range": lidar})
     rows.sort(
         key=lambda r: (
-            families.index(r["family"]),
+            grid.families.index(r["family"]),
             r["seed"],
-            _order(errors, r["map_error"]),
+            _order(grid, r["map_error"]),
             r["lidar_range"],
             AGENT_ORDER.index(r["agent"]),
         )
@@ -178,15 +272,17 @@ def architectures_command(args) -> int:
     w = csv.DictWriter(text, fieldnames=FIELDS_ALL)
     w.writeheader()
     w.writerows(rows)
-    table = criteria(rows, errors, args, complications)
+    table = criteria(rows, grid)
+    chart = output_path(out, "knowledge", ".png")
     with OutputSet(out) as files:
         files.temp(output_path(out, "episodes", ".csv")).write_text(text.getvalue())
-        knowledge_chart(rows, files.temp(output_path(out, "knowledge", ".png")))
+        if len(knowledge_levels(grid)) >= 2:
+            knowledge_chart(rows, grid, files.temp(chart))
         files.temp(output_path(out, "timing", ".md")).write_text(
-            timing_table([t for _, t in results], wall, len(jobs), args)
+            timing_table([t for _, t in results], wall, len(jobs), args.workers, grid.backend)
         )
         files.temp(output_path(out, "criteria", ".md")).write_text(table)
-        files.commit()
+        files.commit(replaces=[chart])  # a grid without a knowledge curve leaves no old chart behind
     print(table)
     print(
         f"{len(jobs)} episodes ({len(rows)} grid cells) in {wall / 60:.1f} min on {args.workers} workers",
@@ -195,18 +291,8 @@ def architectures_command(args) -> int:
     return 0
 
 
-def _complications(args) -> tuple[str, ...]:
-    from planner.perturb import parse_ops
-
-    text = getattr(args, "complications", ";".join(COMPLICATIONS))
-    out = tuple(c.strip() for c in text.split(";") if c.strip() and c.strip() != "none")
-    for c in out:
-        parse_ops(c, "--complications")
-    return out
-
-
-def _order(errors, e: str) -> int:
-    known = [*errors, *(k for k, _ in KNOWLEDGE if k not in errors), *COMPLICATIONS]
+def _order(grid: Grid, e: str) -> int:
+    known = [*grid.errors, *grid.knowledge, *grid.complications]
     return known.index(e) if e in known else len(known)
 
 
@@ -230,9 +316,50 @@ def _num(r, key):
     return None if v in (None, "") else float(v)
 
 
-def criteria(rows: list[dict], errors: list[str], args, complications=()) -> str:
-    grid = [r for r in rows if r["lidar_range"] == 4.0 and r["map_error"] in errors]
-    open_rows = [r for r in grid if r["family"] != "enclosed"]
+def _scope(grid: Grid) -> str:
+    """What the rows without a map error in their label pool."""
+    if len(grid.errors) == 1:
+        return f"map `{grid.errors[0]}`" if grid.errors[0] else "exact map"
+    return f"pooled over the {len(grid.errors)} map errors"
+
+
+def _header(grid: Grid) -> list[str]:
+    """The sentences above the table, each said of this grid."""
+    errors = ", ".join(f"`{e}`" if e else "exact" for e in grid.errors)
+    seeds = f"{grid.episodes} seed{'s' if grid.episodes > 1 else ''} from {grid.seed}"
+    fams = ", ".join(f"`{f}`" for f in grid.families)
+    said = [
+        f"`{grid.command()}`: {len(AGENT_ORDER)} agents on the same seeded scenes ({fams}; {seeds} each), "
+        f"paired, on the {grid.backend} backend, under the map error{'s' if len(grid.errors) > 1 else ''} "
+        f"{errors}."
+    ]
+    open_families = [f for f in grid.families if f != "enclosed"]
+    if "enclosed" in grid.families:
+        said.append("`enclosed` is scored only under correctness (its goals are unreachable).")
+    if grid.complications and open_families:
+        listed = ", ".join(f"`{c}`" for c in grid.complications)
+        said.append(
+            f"The complications {listed} run with the exact map on {_seeds(grid.complication_seeds)} of each "
+            "family" + (" but `enclosed`." if "enclosed" in grid.families else ".")
+        )
+    if grid.ranges:
+        listed = ", ".join(f"{r:g} m" for r in grid.ranges)
+        said.append(
+            f"Lidar ranges {listed} (besides 4 m) run with the exact map on {_seeds(grid.range_seeds)}."
+        )
+    levels = knowledge_levels(grid)
+    if len(levels) >= 2:
+        extra = [e for e in grid.knowledge if e not in grid.errors]
+        more = f" (`{'`, `'.join(extra)}` run for it only)" if extra else ""
+        said.append(f"`knowledge.png` plots success against {len(levels)} levels of map knowledge{more}.")
+    said.append(f"Rows that name no map error: {_scope(grid)}.")
+    return said
+
+
+def criteria(rows: list[dict], grid: Grid) -> str:
+    errors = grid.errors
+    grid_rows = [r for r in rows if r["lidar_range"] == 4.0 and r["map_error"] in errors]
+    open_rows = [r for r in grid_rows if r["family"] != "enclosed"]
     by = defaultdict(list)
     for r in open_rows:
         by[r["agent"]].append(r)
@@ -240,15 +367,12 @@ def criteria(rows: list[dict], errors: list[str], args, complications=()) -> str
     lines = [
         "# Criteria For Selection, measured",
         "",
-        f'`qfree architectures --out DIR --families {args.families} --errors "{args.errors}" --episodes '
-        f'{args.episodes} --seed {args.seed} --backend {args.backend} --complications "'
-        f'{";".join(complications) or "none"}"`: every agent on the same seeded scenes and map errors; '
-        "`enclosed` is scored only under correctness (its goals are unreachable); the complications run with "
-        f"the exact map on the first {COMPLICATION_SEEDS} seeds of each family.",
+        " ".join(_header(grid)),
         "",
         "| " + " | ".join(header) + " |",
         "|" + "---|" * len(header),
     ]
+    scope = _scope(grid)
 
     def row(label, fn):
         lines.append("| " + label + " | " + " | ".join(fn(a) for a in AGENT_ORDER) + " |")
@@ -272,18 +396,21 @@ def criteria(rows: list[dict], errors: list[str], args, complications=()) -> str
         t = sum(float(r["sim_time"]) for r in rs)
         return f"{100 * sum(float(r['near_time']) for r in rs) / t:.1f} %" if t else "-"
 
+    open_families = [f for f in grid.families if f != "enclosed"]
     lines.append("| **task and environment** |" + " |" * len(AGENT_ORDER))
-    row("success (all map errors)", success)
-    row("SPL, median path/L*", spl)
-    row("contact onsets per 100 episodes", contacts)
-    row("time within 0.1 m of an obstacle", near)
-    for e in errors:
+    if open_families:
+        if len(errors) > 1:
+            row(f"success ({scope})", success)
+        row(f"SPL, median path/L* ({scope})", spl)
+        row(f"contact onsets per 100 episodes ({scope})", contacts)
+        row(f"time within 0.1 m of an obstacle ({scope})", near)
+        for e in errors:
 
-        def cell(a, e=e):
-            rs = [r for r in by[a] if r["map_error"] == e]
-            return _pct(sum(r["outcome"] == "success" for r in rs), len(rs))
+            def cell(a, e=e):
+                rs = [r for r in by[a] if r["map_error"] == e]
+                return _pct(sum(r["outcome"] == "success" for r in rs), len(rs))
 
-        row(f"success, map: {e or 'exact'}", cell)
+            row(f"success, map: {e or 'exact'}", cell)
 
     def first_seeds(a, e):
         return [
@@ -293,7 +420,7 @@ def criteria(rows: list[dict], errors: list[str], args, complications=()) -> str
             and r["map_error"] == e
             and r["lidar_range"] == 4.0
             and r["family"] != "enclosed"
-            and int(r["seed"]) - args.seed < COMPLICATION_SEEDS
+            and int(r["seed"]) - grid.seed < COMPLICATION_SEEDS
         ]
 
     def complication(e, clean=False):
@@ -304,13 +431,15 @@ def criteria(rows: list[dict], errors: list[str], args, complications=()) -> str
 
         return cell
 
-    if complications:
-        row(f"success, exact map (first {COMPLICATION_SEEDS} seeds)", complication(""))
+    first = _seeds(grid.complication_seeds)
+    complications = grid.complications if open_families else ()
+    if complications and "" in errors:
+        row(f"success, exact map ({first})", complication(""))
     for e in complications:
         if e.startswith("dynamic") or e.startswith("actuation"):
-            row(f"success, exact map + `{e}` (first {COMPLICATION_SEEDS} seeds)", complication(e))
+            row(f"success, exact map + `{e}` ({first})", complication(e))
         if e.startswith("dynamic"):
-            row(f"success with 0 contacts, `{e}`", complication(e, clean=True))
+            row(f"success with 0 contacts, `{e}` ({first})", complication(e, clean=True))
 
     def first_motion(a):
         v = [_num(r, "first_motion") for r in by[a] if _num(r, "first_motion") is not None]
@@ -321,11 +450,12 @@ def criteria(rows: list[dict], errors: list[str], args, complications=()) -> str
         return f"{statistics.mean(v):.2f}" if v else "none"
 
     lines.append("| **run-time constraints** |" + " |" * len(AGENT_ORDER))
-    row("time to first motion (simulated, median)", first_motion)
-    row("replans per episode (mean)", replans)
+    if open_families:
+        row(f"time to first motion (simulated, median; {scope})", first_motion)
+        row(f"replans per episode (mean; {scope})", replans)
     row("ms to first motion, ms per act() p50 / p99", lambda a: "in timing.md (wall clock)")
 
-    enclosed = [r for r in grid if r["family"] == "enclosed" and r["map_error"] == ""]
+    enclosed = [r for r in grid_rows if r["family"] == "enclosed" and r["map_error"] == ""]
     declared = ("no_path", "declared_unreachable")
 
     def correct(a):
@@ -351,49 +481,54 @@ def criteria(rows: list[dict], errors: list[str], args, complications=()) -> str
         return f"{bad} of {len(rs)}"
 
     lines.append("| **correctness and completeness** |" + " |" * len(AGENT_ORDER))
-    row("correct no_path / declared_unreachable on `enclosed` (exact map)", correct)
-    if "phantom:1" in errors:
-        row("false no_path / unreachable under `phantom:1`", false_under("phantom:1"))
-    row("false no_path / unreachable, all map errors", false_under(None))
-    row("Bug bound violations (successful Bug1/Bug2 episodes)", bounds)
+    if "enclosed" in grid.families and "" in errors:
+        row("correct no_path / declared_unreachable on `enclosed` (exact map)", correct)
+    if open_families:
+        if "phantom:1" in errors and len(errors) > 1:
+            row("false no_path / unreachable under `phantom:1`", false_under("phantom:1"))
+        row(f"false no_path / unreachable ({scope})", false_under(None))
+        row(f"Bug bound violations (successful Bug1/Bug2 episodes; {scope})", bounds)
 
     lines.append("| **hardware** |" + " |" * len(AGENT_ORDER))
     row("needs", lambda a: NEEDS.get(a, "-"))
-    for rng in (*RANGES, 4.0):
+    if open_families and "" in errors and grid.ranges:
+        for rng in (*grid.ranges, 4.0):
 
-        def at(a, rng=rng):
-            rs = [
-                r
-                for r in rows
-                if r["agent"] == a
-                and r["lidar_range"] == rng
-                and r["map_error"] == ""
-                and r["family"] != "enclosed"
-                and int(r["seed"]) - args.seed < RANGE_SEEDS
-            ]
-            return _pct(sum(r["outcome"] == "success" for r in rs), len(rs))
+            def at(a, rng=rng):
+                rs = [
+                    r
+                    for r in rows
+                    if r["agent"] == a
+                    and r["lidar_range"] == rng
+                    and r["map_error"] == ""
+                    and r["family"] != "enclosed"
+                    and int(r["seed"]) - grid.seed < RANGE_SEEDS
+                ]
+                return _pct(sum(r["outcome"] == "success" for r in rs), len(rs))
 
-        row(f"success, exact map, lidar {rng:g} m (first {RANGE_SEEDS} seeds)", at)
+            row(f"success, exact map, lidar {rng:g} m ({_seeds(grid.range_seeds)})", at)
     for e in complications:
         if e.startswith("odom") or e.startswith("lidar_noise"):
-            row(f"success, exact map + `{e}` (first {COMPLICATION_SEEDS} seeds)", complication(e))
+            row(f"success, exact map + `{e}` ({first})", complication(e))
     counts = defaultdict(lambda: defaultdict(int))
     for r in open_rows:
         counts[r["agent"]][r["outcome"]] += 1
-    lines += ["", "Outcomes (all map errors, `enclosed` excluded):", ""]
-    for a in AGENT_ORDER:
-        lines.append(f"- {a}: " + ", ".join(f"{o} {n}" for o, n in sorted(counts[a].items())))
+    if open_rows:
+        excluded = ", `enclosed` excluded" if "enclosed" in grid.families else ""
+        lines += ["", f"Outcomes ({scope}{excluded}):", ""]
+        for a in AGENT_ORDER:
+            lines.append(f"- {a}: " + ", ".join(f"{o} {n}" for o, n in sorted(counts[a].items())))
     return "\n".join(lines) + "\n"
 
 
-def timing_table(timings: list[dict], wall: float, episodes: int, args) -> str:
+def timing_table(timings: list[dict], wall: float, episodes: int, workers: int, backend: str) -> str:
     by = defaultdict(list)
     for t in timings:
         by[t["agent"]].append(t)
     lines = [
         "# Run-time figures (wall clock: machine-dependent)",
         "",
-        f"{episodes} episodes in {wall / 60:.1f} min on {args.workers} workers ({args.backend}).",
+        f"{episodes} episodes in {wall / 60:.1f} min on {workers} workers ({backend}).",
         "",
         "| agent | ms to first motion (median) | ms per act() p50 | p99 | reset ms (median) |",
         "|---|---|---|---|---|",
@@ -413,41 +548,70 @@ def timing_table(timings: list[dict], wall: float, episodes: int, args) -> str:
     return "\n".join(lines) + "\n"
 
 
-def knowledge_chart(rows: list[dict], path: Path) -> None:
-    """Success and contact onsets against the fraction of the map known, one line per agent."""
+def knowledge_levels(grid: Grid) -> list[tuple[str, float]]:
+    """The map errors of the grid that are levels of map knowledge, with the fraction of obstacles known."""
+    ran = {*grid.errors, *grid.knowledge}
+    return [(e, known) for e, known in KNOWLEDGE if e in ran]
+
+
+MARKERS = ("o", "s", "^", "D")
+"""One marker per agent within an architecture's panel."""
+
+
+def knowledge_chart(rows: list[dict], grid: Grid, path: Path) -> None:
+    """Success and contact onsets against the fraction of the map known: one panel per architecture (its
+    agents side by side, offset a little along x so that equal values do not hide each other), success
+    above, contacts below (their axis starts at 0)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    for a in AGENT_ORDER:
-        xs, succ, cont = [], [], []
-        for error, known in KNOWLEDGE:
-            rs = [
-                r
-                for r in rows
-                if r["agent"] == a
-                and r["map_error"] == error
-                and r["lidar_range"] == 4.0
-                and r["family"] != "enclosed"
-            ]
-            if not rs:
-                continue
-            xs.append(100 * known)
-            succ.append(100 * np.mean([r["outcome"] == "success" for r in rs]))
-            cont.append(100 * np.mean([int(r["contacts"]) for r in rs]))
-        if xs:
-            axes[0].plot(xs, succ, marker="o", label=a)
-            axes[1].plot(xs, cont, marker="o", label=a)
-    axes[0].set_xlabel("obstacles in the map [%]")
-    axes[0].set_ylabel("success [%]")
-    axes[0].set_ylim(-3, 103)
-    axes[1].set_xlabel("obstacles in the map [%]")
-    axes[1].set_ylabel("contact onsets per 100 episodes")
-    axes[0].legend(fontsize=8)
-    axes[0].set_title("success against map knowledge")
-    axes[1].set_title("contacts against map knowledge")
+    levels = knowledge_levels(grid)
+    fig, axes = plt.subplots(2, len(ARCHITECTURES), figsize=(13, 6), sharex=True, sharey="row")
+    top = 1.0
+    for col, (arch, agents) in enumerate(ARCHITECTURES):
+        ax_s, ax_c = axes[0, col], axes[1, col]
+        for k, a in enumerate(agents):
+            xs, succ, cont, ns = [], [], [], []
+            for error, known in levels:
+                rs = [
+                    r
+                    for r in rows
+                    if r["agent"] == a
+                    and r["map_error"] == error
+                    and r["lidar_range"] == 4.0
+                    and r["family"] != "enclosed"
+                ]
+                if not rs:
+                    continue
+                xs.append(100 * known + 3.0 * (k - (len(agents) - 1) / 2))
+                succ.append(100 * np.mean([r["outcome"] == "success" for r in rs]))
+                cont.append(100 * np.mean([int(r["contacts"]) for r in rs]))
+                ns.append(len(rs))
+            if xs:
+                style = {
+                    "marker": MARKERS[k % len(MARKERS)],
+                    "ms": 6,
+                    "mfc": "none",
+                    "mew": 1.4,
+                    "lw": 1.0,
+                    "label": a,
+                    "clip_on": False,  # a marker on an axis' limit (0 contacts, 100 % success) shows whole
+                }
+                ax_s.plot(xs, succ, **style)
+                ax_c.plot(xs, cont, **style)
+                top = max(top, *cont)
+        ax_s.set_title(arch)
+        ax_s.legend(fontsize=8, loc="lower right")
+        ax_c.set_xlabel("obstacles in the map [%]")
+        ax_s.set_xticks([100 * known for _, known in levels])
+    axes[0, 0].set_ylabel("success [%]")
+    axes[0, 0].set_ylim(-3, 103)
+    axes[1, 0].set_ylabel("contact onsets per 100 episodes")
+    axes[1, 0].set_ylim(0, 1.1 * top)
+    n = grid.episodes * len([f for f in grid.families if f != "enclosed"])
+    fig.suptitle(f"Success and contacts against map knowledge ({n} scenes per point)", fontsize=11)
     fig.tight_layout()
     fig.savefig(path, dpi=110, format="png", metadata={"Software": None})
     plt.close(fig)

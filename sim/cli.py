@@ -45,7 +45,17 @@ class _Version(argparse.Action):
         parser.exit(0)
 
 
-CSPACE_HELP = "the disc's C-obstacles for L* and the planned agent: circumscribed 32-gons or exact (arcs)"
+CSPACE_HELP = (
+    "the disc's C-obstacles for L* and the planned agent: exact (arcs) or circumscribed 32-gons "
+    "(default: %(default)s)"
+)
+SCENE_HELP = "a bundled scene's name (qfree scenes list) or a scene file's path"
+AGENT_HELP = "a registered agent (default: %(default)s)"
+CONTROLLERS = ("regulated", "plain")
+CONTROLLER_HELP = "the planned agent's path tracker: regulated or plain pure pursuit (default: %(default)s)"
+FPS_HELP = "camera and video frames per simulated second [Hz], dividing 240 (default: %(default)s)"
+RATE_HELP = "agent control rate [Hz], dividing 240 (default: %(default)s)"
+BACKENDS = ("pybullet", "kinematic")
 
 
 def _positive_float(text: str) -> float:
@@ -172,13 +182,15 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("plan", help="shortest collision-free path of a scene")
-    p.add_argument("scene", help="bundled scene name or path to a scene JSON file")
-    p.add_argument("--method", choices=METHODS, help="visibility graph (polygonal C-space; default reduced)")
-    p.add_argument("--search", choices=SEARCHES, help="graph search (polygonal C-space; default astar)")
+    p.add_argument("scene", help=SCENE_HELP)
+    p.add_argument("--method", choices=METHODS, help="visibility graph (polygonal C-space; default: reduced)")
+    p.add_argument("--search", choices=SEARCHES, help="graph search (polygonal C-space; default: astar)")
     p.add_argument("--radius", type=_positive_float, help="robot radius [m] (default: the scene's)")
     p.add_argument("--margin", type=_positive_float, help="extra clearance [m] (default: the scene's)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--png", type=_png, help="draw obstacles, C-obstacles, graph, path (a .png file)")
+    p.add_argument("--json", action="store_true", help="print one JSON object (default: one line of text)")
+    p.add_argument(
+        "--png", type=_png, help="draw obstacles, C-obstacles, graph, path, to a .png file (default: none)"
+    )
     p.add_argument("--map", action="store_true", help="plan on the scene's map (default: its world)")
     p.add_argument(
         "--cspace",
@@ -192,13 +204,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--slices",
         type=_int_in(8, 720),
         default=SLICES,
-        help=f"a footprint robot's orientation slices (default {SLICES})",
+        help="a footprint robot's orientation slices, 8 to 720 (default: %(default)s)",
     )
     p.add_argument(
         "--resolution",
         type=_positive_float,
         default=RESOLUTION,
-        help=f"a footprint robot's lattice spacing [m] (default {RESOLUTION:g})",
+        help="a footprint robot's lattice spacing [m] (default: %(default)s)",
     )
 
     s = sub.add_parser("scenes", help="list bundled scenes or generate random ones")
@@ -207,22 +219,28 @@ def build_parser() -> argparse.ArgumentParser:
     g = ssub.add_parser("generate", help="seeded random scenes")
     from planner.generate import FAMILIES
 
-    g.add_argument("--family", choices=FAMILIES, required=True)
-    g.add_argument("--seed", type=SEED, required=True)
-    g.add_argument("--count", type=_int_at_least(1), default=1)
-    g.add_argument("--out", type=Path, required=True)
+    g.add_argument("--family", choices=FAMILIES, required=True, help="the generator (required)")
+    g.add_argument("--seed", type=SEED, required=True, help="whole number >= 0 (required)")
+    g.add_argument("--count", type=_int_at_least(1), default=1, help="scenes to write (default: %(default)s)")
+    g.add_argument("--out", type=Path, required=True, help="folder for the scene files (required)")
     pt = ssub.add_parser(
         "perturb", help="make a scene's map wrong, or add moving obstacles (seeded), to replay with qfree run"
     )
-    pt.add_argument("scene")
+    pt.add_argument("scene", help=SCENE_HELP)
     pt.add_argument(
-        "--perturb", type=_perturbations, required=True, help="OP[,OP]: unmapped:F, blocker:K, ..."
+        "--perturb",
+        type=_perturbations,
+        required=True,
+        help="OP[,OP]: unmapped:F, blocker:K, phantom:K, jitter:S [m], shift:D [m], rotate:A [deg], no_map, "
+        "dynamic:K,V [m/s] (required)",
     )
-    pt.add_argument("--seed", type=SEED, default=0)
-    pt.add_argument("--out", type=_json_file, required=True, help="the perturbed scene (a .json file)")
+    pt.add_argument("--seed", type=SEED, default=0, help="the perturbation's seed (default: %(default)s)")
+    pt.add_argument(
+        "--out", type=_json_file, required=True, help="the perturbed scene, a .json file (required)"
+    )
 
     c = sub.add_parser("cspace", help="C-space slices (x, y, theta) of a polygon robot")
-    c.add_argument("scene")
+    c.add_argument("scene", help=SCENE_HELP)
     c.add_argument(
         "--footprint",
         type=_footprint,
@@ -233,53 +251,82 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument(
         "--path",
         action="store_true",
-        help="plan the footprint in (x, y, theta) (72 slices) and draw its path through the slices",
+        help="plan the footprint in (x, y, theta) (72 slices) and draw its path through the slices "
+        "(default: slices only)",
     )
-    c.add_argument("--slices", type=_int_in(1, 720), default=16)
-    c.add_argument("--png", type=_png, required=True)
+    c.add_argument(
+        "--slices",
+        type=_int_in(1, 720),
+        default=16,
+        help="orientations drawn, 1 to 720 (default: %(default)s)",
+    )
+    c.add_argument("--png", type=_png, required=True, help="the figure, a .png file (required)")
 
     from sim.agents import AGENTS
-    from sim.env import CONTROL_HZ, MAX_EPISODE_STEPS
+    from sim.limits import CONTROL_HZ, MAX_EPISODE_S, MAX_EPISODE_STEPS
+
+    MAX_TIME_HELP = f"simulated time budget [s] (default: {MAX_EPISODE_S:g})"
 
     r = sub.add_parser("run", help="drive an agent in PyBullet and prove it stayed in Q_free")
-    r.add_argument("scene")
-    r.add_argument("--agent", choices=AGENTS, default="planned")
-    r.add_argument("--out", type=Path, help="output folder (default runs/<scene>/)")
-    r.add_argument("--controller", choices=("regulated", "plain"), default="regulated")
-    r.add_argument("--no-video", action="store_true")
-    r.add_argument("--fps", type=_divides_physics, default=30, help="camera and video frames per second")
-    r.add_argument("--control-hz", type=_divides_physics, default=CONTROL_HZ, help="agent control rate [Hz]")
-    r.add_argument("--size", type=_size, default=(640, 480))
-    r.add_argument("--seed", type=SEED, default=0)
-    r.add_argument("--max-time", type=_positive_float, default=None, help="simulated time budget [s]")
+    r.add_argument("scene", help=SCENE_HELP)
+    r.add_argument("--agent", choices=AGENTS, default="planned", help=AGENT_HELP)
+    r.add_argument("--out", type=Path, help="output folder (default: runs/<scene>/)")
+    r.add_argument("--controller", choices=CONTROLLERS, default="regulated", help=CONTROLLER_HELP)
+    r.add_argument(
+        "--no-video", action="store_true", help="write no MP4 and run no camera proof (default: both)"
+    )
+    r.add_argument("--fps", type=_divides_physics, default=30, help=FPS_HELP)
+    r.add_argument("--control-hz", type=_divides_physics, default=CONTROL_HZ, help=RATE_HELP)
+    r.add_argument(
+        "--size", type=_size, default=(640, 480), help="video frame WIDTHxHEIGHT [px] (default: 640x480)"
+    )
+    r.add_argument("--seed", type=SEED, default=0, help="the episode's seed (default: %(default)s)")
+    r.add_argument("--max-time", type=_positive_float, default=None, help=MAX_TIME_HELP)
     r.add_argument("--cspace", choices=CSPACES, default=DISC_CSPACE, help=CSPACE_HELP)
 
     k = sub.add_parser("check", help="scenes as regression tests: all three proofs, JUnit XML for CI")
     k.add_argument("scenes", nargs="+", metavar="SCENE_OR_DIR", help="scene files, bundled names or folders")
-    k.add_argument("--agent", choices=AGENTS, default="planned")
-    k.add_argument("--controller", choices=("regulated", "plain"), default="regulated")
-    k.add_argument("--workers", type=_int_at_least(1), default=1)
+    k.add_argument("--agent", choices=AGENTS, default="planned", help=AGENT_HELP)
+    k.add_argument("--controller", choices=CONTROLLERS, default="regulated", help=CONTROLLER_HELP)
     k.add_argument(
-        "--junit", type=_xml_file, help="write JUnit XML (one testcase per scene) to this .xml file"
+        "--workers", type=_int_at_least(1), default=1, help="worker processes (default: %(default)s)"
     )
-    k.add_argument("--out", type=Path, help="write each scene's JSON, PNG and MP4 into this folder")
-    k.add_argument("--max-time", type=_positive_float, default=None, help="simulated time budget [s]")
+    k.add_argument(
+        "--junit",
+        type=_xml_file,
+        help="write JUnit XML (one testcase per scene) to this .xml file (default: none)",
+    )
+    k.add_argument(
+        "--out", type=Path, help="write each scene's JSON, PNG and MP4 into this folder (default: none)"
+    )
+    k.add_argument("--max-time", type=_positive_float, default=None, help=MAX_TIME_HELP)
     k.add_argument("--cspace", choices=CSPACES, default=DISC_CSPACE, help=CSPACE_HELP)
 
     m = sub.add_parser("compare", help="planned vs reactive agents on the same seeded scenes")
-    m.add_argument("--agents", default=",".join(AGENTS))
+    m.add_argument(
+        "--agents",
+        default=",".join(AGENTS),
+        help="agents, ','-separated (default: all %(default)s; each episode with video unless --no-video)",
+    )
     which = m.add_mutually_exclusive_group(required=True)
-    which.add_argument("--scenes", help="comma-separated bundled names or paths")
-    which.add_argument("--family", choices=FAMILIES)
-    m.add_argument("--episodes", type=_int_at_least(1), default=10, help="scenes drawn from --family")
-    m.add_argument("--seed", type=SEED, default=0)
+    which.add_argument("--scenes", help="bundled names or paths, ','-separated (required: this or --family)")
+    which.add_argument(
+        "--family", choices=FAMILIES, help="--episodes scenes from this generator (required: or --scenes)"
+    )
+    m.add_argument(
+        "--episodes",
+        type=_int_at_least(1),
+        default=10,
+        help="scenes drawn from --family (default: %(default)s)",
+    )
+    m.add_argument("--seed", type=SEED, default=0, help="the first scene's seed (default: %(default)s)")
     from sim.sweep import MAX_LOCAL_WORKERS, cluster_address
 
     m.add_argument(
         "--workers",
         type=_int_in(1, MAX_LOCAL_WORKERS),
         default=1,
-        help="worker processes of the crash-safe pool on this machine",
+        help="worker processes of the crash-safe pool on this machine (default: %(default)s)",
     )
     m.add_argument(
         "--cluster",
@@ -292,38 +339,90 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument(
         "--resume",
         action="store_true",
-        help="keep the episodes already in --out's episodes.csv (same sweep) and run the rest",
+        help="keep the episodes already in --out's episodes.csv (same sweep) and run the rest "
+        "(default: start afresh)",
     )
-    m.add_argument("--out", type=Path, default=Path("compare-out"))
-    m.add_argument("--backend", choices=("pybullet", "kinematic"), default="pybullet")
-    m.add_argument("--control-hz", type=_divides_physics, default=CONTROL_HZ, help="agent control rate [Hz]")
-    m.add_argument("--lidar-range", type=_lidar_range, default=4.0, help="the lidar's range [m]")
+    m.add_argument(
+        "--out", type=Path, default=Path("compare-out"), help="output folder (default: %(default)s)"
+    )
+    m.add_argument(
+        "--backend", choices=BACKENDS, default="pybullet", help="the simulator (default: %(default)s)"
+    )
+    m.add_argument("--control-hz", type=_divides_physics, default=CONTROL_HZ, help=RATE_HELP)
+    m.add_argument(
+        "--lidar-range",
+        type=_lidar_range,
+        default=4.0,
+        help="the lidar's range, 0.5 to 30 [m] (default: %(default)s)",
+    )
     m.add_argument(
         "--max-steps",
         type=_int_at_least(1),
         default=None,
         help=f"episode limit in control steps (default: 300 s, {MAX_EPISODE_STEPS} at {CONTROL_HZ} Hz)",
     )
-    m.add_argument("--no-video", action="store_true", help="skip the MP4 of each agent on each scene")
-    m.add_argument("--perturb", type=_perturbations, default=(), help="make every scene's map wrong: OP[,OP]")
+    m.add_argument(
+        "--no-video",
+        action="store_true",
+        help="skip the MP4 of each agent on each scene (default: write them)",
+    )
+    m.add_argument(
+        "--perturb",
+        type=_perturbations,
+        default=(),
+        help="make every scene's map wrong, or its senses and wheels: OP[,OP] (default: none)",
+    )
     m.add_argument("--cspace", choices=CSPACES, default=DISC_CSPACE, help=CSPACE_HELP)
 
     a = sub.add_parser("architectures", help="the lecture's Criteria For Selection table, measured")
-    from sim.architectures import COMPLICATIONS, DEFAULT_ERRORS, DEFAULT_FAMILIES
+    from sim.architectures import COMPLICATION_SEEDS, RANGE_SEEDS, Grid
 
-    a.add_argument("--out", type=Path, required=True)
-    a.add_argument("--families", default=",".join(DEFAULT_FAMILIES))
+    default = Grid()
     a.add_argument(
-        "--errors", default=";".join(DEFAULT_ERRORS), help="map errors, ';'-separated (none: exact)"
+        "--out", type=Path, required=True, help="folder for criteria.md, episodes.csv, ... (required)"
     )
-    a.add_argument("--episodes", type=_int_at_least(1), default=20, help="seeds per family and map error")
-    a.add_argument("--seed", type=SEED, default=0)
-    a.add_argument("--workers", type=_int_at_least(1), default=2)
-    a.add_argument("--backend", choices=("pybullet", "kinematic"), default="pybullet")
+    a.add_argument(
+        "--families",
+        default=",".join(default.families),
+        help="scene families, ','-separated (default: %(default)s)",
+    )
+    a.add_argument(
+        "--errors",
+        default=";".join(e or "none" for e in default.errors),
+        help="map errors of the table, ';'-separated, none: the exact map (default: %(default)s)",
+    )
+    a.add_argument(
+        "--knowledge",
+        default=";".join(default.knowledge),
+        help="map errors run only for knowledge.png, ';'-separated, or none (default: %(default)s)",
+    )
+    a.add_argument(
+        "--ranges",
+        default=",".join(f"{r:g}" for r in default.ranges),
+        help=f"lidar ranges [m] besides 4 m, exact map, first {RANGE_SEEDS} seeds; ','-separated, or none "
+        "(default: %(default)s)",
+    )
     a.add_argument(
         "--complications",
-        default=";".join(COMPLICATIONS),
-        help="complications run with the exact map on the first seeds, ';'-separated (none: no such runs)",
+        default=";".join(default.complications),
+        help=f"complications with the exact map on the first {COMPLICATION_SEEDS} seeds of each family, "
+        "';'-separated, or none (default: %(default)s)",
+    )
+    a.add_argument(
+        "--episodes",
+        type=_int_at_least(1),
+        default=default.episodes,
+        help="seeds per family (default: %(default)s)",
+    )
+    a.add_argument("--seed", type=SEED, default=default.seed, help="the first seed (default: %(default)s)")
+    a.add_argument(
+        "--workers", type=_int_at_least(1), default=2, help="worker processes (default: %(default)s)"
+    )
+    a.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default=default.backend,
+        help="the simulator (default: %(default)s)",
     )
     return parser
 

@@ -215,3 +215,36 @@ def test_a_footprint_start_in_a_wall_names_the_wall_and_the_depth(tmp_path, caps
     out = json_.loads(capsys.readouterr().out)
     assert out["status"] == "invalid_start"
     assert out["detail"] == "start (0.1, 2, 0 rad) puts the footprint 0.05 m into wall_west"
+
+
+def _options():
+    """(command, option) of every option and positional of every qfree command."""
+    import argparse
+
+    from sim.cli import build_parser
+
+    def walk(parser, words):
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, sub in action.choices.items():
+                    yield from walk(sub, [*words, name])
+            elif not isinstance(action, argparse._HelpAction):
+                yield " ".join(words) or "qfree", action
+
+    return list(walk(build_parser(), []))
+
+
+def test_every_option_has_a_help_line_with_its_default_and_unit():
+    seen = 0
+    for command, action in _options():
+        flag = "/".join(action.option_strings) or action.dest
+        text = action.help or ""
+        assert text and text.strip() == text and "\n" not in text, (command, flag)
+        if action.option_strings and action.dest != "version":
+            assert "default" in text or "required" in text, (command, flag, text)
+        if getattr(action.type, "__name__", "") in ("_positive_float", "_lidar_range"):
+            assert "[m]" in text or "[s]" in text, (command, flag, text)  # a number with a unit
+        if action.type is not None and getattr(action.type, "__name__", "") == "_divides_physics":
+            assert "[Hz]" in text, (command, flag, text)
+        seen += 1
+    assert seen > 60

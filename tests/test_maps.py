@@ -231,6 +231,35 @@ def test_the_criteria_table_is_deterministic(tmp_path):
     table = outs[0][1].decode()
     assert "| **correctness and completeness** |" in table and "hybrid: hybrid" in table
     assert "reactive: vfh" in table and "behavior-based: subsumption" in table
-    assert "| success, exact map + `odom:0.05` (first 5 seeds) |" in table
+    assert "| success, exact map + `odom:0.05` (the first seed) |" in table
+    assert "| success (pooled over the 2 map errors) |" in table
+    assert "`enclosed`" not in table and "first 5" not in table  # said of this grid only
+    assert table.startswith(
+        "# Criteria For Selection, measured\n\n`qfree architectures --out DIR --families u-trap --errors "
+        '"none;no_map" --knowledge "unmapped:0.75" --ranges 1,2 --complications "odom:0.05" --episodes 1 '
+        "--seed 0 --backend kinematic`: 8 agents on the same seeded scenes (`u-trap`; 1 seed from 0 each)"
+    )
     rows = outs[0][0].decode().splitlines()
     assert rows[0].startswith("family,scene,seed,map_error,agent,lidar_range,outcome")
+    cells = {tuple(r.split(",")[3:6:2]) for r in rows[1:]}  # (map_error, lidar_range)
+    assert cells == {("", "4.0"), ("no_map", "4.0"), ("unmapped:0.75", "4.0"), ("", "1.0"), ("", "2.0")} | {
+        ("odom:0.05", "4.0")
+    }
+
+
+def test_architectures_runs_exactly_the_cells_its_flags_ask_for(tmp_path, capsys):
+    """The smallest grid the flags allow: one family, one seed, the exact map, no knowledge curve, no short
+    lidars, no complications: one episode per agent, and criteria.md says nothing of what did not run."""
+    (tmp_path / "knowledge.png").write_bytes(b"a chart of an earlier grid")
+    argv = ["architectures", "--out", str(tmp_path), "--families", "convex-sparse", "--errors", "none"]
+    argv += ["--episodes", "1", "--knowledge", "none", "--ranges", "none", "--complications", "none"]
+    assert main([*argv, "--backend", "kinematic", "--workers", "1"]) == 0
+    assert "8 episodes (8 grid cells)" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["criteria.md", "episodes.csv", "timing.md"]
+    table = (tmp_path / "criteria.md").read_text()
+    command = table.split("`")[1]
+    assert command.startswith("qfree architectures --out DIR --families convex-sparse --errors")
+    table = table.replace(command, "")
+    for unsaid in ("pooled", "enclosed", "complication", "lidar 1", "knowledge.png", "first 5", "seeds"):
+        assert unsaid not in table, unsaid
+    assert "under the map error exact." in table and "| success, map: exact |" in table
