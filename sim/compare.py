@@ -423,12 +423,23 @@ def charts(rows: list[dict], out: Path) -> None:
 
     rows = [r for r in rows if r["outcome"] != "error"]
     agents = [a for a in AGENTS if any(r["agent"] == a for r in rows)]
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
-    rates = [100 * np.mean([r["outcome"] == "success" for r in rows if r["agent"] == a]) for a in agents]
-    axes[0].bar(agents, rates, color="#457b9d")
-    axes[0].set_ylabel("success %")
-    axes[0].set_ylim(0, 100)
-    axes[0].set_title("success rate")
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+    counts = [
+        (sum(r["outcome"] == "success" for r in rows if r["agent"] == a), sum(r["agent"] == a for r in rows))
+        for a in agents
+    ]
+    rates = [100 * k / n for k, n in counts]
+    bounds = [wilson(k, n) for k, n in counts]
+    below = [rate - 100 * lo for rate, (lo, _) in zip(rates, bounds, strict=True)]
+    above = [100 * hi - rate for rate, (_, hi) in zip(rates, bounds, strict=True)]
+    axes[0].bar(agents, rates, color="#457b9d", yerr=[below, above], capsize=4, ecolor="#1d3557")
+    axes[0].set_ylabel("success [%], with its 95 % Wilson interval")
+    axes[0].set_ylim(0, 105)
+    scenes = len({(r["family"], r["scene"], r["seed"]) for r in rows})
+    families = ", ".join(sorted({str(r["family"]) for r in rows})) or "no episodes"
+    axes[0].set_title(f"success rate: {families} ({scenes} scene{'s' if scenes != 1 else ''})")
+    for ax in axes:
+        ax.tick_params(axis="x", labelrotation=30)
     data = [
         [r["path_ratio"] for r in rows if r["agent"] == a and r["path_ratio"] is not None] for a in agents
     ]

@@ -1,9 +1,11 @@
 """``report.html`` of a sweep: one page that needs no network to view.
 
-It holds the summary tables (the same text as ``summary.md``, as HTML tables), the charts (the PNG inlined as
-a ``data:`` URI), the sweep's parameters and every episode's row with its video. The videos are played from
-``videos/`` beside the page (relative links: a sweep of thousands of episodes would make a page of gigabytes
-if they were inlined), so the output folder is what to copy or serve; the page itself loads nothing else.
+It holds the summary tables (the same text as ``summary.md``, as HTML tables), then every episode's video as
+a card (scene, agent, outcome and clearance under it; a filter by agent and by outcome, a few lines of inline
+script), the charts (the PNG inlined as a ``data:`` URI), the sweep's parameters and every episode's row
+linking its video. The videos are played from ``videos/`` beside the page (relative links: a sweep of
+thousands of episodes would make a page of gigabytes if they were inlined), so the output folder is what to
+copy or serve; the page itself loads nothing else.
 Only the first :data:`PRELOADED` videos load their first frame when the page opens; the others load on play.
 """
 
@@ -28,9 +30,32 @@ td.text { text-align: left; }
 tr.error td { background: #fff0f0; }
 code { background: #f1f3f5; padding: 0 0.2em; }
 img.chart { max-width: 100%; border: 1px solid #ddd; }
-video { width: 240px; display: block; }
+video { width: 100%; display: block; background: #000; }
 .scroll { overflow-x: auto; }
+.filters { margin: 0.5em 0; }
+.filters label { margin-right: 1em; }
+.cards { display: grid; grid-template-columns: repeat(auto-fill, minmax(16em, 1fr)); gap: 0.8em; }
+.card { border: 1px solid #ccc; border-radius: 4px; padding: 0.3em; }
+.card .caption { font-size: 13px; padding: 0.2em 0.1em; }
+.card .outcome-success { color: #1b7a32; }
+.card .outcome-other { color: #b02a2a; }
 """
+
+FILTER_JS = """
+function filterCards() {
+  const agent = document.getElementById('filter-agent').value;
+  const outcome = document.getElementById('filter-outcome').value;
+  let shown = 0;
+  const cards = document.querySelectorAll('#videos .card');
+  for (const card of cards) {
+    const keep = (!agent || card.dataset.agent === agent) && (!outcome || card.dataset.outcome === outcome);
+    card.hidden = !keep;
+    if (keep) shown += 1;
+  }
+  document.getElementById('shown').textContent = shown + ' of ' + cards.length;
+}
+"""
+"""Shows only the cards of the agent and outcome chosen (no library, nothing fetched)."""
 
 _CELL = re.compile(r"(?<!\\)\|")
 
@@ -89,6 +114,46 @@ def _kind(cell: str) -> str:
         return "text"
 
 
+def _cards(rows: list[dict], videos: list[Path | None], out: Path) -> str:
+    """The episodes that have a video, as a grid of cards (the video, then scene, agent, outcome and
+    clearance under it) with a filter by agent and by outcome."""
+    cards = []
+    for row, video in zip(rows, videos, strict=True):
+        if video is None or not Path(video).exists():
+            continue
+        rel = quote(Path(video).relative_to(out).as_posix())
+        preload = "metadata" if len(cards) < PRELOADED else "none"
+        outcome = str(row.get("outcome"))
+        clearance = row.get("min_clearance")
+        said = "clearance -" if clearance is None else f"clearance {float(clearance):.3f} m"
+        kind = "outcome-success" if outcome == "success" else "outcome-other"
+        cards.append(
+            f'<div class="card" data-agent="{html.escape(str(row.get("agent")))}" '
+            f'data-outcome="{html.escape(outcome)}">'
+            f'<video controls muted playsinline preload="{preload}" src="{rel}"></video>'
+            f'<div class="caption"><b>{html.escape(str(row.get("scene")))}</b> &middot; '
+            f"{html.escape(str(row.get('agent')))}<br>"
+            f'<span class="{kind}">{html.escape(outcome)}</span> &middot; {said} &middot; '
+            f"{row.get('contacts')} contacts</div></div>"
+        )
+    if not cards:
+        return "<p>No videos were recorded (<code>--no-video</code>).</p>"
+
+    def options(key: str) -> str:
+        values = sorted({str(r.get(key)) for r in rows})
+        return '<option value="">all</option>' + "".join(
+            f'<option value="{html.escape(v)}">{html.escape(v)}</option>' for v in values
+        )
+
+    return (
+        '<div class="filters">'
+        f'<label>agent <select id="filter-agent" onchange="filterCards()">{options("agent")}</select></label>'
+        f'<label>outcome <select id="filter-outcome" onchange="filterCards()">{options("outcome")}</select>'
+        f'</label><span>showing <span id="shown">{len(cards)} of {len(cards)}</span></span></div>'
+        f'<div class="cards">{"".join(cards)}</div>'
+    )
+
+
 def report_html(
     rows: list[dict],
     summary_md: str,
@@ -97,8 +162,9 @@ def report_html(
     videos: list[Path | None],
     out: Path,
 ) -> str:
-    """The page: ``rows`` (in the CSV's order, typed), the summary's markdown, the chart's PNG bytes, the
-    sweep's parameters and each row's video path (None: no video), linked relative to ``out``."""
+    """The page: ``rows`` (in the CSV's order, typed), the summary's markdown, the episodes' videos as
+    cards (filterable), the chart's PNG bytes, the sweep's parameters, and every row in a table linking its
+    video (None: no video), all relative to ``out``."""
     from sim.compare import FIELDS
 
     chart = base64.b64encode(chart_png).decode("ascii")
@@ -113,7 +179,6 @@ def report_html(
     if has_video:
         head += "<th>video</th>"
     trs = []
-    loaded = 0
     for row, video in zip(rows, videos, strict=True):
         cells = []
         for f in FIELDS:
@@ -124,11 +189,7 @@ def report_html(
         if has_video:
             if video is not None and Path(video).exists():
                 rel = quote(Path(video).relative_to(out).as_posix())
-                preload = "metadata" if loaded < PRELOADED else "none"
-                loaded += 1
-                cells.append(
-                    f'<td><video controls muted playsinline preload="{preload}" src="{rel}"></video></td>'
-                )
+                cells.append(f'<td class="text"><a href="{rel}">{html.escape(Path(video).name)}</a></td>')
             else:
                 cells.append('<td class="text">(none)</td>')
         css = ' class="error"' if row.get("outcome") == "error" else ""
@@ -140,14 +201,19 @@ def report_html(
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <title>qfree compare: {len(rows)} episodes</title>
 <style>{STYLE}</style>
+<script>{FILTER_JS}</script>
 </head>
 <body>
 <section id="summary">
 {markdown_tables(summary_md)}
 </section>
+<section id="videos">
+<h2>Episodes, as they ran</h2>
+{_cards(rows, videos, out)}
+</section>
 <section id="charts">
 <h2>Charts</h2>
-<img class="chart" alt="success rate and path length over the optimum, by agent"
+<img class="chart" alt="success rate with its Wilson interval and path length over the optimum, by agent"
  src="data:image/png;base64,{chart}">
 </section>
 <section id="parameters">
@@ -156,7 +222,7 @@ def report_html(
 <p>{len(manifest.get("scenes", []))} scenes; the rows below are episodes.csv's, in its order.</p>
 </section>
 <section id="episodes">
-<h2>Episodes</h2>
+<h2>Every episode</h2>
 <div class="scroll"><table><thead><tr>{head}</tr></thead><tbody>
 {chr(10).join(trs)}
 </tbody></table></div>

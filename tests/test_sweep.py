@@ -406,7 +406,7 @@ def test_report_html_renders_tables_charts_and_a_playing_video_in_headless_chrom
     with sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=browser_path, args=["--no-sandbox"])
         try:
-            page = browser.new_page()
+            page = browser.new_page(viewport={"width": 1280, "height": 800})
             requests = []
             page.on("request", lambda r: requests.append(r.url))
             page.goto((out / "report.html").as_uri())
@@ -419,10 +419,30 @@ def test_report_html_renders_tables_charts_and_a_playing_video_in_headless_chrom
             page.wait_for_function(
                 "img => img.complete && img.naturalWidth > 1000", arg=chart.element_handle()
             )
+            # the videos are where a reader looks: cards within the first 1280 px of width, and they play
+            assert page.locator("#videos .card video").count() == 6
+            first = page.locator("#videos .card video").first
+            box = first.bounding_box()
+            assert box is not None and box["x"] >= 0 and box["x"] + box["width"] <= 1280, box
+            assert page.locator("#videos .card").first.inner_text().startswith("doorway")
+            page.evaluate("v => v.play()", first.element_handle())
             page.wait_for_function(
-                "() => document.querySelector('#episodes video').readyState >= 2", timeout=20_000
+                "v => v.readyState >= 2 && v.currentTime > 0", arg=first.element_handle(), timeout=20_000
             )
-            assert page.locator("#episodes video").count() == 6
+            page.select_option("#filter-agent", "bug0")
+            assert page.locator("#videos .card:visible").count() == 2
+            assert page.locator("#shown").inner_text() == "2 of 6"
+            outcome = page.locator("#videos .card:visible").first.get_attribute("data-outcome")
+            page.select_option("#filter-outcome", outcome)
+            visible = page.locator("#videos .card:visible")
+            assert visible.count() >= 1
+            cards = [visible.nth(i) for i in range(visible.count())]
+            assert all(c.get_attribute("data-outcome") == outcome for c in cards)
+            assert all(c.get_attribute("data-agent") == "bug0" for c in cards)
+            page.select_option("#filter-agent", "")
+            page.select_option("#filter-outcome", "")
+            assert page.locator("#videos .card:visible").count() == 6
+            assert page.locator("#episodes a[href^='videos/']").count() == 6  # the wide table links them
             assert all(u.startswith(("file://", "data:")) for u in requests), requests
         finally:
             browser.close()
