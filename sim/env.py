@@ -326,19 +326,19 @@ class PyBulletBackend:
         frac = np.array([h[2] for h in hits])  # a miss reports fraction 1.0
         return r0 + frac * (r1 - r0)
 
-    def render(self, size: tuple[int, int], trail) -> np.ndarray:
+    def render(self, size: tuple[int, int], trail, label: str | None = None) -> np.ndarray:
         from sim.overlay import Overlay
         from sim.proofs import TopDownCamera
 
         if self._camera is None:
             self._camera = TopDownCamera(self.world, self.robot.id, size, self.robot.marker_link)
-            self._overlay = Overlay(
-                self._camera, self.scene, np.array([self.scene.start[:2], self.scene.goal]), draw_path=False
-            )
-        x, y, _ = self.robot.pose()
-        rgb, mask = self._camera.render((x, y, self.radius + 0.02))
+            ends = np.array([self.scene.start[:2], self.scene.goal])
+            self._overlay = Overlay(self._camera, self.scene, ends, draw_path=False, label=label)
+        pose = self.robot.pose()
+        rgb, mask = self._camera.render((pose[0], pose[1], self.radius + 0.02))
         self._camera.check(mask)
-        return self._overlay.draw(rgb, trail, self.world.time, float(self.robot.twist()[0]), 0, self.monitor)
+        v = float(self.robot.twist()[0])
+        return self._overlay.draw(rgb, trail, self.world.time, v, 0, self.monitor.count, pose)
 
     def close(self) -> None:
         self.world.close()
@@ -365,6 +365,7 @@ class NavEnv(gym.Env):
         frame_sink=None,
         noise=None,
         cspace: str = DISC_CSPACE,
+        label: str | None = None,
     ) -> None:
         if scene is not None and family is not None:
             raise ValueError("give scene or family, not both (a family draws a new scene each reset)")
@@ -406,6 +407,8 @@ class NavEnv(gym.Env):
             raise ValueError(f"cspace must be one of {', '.join(CSPACES)}, got {cspace!r}")
         self.cspace = cspace
         """How L* draws the disc's C-obstacles (``polygonal`` or ``exact``)."""
+        self.label = label
+        """What the frames' header names first (the episode loop gives ``scene [agent]``; None: the scene)."""
         self.fixed_scene = None if scene is None else _as_scene(scene)
         """The scene every reset uses (validated here, not at the first reset), or None for a family."""
         self.family = family
@@ -580,10 +583,12 @@ class NavEnv(gym.Env):
     def _frame(self, rgb: np.ndarray, overlap: int) -> None:
         if self.frame_sink is None:
             return
+        b = self.backend
+        state = (b.world.time, float(b.twist[0]), b.robot.pose())  # of the instant the frame shows
         if self._resetting:
-            self._pending = (rgb, overlap)
+            self._pending = (rgb, overlap, *state)
             return
-        self._draw(rgb, overlap)
+        self._draw(rgb, overlap, *state)
 
     def flush_frames(self) -> None:
         """Draw a frame still held back (the one at reset, when the episode ends before its first step)."""
@@ -591,19 +596,21 @@ class NavEnv(gym.Env):
             self._draw(*self._pending)
             self._pending = None
 
-    def _draw(self, rgb: np.ndarray, overlap: int) -> None:
+    def _draw(self, rgb: np.ndarray, overlap: int, t: float, v: float, pose) -> None:
         if self._overlay is None:
             from sim.overlay import Overlay
 
             path = self.shown_path
             ends = np.array([self.scene.start[:2], self.scene.goal])
             self._overlay = Overlay(
-                self.backend.camera, self.scene, ends if path is None else path, draw_path=path is not None
+                self.backend.camera,
+                self.scene,
+                ends if path is None else path,
+                draw_path=path is not None,
+                label=self.label,
             )
-        b = self.backend
-        self.frame_sink(
-            self._overlay.draw(rgb, self.trail, b.world.time, float(b.twist[0]), overlap, b.monitor)
-        )
+        contacts = self.backend.monitor.count
+        self.frame_sink(self._overlay.draw(rgb, self.trail, t, v, overlap, contacts, pose))
 
     def proof_report(self) -> dict:
         """The episode's proofs so far: contacts always; the exact geometric clearance of the footprint at
@@ -725,7 +732,7 @@ class NavEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array" or self.backend is None:
             return None
-        return self.backend.render(self.size, self.trail)
+        return self.backend.render(self.size, self.trail, self.label)
 
     def close(self) -> None:
         if self.backend is not None:
@@ -767,13 +774,16 @@ class KinematicEnvBackend(KinematicBackend):
         if self.poses is not None:
             self.poses.append(tuple(self.pose))
 
-    def render(self, size, trail) -> np.ndarray:
-        return _kinematic_frame(self.scene, self, trail, size)
+    def render(self, size, trail, label: str | None = None) -> np.ndarray:
+        frame, self._least = _kinematic_frame(
+            self.scene, self, trail, size, label, getattr(self, "_least", None)
+        )
+        return frame
 
 
-def _kinematic_frame(scene: Scene, backend, trail, size) -> np.ndarray:
+def _kinematic_frame(scene: Scene, backend, trail, size, label=None, least=None) -> tuple[np.ndarray, float]:
     """The kinematic world drawn as the PyBullet camera frames it: walls, obstacles, trail, robot, start,
-    goal and the same overlay line."""
+    goal and the same overlay line; and the least clearance of the frames so far (``least`` and this one)."""
     import cv2
 
     from sim.overlay import FlatCamera, Overlay
@@ -802,12 +812,13 @@ def _kinematic_frame(scene: Scene, backend, trail, size) -> np.ndarray:
         c = px([[x, y]])[0]
         cv2.circle(img, (int(c[0]), int(c[1])), max(1, int(scene.robot_radius / cam.mpp)), (217, 38, 38), -1)
 
-    class _Counts:
-        count = int(backend.contacts)
-        min_clearance = math.inf
-
-    overlay = Overlay(cam, scene, np.array([scene.start[:2], scene.goal]), draw_path=False)
-    return overlay.draw(img, trail, float(backend.time), float(backend.twist[0]), None, _Counts)
+    overlay = Overlay(cam, scene, np.array([scene.start[:2], scene.goal]), draw_path=False, label=label)
+    if least is not None:
+        overlay.least = least
+    frame = overlay.draw(
+        img, trail, float(backend.time), float(backend.twist[0]), None, backend.contacts, (x, y, th)
+    )
+    return frame, overlay.least
 
 
 def _ray_starts(scene: Scene, angles: np.ndarray) -> np.ndarray:

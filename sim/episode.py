@@ -166,6 +166,7 @@ def run_episode(spec: EpisodeSpec, progress=None) -> EpisodeResult:
         frame_sink=None if writer is None or kinematic_video else writer.write,
         noise=spec.noise,
         cspace=spec.cspace,
+        label=f"{spec.world.name} [{spec.agent}]",
     )
     try:
         import time

@@ -176,9 +176,16 @@ def _finish_plan(fig, ax, handles: list, scene: Scene, result: PlanResult, how: 
         ax.plot(wp[:, 0], wp[:, 1], color=PATH, lw=2.2, zorder=6)
         handles.append(plt.Line2D([], [], color=PATH, lw=2.2, label=f"shortest path ({result.length:.4f} m)"))
     ax.set_title(f"{scene.name}: {result.status.value} ({how})")
-    ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130, format="png")
+    finish(fig, ax, handles, path, dpi=130)
+
+
+def finish(fig, ax, handles: list, path: Path, dpi: int) -> None:
+    """Axes labelled with their units, the legend beside the arena (never over an obstacle), saved and
+    closed."""
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize=8)
+    fig.savefig(path, dpi=dpi, format="png", bbox_inches="tight", pad_inches=0.15)
     plt.close(fig)
 
 
@@ -355,16 +362,14 @@ def run_figure(
     if report.get("contact_events"):
         handles.append(plt.Line2D([], [], color="magenta", marker="x", ls="", label="contacts"))
     if trajectory is not None and len(trajectory) > 1:
+        pixels = report.get("overlap_pixels")
         title = (
             f"{scene.name}, {report.get('agent', 'planned')}: {report.get('outcome')}  "
             f"contacts={report.get('contacts')}  "
-            f"overlap={report.get('overlap_pixels')} px  "
-            f"min clearance={report.get('min_clearance_m', 0):.3f} m"
+            + ("camera off  " if pixels is None else f"overlap={pixels} px  ")
+            + f"min clearance={report.get('min_clearance_m', 0):.3f} m"
         )
     else:
         title = f"{scene.name}: {plan.status.value} (nothing driven)"
     ax.set_title(title, fontsize=10)
-    ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120, format="png")
-    plt.close(fig)
+    finish(fig, ax, handles, path, dpi=120)

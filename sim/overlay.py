@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import cv2
 import numpy as np
 import shapely
@@ -11,10 +13,19 @@ from planner.scene import Scene
 
 
 class Overlay:
-    """Precomputes the static drawings in pixel coordinates of one camera."""
+    """Precomputes the static drawings in pixel coordinates of one camera; draws them and the header line
+    (what is running, the time, the speed, the robot's exact clearance now and the least of the frames so
+    far, contacts, overlap pixels) on each frame."""
 
-    def __init__(self, camera, scene: Scene, waypoints: np.ndarray, draw_path: bool = True) -> None:
+    def __init__(
+        self, camera, scene: Scene, waypoints: np.ndarray, draw_path: bool = True, label: str | None = None
+    ) -> None:
         self.camera = camera
+        self.scene = scene
+        self.label = label or scene.name
+        """The header's first words: the scene and the agent (``u_trap [bug2]``)."""
+        self.least = math.inf
+        """The least clearance of the frames drawn so far [m]."""
         self.c_rings = []
         self.arena = None
         if scene.footprint is None:  # a polygon's C-obstacles depend on its heading: none are drawn
@@ -33,7 +44,19 @@ class Overlay:
     def _px(self, pts: np.ndarray) -> np.ndarray:
         return np.round(self.camera.to_pixels(pts) * 4).astype(np.int32)  # 2 fractional bits (shift=2)
 
-    def draw(self, rgb: np.ndarray, rows: list, t: float, v: float, overlap: int, monitor) -> np.ndarray:
+    def clearance(self, pose, t: float) -> float:
+        """The robot's exact clearance at ``pose`` (x, y, theta) and time ``t`` (the geometric proof's
+        measure, :func:`sim.proofs.clearances`) [m]; the least so far is kept."""
+        from sim.proofs import clearances
+
+        scene = self.scene
+        c = clearances(scene, np.array([pose], float), scene.robot_radius, np.array([t]), scene.footprint)
+        self.least = min(self.least, float(c[0]))
+        return float(c[0])
+
+    def draw(
+        self, rgb: np.ndarray, rows: list, t: float, v: float, overlap: int | None, contacts: int, pose
+    ) -> np.ndarray:
         img = rgb  # a fresh frame; colours below are RGB
         aa = cv2.LINE_AA
         cv2.polylines(img, self.c_rings, True, (244, 162, 97), 1, aa, shift=2)
@@ -50,15 +73,19 @@ class Overlay:
         cv2.drawMarker(
             img, (int(self.goal[0] / 4), int(self.goal[1] / 4)), (255, 200, 0), cv2.MARKER_STAR, 14, 2
         )
-        clear = monitor.min_clearance
-        clear_txt = "n/a" if not np.isfinite(clear) else f"{clear * 100:.1f} cm"
+        now = 100 * self.clearance(pose, t)
+        least = 100 * self.least
         overlap_txt = "n/a" if overlap is None else f"{overlap}px"
         text = (
-            f"t {t:5.1f} s   v {v:4.2f} m/s   min clearance {clear_txt}   "
-            f"contacts {monitor.count}   overlap {overlap_txt}"
+            f"{self.label}   t {t:5.1f} s   v {v:4.2f} m/s   clearance {now:.1f} cm (least {least:.1f})   "
+            f"contacts {contacts}   overlap {overlap_txt}"
         )
-        compact = f"t {t:.1f}s  v {v:.2f}  clear {clear_txt}  contacts {monitor.count}  overlap {overlap_txt}"
-        header(img, text, compact)
+        compact = (
+            f"{self.label}  t {t:.1f}s  v {v:.2f}  clear {now:.1f}/{least:.1f}cm  contacts {contacts}  "
+            f"ovl {overlap_txt}"
+        )
+        bare = f"t {t:.1f}s  clear {now:.1f}/{least:.1f}cm  contacts {contacts}  ovl {overlap_txt}"
+        header(img, text, compact, bare)
         return img
 
 

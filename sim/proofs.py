@@ -13,13 +13,14 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
 import shapely.affinity
-from shapely.geometry import box
+from shapely.geometry import Polygon, box
 
 from planner.scene import Scene
 from sim.bullet import pb
@@ -319,6 +320,23 @@ def nearest_body(scene: Scene, xy: tuple[float, float], t: float = 0.0) -> str:
     return name
 
 
+def still_union(scene: Scene):
+    """The union of the scene's still obstacles, prepared (None without any), built once for the last few
+    scenes asked: the proofs, the frames' clearance and the near-time measure ask for it again and again."""
+    return _union(tuple(o.vertices for o in scene.obstacles if o.motion is None))
+
+
+@functools.lru_cache(maxsize=8)
+def _union(polygons: tuple):
+    if not polygons:
+        return None
+    union = shapely.union_all([Polygon(v) for v in polygons])
+    if union.is_empty:
+        return None
+    shapely.prepare(union)
+    return union
+
+
 def _signed_distance(region, pts) -> np.ndarray:
     """Distance of points to a region, negative inside (minus the distance to its boundary)."""
     shapely.prepare(region)
@@ -344,7 +362,6 @@ def clearances(
     if footprint is not None:
         return footprint_clearances(scene, poses, footprint, times, exact_below)
     xmin, ymin, xmax, ymax = scene.bounds
-    still = [o.polygon for o in scene.obstacles if o.motion is None]
     moving = [o for o in scene.obstacles if o.motion is not None]
     arena = box(xmin, ymin, xmax, ymax)
     xy = np.asarray(poses, float)[:, :2]
@@ -352,10 +369,9 @@ def clearances(
     wall = shapely.distance(pts, arena.exterior)
     inside = shapely.contains(arena, pts)
     dist = np.where(inside, wall, -wall)
-    if still:
-        obstacles = shapely.union_all(still)
-        if not obstacles.is_empty:
-            dist = np.minimum(dist, _signed_distance(obstacles, pts))
+    obstacles = still_union(scene)
+    if obstacles is not None:
+        dist = np.minimum(dist, _signed_distance(obstacles, pts))
     if moving:
         if times is None or len(times) != len(xy):
             raise ValueError("clearances: a scene with moving obstacles needs each pose's time")
@@ -418,16 +434,14 @@ def footprint_clearances(
     placed = _placed(footprint, poses[todo])
     xmin, ymin, xmax, ymax = scene.bounds
     arena = box(xmin, ymin, xmax, ymax)
-    still = [o.polygon for o in scene.obstacles if o.motion is None]
     moving = [o for o in scene.obstacles if o.motion is not None]
     if moving and (times is None or len(times) != len(poses)):
         raise ValueError("clearances: a scene with moving obstacles needs each pose's time")
     outside = box(xmin - 1, ymin - 1, xmax + 1, ymax + 1).difference(arena)
     regions: list[tuple[object, np.ndarray]] = [(outside, placed)]
-    if still:
-        obstacles = shapely.union_all(still)
-        if not obstacles.is_empty:
-            regions.append((obstacles, placed))
+    obstacles = still_union(scene)
+    if obstacles is not None:
+        regions.append((obstacles, placed))
     for o in moving:  # the footprint relative to the obstacle: moved back by its offset at each pose's time
         off = o.motion.offset(np.asarray(times, float)[todo])
         rel = np.array(

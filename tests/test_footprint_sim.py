@@ -344,3 +344,56 @@ def test_a_footprint_ahead_of_its_origin_gets_its_least_clearance_exactly():
     poses = np.array([[0.02, 2.0, 0.0], [0.6, 2.0, math.pi]])
     got = footprint_clearances(scene, poses, AHEAD)
     assert got == pytest.approx([0.12, 0.1], abs=1e-9)
+
+
+def test_the_frames_header_names_the_run_and_shows_the_clearance_from_the_first_frame():
+    """The header of every frame says what runs (scene and agent) and the robot's exact clearance, from the
+    frame at reset on (it read "n/a" until Bullet's distance query first found a body within 0.5 m)."""
+    from planner.scene import load_scene
+    from sim.env import NavEnv
+    from sim.proofs import clearances
+
+    for name in ("long_robot_corridor", "lecture_convex"):
+        scene = load_scene(name)
+        frames = []
+        env = NavEnv(
+            scene=scene, proofs=("contacts", "camera"), frame_sink=frames.append, label=f"{name} [planned]"
+        )
+        try:
+            env.reset(seed=0)
+            env.flush_frames()
+            assert len(frames) == 1 and env._overlay.label == f"{name} [planned]"
+            start = np.array([scene.start])
+            exact = clearances(scene, start, scene.robot_radius, np.zeros(1), scene.footprint)[0]
+            assert np.isfinite(env._overlay.least) and env._overlay.least == pytest.approx(exact, abs=1e-9)
+            assert exact > 0.5  # farther than Bullet's distance query reaches: the old header said n/a
+        finally:
+            env.close()
+
+
+def test_run_figures_label_their_axes_and_keep_the_legend_off_the_arena(tmp_path, monkeypatch):
+    import matplotlib.pyplot as plt
+
+    import sim.figures
+    from planner.plan import Planner
+    from planner.scene import load_scene
+
+    kept = []
+    close = plt.close
+    monkeypatch.setattr(sim.figures.plt, "close", kept.append)
+    scene = load_scene("lecture_convex")
+    planner = Planner.prepare(scene)
+    result = planner.query(scene.start[:2], scene.goal)
+    report = {"agent": "planned", "outcome": "success", "contacts": 0, "overlap_pixels": None}
+    traj = np.array([[0.0, *scene.start], [1.0, *scene.goal, 0.0]])
+    sim.figures.run_figure(scene, planner, result, traj, report, tmp_path / "r.png")
+    sim.figures.plan_figure(scene, planner, result, tmp_path / "p.png")
+    for fig in kept:
+        (ax,) = fig.axes
+        assert (ax.get_xlabel(), ax.get_ylabel()) == ("x [m]", "y [m]")
+        fig.canvas.draw()
+        box, legend = ax.get_window_extent(), ax.get_legend().get_window_extent()
+        assert legend.x0 >= box.x1  # beside the axes, over no obstacle
+    assert len(kept) == 2 and "camera off" in kept[0].axes[0].get_title()
+    for fig in kept:
+        close(fig)
