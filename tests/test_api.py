@@ -1,8 +1,6 @@
 """The public Python API (``sim.api``), ``qfree check`` with JUnit XML, and ``assert_q_free`` in a project of
 its own: the README's examples run here as they are written."""
 
-import contextlib
-import io
 import json
 import os
 import re
@@ -298,22 +296,7 @@ def test_junit_text_is_valid_xml_whatever_the_names(tmp_path):
     assert root.find(".//failure").get("message").startswith("contact with `a\ufffdb<&>\"'`")
 
 
-# ---- the README's "Use from Python" examples, as written
-
-
-def test_readme_api_example_runs(tmp_path, monkeypatch):
-    blocks = _python_blocks("Use from Python")
-    api = [b for b in blocks if not b.startswith("# test_")]
-    assert api, "the README's API example is missing"
-    monkeypatch.chdir(tmp_path)
-    shown = io.StringIO()
-    with contextlib.redirect_stdout(shown):
-        for block in api:
-            exec(compile(block, "README.md", "exec"), {})
-    lines = shown.getvalue().splitlines()
-    assert lines[0].startswith("solved ")
-    assert (tmp_path / "runs" / "api" / "u_trap.mp4").stat().st_size > 0
-    assert any(line.startswith("False Contact(") for line in lines)
+# ---- the README's example test file, as written (its Python examples run in test_readme.py)
 
 
 def test_readme_test_file_in_a_fresh_project_gives_one_pass_and_one_named_failure(tmp_path):
@@ -342,6 +325,9 @@ def test_readme_test_file_in_a_fresh_project_gives_one_pass_and_one_named_failur
         out,
     )
     assert m, out
+    shown = re.search(r"```text\n(AssertionError: .*?)\n```", _section("Use from Python")).group(1)
+    said = re.search(r"(AssertionError: u_trap \(planned\): .*?; the run is saved as) ", out).group(1)
+    assert shown.startswith(said + " ")  # the README quotes the failure as pytest prints it
     for saved in m.groups()[1:]:
         path = Path(saved.rstrip(","))
         assert path.is_file() and path.is_relative_to(tmp_path / "bt"), saved

@@ -1,0 +1,103 @@
+"""The README says what the program does: every Python block runs and prints what the README shows after
+it, and the counts of things in the repository it quotes (bundled scenes, agents, tests, modules) are the
+counts here."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+FENCE = re.compile(r"^```(\w*)\n(.*?)^```[ \t]*$", re.S | re.M)
+
+
+def blocks(text: str) -> list[tuple[str, str, int]]:
+    """The fenced blocks of a markdown text: (info string, content, line of the opening fence)."""
+    return [(m.group(1), m.group(2), text.count("\n", 0, m.start()) + 1) for m in FENCE.finditer(text)]
+
+
+def examples(text: str) -> list[tuple[int, str, str | None]]:
+    """Each Python block that is not a test file (``# test_...``): (line, code, the output the ``text`` block
+    right after it shows, or None)."""
+    found = blocks(text)
+    out = []
+    for k, (info, code, line) in enumerate(found):
+        if info == "python" and not code.startswith("# test_"):
+            after = found[k + 1] if k + 1 < len(found) else None
+            out.append((line, code, after[1] if after and after[0] == "text" else None))
+    return out
+
+
+EXAMPLES = examples(README.read_text(encoding="utf-8"))
+
+
+def test_the_readme_has_examples_with_output():
+    assert EXAMPLES and any(expected is not None for *_, expected in EXAMPLES)
+
+
+@pytest.mark.parametrize("line,code,expected", EXAMPLES, ids=[f"README.md:{e[0]}" for e in EXAMPLES])
+def test_a_readme_example_prints_what_the_readme_shows(tmp_path, line, code, expected):
+    env = {k: v for k, v in os.environ.items() if k != "PYTEST_ADDOPTS"} | {"PYTHONPATH": str(ROOT)}
+    p = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600
+    )
+    assert p.returncode == 0, f"README.md:{line}: the example failed:\n{p.stderr}"
+    if expected is not None:
+        assert p.stdout == expected, f"README.md:{line}: it printed\n{p.stdout}\nthe README shows\n{expected}"
+
+
+def test_the_bundled_scenes_are_those_the_readme_counts_and_names():
+    from planner.scene import bundled_scene_names
+
+    text = README.read_text(encoding="utf-8")
+    m = re.search(r"^Bundled \((\d+)\): (.*?)\n\n", text, re.S | re.M)
+    assert m, "the README's list of bundled scenes is missing"
+    names = bundled_scene_names()
+    assert int(m.group(1)) == len(names)
+    assert sorted(set(re.findall(r"`(\w+)`", m.group(2)))) == names
+
+
+def test_the_commands_table_lists_every_agent():
+    from sim.agents import AGENTS
+
+    text = README.read_text(encoding="utf-8")
+    m = re.search(r"`qfree compare --agents ([\w,]+) ", text)
+    assert m and sorted(m.group(1).split(",")) == sorted(AGENTS)
+    m = re.search(r"`qfree run SCENE \[--agent ([\w\\|]+)\]", text)
+    assert m and sorted(m.group(1).split("\\|")) == sorted(AGENTS)
+
+
+def test_the_layout_table_names_every_module_of_sim():
+    text = README.read_text(encoding="utf-8")
+    table = text[text.index("| where | what |") :]
+    table = table[: table.index("\n\n")]
+    named = set(re.findall(r"`(sim/[\w/]*\.py)`", table))
+    named |= {f"sim/agents/{m}" for m in re.findall(r"`(\w+\.py)`", table)}
+    modules = {
+        p.relative_to(ROOT).as_posix() for p in (ROOT / "sim").rglob("*.py") if p.name != "__init__.py"
+    }
+    assert modules - named == set(), "modules the README's layout table does not name"
+
+
+def test_the_readme_counts_the_tests_the_default_suite_collects():
+    text = README.read_text(encoding="utf-8")
+    m = re.search(r"runs the default test suite \((\d+) tests", text)
+    assert m, "the README's count of tests is missing"
+    env = {k: v for k, v in os.environ.items() if k != "PYTEST_ADDOPTS"} | {"PYTHONPATH": str(ROOT)}
+    p = subprocess.run(
+        [sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider"],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    counted = re.search(r"^(\d+)(?:/\d+)? tests? collected", p.stdout, re.M)
+    assert counted, p.stdout[-2000:]
+    assert int(m.group(1)) == int(counted.group(1)), "update the README's count of tests"
