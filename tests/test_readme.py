@@ -101,3 +101,27 @@ def test_the_readme_counts_the_tests_the_default_suite_collects():
     counted = re.search(r"^(\d+)(?:/\d+)? tests? collected", p.stdout, re.M)
     assert counted, p.stdout[-2000:]
     assert int(m.group(1)) == int(counted.group(1)), "update the README's count of tests"
+
+
+def test_no_install_line_names_a_package_that_resolves_to_another_project():
+    """The name qfree on the public package index is another project: every ``pip install`` the README, a
+    docstring or an error message shows installs this one (from its folder, a wheel built from it, or a
+    VCS URL), never the bare name."""
+    texts = {"README.md": README.read_text(encoding="utf-8")}
+    for path in [*(ROOT / "sim").rglob("*.py"), *(ROOT / "planner").rglob("*.py")]:
+        texts[path.relative_to(ROOT).as_posix()] = path.read_text(encoding="utf-8")
+    from test_cli import _options
+
+    texts["--help"] = "\n".join(action.help or "" for _, action in _options())
+    lines = 0
+    for where, text in texts.items():
+        for m in re.finditer(r"pip install ([^\n`]*)", text):
+            lines += 1
+            targets = [t.strip("\"'\\") for t in m.group(1).split() if not t.startswith("-")]
+            assert targets, (where, m.group(0))
+            for t in targets:
+                if t.startswith(("&&", "#")) or t in ("&&",):
+                    break
+                package = re.split(r"[\[<>=]", t)[0]
+                assert package not in ("qfree", "planner", "sim"), (where, m.group(0))
+    assert lines >= 4
