@@ -179,13 +179,22 @@ def _finish_plan(fig, ax, handles: list, scene: Scene, result: PlanResult, how: 
     finish(fig, ax, handles, path, dpi=130)
 
 
+LEGEND_WIDTH = 2.6
+"""Inches added to the right of a figure for the legend beside the arena."""
+
+
 def finish(fig, ax, handles: list, path: Path, dpi: int) -> None:
-    """Axes labelled with their units, the legend beside the arena (never over an obstacle), saved and
-    closed."""
+    """Axes labelled with their units, the legend beside the arena (never over an obstacle) in a strip added
+    to the figure's right (its size does not depend on what the legend says), saved and closed."""
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
+    w, h = fig.get_size_inches()
+    width = w + LEGEND_WIDTH
+    fig.set_size_inches(width, h)
+    # margins in inches: the y tick labels and label, the title, the x label; the arena keeps its aspect
+    fig.subplots_adjust(left=0.85 / width, right=(w - 0.1) / width, bottom=0.65 / h, top=1 - 0.45 / h)
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize=8)
-    fig.savefig(path, dpi=dpi, format="png", bbox_inches="tight", pad_inches=0.15)
+    fig.savefig(path, dpi=dpi, format="png")
     plt.close(fig)
 
 
