@@ -317,3 +317,9 @@ def cspace_slices(
         fp = Footprint.polygon(footprint_vertices, theta, scene.margin, config)
         out.append((theta, configuration_space(scene, footprint=fp, config=config)))
     return out
+
+
+def footprint_at(vertices, x: float, y: float, theta: float) -> Polygon:
+    """The footprint placed at (x, y) with heading ``theta`` (world frame)."""
+    c, s = math.cos(theta), math.sin(theta)
+    return Polygon([(x + c * px - s * py, y + s * px + c * py) for px, py in vertices])

@@ -95,12 +95,6 @@ def disc_bounds(scene: Scene, vertices, margin: float | None = None) -> DiscBoun
     return DiscBounds(r_in, r_out, verdict, inner, outer)
 
 
-def footprint_at(vertices, x: float, y: float, theta: float) -> Polygon:
-    """The footprint placed at (x, y) with heading ``theta`` (world frame)."""
-    c, s = math.cos(theta), math.sin(theta)
-    return Polygon([(x + c * px - s * py, y + s * px + c * py) for px, py in vertices])
-
-
 def gap(scene: Scene, polygon: Polygon) -> float:
     """The exact distance from a placed footprint to the nearest standing obstacle or wall [m]; 0 when it
     touches or overlaps one, or leaves the arena."""

@@ -13,13 +13,14 @@ import enum
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 import shapely
 from shapely.geometry import Point
 
 from planner.arcs import TangentGraph
-from planner.cspace import DEFAULT_CSPACE, CSpace, CSpaceConfig, Footprint, configuration_space
+from planner.cspace import DEFAULT_CSPACE, CSpace, CSpaceConfig, Footprint, configuration_space, footprint_at
 from planner.scene import Scene
 from planner.search import GOAL, START, Search, shortest_route
 from planner.visibility import Method, VisibilityGraph, visibility_graph
@@ -56,7 +57,8 @@ class PlanResult:
     """Path from start to goal in world coordinates [m]; empty unless solved."""
     length: float
     """Path length [m]; inf unless solved."""
-    method: Method
+    method: Method | Literal["slices"]
+    """The visibility graph that found the path, or ``slices`` for a footprint planned in (x, y, theta)."""
     search: Search
     stats: PlanStats
     arcs: tuple = ()
@@ -198,16 +200,71 @@ class Planner:
 
 def plan(
     scene: Scene,
-    method: Method = "reduced",
-    search: Search = "astar",
+    method: Method | None = None,
+    search: Search | None = None,
     radius: float | None = None,
     margin: float | None = None,
     footprint: Footprint | None = None,
     config: CSpaceConfig = DEFAULT_CSPACE,
+    cspace: str | None = None,
 ) -> PlanResult:
-    """Shortest collision-free path for the scene's disc robot (or ``footprint``) from start to goal."""
-    planner = Planner.prepare(scene, method, footprint=footprint, radius=radius, margin=margin, config=config)
-    return planner.query(scene.start[:2], scene.goal, search)
+    """The shortest collision-free path of the scene's robot from its start to its goal: :func:`shortest`'s
+    result (a disc's exact C-space by default; a visibility graph with ``method``, ``search`` or
+    ``cspace="polygonal"``; ``footprint``: a polygon robot at a fixed orientation, on the polygonal C-space).
+    ``sim.plan`` is this function on a scene's map: the same answers."""
+    return shortest(scene, method, search, cspace, radius, margin, footprint, config)[1]
+
+
+def shortest(
+    scene: Scene,
+    method: Method | None = None,
+    search: Search | None = None,
+    cspace: str | None = None,
+    radius: float | None = None,
+    margin: float | None = None,
+    footprint: Footprint | None = None,
+    config: CSpaceConfig = DEFAULT_CSPACE,
+    where: str = "plan: ",
+    flags: bool = False,
+) -> tuple[Planner | ExactPlanner, PlanResult]:
+    """The prepared planner and its shortest path from the scene's start to its goal.
+
+    A disc's C-obstacles are exact by default (``cspace="exact"``: arcs, the tangent graph, A*); with
+    ``cspace="polygonal"``, a ``method`` (``naive``, ``sweep``, ``reduced``), a ``search`` (``astar``,
+    ``dijkstra``) or a ``footprint``, they are polygons (a disc's circumscribed 32-gons) and the path is found
+    on that visibility graph. An unknown name, or the tangent graph asked for a method, is a
+    :class:`~planner.errors.UsageError` (``where`` prefixes its message; with ``flags`` the options are named
+    as the command line spells them, ``--cspace``). For an invalid start or goal the result's ``detail``
+    says what it runs into."""
+    from planner.errors import UsageError
+    from planner.search import SEARCHES
+    from planner.visibility import METHODS
+
+    graph_options = method is not None or search is not None or footprint is not None
+    chosen = cspace or ("polygonal" if graph_options else DISC_CSPACE)
+    dash = "--" if flags else ""
+    for name, value, allowed in (
+        ("cspace", chosen, CSPACES),
+        ("method", method, METHODS),
+        ("search", search, SEARCHES),
+    ):
+        if value is not None and value not in allowed:
+            raise UsageError(f"{where}{dash}{name}: must be one of {', '.join(allowed)}, got {value!r}")
+    r = scene.robot_radius if radius is None else radius
+    m = scene.margin if margin is None else margin
+    if chosen == "exact" and graph_options:
+        raise UsageError(
+            f"{where}{dash}cspace exact: the tangent graph takes no {dash}method or {dash}search"
+        )
+    if chosen == "exact" and r + m > 0:
+        planner: Planner | ExactPlanner = ExactPlanner.prepare(scene, radius=radius, margin=margin)
+        result = planner.query(scene.start[:2], scene.goal)
+    else:  # a point robot's visibility graph is exact already
+        planner = Planner.prepare(
+            scene, method or "reduced", footprint=footprint, radius=radius, margin=margin, config=config
+        )
+        result = planner.query(scene.start[:2], scene.goal, search or "astar")
+    return planner, explained(result, scene, radius, margin)
 
 
 WALLS = ("wall_west", "wall_east", "wall_south", "wall_north")
@@ -248,8 +305,6 @@ def invalid_reason(
     xmin, ymin, xmax, ymax = scene.bounds
     still = [o for o in scene.obstacles if o.motion is None]
     if footprint is not None and theta is not None:
-        from planner.footprint import footprint_at
-
         body = footprint_at(footprint, x, y, theta)
         where = f"{which} ({x:g}, {y:g}, {theta:g} rad)"
         deep = []

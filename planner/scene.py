@@ -16,6 +16,7 @@ closing vertex and repeated consecutive vertices are dropped.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import re
@@ -289,6 +290,13 @@ def _int(token: str) -> int | _BadNumber:
         return _BadNumber(token)
     value = int(token)
     return value if abs(value) <= 1.8e308 else _BadNumber(token)
+
+
+def scene_digest(scene: Scene) -> str:
+    """SHA-256 of the scene's canonical JSON (sorted keys, no spaces), in hex: the same scene gives the same
+    digest whatever file it came from. The one digest of a scene (reports, sweeps, caches)."""
+    text = json.dumps(scene.to_dict(), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def printable(text: str, limit: int = 80) -> str:

@@ -31,8 +31,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from sim.agents import AGENTS  # noqa: E402
-from sim.bullet import pb  # noqa: E402
-from sim.env import CONTROL_HZ, NavEnv  # noqa: E402
+from sim.constants import CONTROL_HZ  # noqa: E402
+from sim.env.nav import NavEnv  # noqa: E402
+from sim.world.bullet import pb  # noqa: E402
 
 
 def wall_scene():

@@ -3,7 +3,8 @@
 1. The same world (robot + 20 obstacles, 240 Hz) stepped with bare ``stepSimulation`` and with the World's
    step hook running the ContactMonitor (contacts every step, distance queries every 8 steps), while the
    robot drives; steps/s for each, medians of ``--repeats`` runs, in one process, alternating.
-2. The real ``qfree run`` code path (``sim.runner.run_scene``) on the default scene, with 640x480 video at
+2. The real ``qfree run`` code path (``sim.episode.report.run_scene``) on the default scene, with 640x480
+   video at
    30 fps and with no video: real-time factor = simulated time / wall time, medians of ``--repeats`` runs.
 
     python scripts/bench_sim.py            # writes bench-out/sim.md
@@ -25,11 +26,12 @@ sys.path.insert(0, str(ROOT))
 
 from planner.generate import generate_scene  # noqa: E402
 from planner.scene import load_scene, parse_scene  # noqa: E402
-from sim.bullet import pb  # noqa: E402
-from sim.proofs import ContactMonitor  # noqa: E402
-from sim.robot import Robot, RobotConfig  # noqa: E402
-from sim.runner import RunConfig, run_scene  # noqa: E402
-from sim.world import World  # noqa: E402
+from sim.episode.config import EpisodeConfig  # noqa: E402
+from sim.episode.report import run_scene  # noqa: E402
+from sim.proofs.contacts import ContactMonitor  # noqa: E402
+from sim.world.bullet import pb  # noqa: E402
+from sim.world.physics import World  # noqa: E402
+from sim.world.robot import Robot, RobotConfig  # noqa: E402
 
 DEFAULT_SCENE = "u_trap"
 
@@ -78,9 +80,11 @@ def main() -> int:
     rtf_video, rtf_plain = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(args.repeats):
-            rep, _ = run_scene(run_scene_obj, Path(tmp), RunConfig(video=True, fps=30, size=(640, 480)))
+            rep, _ = run_scene(
+                EpisodeConfig(world=run_scene_obj, video=True, fps=30, size=(640, 480)), Path(tmp)
+            )
             rtf_video.append(rep["timing"]["realtime_factor"])
-            rep, _ = run_scene(run_scene_obj, Path(tmp), RunConfig(video=False))
+            rep, _ = run_scene(EpisodeConfig(world=run_scene_obj), Path(tmp))
             rtf_plain.append(rep["timing"]["realtime_factor"])
     sim_time = rep["sim_time_s"]
     lines = [

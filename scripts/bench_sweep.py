@@ -1,8 +1,9 @@
 """Sweep benchmark: episodes per second on the crash-safe pool (1 and 2 workers) and on a local Dask cluster.
 
 The sweep of the issue (``qfree compare --agents planned,bug2 --family convex-sparse --episodes 20 --seed 3
---no-video``: 40 PyBullet episodes) through the code path ``qfree compare`` takes (:func:`sim.sweep.sweep` of
-:func:`sim.sweep.run_job` on :class:`sim.sweep.Pool` or :class:`sim.sweep.Dask`), every engine once a round,
+--no-video``: 40 PyBullet episodes) through the code path ``qfree compare`` takes
+(:func:`sim.experiments.engines.sweep` of :func:`sim.experiments.engines.run_job` on
+:class:`sim.experiments.engines.Pool` or :class:`sim.experiments.engines.Dask`), every engine once a round,
 in turn, ``--repeats`` rounds. Starting an engine (forking the pool, starting the local cluster) is timed
 apart from the sweep: it is paid once a sweep, not once an episode. Dask's overhead per episode is the median
 over rounds of (Dask's seconds per episode) / (the 2-worker pool's, same round) - 1; both have 2 workers.
@@ -25,8 +26,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from planner.generate import generate_scene  # noqa: E402
-from sim.compare import job  # noqa: E402
-from sim.sweep import Dask, Failure, Pool, run_job, sweep  # noqa: E402
+from sim.experiments.engines import Dask, Failure, Pool, run_job, sweep  # noqa: E402
+from sim.experiments.rows import job  # noqa: E402
 
 ENGINES = {
     "pool, 1 worker": lambda: Pool(1),

@@ -25,7 +25,8 @@ sys.path.insert(0, str(ROOT))
 from planner.cspace import convex_decomposition  # noqa: E402
 from planner.footprint import disc_bounds  # noqa: E402
 from planner.scene import parse_scene  # noqa: E402
-from sim.episode import EpisodeSpec, run_episode  # noqa: E402
+from sim.episode.config import EpisodeConfig  # noqa: E402
+from sim.episode.loop import run_episode  # noqa: E402
 
 
 def footprint(rng) -> tuple[str, list[tuple[float, float]]]:
@@ -128,7 +129,7 @@ def main() -> int:
         s = parse_scene(data)
         verdict = disc_bounds(s, s.footprint).verdict
         t0 = time.perf_counter()
-        r = run_episode(EpisodeSpec(world=s, camera=args.camera, fps=10))
+        r = run_episode(EpisodeConfig(world=s, camera=args.camera, fps=10))
         p = r.proofs
         passed += r.passed
         print(

@@ -18,7 +18,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from sim.robot import RobotConfig, steady_state_twist  # noqa: E402
+from sim.world.robot import RobotConfig, steady_state_twist  # noqa: E402
 
 COMMANDS = [(0.4, 0.0), (0.5, -0.5), (0.3, 1.0), (0.2, 0.6), (0.0, 1.5), (0.15, 2.0)]
 

@@ -19,16 +19,20 @@ it is once qfree is installed).
 
 from __future__ import annotations
 
-import math
-import sys
 import tempfile
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 
 from planner.plan import DISC_CSPACE, PlanResult
-from planner.scene import Scene, load_scene, printable
+from planner.plan import plan as plan_scene
+from planner.scene import Scene, load_scene
+from sim.constants import CONTROL_HZ, VIDEO_FPS, VIDEO_SIZE, Outcome
+from sim.episode.config import EpisodeConfig
+from sim.episode.report import OUTPUTS, run_scene
+from sim.output import files as output_files
+from sim.output.files import output_path
 
 __all__ = [
     "Contact",
@@ -122,43 +126,23 @@ class Report:
         )
 
 
-def _scene(scene: SceneLike) -> Scene:
+def as_scene(scene: SceneLike) -> Scene:
+    """A :class:`~planner.scene.Scene` as given, or loaded from a bundled name or a file's path."""
     return scene if isinstance(scene, Scene) else load_scene(scene)
 
 
 def plan(
     scene: SceneLike, method: str | None = None, search: str | None = None, cspace: str | None = None
 ) -> PlanResult:
-    """The shortest collision-free path of the scene's robot from its start to its goal (its map's obstacles).
+    """The shortest collision-free path of the scene's robot from its start to its goal (its map's obstacles):
+    :func:`planner.plan.plan` of the scene's map, the same answers.
 
     A disc robot's C-obstacles are exact by default (``cspace="exact"``: arcs, the tangent graph, A*); with
     ``cspace="polygonal"``, or a ``method`` (``naive``, ``sweep``, ``reduced``) or ``search`` (``astar``,
     ``dijkstra``) given, they are circumscribed 32-gons and the path is found on that visibility graph, as
     ``qfree plan`` does. "No path" is ``result.status``, not an exception; for an invalid start or goal,
     ``result.detail`` names the obstacle or wall it runs into and how deep or how near."""
-    from planner.errors import UsageError
-    from planner.plan import CSPACES, DISC_CSPACE, explained, prepare
-    from planner.plan import plan as plan_scene
-
-    world = _scene(scene).as_map()
-    graph_options = method is not None or search is not None
-    chosen = cspace or ("polygonal" if graph_options else DISC_CSPACE)
-    from planner.search import SEARCHES
-    from planner.visibility import METHODS
-
-    for name, value, allowed in (
-        ("cspace", chosen, CSPACES),
-        ("method", method, METHODS),
-        ("search", search, SEARCHES),
-    ):
-        if value is not None and value not in allowed:
-            shown = printable(str(value))
-            raise UsageError(f"plan: {name}: must be one of {', '.join(allowed)}, got {shown}")
-    if chosen == "exact":
-        if graph_options:
-            raise UsageError("plan: cspace exact: the tangent graph takes no method or search")
-        return explained(prepare(world, "exact").query(world.start[:2], world.goal), world)
-    return explained(plan_scene(world, method or "reduced", search or "astar"), world)  # type: ignore[arg-type]
+    return plan_scene(as_scene(scene).as_map(), method, search, cspace=cspace)  # type: ignore[arg-type]
 
 
 def run(
@@ -171,9 +155,9 @@ def run(
     video: bool = True,
     seed: int = 0,
     max_time: float | None = None,
-    control_hz: int = 10,
-    fps: int = 30,
-    size: tuple[int, int] = (640, 480),
+    control_hz: int = CONTROL_HZ,
+    fps: int = VIDEO_FPS,
+    size: tuple[int, int] = VIDEO_SIZE,
     cspace: str = DISC_CSPACE,
 ) -> Report:
     """Run ``agent`` (any of ``sim.agents.REGISTRY``) on ``scene`` in PyBullet with the three proofs of Q_free
@@ -185,42 +169,27 @@ def run(
     or none. The same arguments give the same report, bit for bit, but for its ``timing``. Bad input raises
     :class:`~planner.errors.QfreeError` (a one-line message naming the file, the field and the problem).
     """
-    from planner.errors import UsageError
-    from sim.agents import REGISTRY
-    from sim.limits import robot_problem
-    from sim.runner import RunConfig, run_scene
-
-    world = _scene(scene)
-    if agent not in REGISTRY:
-        raise UsageError(f"run: agent: unknown agent {agent!r} (choose from {', '.join(REGISTRY)})")
-    problem = robot_problem(world, "the simulator", [agent])
-    if problem:
-        raise UsageError(problem)
-    from planner.plan import CSPACES
-
-    if cspace not in CSPACES:
-        raise UsageError(f"run: cspace: must be one of {', '.join(CSPACES)}, got {printable(str(cspace))}")
-    if max_time is not None and not (math.isfinite(max_time) and max_time > 0):
-        raise UsageError(f"run: max_time: must be a positive number of seconds, got {max_time!r}")
-    cfg = RunConfig(
+    world = as_scene(scene)
+    config = EpisodeConfig(
+        world=world,
         agent=agent,
-        controller=controller,
-        video=video and out is not None,
+        map=None if map is None else as_scene(map),
+        seed=seed,
+        control_hz=control_hz,
+        max_steps=EpisodeConfig.steps(max_time, control_hz),
         camera=True,
+        video=video and out is not None,
         fps=fps,
         size=size,
-        seed=seed,
-        max_time=max_time,
-        control_hz=control_hz,
+        agent_settings=(("controller", controller),),
         cspace=cspace,
+        by="run",
     )
     folder = None if out is None else Path(out)
-    report, code = run_scene(world, folder, cfg, agent_map=None if map is None else _scene(map))
+    report, code = run_scene(config, folder)
     files: dict[str, Path] = {}
     if folder is not None:
-        from sim.outputs import output_path
-
-        for kind in ("json", "png", "mp4"):
+        for kind in OUTPUTS:
             path = output_path(folder, world.name, f".{kind}")
             if path.is_file():
                 files[kind] = path
@@ -269,7 +238,7 @@ def first_failure(report: Mapping) -> tuple[str, str] | None:
         _, _, kind, text = min(failed)
         return kind, text
     outcome = report["outcome"]
-    if outcome == "no_path":
+    if outcome == Outcome.NO_PATH:
         if report.get("status_detail"):  # the start or goal itself is not free (in the world)
             return "no_path", f"no path: {report['status_detail']}"
         return "no_path", "no path: the agent's map has no collision-free path from the start to the goal"
@@ -283,13 +252,6 @@ def first_failure(report: Mapping) -> tuple[str, str] | None:
     return "goal_not_reached", f"{outcome}, yet the run did not pass"
 
 
-def _test_folder() -> Callable[[str], Path] | None:
-    """While a pytest test runs with qfree's plugin: its maker of fresh folders under the test's temporary
-    folder."""
-    plugin = sys.modules.get("sim.pytest_plugin")
-    return None if plugin is None else plugin.test_folder
-
-
 def assert_q_free(scene: SceneLike, **options) -> Report:
     """Run ``scene`` (:func:`run`'s options) and assert that the robot reached the goal and stayed in Q_free.
 
@@ -297,11 +259,10 @@ def assert_q_free(scene: SceneLike, **options) -> Report:
     PNG and JSON, which are saved under ``options["out"]``, else under the running pytest test's temporary
     folder (qfree's pytest plugin), else in a new temporary folder.
     """
-    world = _scene(scene)
+    world = as_scene(scene)
     if options.get("out") is None:
-        folder = _test_folder()
-        if folder is not None:
-            options["out"] = folder(world.name)
+        if output_files.test_folder is not None:  # a pytest test, with qfree's plugin
+            options["out"] = output_files.test_folder(world.name)
         else:
             options["out"] = Path(tempfile.mkdtemp(prefix=f"qfree-{world.name[:40]}-"))
     report = run(world, **options)

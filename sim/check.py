@@ -1,34 +1,46 @@
 """``qfree check``: scenes as regression tests. Every scene is run with the three proofs of Q_free; one line
 per scene; JUnit XML (one testcase per scene, a failure element naming the first failed proof) for CI.
 
+The scenes run on the sweeps' crash-safe engines (:mod:`sim.experiments.engines`): the pool on this machine or
+a Dask cluster. A scene whose run raises, or loses its worker, twice is an ``ERROR`` line (exit 5). Each run
+writes its files on the worker, in a folder of its own, and sends them back as bytes; they are written into
+``out`` here, each scene's set all or none.
+
 Exit codes: 0 every scene passed; 4 a proof failed or a goal was not reached; 3 (and no 4) a scene had no
-path where one was expected (every scene checked is expected to have one); 2 bad input, before any run.
+path where one was expected (every scene checked is expected to have one); 5 a scene gave no result; 2 bad
+input, before any run.
 """
 
 from __future__ import annotations
 
 import re
-import sys
+import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 from xml.etree import ElementTree as ET
 
-from planner.errors import EXIT_BAD_INPUT, EXIT_CHECK_FAILED, EXIT_NO_PATH, EXIT_OK, QfreeError, UsageError
+from planner.errors import QfreeError, UsageError
+from planner.plan import DISC_CSPACE
 from planner.scene import Scene, load_scene, printable
-from sim.progress import episodes_bar
+from sim.api import failure_message, first_failure, run
+from sim.constants import EXIT_CHECK_FAILED, EXIT_NO_PATH, EXIT_OK, EXIT_SWEEP_ERRORS
+from sim.episode.config import robot_problem
+from sim.experiments.engines import Failure, engine, same_qfree, sweep
+from sim.output.files import OutputSet, output_path, prepare_dir, prepare_file
+from sim.output.progress import episodes_bar
+from sim.output.provenance import identity, versions
 
 MAX_SCENES = 10_000
 """Most scenes one check runs (a folder is untrusted: its size decides the time spent) [-]."""
 
-LABELS = {EXIT_OK: "PASS", EXIT_NO_PATH: "NO PATH", EXIT_CHECK_FAILED: "FAIL"}
+LABELS = {EXIT_OK: "PASS", EXIT_NO_PATH: "NO PATH", EXIT_CHECK_FAILED: "FAIL", EXIT_SWEEP_ERRORS: "ERROR"}
 
 
 def collect(items: list[str], agent: str | None = None) -> tuple[list[Scene], list[str]]:
     """The scenes named (files, bundled names, or folders: every ``*.json`` in one, sorted by name, not
     recursive), and one error line per scene that cannot be checked (with ``agent``: by it)."""
-    from sim.limits import robot_problem
-
     scenes: list[Scene] = []
     errors: list[str] = []
     for item in items:
@@ -64,20 +76,42 @@ def collect(items: list[str], agent: str | None = None) -> tuple[list[Scene], li
     return scenes, errors
 
 
-def _run_one(job: tuple[Scene, Path | None, dict]) -> tuple[dict, dict[str, str], int, float]:
-    from sim.api import run
+@dataclass(frozen=True, slots=True)
+class CheckJob:
+    """One scene to check and how."""
 
-    scene, out, options = job
+    scene: Scene
+    options: tuple[tuple[str, Any], ...]
+    """:func:`sim.api.run`'s keywords."""
+    write: bool
+    """Send the run's JSON, PNG and MP4 back."""
+
+
+@dataclass(frozen=True)
+class Checked:
+    """One scene's result: its report, the files written into ``out`` (by kind), its exit code and its run's
+    wall time [s]; for a scene that gave no result, an empty report and the reason."""
+
+    scene: Scene
+    report: dict
+    files: dict = field(default_factory=dict)
+    code: int = EXIT_OK
+    wall: float = 0.0
+    error: str | None = None
+
+
+def run_job(job: CheckJob) -> tuple[dict, dict[str, bytes], int, float, dict]:
+    """The worker's part: the scene's run with the three proofs, its files' bytes, its exit code, its wall
+    time and which qfree ran it."""
     t0 = time.perf_counter()
-    report = run(scene, out=out, **options)
-    wall = time.perf_counter() - t0
-    return dict(report.data), {k: str(v) for k, v in report.files.items()}, report.exit_code, wall
+    with tempfile.TemporaryDirectory(prefix="qfree-check-") as folder:
+        report = run(job.scene, out=Path(folder) if job.write else None, **dict(job.options))
+        files = {kind: Path(path).read_bytes() for kind, path in report.files.items()}
+    return dict(report.data), files, report.exit_code, time.perf_counter() - t0, identity()
 
 
 def line(report: dict, code: int) -> str:
     """One scene's result in one line."""
-    from sim.api import failure_message
-
     head = f"{LABELS[code]:<7} {report['scene']} [{report['agent']}]"
     if code == EXIT_OK:
         clearance = report["min_clearance_m"]
@@ -96,38 +130,39 @@ def _xml(text: str) -> str:
     return _XML_BAD.sub("\ufffd", text)
 
 
-def junit_xml(results: list[tuple[Scene, dict, dict[str, str], int, float]], agent: str) -> bytes:
+def junit_xml(results: list[Checked], agent: str) -> bytes:
     """JUnit XML: a ``testsuites`` root holding one ``testsuite``, one ``testcase`` per scene, a ``failure``
-    (message: the first failed proof; type: its kind) for each scene that did not pass."""
-    from sim.api import first_failure
-    from sim.provenance import versions
-
-    failures = sum(code != EXIT_OK for *_, code, _ in results)
-    total = sum(wall for *_, wall in results)
+    (message: the first failed proof; type: its kind) for each scene that did not pass, an ``error`` for each
+    that gave no result."""
+    errors = sum(c.error is not None for c in results)
+    failures = sum(c.code != EXIT_OK for c in results) - errors
     counts = {
         "tests": str(len(results)),
         "failures": str(failures),
-        "errors": "0",
+        "errors": str(errors),
         "skipped": "0",
-        "time": f"{total:.3f}",
+        "time": f"{sum(c.wall for c in results):.3f}",
     }
     root = ET.Element("testsuites", {"name": "qfree check", **counts})
     suite = ET.SubElement(root, "testsuite", {"name": f"qfree check [{agent}]", **counts})
     props = ET.SubElement(suite, "properties")
     for k, v in versions().items():
         ET.SubElement(props, "property", {"name": k, "value": v or ""})
-    for scene, report, files, code, wall in results:
+    for c in results:
         case = ET.SubElement(
             suite,
             "testcase",
             {
                 "classname": f"qfree.check.{agent}",
-                "name": _xml(scene.name),
-                "file": _xml(scene.source),
-                "time": f"{wall:.3f}",
+                "name": _xml(c.scene.name),
+                "file": _xml(c.scene.source),
+                "time": f"{c.wall:.3f}",
             },
         )
-        if code != EXIT_OK:
+        report = c.report
+        if c.error is not None:
+            ET.SubElement(case, "error", {"message": _xml(c.error), "type": "no_result"})
+        elif c.code != EXIT_OK:
             kind, message = first_failure(report) or ("goal_not_reached", report["outcome"])
             fail = ET.SubElement(case, "failure", {"message": _xml(message), "type": kind})
             clearance = report["min_clearance_m"]
@@ -137,64 +172,98 @@ def junit_xml(results: list[tuple[Scene, dict, dict[str, str], int, float]], age
                 f"{'n/a' if clearance is None else f'{clearance:.4f} m'}, "
                 f"proofs run: {', '.join(report['checks_run']) or 'none'}"
             )
-        if files:
+        if c.files:
             out = ET.SubElement(case, "system-out")
-            out.text = _xml("\n".join(f"{k}: {v}" for k, v in files.items()))
+            out.text = _xml("\n".join(f"{k}: {v}" for k, v in c.files.items()))
     ET.indent(root)
     return ET.tostring(root, encoding="utf-8", xml_declaration=True) + b"\n"
 
 
-def check_command(args) -> int:
-    from sim.outputs import OutputSet, prepare_dir, prepare_file
-
-    scenes, errors = collect(args.scenes, args.agent)
-    if errors:
-        for e in errors:
-            print(f"error: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    out = prepare_dir(args.out) if args.out is not None else None
-    if args.junit is not None:
-        prepare_file(args.junit, "--junit")
-    options = {
-        "agent": args.agent,
-        "controller": args.controller,
-        "video": out is not None,
-        "cspace": args.cspace,
-    }
-    if args.max_time is not None:
-        if not args.max_time > 0:
-            raise UsageError(f"qfree check: --max-time: must be more than 0 s, got {args.max_time:g}")
-        options["max_time"] = args.max_time
-    jobs = [(s, out, options) for s in scenes]
-    results = []
-    wall0 = time.perf_counter()
-    pool = ProcessPoolExecutor(args.workers) if args.workers > 1 and len(jobs) > 1 else None
+def check(
+    scenes: list[Scene],
+    out: Path | None = None,
+    agent: str = "planned",
+    controller: str = "regulated",
+    max_time: float | None = None,
+    cspace: str = DISC_CSPACE,
+    workers: int = 1,
+    cluster: str | None = None,
+    junit: Path | None = None,
+    echo=None,
+) -> list[Checked]:
+    """Check every scene (in order) with ``agent``, on the pool of ``workers`` or on ``cluster``; with ``out``
+    keep each scene's JSON, PNG and MP4 there; with ``junit`` write JUnit XML. ``echo`` (a text stream) gets
+    each scene's line, in the scenes' order, as soon as it and the scenes before it are done."""
+    out = prepare_dir(out) if out is not None else None
+    if junit is not None:
+        prepare_file(junit, "--junit")
+    if max_time is not None and not max_time > 0:
+        raise UsageError(f"qfree check: --max-time: must be more than 0 s, got {max_time:g}")
+    options = {"agent": agent, "controller": controller, "video": out is not None, "cspace": cspace}
+    if max_time is not None:
+        options["max_time"] = max_time
+    jobs = [CheckJob(s, tuple(options.items()), out is not None) for s in scenes]
+    results: dict[int, Checked] = {}
+    shown = 0
     bar = episodes_bar(len(jobs), what="scenes")
+    runner = engine(workers if len(jobs) > 1 else 1, cluster)
     try:
-        outputs = pool.map(_run_one, jobs) if pool is not None else map(_run_one, jobs)
-        for scene, (report, files, code, wall) in zip(scenes, outputs, strict=True):
-            bar.write(line(report, code), file=sys.stdout)  # above the bar, which stays on the last line
-            sys.stdout.flush()
-            results.append((scene, report, files, code, wall))
-            bar.update()
-            bar.set_postfix_str(f"failed {sum(c != EXIT_OK for *_, c, _ in results)}", refresh=False)
+        outcomes = sweep(run_job, jobs, runner, range(len(jobs)))
+        try:
+            for k, result in outcomes:
+                results[k] = _received(scenes[k], result, out)
+                bar.update()
+                failed = sum(c.code != EXIT_OK for c in results.values())
+                bar.set_postfix_str(f"failed {failed}", refresh=False)
+                while shown in results:  # in the scenes' order, above the bar
+                    if echo is not None:
+                        bar.write(line_of(results[shown]), file=echo)
+                        echo.flush()
+                    shown += 1
+        finally:
+            outcomes.close()
     finally:
+        runner.close()
         bar.close()
-        if pool is not None:
-            pool.shutdown(wait=True, cancel_futures=True)
-    codes = [code for *_, code, _ in results]
-    if args.junit is not None:
-        with OutputSet(args.junit.parent) as written:
-            written.temp(args.junit).write_bytes(junit_xml(results, args.agent))
-            written.commit(replaces=[args.junit])
-    passed, failed = codes.count(EXIT_OK), codes.count(EXIT_CHECK_FAILED)
-    print(
-        f"{len(codes)} scene{'' if len(codes) == 1 else 's'}: {passed} passed, {failed} failed, "
-        f"{codes.count(EXIT_NO_PATH)} without a path ({time.perf_counter() - wall0:.1f} s)",
-        file=sys.stderr,
-    )
-    if EXIT_CHECK_FAILED in codes:
-        return EXIT_CHECK_FAILED
-    if EXIT_NO_PATH in codes:
-        return EXIT_NO_PATH
+    checked = [results[k] for k in range(len(jobs))]
+    if junit is not None:
+        with OutputSet(junit.parent) as written:
+            written.temp(junit).write_bytes(junit_xml(checked, agent))
+            written.commit(replaces=[junit])
+    return checked
+
+
+def _received(scene: Scene, result, out: Path | None) -> Checked:
+    """A scene's result as it came back from its worker: its files written into ``out``, all or none."""
+    if isinstance(result, Failure):
+        return Checked(scene, {}, code=EXIT_SWEEP_ERRORS, error=result.error)
+    report, blobs, code, wall, ran = result
+    same_qfree(f"the worker that checked {scene.name}", ran)
+    files: dict[str, str] = {}
+    if out is not None and blobs:
+        finals = {kind: output_path(out, scene.name, f".{kind}") for kind in ("json", "png", "mp4")}
+        with OutputSet(out) as written:
+            for kind in ("mp4", "png", "json"):  # the report last
+                if kind in blobs:
+                    written.temp(finals[kind]).write_bytes(blobs[kind])
+                    files[kind] = str(finals[kind])
+            written.commit(replaces=list(finals.values()))
+        files = {kind: files[kind] for kind in ("json", "png", "mp4") if kind in files}
+    return Checked(scene, report, files, code, wall)
+
+
+def line_of(c: Checked) -> str:
+    """One scene's result in one line."""
+    if c.error is not None:
+        return f"{LABELS[EXIT_SWEEP_ERRORS]:<7} {c.scene.name}: no result: {c.error}"
+    return line(c.report, c.code)
+
+
+def exit_code(checked: list[Checked]) -> int:
+    """4 if any proof failed or a goal was missed, else 5 if a scene gave no result, else 3 if one had no
+    path, else 0."""
+    codes = [c.code for c in checked]
+    for code in (EXIT_CHECK_FAILED, EXIT_SWEEP_ERRORS, EXIT_NO_PATH):
+        if code in codes:
+            return code
     return EXIT_OK

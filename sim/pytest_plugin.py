@@ -13,8 +13,7 @@ from pathlib import Path
 
 import pytest
 
-test_folder: Callable[[str], Path] | None = None
-"""While a test runs: a fresh folder for one scene's run, under the session's temporary folder."""
+from sim.output import files
 
 
 @pytest.fixture(autouse=True)
@@ -22,27 +21,26 @@ def _qfree_test_folder(
     request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
 ) -> Iterator[None]:
     """Tell :func:`sim.assert_q_free` where this test's runs go (a folder is made only when one runs)."""
-    global test_folder
     test = re.sub(r"[^A-Za-z0-9_-]+", "_", request.node.name)[:40] or "test"
 
     def folder(scene: str) -> Path:
         return tmp_path_factory.mktemp(f"{test}-{scene[:40]}", numbered=True)
 
-    test_folder = folder
+    files.test_folder = folder
     try:
         yield
     finally:
-        test_folder = None
+        files.test_folder = None
 
 
 @pytest.fixture
 def q_free(tmp_path: Path) -> Callable:
     """``q_free(scene, **options)``: :func:`sim.assert_q_free` saving its files under ``tmp_path``/<scene>."""
-    from sim.api import _scene, assert_q_free
+    import sim.api  # when a test asks for it: the plugin loads with every pytest session
 
     def check(scene, **options):
-        world = _scene(scene)
+        world = sim.api.as_scene(scene)
         options.setdefault("out", tmp_path / world.name)
-        return assert_q_free(world, **options)
+        return sim.api.assert_q_free(world, **options)
 
     return check

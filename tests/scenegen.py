@@ -3,8 +3,10 @@
 import math
 
 import numpy as np
+import shapely
 from shapely.geometry import Point, Polygon, box
 
+from planner.cspace import convex_decomposition
 from planner.scene import parse_scene
 
 
@@ -166,3 +168,61 @@ def pillars():
         margin=0.05,
         name="pillars",
     )
+
+
+# ---- polygon robots' scenes
+
+RECT = [(-0.15, -0.15), (0.45, -0.15), (0.45, 0.15), (-0.15, 0.15)]
+"""The issue's rectangle: r_in 0.15 m, r_out 0.474 m; with the 5 cm margin discs of 0.2 and 0.524 m."""
+L_SHAPE = [(-0.2, -0.2), (0.5, -0.2), (0.5, 0.0), (0.1, 0.0), (0.1, 0.4), (-0.2, 0.4)]
+
+
+def two_rooms(width: float, room: float = 4.0) -> dict:
+    """Two square rooms of side ``room`` joined by a straight 2 m corridor of ``width``; the robot starts in
+    the first, 1.5 m from its far wall (or in its middle), heading across the corridor."""
+    c = room / 2
+    lo, hi = c - width / 2, c + width / 2
+    x0 = min(1.5, c)
+    return {
+        "format": "qfree-scene/1",
+        "name": f"rooms_{width:g}",
+        "bounds": [0, 0, 2 * room + 2, room],
+        "robot": {"radius": 0.18},
+        "margin": 0.05,
+        "start": [x0, c, math.pi / 2],
+        "goal": [2 * room + 2 - x0, c],
+        "obstacles": [
+            {"name": "wall_low", "vertices": [[room, 0], [room + 2, 0], [room + 2, lo], [room, lo]]},
+            {"name": "wall_high", "vertices": [[room, hi], [room + 2, hi], [room + 2, room], [room, room]]},
+        ],
+    }
+
+
+def two_bends(width: float) -> dict:
+    """Room A, a corridor east, a junction, a corridor north, a junction, a corridor east, room B; the
+    junctions are 1.4 m squares (the turning robot needs 1.05 m); the walls are the rest of the arena."""
+    free = shapely.union_all(
+        [
+            box(0.2, 0.2, 3.0, 3.8),
+            box(3.0, 2.0 - width / 2, 6.0, 2.0 + width / 2),
+            box(6.0, 1.3, 7.4, 2.7),
+            box(6.7 - width / 2, 2.7, 6.7 + width / 2, 5.5),
+            box(6.0, 5.5, 7.4, 6.9),
+            box(7.4, 6.2 - width / 2, 10.0, 6.2 + width / 2),
+            box(10.0, 4.2, 13.8, 7.8),
+        ]
+    )
+    walls = box(0, 0, 14, 8).difference(free)
+    pieces = [p for part in shapely.get_parts(walls) for p in convex_decomposition(part)]
+    return {
+        "format": "qfree-scene/1",
+        "name": "two_bends",
+        "bounds": [0, 0, 14, 8],
+        "robot": {"radius": 0.18},
+        "margin": 0.05,
+        "start": [1.5, 2.0, math.pi / 2],
+        "goal": [12.0, 6.0],
+        "obstacles": [
+            {"name": f"w{k}", "vertices": [[float(x), float(y)] for x, y in p]} for k, p in enumerate(pieces)
+        ],
+    }

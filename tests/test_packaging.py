@@ -2,12 +2,10 @@
 
 import importlib
 import pkgutil
-from pathlib import Path
 
 import planner
 import sim
-
-ROOT = Path(__file__).resolve().parents[1]
+from tests.helpers import ROOT
 
 
 def test_every_source_package_is_importable_from_the_installed_tree():
@@ -18,4 +16,4 @@ def test_every_source_package_is_importable_from_the_installed_tree():
     found = {
         m.name for pkg in (planner, sim) for m in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + ".")
     }
-    assert {"planner.visibility.sweep", "sim.agents.hybrid", "sim.episode"} <= found
+    assert {"planner.visibility.sweep", "sim.agents.hybrid", "sim.episode.loop"} <= found

@@ -3,14 +3,28 @@
 Modules, one per family: :mod:`~sim.agents.base` (the protocol, :class:`AgentConfig`, the registry),
 :mod:`~sim.agents.scan` (one observation read once), :mod:`~sim.agents.motion` (motion primitives),
 :mod:`~sim.agents.follower` (boundary following and loop closing), :mod:`~sim.agents.bug` (Bug0, Bug1,
-Bug2), :mod:`~sim.agents.tangent_bug`, :mod:`~sim.agents.planned`, :mod:`~sim.agents.hybrid`,
-:mod:`~sim.agents.doubling` (the lost cow), :mod:`~sim.agents.vfh` (the vector field histogram),
-:mod:`~sim.agents.subsumption` (Brooks' layers). Pure Python and numpy: the agents run
-unchanged in the PyBullet world and in the kinematic test world.
+Bug2), :mod:`~sim.agents.tangent_bug`, :mod:`~sim.agents.planned`, :mod:`~sim.agents.hybrid`
+(and its mover watch, :mod:`~sim.agents.movers`), :mod:`~sim.agents.doubling` (the lost cow),
+:mod:`~sim.agents.vfh` (the vector field histogram), :mod:`~sim.agents.subsumption` (Brooks' layers).
+Pure Python and numpy: the agents run unchanged in the PyBullet world and in the kinematic test world.
+
+What this room may import: :mod:`planner`, :mod:`sim.constants` and :mod:`sim.control` (path tracking),
+never the world, the env or the proofs (an agent knows the world only through its observations and its map:
+the same agent runs in both worlds). A test holds every module to it.
 """
 
 from sim.agents import bug, doubling, hybrid, planned, subsumption, tangent_bug, vfh  # noqa: F401  (each registers its agents)
-from sim.agents.base import REGISTRY, Agent, AgentConfig, Given, Status, agent_names, make_agent, register
+from sim.agents.base import (
+    REGISTRY,
+    Agent,
+    AgentConfig,
+    AgentSpec,
+    Given,
+    agent_names,
+    footprint_problem,
+    make_agent,
+    register,
+)
 from sim.agents.bug import ReactiveAgent
 
 AGENTS = agent_names()
@@ -21,10 +35,11 @@ __all__ = [
     "REGISTRY",
     "Agent",
     "AgentConfig",
+    "AgentSpec",
     "Given",
     "ReactiveAgent",
-    "Status",
     "agent_names",
+    "footprint_problem",
     "make_agent",
     "register",
 ]

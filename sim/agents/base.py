@@ -1,9 +1,10 @@
 """The agent protocol, its configuration, and the one registry of agents.
 
 An agent is reset with the first observation and what it is given (:class:`Given`: the map, for an agent that
-uses one), then asked for an action every control step. It reports a typed :class:`Status`: ``running`` or
-what it declares (``loop``, ``declared_unreachable``, ``no_path``); the episode ends it on ``success``,
-``collision`` or ``timeout``. The CLI, ``qfree compare``, the env's docs and the tests read the registry
+uses one), then asked for an action every control step. It reports its :attr:`Agent.status`, an
+:class:`~sim.constants.Outcome`: ``running``, or what it declares (``loop``, ``declared_unreachable``,
+``no_path``, ``blocked``); the episode ends it on ``success``, ``collision`` or ``timeout``. The CLI,
+``qfree compare``, the env's docs and the tests read the registry
 (:data:`REGISTRY`); adding an agent is one decorated class.
 """
 
@@ -12,29 +13,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
-from enum import StrEnum
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from planner.plan import DISC_CSPACE
 from planner.scene import DEFAULT_ROBOT_RADIUS, Scene
-from sim.controller import PursuitConfig
-from sim.limits import COMMAND_OMEGA, COMMAND_SPEED
-
-
-class Status(StrEnum):
-    """What an agent declares about its episode (``running`` until it declares something)."""
-
-    RUNNING = "running"
-    LOOP = "loop"
-    """Back at an earlier hit point with nothing learned (Bug0)."""
-    DECLARED_UNREACHABLE = "declared_unreachable"
-    """The agent proved, from what it sensed, that the goal cannot be reached."""
-    NO_PATH = "no_path"
-    """The agent's map holds no path (the planned agent)."""
-    BLOCKED = "blocked"
-    """Stopped before an obstacle its map lacks, for ``blocked_s`` (the planned agent: it does not replan)."""
+from sim.constants import COMMAND_OMEGA, COMMAND_SPEED, LIDAR_RANGE, LIDAR_RAYS, Outcome
+from sim.control.pursuit import PursuitConfig
 
 
 @dataclass(frozen=True, slots=True)
@@ -57,9 +43,9 @@ class AgentConfig:
     """Robot radius [m] (a footprint robot's circumscribed radius)."""
     footprint: tuple[tuple[float, float], ...] | None = None
     """A polygon robot's footprint in its frame (None: a disc of ``radius``)."""
-    angles: tuple[float, ...] = tuple(np.arange(72) * (2 * math.pi / 72))
+    angles: tuple[float, ...] = tuple(np.arange(LIDAR_RAYS) * (2 * math.pi / LIDAR_RAYS))
     """Lidar ray bearings in the robot frame [rad]."""
-    range_max: float = 4.0
+    range_max: float = LIDAR_RANGE
     """Lidar range [m]."""
     max_speed: float = COMMAND_SPEED
     """Speed at action +1 [m/s]."""
@@ -197,7 +183,7 @@ class Agent(Protocol):
     """What the episode loop needs of an agent."""
 
     name: str
-    status: Status
+    status: Outcome
     hits: list[tuple[float, float]]
     """Hit points (world) where boundary following began."""
     walked: list[tuple[float, float]]
@@ -215,12 +201,12 @@ class AgentBase:
 
     def __init__(self, cfg: AgentConfig = AgentConfig()) -> None:
         self.cfg = cfg
-        self.status = Status.RUNNING
+        self.status = Outcome.RUNNING
         self.hits: list[tuple[float, float]] = []
         self.walked: list[tuple[float, float]] = []
 
     def reset(self, obs: dict, given: Given) -> None:
-        self.status = Status.RUNNING
+        self.status = Outcome.RUNNING
         self.hits = []
         self.walked = []
         x, y, th = obs["pose"]
@@ -276,3 +262,18 @@ def make_agent(name: str, cfg: AgentConfig = AgentConfig()) -> Agent:
     if name not in REGISTRY:
         raise ValueError(f"unknown agent {name!r} (choose from {', '.join(REGISTRY)})")
     return REGISTRY[name].factory(cfg)
+
+
+def footprint_problem(scene: Scene, agents) -> str | None:
+    """Why one of ``agents`` (names) cannot drive the scene's footprint robot, in one line, or None (a disc,
+    or agents that drive footprints: :attr:`AgentSpec.footprints`)."""
+    if scene.footprint is None:
+        return None
+    refused = [a for a in agents or () if a in REGISTRY and not REGISTRY[a].footprints]
+    if not refused:
+        return None
+    able = ", ".join(a for a, spec in REGISTRY.items() if spec.footprints)
+    return (
+        f"{scene.source}: robot.footprint: agent {refused[0]} keeps its distances from a disc robot; "
+        f"a footprint robot is driven by {able} only"
+    )

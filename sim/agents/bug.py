@@ -17,10 +17,11 @@ import math
 
 import numpy as np
 
-from sim.agents.base import AgentBase, Given, Status, register
+from sim.agents.base import AgentBase, Given, register
 from sim.agents.follower import BoundaryFollower, BoundaryWalk
 from sim.agents.motion import to_goal
 from sim.agents.scan import Scan
+from sim.constants import Outcome
 
 
 class ReactiveAgent(AgentBase):
@@ -75,7 +76,7 @@ class Bug0(ReactiveAgent):
         if self.mode == "to_goal":
             if scan.blocked_ahead():
                 if any(math.dist(p, h) < c.hit_repeat for h in self.hits):
-                    self.status = Status.LOOP  # back at an earlier hit point: Bug0 will circle forever
+                    self.status = Outcome.LOOP  # back at an earlier hit point: Bug0 will circle forever
                 self.hits.append((float(p[0]), float(p[1])))
                 self.mode, self.followed = "follow", 0.0
                 self.follower.start(scan.blocking_point())
@@ -120,7 +121,7 @@ class Bug1(ReactiveAgent):
             self.travel += step
             if self.travel >= self.to_go or math.dist(p, self.best[2]) < c.best_near:
                 if self.leave_blocked(scan):
-                    self.status = Status.DECLARED_UNREACHABLE  # the circled obstacle stands in the way
+                    self.status = Outcome.DECLARED_UNREACHABLE  # the circled obstacle stands in the way
                     return 0.0, 0.0
                 self.mode = "to_goal"
                 return to_goal(scan)
@@ -154,7 +155,7 @@ class Bug2(ReactiveAgent):
         crossed = (side == 0.0) or (side * self.last_side < 0) or abs(side) < c.mline_near
         self.last_side = side if side != 0.0 else self.last_side
         if back:
-            self.status = Status.DECLARED_UNREACHABLE
+            self.status = Outcome.DECLARED_UNREACHABLE
             return 0.0, 0.0
         if (
             crossed

@@ -37,11 +37,12 @@ from shapely.ops import nearest_points
 
 from planner.plan import Planner
 from planner.scene import Obstacle, Scene
-from sim.agents.base import AgentBase, Given, Status, register
+from sim.agents.base import AgentBase, Given, register
 from sim.agents.movers import MoverWatch
 from sim.agents.planned import clear_of, track
 from sim.agents.scan import Scan
 from sim.agents.tangent_bug import TangentBug
+from sim.constants import Outcome
 
 MAX_PIECES = 600
 """Most sensed pieces the hybrid keeps adding when it closes gaps (its replans plan over all of them) [-]."""
@@ -288,7 +289,7 @@ class HybridAgent(AgentBase):
             if self.fallback is not None:
                 out = self.fallback.act(obs)
                 self.hits, self.walked = self.fallback.hits, self.fallback.walked
-                if self.fallback.status != Status.RUNNING:
+                if self.fallback.status != Outcome.RUNNING:
                     self.status = self.fallback.status  # TangentBug's proof that the goal is unreachable
                 return out
         if self.controller is None:

@@ -7,7 +7,8 @@ lacks (and declares ``blocked`` after ``blocked_s``), never drives through it; o
 phantom wall) it declares ``no_path``. The plain tracker, the baseline, has no collision check.
 
 A footprint robot (a polygon, :mod:`planner.rotation`) is planned in (x, y, theta) on the map and its rotate
-and drive motions are executed by :class:`~sim.controller.MotionTracker`; its forward check stops it when a
+and drive motions are executed by :class:`~sim.control.tracker.MotionTracker`; its forward check stops it
+when a
 sensed point falls in the footprint (grown by ``body_margin``) swept over what is left of the current drive,
 up to ``FOOTPRINT_CHECK`` ahead (and it declares ``blocked`` after ``blocked_s``, as the disc's does).
 """
@@ -22,9 +23,11 @@ import shapely
 
 from planner.cspace import configuration_space, free_point_test
 from planner.plan import PlanResult, prepare
-from sim.agents.base import AgentBase, AgentConfig, Given, Status, register
+from sim.agents.base import AgentBase, AgentConfig, Given, register
 from sim.agents.scan import Scan
-from sim.controller import PLAIN, MotionTracker, PlainPursuit, PursuitConfig, RegulatedPurePursuit
+from sim.constants import Outcome
+from sim.control.pursuit import CONTROLLERS, PLAIN, PlainPursuit, PursuitConfig, RegulatedPurePursuit
+from sim.control.tracker import MotionTracker
 
 FOOTPRINT_CHECK = 0.15
 """How far ahead along a drive a footprint robot's forward check looks [m]."""
@@ -43,6 +46,7 @@ def track(waypoints: np.ndarray, cfg: AgentConfig, is_free):
         ),
         "plain": lambda: PlainPursuit(waypoints, cfg.pursuit or PLAIN),
     }
+    assert tuple(trackers) == CONTROLLERS  # one list of their names
     if cfg.controller not in trackers:
         raise ValueError(f"unknown controller {cfg.controller!r} (choose from {', '.join(trackers)})")
     return trackers[cfg.controller]()
@@ -92,7 +96,7 @@ class PlannedAgent(AgentBase):
         self.waypoints = list(self.plan.waypoints)
         """The path it follows (empty without one)."""
         if not self.plan.solved:
-            self.status = Status.NO_PATH
+            self.status = Outcome.NO_PATH
             return
         bare = free_point_test(configuration_space(scene, margin=0.0))
         keep = self.cfg.radius + self.cfg.body_margin
@@ -121,7 +125,7 @@ class PlannedAgent(AgentBase):
         drives = [(m.x, m.y) for m in plan.motions if m.kind == "drive"]
         self.waypoints = [(float(a), float(b)) for a, b in [start[:2], *drives]] if drives else []
         if not plan.motions:
-            self.status = Status.NO_PATH
+            self.status = Outcome.NO_PATH
             return
         self.tracker = MotionTracker(start[:2], plan.motions)
         self._ahead = {}
@@ -148,7 +152,7 @@ class PlannedAgent(AgentBase):
         blocked = cmd.v > 0 and self._footprint_blocked(scan)
         self.blocked_for = self.blocked_for + self.cfg.dt if blocked else 0.0
         if self.blocked_for >= self.cfg.blocked_s - 1e-9:
-            self.status = Status.BLOCKED
+            self.status = Outcome.BLOCKED
             return self.action(0.0, 0.0)
         return self.action(0.0 if blocked else cmd.v, cmd.omega)
 
@@ -176,6 +180,6 @@ class PlannedAgent(AgentBase):
         cmd = self.controller.step(scan.pose, self.cfg.dt)
         self.blocked_for = self.blocked_for + self.cfg.dt if cmd.blocked else 0.0
         if self.blocked_for >= self.cfg.blocked_s - 1e-9:
-            self.status = Status.BLOCKED  # the path is blocked by something the map lacks: no replanning
+            self.status = Outcome.BLOCKED  # the path is blocked by something the map lacks: no replanning
             return self.action(0.0, 0.0)
         return self.action(cmd.v, cmd.omega)

@@ -30,10 +30,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.agents.base import AgentBase, Given, Status, register
+from sim.agents.base import AgentBase, Given, register
 from sim.agents.follower import BoundaryFollower
 from sim.agents.motion import to_goal
 from sim.agents.scan import Scan
+from sim.constants import Outcome
 
 DANGER = 0.3
 """Returns nearer than this to the centre make ``runaway`` turn away [m]."""
@@ -109,7 +110,7 @@ class Subsumption(AgentBase):
         hits = len(self.hits)
         follow = self.follow.propose(scan, self.hits)  # layer 1
         if len(self.hits) > hits and any(math.dist(self.hits[-1], h) < c.hit_repeat for h in self.hits[:-1]):
-            self.status = Status.LOOP  # met the same boundary point again: the Bug0 trap
+            self.status = Outcome.LOOP  # met the same boundary point again: the Bug0 trap
         if follow is not None:
             out = follow  # suppression: follow replaces runaway
         inhibited = self.follow.active and self.follow.followed <= c.leave_after

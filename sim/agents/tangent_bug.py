@@ -18,11 +18,12 @@ import math
 
 import numpy as np
 
-from sim.agents.base import Status, register
+from sim.agents.base import register
 from sim.agents.bug import ReactiveAgent
 from sim.agents.follower import BoundaryWalk
 from sim.agents.motion import drive_toward, head, to_goal
 from sim.agents.scan import Scan, wrap
+from sim.constants import Outcome
 
 
 @register("tangentbug", order=40)
@@ -105,7 +106,7 @@ class TangentBug(ReactiveAgent):
             back = not self.hit_pending and self.walk.advance(p, step, scan.pose[2])
             self.d_followed = min(self.d_followed, self.boundary_to_goal(scan))
             if back:
-                self.status = Status.DECLARED_UNREACHABLE  # a full loop around the boundary, no leave point
+                self.status = Outcome.DECLARED_UNREACHABLE  # a full loop around the boundary, no leave point
                 return 0.0, 0.0
             d_reach, target = self.reach_point(scan)
             if d_reach >= self.d_followed - c.leave:

@@ -1,0 +1,7 @@
+"""``python -m sim.cli``: the ``qfree`` command."""
+
+import sys
+
+from sim.cli import main
+
+sys.exit(main())

@@ -1,0 +1,168 @@
+"""What every command's arguments share: the parser that fails in one line, the argument types that check
+numbers and file names, and the help texts (each names its default and unit)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+
+from planner.errors import UsageError
+from planner.perturb import parse_ops
+from planner.scene import printable
+from sim.constants import MAX_LOCAL_WORKERS, PHYSICS_HZ
+from sim.output.provenance import version_line
+
+
+class Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2, no usage dump
+        raise UsageError(f"{self.prog}: {message}")
+
+
+class Version(argparse.Action):
+    """``--version``: computed only when asked (it may run git)."""
+
+    def __init__(self, option_strings, dest, help=None) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        print(version_line())
+        parser.exit(0)
+
+
+CSPACE_HELP = (
+    "the disc's C-obstacles for L* and the planned agent: exact (arcs) or circumscribed 32-gons "
+    "(default: %(default)s)"
+)
+SCENE_HELP = "a bundled scene's name (qfree scenes list) or a scene file's path"
+AGENT_HELP = "a registered agent (default: %(default)s)"
+CONTROLLER_HELP = "the planned agent's path tracker: regulated or plain pure pursuit (default: %(default)s)"
+FPS_HELP = "camera and video frames per simulated second [Hz], dividing 240 (default: %(default)s)"
+RATE_HELP = "agent control rate [Hz], dividing 240 (default: %(default)s)"
+
+
+def positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return value
+
+
+def int_at_least(low: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be at least {low}, got {value}")
+        return value
+
+    parse.__name__ = f"integer >= {low}"
+    return parse
+
+
+def int_in(low: int, high: int):
+    at_least = int_at_least(low)
+
+    def parse(text: str) -> int:
+        value = at_least(text)
+        if value > high:
+            raise argparse.ArgumentTypeError(f"must be at most {high}, got {value}")
+        return value
+
+    parse.__name__ = f"integer from {low} to {high}"
+    return parse
+
+
+SEED = int_at_least(0)
+"""Seeds are whole numbers >= 0 (numpy's generators take no negative seed)."""
+
+
+def lidar_range(text: str) -> float:
+    """A lidar range [m], 0.5 to 30 m."""
+    value = positive_float(text)
+    if not (0.5 <= value <= 30.0):
+        raise argparse.ArgumentTypeError(f"must be 0.5 to 30 m, got {text!r}")
+    return value
+
+
+def divides_physics(text: str) -> int:
+    """A rate [Hz] that divides the physics rate (a whole number of substeps per period)."""
+    value = int_at_least(1)(text)
+    if PHYSICS_HZ % value:
+        divisors = [d for d in range(1, PHYSICS_HZ + 1) if PHYSICS_HZ % d == 0]
+        raise argparse.ArgumentTypeError(
+            f"must divide the physics rate {PHYSICS_HZ} Hz ({', '.join(map(str, divisors))}), got {value}"
+        )
+    return value
+
+
+def file_ending(suffix: str):
+    """An argparse type: a file name ending in ``suffix`` (the command checks that it can be written,
+    :func:`sim.output.files.prepare_file`, before any work)."""
+
+    def parse(text: str) -> Path:
+        path = Path(text)
+        if path.suffix.lower() != suffix:
+            raise argparse.ArgumentTypeError(f"expected a file name ending in {suffix}, got {text!r}")
+        return path
+
+    return parse
+
+
+json_file = file_ending(".json")
+png_file = file_ending(".png")
+xml_file = file_ending(".xml")
+
+
+def perturbations(text: str):
+    return parse_ops(text)
+
+
+def size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 640x480, got {text!r}") from None
+    if not (16 <= w <= 4096 and 16 <= h <= 4096):
+        raise argparse.ArgumentTypeError(f"size must be between 16 and 4096 pixels per side, got {text!r}")
+    if w % 2 or h % 2:
+        raise argparse.ArgumentTypeError(f"H.264 (yuv420p) needs an even width and height, got {text!r}")
+    return w, h
+
+
+def footprint(text: str):
+    try:
+        pts = [tuple(float(v) for v in p.split(",")) for p in text.split(";") if p.strip()]
+        arr = np.array(pts, float)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected 'x,y;x,y;x,y', got {text!r}") from None
+    if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 3 or not np.all(np.isfinite(arr)):
+        raise argparse.ArgumentTypeError(f"a footprint needs at least 3 finite 'x,y' points, got {text!r}")
+    return arr
+
+
+def cluster_address(text: str) -> str:
+    """``--cluster``'s value: ``local:K`` (1 <= K <= 256) or ``tcp://HOST:PORT`` / ``tls://HOST:PORT``."""
+    if text.startswith("local:"):
+        k = text[6:]
+        if not (k.isascii() and k.isdigit()) or not 1 <= int(k) <= MAX_LOCAL_WORKERS:
+            raise argparse.ArgumentTypeError(
+                f"local:K needs a whole number of workers from 1 to {MAX_LOCAL_WORKERS}, got {printable(k)!r}"
+            )
+        return f"local:{int(k)}"
+    scheme, sep, rest = text.partition("://")
+    host, colon, port = rest.rpartition(":")
+    if not sep or scheme not in ("tcp", "tls") or not colon or not host or not port.isdigit():
+        raise argparse.ArgumentTypeError(
+            f"expected local:K or tcp://HOST:PORT (a Dask scheduler's address), got {printable(text)!r}"
+        )
+    if not 0 < int(port) < 65536:
+        raise argparse.ArgumentTypeError(f"port {port} is not from 1 to 65535")
+    return text

@@ -1,0 +1,98 @@
+"""``qfree check``: scenes as regression tests, all three proofs, one line each, JUnit XML for CI
+(:func:`sim.check.check`)."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from planner.plan import CSPACES, DISC_CSPACE
+from sim.agents import AGENTS
+from sim.cli.args import (
+    AGENT_HELP,
+    CONTROLLER_HELP,
+    CSPACE_HELP,
+    cluster_address,
+    int_in,
+    positive_float,
+    xml_file,
+)
+from sim.constants import (
+    EXIT_BAD_INPUT,
+    EXIT_CHECK_FAILED,
+    EXIT_NO_PATH,
+    EXIT_OK,
+    MAX_EPISODE_S,
+    MAX_LOCAL_WORKERS,
+)
+from sim.control.pursuit import CONTROLLERS
+
+
+def add(sub) -> None:
+    k = sub.add_parser("check", help="scenes as regression tests: all three proofs, JUnit XML for CI")
+    k.set_defaults(handler=main)
+    k.add_argument("scenes", nargs="+", metavar="SCENE_OR_DIR", help="scene files, bundled names or folders")
+    k.add_argument("--agent", choices=AGENTS, default="planned", help=AGENT_HELP)
+    k.add_argument("--controller", choices=CONTROLLERS, default="regulated", help=CONTROLLER_HELP)
+    k.add_argument(
+        "--workers",
+        type=int_in(1, MAX_LOCAL_WORKERS),
+        default=1,
+        help="worker processes of the crash-safe pool (default: %(default)s)",
+    )
+    k.add_argument(
+        "--cluster",
+        type=cluster_address,
+        default=None,
+        help="run on Dask, as qfree compare does: local:K or tcp://HOST:8786 (default: the pool)",
+    )
+    k.add_argument(
+        "--junit",
+        type=xml_file,
+        help="write JUnit XML (one testcase per scene) to this .xml file (default: none)",
+    )
+    k.add_argument(
+        "--out", type=Path, help="write each scene's JSON, PNG and MP4 into this folder (default: none)"
+    )
+    k.add_argument(
+        "--max-time",
+        type=positive_float,
+        default=None,
+        help=f"simulated time budget [s] (default: {MAX_EPISODE_S:g})",
+    )
+    k.add_argument("--cspace", choices=CSPACES, default=DISC_CSPACE, help=CSPACE_HELP)
+
+
+def main(args) -> int:
+    from sim.check import check, collect, exit_code  # the simulator, when the command runs
+
+    scenes, errors = collect(args.scenes, args.agent)
+    if errors:
+        for e in errors:
+            print(f"error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    wall0 = time.perf_counter()
+    checked = check(
+        scenes,
+        out=args.out,
+        agent=args.agent,
+        controller=args.controller,
+        max_time=args.max_time,
+        cspace=args.cspace,
+        workers=args.workers,
+        cluster=args.cluster,
+        junit=args.junit,
+        echo=sys.stdout,
+    )
+    codes = [c.code for c in checked]
+    passed, failed = codes.count(EXIT_OK), codes.count(EXIT_CHECK_FAILED)
+    errors_ = sum(c.error is not None for c in checked)
+    print(
+        f"{len(codes)} scene{'' if len(codes) == 1 else 's'}: {passed} passed, {failed} failed, "
+        f"{codes.count(EXIT_NO_PATH)} without a path"
+        + (f", {errors_} without a result" if errors_ else "")
+        + f" ({time.perf_counter() - wall0:.1f} s)",
+        file=sys.stderr,
+    )
+    return exit_code(checked)

@@ -1,0 +1,135 @@
+"""``qfree compare``: every agent on every scene, paired; a crash-safe, resumable sweep on this machine or on
+Dask (:func:`sim.experiments.compare.compare`)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from planner.generate import FAMILIES
+from planner.plan import CSPACES, DISC_CSPACE
+from sim.agents import AGENTS
+from sim.cli.args import (
+    CSPACE_HELP,
+    RATE_HELP,
+    SEED,
+    cluster_address,
+    divides_physics,
+    int_at_least,
+    int_in,
+    lidar_range,
+    perturbations,
+)
+from sim.constants import (
+    BACKEND_NAMES,
+    CONTROL_HZ,
+    LIDAR_RANGE,
+    MAX_EPISODE_S,
+    MAX_EPISODE_STEPS,
+    MAX_LOCAL_WORKERS,
+)
+
+
+def add(sub) -> None:
+    m = sub.add_parser("compare", help="planned vs reactive agents on the same seeded scenes")
+    m.set_defaults(handler=main)
+    m.add_argument(
+        "--agents",
+        default=",".join(AGENTS),
+        help="agents, ','-separated (default: all %(default)s; each episode with video unless --no-video)",
+    )
+    which = m.add_mutually_exclusive_group(required=True)
+    which.add_argument("--scenes", help="bundled names or paths, ','-separated (required: this or --family)")
+    which.add_argument(
+        "--family", choices=FAMILIES, help="--episodes scenes from this generator (required: or --scenes)"
+    )
+    m.add_argument(
+        "--episodes",
+        type=int_at_least(1),
+        default=10,
+        help="scenes drawn from --family (default: %(default)s)",
+    )
+    m.add_argument("--seed", type=SEED, default=0, help="the first scene's seed (default: %(default)s)")
+    m.add_argument(
+        "--workers",
+        type=int_in(1, MAX_LOCAL_WORKERS),
+        default=1,
+        help="worker processes of the crash-safe pool on this machine (default: %(default)s)",
+    )
+    m.add_argument(
+        "--cluster",
+        type=cluster_address,
+        default=None,
+        help='run on Dask (pip install ".[cluster]" in qfree\'s folder; every worker must run the same '
+        "qfree: README, Sweeps): local:K starts K workers here, tcp://HOST:8786 uses a running scheduler "
+        "(--workers is then unused; default: the pool of --workers)",
+    )
+    m.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the episodes already in --out's episodes.csv (same sweep) and run the rest "
+        "(default: start afresh)",
+    )
+    m.add_argument(
+        "--out", type=Path, default=Path("compare-out"), help="output folder (default: %(default)s)"
+    )
+    m.add_argument(
+        "--backend", choices=BACKEND_NAMES, default="pybullet", help="the simulator (default: %(default)s)"
+    )
+    m.add_argument("--control-hz", type=divides_physics, default=CONTROL_HZ, help=RATE_HELP)
+    m.add_argument(
+        "--lidar-range",
+        type=lidar_range,
+        default=LIDAR_RANGE,
+        help="the lidar's range, 0.5 to 30 [m] (default: %(default)s)",
+    )
+    m.add_argument(
+        "--max-steps",
+        type=int_at_least(1),
+        default=None,
+        help=f"episode limit in control steps (default: {MAX_EPISODE_S:g} s, {MAX_EPISODE_STEPS} at "
+        f"{CONTROL_HZ} Hz)",
+    )
+    m.add_argument(
+        "--no-video",
+        action="store_true",
+        help="skip the MP4 of each agent on each scene (default: write them)",
+    )
+    m.add_argument(
+        "--perturb",
+        type=perturbations,
+        default=(),
+        help="make every scene's map wrong, or its senses and wheels: OP[,OP] (default: none)",
+    )
+    m.add_argument("--cspace", choices=CSPACES, default=DISC_CSPACE, help=CSPACE_HELP)
+
+
+def main(args) -> int:
+    from sim.experiments.compare import CompareOptions, compare  # the simulator, when the command runs
+
+    options = dict(
+        agents=tuple(a for a in args.agents.split(",") if a),
+        out=args.out,
+        backend=args.backend,
+        control_hz=args.control_hz,
+        lidar_range=args.lidar_range,
+        max_steps=args.max_steps,
+        perturb=tuple(args.perturb),
+        cspace=args.cspace,
+        video=not args.no_video,
+        workers=args.workers,
+        cluster=args.cluster,
+        resume=args.resume,
+    )
+    if args.scenes:
+        chosen = CompareOptions.of_scenes(args.scenes.split(","), args.seed, **options)
+    else:
+        chosen = CompareOptions.of_family(args.family, args.episodes, args.seed, **options)
+    result = compare(chosen)
+    print(result.summary)
+    print(
+        f"{result.ran} episodes run in {result.wall_s:.1f} s ({result.resumed} resumed, "
+        f"{result.errors} errors) on {result.engine}",
+        file=sys.stderr,
+    )
+    return result.exit_code

@@ -1,0 +1,487 @@
+"""``qfree/Nav-v0``: a Gymnasium navigation environment on the PyBullet world (or the kinematic double).
+
+Make it with the module-qualified id ``gymnasium.make("sim:qfree/Nav-v0", ...)``: Gymnasium 1.x has no
+entry-point discovery, so the plain id ``"qfree/Nav-v0"`` exists only in a process that has imported ``sim``;
+the ``"sim:"`` prefix makes Gymnasium import it first, which is what a worker started with spawn or
+forkserver (Stable-Baselines3's ``SubprocVecEnv``) needs.
+
+Observation (``Dict``): ``lidar`` ranges [m] (N rays, ray 0 ahead, counter-clockwise, measured from the
+robot's centre; cast exactly in the scan plane against the world's prisms, or with PyBullet's ray casts,
+see :class:`PyBulletBackend`), ``goal`` (distance [m], bearing [rad]) in the robot frame,
+``pose`` (x [m], y [m], theta [rad] in [-pi, pi]) from odometry, ``twist`` (v [m/s], omega [rad/s]),
+``bump`` (contact during the last step). Action: ``Box(-1, 1, (2,))`` scaled to (v, omega) within the
+robot's limits; an action of another shape or with a non-finite value is a ``ValueError``. Control at
+``control_hz`` (10 Hz) with 240 Hz physics substeps.
+
+Reward: progress toward the goal [m] each step, +10 on success, -1 per step in contact. An episode
+terminates on success (within ``goal_tolerance``; a footprint robot whose scene gives a goal heading also
+within ``heading_tolerance`` of it) or on ``collision`` (in contact for ``STUCK_S`` without a
+break), and is truncated at the step limit (the registered ``max_episode_steps``, 3000 = 300 s, or the
+``max_steps`` argument). ``info`` (nothing from the wall clock):
+
+- ``outcome``: ``running``, ``success``, ``collision`` or ``timeout`` (the vocabulary of ``qfree compare``);
+- ``is_success``; ``contact_onsets``: contacts begun so far (a touch held over many steps counts once);
+- ``cost``: 1 for a step with any contact, else 0 (the safety-gymnasium convention: ``sum(cost)`` is the
+  number of steps in contact);
+- ``path_length`` [m] driven so far, ``optimal_path_length`` [m] (the visibility-graph optimum for the
+  robot's radius + margin; for a footprint robot the length driven by its (x, y, theta) lattice plan, at that
+  plan's resolution: not a proven optimum; ``None`` when there is no path), ``sim_time`` [s] simulated so far.
+
+Robots: a disc (``robot.radius``) or a polygon footprint (``robot.footprint``), built in PyBullet from it
+(:mod:`sim.world.robot`); the lidar sits at the axle's midpoint (the pose's origin) either way, and the
+geometric
+proof places the footprint polygon at every recorded pose. In the kinematic world a footprint robot's move is
+refused when the polygon at the new pose would overlap something.
+
+Scenes: ``scene=NAME_OR_PATH_OR_SCENE`` (fixed), or ``family=F`` (a generated scene per ``reset(seed=...)``),
+or ``reset(options={"scene": NAME_OR_PATH, a scene dict or a Scene})`` to replay one. On a fixed scene every
+reset is the same episode unless ``random_start=True`` (and optionally ``random_goal=True``): then the seed
+draws the start pose (and the goal) uniformly from the free space of the robot's C-space.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from planner.cspace import configuration_space, free_point_test
+from planner.generate import FAMILIES, generate_scene
+from planner.optimum import optimum
+from planner.plan import CSPACES, DISC_CSPACE
+from planner.scene import MAX_COORDINATE, Scene, load_scene, parse_scene
+from sim.constants import (
+    BACKEND_NAMES,
+    COMMAND_OMEGA,
+    COMMAND_SPEED,
+    CONTROL_HZ,
+    MAX_EPISODE_S,
+    PHYSICS_HZ,
+    Outcome,
+)
+from sim.env.kinematic import KinematicEnvBackend
+from sim.env.pybullet import PyBulletBackend
+from sim.output.overlay import Overlay
+from sim.proofs.clearance import first_overlap, trajectory_clearance
+from sim.world.lidar import LidarConfig
+from sim.world.noise import Noise, NoiseState
+from sim.world.robot import robot_problem
+
+PROOFS = ("contacts", "geometry", "camera")
+"""The proofs of Q_free an env can record: contact polling (always on), the exact geometric clearance of the
+footprint at every physics substep, and the camera's overlap count (PyBullet only)."""
+WORLD = MAX_COORDINATE
+"""Bound of the pose and goal-distance observations [m] (scenes may sit far from the origin)."""
+STUCK_S = 5.0
+"""An episode ends as ``collision`` after this long in continuous contact [s]."""
+RESET_OPTIONS = frozenset({"scene"})
+"""The keys ``reset(options=...)`` understands."""
+
+
+@dataclass(frozen=True, slots=True)
+class EnvLimits:
+    max_speed: float = COMMAND_SPEED
+    """Action +1 on the first axis [m/s]."""
+    max_omega: float = COMMAND_OMEGA
+    """Action +1 on the second axis [rad/s]."""
+    goal_tolerance: float = 0.1
+    """Success within this distance of the goal [m]."""
+    heading_tolerance: float = 0.05
+    """... and, for a footprint robot whose scene gives a goal heading, within this of it [rad]."""
+
+
+class NavEnv(gym.Env):
+    metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_HZ}
+
+    def __init__(
+        self,
+        scene: str | Path | Scene | dict | None = None,
+        family: str | None = None,
+        backend: str = "pybullet",
+        render_mode: str | None = None,
+        lidar: LidarConfig | None = None,
+        limits: EnvLimits | None = None,
+        size: tuple[int, int] = (320, 240),
+        random_start: bool = False,
+        random_goal: bool = False,
+        max_steps: int | None = None,
+        control_hz: int = CONTROL_HZ,
+        proofs: tuple[str, ...] = ("contacts",),
+        fps: int = 30,
+        frame_sink=None,
+        noise=None,
+        cspace: str = DISC_CSPACE,
+        label: str | None = None,
+    ) -> None:
+        if scene is not None and family is not None:
+            raise ValueError("give scene or family, not both (a family draws a new scene each reset)")
+        if scene is None and family is None:
+            scene = "u_trap"
+        if family is not None and family not in FAMILIES:
+            raise ValueError(f"unknown family {family!r} (choose from {', '.join(FAMILIES)})")
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {', '.join(map(repr, BACKENDS))}, got {backend!r}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if max_steps is not None and (
+            isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1
+        ):
+            raise ValueError(f"max_steps must be a whole number >= 1, got {max_steps!r}")
+        if (
+            isinstance(control_hz, bool)
+            or not isinstance(control_hz, int)
+            or control_hz < 1
+            or PHYSICS_HZ % control_hz
+        ):
+            raise ValueError(
+                f"control_hz must be a whole number dividing the physics rate {PHYSICS_HZ}, "
+                f"got {control_hz!r}"
+            )
+        proofs = tuple(proofs)
+        unknown = sorted(set(proofs) - set(PROOFS))
+        if unknown or "contacts" not in proofs:
+            raise ValueError(f"proofs must include 'contacts' and be among {PROOFS}, got {proofs!r}")
+        if "camera" in proofs and not BACKENDS[backend].HAS_CAMERA:
+            raise ValueError("the camera proof needs backend='pybullet' (the kinematic world has no camera)")
+        if isinstance(fps, bool) or not isinstance(fps, int) or fps < 1 or PHYSICS_HZ % fps:
+            raise ValueError(
+                f"fps must be a whole number dividing the physics rate {PHYSICS_HZ}, got {fps!r}"
+            )
+        if cspace not in CSPACES:
+            raise ValueError(f"cspace must be one of {', '.join(CSPACES)}, got {cspace!r}")
+        self.cspace = cspace
+        """How L* draws the disc's C-obstacles (``polygonal`` or ``exact``)."""
+        self.label = label
+        """What the frames' header names first (the episode loop gives ``scene [agent]``; None: the scene)."""
+        self.fixed_scene = None if scene is None else _as_scene(scene)
+        """The scene every reset uses (validated here, not at the first reset), or None for a family."""
+        self.family = family
+        self.backend_kind = backend
+        self.render_mode = render_mode
+        self.lidar = lidar or LidarConfig()
+        self.limits = limits or EnvLimits()
+        self.size = size
+        self.random_start = bool(random_start)
+        self.random_goal = bool(random_goal)
+        self.max_steps = max_steps
+        self.control_hz = control_hz
+        self.metadata = {**self.metadata, "render_fps": control_hz}
+        self.dt = 1.0 / control_hz
+        self.proofs = tuple(p for p in PROOFS if p in proofs)
+        self.fps = fps
+        self.frame_sink = frame_sink
+        """Called with each proof camera frame, drawn with the overlay (an MP4 writer's ``write``)."""
+        self.noise = noise if noise is not None else Noise()
+        """What the agent's senses and wheels get wrong (:mod:`sim.world.noise`; off by default)."""
+        self._noise = None
+        self.shown_path = None
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.observation_space = spaces.Dict(
+            {
+                "lidar": spaces.Box(0.0, self.lidar.range_max, (self.lidar.rays,), np.float32),
+                "goal": spaces.Box(np.array([0.0, -math.pi]), np.array([WORLD, math.pi]), dtype=np.float64),
+                "pose": spaces.Box(
+                    np.array([-WORLD, -WORLD, -math.pi]), np.array([WORLD, WORLD, math.pi]), dtype=np.float64
+                ),
+                "twist": spaces.Box(-10.0, 10.0, (2,), np.float64),
+                "bump": spaces.MultiBinary(1),
+            }
+        )
+        self.backend = None
+        self.scene: Scene | None = None
+        self._pending = None
+        self._resetting = False
+        self._free_cache: OrderedDict[str, object] = OrderedDict()
+
+    def __getstate__(self):
+        if self.backend is not None and not BACKENDS[self.backend_kind].COPYABLE:
+            raise TypeError(
+                "a reset PyBullet NavEnv cannot be copied or pickled: it owns a physics client that a copy "
+                "would share; make a new env with the same arguments and reset it with the same seed"
+            )
+        return self.__dict__.copy()
+
+    @property
+    def step_limit(self) -> int:
+        """The step at which an episode is truncated [-]."""
+        if self.max_steps is not None:
+            return self.max_steps
+        spec = getattr(self, "spec", None)
+        limit = getattr(spec, "max_episode_steps", None)
+        return int(limit) if limit else round(MAX_EPISODE_S * self.control_hz)
+
+    # ------------------------------------------------------------------ episode
+
+    def _pick_scene(self, seed: int | None, options: dict | None) -> Scene:
+        if options is not None:
+            if not isinstance(options, dict):
+                raise TypeError(f"options must be a dict, got {type(options).__name__}")
+            unknown = sorted(set(options) - RESET_OPTIONS)
+            if unknown:
+                raise ValueError(f"unknown reset option(s) {unknown} (known: {sorted(RESET_OPTIONS)})")
+        chosen = (options or {}).get("scene")
+        if chosen is not None:
+            scene = _as_scene(chosen)
+        elif self.fixed_scene is not None:
+            scene = self.fixed_scene
+        else:
+            scene_seed = seed if seed is not None else int(self.np_random.integers(0, 2**31 - 1))
+            return generate_scene(self.family, scene_seed, 0)
+        scene = scene.as_world()  # the world is simulated; an agent's map is its own business
+        if self.random_start or self.random_goal:
+            scene = self._randomised(scene)
+        return scene
+
+    def _randomised(self, scene: Scene) -> Scene:
+        """The scene with its start pose (and goal) drawn from the free space with the env's generator."""
+        key = repr(scene.to_dict())
+        if key not in self._free_cache:
+            self._free_cache[key] = free_point_test(configuration_space(scene))
+            while len(self._free_cache) > 16:
+                self._free_cache.popitem(last=False)
+        is_free = self._free_cache[key]
+        xmin, ymin, xmax, ymax = scene.bounds
+
+        def draw() -> tuple[float, float]:
+            for _ in range(10_000):
+                x, y = self.np_random.uniform((xmin, ymin), (xmax, ymax))
+                if is_free(float(x), float(y)):
+                    return float(x), float(y)
+            raise ValueError(f"scene {scene.name!r}: no free configuration found in 10000 draws")
+
+        start = scene.start
+        if self.random_start:
+            x, y = draw()
+            start = (x, y, float(self.np_random.uniform(-math.pi, math.pi)))
+        goal = draw() if self.random_goal else scene.goal
+        return replace(scene, start=start, goal=goal)
+
+    def optimal_length(self, scene: Scene) -> float | None:
+        """L* of the scene (:func:`planner.optimum.optimum`, the env's C-space) [m]; None without a path."""
+        result = optimum(scene, self.cspace)
+        return result.length if result.solved else None
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        scene = self._pick_scene(seed, options)
+        if self.backend is not None:
+            self.backend.close()
+            self.backend = None
+        self.scene = scene
+        self.backend = BACKENDS[self.backend_kind](self.scene, self.lidar)
+        self.backend.reset()
+        self._overlay = None
+        self._pending = None
+        self.backend.on_frame = self._frame
+        self._resetting = True  # the frame at reset is drawn once the path to show is known
+        self.backend.record(
+            "geometry" in self.proofs, self.size if "camera" in self.proofs else None, PHYSICS_HZ // self.fps
+        )
+        self._resetting = False
+        self.optimal = self.optimal_length(self.scene)
+        self.path_length = 0.0
+        self.steps = 0
+        self.stuck = 0
+        self.outcome = Outcome.RUNNING
+        self.trail = [[0.0, *(float(q) for q in self.backend.pose)]]
+        self._last_dist = self._goal_distance()
+        self._noise = None
+        if self.noise.active:
+            from sim.world.robot import RobotConfig  # PyBullet's module: only when the noise needs the track
+
+            track = RobotConfig(radius=self.scene.robot_radius, footprint=self.scene.footprint).track
+            self._noise = NoiseState(self.noise, np.random.default_rng(self.np_random.integers(2**63)), track)
+        return self._obs(), self._info(0)
+
+    def noise_report(self) -> dict | None:
+        """What the episode's noise drew (wheel gains, the pose observation's drift now), or None."""
+        return None if self._noise is None else self._noise.record()
+
+    # ------------------------------------------------------------------ proofs
+
+    def show_path(self, waypoints) -> None:
+        """Draw this path in the proof camera's frames (the planned agent's plan)."""
+        self.shown_path = None if waypoints is None else np.asarray(waypoints, float)
+        self._overlay = None
+
+    def _frame(self, rgb: np.ndarray, overlap: int) -> None:
+        if self.frame_sink is None:
+            return
+        b = self.backend
+        state = (b.world.time, float(b.twist[0]), b.robot.pose())  # of the instant the frame shows
+        if self._resetting:
+            self._pending = (rgb, overlap, *state)
+            return
+        self._draw(rgb, overlap, *state)
+
+    def flush_frames(self) -> None:
+        """Draw a frame still held back (the one at reset, when the episode ends before its first step)."""
+        if self._pending is not None:
+            self._draw(*self._pending)
+            self._pending = None
+
+    def _draw(self, rgb: np.ndarray, overlap: int, t: float, v: float, pose) -> None:
+        if self._overlay is None:
+            path = self.shown_path
+            ends = np.array([self.scene.start[:2], self.scene.goal])
+            self._overlay = Overlay(
+                self.backend.camera,
+                self.scene,
+                ends if path is None else path,
+                draw_path=path is not None,
+                label=self.label,
+            )
+        contacts = self.backend.monitor.count
+        self.frame_sink(self._overlay.draw(rgb, self.trail, t, v, overlap, contacts, pose))
+
+    def proof_report(self) -> dict:
+        """The episode's proofs so far: contacts always; the exact geometric clearance of the footprint at
+        every recorded pose [m] (negative: an overlap) with the geometric proof; the most robot pixels on
+        obstacle pixels in one frame, and the frames checked, with the camera proof (else ``None``). Where
+        each proof first failed: ``contact_events[0]``, ``geometry_first_overlap`` (t, position, depth_m,
+        body) and ``camera_first_overlap`` (t, position, pixels), None where it did not."""
+        b = self.backend
+        poses = b.poses
+        clearance = overlap = None
+        if poses is not None:
+            xy = np.asarray(poses, float)
+            fp = self.scene.footprint
+            clearance, _ = trajectory_clearance(self.scene, xy, self.scene.robot_radius, b.pose_dt, fp)
+            if clearance < 0.0:
+                overlap = first_overlap(self.scene, xy, self.scene.robot_radius, b.pose_dt, fp)
+        camera, monitor, seen = b.camera, b.monitor, b.first_overlap
+        return {
+            "checks_run": list(self.proofs),
+            "contacts": int(b.contacts),
+            "contact_steps": int(monitor.contact_steps) if monitor is not None else None,
+            "contact_events": [e.to_dict() for e in monitor.events] if monitor is not None else [],
+            "min_clearance_m": clearance,
+            "min_clearance_physics_m": (
+                None if monitor is None or math.isinf(monitor.min_clearance) else float(monitor.min_clearance)
+            ),
+            "overlap_pixels": None if camera is None else int(camera.max_overlap),
+            "frames_checked": 0 if camera is None else int(camera.frames_checked),
+            "geometry_first_overlap": overlap,
+            "camera_first_overlap": None
+            if seen is None
+            else {
+                "t": round(seen[0], 6),
+                "position": [round(seen[1], 6), round(seen[2], 6)],
+                "pixels": int(seen[3]),
+            },
+        }
+
+    def _goal_distance(self) -> float:
+        x, y, _ = self.backend.pose
+        return math.hypot(self.scene.goal[0] - x, self.scene.goal[1] - y)
+
+    def _obs(self, pose=None) -> dict:
+        x, y, th = self.backend.pose if pose is None else pose
+        ranges = self.backend.ranges()
+        if self._noise is not None:  # what the agent senses: its odometry drifts, its lidar is noisy
+            x, y = x + float(self._noise.drift[0]), y + float(self._noise.drift[1])
+            ranges = self._noise.ranges(ranges, self.lidar.range_max)
+        th = math.atan2(math.sin(th), math.cos(th))  # inside the observation space whatever the start theta
+        gx, gy = self.scene.goal
+        bearing = math.atan2(gy - y, gx - x) - th
+        bearing = math.atan2(math.sin(bearing), math.cos(bearing))
+        return {
+            "lidar": np.asarray(ranges, np.float32).clip(0, self.lidar.range_max),
+            "goal": np.array([math.hypot(gx - x, gy - y), bearing], np.float64),
+            "pose": np.array([x, y, th], np.float64),
+            "twist": np.array(self.backend.twist, np.float64).clip(-10.0, 10.0),
+            "bump": np.array([int(self.backend.bump)], np.int8),
+        }
+
+    def _info(self, cost: int) -> dict:
+        return {
+            "is_success": self.outcome == Outcome.SUCCESS,
+            "outcome": self.outcome,
+            "contact_onsets": int(self.backend.contacts),
+            "cost": int(cost),
+            "path_length": float(self.path_length),
+            "optimal_path_length": None if self.optimal is None else float(self.optimal),
+            "sim_time": float(self.steps * self.dt),
+        }
+
+    def step(self, action):
+        if self.backend is None or self.scene is None:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (2,):
+            raise ValueError(f"action must have shape (2,) (v, omega in [-1, 1]), got shape {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a.tolist()}")
+        a = np.clip(a, -1.0, 1.0)
+        v, omega = float(a[0]) * self.limits.max_speed, float(a[1]) * self.limits.max_omega
+        bx, by = self.trail[-1][1:3]
+        self.flush_frames()
+        if self._noise is not None:
+            v, omega = self._noise.command(v, omega)
+        self.backend.apply(v, omega, self.dt)
+        self.steps += 1
+        x, y, th = (float(q) for q in self.backend.pose)
+        self.path_length += math.hypot(x - bx, y - by)
+        if self._noise is not None:
+            self._noise.moved(math.hypot(x - bx, y - by))
+        self.trail.append([self.steps * self.dt, x, y, th])
+        dist = math.hypot(self.scene.goal[0] - x, self.scene.goal[1] - y)
+        cost = int(self.backend.bump)
+        self.stuck = self.stuck + 1 if cost else 0
+        terminated = truncated = False
+        if dist <= self.limits.goal_tolerance and self._heading_reached(th):
+            self.outcome, terminated = Outcome.SUCCESS, True
+        elif self.stuck * self.dt >= STUCK_S - 1e-9:
+            self.outcome, terminated = Outcome.COLLISION, True
+        elif self.steps >= self.step_limit:
+            self.outcome, truncated = Outcome.TIMEOUT, True
+        reward = (self._last_dist - dist) - 1.0 * cost + (10.0 if self.outcome == Outcome.SUCCESS else 0.0)
+        self._last_dist = dist
+        return self._obs((x, y, th)), float(reward), terminated, truncated, self._info(cost)
+
+    def _heading_reached(self, theta: float) -> bool:
+        """A footprint robot with a goal heading must also face it (a disc turns freely: its goal heading is
+        not part of success)."""
+        h = self.scene.goal_heading
+        if h is None or self.scene.footprint is None:
+            return True
+        return abs(math.remainder(theta - h, 2 * math.pi)) <= self.limits.heading_tolerance
+
+    def render(self):
+        if self.render_mode != "rgb_array" or self.backend is None:
+            return None
+        return self.backend.render(self.size, self.trail, self.label)
+
+    def close(self) -> None:
+        if self.backend is not None:
+            self.backend.close()
+            self.backend = None
+
+
+BACKENDS = {"pybullet": PyBulletBackend, "kinematic": KinematicEnvBackend}
+assert tuple(BACKENDS) == BACKEND_NAMES
+"""The env's worlds by name: PyBullet, and its kinematic 2-D test double."""
+
+
+def _as_scene(spec) -> Scene:
+    """A scene from a bundled name or path, a ``qfree-scene/1`` dict, or a Scene; anything else is refused."""
+    if isinstance(spec, Scene):
+        scene = spec
+    elif isinstance(spec, dict):
+        scene = parse_scene(spec, "<scene dict>")
+    elif isinstance(spec, str | Path):
+        scene = load_scene(spec)
+    else:
+        raise TypeError(
+            f"a scene is a bundled name, a path, a scene dict or a Scene, got {type(spec).__name__}"
+        )
+    if scene.footprint is not None:  # (a disc of any radius runs; the CLI refuses what it cannot build)
+        problem = robot_problem(scene, "qfree/Nav-v0")
+        if problem:
+            raise ValueError(problem)
+    return scene

@@ -1,0 +1,140 @@
+"""One episode's configuration: everything that decides it, validated once, where it is built.
+
+``qfree run``, ``qfree check``, ``qfree compare``, ``qfree architectures`` and the Python API all build an
+:class:`EpisodeConfig`; the episode loop (:func:`sim.episode.loop.run_episode`) makes the env from it. A
+value that is wrong (an unknown agent, a robot the simulator cannot build or the agent cannot drive, a
+rate that does not divide the physics rate, an odd frame size, an agent setting of the wrong kind) is a
+:class:`~planner.errors.UsageError` when the config is built, in one line: nothing below checks again.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from planner.errors import UsageError
+from planner.plan import CSPACES, DISC_CSPACE
+from planner.scene import Scene
+from sim.agents import REGISTRY, AgentConfig, footprint_problem
+from sim.constants import CONTROL_HZ, LIDAR_RANGE, PHYSICS_HZ, VIDEO_FPS, VIDEO_SIZE
+from sim.env.nav import BACKENDS
+from sim.world.noise import Noise
+from sim.world.robot import robot_problem as body_problem
+
+MIN_LIDAR_RANGE, MAX_LIDAR_RANGE = 0.5, 30.0
+"""The lidar ranges an episode may have [m]."""
+
+
+def robot_problem(scene: Scene, command: str = "the simulator", agents=None) -> str | None:
+    """Why ``command`` cannot build the scene's robot (:func:`sim.world.robot.robot_problem`), or drive it
+    with ``agents`` (names; None: any agent that drives it), as one line naming the file and the field, or
+    None."""
+    return body_problem(scene, command) or footprint_problem(scene, agents)
+
+
+@dataclass(frozen=True, slots=True)
+class EpisodeConfig:
+    """Everything that decides an episode; the same config gives the same episode, bit for bit."""
+
+    world: Scene
+    """The scene simulated and checked: its ``in_world`` obstacles (a scene with ``in_map``/``in_world``
+    flags gives its world here and its map below)."""
+    agent: str = "planned"
+    """A registered agent (:data:`sim.agents.REGISTRY`)."""
+    map: Scene | None = None
+    """What a map-using agent is given: its ``in_map`` obstacles (None: the map of ``world``)."""
+    seed: int = 0
+    """The env's reset seed: noise, random starts [-]."""
+    backend: str = "pybullet"
+    """The world: ``pybullet``, or ``kinematic`` (the 2-D test double)."""
+    control_hz: int = CONTROL_HZ
+    """The agent's control rate [Hz]; divides the physics rate."""
+    max_steps: int | None = None
+    """Episode limit in control steps (None: the env's, 300 s of simulated time)."""
+    geometry: bool = True
+    """Record the exact geometric clearance of the footprint at every physics substep."""
+    camera: bool = False
+    """Record the camera proof (PyBullet only; a video turns it on, its frames are the camera's)."""
+    video: bool = False
+    """Record the episode's frames as an MP4 (the camera's in PyBullet, drawn ones in the kinematic world);
+    where it is written is the caller's (:func:`sim.episode.loop.run_episode`'s ``video_to``)."""
+    fps: int = VIDEO_FPS
+    """Camera (and PyBullet video) frames per simulated second [Hz]; divides the physics rate."""
+    size: tuple[int, int] = VIDEO_SIZE
+    """Frame width and height [px], even (H.264 yuv420p)."""
+    agent_settings: tuple[tuple[str, object], ...] = ()
+    """Overrides of :class:`~sim.agents.AgentConfig` fields, as (name, value) pairs (``controller`` and
+    ``pursuit`` for the planned agent's tracker)."""
+    lidar_range: float = LIDAR_RANGE
+    """The lidar's range [m] (the agent is told it)."""
+    noise: Noise = Noise()
+    """What the agent's senses and wheels get wrong (:mod:`sim.world.noise`), drawn from the seed."""
+    cspace: str = DISC_CSPACE
+    """How L* and the planned agent draw the disc's C-obstacles: ``exact`` or ``polygonal``."""
+    by: str = field(default="the simulator", compare=False)
+    """Who builds it, named in its errors (``qfree run``)."""
+
+    def __post_init__(self) -> None:
+        problem = self.problem()
+        if problem:
+            raise UsageError(problem)
+
+    def problem(self) -> str | None:
+        """What is wrong with this config, in one line, or None."""
+        if self.agent not in REGISTRY:
+            return f"{self.by}: agent: unknown agent {self.agent!r} (choose from {', '.join(REGISTRY)})"
+        robot = robot_problem(self.world, self.by, [self.agent])
+        if robot:
+            return robot
+        if self.backend not in BACKENDS:
+            return f"{self.by}: backend: must be one of {', '.join(BACKENDS)}, got {self.backend!r}"
+        for name, rate in (("control_hz", self.control_hz), ("fps", self.fps)):
+            if isinstance(rate, bool) or not isinstance(rate, int) or rate < 1 or PHYSICS_HZ % rate:
+                return f"{self.by}: {name}: must be a whole number dividing the physics rate {PHYSICS_HZ} Hz"
+        if self.max_steps is not None and (
+            isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 1
+        ):
+            return f"{self.by}: max_steps: must be a whole number >= 1, got {self.max_steps!r}"
+        w, h = self.size
+        if not (16 <= w <= 4096 and 16 <= h <= 4096) or w % 2 or h % 2:
+            return f"{self.by}: size: an even width and height of 16 to 4096 px, got {w}x{h}"
+        if not (
+            isinstance(self.lidar_range, int | float)
+            and MIN_LIDAR_RANGE <= self.lidar_range <= MAX_LIDAR_RANGE
+        ):
+            return f"{self.by}: lidar_range: must be {MIN_LIDAR_RANGE:g} to {MAX_LIDAR_RANGE:g} m"
+        if self.cspace not in CSPACES:
+            return f"{self.by}: cspace: must be one of {', '.join(CSPACES)}, got {self.cspace!r}"
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            return f"{self.by}: seed: must be a whole number >= 0, got {self.seed!r}"
+        try:
+            AgentConfig().with_overrides(dict(self.agent_settings))
+        except ValueError as exc:
+            return f"{self.by}: {exc}"
+        return None
+
+    @property
+    def agent_map(self) -> Scene:
+        """What a map-using agent is given."""
+        return (self.world if self.map is None else self.map).as_map()
+
+    @property
+    def proofs(self) -> tuple[str, ...]:
+        """The proofs the env records: contacts always, the geometric one, and the camera's (a PyBullet video
+        is the camera's frames, so it records the camera proof too)."""
+        camera = self.camera or (self.video and self.backend == "pybullet")
+        return ("contacts",) + (("geometry",) if self.geometry else ()) + (("camera",) if camera else ())
+
+    @property
+    def controller(self) -> str:
+        """The planned agent's path tracker (``regulated`` unless the settings say otherwise)."""
+        return str(dict(self.agent_settings).get("controller", "regulated"))
+
+    @staticmethod
+    def steps(max_time: float | None, control_hz: int = CONTROL_HZ) -> int | None:
+        """A simulated time budget [s] as a step limit (None: the env's)."""
+        if max_time is None:
+            return None
+        if not (math.isfinite(max_time) and max_time > 0):
+            raise UsageError(f"max_time: must be a positive number of seconds, got {max_time!r}")
+        return max(1, math.ceil(max_time * control_hz - 1e-9))

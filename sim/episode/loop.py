@@ -1,0 +1,208 @@
+"""The one episode loop: any registered agent, in the env, with the proofs of Q_free recorded.
+
+``qfree run``, ``qfree compare`` and the tests all run episodes here. An episode has two scenes: the
+**world** (what PyBullet, or the kinematic double, simulates, and what the proofs check against) and the
+**map** (what a map-using agent such as ``planned`` is given). Here they are two values that may differ; by
+default the map is the world.
+
+The loop: make the env on the world with the proofs asked for, reset it with the seed, give the agent the
+first observation (and the map if it uses one), then step until the env ends the episode (``success``,
+``collision``, ``timeout``) or the agent declares (``loop``, ``declared_unreachable``, ``no_path``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from planner.scene import Scene
+from sim.agents import REGISTRY, AgentConfig, Given, make_agent
+from sim.constants import Outcome
+from sim.env.nav import NavEnv
+from sim.episode.config import EpisodeConfig
+from sim.output.video import Mp4Writer
+from sim.proofs.clearance import clearances
+from sim.world.lidar import LidarConfig
+
+
+@dataclass(slots=True)
+class EpisodeResult:
+    agent: str
+    outcome: Outcome
+    steps: int
+    sim_time: float
+    """Simulated time [s]."""
+    path_length: float
+    """Length driven [m] (sum of the control-step displacements)."""
+    optimal_length: float | None
+    """L*: the world's visibility-graph optimum for the robot's radius + margin [m]."""
+    final_distance: float
+    proofs: dict
+    """:meth:`NavEnv.proof_report`: checks_run, contacts, contact_steps, contact_events, min_clearance_m,
+    overlap_pixels, frames_checked."""
+    trajectory: list[list[float]]
+    """One row [t, x, y, theta] per control step, the first at reset [s, m, m, rad]."""
+    control_hz: int
+    waypoints: list[tuple[float, float]] = field(default_factory=list)
+    """The planned agent's path (empty for an agent without one)."""
+    hits: list[tuple[float, float]] = field(default_factory=list)
+    walked: list[tuple[float, float]] = field(default_factory=list)
+    agent_stats: dict = field(default_factory=dict)
+    """What the agent reports of itself (``stats()``, if it has one: the hybrid's replans)."""
+    first_motion_s: float | None = None
+    """Simulated time of the first non-zero action [s] (None: it never moved)."""
+    near_s: float = 0.0
+    """Simulated time spent within 0.1 m of an obstacle or wall (exact clearance at each control step) [s]."""
+    noise: dict | None = None
+    """What the spec's noise drew (:meth:`NavEnv.noise_report`), None without noise."""
+    timing: dict = field(default_factory=dict)
+    """Wall-clock figures (machine-dependent, kept out of every deterministic output): ``reset_ms`` (the
+    agent's reset), ``first_motion_ms`` (reset until the first non-zero action), ``act_ms`` (every
+    ``act()``)."""
+
+    @property
+    def success(self) -> bool:
+        return self.outcome == Outcome.SUCCESS
+
+    @property
+    def passed(self) -> bool:
+        """Reached the goal and every proof that ran holds: no contact, no overlap pixel, clearance >= 0."""
+        p = self.proofs
+        return (
+            self.success
+            and p["contacts"] == 0
+            and (p["overlap_pixels"] in (None, 0))
+            and (p["min_clearance_m"] is None or p["min_clearance_m"] >= 0)
+        )
+
+
+def agent_config(env: NavEnv, config: EpisodeConfig) -> AgentConfig:
+    """The agent's body, sensor and rates from the env, with the config's overrides."""
+    base = AgentConfig(
+        radius=config.world.robot_radius,
+        footprint=config.world.footprint,
+        angles=tuple(env.lidar.angles.tolist()),
+        range_max=env.lidar.range_max,
+        max_speed=env.limits.max_speed,
+        max_omega=env.limits.max_omega,
+        dt=env.dt,
+    )
+    return base.with_overrides({"cspace": config.cspace} | dict(config.agent_settings))
+
+
+def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=None) -> EpisodeResult:
+    """Run one episode; ``progress`` (optional) is called with the simulated time after every step.
+
+    With ``config.video`` the MP4 is written to ``video_to``, complete when this returns, and removed if it
+    raises.
+    """
+    if config.video and video_to is None:
+        raise ValueError("run_episode: the config records a video: say where it goes (video_to)")
+    writer = None
+    kinematic_video = config.video and config.backend != "pybullet"
+    if config.video:
+        fps = config.fps if not kinematic_video else config.control_hz
+        writer = Mp4Writer(video_to, config.size, fps)
+    env = NavEnv(
+        scene=config.world.as_world(),
+        lidar=LidarConfig(range_max=config.lidar_range),
+        backend=config.backend,
+        render_mode="rgb_array" if kinematic_video else None,
+        size=config.size,
+        max_steps=config.max_steps,
+        control_hz=config.control_hz,
+        proofs=config.proofs,
+        fps=config.fps,
+        frame_sink=None if writer is None or kinematic_video else writer.write,
+        noise=config.noise,
+        cspace=config.cspace,
+        label=f"{config.world.name} [{config.agent}]",
+    )
+    try:
+        obs, info = env.reset(seed=config.seed)
+        agent = make_agent(config.agent, agent_config(env, config))
+        t0 = time.perf_counter()
+        agent.reset(obs, Given(map=config.agent_map if REGISTRY[config.agent].uses_map else None))
+        reset_ms = 1000 * (time.perf_counter() - t0)
+        act_ms: list[float] = []
+        first_motion_s = first_motion_ms = None
+        # the agent's own plan at the start, if it has one (an agent that replans shows its first)
+        waypoints = [(float(x), float(y)) for x, y in getattr(agent, "waypoints", ())]
+        env.show_path(waypoints or None)
+        if kinematic_video:
+            writer.write(env.render())
+        steps = 0
+        outcome = None
+        while True:
+            if agent.status != Outcome.RUNNING:
+                outcome = Outcome(agent.status)  # what the agent declared
+                break
+            t1 = time.perf_counter()
+            action = agent.act(obs)
+            act_ms.append(1000 * (time.perf_counter() - t1))
+            if first_motion_s is None and np.any(np.asarray(action) != 0):
+                first_motion_s, first_motion_ms = steps * env.dt, 1000 * (time.perf_counter() - t0)
+            obs, _, terminated, truncated, info = env.step(action)
+            steps += 1
+            if kinematic_video:
+                writer.write(env.render())
+            if progress is not None:
+                progress(info["sim_time"])
+            if terminated or truncated:
+                outcome = Outcome(info["outcome"])  # success, collision or timeout, as the env ends episodes
+                break
+        env.flush_frames()
+        x, y = env.trail[-1][1:3]
+        result = EpisodeResult(
+            agent=config.agent,
+            outcome=outcome,
+            steps=steps,
+            sim_time=steps * env.dt,
+            path_length=float(info["path_length"]),
+            optimal_length=info["optimal_path_length"],
+            final_distance=math.hypot(x - config.world.goal[0], y - config.world.goal[1]),
+            proofs=env.proof_report(),
+            trajectory=[[round(t, 6), round(a, 6), round(b, 6), round(c, 6)] for t, a, b, c in env.trail],
+            control_hz=config.control_hz,
+            waypoints=waypoints,
+            hits=list(agent.hits),
+            walked=list(agent.walked),
+            agent_stats=dict(agent.stats()) if hasattr(agent, "stats") else {},
+            first_motion_s=first_motion_s,
+            near_s=_near_time(env.scene, env.trail, env.dt),
+            noise=env.noise_report(),
+            timing={"reset_ms": reset_ms, "first_motion_ms": first_motion_ms, "act_ms": act_ms},
+        )
+        if writer is not None:
+            writer.close()
+        return result
+    except BaseException:
+        if writer is not None:
+            writer.abort()
+        raise
+    finally:
+        env.close()
+
+
+NEAR = 0.1
+"""An episode's time "near an obstacle" counts control steps with a clearance under this [m]."""
+
+
+def _near_time(world: Scene, trail, dt: float) -> float:
+    if len(trail) < 2:
+        return 0.0
+    rows = np.asarray(trail, float)[1:]
+    c = clearances(world, rows[:, 1:4], world.robot_radius, rows[:, 0], world.footprint, exact_below=NEAR)
+    return float(np.count_nonzero(c < NEAR)) * dt
+
+
+def executed_length(trajectory) -> float:
+    """Length of a trajectory's rows [m]."""
+    if len(trajectory) < 2:
+        return 0.0
+    xy = np.asarray(trajectory, float)[:, 1:3]
+    return float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))

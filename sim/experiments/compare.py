@@ -1,0 +1,273 @@
+"""``qfree compare``: every agent on every scene (paired), episodes.csv, summary.md, charts, MP4s.
+
+Outcomes: ``success``, ``timeout``, ``loop`` (Bug0 back at an earlier hit point), ``declared_unreachable``,
+``no_path`` (the planned agent's planner found none), ``collision`` (stuck in contact for 5 s).
+
+Bug bounds (Lumelsky & Stepanov 1987), for a robot that passes between two bodies only where its half-width
+plus margin fits and follows boundaries at up to ``follow_distance``: the obstacles it meets are the connected
+parts of the bodies grown by that half-width, nearest to its hit points; p_i bounds the walk around one (its
+ring's length, plus 2 pi times the extra following distance for an outer ring) and n_i is the number of times
+the M-line crosses its ring (:func:`met_rings`). Bug1: length <= D + 1.5 sum p_i; Bug2: length <= D + 0.5
+sum n_i p_i.
+
+Success rates carry a 95 % Wilson interval; SPL follows Anderson et al. 2018.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from planner.errors import UsageError
+from planner.generate import generate_scene
+from planner.perturb import describe
+from planner.plan import DISC_CSPACE
+from planner.scene import Scene, load_scene, printable, scene_digest
+from sim.agents import AGENTS
+from sim.constants import CONTROL_HZ, EXIT_OK, EXIT_SWEEP_ERRORS, LIDAR_RANGE, Outcome
+from sim.episode.config import robot_problem
+from sim.experiments.engines import Failure, csv_line, engine, read_log, run_job, same_qfree, sweep
+from sim.experiments.report import report_html
+from sim.experiments.rows import FIELDS, KEY_FIELDS, Job, error_row, job, key_of, parse_row
+from sim.experiments.summary import charts, summary
+from sim.output.files import OutputSet, output_path, prepare_dir
+from sim.output.progress import episodes_bar
+
+OUTPUTS = (("summary", ".md"), ("compare", ".png"), ("report", ".html"))
+"""The files a sweep writes when it ends, beside its log (``episodes.csv``) and state (``sweep.json``)."""
+
+
+@dataclass(frozen=True, slots=True)
+class CompareOptions:
+    """What ``qfree compare`` runs: every agent on every scene, paired, and where it writes.
+
+    Checked when built (one line, a :class:`~planner.errors.UsageError`): known agents, none twice, at least
+    one scene, robots the agents can drive, no two episodes with one key."""
+
+    agents: tuple[str, ...]
+    scenes: tuple[tuple[str, Scene, int], ...]
+    """(family, scene, seed) of each scene (the family is ``bundled`` or ``file`` for named scenes)."""
+    out: Path = Path("compare-out")
+    backend: str = "pybullet"
+    control_hz: int = CONTROL_HZ
+    lidar_range: float = LIDAR_RANGE
+    max_steps: int | None = None
+    perturb: tuple = ()
+    """Perturbations (:func:`planner.perturb.parse_ops`) of every scene, each seeded by its scene's seed."""
+    cspace: str = DISC_CSPACE
+    video: bool = True
+    """Record each episode's MP4 under ``out/videos/``."""
+    workers: int = 1
+    """Worker processes of the crash-safe pool (unused with ``cluster``)."""
+    cluster: str | None = None
+    """A Dask cluster: ``local:K`` or a scheduler's ``tcp://HOST:PORT``."""
+    resume: bool = False
+    """Keep the episodes already in ``out``'s log (the same sweep) and run the rest."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "out", Path(self.out))  # a str is a path too
+        object.__setattr__(self, "agents", tuple(self.agents))
+        if not self.agents:
+            raise UsageError("qfree compare: --agents: name at least one agent")
+        for a in self.agents:
+            if a not in AGENTS:
+                raise UsageError(
+                    f"qfree compare: --agents: unknown agent {a!r} (choose from {', '.join(AGENTS)})"
+                )
+            if self.agents.count(a) > 1:
+                raise UsageError(f"qfree compare: --agents: {a} is named twice")
+        if not self.scenes:
+            raise UsageError("qfree compare: --scenes: name at least one scene")
+        for _, scene, _ in self.scenes:
+            problem = robot_problem(scene, "qfree compare", self.agents)
+            if problem:
+                raise UsageError(problem)
+
+    @classmethod
+    def of_family(cls, family: str, episodes: int, seed: int, **options) -> CompareOptions:
+        """``episodes`` scenes of a generated family, the i-th drawn with seed ``seed + i``."""
+        scenes = tuple((family, generate_scene(family, seed, i), seed + i) for i in range(episodes))
+        return cls(scenes=scenes, **options)
+
+    @classmethod
+    def of_scenes(cls, names, seed: int = 0, **options) -> CompareOptions:
+        """Bundled scenes or scene files by name or path, each with ``seed``."""
+        scenes = tuple(
+            ("bundled" if "/" not in s and not s.endswith(".json") else "file", load_scene(s), seed)
+            for s in names
+            if s
+        )
+        return cls(scenes=scenes, **options)
+
+    def manifest(self) -> dict:
+        """What decides the sweep's rows, as ``sweep.json`` holds it (``--resume`` refuses another's)."""
+        return {
+            "agents": list(self.agents),
+            "scenes": [[fam, scene.name, seed, scene_digest(scene)] for fam, scene, seed in self.scenes],
+            "backend": self.backend,
+            "control_hz": self.control_hz,
+            "max_steps": self.max_steps,
+            "lidar_range": self.lidar_range,
+            "perturb": describe(tuple(self.perturb)),
+            "cspace": self.cspace,
+            "video": self.video,
+            "fields": FIELDS,
+        }
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """What a comparison gave: its rows (``episodes.csv``'s order, typed), its summary table, what ran."""
+
+    rows: tuple[dict, ...]
+    summary: str
+    """``summary.md``'s text."""
+    manifest: dict = field(repr=False)
+    ran: int = 0
+    """Episodes run by this call [-]."""
+    resumed: int = 0
+    """Episodes kept from an earlier run of the same sweep [-]."""
+    engine: str = ""
+    wall_s: float = 0.0
+
+    @property
+    def errors(self) -> int:
+        """Episodes that gave no result (outcome ``error``) [-]."""
+        return sum(r["outcome"] == Outcome.ERROR for r in self.rows)
+
+    @property
+    def exit_code(self) -> int:
+        return EXIT_SWEEP_ERRORS if self.errors else EXIT_OK
+
+
+def jobs_of(options: CompareOptions, videos: Path | None) -> list[Job]:
+    """One job per (scene, agent), scenes then agents; its video under ``videos`` (None: no video)."""
+    jobs = []
+    for family, scene, seed in options.scenes:
+        for a in options.agents:
+            video = None if videos is None else output_path(videos, f"{scene.name}-{a}", ".mp4")
+            jobs.append(
+                job(
+                    a,
+                    scene,
+                    family,
+                    seed,
+                    options.backend,
+                    video,
+                    options.max_steps,
+                    options.control_hz,
+                    perturb=options.perturb,
+                    lidar_range=options.lidar_range,
+                    cspace=options.cspace,
+                )
+            )
+    return jobs
+
+
+def compare(options: CompareOptions) -> Sweep:
+    """Run the sweep: one crash-safe, resumable task an episode (:func:`sim.experiments.engines.sweep`), a
+    row appended to ``episodes.csv`` as each finishes; at the end the log in canonical order, ``summary.md``,
+    ``compare.png``, ``report.html`` and ``sweep.json``, renamed into place together."""
+    out = prepare_dir(options.out)
+    videos = prepare_dir(out / "videos", "--out (videos)") if options.video else None
+    jobs = jobs_of(options, videos)
+    index: dict[tuple, int] = {}
+    for k, j in enumerate(jobs):
+        if index.setdefault(key_of(j), k) != k:
+            raise UsageError(
+                f"qfree compare: --scenes: two scenes are named {printable(repr(j.config.world.name))}"
+                f" (an episode is keyed by family, scene, seed, agent and map error)"
+            )
+    manifest = options.manifest()
+    log_path = output_path(out, "episodes", ".csv")
+    state_path = output_path(out, "sweep", ".json")
+    done: dict[int, str] = {}
+    if options.resume and (log_path.exists() or state_path.exists()):
+        _same_sweep(state_path, manifest)
+        if log_path.exists():
+            done = read_log(log_path, FIELDS, KEY_FIELDS, index)
+        if videos is not None:  # an episode whose video is gone runs again
+            done = {k: line for k, line in done.items() if Path(str(jobs[k].video)).exists()}
+    header = csv_line(dict(zip(FIELDS, FIELDS, strict=True)), FIELDS)
+    stale = [output_path(out, *f) for f in OUTPUTS]
+    # the engine first: a cluster whose workers run another qfree is refused before any file is written
+    runner = engine(options.workers, options.cluster)
+    try:
+        with OutputSet(out) as files:
+            files.temp(state_path).write_text(json.dumps(manifest | {"complete": False}, indent=1) + "\n")
+            files.temp(log_path).write_text(header + "".join(done[k] for k in sorted(done)), newline="")
+            files.commit(replaces=stale)
+        todo = [k for k in range(len(jobs)) if k not in done]
+        failed = 0  # error rows of an earlier run were dropped from the log: they run again
+        wall0 = time.perf_counter()
+        bar = episodes_bar(len(jobs), len(done))
+        try:
+            with open(log_path, "a", newline="", encoding="utf-8") as log:
+                results = sweep(run_job, jobs, runner, todo)
+                try:
+                    for k, result in results:
+                        if isinstance(result, Failure):
+                            row, mp4 = error_row(jobs[k], result.error), None
+                            failed += 1
+                        else:
+                            row, mp4, ran = result
+                            same_qfree(f"the worker that ran episode {'/'.join(key_of(jobs[k]))}", ran)
+                        if mp4 is not None and videos is not None:  # the video first: a row has its video
+                            with OutputSet(videos) as clip:
+                                clip.temp(Path(str(jobs[k].video))).write_bytes(mp4)
+                                clip.commit()
+                        done[k] = csv_line(row, FIELDS)
+                        log.write(done[k])
+                        log.flush()
+                        bar.update()
+                        bar.set_postfix_str(f"failed {failed}", refresh=False)
+                finally:
+                    results.close()
+        finally:
+            bar.close()
+    finally:
+        runner.close()
+    text = header + "".join(done[k] for k in range(len(jobs)))
+    rows = [parse_row(r) for r in csv.DictReader(text.splitlines())]
+    table = summary(rows)
+    with OutputSet(out) as files:
+        files.temp(log_path).write_text(text, newline="")
+        chart = files.temp(output_path(out, "compare", ".png"))
+        charts(rows, chart)
+        files.temp(output_path(out, "summary", ".md")).write_text(table)
+        files.temp(output_path(out, "report", ".html")).write_text(
+            report_html(rows, table, chart.read_bytes(), manifest, [j.video for j in jobs], out)
+        )
+        files.temp(state_path).write_text(json.dumps(manifest | {"complete": True}, indent=1) + "\n")
+        files.commit()
+    return Sweep(
+        rows=tuple(rows),
+        summary=table,
+        manifest=manifest,
+        ran=len(todo),
+        resumed=len(done) - len(todo),
+        engine=repr(runner),
+        wall_s=time.perf_counter() - wall0,
+    )
+
+
+def _same_sweep(state_path: Path, manifest: dict) -> None:
+    """Refuse ``--resume`` into a folder whose sweep had other parameters (rows of two sweeps would mix)."""
+    shown = printable(str(state_path), 200)
+    try:
+        old = json.loads(state_path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise UsageError(f"--resume: {shown}: missing, so the episodes beside it cannot be trusted") from None
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        raise UsageError(f"--resume: {shown}: unreadable ({exc.__class__.__name__})") from None
+    if not isinstance(old, dict):
+        raise UsageError(f"--resume: {shown}: not a sweep's state")
+    for name, value in manifest.items():
+        if json.loads(json.dumps(value)) != old.get(name):
+            raise UsageError(
+                f"--resume: {shown}: {name}: the sweep there had {printable(repr(old.get(name)), 60)}, "
+                f"this one {printable(repr(value), 60)}"
+            )

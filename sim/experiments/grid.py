@@ -1,0 +1,137 @@
+"""The Criteria For Selection grid: the lecture's architectures and the agents that stand for them, and what
+one run of the table measures (:class:`Grid`: exactly these cells, validated when built). Light on purpose:
+the command line reads its defaults.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from planner.errors import UsageError
+from planner.generate import FAMILIES
+from planner.perturb import parse_ops
+
+ARCHITECTURES = (
+    ("deliberative", ("planned",)),
+    ("reactive", ("bug0", "vfh")),
+    ("behavior-based", ("bug1", "bug2", "tangentbug", "subsumption")),
+    ("hybrid", ("hybrid",)),
+)
+"""The lecture's architectures and the agents that stand for them."""
+
+
+AGENT_ORDER = tuple(a for _, agents in ARCHITECTURES for a in agents)
+
+
+DEFAULT_FAMILIES = ("convex-sparse", "concave-traps", "rooms-corridors", "mazes", "u-trap", "enclosed")
+
+
+DEFAULT_ERRORS = ("", "unmapped:0.25", "unmapped:0.5", "blocker:1", "phantom:1", "no_map")
+"""Map errors of the grid (``""``: the map is the world)."""
+
+
+KNOWLEDGE = (
+    ("no_map", 0.0),
+    ("unmapped:0.75", 0.25),
+    ("unmapped:0.5", 0.5),
+    ("unmapped:0.25", 0.75),
+    ("", 1.0),
+)
+"""Map errors by the fraction of the world's obstacles the map knows, for ``knowledge.png``."""
+
+
+COMPLICATIONS = ("dynamic:3,0.3", "lidar_noise:0.02,0.05", "odom:0.05", "actuation:0.1")
+"""Complications beyond the map, each run with the exact map (none of them shares an episode)."""
+
+
+COMPLICATION_SEEDS = 5
+"""Seeds per family of the complication runs (every agent's episode is its own: 5 keeps the default grid
+within an hour on two workers) [-]."""
+
+
+RANGES = (1.0, 2.0)
+"""Lidar ranges of the hardware row besides the default 4 m [m]."""
+
+
+RANGE_SEEDS = 5
+"""Seeds per family of the hardware row's short-range runs [-]."""
+
+
+@dataclass(frozen=True, slots=True)
+class Grid:
+    """What one ``qfree architectures`` run measures: exactly these cells, and every sentence of
+    ``criteria.md`` is said of them."""
+
+    families: tuple[str, ...] = DEFAULT_FAMILIES
+    errors: tuple[str, ...] = DEFAULT_ERRORS
+    """Map errors of the table (``""``: the exact map), in this order."""
+    knowledge: tuple[str, ...] = ("unmapped:0.75",)
+    """Map errors run only for ``knowledge.png`` (not in the table)."""
+    ranges: tuple[float, ...] = RANGES
+    """Lidar ranges of the hardware row besides 4 m (exact map, the first :data:`RANGE_SEEDS` seeds) [m]."""
+    complications: tuple[str, ...] = COMPLICATIONS
+    """Complications beyond the map, with the exact map on the first :data:`COMPLICATION_SEEDS` seeds."""
+    episodes: int = 20
+    """Seeds per family [-]."""
+    seed: int = 0
+    backend: str = "pybullet"
+
+    @property
+    def complication_seeds(self) -> int:
+        return min(COMPLICATION_SEEDS, self.episodes)
+
+    @property
+    def range_seeds(self) -> int:
+        return min(RANGE_SEEDS, self.episodes)
+
+    def __post_init__(self) -> None:
+        if not self.families:
+            raise UsageError("qfree architectures: --families: name at least one family")
+        for f in self.families:
+            if f not in FAMILIES:
+                known = ", ".join(FAMILIES)
+                raise UsageError(
+                    f"qfree architectures: --families: unknown family {f!r} (choose from {known})"
+                )
+        for option, items in (
+            ("--errors", self.errors),
+            ("--knowledge", self.knowledge),
+            ("--complications", self.complications),
+        ):
+            for e in items:
+                if e:
+                    parse_ops(e, option)
+            twice = [e for k, e in enumerate(items) if e in items[:k]]
+            if twice:
+                raise UsageError(f"qfree architectures: {option}: {twice[0] or 'none'} is named twice")
+        for r in self.ranges:
+            if not 0.5 <= r <= 30.0 or r == 4.0:
+                raise UsageError(
+                    f"qfree architectures: --ranges: each is 0.5 to 30 m and not the default 4 m, got {r:g}"
+                )
+        if self.episodes < 1:
+            raise UsageError(f"qfree architectures: --episodes: at least 1, got {self.episodes}")
+
+    def command(self) -> str:
+        """The command line that runs this grid."""
+
+        def listed(values, sep=";") -> str:
+            return sep.join(v or "none" for v in values) or "none"
+
+        ranges = ",".join(f"{r:g}" for r in self.ranges) or "none"
+        return (
+            f'qfree architectures --out DIR --families {",".join(self.families)} --errors "'
+            f'{listed(self.errors)}" --knowledge "{listed(self.knowledge)}" --ranges {ranges} '
+            f'--complications "{listed(self.complications)}" --episodes {self.episodes} --seed {self.seed} '
+            f"--backend {self.backend}"
+        )
+
+
+def seeds_said(n: int) -> str:
+    return "the first seed" if n == 1 else f"the first {n} seeds"
+
+
+def knowledge_levels(grid: Grid) -> list[tuple[str, float]]:
+    """The map errors of the grid that are levels of map knowledge, with the fraction of obstacles known."""
+    ran = {*grid.errors, *grid.knowledge}
+    return [(e, known) for e, known in KNOWLEDGE if e in ran]

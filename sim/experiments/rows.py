@@ -1,0 +1,294 @@
+"""One CSV row per episode: its columns, the job that runs it, and the measures that need the episode's
+geometry (the Bug bounds, the lost cow's search ratio).
+
+Bug bounds (Lumelsky & Stepanov 1987), for a robot that passes between two bodies only where its half-width
+plus margin fits and follows boundaries at up to ``follow_distance``: the obstacles it meets are the connected
+parts of the bodies grown by that half-width, nearest to its hit points; p_i bounds the walk around one (its
+ring's length, plus 2 pi times the extra following distance for an outer ring) and n_i is the number of times
+the M-line crosses its ring (:func:`met_rings`). Bug1: length <= D + 1.5 sum p_i; Bug2: length <= D + 0.5
+sum n_i p_i. SPL follows Anderson et al. 2018.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Point, box
+
+from planner.perturb import describe
+from planner.perturb import perturb as apply
+from planner.plan import DISC_CSPACE
+from planner.scene import Scene
+from sim.agents import AgentConfig
+from sim.constants import CONTROL_HZ, LIDAR_RANGE, SWEEP_VIDEO_SIZE, Outcome
+from sim.episode.config import EpisodeConfig
+from sim.episode.loop import EpisodeResult, run_episode
+from sim.output.files import OutputSet
+from sim.world.noise import Noise
+
+FIELDS = [
+    "family",
+    "scene",
+    "seed",
+    "map_error",
+    "agent",
+    "outcome",
+    "path_length",
+    "optimal_length",
+    "path_ratio",
+    "spl",
+    "contacts",
+    "contact_steps",
+    "overlap_pixels",
+    "min_clearance",
+    "checks_run",
+    "near_time",
+    "first_motion",
+    "replans",
+    "sim_time",
+    "steps",
+    "bug1_bound",
+    "bug1_bound_held",
+    "bug2_bound",
+    "bug2_bound_held",
+    "search_ratio",
+    "error",
+]
+"""The CSV's columns. ``min_clearance`` is the exact geometric clearance of the footprint over the episode
+[m], signed (negative: an overlap); ``overlap_pixels`` is empty when no video (camera) was recorded;
+``search_ratio`` is the lost cow's W/|x| on a long-wall scene (:func:`wall_search`), else empty; ``error`` is
+the one-line reason of an episode whose outcome is ``error`` (it raised, or its worker died, twice)."""
+
+
+KEY_FIELDS = ("family", "scene", "seed", "agent", "map_error")
+"""The columns that name an episode: one row each in a sweep, the key ``--resume`` skips by."""
+
+
+INT_FIELDS = frozenset({"seed", "contacts", "contact_steps", "overlap_pixels", "replans", "steps"})
+
+
+BOOL_FIELDS = frozenset({"bug1_bound_held", "bug2_bound_held"})
+
+
+TEXT_FIELDS = frozenset({"family", "scene", "map_error", "agent", "outcome", "checks_run", "error"})
+
+
+@dataclass(frozen=True, slots=True)
+class Job:
+    """One row of a sweep: an episode, the family it was drawn from, and where its video goes."""
+
+    config: EpisodeConfig
+    family: str
+    map_error: str = ""
+    """The perturbations that made the scene's map wrong (``""``: the map is the world)."""
+    video: Path | None = None
+    """Where the episode's MP4 is written (None: no video)."""
+
+
+def job(
+    agent: str,
+    scene: Scene,
+    family: str,
+    seed: int,
+    backend: str = "pybullet",
+    video: Path | None = None,
+    max_steps: int | None = None,
+    control_hz: int = CONTROL_HZ,
+    agent_settings: tuple = (),
+    perturb: tuple = (),
+    lidar_range: float = LIDAR_RANGE,
+    cspace: str = DISC_CSPACE,
+) -> Job:
+    """A :class:`Job` of one agent on one scene, its map perturbed by ``perturb`` (seeded by ``seed``)."""
+    if perturb:
+        scene = apply(scene, tuple(perturb), seed)
+    config = EpisodeConfig(
+        world=scene,
+        agent=agent,
+        seed=seed,
+        backend=backend,
+        control_hz=control_hz,
+        max_steps=max_steps,
+        geometry=True,
+        video=video is not None,
+        size=SWEEP_VIDEO_SIZE,
+        agent_settings=tuple(agent_settings),
+        lidar_range=lidar_range,
+        noise=Noise.from_ops(perturb),
+        cspace=cspace,
+        by="qfree compare",
+    )
+    return Job(config, family, describe(tuple(perturb)), video)
+
+
+def met_rings(scene: Scene, hits, follow: float, passing: float) -> list[tuple[LineString, float]]:
+    """The obstacles the robot met, as (ring, p): their boundary rings and the length p of a walk around them.
+
+    The robot passes between two bodies only where its half-width plus margin (``passing``) fits on both
+    sides, so the obstacles it can circle are the connected parts of the bodies grown by ``passing`` (the
+    arena's walls are one body), and their boundaries are the rings of that union: the C-space boundary of the
+    lecture, for a robot whose reference distance is ``passing``. The ring met at a hit point or a followed
+    boundary point is the one nearest to it. The robot walks that ring at up to ``follow``
+    instead: an offset of delta outward lengthens a closed curve by at most 2 pi delta (an outer ring) and an
+    offset inward only shortens it (a ring round a room), so p = length + 2 pi (follow - passing) for an
+    outer ring and the length for an inner one.
+    """
+    xmin, ymin, xmax, ymax = scene.bounds
+    walls = box(xmin - 1, ymin - 1, xmax + 1, ymax + 1).difference(box(xmin, ymin, xmax, ymax))
+    grown = shapely.get_parts(
+        shapely.union_all(
+            [b.buffer(passing, quad_segs=16) for b in (walls, *(o.polygon for o in scene.obstacles))]
+        )
+    )
+    rings = [
+        (ring, outer)
+        for g in grown
+        for ring, outer in [(g.exterior, True)] + [(i, False) for i in g.interiors]
+    ]
+    met: dict[int, tuple[LineString, float]] = {}
+    for h in hits:
+        k = min(range(len(rings)), key=lambda i: rings[i][0].distance(Point(h)))
+        ring, outer = rings[k]
+        met[k] = (ring, ring.length + (2 * math.pi * max(0.0, follow - passing) if outer else 0.0))
+    return list(met.values())
+
+
+def bug_bounds(scene: Scene, hits, follow: float, passing: float) -> tuple[float, float]:
+    """(Bug1 bound, Bug2 bound) for an episode's hit points and followed boundary points."""
+    d = math.dist(scene.start[:2], scene.goal)
+    met = met_rings(scene, hits, follow, passing)
+    mline = LineString([scene.start[:2], scene.goal])
+    b1 = d + 1.5 * sum(p for _, p in met)
+    b2 = d
+    for ring, p in met:
+        inter = mline.intersection(ring)
+        n = len(shapely.get_parts(inter)) if not inter.is_empty else 0
+        b2 += 0.5 * n * p
+    return b1, b2
+
+
+def episode_row(job: Job) -> dict:
+    """One episode of one agent through :func:`sim.episode.loop.run_episode`; returns its CSV row (and writes
+    its MP4, all or nothing, if the job has a video)."""
+    return row_of(job, episode(job))
+
+
+def episode(job: Job) -> EpisodeResult:
+    """One episode of one agent (its MP4 written all or nothing if the job has a video)."""
+    if job.video is None:
+        return run_episode(job.config)
+    with OutputSet(Path(job.video).parent) as files:
+        r = run_episode(job.config, files.temp(Path(job.video)))
+        files.commit()
+    return r
+
+
+def row_of(job: Job, r: EpisodeResult) -> dict:
+    """The CSV row of an episode's result."""
+    spec = job.config
+    optimal, path = r.optimal_length, r.path_length
+    p = r.proofs
+    row = {
+        "family": job.family,
+        "scene": spec.world.name,
+        "seed": spec.seed,
+        "map_error": job.map_error,
+        "agent": spec.agent,
+        "outcome": r.outcome,
+        "path_length": round(path, 6),
+        "optimal_length": None if optimal is None else round(optimal, 6),
+        "path_ratio": None if not (r.success and optimal) else round(path / optimal, 6),
+        "spl": (round(optimal / max(path, optimal), 6) if r.success and optimal else 0.0),
+        "contacts": p["contacts"],
+        "contact_steps": p["contact_steps"],
+        "overlap_pixels": p["overlap_pixels"],
+        "min_clearance": None if p["min_clearance_m"] is None else round(p["min_clearance_m"], 6),
+        "checks_run": "+".join(p["checks_run"]),
+        "near_time": round(r.near_s, 3),
+        "first_motion": None if r.first_motion_s is None else round(r.first_motion_s, 3),
+        "replans": r.agent_stats.get("replans"),
+        "sim_time": round(r.sim_time, 3),
+        "steps": r.steps,
+    }
+    cfg = AgentConfig().with_overrides(dict(spec.agent_settings))
+    met = r.hits + r.walked[::10]  # the points of the boundaries followed
+    world = spec.world.as_world()
+    still = all(o.motion is None for o in world.obstacles)  # the bounds are for a world that stands still
+    b1, b2 = bug_bounds(world, met, cfg.follow_distance, world.robot_radius + cfg.pass_margin)
+    row["bug1_bound"] = round(b1, 6) if spec.agent == "bug1" and still else None
+    row["bug1_bound_held"] = (path <= b1) if spec.agent == "bug1" and r.success and still else None
+    row["bug2_bound"] = round(b2, 6) if spec.agent == "bug2" and still else None
+    row["bug2_bound_held"] = (path <= b2) if spec.agent == "bug2" and r.success and still else None
+    search = wall_search(world, r.trajectory)
+    row["search_ratio"] = None if search is None else round(search[0] / search[1], 6)
+    return row
+
+
+LONG_WALL_BAND = 0.8
+"""On a long-wall scene the search begins at the first trajectory row this near the wall's face [m]."""
+
+
+def wall_search(world: Scene, trajectory) -> tuple[float, float] | None:
+    """The lost cow's (W, |x|) on a long-wall scene: W is the walk along the wall (the sum of |dx| over the
+    trajectory's rows) from the first row within ``LONG_WALL_BAND`` of the wall's face until the first row
+    whose x has reached the opening's near edge, x that edge's offset from the start's foot point. None for
+    another scene, or a trajectory that never reached the opening along the wall."""
+    from planner.generate import long_wall_gate
+
+    names = {o.name for o in world.obstacles}
+    if not {"fence_a", "fence_b"} <= names or not trajectory:
+        return None
+    gate = long_wall_gate(world)
+    face = min(y for o in world.obstacles if o.name == "fence_a" for _, y in o.vertices)
+    foot = world.start[0]
+    rows = np.asarray(trajectory, float)
+    near = np.flatnonzero(rows[:, 2] >= face - LONG_WALL_BAND)
+    if not len(near):
+        return None
+    rows = rows[near[0] :]
+    reached = np.flatnonzero(math.copysign(1.0, gate) * (rows[:, 1] - foot) >= abs(gate))
+    if not len(reached) or np.any(rows[: reached[0] + 1, 2] > face):  # along the wall, not round its back
+        return None
+    walk = float(np.sum(np.abs(np.diff(rows[: reached[0] + 1, 1]))))
+    return walk, abs(gate)
+
+
+def error_row(job: Job, error: str) -> dict:
+    """The row of an episode that gave no result: its key, outcome ``error`` and the reason."""
+    spec = job.config
+    return {
+        "family": job.family,
+        "scene": spec.world.name,
+        "seed": spec.seed,
+        "map_error": job.map_error,
+        "agent": spec.agent,
+        "outcome": Outcome.ERROR,
+        "error": error,
+    }
+
+
+def parse_row(values: dict[str, str]) -> dict:
+    """A row read back from episodes.csv with its types: what :func:`row_of` made (empty cells are None)."""
+    row: dict = {}
+    for f, v in values.items():
+        if f in TEXT_FIELDS:
+            row[f] = v
+        elif v == "":
+            row[f] = None
+        elif f in INT_FIELDS:
+            row[f] = int(v)
+        elif f in BOOL_FIELDS:
+            row[f] = v == "True"
+        else:
+            row[f] = float(v)
+    return row
+
+
+def key_of(job: Job) -> tuple[str, ...]:
+    """An episode's key as its CSV cells read (:data:`KEY_FIELDS`)."""
+    spec = job.config
+    return (job.family, spec.world.name, str(spec.seed), spec.agent, job.map_error)

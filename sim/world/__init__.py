@@ -1,0 +1,11 @@
+"""The simulated world: what PyBullet (or its kinematic double) simulates, and the robot in it.
+
+Modules: :mod:`~sim.world.bullet` (the quiet PyBullet import), :mod:`~sim.world.physics` (:class:`World`: one
+DIRECT client, the scene's obstacles as exact prisms, walls, the bounds' local frame), :mod:`~sim.world.robot`
+(the generated differential-drive robot, a disc or a polygon footprint, and what it can be built as),
+:mod:`~sim.world.moving` (moving obstacles), :mod:`~sim.world.lidar` (the lidar's geometry, cast exactly in
+its scan plane), :mod:`~sim.world.kinematic` (the 2-D kinematic test double), :mod:`~sim.world.noise` (noisy
+senses and wheels).
+
+What this room may import: :mod:`planner` and :mod:`sim.constants` only (the lowest room of ``sim/``).
+"""

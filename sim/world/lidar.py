@@ -1,0 +1,66 @@
+"""The lidar's geometry: rays cast exactly in the scan plane against a scene's edges (every obstacle and wall
+is a vertical prism that rises above the plane), shared by PyBullet's geometric caster and the kinematic
+world.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.scene import Scene
+
+
+@dataclass(frozen=True, slots=True)
+class LidarConfig:
+    rays: int = 72
+    """Number of rays over 360 degrees, ray 0 straight ahead, counter-clockwise [-] (5 degree steps; in
+    PyBullet 72 rays took about 90 us a control step on ``rooms_doors``, profiled once)."""
+    range_max: float = 4.0
+    """Maximum range, measured from the robot's centre [m]."""
+    caster: str = "geometry"
+    """How PyBullet's lidar is cast: ``geometry``, exactly in the scan plane against the world's prisms'
+    cross-sections (the obstacles and walls, all taller than the plane: the same distances, about a
+    quarter of the cost), or ``bullet``, with ``rayTestBatch`` against the simulated bodies (the
+    reference a test holds it to)."""
+
+    @property
+    def angles(self) -> np.ndarray:
+        """Ray bearings in the robot frame [rad]."""
+        return np.arange(self.rays) * (2 * math.pi / self.rays)
+
+
+def scene_edges(scene: Scene) -> np.ndarray:
+    """All still obstacle and wall edges as rows ``[ax, ay, bx, by]`` (the moving ones:
+    :class:`sim.world.moving.Movers`)."""
+    rows = []
+    xmin, ymin, xmax, ymax = scene.bounds
+    rings = [[(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)]]
+    rings += [list(o.vertices) for o in scene.obstacles if o.motion is None]
+    for ring in rings:
+        for i in range(len(ring)):
+            (ax, ay), (bx, by) = ring[i], ring[(i + 1) % len(ring)]
+            rows.append((ax, ay, bx, by))
+    return np.array(rows, float)
+
+
+def cast_rays(origin, angles: np.ndarray, range_max: float, edges: np.ndarray) -> np.ndarray:
+    """Distance from ``origin`` along each world angle to the first edge, capped at ``range_max``."""
+    return cast_along(origin, np.cos(angles), np.sin(angles), range_max, edges)
+
+
+def cast_along(origin, cos: np.ndarray, sin: np.ndarray, range_max: float, edges: np.ndarray) -> np.ndarray:
+    """Distance from ``origin`` along each direction (cos, sin) to the first edge, capped at ``range_max``."""
+    ox, oy = origin
+    dx, dy = cos[:, None], sin[:, None]
+    ax, ay, bx, by = (edges[:, k][None, :] for k in range(4))
+    ex, ey = bx - ax, by - ay
+    den = dx * ey - dy * ex
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = ((ax - ox) * ey - (ay - oy) * ex) / den
+        u = ((ax - ox) * dy - (ay - oy) * dx) / den
+    hit = (np.abs(den) > 1e-15) & (t >= 0) & (u >= 0) & (u <= 1)
+    t = np.where(hit, t, np.inf)
+    return np.minimum(t.min(axis=1, initial=np.inf), range_max)

@@ -1,0 +1,316 @@
+"""A differential-drive robot built from the scene's robot: a disc body (``robot.radius``) or an extruded
+polygon (``robot.footprint``), two driven wheels, two casters.
+
+The URDF is generated for each radius. What made it track commanded (v, omega) (see FIELD-NOTES): real
+cylinders (``URDF_USE_IMPLICIT_CYLINDER``); wheel lateral friction 1 and no spinning/rolling friction;
+frictionless casters; three-point support (front caster on the ground, rear caster a few mm above it) with the
+centre of mass ahead of the axle. The wheels sit inside the disc, so the disc is the whole footprint and its
+centre (the base frame origin, on the axle) is the configuration (x, y, theta) the planner reasons about.
+
+A footprint robot's body is the footprint extruded, one convex collision mesh per piece of its convex
+decomposition (a concave footprint stays concave; Bullet hulls each mesh). Its wheels sit on the axle at the
+origin, inside the footprint's inscribed disc, and its casters on the x axis inside that disc too; the
+footprint is the whole outline.
+
+A visual-only copy of the footprint (the disc, or the polygon's pieces) rides above the tallest obstacle: the
+top-down camera always sees the robot, and its pixels are the footprint in the overlap check.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from sim.constants import (
+    MAX_FOOTPRINT_RADIUS,
+    MAX_OMEGA,
+    MAX_RADIUS,
+    MAX_SPEED,
+    MIN_INSCRIBED,
+    MIN_RADIUS,
+    RADIUS,
+)
+from sim.world.bullet import pb
+
+WHEEL_INSET = 0.01
+"""A footprint robot's wheels keep this far inside its inscribed disc [m]."""
+
+ROBOT_RGBA = (0.85, 0.15, 0.15, 1.0)
+EMPTY_ARENA = {
+    "format": "qfree-scene/1",
+    "name": "empty",
+    "bounds": [-15, -15, 15, 15],
+    "start": [0, 0, 0.3],
+    "goal": [1, 1],
+    "obstacles": [],
+}
+"""A 30 m arena with no obstacles, for measuring the robot by itself."""
+
+
+@dataclass(frozen=True, slots=True)
+class RobotConfig:
+    """Geometry and drive limits of the differential-drive robot."""
+
+    radius: float = RADIUS
+    """Footprint (disc) radius [m]; for a polygon footprint its circumscribed radius."""
+    footprint: tuple[tuple[float, float], ...] | None = None
+    """The polygon footprint in the robot frame (x forward, y left, origin on the axle) [m]; None: a disc."""
+    wheel_radius: float = 0.05
+    """Driven wheel radius [m]."""
+    wheel_width: float = 0.025
+    """Driven wheel width [m]."""
+    body_height: float = 0.10
+    """Disc body height [m]."""
+    mass: float = 3.0
+    """Body mass [kg]."""
+    wheel_torque: float = 3.0
+    """Wheel motor torque limit [N m]."""
+    max_speed: float = MAX_SPEED
+    """Forward speed limit [m/s]."""
+    max_omega: float = MAX_OMEGA
+    """Turn rate limit [rad/s]."""
+
+    @property
+    def inner(self) -> float:
+        """The radius of the disc about the axle's midpoint inside the body [m]."""
+        if self.footprint is None:
+            return self.radius
+        from planner.footprint import inscribed_radius
+
+        return inscribed_radius(self.footprint)
+
+    @property
+    def track(self) -> float:
+        """Distance between the wheel contact centres [m]."""
+        if self.footprint is None:
+            return 2 * (self.radius - 0.03 - self.wheel_width / 2)
+        # the wheel's rectangle (2 wheel radii long, its width wide) inside the inscribed disc
+        outer = math.sqrt(max(self.inner**2 - self.wheel_radius**2, 0.0)) - WHEEL_INSET
+        return 2 * (outer - self.wheel_width / 2)
+
+
+def prism_pieces(footprint, z0: float, height: float) -> list[str]:
+    """OBJ texts, one closed convex prism per convex piece of the footprint, from z0 to z0 + height (a file
+    each: one collision mesh per piece)."""
+    from planner.cspace import convex_decomposition
+    from planner.footprint import footprint_polygon
+    from sim.world.physics import prism_obj
+
+    return [prism_obj([piece], height, z0) for piece in convex_decomposition(footprint_polygon(footprint))]
+
+
+def robot_urdf(cfg: RobotConfig, marker_z: float, meshes: Path | None = None) -> str:
+    """The robot's URDF; a footprint robot's meshes are written into the directory ``meshes``."""
+    r = cfg.radius if cfg.footprint is None else cfg.inner
+    wr, ww = cfg.wheel_radius, cfg.wheel_width
+    y = cfg.track / 2
+    caster_r = 0.02
+    caster_x = 0.65 * r
+    caster_z = -wr + caster_r  # sphere centre height relative to the axle, touching the ground
+    body_z = -wr + 0.03 + cfg.body_height / 2  # 3 cm ground clearance under the disc
+    com_x = 0.25 * caster_x  # ahead of the axle: the front caster carries the load
+    m = cfg.mass
+    ixx = m * (3 * r * r + cfg.body_height**2) / 12
+    izz = m * r * r / 2
+    body = f"""<collision><origin xyz="0 0 {body_z:.6f}"/><geometry><cylinder radius="{r}" length="{cfg.body_height}"/></geometry></collision>
+    <visual><origin xyz="0 0 {body_z:.6f}"/><geometry><cylinder radius="{r}" length="{cfg.body_height}"/></geometry></visual>"""
+    marker = f'<visual><geometry><cylinder radius="{r}" length="0.002"/></geometry></visual>'
+    if cfg.footprint is not None:
+        if meshes is None:
+            raise ValueError("a footprint robot's URDF needs a directory for its meshes")
+        izz, ixx = _polygon_inertia(cfg.footprint, m)
+        ixx += m * cfg.body_height**2 / 12
+        body, marker = "", ""
+        bottom = body_z - cfg.body_height / 2
+        for k, text in enumerate(prism_pieces(cfg.footprint, bottom, cfg.body_height)):
+            path = meshes / f"body{k}.obj"
+            path.write_text(text)
+            mesh = f'<geometry><mesh filename="{path}"/></geometry>'
+            body += f"<collision>{mesh}</collision><visual>{mesh}</visual>"
+        for k, text in enumerate(prism_pieces(cfg.footprint, 0.0, 0.002)):
+            path = meshes / f"marker{k}.obj"
+            path.write_text(text)
+            marker += f'<visual><geometry><mesh filename="{path}"/></geometry></visual>'
+
+    def wheel(name: str, side: float) -> str:
+        return f"""
+  <link name="{name}">
+    <inertial><mass value="0.2"/><inertia ixx="0.0002" iyy="0.0002" izz="0.0003" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><origin rpy="1.5707963 0 0"/><geometry><cylinder radius="{wr}" length="{ww}"/></geometry></collision>
+    <visual><origin rpy="1.5707963 0 0"/><geometry><cylinder radius="{wr}" length="{ww}"/></geometry></visual>
+  </link>
+  <joint name="{name}_joint" type="continuous">
+    <parent link="base"/><child link="{name}"/><origin xyz="0 {side * y:.6f} 0"/><axis xyz="0 1 0"/>
+  </joint>"""
+
+    return f"""<?xml version="1.0"?>
+<robot name="qfree_diffdrive">
+  <link name="base">
+    <inertial><origin xyz="{com_x:.6f} 0 {body_z:.6f}"/><mass value="{m}"/>
+      <inertia ixx="{ixx:.6f}" iyy="{ixx:.6f}" izz="{izz:.6f}" ixy="0" ixz="0" iyz="0"/></inertial>
+    {body}
+    <collision><origin xyz="{caster_x:.6f} 0 {caster_z:.6f}"/><geometry><sphere radius="{caster_r}"/></geometry></collision>
+    <collision><origin xyz="{-caster_x:.6f} 0 {caster_z + 0.003:.6f}"/><geometry><sphere radius="{caster_r}"/></geometry></collision>
+  </link>{wheel("wheel_left", 1.0)}{wheel("wheel_right", -1.0)}
+  <link name="marker">
+    <inertial><mass value="0.001"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial>
+    {marker}
+  </link>
+  <joint name="marker_joint" type="fixed">
+    <parent link="base"/><child link="marker"/><origin xyz="0 0 {marker_z - wr:.6f}"/>
+  </joint>
+</robot>
+"""
+
+
+def _polygon_inertia(footprint, mass: float) -> tuple[float, float]:
+    """(izz, ixx) of a uniform plate of ``mass`` with the footprint's outline, about the axle's midpoint
+    (izz) and the x axis (ixx) [kg m^2]."""
+    p = [(float(x), float(y)) for x, y in footprint]
+    area = jx = jy = 0.0
+    for (x0, y0), (x1, y1) in zip(p, p[1:] + p[:1], strict=True):
+        c = x0 * y1 - x1 * y0
+        area += c / 2
+        jx += c * (y0 * y0 + y0 * y1 + y1 * y1) / 12  # second moment about the x axis
+        jy += c * (x0 * x0 + x0 * x1 + x1 * x1) / 12
+    density = mass / area
+    return density * (jx + jy), density * jx
+
+
+class Robot:
+    """The robot in a World: spawn, command (v, omega) through the wheel motors, read the base-frame pose."""
+
+    def __init__(self, world, pose: tuple[float, float, float], cfg: RobotConfig) -> None:
+        self.world = world
+        self.cfg = cfg
+        cid = world.client
+        self._tmp = tempfile.TemporaryDirectory(prefix="qfree-robot-")
+        path = Path(self._tmp.name) / "robot.urdf"
+        path.write_text(robot_urdf(cfg, world.max_height + 0.05, Path(self._tmp.name)))
+        x, y = world.to_local(pose[0], pose[1])
+        theta = pose[2]
+        self.id = pb.loadURDF(
+            str(path),
+            [x, y, cfg.wheel_radius + 0.001],
+            pb.getQuaternionFromEuler([0, 0, theta]),
+            flags=pb.URDF_USE_IMPLICIT_CYLINDER,
+            physicsClientId=cid,
+        )
+        self._tmp.cleanup()
+        self.joints = {
+            pb.getJointInfo(self.id, j, physicsClientId=cid)[1].decode(): j
+            for j in range(pb.getNumJoints(self.id, physicsClientId=cid))
+        }
+        self.left, self.right = self.joints["wheel_left_joint"], self.joints["wheel_right_joint"]
+        self.marker_link = self.joints["marker_joint"]
+        pb.changeDynamics(
+            self.id, -1, lateralFriction=0.0, spinningFriction=0.0, rollingFriction=0.0, physicsClientId=cid
+        )
+        for j in (self.left, self.right):
+            pb.changeDynamics(
+                self.id,
+                j,
+                lateralFriction=1.0,
+                spinningFriction=0.0,
+                rollingFriction=0.0,
+                physicsClientId=cid,
+            )
+        info = pb.getDynamicsInfo(self.id, -1, physicsClientId=cid)
+        self._inertial_pos, self._inertial_orn = info[3], info[4]
+        self._to_base = pb.invertTransform(self._inertial_pos, self._inertial_orn)
+        self.command(0.0, 0.0)
+        self.v_cmd = 0.0
+        self.omega_cmd = 0.0
+
+    def command(self, v: float, omega: float) -> None:
+        """Drive at forward speed v [m/s] and turn rate omega [rad/s] (clipped to the limits)."""
+        cfg = self.cfg
+        v = max(-cfg.max_speed, min(cfg.max_speed, v))
+        omega = max(-cfg.max_omega, min(cfg.max_omega, omega))
+        self.v_cmd, self.omega_cmd = v, omega
+        half = cfg.track / 2
+        wl = (v - omega * half) / cfg.wheel_radius
+        wr = (v + omega * half) / cfg.wheel_radius
+        pb.setJointMotorControlArray(
+            self.id,
+            [self.left, self.right],
+            pb.VELOCITY_CONTROL,
+            targetVelocities=[wl, wr],
+            forces=[cfg.wheel_torque] * 2,
+            physicsClientId=self.world.client,
+        )
+
+    def pose(self) -> tuple[float, float, float]:
+        """Base-frame pose (x, y, theta) in world coordinates: the inertial frame that PyBullet reports,
+        moved back to the base and out of the simulation's local frame."""
+        cid = self.world.client
+        pos, orn = pb.getBasePositionAndOrientation(self.id, physicsClientId=cid)
+        bpos, born = pb.multiplyTransforms(pos, orn, *self._to_base)
+        yaw = pb.getEulerFromQuaternion(born)[2]
+        x, y = self.world.to_world(bpos[0], bpos[1])
+        return x, y, yaw
+
+    def twist(self) -> tuple[float, float]:
+        """Measured forward speed [m/s] and turn rate [rad/s] in the base frame."""
+        cid = self.world.client
+        lin, ang = pb.getBaseVelocity(self.id, physicsClientId=cid)
+        _, _, theta = self.pose()
+        return lin[0] * math.cos(theta) + lin[1] * math.sin(theta), ang[2]
+
+
+def steady_state_twist(v: float, omega: float, cfg: RobotConfig = RobotConfig()) -> tuple[float, float]:
+    """Measured (v, omega) for a commanded (v, omega): ramped in over 1 s, settled 2 s, measured over 2 s.
+
+    In an empty arena; v is the base displacement projected on the heading, omega the heading's rate.
+    """
+    import numpy as np
+
+    from planner.scene import parse_scene
+    from sim.world.physics import World
+
+    with World(parse_scene(EMPTY_ARENA)) as world:
+        robot = Robot(world, (0.0, 0.0, 0.3), cfg)
+        for k in range(720):
+            a = min(1.0, k / 240)
+            robot.command(v * a, omega * a)
+            world.step()
+        poses = []
+        for _ in range(480):
+            world.step()
+            poses.append(robot.pose())
+    p = np.array(poses)
+    heading = np.unwrap(p[:, 2])
+    steps = np.diff(p[:, :2], axis=0)
+    v_m = float(np.sum(steps[:, 0] * np.cos(heading[:-1]) + steps[:, 1] * np.sin(heading[:-1]))) / 2.0
+    return v_m, float(heading[-1] - heading[0]) / 2.0
+
+
+def robot_problem(scene, command: str = "the simulator") -> str | None:
+    """Why ``command`` cannot build the scene's robot, as one line naming the file and the field, or None:
+    a disc of :data:`~sim.constants.MIN_RADIUS` to :data:`~sim.constants.MAX_RADIUS`, or a footprint whose
+    inscribed disc about the axle holds the wheels and casters and whose reach the motors can turn."""
+    if scene.footprint is not None:
+        from planner.footprint import inscribed_radius
+
+        r_in = inscribed_radius(scene.footprint)
+        if r_in < MIN_INSCRIBED:
+            return (
+                f"{scene.source}: robot.footprint: {command} puts the wheels and casters inside the disc of "
+                f"{MIN_INSCRIBED:g} m about the axle's midpoint, but the footprint holds only "
+                f"{r_in:.3g} m (qfree plan takes any footprint)"
+            )
+        if scene.robot_radius > MAX_FOOTPRINT_RADIUS:
+            return (
+                f"{scene.source}: robot.footprint: {command} builds footprints reaching at most "
+                f"{MAX_FOOTPRINT_RADIUS:g} m from the axle, got {scene.robot_radius:.3g} m (qfree plan takes "
+                "any footprint)"
+            )
+        return None
+    if not (MIN_RADIUS <= scene.robot_radius <= MAX_RADIUS):
+        return (
+            f"{scene.source}: robot.radius: {command} builds robots of {MIN_RADIUS:g} to {MAX_RADIUS:g} m "
+            f"radius, got {scene.robot_radius:g} (qfree plan takes any radius)"
+        )
+    return None

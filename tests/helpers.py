@@ -1,0 +1,67 @@
+"""What many tests share: the repository's root, the command line run as a user runs it (a subprocess), and
+the checks on its one-line errors and its files."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+"""The repository's root."""
+
+
+def _default_sigint() -> None:
+    # a test suite started in the background (``cmd &``) inherits SIGINT ignored, and Python then installs no
+    # KeyboardInterrupt handler: give the command the default disposition a user's terminal gives it
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def run_cli(*args, cwd=None, **kw):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.Popen(
+        [sys.executable, "-m", "sim.cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=cwd or ROOT,
+        env=env,
+        preexec_fn=_default_sigint,
+        **kw,
+    )
+
+
+def files_under(folder: Path) -> set[Path]:
+    return {p.resolve() for p in folder.rglob("*") if p.is_file()}
+
+
+def one_error_line(err: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), err
+    assert lines[0].isprintable(), err
+    return lines[0]
+
+
+def cli(*args, cwd=None, timeout: float = 300) -> subprocess.CompletedProcess:
+    """``python -m sim.cli ARGS``, run to completion (text output captured)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run(
+        [sys.executable, "-m", "sim.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd or ROOT,
+        env=env,
+        timeout=timeout,
+    )
+
+
+def one_row(
+    agent: str, scene, family: str = "test", seed: int = 0, backend: str = "kinematic", **options
+) -> dict:
+    """One episode's CSV row, as ``qfree compare`` makes it (:func:`sim.experiments.rows.job`'s arguments;
+    the kinematic world unless ``backend`` says otherwise)."""
+    from sim.experiments.rows import episode_row, job  # at use: the CLI helpers import no simulator
+
+    return episode_row(job(agent, scene, family, seed, backend, **options))

@@ -1,0 +1,223 @@
+"""The disc robot's exact tangent graph (planner/arcs.py): lengths between an inscribed 256-gon's (a lower
+bound) and the circumscribed 32-gon's (an upper bound), computed by the independent polygonal planner on
+bundled and held-out scenes; exact arc distances against dense sampling; a controller polyline that keeps
+the margin."""
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import LineString, Polygon
+
+from planner.arcs import TangentGraph, arc_segment_distance
+from planner.cspace import Footprint, regular_polygon
+from planner.generate import generate_scene
+from planner.plan import Planner
+from planner.scene import load_scene
+from planner.tolerance import Tolerance
+
+
+def _exact(scene):
+    xmin, ymin, xmax, ymax = scene.bounds
+    ox, oy = (xmin + xmax) / 2, (ymin + ymax) / 2
+    R = scene.robot_radius + scene.margin
+    obs = [Polygon([(x - ox, y - oy) for x, y in o.vertices]) for o in scene.as_map().obstacles]
+    arena = (xmin - ox + R, ymin - oy + R, xmax - ox - R, ymax - oy - R)
+    g = TangentGraph.build(obs, arena, R, Tolerance.for_bounds(scene.bounds).eps)
+    path = g.shortest((scene.start[0] - ox, scene.start[1] - oy), (scene.goal[0] - ox, scene.goal[1] - oy))
+    return path, obs, R
+
+
+def _bounds(scene):
+    R = scene.robot_radius + scene.margin
+    m = scene.as_map()
+    up = Planner.prepare(m).query(m.start[:2], m.goal)
+    inscribed = Footprint(pieces=(regular_polygon(R, 256, circumscribed=False),), extent=(-R, -R, R, R))
+    lo = Planner.prepare(m, footprint=inscribed).query(m.start[:2], m.goal)
+    return lo, up
+
+
+BUNDLED = ("lecture_convex", "collinear_rects", "touching_overlapping", "maze", "spiral")
+FAMILIES = ("convex-dense", "concave-traps", "rooms-corridors")
+SCENES = [load_scene(n) for n in BUNDLED] + [generate_scene(f, 8181, i) for f in FAMILIES for i in range(3)]
+
+
+@pytest.mark.parametrize("scene", SCENES, ids=lambda s: s.name)
+def test_the_exact_length_lies_between_the_inscribed_and_circumscribed_polygons(scene):
+    path, obs, R = _exact(scene)
+    lo, up = _bounds(scene)
+    if path is None:
+        assert not up.solved  # the circumscribed C-obstacles are larger: no path there either
+        return
+    assert lo.solved
+    tol = 1e-9 * scene.scale
+    assert lo.length - tol <= path.length <= up.length + tol
+    # the length is the length of its pieces, and every piece keeps the disc off every obstacle
+    pieces = sum(
+        math.dist(a, b) if arc is None else arc.length
+        for a, b, arc in zip(path.points[:-1], path.points[1:], path.arcs, strict=True)
+    )
+    assert pieces == pytest.approx(path.length, rel=1e-12)
+    line = LineString(path.waypoints(chord=1e-3)) if len(path.points) > 1 else None
+    if line is not None and line.length > 0:
+        assert min(o.distance(line) for o in obs) >= R - 1e-9 * scene.scale
+
+
+def _pentagons(count, seed, size=60.0):
+    """Random disjoint pentagons, some far apart and some crowded (a corner alone or not)."""
+    rng = np.random.default_rng(seed)
+    polys = []
+    while len(polys) < count:
+        c = rng.uniform(2, size - 2, 2)
+        ang = np.sort(rng.uniform(0, 2 * math.pi, 5))
+        r = rng.uniform(0.2, 1.5, 5)
+        p = Polygon(np.column_stack([c[0] + r * np.cos(ang), c[1] + r * np.sin(ang)]))
+        if p.is_valid and all(p.distance(q) > 0.05 for q in polys):
+            polys.append(p)
+    return polys
+
+
+def _graph_of(obs, size, R=0.23):
+    eps = Tolerance.for_bounds((0.0, 0.0, size, size)).eps
+    return TangentGraph.build(obs, (R, R, size - R, size - R), R, eps)
+
+
+CHEAP_CASES = [("pentagons", s) for s in (11, 12)] + [
+    (n, 0) for n in ("touching_overlapping", "maze", "spiral")
+]
+
+
+@pytest.mark.parametrize("case", CHEAP_CASES, ids=lambda c: f"{c[0]}-{c[1]}")
+def test_the_cheap_tests_decide_every_candidate_as_the_exact_distance_does(case):
+    """The tangent graph decides candidate tangents by one march of an edge grid (exact distances to the
+    edges it meets, its corners' own edges skipped) and most arc pieces by a lone corner's geometry (ALONE):
+    on every candidate of these scenes the answer is the GEOS distance test's (>= R - eps to every
+    obstacle, in the shrunk arena), and on random arc pieces the exact distance to every edge's."""
+    name, seed = case
+    if name == "pentagons":
+        g = _graph_of(_pentagons(70, seed), 60.0)
+    else:
+        path, obs, R = _exact(load_scene(name))
+        scene = load_scene(name)
+        xmin, ymin, xmax, ymax = scene.bounds
+        hx, hy = (xmax - xmin) / 2, (ymax - ymin) / 2
+        g = TangentGraph.build(
+            obs, (-hx + R, -hy + R, hx - R, hy - R), R, Tolerance.for_bounds(scene.bounds).eps
+        )
+    if name == "pentagons":  # some corners alone, some not (thin walls leave none alone in the maze)
+        assert g._alone.any() and not g._alone.all()
+    blocks = list(g._candidates())
+    ki, kj, wi, wj = (np.concatenate([b[m] for b in blocks]) for m in range(4))
+    p = g.centres[ki] + g.R * np.column_stack([np.cos(wi), np.sin(wi)])
+    q = g.centres[kj] + g.R * np.column_stack([np.cos(wj), np.sin(wj)])
+    cheap = g._free_segments(p, q, ki, kj)
+    x0, y0, x1, y1 = g.arena
+    e = g.eps
+    inside = np.all(
+        [
+            (a[:, 0] >= x0 - e) & (a[:, 0] <= x1 + e) & (a[:, 1] >= y0 - e) & (a[:, 1] <= y1 + e)
+            for a in (p, q)
+        ],
+        axis=0,
+    )
+    lines = shapely.linestrings(np.stack([p, q], axis=1))
+    close, _ = shapely.STRtree(g.obstacles).query(lines, predicate="dwithin", distance=g.R - g.eps)
+    truth = inside.copy()
+    truth[close] = False
+    assert truth.any() and (~truth).any()
+    assert np.array_equal(cheap, truth), f"{int(np.sum(cheap != truth))} of {len(p)} candidates differ"
+    # arc pieces: random sub-ranges of every circle's arc, against every edge
+    rng = np.random.default_rng(seed)
+    k = np.repeat(np.arange(len(g.centres)), 4)
+    t0, t1 = np.sort(rng.uniform(0, 1, (2, len(k))), axis=0)
+    a0, sweep = g.starts[k] + t0 * g.sweeps[k], (t1 - t0) * g.sweeps[k]
+    cheap_arcs = g._free_arcs(k, a0, sweep)
+    n_e = len(g._edges)
+    rows = np.repeat(np.arange(len(k)), n_e)
+    d = arc_segment_distance(
+        g.centres[k][rows], g.R, a0[rows], sweep[rows], *np.tile(g._edges, (len(k), 1, 1)).transpose(1, 0, 2)
+    )
+    near = (d < g.R - e).reshape(len(k), n_e).any(axis=1)
+    ends = [g.centres[k] + g.R * np.column_stack([np.cos(a), np.sin(a)]) for a in (a0, a0 + sweep)]
+    in_arena = np.all(
+        [(a[:, 0] >= x0 - e) & (a[:, 0] <= x1 + e) & (a[:, 1] >= y0 - e) & (a[:, 1] <= y1 + e) for a in ends],
+        axis=0,
+    )
+    assert np.array_equal(cheap_arcs & in_arena, ~near & in_arena)
+
+
+def test_arc_segment_distance_is_exact():
+    rng = np.random.default_rng(5)
+    n = 400
+    c = rng.uniform(-1, 1, (n, 2))
+    start = rng.uniform(-math.pi, math.pi, n)
+    sweep = rng.uniform(0.05, math.pi, n)
+    a = rng.uniform(-2, 2, (n, 2))
+    b = rng.uniform(-2, 2, (n, 2))
+    r = 0.7
+    d = arc_segment_distance(c, r, start, sweep, a, b)
+    t = np.linspace(0, 1, 2001)
+    for k in range(n):
+        arc = c[k] + r * np.column_stack([np.cos(start[k] + sweep[k] * t), np.sin(start[k] + sweep[k] * t)])
+        sampled = LineString(arc).distance(LineString([a[k], b[k]]))
+        sagitta = r * (1 - math.cos(sweep[k] / 4000))  # the sampled polyline is off the arc by at most this
+        assert abs(d[k] - sampled) <= sagitta + 1e-12
+
+
+def test_qfree_plan_exact_lists_its_arcs_and_keeps_its_exit_codes(capsys):
+    import json
+
+    from sim.cli import main
+
+    assert main(["plan", "u_trap", "--json"]) == 0  # exact is the default for a disc
+    out = json.loads(capsys.readouterr().out)
+    assert out["cspace"] == "exact"
+    arcs = [p["arc"] for p in out["pieces"] if p["arc"] is not None]
+    assert arcs and all(a["radius"] == pytest.approx(0.23) for a in arcs)
+    total = sum(
+        math.dist(p["from"], p["to"]) if p["arc"] is None else p["arc"]["radius"] * abs(p["arc"]["sweep"])
+        for p in out["pieces"]
+    )
+    assert total == pytest.approx(out["length"], rel=1e-12)
+    lo, up = _bounds(load_scene("u_trap"))
+    assert lo.length <= out["length"] <= up.length
+    assert main(["plan", "narrow_passage", "--cspace", "exact"]) == 3  # no path: an outcome
+    capsys.readouterr()
+    # a point has no arcs: its visibility graph is the exact answer, with or without --cspace exact
+    assert main(["plan", "u_trap", "--cspace", "exact", "--radius", "0", "--margin", "0", "--json"]) == 0
+    point = json.loads(capsys.readouterr().out)
+    assert main(["plan", "u_trap", "--method", "naive", "--radius", "0", "--margin", "0", "--json"]) == 0
+    assert point["length"] == pytest.approx(json.loads(capsys.readouterr().out)["length"], rel=1e-12)
+    assert main(["plan", "u_trap", "--method", "naive", "--json"]) == 0  # a graph option: polygonal
+    assert json.loads(capsys.readouterr().out)["cspace"] == "polygonal"
+    assert main(["plan", "u_trap", "--cspace", "exact", "--search", "dijkstra"]) == 2
+    assert "takes no --method or --search" in capsys.readouterr().err
+
+
+def test_qfree_plan_exact_draws_its_tangent_graph(tmp_path):
+    from sim.cli import main
+
+    png = tmp_path / "t.png"
+    assert main(["plan", "lecture_convex", "--cspace", "exact", "--png", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
+
+
+@pytest.mark.parametrize(
+    "scene",
+    [load_scene("slalom"), load_scene("touching_overlapping"), generate_scene("concave-traps", 8282, 0)],
+    ids=lambda s: s.name,
+)
+def test_qfree_run_on_the_exact_path_keeps_every_proof(scene, tmp_path):
+    from sim.episode.config import EpisodeConfig
+    from sim.episode.report import run_scene
+
+    report, code = run_scene(
+        EpisodeConfig(world=scene, size=(320, 240), cspace="exact", video=True), tmp_path
+    )
+    path, _, _ = _exact(scene)
+    assert code == 0 and report["passed"] and report["contacts"] == 0 and report["overlap_pixels"] == 0
+    assert report["min_clearance_m"] >= 0 and report["optimal_length_m"] == pytest.approx(path.length)
+    assert report["cspace"] == "exact"
+    lo, up = _bounds(scene)
+    assert lo.length - 1e-9 <= report["optimal_length_m"] <= up.length + 1e-9

@@ -1,0 +1,115 @@
+"""VFH (memoryless: its histogram, its valley choice, the same action for the same observation) and the
+subsumption agent (each layer wins where it should; collide inhibits every layer's forward motion)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from planner.scene import load_scene
+from sim.agents import AgentConfig, Given, make_agent
+from sim.agents.scan import Scan
+from sim.agents.vfh import SECTORS, choose_sector, polar_histogram
+from tests.helpers import one_row
+from tests.scenegen import make, pillars, rotated_u_trap
+
+CFG = AgentConfig()
+
+
+def _obs(ranges, pose=(0.0, 0.0, 0.0), goal=(5.0, 0.0)):
+    return {
+        "lidar": np.asarray(ranges, np.float32),
+        "goal": np.array(goal, float),
+        "pose": np.array(pose, float),
+        "twist": np.zeros(2),
+    }
+
+
+def _wall_ahead(distance: float) -> np.ndarray:
+    """Ranges of a straight wall across the way ``distance`` ahead (robot frame x = distance)."""
+    a = np.asarray(CFG.angles)
+    c = np.cos(a)
+    r = np.where(c > 1e-6, distance / np.maximum(c, 1e-9), np.inf)
+    return np.minimum(r, CFG.range_max)
+
+
+def test_vfh_histogram_is_empty_in_free_space_and_blocks_an_enlarged_obstacle():
+    free = Scan.of(_obs(np.full(72, CFG.range_max)), CFG)
+    assert not polar_histogram(free).any()
+    ranges = np.full(72, CFG.range_max)
+    ranges[9] = 0.6  # one return at 45 degrees, 0.6 m
+    h = polar_histogram(Scan.of(_obs(ranges), CFG))
+    spread = math.degrees(math.asin((CFG.radius + CFG.pass_margin) / 0.6))
+    hot = np.flatnonzero(h > 0)
+    centre = 9
+    assert centre in hot
+    widest = max(min(abs(k - centre), SECTORS - abs(k - centre)) for k in hot) * 5
+    assert spread <= widest <= spread + 5 + 5 * CFG.vfh_smoothing  # the enlargement, then the smoothing
+
+
+def test_vfh_valley_choice():
+    free = np.zeros(72, bool)
+    assert choose_sector(free, 0, 18) is None
+    free[10:15] = True  # a narrow valley: its middle
+    assert choose_sector(free, 0, 18) == 12
+    free[:] = False
+    free[30:70] = True  # a wide valley (40 sectors): the near border + s_max / 2
+    assert choose_sector(free, 0, 18) == 69 - 9
+    assert choose_sector(free, 40, 18) == 40  # the goal's own sector when it is free
+
+
+def test_vfh_is_memoryless():
+    """A used agent and a fresh one give the same action for the same observation."""
+    used, fresh = make_agent("vfh", CFG), make_agent("vfh", CFG)
+    obs = _obs(_wall_ahead(0.8))
+    used.reset(obs, Given())
+    for d in (3.0, 2.0, 1.5, 1.0):
+        used.act(_obs(_wall_ahead(d)))
+    fresh.reset(obs, Given())
+    assert np.array_equal(used.act(obs), fresh.act(obs))
+
+
+def test_vfh_reaches_goals_among_convex_obstacles_without_contact():
+    for scene in (pillars(), load_scene("slalom")):
+        row = one_row("vfh", scene, "test", 0, "kinematic")
+        assert row["outcome"] == "success" and row["contacts"] == 0, scene.name
+
+
+def test_subsumption_layers_win_where_they_should():
+    agent = make_agent("subsumption", CFG)
+    free = _obs(np.full(72, CFG.range_max))
+    agent.reset(free, Given())
+    v, _ = agent.act(free)
+    assert v > 0 and agent.sources == {"seek": 1}  # seek: nothing in the way
+    agent.act(_obs(_wall_ahead(0.45)))
+    assert agent.sources["follow"] == 1  # blocked: follow suppresses the rest
+    ranges = np.full(72, CFG.range_max)
+    ranges[36] = 0.25  # something just behind, inside DANGER, nothing ahead
+    fresh = make_agent("subsumption", CFG)
+    fresh.reset(free, Given())
+    fresh.act(_obs(ranges, goal=(5.0, math.pi)))  # goal behind too: the way to it is blocked
+    assert set(fresh.sources) == {"follow"}
+
+
+def test_subsumption_collide_inhibits_forward_motion():
+    agent = make_agent("subsumption", CFG)
+    close = _wall_ahead(CFG.radius + 0.02)
+    agent.reset(_obs(close), Given())
+    v, _ = agent.act(_obs(close))
+    assert v == 0.0
+
+
+def test_subsumption_loops_in_the_u_trap_as_bug0_does_and_passes_open_scenes():
+    u = rotated_u_trap(2.0, 2.0, 0.2, 0.7, 1.5, 1.5, 0.1)
+    rows = {a: one_row(a, u, "test", 0, "kinematic") for a in ("subsumption", "bug0")}
+    assert rows["subsumption"]["outcome"] == rows["bug0"]["outcome"] == "loop"
+    box = [(4, 2), (5, 2), (5, 3), (4, 3)]
+    open_scene = make([box], (1, 2.5), (8, 2.6), bounds=(0, 0, 9, 5), radius=0.18)
+    row = one_row("subsumption", open_scene, "test", 0, "kinematic")
+    assert row["outcome"] == "success" and row["contacts"] == 0
+
+
+@pytest.mark.parametrize("agent", ["vfh", "subsumption"])
+def test_the_new_agents_are_deterministic(agent):
+    a, b = (one_row(agent, pillars(), "test", 3, "kinematic") for _ in range(2))
+    assert a == b
