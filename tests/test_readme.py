@@ -1,6 +1,6 @@
 """The README says what the program does: every Python block runs and prints what the README shows after
-it, and the counts of things in the repository it quotes (bundled scenes, agents, tests, modules) are the
-counts here."""
+it, and the counts of things in the repository it quotes (bundled scenes, agents, tests) are the counts here
+(the documentation site's pages: tests/test_docs.py)."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ import os
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.helpers import ROOT
+
 README = ROOT / "README.md"
 FENCE = re.compile(r"^```(\w*)\n(.*?)^```[ \t]*$", re.S | re.M)
 
@@ -73,18 +73,6 @@ def test_the_commands_table_lists_every_agent():
     assert m and sorted(m.group(1).split("\\|")) == sorted(AGENTS)
 
 
-def test_the_layout_table_names_every_module_of_sim():
-    text = README.read_text(encoding="utf-8")
-    table = text[text.index("| where | what |") :]
-    table = table[: table.index("\n\n")]
-    named = set(re.findall(r"`(sim/[\w/]*\.py)`", table))
-    named |= {f"sim/agents/{m}" for m in re.findall(r"`(\w+\.py)`", table)}
-    modules = {
-        p.relative_to(ROOT).as_posix() for p in (ROOT / "sim").rglob("*.py") if p.name != "__init__.py"
-    }
-    assert modules - named == set(), "modules the README's layout table does not name"
-
-
 def test_the_readme_counts_the_tests_the_default_suite_collects():
     text = README.read_text(encoding="utf-8")
     m = re.search(r"runs the default test suite \((\d+) tests", text)
@@ -110,7 +98,7 @@ def test_no_install_line_names_a_package_that_resolves_to_another_project():
     texts = {"README.md": README.read_text(encoding="utf-8")}
     for path in [*(ROOT / "sim").rglob("*.py"), *(ROOT / "planner").rglob("*.py")]:
         texts[path.relative_to(ROOT).as_posix()] = path.read_text(encoding="utf-8")
-    from test_cli import _options
+    from tests.sim.test_cli import _options
 
     texts["--help"] = "\n".join(action.help or "" for _, action in _options())
     lines = 0
