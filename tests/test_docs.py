@@ -15,7 +15,7 @@ import zlib
 import pytest
 
 from tests.helpers import ROOT
-from tests.test_readme import examples
+from tests.test_readme import check_example, examples
 
 DOCS = ROOT / "docs"
 PAGES = sorted(DOCS.rglob("*.md"))
@@ -42,13 +42,7 @@ def test_a_python_block_of_the_docs_prints_what_the_page_shows(tmp_path, where, 
     needs = NEEDS.match(code)
     if needs and importlib.util.find_spec(needs.group(1)) is None:
         pytest.skip(f"{where} needs {needs.group(1)}, which is not installed (not one of qfree's extras)")
-    env = {k: v for k, v in os.environ.items() if k != "PYTEST_ADDOPTS"} | {"PYTHONPATH": str(ROOT)}
-    p = subprocess.run(
-        [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600
-    )
-    assert p.returncode == 0, f"{where}: the example failed:\n{p.stderr}"
-    if expected is not None:
-        assert p.stdout == expected, f"{where}: it printed\n{p.stdout}\nthe page shows\n{expected}"
+    check_example(where, code, expected, tmp_path)
 
 
 def _modules(package: str) -> list[str]:

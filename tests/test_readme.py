@@ -43,13 +43,19 @@ def test_the_readme_has_examples_with_output():
 
 @pytest.mark.parametrize("line,code,expected", EXAMPLES, ids=[f"README.md:{e[0]}" for e in EXAMPLES])
 def test_a_readme_example_prints_what_the_readme_shows(tmp_path, line, code, expected):
+    check_example(f"README.md:{line}", code, expected, tmp_path)
+
+
+def check_example(where: str, code: str, expected: str | None, folder) -> None:
+    """Run a page's Python block in a fresh interpreter in ``folder``; it must succeed and, where the page
+    shows its output, print exactly that."""
     env = {k: v for k, v in os.environ.items() if k != "PYTEST_ADDOPTS"} | {"PYTHONPATH": str(ROOT)}
     p = subprocess.run(
-        [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600
+        [sys.executable, "-c", code], cwd=folder, env=env, capture_output=True, text=True, timeout=600
     )
-    assert p.returncode == 0, f"README.md:{line}: the example failed:\n{p.stderr}"
+    assert p.returncode == 0, f"{where}: the example failed:\n{p.stderr}"
     if expected is not None:
-        assert p.stdout == expected, f"README.md:{line}: it printed\n{p.stdout}\nthe README shows\n{expected}"
+        assert p.stdout == expected, f"{where}: it printed\n{p.stdout}\nthe page shows\n{expected}"
 
 
 def test_the_bundled_scenes_are_those_the_readme_counts_and_names():

@@ -11,8 +11,9 @@ import numpy as np
 
 from planner.errors import UsageError
 from planner.perturb import parse_ops
+from planner.plan import CSPACES, DISC_CSPACE
 from planner.scene import printable
-from sim.constants import MAX_LOCAL_WORKERS, PHYSICS_HZ
+from sim.constants import MAX_EPISODE_S, MAX_LOCAL_WORKERS, PHYSICS_HZ
 from sim.output.provenance import version_line
 
 
@@ -166,3 +167,18 @@ def cluster_address(text: str) -> str:
     if not 0 < int(port) < 65536:
         raise argparse.ArgumentTypeError(f"port {port} is not from 1 to 65535")
     return text
+
+
+def add_max_time(parser: argparse.ArgumentParser) -> None:
+    """``--max-time``: an episode's budget of simulated time (``run`` and ``check``)."""
+    parser.add_argument(
+        "--max-time",
+        type=positive_float,
+        default=None,
+        help=f"simulated time budget [s] (default: {MAX_EPISODE_S:g})",
+    )
+
+
+def add_cspace(parser: argparse.ArgumentParser) -> None:
+    """``--cspace``: the disc's C-obstacles for L* and the planned agent (``run``, ``check``, ``compare``)."""
+    parser.add_argument("--cspace", choices=CSPACES, default=DISC_CSPACE, help=CSPACE_HELP)

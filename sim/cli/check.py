@@ -7,15 +7,14 @@ import sys
 import time
 from pathlib import Path
 
-from planner.plan import CSPACES, DISC_CSPACE
 from sim.agents import AGENTS
 from sim.cli.args import (
     AGENT_HELP,
     CONTROLLER_HELP,
-    CSPACE_HELP,
+    add_cspace,
+    add_max_time,
     cluster_address,
     int_in,
-    positive_float,
     xml_file,
 )
 from sim.constants import (
@@ -23,7 +22,6 @@ from sim.constants import (
     EXIT_CHECK_FAILED,
     EXIT_NO_PATH,
     EXIT_OK,
-    MAX_EPISODE_S,
     MAX_LOCAL_WORKERS,
 )
 from sim.control.pursuit import CONTROLLERS
@@ -55,13 +53,8 @@ def add(sub) -> None:
     k.add_argument(
         "--out", type=Path, help="write each scene's JSON, PNG and MP4 into this folder (default: none)"
     )
-    k.add_argument(
-        "--max-time",
-        type=positive_float,
-        default=None,
-        help=f"simulated time budget [s] (default: {MAX_EPISODE_S:g})",
-    )
-    k.add_argument("--cspace", choices=CSPACES, default=DISC_CSPACE, help=CSPACE_HELP)
+    add_max_time(k)
+    add_cspace(k)
 
 
 def main(args) -> int:

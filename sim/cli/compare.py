@@ -7,12 +7,11 @@ import sys
 from pathlib import Path
 
 from planner.generate import FAMILIES
-from planner.plan import CSPACES, DISC_CSPACE
 from sim.agents import AGENTS
 from sim.cli.args import (
-    CSPACE_HELP,
     RATE_HELP,
     SEED,
+    add_cspace,
     cluster_address,
     divides_physics,
     int_at_least,
@@ -101,7 +100,7 @@ def add(sub) -> None:
         default=(),
         help="make every scene's map wrong, or its senses and wheels: OP[,OP] (default: none)",
     )
-    m.add_argument("--cspace", choices=CSPACES, default=DISC_CSPACE, help=CSPACE_HELP)
+    add_cspace(m)
 
 
 def main(args) -> int:

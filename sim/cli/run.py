@@ -6,22 +6,21 @@ import json
 import sys
 from pathlib import Path
 
-from planner.plan import CSPACES, DISC_CSPACE
 from planner.scene import load_scene, printable
 from sim.agents import AGENTS
 from sim.cli.args import (
     AGENT_HELP,
     CONTROLLER_HELP,
-    CSPACE_HELP,
     FPS_HELP,
     RATE_HELP,
     SCENE_HELP,
     SEED,
+    add_cspace,
+    add_max_time,
     divides_physics,
-    positive_float,
     size,
 )
-from sim.constants import CONTROL_HZ, MAX_EPISODE_S, VIDEO_FPS, VIDEO_SIZE
+from sim.constants import CONTROL_HZ, VIDEO_FPS, VIDEO_SIZE
 from sim.control.pursuit import CONTROLLERS
 
 SHOWN = (
@@ -64,13 +63,8 @@ def add(sub) -> None:
         help=f"video frame WIDTHxHEIGHT [px] (default: {VIDEO_SIZE[0]}x{VIDEO_SIZE[1]})",
     )
     r.add_argument("--seed", type=SEED, default=0, help="the episode's seed (default: %(default)s)")
-    r.add_argument(
-        "--max-time",
-        type=positive_float,
-        default=None,
-        help=f"simulated time budget [s] (default: {MAX_EPISODE_S:g})",
-    )
-    r.add_argument("--cspace", choices=CSPACES, default=DISC_CSPACE, help=CSPACE_HELP)
+    add_max_time(r)
+    add_cspace(r)
 
 
 def main(args) -> int:
