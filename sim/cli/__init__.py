@@ -30,8 +30,9 @@ from sim.output.files import Terminated, handle_sigterm, unwritable
 
 COMMANDS = (plan, scenes, cspace, run, check, compare, architectures)
 """The commands, in the order ``qfree --help`` lists them."""
-VALUE_OPTIONS_MAY_START_WITH_DASH = ("--footprint",)
-"""Options whose value may begin with '-' (a centred footprint starts with a negative x)."""
+VALUE_OPTIONS_MAY_START_WITH_DASH = ("--footprint", "--start", "--goal", "--bounds")
+"""Options whose value may begin with '-' (a centred footprint starts with a negative x; a map's start,
+goal and bounds are often at negative coordinates)."""
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -182,3 +182,18 @@ def add_max_time(parser: argparse.ArgumentParser) -> None:
 def add_cspace(parser: argparse.ArgumentParser) -> None:
     """``--cspace``: the disc's C-obstacles for L* and the planned agent (``run``, ``check``, ``compare``)."""
     parser.add_argument("--cspace", choices=CSPACES, default=DISC_CSPACE, help=CSPACE_HELP)
+
+
+def numbers(count: tuple[int, ...], what: str):
+    """An argument of ``count`` finite, comma-separated numbers (``--start x,y[,th]``, ``--bounds``)."""
+
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if len(values) not in count or not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f"expected {what} (finite numbers), got {text!r}")
+        return values
+
+    return parse

@@ -3,13 +3,28 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from planner.errors import UsageError
 from planner.generate import FAMILIES, generate_scene_dict
+from planner.importers.rosmap import UNKNOWN
+from planner.importers.scene import import_scene
+from planner.importers.sdf import DEFAULT_SIDES
 from planner.perturb import describe, perturb
-from planner.scene import bundled_scene_names, load_scene
-from sim.cli.args import SCENE_HELP, SEED, Parser, int_at_least, json_file, perturbations
+from planner.scene import DEFAULT_MARGIN, DEFAULT_ROBOT_RADIUS, bundled_scene_names, load_scene
+from sim.cli.args import (
+    SCENE_HELP,
+    SEED,
+    Parser,
+    footprint,
+    int_at_least,
+    int_in,
+    json_file,
+    numbers,
+    perturbations,
+    positive_float,
+)
 from sim.constants import EXIT_OK
 from sim.output.files import OutputSet, output_path, prepare_dir, prepare_file
 
@@ -39,9 +54,121 @@ def add(sub) -> None:
     pt.add_argument(
         "--out", type=json_file, required=True, help="the perturbed scene, a .json file (required)"
     )
+    _add_import(ssub)
+
+
+def _add_import(ssub) -> None:
+    im = ssub.add_parser(
+        "import", help="a ROS map (YAML + PGM/PNG) or a Gazebo world (.world/.sdf) as a scene file"
+    )
+    im.add_argument("file", help="the ROS map's .yaml or the Gazebo .world/.sdf file")
+    im.add_argument("--out", type=json_file, required=True, help="the scene, a .json file (required)")
+    im.add_argument(
+        "--start",
+        type=numbers((2, 3), "x,y[,theta]"),
+        required=True,
+        help="start x,y [m] and heading [rad] (required; heading default 0)",
+    )
+    im.add_argument(
+        "--goal",
+        type=numbers((2, 3), "x,y[,heading]"),
+        required=True,
+        help="goal x,y [m], optionally a heading [rad] (required)",
+    )
+    im.add_argument(
+        "--radius",
+        type=positive_float,
+        default=None,
+        help=f"the disc robot's radius [m] (default: {DEFAULT_ROBOT_RADIUS:g})",
+    )
+    im.add_argument(
+        "--footprint",
+        type=footprint,
+        default=None,
+        help="a polygon robot instead: 'x,y;x,y;...' in the robot frame [m] (default: a disc)",
+    )
+    im.add_argument(
+        "--margin",
+        type=float,
+        default=DEFAULT_MARGIN,
+        help="the planner's safety margin [m] (default: %(default)s)",
+    )
+    im.add_argument("--name", default=None, help="the scene's name (default: the file's stem, made safe)")
+    im.add_argument(
+        "--tolerance",
+        type=float,
+        default=None,
+        help="ROS map: how far a polygon may depart from the cells' edges [m] (default: half a cell)",
+    )
+    im.add_argument(
+        "--unknown",
+        choices=UNKNOWN,
+        default="occupied",
+        help="ROS map: what an unknown cell is (default: %(default)s)",
+    )
+    im.add_argument(
+        "--sides",
+        type=int_in(3, 64),
+        default=DEFAULT_SIDES,
+        help="Gazebo: sides of the polygon that contains a cylinder (default: %(default)s)",
+    )
+    im.add_argument(
+        "--strict",
+        action="store_true",
+        help="Gazebo: refuse a world with geometry that is not a vertical prism (default: skip it "
+        "and say so)",
+    )
+    im.add_argument(
+        "--bounds",
+        type=numbers((4,), "xmin,ymin,xmax,ymax"),
+        default=None,
+        help="the scene's bounds [m] (default: the map's extent; a world's obstacles, start and "
+        "goal, 1 m wider)",
+    )
+
+
+def _import(args) -> int:
+    if args.tolerance is not None and not (args.tolerance >= 0):
+        raise UsageError(f"qfree scenes import: --tolerance: must be >= 0 m, got {args.tolerance:g}")
+    prepare_file(args.out, "--out")
+    robot = {"radius": args.radius if args.radius is not None else DEFAULT_ROBOT_RADIUS}
+    if args.footprint is not None:
+        if args.radius is not None:
+            raise UsageError("qfree scenes import: --radius and --footprint exclude each other")
+        robot = {"footprint": args.footprint.tolist()}
+    data, scene, skipped = import_scene(
+        args.file,
+        start=args.start,
+        goal=args.goal,
+        robot=robot,
+        margin=args.margin,
+        name=args.name,
+        tolerance=args.tolerance,
+        unknown=args.unknown,
+        sides=args.sides,
+        strict=args.strict,
+        bounds=args.bounds,
+    )
+    with OutputSet(args.out.parent) as files:
+        files.temp(args.out).write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
+        files.commit()
+    if skipped:
+        shown = "; ".join(skipped[:5]) + (f"; and {len(skipped) - 5} more" if len(skipped) > 5 else "")
+        print(
+            f"warning: {args.file}: skipped {len(skipped)} (not a static vertical prism): {shown}",
+            file=sys.stderr,
+        )
+    vertices = sum(len(o.polygon.exterior.coords) - 1 for o in scene.obstacles)
+    print(
+        f"{args.out}: {scene.name}: {len(scene.obstacles)} obstacles, {vertices} vertices, bounds "
+        f"{', '.join(f'{v:g}' for v in scene.bounds)}"
+    )
+    return EXIT_OK
 
 
 def main(args) -> int:
+    if args.scenes_command == "import":
+        return _import(args)
     if args.scenes_command == "list":
         for name in bundled_scene_names():
             print(name)
