@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from collections import OrderedDict
 
-from planner.plan import DISC_CSPACE, Planner, PlanResult, PlanStats, explained, invalid_reason, prepare
+from planner.plan import DISC_CSPACE, PlanResult, PlanStats, explained, invalid_reason, prepare
 from planner.rotation import RotationPlan, plan_footprint
 from planner.scene import Scene, scene_digest
 
@@ -37,8 +37,6 @@ def optimum(scene: Scene, cspace: str = DISC_CSPACE) -> PlanResult:
         return _results[key]
     if scene.footprint is not None:
         result = footprint_result(scene, plan_footprint(scene, scene.footprint, scene.goal_heading))
-    elif cspace == "polygonal":
-        result = explained(Planner.prepare(scene).query(scene.start[:2], scene.goal), scene)
     else:
         result = explained(prepare(scene, cspace).query(scene.start[:2], scene.goal), scene)
     _results[key] = result

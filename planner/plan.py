@@ -10,8 +10,11 @@ Examples:
 from __future__ import annotations
 
 import enum
+import hashlib
+import json
 import math
 import time
+from collections import Counter, OrderedDict
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -127,6 +130,7 @@ class Planner:
         cs = configuration_space(scene, footprint=footprint, config=config, radius=radius, margin=margin)
         t1 = time.perf_counter()
         graph = visibility_graph(cs.free, scene.scale, method)
+        BUILDS["polygonal"] += 1
         return cls(cspace=cs, graph=graph, scale=scene.scale, cspace_s=t1 - t0)
 
     @property
@@ -361,14 +365,37 @@ DISC_CSPACE = "exact"
 """The default everywhere (``qfree plan``/``run``/``compare``, the env's L*, the planned agent)."""
 
 
+PREPARED = 4
+"""Prepared planners kept per process, least recently used first out [-]: the run's reference plan, the
+env's L*, the planned agent's plan and the run's figure of one world share one build."""
+BUILDS: Counter[str] = Counter()
+"""Planners built in this process, by kind (``exact``, ``polygonal``): what the cache saves is counted."""
+_prepared: OrderedDict[tuple[str, str], Planner | ExactPlanner] = OrderedDict()
+
+
+def structure_key(scene: Scene) -> str:
+    """What a prepared planner depends on: the bounds, the robot, the margin and the obstacles (not the
+    scene's name, start or goal), as a SHA-256 of their canonical JSON."""
+    data = {k: v for k, v in scene.to_dict().items() if k not in ("name", "start", "goal")}
+    return hashlib.sha256(json.dumps(data, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+
+
 def prepare(scene: Scene, cspace: str = DISC_CSPACE) -> Planner | ExactPlanner:
     """The scene's planner for its disc robot: :class:`Planner` (``polygonal``) or :class:`ExactPlanner`
-    (``exact``; a point robot, radius + margin 0, has no arcs and gets the polygonal one)."""
+    (``exact``; a point robot, radius + margin 0, has no arcs and gets the polygonal one). Built once per
+    world, robot and margin in a process (the last :data:`PREPARED` are kept): queries do not change it."""
     if cspace not in CSPACES:
         raise ValueError(f"cspace must be one of {', '.join(CSPACES)}, got {cspace!r}")
-    if cspace == "exact" and scene.robot_radius + scene.margin > 0:
-        return ExactPlanner.prepare(scene)
-    return Planner.prepare(scene)
+    kind = "exact" if cspace == "exact" and scene.robot_radius + scene.margin > 0 else "polygonal"
+    key = (structure_key(scene), kind)
+    if key in _prepared:
+        _prepared.move_to_end(key)
+        return _prepared[key]
+    planner = ExactPlanner.prepare(scene) if kind == "exact" else Planner.prepare(scene)
+    _prepared[key] = planner
+    while len(_prepared) > PREPARED:
+        _prepared.popitem(last=False)
+    return planner
 
 
 @dataclass
@@ -406,6 +433,7 @@ class ExactPlanner:
             graph = TangentGraph.build([], (0.0, 0.0, -1.0, -1.0), R, eps)
         else:
             graph = TangentGraph.build(obstacles, arena, R, eps)
+        BUILDS["exact"] += 1
         return cls(graph, (ox, oy), scene.scale, R, t1 - t0, time.perf_counter() - t1)
 
     def _local(self, p) -> np.ndarray:

@@ -17,7 +17,7 @@ import numpy as np
 
 from planner.footprint import inscribed_radius
 from planner.optimum import optimum
-from planner.plan import Planner, PlanResult
+from planner.plan import PlanResult, prepare
 from planner.rotation import plan_footprint
 from planner.scene import Scene, scene_digest
 from sim.agents import REGISTRY
@@ -89,7 +89,7 @@ def run_scene(config: EpisodeConfig, out: Path | None = None, progress: bool = F
             drove = result.steps > 0
             traj = np.array(report["trajectory"]) if drove else None
             # the figure draws the circumscribed polygons' C-obstacles of a disc (a polygon's turn with it)
-            planner = Planner.prepare(world) if scene.footprint is None else None
+            planner = prepare(world, "polygonal") if scene.footprint is None else None
             run_figure(scene, planner, _shown_plan(optimal, result), traj, report, files.temp(finals["png"]))
             files.temp(finals["json"]).write_text(json.dumps(report, indent=1) + "\n")
             if not drove and video is not None:

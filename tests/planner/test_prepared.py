@@ -1,0 +1,56 @@
+"""One planning structure per world per process: the run's reference plan, the env's L*, the planned
+agent's plan and the run's figure share one build (counted by ``planner.plan.BUILDS``)."""
+
+from __future__ import annotations
+
+import importlib
+
+from planner.generate import generate_scene
+from planner.optimum import optimum
+from planner.plan import BUILDS, prepare, structure_key
+from planner.scene import load_scene
+
+planning = importlib.import_module("planner.plan")  # the module (planner.plan is also the function)
+
+
+def test_one_world_is_built_once_whatever_its_start_goal_or_name():
+    scene = generate_scene("convex-sparse", 4242)
+    before = BUILDS["exact"]
+    a = prepare(scene)
+    moved = (
+        scene.with_start_goal((scene.start[0] + 0.01, scene.start[1], 0.0), scene.goal)
+        if hasattr(scene, "with_start_goal")
+        else scene
+    )
+    assert prepare(moved) is a and prepare(scene.as_map()) is a
+    assert BUILDS["exact"] - before == 1
+    assert structure_key(scene) != structure_key(load_scene("u_trap"))
+    grown = prepare(load_scene("u_trap"))
+    assert grown is not a and BUILDS["exact"] - before == 2
+
+
+def test_the_cache_holds_the_last_few_and_builds_again_after(monkeypatch):
+    monkeypatch.setattr(planning, "PREPARED", 2)
+    scenes = [generate_scene("convex-sparse", 5000 + k) for k in range(3)]
+    before = BUILDS["exact"]
+    for s in scenes:
+        prepare(s)
+    prepare(scenes[2])  # kept
+    assert BUILDS["exact"] - before == 3
+    prepare(scenes[0])  # pushed out by the third: built again
+    assert BUILDS["exact"] - before == 4
+
+
+def test_a_run_builds_its_world_once(tmp_path):
+    from sim.episode.config import EpisodeConfig
+    from sim.episode.report import run_scene
+
+    scene = generate_scene("concave-traps", 4343)  # a world no other test prepares
+    before = dict(BUILDS)
+    report, _ = run_scene(EpisodeConfig(scene, video=False, backend="kinematic"), tmp_path)
+    assert report["outcome"] in ("success", "timeout", "blocked", "no_path")
+    built = {k: BUILDS[k] - before.get(k, 0) for k in ("exact", "polygonal")}
+    # the reference plan (L*), the env's L* and the planned agent's plan: one exact build; the figure
+    # draws the circumscribed polygons: one polygonal build
+    assert built == {"exact": 1, "polygonal": 1}, built
+    assert optimum(scene.as_world()).length == report["optimal_length_m"]
