@@ -340,6 +340,24 @@ def _shown(path: Path) -> str:
     return printable(str(path), 200)
 
 
+def read_limited(path: Path, source: str, limit: int = MAX_FILE_BYTES) -> bytes:
+    """A regular file's bytes, at most ``limit`` of them: a missing file, a folder or device, one that cannot
+    be read or one that is larger is a one-line :class:`SceneError` naming ``source`` (untrusted input
+    decides nothing about how much is read)."""
+    try:
+        if not path.exists():
+            raise SceneError(source, "", "file not found")
+        if not path.is_file():
+            raise SceneError(source, "", "not a regular file")
+        with path.open("rb") as f:
+            raw = f.read(limit + 1)
+    except OSError as exc:
+        raise SceneError(source, "", f"cannot read file ({exc.strerror or exc.__class__.__name__})") from None
+    if len(raw) > limit:
+        raise SceneError(source, "", f"file is larger than the {limit // 2**20} MiB limit")
+    return raw
+
+
 def load_scene(name_or_path: str | Path) -> Scene:
     """Load and validate a scene by bundled name or file path.
 
@@ -347,17 +365,7 @@ def load_scene(name_or_path: str | Path) -> Scene:
     """
     path = resolve_scene(str(name_or_path))
     source = _shown(path)
-    try:
-        if not path.exists():
-            raise SceneError(source, "", "file not found")
-        if not path.is_file():
-            raise SceneError(source, "", "not a regular file")
-        with path.open("rb") as f:
-            raw = f.read(MAX_FILE_BYTES + 1)
-    except OSError as exc:
-        raise SceneError(source, "", f"cannot read file ({exc.strerror or exc.__class__.__name__})") from None
-    if len(raw) > MAX_FILE_BYTES:
-        raise SceneError(source, "", f"file is larger than the {MAX_FILE_BYTES // 2**20} MiB limit")
+    raw = read_limited(path, source)
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:

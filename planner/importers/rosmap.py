@@ -33,7 +33,7 @@ from shapely.geometry import LineString, MultiPolygon, Polygon, box
 from shapely.ops import split
 
 from planner.errors import SceneError
-from planner.scene import MAX_FILE_BYTES, printable
+from planner.scene import printable, read_limited
 
 MAX_MAP_CELLS = 25_000_000
 """The most cells a map image may have (5000 x 5000): checked from the image's header, before decoding."""
@@ -212,7 +212,7 @@ def _without_holes(poly) -> list[Polygon]:
 
 
 def _yaml(path: Path, source: str, yaml) -> dict:
-    raw = _read(path, source, MAX_FILE_BYTES)
+    raw = read_limited(path, source)
     try:
         meta = yaml.safe_load(raw.decode("utf-8-sig"))
     except UnicodeDecodeError:
@@ -241,19 +241,6 @@ def _number(source: str, field: str, value) -> float:
     return float(value)
 
 
-def _read(path: Path, source: str, limit: int) -> bytes:
-    try:
-        if not path.is_file():
-            raise SceneError(source, "", "file not found" if not path.exists() else "not a regular file")
-        with path.open("rb") as f:
-            raw = f.read(limit + 1)
-    except OSError as exc:
-        raise SceneError(source, "", f"cannot read file ({exc.strerror or exc.__class__.__name__})") from None
-    if len(raw) > limit:
-        raise SceneError(source, "", f"file is larger than the {limit // 2**20} MiB limit")
-    return raw
-
-
 def image_size(data: bytes) -> tuple[int, int] | None:
     """(width, height) from a PNG's or a binary/ASCII PGM's header, without decoding it; None for another
     format.
@@ -280,7 +267,7 @@ def _image(image: Path, yaml_source: str) -> np.ndarray:
     import cv2
 
     source = printable(str(image), 200)
-    raw = _read(image, source, MAX_IMAGE_BYTES)
+    raw = read_limited(image, source, MAX_IMAGE_BYTES)
     size = image_size(raw)
     if size is None:
         raise SceneError(source, "", "not a PGM or PNG image (the formats a ROS map is saved in)")

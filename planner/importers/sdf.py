@@ -22,7 +22,7 @@ from pathlib import Path
 from shapely.geometry import Polygon
 
 from planner.errors import SceneError
-from planner.scene import MAX_FILE_BYTES, printable
+from planner.scene import printable, read_limited
 
 MAX_BOTTOM = 0.3
 """Geometry whose bottom is higher than this above the ground is left out: the robot passes under it [m]."""
@@ -56,15 +56,7 @@ def read_sdf(path: str | Path, sides: int = DEFAULT_SIDES, strict: bool = False)
     and the element."""
     path = Path(path)
     source = printable(str(path), 200)
-    try:
-        if not path.is_file():
-            raise SceneError(source, "", "file not found" if not path.exists() else "not a regular file")
-        with path.open("rb") as f:
-            raw = f.read(MAX_FILE_BYTES + 1)
-    except OSError as exc:
-        raise SceneError(source, "", f"cannot read file ({exc.strerror or exc.__class__.__name__})") from None
-    if len(raw) > MAX_FILE_BYTES:
-        raise SceneError(source, "", f"file is larger than the {MAX_FILE_BYTES // 2**20} MiB limit")
+    raw = read_limited(path, source)
     if b"<!DOCTYPE" in raw or b"<!ENTITY" in raw:
         raise SceneError(source, "", "a document type or entity declaration (SDF has none; not expanded)")
     try:
