@@ -46,6 +46,7 @@ FAMILIES = (
     "u-trap",
     "enclosed",
     "long-wall",
+    "cylinder-field",
 )
 _FAMILY_ID = {name: k for k, name in enumerate((*FAMILIES[:5], "bench", *FAMILIES[5:]))}
 """Seed-stream ids: a new family takes the next id, so older families' scenes never change."""
@@ -337,6 +338,75 @@ def _long_wall_family(rng, name: str) -> dict:
     return long_wall_scene(_r(side * rng.uniform(1.2, 11.6)), _r(rng.uniform(0.7, 1.0)), name)
 
 
+FIELD = (4.5, 9.5)
+"""A cylinder field's size [m] (as the BARN benchmark's worlds: Perille et al., 2020)."""
+FIELD_GRID = 0.15
+"""Its grid spacing: one cylinder a cell, touching its neighbours [m]."""
+FIELD_RADIUS = 0.075
+"""Its cylinders' radius [m]; each is the regular 8-gon that contains the circle."""
+FIELD_COUNT = (200, 420)
+"""How many cylinders a field holds, at least and at most [-]."""
+
+
+def cylinder_field_scene(cells: np.ndarray, name: str) -> dict:
+    """A field of cylinders on the grid cells that are True (rows along y, columns along x), between the
+    arena's side walls (the way through is through the field), with the start 2 m before it and the goal
+    3.5 m past it, on its centre line."""
+    width, length = FIELD
+    x0, y0 = 0.0, 2.5  # the field's lower-left corner
+    reach = FIELD_RADIUS / math.cos(math.pi / 8)
+    shapes = []
+    for i, j in zip(*np.nonzero(cells), strict=True):
+        cx, cy = x0 + (j + 0.5) * FIELD_GRID, y0 + (i + 0.5) * FIELD_GRID
+        shapes.append(
+            Polygon(
+                [
+                    (
+                        cx + reach * math.cos(math.pi * (2 * k + 1) / 8),
+                        cy + reach * math.sin(math.pi * (2 * k + 1) / 8),
+                    )
+                    for k in range(8)
+                ]
+            )
+        )
+    d = _base(name, (0.0, 0.0, width, y0 + length + 4.0), shapes, [f"c{k}" for k in range(len(shapes))])
+    d["start"] = [_r(x0 + width / 2), _r(y0 - 2.0), _r(math.pi / 2)]
+    d["goal"] = [_r(x0 + width / 2), _r(y0 + length + 3.5)]
+    return d
+
+
+def _cylinder_field_family(rng, name: str) -> dict:
+    """Random cells smoothed by a cellular automaton into clusters (as BARN makes its worlds), a lane four
+    cells (0.6 m) wide wandering through from the start's side to the goal's kept free (so a way through
+    exists: most fields have others), then cylinders outside the lane removed or added at random to
+    200-420."""
+    rows, cols = round(FIELD[1] / FIELD_GRID), round(FIELD[0] / FIELD_GRID)
+    cells = rng.random((rows, cols)) < rng.uniform(0.15, 0.3)
+    for _ in range(int(rng.integers(1, 4))):
+        padded = np.pad(cells, 1)
+        around = sum(
+            padded[1 + di : 1 + di + rows, 1 + dj : 1 + dj + cols]
+            for di in (-1, 0, 1)
+            for dj in (-1, 0, 1)
+            if di or dj
+        )
+        cells = (around >= 4) | (cells & (around >= 2))
+    lane = np.zeros_like(cells)
+    c = int(rng.integers(2, cols - 5))
+    for i in range(rows):
+        c = int(np.clip(c + rng.choice((-1, 0, 0, 1)), 1, cols - 5))
+        lane[max(0, i - 1) : i + 2, c : c + 4] = True  # rows overlap, so a diagonal step stays 4 wide
+    cells &= ~lane
+    target = int(rng.integers(FIELD_COUNT[0], FIELD_COUNT[1] + 1))
+    on, off = np.flatnonzero(cells), np.flatnonzero(~cells & ~lane)
+    flat = cells.ravel().copy()
+    if len(on) > target:
+        flat[rng.choice(on, len(on) - target, replace=False)] = False
+    elif len(on) < target:
+        flat[rng.choice(off, target - len(on), replace=False)] = True
+    return cylinder_field_scene(flat.reshape(rows, cols), name)
+
+
 def generate_scene(family: str, seed: int, index: int = 0) -> Scene:
     """The ``index``-th scene of ``family`` for ``seed`` (deterministic).
 
@@ -367,6 +437,8 @@ def generate_scene_dict(family: str, seed: int, index: int = 0) -> dict:
             return _enclosed_family(rng, name)
         elif family == "long-wall":
             return _long_wall_family(rng, name)
+        elif family == "cylinder-field":
+            return _cylinder_field_family(rng, name)
         else:
             return _maze_family(rng, name)
         placed = _place_ends(rng, d)

@@ -63,3 +63,23 @@ def test_benchmark_scene_vertex_count():
     total = sum(len(o.vertices) for o in scene.obstacles)
     assert 390 <= total <= 400
     assert scene.robot_radius == 0 and scene.margin == 0
+
+
+def test_cylinder_fields_are_barn_like_and_always_have_a_way_through():
+    import math
+
+    from planner.generate import FIELD, FIELD_COUNT, FIELD_GRID, FIELD_RADIUS
+
+    for i in range(5):
+        scene = generate_scene("cylinder-field", 21, i)
+        assert FIELD_COUNT[0] <= len(scene.obstacles) <= FIELD_COUNT[1]
+        for o in scene.obstacles:
+            assert len(o.vertices) == 8
+            poly = o.polygon
+            c = poly.centroid
+            # on the grid, and the 8-gon contains its circle (within the bounds' clipping at the walls)
+            assert math.isclose((c.y - 2.5) / FIELD_GRID % 1, 0.5, abs_tol=1e-3) or c.x < 0.1 or c.x > 4.4
+            if 0.1 < c.x < FIELD[0] - 0.1:
+                assert poly.buffer(1e-9).contains(c.buffer(FIELD_RADIUS, quad_segs=32))
+        assert scene.start[1] == 0.5 and scene.goal[1] == 2.5 + FIELD[1] + 3.5
+        assert plan(scene).status is Status.SOLVED  # the kept lane
