@@ -24,6 +24,8 @@ plugins:
         python:
           paths: [.]
           options:
+            extensions:
+              - docs/griffe_doctest.py:DoctestFences
             show_source: false
             show_if_no_docstring: true
             show_root_heading: true

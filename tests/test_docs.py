@@ -93,7 +93,7 @@ def site(tmp_path_factory):
     out = tmp_path_factory.mktemp("site")
     env = {k: v for k, v in os.environ.items() if k != "PYTEST_ADDOPTS"} | {"NO_MKDOCS_2_WARNING": "1"}
     p = subprocess.run(
-        [sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-d", str(out)],
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "-d", str(out)],  # not -q: it hides warnings
         cwd=ROOT,
         env=env,
         capture_output=True,
