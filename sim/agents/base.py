@@ -82,6 +82,9 @@ class AgentConfig:
     """Driving to a point slows down over this last distance [m]."""
     body_margin: float = 0.03
     """Clearance the body keeps from every sensed point when it moves [m]."""
+    explained: float = 0.03
+    """The planned agent: a sensed point this near an obstacle or wall of its map is that obstacle, which
+    its map's own check answers for; only the others (what the map lacks) are kept clear of [m]."""
     steer_ahead: float = 0.08
     """How far ahead a candidate heading is tested for that clearance [m]."""
     goal_reach: float = 1.0

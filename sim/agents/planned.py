@@ -2,9 +2,12 @@
 regulated (or plain) pure pursuit.
 
 The regulated tracker's forward collision check tests the commanded arc against the map's bare-footprint
-C-space and against the lidar's sensed points: under a wrong map the agent stops before an obstacle its map
-lacks (and declares ``blocked`` after ``blocked_s``), never drives through it; on a map with no path (a
-phantom wall) it declares ``no_path``. The plain tracker, the baseline, has no collision check.
+C-space and against the lidar's sensed points that the map does not explain (farther than
+``cfg.explained`` from every mapped obstacle and wall: a mapped obstacle is the map check's, which the
+path's margin already keeps clear, so the two checks never disagree on what the map holds and an exact map
+never stops the agent): under a wrong map the agent stops before an obstacle its map lacks (and declares
+``blocked`` after ``blocked_s``), never drives through it; on a map with no path (a phantom wall) it
+declares ``no_path``. The plain tracker, the baseline, has no collision check.
 
 A footprint robot (a polygon, :mod:`planner.rotation`) is planned in (x, y, theta) on the map and its rotate
 and drive motions are executed by :class:`~sim.control.tracker.MotionTracker`; its forward check stops it
@@ -59,6 +62,17 @@ def clear_of(points: np.ndarray, x: float, y: float, keep: float) -> bool:
     return bool(np.min((points[:, 0] - x) ** 2 + (points[:, 1] - y) ** 2) >= keep * keep)
 
 
+def mapped_outline(scene):
+    """The map's still obstacles and its arena's walls (the bounds' outline), prepared: what a sensed point
+    near it is."""
+    from shapely.geometry import box
+
+    parts = [o.polygon for o in scene.obstacles if o.motion is None]
+    outline = shapely.union_all([*parts, box(*scene.bounds).exterior])
+    shapely.prepare(outline)
+    return outline
+
+
 def swept_ahead(footprint, ahead: float, pad: float):
     """The robot-frame footprint swept ``ahead`` metres forward, grown by ``pad``: the union over its convex
     pieces of each piece's hull with its translate (a prepared shapely geometry)."""
@@ -100,6 +114,7 @@ class PlannedAgent(AgentBase):
             return
         bare = free_point_test(configuration_space(scene, margin=0.0))
         keep = self.cfg.radius + self.cfg.body_margin
+        self.mapped = mapped_outline(scene)
         self.controller = track(
             np.array(self.plan.waypoints),
             self.cfg,
@@ -176,7 +191,10 @@ class PlannedAgent(AgentBase):
         if self.controller is None:
             return self.action(0.0, 0.0)
         scan = Scan.of(obs, self.cfg)
-        self.sensed = scan.to_world(scan.points)
+        sensed = scan.to_world(scan.points)
+        if len(sensed):  # what the map explains is the map check's
+            sensed = sensed[~shapely.dwithin(self.mapped, shapely.points(sensed), self.cfg.explained)]
+        self.sensed = sensed
         cmd = self.controller.step(scan.pose, self.cfg.dt)
         self.blocked_for = self.blocked_for + self.cfg.dt if cmd.blocked else 0.0
         if self.blocked_for >= self.cfg.blocked_s - 1e-9:
