@@ -18,6 +18,14 @@ robot (``--radius 0 --margin 0``), the default disc (0.18 m + 0.05 m) with circu
 pentagons:
 
     python scripts/bench_planner.py --robots --sizes 1600 --pentagons 1000 --out bench-out/robots.md
+
+``--clutter`` measures cluttered worlds (``cylinder-field`` layouts with 100, 200, 400 and 800 touching
+8-gons, BARN-like) beside the bundled ``rooms_doors``, in one run: the default disc's exact and polygonal
+builds, queries and peak memory (each in a subprocess), then one ``qfree run`` episode without and with video
+(its ``realtime_factor``). The anchors take disjoint polygons only (pyvisgraph also no holes), and a field's
+8-gons touch and overlap, so they are not run on these:
+
+    python scripts/bench_planner.py --clutter --out bench-out/clutter.md
 """
 
 from __future__ import annotations
@@ -256,6 +264,105 @@ def robots(args) -> int:
     return 0
 
 
+def clutter_scene(count: int, seed: int):
+    """A cylinder field with exactly ``count`` cylinders (the family's layout and lane, any count)."""
+    from planner.generate import FIELD, FIELD_GRID, cylinder_field_scene
+    from planner.scene import parse_scene
+
+    rng = np.random.default_rng([seed, count])
+    rows, cols = round(FIELD[1] / FIELD_GRID), round(FIELD[0] / FIELD_GRID)
+    lane = np.zeros((rows, cols), bool)
+    c = cols // 2 - 2
+    for i in range(rows):
+        c = int(np.clip(c + rng.choice((-1, 0, 0, 1)), 1, cols - 5))
+        lane[max(0, i - 1) : i + 2, c : c + 4] = True
+    free = np.flatnonzero(~lane.ravel())
+    cells = np.zeros(rows * cols, bool)
+    cells[rng.choice(free, count, replace=False)] = True
+    return parse_scene(cylinder_field_scene(cells.reshape(rows, cols), f"field-{count}"), f"<field {count}>")
+
+
+def clutter(args) -> int:
+    from planner.scene import load_scene
+
+    lines = [
+        f"# Planner benchmark, cluttered worlds ({platform.python_implementation()} "
+        f"{platform.python_version()}, {os.cpu_count()} cores, seed {args.seed}, {args.queries} queries)",
+        "",
+        "Command: `python scripts/bench_planner.py " + " ".join(sys.argv[1:]) + "`",
+        "",
+        "| scene | obstacles | robot | build s (median) | query ms (median) | graph nodes | graph edges | "
+        "peak RSS MB |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    scenes = [load_scene("rooms_doors")] + [clutter_scene(n, args.seed) for n in (100, 200, 400, 800)]
+    runs = []
+    with tempfile.TemporaryDirectory() as tmpdir:
+        tmp = Path(tmpdir)
+        for scene in scenes:
+            pts = random_free_points(scene, 2 * args.queries, args.seed)
+            queries = [(np.array(scene.start[:2]), np.array(scene.goal))]
+            queries += list(zip(pts[: args.queries - 1], pts[args.queries :], strict=False))
+            scene_path, query_path = write_inputs(scene, queries, tmp)
+            for kind in ("disc-exact", "disc-polygonal"):
+                res = subprocess.run(
+                    [
+                        sys.executable,
+                        __file__,
+                        "--robot-worker",
+                        kind,
+                        str(scene_path),
+                        str(query_path),
+                        str(args.repeats),
+                    ],
+                    capture_output=True,
+                    text=True,
+                    timeout=3600,
+                    check=True,
+                )
+                r = json.loads(res.stdout)
+                build, query = statistics.median(r["build_s"]), statistics.median(r["query_s"]) * 1e3
+                lines.append(
+                    f"| {scene.name} | {len(scene.obstacles)} | {kind} | {build:.3f} "
+                    f"({len(r['build_s'])} runs) | {query:.1f} | {r['vertices']} | {r['edges']} | "
+                    f"{r['rss_mb']:.0f} |"
+                )
+                print(lines[-1], file=sys.stderr, flush=True)
+            if scene.name in ("rooms_doors", "field-400"):
+                for video in (False, True):
+                    out = tmp / f"run-{scene.name}-{video}"
+                    cmd = [sys.executable, "-m", "sim.cli", "run", str(scene_path), "--out", str(out)]
+                    res = subprocess.run(
+                        cmd + ([] if video else ["--no-video"]),
+                        capture_output=True,
+                        text=True,
+                        timeout=3600,
+                        cwd=ROOT,
+                        env=os.environ | {"PYTHONPATH": str(ROOT)},
+                    )
+                    report = json.loads((out / f"{scene.name}.json").read_text())
+                    t = report["timing"]
+                    runs.append(
+                        f"| {scene.name} | {'yes' if video else 'no'} | {report['outcome']} | "
+                        f"{report['sim_time_s']:.1f} | {t['wall_time_s']:.1f} | {t['realtime_factor']:.1f}x |"
+                    )
+                    print(runs[-1], file=sys.stderr, flush=True)
+    lines += [
+        "",
+        "Build = C-space + graph (the exact one: arcs and tangents); queries: the scene's start to goal, "
+        "then random free pairs.",
+        "",
+        "| scene | video | outcome | simulated s | wall s | real-time factor |",
+        "|---|---|---|---|---|---|",
+        *runs,
+    ]
+    text = "\n".join(lines) + "\n"
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(text)
+    print(text)
+    return 0
+
+
 def worker(method: str, scene_path: str, query_path: str, repeats: str) -> int:
     from planner.scene import load_scene
 
@@ -346,10 +453,13 @@ def main() -> int:
     ap.add_argument("--robots", action="store_true", help="point vs disc (polygonal, exact) instead")
     ap.add_argument("--pentagons", type=int, default=0, help="with --robots: add K random pentagons")
     ap.add_argument("--rotation", action="store_true", help="a footprint robot in (x, y, theta) instead")
+    ap.add_argument("--clutter", action="store_true", help="cylinder fields of 100-800 beside rooms_doors")
     ap.add_argument("--slices", default="36,72,144", help="with --rotation: the slice counts K")
     args = ap.parse_args()
     if args.rotation:
         return rotation(args)
+    if args.clutter:
+        return clutter(args)
     if args.robots:
         return robots(args)
     sizes = [int(s) for s in args.sizes.split(",")]
