@@ -62,6 +62,9 @@ class AgentConfig:
     """The tracker's tunables (None: the controller's defaults, with ``max_speed`` and ``max_omega``)."""
     blocked_s: float = 3.0
     """The planned agent declares ``blocked`` after its path has been blocked this long [s]."""
+    map_explains: float = 0.03
+    """The planned agent: a sensed point this near an obstacle or wall of its map is that obstacle, which
+    its map's own check answers for; only the others (what the map lacks) are kept clear of [m]."""
     # the hybrid agent
     sense_pad: float = 0.03
     """Sensed returns the map does not explain become obstacles this thick about them [m]."""
@@ -82,9 +85,6 @@ class AgentConfig:
     """Driving to a point slows down over this last distance [m]."""
     body_margin: float = 0.03
     """Clearance the body keeps from every sensed point when it moves [m]."""
-    explained: float = 0.03
-    """The planned agent: a sensed point this near an obstacle or wall of its map is that obstacle, which
-    its map's own check answers for; only the others (what the map lacks) are kept clear of [m]."""
     steer_ahead: float = 0.08
     """How far ahead a candidate heading is tested for that clearance [m]."""
     goal_reach: float = 1.0

@@ -3,7 +3,7 @@ regulated (or plain) pure pursuit.
 
 The regulated tracker's forward collision check tests the commanded arc against the map's bare-footprint
 C-space and against the lidar's sensed points that the map does not explain (farther than
-``cfg.explained`` from every mapped obstacle and wall: a mapped obstacle is the map check's, which the
+``cfg.map_explains`` from every mapped obstacle and wall: a mapped obstacle is the map check's, which the
 path's margin already keeps clear, so the two checks never disagree on what the map holds and an exact map
 never stops the agent): under a wrong map the agent stops before an obstacle its map lacks (and declares
 ``blocked`` after ``blocked_s``), never drives through it; on a map with no path (a phantom wall) it
@@ -193,7 +193,7 @@ class PlannedAgent(AgentBase):
         scan = Scan.of(obs, self.cfg)
         sensed = scan.to_world(scan.points)
         if len(sensed):  # what the map explains is the map check's
-            sensed = sensed[~shapely.dwithin(self.mapped, shapely.points(sensed), self.cfg.explained)]
+            sensed = sensed[~shapely.dwithin(self.mapped, shapely.points(sensed), self.cfg.map_explains)]
         self.sensed = sensed
         cmd = self.controller.step(scan.pose, self.cfg.dt)
         self.blocked_for = self.blocked_for + self.cfg.dt if cmd.blocked else 0.0

@@ -17,3 +17,18 @@ def test_the_planned_agent_threads_a_cylinder_field_it_once_declared_blocked():
     scene = generate_scene("cylinder-field", 7, 3)
     result = run_episode(EpisodeConfig(scene, video=False, seed=10))
     assert result.outcome is Outcome.SUCCESS and result.proofs["contacts"] == 0
+
+
+def test_every_agent_setting_is_defined_once():
+    """A field named twice in a dataclass's body is one field with the later default: the planned agent's
+    tolerance for what its map explains, first written as a second ``explained``, silently set the hybrid's
+    0.15 m to 0.03 m. Each name of AgentConfig is defined once (ruff's PIE794 checks the same at commit)."""
+    import ast
+    import inspect
+
+    from sim.agents.base import AgentConfig
+
+    tree = ast.parse(inspect.getsource(AgentConfig))
+    names = [n.target.id for n in tree.body[0].body if isinstance(n, ast.AnnAssign)]
+    assert len(names) == len(set(names)), sorted(n for n in names if names.count(n) > 1)
+    assert AgentConfig().explained == 0.15 and AgentConfig().map_explains == 0.03
