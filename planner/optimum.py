@@ -18,31 +18,26 @@ Examples:
 
 from __future__ import annotations
 
-from collections import OrderedDict
-
+from planner.lru import Recent
 from planner.plan import DISC_CSPACE, PlanResult, PlanStats, explained, invalid_reason, prepare
 from planner.rotation import RotationPlan, plan_footprint
 from planner.scene import Scene, scene_digest
 
 CACHE = 256
 """L* results kept, least recently used first out [-]."""
-_results: OrderedDict[tuple[str, str], PlanResult] = OrderedDict()
+_results: Recent[PlanResult] = Recent(CACHE)
 
 
 def optimum(scene: Scene, cspace: str = DISC_CSPACE) -> PlanResult:
     """The scene's L* from its start to its goal among its obstacles (pass it the world)."""
     key = (scene_digest(scene), cspace if scene.footprint is None else "footprint")
-    if key in _results:
-        _results.move_to_end(key)
-        return _results[key]
+    return _results.get(key, lambda: _optimum(scene, cspace))
+
+
+def _optimum(scene: Scene, cspace: str) -> PlanResult:
     if scene.footprint is not None:
-        result = footprint_result(scene, plan_footprint(scene, scene.footprint, scene.goal_heading))
-    else:
-        result = explained(prepare(scene, cspace).query(scene.start[:2], scene.goal), scene)
-    _results[key] = result
-    while len(_results) > CACHE:
-        _results.popitem(last=False)
-    return result
+        return footprint_result(scene, plan_footprint(scene, scene.footprint, scene.goal_heading))
+    return explained(prepare(scene, cspace).query(scene.start[:2], scene.goal), scene)
 
 
 def footprint_result(scene: Scene, plan: RotationPlan) -> PlanResult:

@@ -14,7 +14,7 @@ import hashlib
 import json
 import math
 import time
-from collections import Counter, OrderedDict
+from collections import Counter
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -24,6 +24,7 @@ from shapely.geometry import Point
 
 from planner.arcs import TangentGraph
 from planner.cspace import DEFAULT_CSPACE, CSpace, CSpaceConfig, Footprint, configuration_space, footprint_at
+from planner.lru import Recent
 from planner.scene import Scene
 from planner.search import GOAL, START, Search, shortest_route
 from planner.visibility import Method, VisibilityGraph, visibility_graph
@@ -370,7 +371,7 @@ PREPARED = 4
 env's L*, the planned agent's plan and the run's figure of one world share one build."""
 BUILDS: Counter[str] = Counter()
 """Planners built in this process, by kind (``exact``, ``polygonal``): what the cache saves is counted."""
-_prepared: OrderedDict[tuple[str, str], Planner | ExactPlanner] = OrderedDict()
+_prepared: Recent[Planner | ExactPlanner] = Recent(PREPARED)
 
 
 def structure_key(scene: Scene) -> str:
@@ -387,15 +388,11 @@ def prepare(scene: Scene, cspace: str = DISC_CSPACE) -> Planner | ExactPlanner:
     if cspace not in CSPACES:
         raise ValueError(f"cspace must be one of {', '.join(CSPACES)}, got {cspace!r}")
     kind = "exact" if cspace == "exact" and scene.robot_radius + scene.margin > 0 else "polygonal"
-    key = (structure_key(scene), kind)
-    if key in _prepared:
-        _prepared.move_to_end(key)
-        return _prepared[key]
-    planner = ExactPlanner.prepare(scene) if kind == "exact" else Planner.prepare(scene)
-    _prepared[key] = planner
-    while len(_prepared) > PREPARED:
-        _prepared.popitem(last=False)
-    return planner
+    _prepared.size = PREPARED
+    return _prepared.get(
+        (structure_key(scene), kind),
+        lambda: ExactPlanner.prepare(scene) if kind == "exact" else Planner.prepare(scene),
+    )
 
 
 @dataclass

@@ -191,9 +191,10 @@ class _Reader:
                 bottom, top = z - length / 2, z + length / 2
             else:  # polyline: its points from z up to the height
                 h = float(shape.findtext("height") or "nan")
-                outline = [tuple(float(v) for v in (p.text or "").split()) for p in shape.findall("point")]
-                if any(len(p) != 2 for p in outline):
+                points = [[float(v) for v in (p.text or "").split()] for p in shape.findall("point")]
+                if any(len(p) != 2 for p in points):
                     raise ValueError
+                outline = [(p[0], p[1]) for p in points]
                 bottom, top = z, z + h
         except ValueError:
             raise SceneError(self.source, f"{where}/{kind}", "expected its sizes as numbers") from None

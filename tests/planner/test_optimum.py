@@ -4,6 +4,7 @@ answer on the world, for a disc (exact or polygonal) and for a footprint, rememb
 import pytest
 
 import planner.optimum as optimum_module
+from planner.lru import Recent
 from planner.optimum import optimum
 from planner.plan import plan
 from planner.rotation import plan_footprint
@@ -28,8 +29,7 @@ def test_a_footprint_s_l_star_is_its_lattice_plan_s_length():
 
 
 def test_l_star_is_remembered_by_the_scene_s_digest_and_the_cache_is_bounded(monkeypatch):
-    monkeypatch.setattr(optimum_module, "CACHE", 3)
-    monkeypatch.setattr(optimum_module, "_results", type(optimum_module._results)())
+    monkeypatch.setattr(optimum_module, "_results", Recent(3))
     scene = load_scene("u_trap")
     first = optimum(scene)
     assert optimum(load_scene("u_trap")) is first  # another load of the same scene: the same result

@@ -54,3 +54,20 @@ def test_a_run_builds_its_world_once(tmp_path):
     # draws the circumscribed polygons: one polygonal build
     assert built == {"exact": 1, "polygonal": 1}, built
     assert optimum(scene.as_world()).length == report["optimal_length_m"]
+
+
+def test_the_store_is_shared_safely_between_threads():
+    """Threads asking for the same few keys through a store smaller than them: every answer is the value
+    of its key, none raises, and the store never holds more than its size."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from planner.lru import Recent
+
+    store: Recent[int] = Recent(3)
+
+    def ask(i: int) -> bool:
+        key = i % 7
+        return store.get(key, lambda: key * key) == key * key and len(store) <= 3
+
+    with ThreadPoolExecutor(8) as pool:
+        assert all(pool.map(ask, range(20_000)))
