@@ -144,7 +144,11 @@ def map_polygons(
     grid: OccupancyMap, tolerance: float | None = None, unknown: str = "occupied"
 ) -> list[Polygon]:
     """The map's obstacles as simple polygons in the world frame (see the module's docstring)."""
+    if unknown not in UNKNOWN:
+        raise ValueError(f"unknown must be one of {', '.join(UNKNOWN)}, got {unknown!r}")
     tol = 0.5 * grid.resolution if tolerance is None else tolerance
+    if not (tol >= 0 and math.isfinite(tol)):
+        raise ValueError(f"tolerance must be a finite number >= 0 [m], got {tol!r}")
     blocked = (grid.cells == 1) | ((grid.cells == -1) if unknown == "occupied" else False)
     shapes = cell_union(blocked)  # in cells
     res = grid.resolution

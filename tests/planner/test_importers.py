@@ -373,3 +373,11 @@ def test_scenes_import_of_a_map_at_negative_coordinates_takes_negative_start_and
         "free",
     )
     assert p.returncode == 0 and len(load_scene(out).obstacles) == 1
+
+
+def test_the_api_refuses_what_the_command_line_cannot_be_given():
+    grid = OccupancyMap(np.ones((2, 2), np.int8), 0.1, (0, 0, 0), "<t>")
+    with pytest.raises(ValueError, match="unknown must be one of occupied, free"):
+        map_polygons(grid, unknown="ocupied")
+    with pytest.raises(ValueError, match="tolerance must be a finite number >= 0"):
+        map_polygons(grid, tolerance=-0.1)
