@@ -173,6 +173,13 @@ def robot_worker(kind: str, scene_path: str, query_path: str, repeats: str) -> i
     return 0
 
 
+def robot_run(kind: str, scene_path: Path, query_path: Path, repeats: int) -> dict:
+    """:func:`robot_worker` in a subprocess of its own (its peak memory is its own): its JSON result."""
+    cmd = [sys.executable, __file__, "--robot-worker", kind, str(scene_path), str(query_path), str(repeats)]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=3600, check=True)
+    return json.loads(res.stdout)
+
+
 def pentagons_scene(count: int, seed: int, size: float = 1000.0):
     """``count`` random disjoint pentagons in a ``size`` box (point robot; the disc's start and goal are
     drawn free)."""
@@ -232,22 +239,7 @@ def robots(args) -> int:
             nv = sum(len(o.vertices) for o in scene.obstacles)
             point_b = None
             for kind in ("point", "disc-polygonal", "disc-exact"):
-                res = subprocess.run(
-                    [
-                        sys.executable,
-                        __file__,
-                        "--robot-worker",
-                        kind,
-                        str(scene_path),
-                        str(query_path),
-                        str(args.repeats),
-                    ],
-                    capture_output=True,
-                    text=True,
-                    timeout=3600,
-                    check=True,
-                )
-                r = json.loads(res.stdout)
+                r = robot_run(kind, scene_path, query_path, args.repeats)
                 b = statistics.median(r["build_s"])
                 point_b = b if kind == "point" else point_b
                 lines.append(
@@ -305,22 +297,7 @@ def clutter(args) -> int:
             queries += list(zip(pts[: args.queries - 1], pts[args.queries :], strict=False))
             scene_path, query_path = write_inputs(scene, queries, tmp)
             for kind in ("disc-exact", "disc-polygonal"):
-                res = subprocess.run(
-                    [
-                        sys.executable,
-                        __file__,
-                        "--robot-worker",
-                        kind,
-                        str(scene_path),
-                        str(query_path),
-                        str(args.repeats),
-                    ],
-                    capture_output=True,
-                    text=True,
-                    timeout=3600,
-                    check=True,
-                )
-                r = json.loads(res.stdout)
+                r = robot_run(kind, scene_path, query_path, args.repeats)
                 build, query = statistics.median(r["build_s"]), statistics.median(r["query_s"]) * 1e3
                 lines.append(
                     f"| {scene.name} | {len(scene.obstacles)} | {kind} | {build:.3f} "
@@ -340,7 +317,10 @@ def clutter(args) -> int:
                         cwd=ROOT,
                         env=os.environ | {"PYTHONPATH": str(ROOT)},
                     )
-                    report = json.loads((out / f"{scene.name}.json").read_text())
+                    written = out / f"{scene.name}.json"
+                    if not written.exists():  # the run wrote no report: say why, not a FileNotFoundError
+                        raise SystemExit(f"qfree run {scene.name} wrote no report:\n{res.stderr[-2000:]}")
+                    report = json.loads(written.read_text())
                     t = report["timing"]
                     runs.append(
                         f"| {scene.name} | {'yes' if video else 'no'} | {report['outcome']} | "

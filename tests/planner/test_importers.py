@@ -29,6 +29,11 @@ from tests.helpers import cli, one_error_line
 FREE, OCC, UNKNOWN = 254, 0, 205
 
 
+def import_cli(source, out, *options: str):
+    """``qfree scenes import SOURCE --out OUT OPTIONS...`` run to completion."""
+    return cli("scenes", "import", str(source), "--out", str(out), *options)
+
+
 def rasterise(scene, res: float) -> np.ndarray:
     """Cells (rows from the bottom) that meet any obstacle of the scene."""
     x0, y0, x1, y1 = scene.bounds
@@ -158,11 +163,8 @@ def _bad(tmp_path, capsys, yaml_text, image: bytes | None = b"P5\n2 2\n255\n\xfe
     (tmp_path / "m.yaml").write_text(yaml_text)
     if image is not None:
         (tmp_path / "m.pgm").write_bytes(image)
-    p = cli(
-        "scenes",
-        "import",
+    p = import_cli(
         str(tmp_path / "m.yaml"),
-        "--out",
         str(tmp_path / "s.json"),
         "--start",
         "0.1,0.1",
@@ -293,11 +295,8 @@ def test_strict_refuses_what_is_not_a_prism_and_a_world_without_geometry_is_an_e
 )
 def test_a_bad_world_is_one_line(tmp_path, text, said):
     (tmp_path / "w.world").write_text(text)
-    p = cli(
-        "scenes",
-        "import",
+    p = import_cli(
         str(tmp_path / "w.world"),
-        "--out",
         str(tmp_path / "s.json"),
         "--start",
         "0,0",
@@ -311,11 +310,8 @@ def test_a_bad_world_is_one_line(tmp_path, text, said):
 def test_scenes_import_writes_a_scene_that_plans_and_says_what_it_skipped(tmp_path):
     (tmp_path / "w.world").write_text(WORLD)
     out = tmp_path / "w.json"
-    p = cli(
-        "scenes",
-        "import",
+    p = import_cli(
         str(tmp_path / "w.world"),
-        "--out",
         str(out),
         "--start",
         "0.5,2,0",
@@ -333,11 +329,8 @@ def test_scenes_import_writes_a_scene_that_plans_and_says_what_it_skipped(tmp_pa
 
 def test_an_svg_is_refused_saying_why_and_what_to_do_instead(tmp_path):
     (tmp_path / "plan.svg").write_text("<svg/>")
-    p = cli(
-        "scenes",
-        "import",
+    p = import_cli(
         str(tmp_path / "plan.svg"),
-        "--out",
         str(tmp_path / "s.json"),
         "--start",
         "0,0",
@@ -353,17 +346,14 @@ def test_scenes_import_of_a_map_at_negative_coordinates_takes_negative_start_and
     cells[38:42, 30:50] = OCC
     path = write_map(tmp_path, "slam", cells, 0.05, origin=(-2.0, -2.0, 0.0))
     out = tmp_path / "slam.json"
-    p = cli("scenes", "import", path, "--out", str(out), "--start", "-0.1,-0.5", "--goal", "-0.1,0.5")
+    p = import_cli(path, str(out), "--start", "-0.1,-0.5", "--goal", "-0.1,0.5")
     assert p.returncode == 0, p.stderr
     scene = load_scene(out)
     assert scene.bounds == (-2.0, -2.0, 2.0, 2.0) and scene.start[:2] == (-0.1, -0.5)
     result = plan(scene)
     assert result.status.value == "solved" and result.length > 1.3  # around the wall
-    p = cli(
-        "scenes",
-        "import",
+    p = import_cli(
         path,
-        "--out",
         str(out),
         "--start",
         "-0.8,-0.5",
