@@ -74,14 +74,12 @@ def test_a_rasterised_scene_imports_with_its_shortest_path_within_the_derived_bo
     )
     _, imported, skipped = import_scene(path, start=scene.start, goal=scene.goal)
     assert skipped == [] and imported.bounds == scene.bounds
-    rho = scene.robot_radius + scene.margin
     delta = math.sqrt(2) * res + 0.95 * (res / 2)
     low = plan(scene).length
     got = plan(imported).length
     high = plan(scene, radius=scene.robot_radius + delta).length
     assert low - 1e-9 <= got <= high + 1e-9, (low, got, high)
     assert math.isfinite(got) or not math.isfinite(high)
-    assert rho > 0
 
 
 def test_the_polygons_cover_every_blocked_cell_and_reach_past_them_by_at_most_the_tolerance():
