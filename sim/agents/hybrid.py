@@ -42,6 +42,7 @@ from sim.agents.movers import MoverWatch
 from sim.agents.planned import clear_of, track
 from sim.agents.scan import Scan
 from sim.agents.tangent_bug import TangentBug
+from sim.agents.work import count_plan, map_vertices
 from sim.constants import Outcome
 
 MAX_PIECES = 600
@@ -187,7 +188,9 @@ class HybridAgent(AgentBase):
         x, y, th = (float(q) for q in obs["pose"])
         lead: list[tuple[float, float]] = []
         result = self._first_plan((x, y)) if first else None
-        if result is None:
+        if result is not None:
+            count_plan(result, map_vertices(self.map))
+        else:
             scene = self._scene((x, y, th))
             planner = Planner.prepare(scene)
             start = (x, y)
@@ -198,6 +201,7 @@ class HybridAgent(AgentBase):
                 start = (float(near[0]), float(near[1]))
                 lead = [(x, y)]
             result = planner.query(start, tuple(self.goal))
+            count_plan(result, map_vertices(scene))
         if not first:
             self.replans += 1
         self.plan_ms.append(1000 * (time.perf_counter() - t0))

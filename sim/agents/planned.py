@@ -27,6 +27,7 @@ import shapely
 from planner.plan import PlanResult, prepare
 from sim.agents.base import AgentBase, AgentConfig, Given, register
 from sim.agents.scan import Scan
+from sim.agents.work import count_plan, map_vertices
 from sim.constants import Outcome
 from sim.control.pursuit import CONTROLLERS, PLAIN, PlainPursuit, PursuitConfig, RegulatedPurePursuit
 from sim.control.tracker import MotionTracker
@@ -142,6 +143,7 @@ class PlannedAgent(AgentBase):
             return
         planner = prepare(scene, self.cfg.cspace)
         self.plan: PlanResult = planner.query((float(x), float(y)), tuple(self.goal))
+        count_plan(self.plan, map_vertices(scene))
         self.controller = None
         self.sensed = np.zeros((0, 2))
         self.blocked_for = 0.0

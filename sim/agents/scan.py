@@ -19,6 +19,7 @@ from functools import cached_property
 import numpy as np
 
 from sim.agents.base import AgentConfig
+from sim.agents.work import count
 
 LOST_MARGIN = 0.2
 """A ray that saw nothing is not trusted to be free this near the sensor's reach [m]."""
@@ -73,8 +74,10 @@ class Scan:
     @classmethod
     def of(cls, obs: dict, cfg: AgentConfig) -> Scan:
         x, y, th = (float(q) for q in obs["pose"])
+        ranges = np.asarray(obs["lidar"], float)
+        count("rays", len(ranges))
         return cls(
-            np.asarray(obs["lidar"], float),
+            ranges,
             np.asarray(cfg.angles, float),
             (x, y, th),
             float(obs["goal"][0]),
@@ -174,6 +177,7 @@ class Scan:
 
     def free_length(self, dirs: np.ndarray, half: float) -> np.ndarray:
         """:func:`free_length` of the scan polygon along robot-frame ``dirs``."""
+        count("free_pairs", len(dirs) * len(self.points))
         return free_length(self.points, dirs, half, self.cfg.range_max)
 
     def blocking_point(self) -> np.ndarray | None:

@@ -3,12 +3,14 @@ map errors and complications (:func:`sim.experiments.architectures.architectures
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
 from planner.errors import UsageError
-from sim.cli.args import SEED, int_at_least
+from sim.cli.args import SEED, cluster_address, int_at_least
 from sim.constants import BACKEND_NAMES
+from sim.episode.think import THINK_MODES
 from sim.experiments.grid import COMPLICATION_SEEDS, RANGE_SEEDS, Grid
 
 
@@ -52,9 +54,42 @@ def add(sub) -> None:
         default=default.episodes,
         help="seeds per family (default: %(default)s)",
     )
+    a.add_argument(
+        "--latencies",
+        default=",".join(f"{v:g}" for v in default.latencies),
+        help=f"latencies [s] added to every decision, run under {default.latency_under} on the first "
+        f"{COMPLICATION_SEEDS} seeds; ','-separated, or none (default: %(default)s)",
+    )
+    a.add_argument(
+        "--think",
+        choices=THINK_MODES,
+        default=default.think,
+        help="charge deliberation to simulated time: by the counted-work model (deterministic), by the "
+        "wall clock, or not at all (default: %(default)s)",
+    )
+    a.add_argument(
+        "--max-time",
+        type=float,
+        default=None,
+        help="every episode's limit in simulated seconds (default: the env's, 300 s)",
+    )
     a.add_argument("--seed", type=SEED, default=default.seed, help="the first seed (default: %(default)s)")
     a.add_argument(
         "--workers", type=int_at_least(1), default=2, help="worker processes (default: %(default)s)"
+    )
+    a.add_argument(
+        "--cluster",
+        type=cluster_address,
+        default=None,
+        help='run on Dask (pip install ".[cluster]" in qfree\'s folder; every worker must run the same '
+        "qfree): local:K starts K workers here, tcp://HOST:8786 uses a running scheduler (--workers is then "
+        "unused; default: the pool of --workers)",
+    )
+    a.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the episodes an interrupted run of the same grid left in --out, run the rest "
+        "(default: off)",
     )
     a.add_argument(
         "--backend",
@@ -73,16 +108,21 @@ def listed(text: str, option: str) -> tuple[str, ...]:
     return tuple(t for t in items if t and t != "none")
 
 
-def ranges(text: str) -> tuple[float, ...]:
-    """``--ranges``: lidar ranges [m], ','-separated, or none."""
+def ranges(text: str, option: str = "--ranges", unit: str = "m") -> tuple[float, ...]:
+    """``--ranges`` (lidar ranges [m]) or ``--latencies`` [s]: numbers, ','-separated, or none."""
     if text.strip() in ("", "none"):
         return ()
     out = []
     for part in text.split(","):
         try:
-            out.append(float(part))
+            v = float(part)
         except ValueError:
-            raise UsageError(f"qfree architectures: --ranges: expected numbers [m], got {part!r}") from None
+            raise UsageError(
+                f"qfree architectures: {option}: expected numbers [{unit}], got {part!r}"
+            ) from None
+        if not math.isfinite(v):
+            raise UsageError(f"qfree architectures: {option}: expected finite numbers [{unit}], got {part!r}")
+        out.append(v)
     return tuple(out)
 
 
@@ -92,18 +132,22 @@ def main(args) -> int:
         errors=listed(args.errors, "--errors"),
         knowledge=listed(args.knowledge, "--knowledge"),
         ranges=ranges(args.ranges),
+        latencies=ranges(args.latencies, "--latencies", "s"),
         complications=listed(args.complications, "--complications"),
         episodes=args.episodes,
         seed=args.seed,
         backend=args.backend,
+        think=args.think,
+        max_time=args.max_time,
     )
     from sim.experiments.architectures import architectures  # the simulator, when a grid runs
 
-    result = architectures(grid, args.out, args.workers)
+    result = architectures(grid, args.out, args.workers, args.cluster, args.resume)
     print(result.table)
+    resumed = f", {result.episodes - result.ran} resumed" if result.ran < result.episodes else ""
     print(
-        f"{result.episodes} episodes ({len(result.rows)} grid cells) in {result.wall_s / 60:.1f} min on "
-        f"{args.workers} workers",
+        f"{result.episodes} episodes ({len(result.cells)} grid cells{resumed}) in "
+        f"{result.wall_s / 60:.1f} min on {result.engine}",
         file=sys.stderr,
     )
     return 0

@@ -18,6 +18,7 @@ from planner.scene import Scene
 from sim.agents import REGISTRY, AgentConfig, footprint_problem
 from sim.constants import CONTROL_HZ, LIDAR_RANGE, PHYSICS_HZ, VIDEO_FPS, VIDEO_SIZE
 from sim.env.nav import BACKENDS
+from sim.episode.think import MAX_LATENCY, THINK_MODES
 from sim.world.noise import Noise
 from sim.world.robot import robot_problem as body_problem
 
@@ -71,6 +72,11 @@ class EpisodeConfig:
     """What the agent's senses and wheels get wrong (:mod:`sim.world.noise`), drawn from the seed."""
     cspace: str = DISC_CSPACE
     """How L* and the planned agent draw the disc's C-obstacles: ``exact`` or ``polygonal``."""
+    think: str = "none"
+    """How deliberation is charged to simulated time (:mod:`sim.episode.think`): ``none``, ``model`` (the
+    counted-work model, deterministic) or ``measured`` (the wall clock)."""
+    latency: float = 0.0
+    """A fixed cost added to every decision when thinking is charged [s]."""
     by: str = field(default="the simulator", compare=False)
     """Who builds it, named in its errors (``qfree run``)."""
 
@@ -105,6 +111,16 @@ class EpisodeConfig:
             return f"{self.by}: lidar_range: must be {MIN_LIDAR_RANGE:g} to {MAX_LIDAR_RANGE:g} m"
         if self.cspace not in CSPACES:
             return f"{self.by}: cspace: must be one of {', '.join(CSPACES)}, got {self.cspace!r}"
+        if self.think not in THINK_MODES:
+            return f"{self.by}: think: must be one of {', '.join(THINK_MODES)}, got {self.think!r}"
+        if not (
+            isinstance(self.latency, int | float)
+            and not isinstance(self.latency, bool)
+            and 0.0 <= self.latency <= MAX_LATENCY
+        ):
+            return f"{self.by}: latency: must be 0 to {MAX_LATENCY:g} s, got {self.latency!r}"
+        if self.latency and self.think == "none":
+            return f"{self.by}: latency: a latency needs thinking charged (think model or measured)"
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             return f"{self.by}: seed: must be a whole number >= 0, got {self.seed!r}"
         try:

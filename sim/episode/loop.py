@@ -20,10 +20,11 @@ from pathlib import Path
 import numpy as np
 
 from planner.scene import Scene
-from sim.agents import REGISTRY, AgentConfig, Given, make_agent
+from sim.agents import REGISTRY, AgentConfig, Given, make_agent, work
 from sim.constants import Outcome
 from sim.env.nav import NavEnv
 from sim.episode.config import EpisodeConfig
+from sim.episode.think import Clock, model_seconds
 from sim.output.video import Mp4Writer
 from sim.proofs.clearance import clearances
 from sim.world.lidar import LidarConfig
@@ -54,7 +55,8 @@ class EpisodeResult:
     agent_stats: dict = field(default_factory=dict)
     """What the agent reports of itself (``stats()``, if it has one: the hybrid's replans)."""
     first_motion_s: float | None = None
-    """Simulated time of the first non-zero action [s] (None: it never moved)."""
+    """Simulated time of the first non-zero action [s] (None: it never moved); with thinking charged, when
+    that command was ready."""
     near_s: float = 0.0
     """Simulated time spent within 0.1 m of an obstacle or wall (exact clearance at each control step) [s]."""
     noise: dict | None = None
@@ -62,7 +64,11 @@ class EpisodeResult:
     timing: dict = field(default_factory=dict)
     """Wall-clock figures (machine-dependent, kept out of every deterministic output): ``reset_ms`` (the
     agent's reset), ``first_motion_ms`` (reset until the first non-zero action), ``act_ms`` (every
-    ``act()``)."""
+    ``act()``) and, with ``think="measured"``, ``decisions``: each decision's cost [s] and the work it counted
+    (:mod:`sim.agents.work`; ``scripts/calibrate_think.py`` fits the model to them)."""
+    think: dict | None = None
+    """With thinking charged (``config.think``, :mod:`sim.episode.think`): its mode, decisions, total cost
+    [s], the share of the episode spent thinking, and the p50, p99 and largest decision cost [s]."""
 
     @property
     def success(self) -> bool:
@@ -125,10 +131,14 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
     try:
         obs, info = env.reset(seed=config.seed)
         agent = make_agent(config.agent, agent_config(env, config))
+        thinking = config.think != "none"
+        clock = Clock(env.dt) if thinking else None
+        before = work.snapshot()
         t0 = time.perf_counter()
         agent.reset(obs, Given(map=config.agent_map if REGISTRY[config.agent].uses_map else None))
         reset_ms = 1000 * (time.perf_counter() - t0)
         act_ms: list[float] = []
+        traced: list[tuple[float, dict]] = []  # measured: each decision's wall clock and counted work
         first_motion_s = first_motion_ms = None
         # the agent's own plan at the start, if it has one (an agent that replans shows its first)
         waypoints = [(float(x), float(y)) for x, y in getattr(agent, "waypoints", ())]
@@ -137,16 +147,34 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
             writer.write(env.render())
         steps = 0
         outcome = None
+        command = np.zeros(2, np.float32)  # what the robot executes while the agent thinks
         while True:
             if agent.status != Outcome.RUNNING:
                 outcome = Outcome(agent.status)  # what the agent declared
                 break
-            t1 = time.perf_counter()
-            action = agent.act(obs)
-            act_ms.append(1000 * (time.perf_counter() - t1))
-            if first_motion_s is None and np.any(np.asarray(action) != 0):
-                first_motion_s, first_motion_ms = steps * env.dt, 1000 * (time.perf_counter() - t0)
-            obs, _, terminated, truncated, info = env.step(action)
+            if clock is None or clock.free(steps):
+                t1 = time.perf_counter()
+                action = agent.act(obs)
+                wall = time.perf_counter() - t1
+                act_ms.append(1000 * wall)
+                if clock is None:
+                    command, ready = action, steps * env.dt
+                else:
+                    done = work.since(before)
+                    if config.think == "model":
+                        cost = model_seconds(done)
+                    else:  # measured: the call, and the first time the reset with it
+                        cost = wall + (reset_ms / 1000 if not clock.costs else 0.0)
+                        traced.append((cost, done))
+                    ready = clock.decided(steps, action, cost + config.latency)
+                    before = work.snapshot()
+                if first_motion_s is None and np.any(np.asarray(action) != 0):
+                    first_motion_s, first_motion_ms = ready, 1000 * (time.perf_counter() - t0)
+            if clock is not None:
+                due = clock.due(steps)
+                if due is not None:
+                    command = due
+            obs, _, terminated, truncated, info = env.step(command)
             steps += 1
             if kinematic_video:
                 writer.write(env.render())
@@ -175,7 +203,9 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
             first_motion_s=first_motion_s,
             near_s=_near_time(env.scene, env.trail, env.dt),
             noise=env.noise_report(),
-            timing={"reset_ms": reset_ms, "first_motion_ms": first_motion_ms, "act_ms": act_ms},
+            timing={"reset_ms": reset_ms, "first_motion_ms": first_motion_ms, "act_ms": act_ms}
+            | ({"decisions": traced} if traced else {}),
+            think=None if clock is None else clock.summary(steps * env.dt) | {"mode": config.think},
         )
         if writer is not None:
             writer.close()

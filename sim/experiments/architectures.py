@@ -3,29 +3,39 @@
 MIT 6.141 "Control Architectures" names four architectures and leaves its selection table empty. Here each
 is represented by agents (deliberative: ``planned``; reactive: ``bug0``, ``vfh``; behavior-based: ``bug1``,
 ``bug2``, ``tangentbug``, ``subsumption``; hybrid: ``hybrid``), run paired over a grid of scene families x
-map errors (seeded perturbations of the map, :mod:`planner.perturb`) and, on the first
-``COMPLICATION_SEEDS`` seeds of each family with the exact map, the complications beyond the map (moving
-discs, noisy lidar, odometry drift, wheel-gain error), and the four criteria are measured:
+conditions: map errors (seeded perturbations of the map, :mod:`planner.perturb`) on every seed and, on the
+first ``COMPLICATION_SEEDS`` seeds of each family with the exact map, the complications beyond the map
+(moving discs, noisy lidar, odometry drift, wheel-gain error), shorter lidars, and latencies added to every
+decision under moving discs. The four criteria are measured:
 
-- task and environment: success % [95 % Wilson], SPL and median path/L*, contact onsets per 100 episodes,
-  % of time within 0.1 m of an obstacle;
-- run-time constraints: simulated time to first motion, replans per episode (deterministic, in
-  ``criteria.md``); wall-clock ms to first motion and p50/p99 ms per ``act()`` (in ``timing.md``: machine-
-  dependent, so kept out of the deterministic files);
-- correctness and completeness: correct ``no_path``/``declared_unreachable`` on ``enclosed``, false ones
-  where the world has a path (under phantoms, and in all), Bug bound violations;
-- hardware: what each needs, success with a lidar of 1, 2 and 4 m range, and success against odometry
-  drift and lidar noise.
+- task and environment: success per family and per map error, SPL and median path/L*, contact onsets per
+  100 episodes, % of time within 0.1 m of an obstacle;
+- run-time constraints: with thinking charged to simulated time (``--think``, :mod:`sim.episode.think`;
+  ``model`` by default, deterministic), the time to first motion, decisions per second, the share of the
+  episode spent thinking, the decision cost p50 and p99 (the median over episodes, and the worst episode),
+  replans, and success as latency grows; wall-clock figures in ``timing.md`` (machine-dependent, so kept out
+  of the deterministic files);
+- correctness and completeness: correct ``no_path``/``declared_unreachable`` on ``enclosed`` at every lidar
+  range (and the timeouts there), false ones wherever the world has a path, under every condition; Bug bound
+  violations;
+- hardware: what each needs, success with a lidar of 1, 2 and 4 m range, and against odometry drift and lidar
+  noise.
 
-A reactive agent ignores the map, so its episode on a world is run once and shared by every map error that
-leaves that world unchanged (all but ``blocker``, which adds obstacles to the world). ``episodes.csv``,
-``criteria.md`` and ``knowledge.png`` are the same, byte for byte, for the same arguments.
+Every rate is k/n (p %) [Wilson 95 %] with n the distinct episodes behind it. An agent that ignores the map
+runs one episode per world, which stands for every map error that leaves the world alone (all but
+``blocker``): ``episodes.csv`` holds one row per distinct episode (its ``episode`` number), ``cells.csv``
+says which episode stands for which (condition, lidar range, latency) cell of which agent, and a rate pooled
+over cells counts each episode once. The grid runs on the crash-safe, resumable engines of ``qfree compare``
+(:mod:`sim.experiments.engines`: ``--workers``, ``--cluster``, ``--resume``); ``episodes.csv``,
+``cells.csv``, ``criteria.md`` and ``knowledge.png`` are the same, byte for byte, for the same arguments
+(``--think model`` or ``none``), however the run was interrupted and resumed.
 """
 
 from __future__ import annotations
 
 import csv
 import io
+import json
 import statistics
 import time
 from collections import defaultdict
@@ -34,11 +44,15 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.errors import UsageError
 from planner.generate import generate_scene
 from planner.perturb import parse_ops
+from planner.scene import printable
 from sim.agents import REGISTRY
 from sim.constants import DECLARED, Outcome
-from sim.experiments.engines import run_all
+from sim.episode.config import EpisodeConfig
+from sim.episode.think import rates_said
+from sim.experiments.engines import Failure, csv_line, engine, read_log, same_qfree, sweep
 from sim.experiments.grid import (
     AGENT_ORDER,
     ARCHITECTURES,
@@ -48,9 +62,11 @@ from sim.experiments.grid import (
     knowledge_levels,
     seeds_said,
 )
-from sim.experiments.rows import FIELDS, Job, episode, job, row_of
+from sim.experiments.rows import FIELDS, Job, episode, error_row, job, key_of, row_of
 from sim.experiments.stats import wilson
 from sim.output.files import OutputSet, output_path, prepare_dir
+from sim.output.progress import episodes_bar
+from sim.output.provenance import identity
 
 NEEDS = {
     "planned": "a map, localisation (pose), lidar (arc check)",
@@ -62,19 +78,52 @@ NEEDS = {
     "subsumption": "goal bearing, odometry, lidar",
     "hybrid": "a map (may be wrong or empty), localisation, lidar",
 }
-FIELDS_ALL = [*FIELDS[:5], "lidar_range", *FIELDS[5:]]
+THINK_FIELDS = ["decisions", "think_time", "think_share", "think_p50", "think_p99"]
+"""Per episode with thinking charged: decisions, their total cost [s], the share of the episode's time spent
+thinking, the p50 and p99 decision cost [s]."""
+FIELDS_ALL = ["episode", *FIELDS[:5], "lidar_range", "latency", *FIELDS[5:], *THINK_FIELDS]
+"""``episodes.csv``'s columns: one row per distinct episode (``map_error`` is the perturbation its world and
+map were run with: ``""`` for a map-free agent's episode that stands for several map errors)."""
+CELL_FIELDS = ["episode", "family", "seed", "agent", "condition", "lidar_range", "latency"]
+"""``cells.csv``'s columns: which episode stands for which (condition, lidar range, latency) of an agent."""
+TIMING_FIELDS = [
+    "episode",
+    "agent",
+    "outcome",
+    "reset_ms",
+    "first_motion_ms",
+    "act_p50_ms",
+    "act_p99_ms",
+    "act_max_ms",
+    "acts",
+]
+"""``timing.csv``'s columns: each episode's wall-clock figures (machine-dependent)."""
+OUTPUTS = ("episodes.csv", "cells.csv", "timing.csv", "criteria.md", "timing.md", "knowledge.png")
 
 
 def _uses_map(agent: str) -> bool:
     return REGISTRY[agent].uses_map
 
 
-def grid_jobs(grid: Grid) -> tuple[list[Job], dict[int, list[tuple[str, float]]]]:
-    """The grid's distinct jobs (keyed by what they share) and, per job, the (map error, range) cells it
-    stands for."""
+@dataclass(frozen=True, slots=True)
+class Cell:
+    """One (agent, family, seed, condition, lidar range, latency) of the grid and the episode behind it."""
+
+    episode: int
+    family: str
+    seed: int
+    agent: str
+    condition: str
+    """The map error or complication (``""``: the exact map)."""
+    lidar: float
+    latency: float
+
+
+def grid_jobs(grid: Grid) -> tuple[list[Job], list[Cell]]:
+    """The grid's distinct jobs (keyed by what they share) and its cells, each naming the job behind it."""
     distinct: dict[tuple, int] = {}
     jobs: list[Job] = []
-    cells: dict[int, list[tuple[str, float]]] = defaultdict(list)
+    cells: list[Cell] = []
     knowledge = [e for e in grid.knowledge if e not in grid.errors]
     for family in grid.families:
         for i in range(grid.episodes):
@@ -82,92 +131,268 @@ def grid_jobs(grid: Grid) -> tuple[list[Job], dict[int, list[tuple[str, float]]]
             scene = generate_scene(family, grid.seed, i)
             first = i < COMPLICATION_SEEDS and family != "enclosed"  # enclosed: scored on correctness only
             extra = [c for c in grid.complications if c not in grid.errors] if first else []
-            for error in (*grid.errors, *knowledge, *extra):
+            runs = [(e, 0.0) for e in (*grid.errors, *knowledge, *extra)]
+            if first:
+                runs += [(grid.latency_under, lat) for lat in grid.latencies]
+            for error, latency in runs:
                 ops = parse_ops(error) if error else ()
                 # a blocker or a moving disc changes the world, noise every agent's episode: not shared
                 world_changes = any(o.name in ("blocker", "dynamic") or o.is_noise for o in ops)
                 for agent in AGENT_ORDER:
-                    ranges = (4.0,) + (grid.ranges if error == "" and i < RANGE_SEEDS else ())
-                    for lidar in ranges:
+                    short = error == "" and latency == 0.0 and i < RANGE_SEEDS
+                    for lidar in (4.0,) + (grid.ranges if short else ()):
                         shared = _uses_map(agent) or world_changes
-                        key = (family, i, agent, lidar, error if shared else "")
+                        key = (family, i, agent, lidar, latency, error if shared else "")
                         if key not in distinct:
                             j = job(
-                                agent, scene, family, scene_seed, grid.backend, perturb=ops if shared else ()
+                                agent,
+                                scene,
+                                family,
+                                scene_seed,
+                                grid.backend,
+                                perturb=ops if shared else (),
+                                max_steps=EpisodeConfig.steps(grid.max_time),
                             )
-                            if lidar != 4.0:
-                                j = replace(j, config=replace(j.config, lidar_range=lidar))
+                            j = replace(
+                                j,
+                                config=replace(
+                                    j.config, lidar_range=lidar, think=grid.think, latency=latency
+                                ),
+                            )
                             distinct[key] = len(jobs)
                             jobs.append(j)
-                        cells[distinct[key]].append((error, lidar))
+                        cells.append(Cell(distinct[key], family, scene_seed, agent, error, lidar, latency))
     return jobs, cells
 
 
-def _run(j: Job) -> tuple[dict, dict]:
+def _run(j: Job) -> tuple[dict, dict, dict]:
+    """A worker's part of one episode: its row, its wall-clock figures and which qfree ran it."""
     r = episode(j)
     act = r.timing["act_ms"]
     timing = {
-        "agent": j.config.agent,
-        "first_motion_ms": r.timing["first_motion_ms"],
-        "reset_ms": r.timing["reset_ms"],
-        "act_p50": float(np.percentile(act, 50)) if act else None,
-        "act_p99": float(np.percentile(act, 99)) if act else None,
-        "acts": act,
+        "reset_ms": round(r.timing["reset_ms"], 3),
+        "first_motion_ms": None
+        if r.timing["first_motion_ms"] is None
+        else round(r.timing["first_motion_ms"], 3),
+        "act_p50_ms": round(float(np.percentile(act, 50)), 4) if act else None,
+        "act_p99_ms": round(float(np.percentile(act, 99)), 4) if act else None,
+        "act_max_ms": round(max(act), 4) if act else None,
+        "acts": len(act),
     }
-    return row_of(j, r), timing
+    row = row_of(j, r) | {"lidar_range": j.config.lidar_range, "latency": j.config.latency}
+    t = r.think or {}
+    row |= {
+        "decisions": t.get("decisions"),
+        "think_time": None if t.get("thinking_s") is None else round(t["thinking_s"], 6),
+        "think_share": None if t.get("share") is None else round(t["share"], 6),
+        "think_p50": None if t.get("p50_s") is None else round(t["p50_s"], 6),
+        "think_p99": None if t.get("p99_s") is None else round(t["p99_s"], 6),
+    }
+    return row, timing, identity()
 
 
 @dataclass(frozen=True)
 class Criteria:
-    """What one grid gave: ``criteria.md``'s table, the rows of ``episodes.csv`` (one per grid cell) and the
-    distinct episodes run."""
+    """What one grid gave: ``criteria.md``'s table, the rows of ``episodes.csv`` (one per distinct
+    episode) and the cells they stand for."""
 
     table: str
     rows: tuple[dict, ...]
-    episodes: int
-    """Distinct episodes run [-]."""
+    cells: tuple[Cell, ...]
+    ran: int
+    """Episodes run by this call (the others were resumed) [-]."""
     wall_s: float
-    timing: str = field(repr=False)
+    engine: str = ""
+    timing: str = field(default="", repr=False)
     """``timing.md``'s text (wall clock: machine-dependent)."""
 
+    @property
+    def episodes(self) -> int:
+        """Distinct episodes [-]."""
+        return len(self.rows)
 
-def architectures(grid: Grid, out: Path, workers: int = 2) -> Criteria:
-    """Run the grid on the crash-safe pool of ``workers`` processes and write ``episodes.csv``,
-    ``criteria.md``, ``timing.md`` and (with two knowledge levels or more) ``knowledge.png`` into ``out``,
-    all or none."""
+
+def manifest(grid: Grid) -> dict:
+    """What decides the grid's rows, as ``sweep.json`` holds it (``--resume`` refuses another grid's)."""
+    return {"command": grid.command(), "fields": FIELDS_ALL}
+
+
+def architectures(
+    grid: Grid, out: Path, workers: int = 2, cluster: str | None = None, resume: bool = False
+) -> Criteria:
+    """Run the grid, one crash-safe task per distinct episode, on ``workers`` processes (or the Dask
+    ``cluster``), appending each episode's row to ``episodes.csv`` and ``timing.csv`` as it ends; with
+    ``resume``, the episodes a previous run of the same grid left there are kept. At the end every file is
+    written in canonical order, with ``cells.csv``, ``criteria.md``, ``timing.md`` and (with two knowledge
+    levels or more) ``knowledge.png``, renamed into place together."""
     out = prepare_dir(out)
-    wall0 = time.perf_counter()
     jobs, cells = grid_jobs(grid)
-    results: list[tuple[dict, dict]] = run_all(_run, jobs, workers)
-    rows = []
-    for k, (row, _) in enumerate(results):
-        for error, lidar in cells[k]:
-            rows.append(row | {"map_error": error, "lidar_range": lidar})
-    rows.sort(
-        key=lambda r: (
-            grid.families.index(r["family"]),
-            r["seed"],
-            _order(grid, r["map_error"]),
-            r["lidar_range"],
-            AGENT_ORDER.index(r["agent"]),
-        )
-    )
+    state = manifest(grid)
+    log_path, timing_path = output_path(out, "episodes", ".csv"), output_path(out, "timing", ".csv")
+    state_path = output_path(out, "sweep", ".json")
+    index = {(str(k),): k for k in range(len(jobs))}
+    done: dict[int, str] = {}
+    timed: dict[int, str] = {}
+    if resume and (log_path.exists() or state_path.exists()):
+        _same_grid(state_path, state)
+        if log_path.exists() and timing_path.exists():
+            done = read_log(log_path, FIELDS_ALL, ("episode",), index)
+            timed = read_log(timing_path, TIMING_FIELDS, ("episode",), index)
+            done = {k: v for k, v in done.items() if k in timed}
+            timed = {k: v for k, v in timed.items() if k in done}
+    header = csv_line(dict(zip(FIELDS_ALL, FIELDS_ALL, strict=True)), FIELDS_ALL)
+    timing_header = csv_line(dict(zip(TIMING_FIELDS, TIMING_FIELDS, strict=True)), TIMING_FIELDS)
+    runner = engine(workers, cluster)  # a cluster of another qfree is refused before any file is written
+    todo = [k for k in range(len(jobs)) if k not in done]
+    wall0 = time.perf_counter()
+    try:
+        with OutputSet(out) as files:
+            files.temp(state_path).write_text(json.dumps(state | {"complete": False}, indent=1) + "\n")
+            files.temp(log_path).write_text(header + "".join(done[k] for k in sorted(done)), newline="")
+            files.temp(timing_path).write_text(
+                timing_header + "".join(timed[k] for k in sorted(timed)), newline=""
+            )
+            files.commit(replaces=[output_path(out, n, x) for n, x in _outputs_made_at_the_end()])
+        bar = episodes_bar(len(jobs), len(done))
+        failed = 0
+        try:
+            with (
+                open(log_path, "a", newline="", encoding="utf-8") as log,
+                open(timing_path, "a", newline="", encoding="utf-8") as tlog,
+            ):
+                results = sweep(_run, jobs, runner, todo)
+                try:
+                    for k, result in results:
+                        if isinstance(result, Failure):
+                            row = error_row(jobs[k], result.error) | _cell_of(jobs[k])
+                            timing: dict = {}
+                            failed += 1
+                        else:
+                            row, timing, ran = result
+                            same_qfree(
+                                f"the worker that ran episode {'/'.join(key_of(jobs[k]))}",
+                                ran,
+                                "--cluster",
+                            )
+                        row["episode"] = k
+                        timing = timing | {"episode": k, "agent": row["agent"], "outcome": row["outcome"]}
+                        # the timing line first: an episode whose row is logged has its timing
+                        timed[k] = csv_line(timing, TIMING_FIELDS)
+                        tlog.write(timed[k])
+                        tlog.flush()
+                        done[k] = csv_line(row, FIELDS_ALL)
+                        log.write(done[k])
+                        log.flush()
+                        bar.update()
+                        bar.set_postfix_str(f"failed {failed}", refresh=False)
+                finally:
+                    results.close()
+        finally:
+            bar.close()
+    finally:
+        runner.close()
     wall = time.perf_counter() - wall0
-    text = io.StringIO(newline="")
-    w = csv.DictWriter(text, fieldnames=FIELDS_ALL)
-    w.writeheader()
-    w.writerows(rows)
-    table = criteria(rows, grid)
-    timing = timing_table([t for _, t in results], wall, len(jobs), workers, grid.backend)
+    text = header + "".join(done[k] for k in range(len(jobs)))
+    rows = [_typed(r) for r in csv.DictReader(io.StringIO(text, newline=""))]
+    timing_text = timing_header + "".join(timed[k] for k in range(len(jobs)))
+    timings = list(csv.DictReader(io.StringIO(timing_text, newline="")))
+    cells_text = io.StringIO(newline="")
+    w = csv.writer(cells_text)
+    w.writerow(CELL_FIELDS)
+    for c in cells:
+        w.writerow([c.episode, c.family, c.seed, c.agent, c.condition, c.lidar, c.latency])
+    table = criteria(rows, cells, grid)
+    timing_md = timing_table(timings, wall, len(todo), len(jobs), runner, grid.backend)
     chart = output_path(out, "knowledge", ".png")
     with OutputSet(out) as files:
-        files.temp(output_path(out, "episodes", ".csv")).write_text(text.getvalue())
+        files.temp(log_path).write_text(text, newline="")
+        files.temp(timing_path).write_text(timing_text, newline="")
+        files.temp(output_path(out, "cells", ".csv")).write_text(cells_text.getvalue(), newline="")
         if len(knowledge_levels(grid)) >= 2:
-            knowledge_chart(rows, grid, files.temp(chart))
-        files.temp(output_path(out, "timing", ".md")).write_text(timing)
+            knowledge_chart(expand(rows, cells), grid, files.temp(chart))
+        files.temp(output_path(out, "timing", ".md")).write_text(timing_md)
         files.temp(output_path(out, "criteria", ".md")).write_text(table)
+        files.temp(state_path).write_text(json.dumps(state | {"complete": True}, indent=1) + "\n")
         files.commit(replaces=[chart])  # a grid without a knowledge curve leaves no old chart behind
-    return Criteria(table=table, rows=tuple(rows), episodes=len(jobs), wall_s=wall, timing=timing)
+    return Criteria(
+        table=table,
+        rows=tuple(rows),
+        cells=tuple(cells),
+        ran=len(todo),
+        wall_s=wall,
+        engine=repr(runner),
+        timing=timing_md,
+    )
+
+
+def _outputs_made_at_the_end() -> list[tuple[str, str]]:
+    """The files only a finished grid writes: an earlier grid's are removed when this one starts."""
+    return [("cells", ".csv"), ("criteria", ".md"), ("timing", ".md"), ("knowledge", ".png")]
+
+
+def _cell_of(j: Job) -> dict:
+    return {"lidar_range": j.config.lidar_range, "latency": j.config.latency}
+
+
+def _same_grid(state_path: Path, state: dict) -> None:
+    """Refuse ``--resume`` into a folder whose grid had other parameters (rows of two grids would mix)."""
+    shown = printable(str(state_path), 200)
+    try:
+        old = json.loads(state_path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise UsageError(f"--resume: {shown}: missing, so the episodes beside it cannot be trusted") from None
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        raise UsageError(f"--resume: {shown}: unreadable ({exc.__class__.__name__})") from None
+    if not isinstance(old, dict):
+        raise UsageError(f"--resume: {shown}: not a grid's state")
+    for name, value in state.items():
+        if value != old.get(name):
+            raise UsageError(
+                f"--resume: {shown}: {name}: the grid there had {printable(repr(old.get(name)), 80)}, "
+                f"this one {printable(repr(value), 80)}"
+            )
+
+
+TEXT = frozenset({"family", "scene", "map_error", "agent", "outcome", "checks_run", "error"})
+INTS = frozenset(
+    {"episode", "seed", "contacts", "contact_steps", "overlap_pixels", "replans", "steps", "decisions"}
+)
+
+
+def _typed(values: dict[str, str]) -> dict:
+    """A row of episodes.csv with its types (empty cells None)."""
+    row: dict = {}
+    for f, v in values.items():
+        if f in TEXT:
+            row[f] = v
+        elif v == "":
+            row[f] = None
+        elif f in INTS:
+            row[f] = int(v)
+        elif v in ("True", "False"):
+            row[f] = v == "True"
+        else:
+            row[f] = float(v)
+    return row
+
+
+def expand(rows: list[dict], cells) -> list[dict]:
+    """One row per cell: its episode's row with the cell's condition (as ``map_error``), lidar range and
+    latency. Shared episodes appear once per cell they stand for: pool over them with :func:`distinct`."""
+    by_id = {r["episode"]: r for r in rows}
+    return [
+        by_id[c.episode] | {"map_error": c.condition, "lidar_range": c.lidar, "latency": c.latency}
+        for c in cells
+    ]
+
+
+def distinct(rows: list[dict]) -> list[dict]:
+    """Cell rows with each episode once, errors left out (they gave no result)."""
+    seen: dict[int, dict] = {}
+    for r in rows:
+        if r["outcome"] != Outcome.ERROR:
+            seen.setdefault(r["episode"], r)
+    return [seen[k] for k in sorted(seen)]
 
 
 def _order(grid: Grid, e: str) -> int:
@@ -179,11 +404,12 @@ def _order(grid: Grid, e: str) -> int:
 # the table
 
 
-def _pct(k: int, n: int) -> str:
+def _rate(k: int, n: int) -> str:
+    """k/n (p %) [Wilson 95 %]."""
     if n == 0:
         return "-"
     lo, hi = wilson(k, n)
-    return f"{100 * k / n:.0f} % [{100 * lo:.0f}, {100 * hi:.0f}]"
+    return f"{k}/{n} ({100 * k / n:.0f} %) [{100 * lo:.0f}, {100 * hi:.0f}]"
 
 
 def _f(x, fmt=".2f") -> str:
@@ -221,6 +447,12 @@ def _header(grid: Grid) -> list[str]:
             f"The complications {listed} run with the exact map on {seeds_said(grid.complication_seeds)} of "
             "each family" + (" but `enclosed`." if "enclosed" in grid.families else ".")
         )
+    if grid.latencies and open_families:
+        listed = ", ".join(f"{v:g} s" for v in grid.latencies)
+        said.append(
+            f"Latencies of {listed} added to every decision run under `{grid.latency_under}` on the same "
+            "seeds."
+        )
     if grid.ranges:
         listed = ", ".join(f"{r:g} m" for r in grid.ranges)
         said.append(
@@ -231,197 +463,367 @@ def _header(grid: Grid) -> list[str]:
         extra = [e for e in grid.knowledge if e not in grid.errors]
         more = f" (`{'`, `'.join(extra)}` run for it only)" if extra else ""
         said.append(f"`knowledge.png` plots success against {len(levels)} levels of map knowledge{more}.")
-    said.append(f"Rows that name no map error: {_scope(grid)}.")
+    if grid.think == "none":
+        said.append("Thinking is not charged (`--think none`): the simulation stands while an agent decides.")
+    elif grid.think == "model":
+        said.append(
+            "Thinking is charged to simulated time by the counted-work model (`--think model`): "
+            f"{rates_said()}; while an agent thinks the robot keeps its last command."
+        )
+    else:
+        said.append(
+            "Thinking is charged to simulated time by the wall clock (`--think measured`: not reproducible);"
+            " while an agent thinks the robot keeps its last command."
+        )
+    said.append(
+        "Every rate is k/n (p %) [Wilson 95 %], n the distinct episodes behind it (`cells.csv` maps the "
+        "cells to the episodes of `episodes.csv`); an architecture's column gives its best agent's rate and "
+        f"the median of its agents'. Rows that name no map error: {_scope(grid)}."
+    )
     return said
 
 
-def criteria(rows: list[dict], grid: Grid) -> str:
+class Table:
+    """``criteria.md``'s main table: one column per agent, then one per architecture."""
+
+    def __init__(self, cells: list[dict]) -> None:
+        self.cells = cells
+        self.lines: list[str] = []
+        header = ["criterion"] + [f"{arch}: {a}" for arch, agents in ARCHITECTURES for a in agents]
+        header += [f"**{arch}** (best; median)" for arch, _ in ARCHITECTURES]
+        self.width = len(header)
+        self.lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+
+    def section(self, name: str) -> None:
+        self.lines.append(f"| **{name}** |" + " |" * (self.width - 1))
+
+    def select(self, agent: str, keep) -> list[dict]:
+        return distinct([r for r in self.cells if r["agent"] == agent and keep(r)])
+
+    def rate(self, label: str, keep, hit) -> None:
+        """A rate row: of the distinct episodes each agent has in the cells ``keep`` selects, those ``hit``
+        accepts."""
+        got: dict[str, tuple[int, int]] = {}
+        for a in AGENT_ORDER:
+            rs = self.select(a, keep)
+            got[a] = (sum(bool(hit(r)) for r in rs), len(rs))
+        row = [_rate(*got[a]) for a in AGENT_ORDER]
+        for _, agents in ARCHITECTURES:
+            shares = [(got[a][0] / got[a][1], a) for a in agents if got[a][1]]
+            if not shares:
+                row.append("-")
+            elif len(agents) == 1:
+                row.append(f"{100 * shares[0][0]:.0f} %")
+            else:
+                best = max(shares, key=lambda s: (s[0], -agents.index(s[1])))
+                med = statistics.median(p for p, _ in shares)
+                row.append(f"{best[1]} {100 * best[0]:.0f} %; {100 * med:.0f} %")
+        self.lines.append("| " + label + " | " + " | ".join(row) + " |")
+
+    def value(self, label: str, keep, fn) -> None:
+        """A row of one figure per agent, ``fn`` of its distinct episodes (no architecture aggregate)."""
+        row = [fn(self.select(a, keep)) for a in AGENT_ORDER]
+        self.lines.append("| " + label + " | " + " | ".join(row) + " |" + " |" * len(ARCHITECTURES))
+
+    def text(self, label: str, fn) -> None:
+        self.lines.append(
+            "| " + label + " | " + " | ".join(fn(a) for a in AGENT_ORDER) + " |" + " |" * len(ARCHITECTURES)
+        )
+
+
+def _success(r) -> bool:
+    return r["outcome"] == Outcome.SUCCESS
+
+
+def _median(rs, key, fmt=".2f", scale=1.0, unit="") -> str:
+    v = [_num(r, key) for r in rs if _num(r, key) is not None]
+    return f"{scale * statistics.median(v):{fmt}}{unit}" if v else "-"
+
+
+def criteria(rows: list[dict], cells, grid: Grid) -> str:
+    """``criteria.md`` of a grid's distinct episodes ``rows`` and its ``cells``."""
+    every = expand(rows, cells)
     errors = grid.errors
-    grid_rows = [r for r in rows if r["lidar_range"] == 4.0 and r["map_error"] in errors]
-    open_rows = [r for r in grid_rows if r["family"] != "enclosed"]
-    by = defaultdict(list)
-    for r in open_rows:
-        by[r["agent"]].append(r)
-    header = ["criterion"] + [f"{arch}: {a}" for arch, agents in ARCHITECTURES for a in agents]
-    lines = [
-        "# Criteria For Selection, measured",
-        "",
-        " ".join(_header(grid)),
-        "",
-        "| " + " | ".join(header) + " |",
-        "|" + "---|" * len(header),
-    ]
-    scope = _scope(grid)
-
-    def row(label, fn):
-        lines.append("| " + label + " | " + " | ".join(fn(a) for a in AGENT_ORDER) + " |")
-
-    def success(a):
-        rs = by[a]
-        return _pct(sum(r["outcome"] == Outcome.SUCCESS for r in rs), len(rs))
-
-    def spl(a):
-        rs = by[a]
-        ratios = [_num(r, "path_ratio") for r in rs if _num(r, "path_ratio") is not None]
-        med = statistics.median(ratios) if ratios else None
-        return f"SPL {statistics.mean(float(r['spl']) for r in rs):.2f}, path/L* {_f(med)}" if rs else "-"
-
-    def contacts(a):
-        rs = by[a]
-        return f"{100 * sum(int(r['contacts']) for r in rs) / max(len(rs), 1):.1f}" if rs else "-"
-
-    def near(a):
-        rs = by[a]
-        t = sum(float(r["sim_time"]) for r in rs)
-        return f"{100 * sum(float(r['near_time']) for r in rs) / t:.1f} %" if t else "-"
-
+    first_n, ranged_n = grid.complication_seeds, grid.range_seeds
     open_families = [f for f in grid.families if f != "enclosed"]
-    lines.append("| **task and environment** |" + " |" * len(AGENT_ORDER))
+
+    def base(r) -> bool:  # a cell of the table's map errors, 4 m lidar, no added latency
+        return r["lidar_range"] == 4.0 and r["latency"] == 0.0
+
+    def open_cell(r) -> bool:
+        return base(r) and r["family"] != "enclosed" and r["map_error"] in errors
+
+    def first_seeds(r) -> bool:
+        return int(r["seed"]) - grid.seed < first_n
+
+    t = Table(every)
+    lines = ["# Criteria For Selection, measured", "", " ".join(_header(grid)), ""]
+    scope = _scope(grid)
+    t.section("task and environment")
     if open_families:
-        if len(errors) > 1:
-            row(f"success ({scope})", success)
-        row(f"SPL, median path/L* ({scope})", spl)
-        row(f"contact onsets per 100 episodes ({scope})", contacts)
-        row(f"time within 0.1 m of an obstacle ({scope})", near)
+        if len(errors) > 1 or len(open_families) > 1:
+            fams = f"{len(open_families)} famil{'ies' if len(open_families) > 1 else 'y'}"
+            t.rate(
+                f"success, pooled ({fams}; {scope})",
+                open_cell,
+                _success,
+            )
+        if "" in errors and len(open_families) > 1:
+            for fam in open_families:
+                t.rate(
+                    f"success, `{fam}`, exact map",
+                    lambda r, fam=fam: base(r) and r["family"] == fam and r["map_error"] == "",
+                    _success,
+                )
         for e in errors:
+            t.rate(
+                f"success, map: {e or 'exact'}", lambda r, e=e: open_cell(r) and r["map_error"] == e, _success
+            )
 
-            def cell(a, e=e):
-                rs = [r for r in by[a] if r["map_error"] == e]
-                return _pct(sum(r["outcome"] == Outcome.SUCCESS for r in rs), len(rs))
+        def spl(rs):
+            ratios = [_num(r, "path_ratio") for r in rs if _num(r, "path_ratio") is not None]
+            med = statistics.median(ratios) if ratios else None
+            return f"SPL {statistics.mean(float(r['spl']) for r in rs):.2f}, path/L* {_f(med)}" if rs else "-"
 
-            row(f"success, map: {e or 'exact'}", cell)
+        def contacts(rs):
+            return f"{100 * sum(int(r['contacts']) for r in rs) / len(rs):.1f}" if rs else "-"
 
-    def first_seeds(a, e):
-        return [
-            r
-            for r in rows
-            if r["agent"] == a
-            and r["map_error"] == e
-            and r["lidar_range"] == 4.0
-            and r["family"] != "enclosed"
-            and int(r["seed"]) - grid.seed < COMPLICATION_SEEDS
-        ]
+        def near(rs):
+            total = sum(float(r["sim_time"]) for r in rs)
+            return f"{100 * sum(float(r['near_time']) for r in rs) / total:.1f} %" if total else "-"
+
+        t.value(f"SPL, median path/L* ({scope})", open_cell, spl)
+        t.value(f"contact onsets per 100 episodes ({scope})", open_cell, contacts)
+        t.value(f"time within 0.1 m of an obstacle ({scope})", open_cell, near)
 
     def complication(e, clean=False):
-        def cell(a):
-            rs = first_seeds(a, e)
-            ok = [r["outcome"] == Outcome.SUCCESS and (not clean or int(r["contacts"]) == 0) for r in rs]
-            return _pct(sum(ok), len(rs))
+        def keep(r):
+            return base(r) and r["family"] != "enclosed" and r["map_error"] == e and first_seeds(r)
 
-        return cell
+        def hit(r):
+            return _success(r) and (not clean or int(r["contacts"]) == 0)
 
-    first = seeds_said(grid.complication_seeds)
+        return keep, hit
+
+    first = seeds_said(first_n)
     complications = grid.complications if open_families else ()
     if complications and "" in errors:
-        row(f"success, exact map ({first})", complication(""))
+        t.rate(f"success, exact map ({first})", *complication(""))
     for e in complications:
         if e.startswith("dynamic") or e.startswith("actuation"):
-            row(f"success, exact map + `{e}` ({first})", complication(e))
+            t.rate(f"success, exact map + `{e}` ({first})", *complication(e))
         if e.startswith("dynamic"):
-            row(f"success with 0 contacts, `{e}` ({first})", complication(e, clean=True))
+            t.rate(f"success with 0 contacts, `{e}` ({first})", *complication(e, clean=True))
 
-    def first_motion(a):
-        v = [_num(r, "first_motion") for r in by[a] if _num(r, "first_motion") is not None]
-        return f"{statistics.median(v):.1f} s" if v else "-"
+    t.section("run-time constraints")
+    exact_open = lambda r: base(r) and r["family"] != "enclosed" and r["map_error"] == ""  # noqa: E731
+    if open_families and "" in errors:
+        t.value(
+            "time to first motion (simulated, median; exact map)",
+            exact_open,
+            lambda rs: _median(rs, "first_motion", ".3f", unit=" s"),
+        )
+        if grid.think != "none":
 
-    def replans(a):
-        v = [_num(r, "replans") for r in by[a] if _num(r, "replans") is not None]
-        return f"{statistics.mean(v):.2f}" if v else "none"
+            def per_second(rs):
+                v = [
+                    int(r["decisions"]) / float(r["sim_time"]) for r in rs if r["decisions"] and r["sim_time"]
+                ]
+                return f"{statistics.median(v):.1f}" if v else "-"
 
-    lines.append("| **run-time constraints** |" + " |" * len(AGENT_ORDER))
-    if open_families:
-        row(f"time to first motion (simulated, median; {scope})", first_motion)
-        row(f"replans per episode (mean; {scope})", replans)
-    row("ms to first motion, ms per act() p50 / p99", lambda a: "in timing.md (wall clock)")
+            def cost(rs):
+                p50 = [_num(r, "think_p50") for r in rs if _num(r, "think_p50") is not None]
+                p99 = [_num(r, "think_p99") for r in rs if _num(r, "think_p99") is not None]
+                if not p50:
+                    return "-"
+                return (
+                    f"{1000 * statistics.median(p50):.2f} / {1000 * statistics.median(p99):.2f} ms "
+                    f"(worst {1000 * max(p99):.1f})"
+                )
 
-    enclosed = [r for r in grid_rows if r["family"] == "enclosed" and r["map_error"] == ""]
+            t.value("decisions per simulated second (median; exact map)", exact_open, per_second)
+            t.value(
+                "share of episode time spent thinking (median; exact map)",
+                exact_open,
+                lambda rs: _median(rs, "think_share", ".1f", 100.0, " %"),
+            )
+            t.value("decision cost p50 / p99 (medians over episodes; worst episode's p99)", exact_open, cost)
+        t.value(
+            f"replans per episode (mean; {scope})",
+            open_cell,
+            lambda rs: (
+                f"{statistics.mean(_num(r, 'replans') for r in rs if _num(r, 'replans') is not None):.2f}"
+                if any(_num(r, "replans") is not None for r in rs)
+                else "none"
+            ),
+        )
+    if grid.latencies and open_families:
+        under = grid.latency_under
+        for lat in (0.0, *grid.latencies):
+            if lat == 0.0 and under not in complications:
+                continue
+            t.rate(
+                f"success, `{under}`, latency {lat:g} s per decision ({first})",
+                lambda r, lat=lat: (
+                    r["lidar_range"] == 4.0
+                    and r["latency"] == lat
+                    and r["family"] != "enclosed"
+                    and r["map_error"] == under
+                    and first_seeds(r)
+                ),
+                _success,
+            )
+    t.text("ms to first motion, ms per act() p50 / p99", lambda a: "in timing.md (wall clock)")
 
-    def correct(a):
-        rs = [r for r in enclosed if r["agent"] == a]
-        return _pct(sum(r["outcome"] in DECLARED for r in rs), len(rs))
-
-    def false_under(e):
-        def cell(a):
-            rs = [
-                r
-                for r in by[a]
-                if (e is None or r["map_error"] == e) and r["optimal_length"] not in (None, "")
-            ]
-            return _pct(sum(r["outcome"] in DECLARED for r in rs), len(rs))
-
-        return cell
-
-    def bounds(a):
-        rs = [r for r in by[a] if r.get(f"{a}_bound_held") not in (None, "")]
-        if not rs:
-            return "-"
-        bad = sum(str(r[f"{a}_bound_held"]) == "False" for r in rs)
-        return f"{bad} of {len(rs)}"
-
-    lines.append("| **correctness and completeness** |" + " |" * len(AGENT_ORDER))
+    t.section("correctness and completeness")
     if "enclosed" in grid.families and "" in errors:
-        row("correct no_path / declared_unreachable on `enclosed` (exact map)", correct)
-    if open_families:
-        if "phantom:1" in errors and len(errors) > 1:
-            row("false no_path / unreachable under `phantom:1`", false_under("phantom:1"))
-        row(f"false no_path / unreachable ({scope})", false_under(None))
-        row(f"Bug bound violations (successful Bug1/Bug2 episodes; {scope})", bounds)
+        lidars = (*(grid.ranges), 4.0)
+        for rng in sorted(lidars):
+            seeds = f"; {seeds_said(ranged_n)}" if rng != 4.0 else ""
 
-    lines.append("| **hardware** |" + " |" * len(AGENT_ORDER))
-    row("needs", lambda a: NEEDS.get(a, "-"))
+            def enclosed(r, rng=rng):
+                return r["family"] == "enclosed" and r["map_error"] == "" and r["lidar_range"] == rng
+
+            t.rate(
+                f"correct no_path / declared_unreachable on `enclosed`, lidar {rng:g} m{seeds}",
+                lambda r, e=enclosed: e(r) and r["latency"] == 0.0,
+                lambda r: r["outcome"] in DECLARED,
+            )
+            t.rate(
+                f"timeouts on `enclosed`, lidar {rng:g} m{seeds}",
+                lambda r, e=enclosed: e(r) and r["latency"] == 0.0,
+                lambda r: r["outcome"] == Outcome.TIMEOUT,
+            )
+
+    def reachable(r) -> bool:
+        return r["family"] != "enclosed" and r["optimal_length"] is not None
+
+    conditions = _conditions(grid, every)
+    if open_families:
+        t.rate(
+            f"false no_path / unreachable, every condition ({len(conditions)}; distinct episodes)",
+            reachable,
+            lambda r: r["outcome"] in DECLARED,
+        )
+
+        def bound_held(r):
+            return r.get(f"{r['agent']}_bound_held") is False
+
+        t.rate(
+            f"Bug bound violations (successful Bug1/Bug2 episodes; {scope})",
+            lambda r: open_cell(r) and r.get(f"{r['agent']}_bound_held") is not None,
+            bound_held,
+        )
+
+    t.section("hardware")
+    t.text("needs", lambda a: NEEDS.get(a, "-"))
     if open_families and "" in errors and grid.ranges:
         for rng in (*grid.ranges, 4.0):
-
-            def at(a, rng=rng):
-                rs = [
-                    r
-                    for r in rows
-                    if r["agent"] == a
-                    and r["lidar_range"] == rng
+            t.rate(
+                f"success, exact map, lidar {rng:g} m ({seeds_said(ranged_n)})",
+                lambda r, rng=rng: (
+                    r["lidar_range"] == rng
+                    and r["latency"] == 0.0
                     and r["map_error"] == ""
                     and r["family"] != "enclosed"
                     and int(r["seed"]) - grid.seed < RANGE_SEEDS
-                ]
-                return _pct(sum(r["outcome"] == Outcome.SUCCESS for r in rs), len(rs))
-
-            row(f"success, exact map, lidar {rng:g} m ({seeds_said(grid.range_seeds)})", at)
+                ),
+                _success,
+            )
     for e in complications:
         if e.startswith("odom") or e.startswith("lidar_noise"):
-            row(f"success, exact map + `{e}` ({first})", complication(e))
-    counts = defaultdict(lambda: defaultdict(int))
-    for r in open_rows:
-        counts[r["agent"]][r["outcome"]] += 1
-    if open_rows:
+            t.rate(f"success, exact map + `{e}` ({first})", *complication(e))
+    lines += t.lines
+
+    if open_families and conditions:
+        lines += ["", "False no_path / declared_unreachable where the world has a path, by condition:", ""]
+        f = Table(every)
+        for label, keep in conditions:
+            f.rate(label, lambda r, keep=keep: keep(r) and reachable(r), lambda r: r["outcome"] in DECLARED)
+        lines += f.lines
+
+    counts: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+    for a in AGENT_ORDER:
+        for r in distinct([r for r in every if r["agent"] == a and open_cell(r)]):
+            counts[a][r["outcome"]] += 1
+    if counts:
         excluded = ", `enclosed` excluded" if "enclosed" in grid.families else ""
-        lines += ["", f"Outcomes ({scope}{excluded}):", ""]
+        lines += ["", f"Outcomes, distinct episodes ({scope}{excluded}):", ""]
         for a in AGENT_ORDER:
             lines.append(f"- {a}: " + ", ".join(f"{o} {n}" for o, n in sorted(counts[a].items())))
+    errs = sum(r["outcome"] == Outcome.ERROR for r in rows)
+    if errs:
+        lines += [
+            "",
+            f"{errs} episode{'s' if errs > 1 else ''} ended in an error (no result): left out of every rate.",
+        ]
     return "\n".join(lines) + "\n"
 
 
-def timing_table(timings: list[dict], wall: float, episodes: int, workers: int, backend: str) -> str:
+def _conditions(grid: Grid, every: list[dict]) -> list[tuple[str, object]]:
+    """Every condition the grid ran, as (label, cell filter): map errors, knowledge levels, complications,
+    lidar ranges and latencies."""
+    out = []
+    ran = {(r["map_error"], r["lidar_range"], r["latency"]) for r in every}
+    for e in dict.fromkeys((*grid.errors, *grid.knowledge, *grid.complications)):
+        if (e, 4.0, 0.0) in ran:
+            out.append(
+                (
+                    f"`{e or 'exact map'}`",
+                    lambda r, e=e: r["map_error"] == e and r["lidar_range"] == 4.0 and r["latency"] == 0.0,
+                )
+            )
+    for rng in grid.ranges:
+        out.append(
+            (
+                f"exact map, lidar {rng:g} m",
+                lambda r, rng=rng: r["map_error"] == "" and r["lidar_range"] == rng,
+            )
+        )
+    for lat in grid.latencies:
+        out.append(
+            (
+                f"`{grid.latency_under}`, latency {lat:g} s",
+                lambda r, lat=lat: r["map_error"] == grid.latency_under and r["latency"] == lat,
+            )
+        )
+    return out
+
+
+def _ms(v) -> float | None:
+    return None if v in (None, "") else float(v)
+
+
+def timing_table(timings: list[dict], wall: float, ran: int, episodes: int, runner, backend: str) -> str:
+    """``timing.md``: per agent, the median over episodes of each episode's wall-clock figures, and the
+    worst episode's."""
     by = defaultdict(list)
     for t in timings:
         by[t["agent"]].append(t)
     lines = [
         "# Run-time figures (wall clock: machine-dependent)",
         "",
-        f"{episodes} episodes in {wall / 60:.1f} min on {workers} workers ({backend}).",
+        f"{ran} of {episodes} episodes run in {wall / 60:.1f} min on {runner!r} ({backend}); per episode "
+        "its median (p50) and p99 act() time, then the median over episodes and the worst episode.",
         "",
-        "| agent | ms to first motion (median) | ms per act() p50 | p99 | reset ms (median) |",
-        "|---|---|---|---|---|",
+        "| agent | ms to first motion (median) | act() p50, median of episodes "
+        "| act() p99, median of episodes | worst episode's p99 | slowest act() | reset ms (median) |",
+        "|---|---|---|---|---|---|---|",
     ]
     for a in AGENT_ORDER:
-        ts = by[a]
+        ts = [t for t in by[a] if _ms(t.get("act_p50_ms")) is not None]
         if not ts:
             continue
-        first = [t["first_motion_ms"] for t in ts if t["first_motion_ms"] is not None]
-        acts = [x for t in ts for x in t["acts"]]
+
+        def med(key, ts=ts):
+            v = [_ms(t[key]) for t in ts if _ms(t[key]) is not None]
+            return statistics.median(v) if v else None
+
+        worst = max(_ms(t["act_p99_ms"]) for t in ts)
+        slowest = max(_ms(t["act_max_ms"]) for t in ts)
         lines.append(
-            f"| {a} | {_f(statistics.median(first) if first else None, '.1f')} | "
-            f"{_f(float(np.percentile(acts, 50)) if acts else None, '.2f')} | "
-            f"{_f(float(np.percentile(acts, 99)) if acts else None, '.2f')} | "
-            f"{statistics.median(t['reset_ms'] for t in ts):.1f} |"
+            f"| {a} | {_f(med('first_motion_ms'), '.1f')} | {_f(med('act_p50_ms'))} | "
+            f"{_f(med('act_p99_ms'))} | {worst:.2f} | {slowest:.1f} | {_f(med('reset_ms'), '.1f')} |"
         )
     return "\n".join(lines) + "\n"
 

@@ -40,8 +40,7 @@ from typing import Any
 from planner.errors import UsageError
 from planner.scene import printable
 from sim.constants import Outcome
-from sim.experiments.rows import Job, episode_row, key_of
-from sim.output.progress import episodes_bar
+from sim.experiments.rows import episode_row
 from sim.output.provenance import identity
 
 RETRIES = 1
@@ -398,28 +397,4 @@ def read_log(path: Path, fields: Sequence[str], key_fields: Sequence[str], index
         seen.add(k)
         if values[fields.index("outcome")] != Outcome.ERROR:
             out[k] = line.rstrip("\r\n") + "\r\n"
-    return out
-
-
-def run_all(fn, jobs: list, workers: int) -> list:
-    """``[fn(j) for j in jobs]``, in order, on the crash-safe pool of ``workers`` processes (:func:`sweep`: an
-    episode that raises, or whose worker dies, runs again), with a progress bar on a terminal. An episode that
-    fails twice ends the run with a one-line error naming it."""
-    out: list = [None] * len(jobs)
-    bar = episodes_bar(len(jobs))
-    pool = Pool(workers)
-    try:
-        results = sweep(fn, jobs, pool, range(len(jobs)))
-        try:
-            for k, result in results:
-                if isinstance(result, Failure):
-                    name = "/".join(key_of(jobs[k])) if isinstance(jobs[k], Job) else str(k)
-                    raise RuntimeError(f"episode {name} failed twice: {result.error}")
-                out[k] = result
-                bar.update()
-        finally:
-            results.close()
-    finally:
-        pool.close()
-        bar.close()
     return out

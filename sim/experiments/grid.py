@@ -5,6 +5,7 @@ the command line reads its defaults.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from planner.errors import UsageError
@@ -53,6 +54,14 @@ RANGES = (1.0, 2.0)
 """Lidar ranges of the hardware row besides the default 4 m [m]."""
 
 
+LATENCIES = (0.1, 0.5)
+"""Latencies added to every decision [s], run under :data:`LATENCY_UNDER` on the complication seeds."""
+
+
+LATENCY_UNDER = "dynamic:3,0.3"
+"""The complication the latency sweep runs under (moving discs: where being late matters)."""
+
+
 RANGE_SEEDS = 5
 """Seeds per family of the hardware row's short-range runs [-]."""
 
@@ -71,10 +80,17 @@ class Grid:
     """Lidar ranges of the hardware row besides 4 m (exact map, the first :data:`RANGE_SEEDS` seeds) [m]."""
     complications: tuple[str, ...] = COMPLICATIONS
     """Complications beyond the map, with the exact map on the first :data:`COMPLICATION_SEEDS` seeds."""
+    latencies: tuple[float, ...] = LATENCIES
+    """Latencies added to every decision, each run under ``latency_under`` on the complication seeds [s]."""
+    latency_under: str = LATENCY_UNDER
     episodes: int = 20
     """Seeds per family [-]."""
     seed: int = 0
     backend: str = "pybullet"
+    think: str = "model"
+    """How deliberation is charged to simulated time (:mod:`sim.episode.think`)."""
+    max_time: float | None = None
+    """Every episode's limit in simulated time (None: the env's, 300 s) [s]."""
 
     @property
     def complication_seeds(self) -> int:
@@ -109,6 +125,29 @@ class Grid:
                 raise UsageError(
                     f"qfree architectures: --ranges: each is 0.5 to 30 m and not the default 4 m, got {r:g}"
                 )
+        from sim.episode.think import MAX_LATENCY, THINK_MODES
+
+        if self.think not in THINK_MODES:
+            raise UsageError(
+                f"qfree architectures: --think: one of {', '.join(THINK_MODES)}, got {self.think!r}"
+            )
+        for v in self.latencies:
+            if not 0.0 < v <= MAX_LATENCY:
+                raise UsageError(
+                    f"qfree architectures: --latencies: each above 0 and at most {MAX_LATENCY:g} s, got {v:g}"
+                )
+        if len(set(self.latencies)) != len(self.latencies):
+            raise UsageError("qfree architectures: --latencies: a latency is named twice")
+        if self.latencies and self.think == "none":
+            raise UsageError(
+                "qfree architectures: --latencies: a latency needs thinking charged (--think model or "
+                "measured); add --latencies none"
+            )
+        parse_ops(self.latency_under, "--latency-under")
+        if self.max_time is not None and not (
+            math.isfinite(self.max_time) and 1.0 <= self.max_time <= 3600.0
+        ):
+            raise UsageError(f"qfree architectures: --max-time: 1 to 3600 s, got {self.max_time:g}")
         if self.episodes < 1:
             raise UsageError(f"qfree architectures: --episodes: at least 1, got {self.episodes}")
 
@@ -119,11 +158,13 @@ class Grid:
             return sep.join(v or "none" for v in values) or "none"
 
         ranges = ",".join(f"{r:g}" for r in self.ranges) or "none"
+        latencies = ",".join(f"{v:g}" for v in self.latencies) or "none"
         return (
             f'qfree architectures --out DIR --families {",".join(self.families)} --errors "'
             f'{listed(self.errors)}" --knowledge "{listed(self.knowledge)}" --ranges {ranges} '
             f'--complications "{listed(self.complications)}" --episodes {self.episodes} --seed {self.seed} '
-            f"--backend {self.backend}"
+            f"--latencies {latencies} --backend {self.backend} --think {self.think}"
+            + ("" if self.max_time is None else f" --max-time {self.max_time:g}")
         )
 
 

@@ -1,6 +1,8 @@
 """Maps that are wrong: the scene flags, the seeded perturbations, the planned agent failing honestly, the
 hybrid agent reaching the goal anyway, and the measured Criteria For Selection table."""
 
+import csv
+import io
 import json
 
 import pytest
@@ -14,6 +16,7 @@ from sim.cli import main
 from sim.episode.config import EpisodeConfig
 from sim.episode.loop import run_episode
 from sim.episode.report import run_scene
+from sim.episode.think import rates_said
 
 
 def scene_dict(obstacles, start=(1.0, 3.0), goal=(9.0, 3.0), bounds=(0, 0, 10, 6), name="held"):
@@ -213,6 +216,7 @@ def test_with_a_perfect_map_hybrid_matches_planned(family, index):
 
 def test_the_criteria_table_is_deterministic(tmp_path):
     outs = []
+    names = ("episodes.csv", "cells.csv", "criteria.md", "knowledge.png")
     for k in range(2):
         out = tmp_path / str(k)
         argv = [
@@ -227,27 +231,52 @@ def test_the_criteria_table_is_deterministic(tmp_path):
             "2",
         ]
         argv += ["--errors", "none;no_map", "--backend", "kinematic"]
-        argv += ["--complications", "odom:0.05"]
+        argv += ["--complications", "odom:0.05", "--latencies", "none"]
         assert main(argv) == 0
-        outs.append([(out / f).read_bytes() for f in ("episodes.csv", "criteria.md", "knowledge.png")])
+        outs.append([(out / f).read_bytes() for f in names])
     assert outs[0] == outs[1]
-    table = outs[0][1].decode()
+    table = outs[0][2].decode()
     assert "| **correctness and completeness** |" in table and "hybrid: hybrid" in table
     assert "reactive: vfh" in table and "behavior-based: subsumption" in table
+    assert "**behavior-based** (best; median)" in table
     assert "| success, exact map + `odom:0.05` (the first seed) |" in table
-    assert "| success (pooled over the 2 map errors) |" in table
+    assert "| success, pooled (1 family; pooled over the 2 map errors) |" in table
     assert "`enclosed`" not in table and "first 5" not in table  # said of this grid only
+    assert "counted-work model (`--think model`)" in table
     assert table.startswith(
         "# Criteria For Selection, measured\n\n`qfree architectures --out DIR --families u-trap --errors "
         '"none;no_map" --knowledge "unmapped:0.75" --ranges 1,2 --complications "odom:0.05" --episodes 1 '
-        "--seed 0 --backend kinematic`: 8 agents on the same seeded scenes (`u-trap`; 1 seed from 0 each)"
+        "--seed 0 --latencies none --backend kinematic --think model`: 8 agents on the same seeded scenes "
+        "(`u-trap`; 1 seed from 0 each)"
     )
-    rows = outs[0][0].decode().splitlines()
-    assert rows[0].startswith("family,scene,seed,map_error,agent,lidar_range,outcome")
-    cells = {tuple(r.split(",")[3:6:2]) for r in rows[1:]}  # (map_error, lidar_range)
-    assert cells == {("", "4.0"), ("no_map", "4.0"), ("unmapped:0.75", "4.0"), ("", "1.0"), ("", "2.0")} | {
-        ("odom:0.05", "4.0")
+    rows = list(csv.DictReader(io.StringIO(outs[0][0].decode())))
+    assert list(rows[0])[:8] == [
+        "episode",
+        "family",
+        "scene",
+        "seed",
+        "map_error",
+        "agent",
+        "lidar_range",
+        "latency",
+    ]
+    assert [int(r["episode"]) for r in rows] == list(range(len(rows)))  # one row per distinct episode
+    cells = list(csv.DictReader(io.StringIO(outs[0][1].decode())))
+    assert {(c["condition"], c["lidar_range"]) for c in cells} == {
+        ("", "4.0"),
+        ("no_map", "4.0"),
+        ("unmapped:0.75", "4.0"),
+        ("", "1.0"),
+        ("", "2.0"),
+        ("odom:0.05", "4.0"),
     }
+    by = {int(r["episode"]): r for r in rows}
+    for c in cells:  # each cell names an episode of its agent, run with the map error it stands for or none
+        r = by[int(c["episode"])]
+        assert (r["agent"], r["family"], r["lidar_range"]) == (c["agent"], c["family"], c["lidar_range"])
+        assert r["map_error"] in (c["condition"], "")
+    reactive = [c for c in cells if c["agent"] == "bug0" and c["lidar_range"] == "4.0"]
+    assert len(reactive) == 4 and len({c["episode"] for c in reactive}) == 2  # map errors share; odom not
 
 
 def test_architectures_runs_exactly_the_cells_its_flags_ask_for(tmp_path, capsys):
@@ -256,13 +285,29 @@ def test_architectures_runs_exactly_the_cells_its_flags_ask_for(tmp_path, capsys
     (tmp_path / "knowledge.png").write_bytes(b"a chart of an earlier grid")
     argv = ["architectures", "--out", str(tmp_path), "--families", "convex-sparse", "--errors", "none"]
     argv += ["--episodes", "1", "--knowledge", "none", "--ranges", "none", "--complications", "none"]
-    assert main([*argv, "--backend", "kinematic", "--workers", "1"]) == 0
-    assert "8 episodes (8 grid cells)" in capsys.readouterr().err
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["criteria.md", "episodes.csv", "timing.md"]
+    assert main([*argv, "--latencies", "none", "--backend", "kinematic", "--workers", "1"]) == 0
+    assert "8 episodes (8 grid cells) in" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "cells.csv",
+        "criteria.md",
+        "episodes.csv",
+        "sweep.json",
+        "timing.csv",
+        "timing.md",
+    ]
     table = (tmp_path / "criteria.md").read_text()
     command = table.split("`")[1]
     assert command.startswith("qfree architectures --out DIR --families convex-sparse --errors")
-    table = table.replace(command, "")
-    for unsaid in ("pooled", "enclosed", "complication", "lidar 1", "knowledge.png", "first 5", "seeds"):
+    table = table.replace(command, "").replace(rates_said(), "")  # the model's calibration is not the grid's
+    for unsaid in (
+        "pooled",
+        "enclosed",
+        "complication",
+        "lidar 1",
+        "knowledge.png",
+        "first 5",
+        "seeds",
+        "latency",
+    ):
         assert unsaid not in table, unsaid
     assert "under the map error exact." in table and "| success, map: exact |" in table

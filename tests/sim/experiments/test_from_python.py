@@ -46,14 +46,17 @@ def test_architectures_from_python_writes_what_the_command_line_writes(tmp_path)
         knowledge=(),
         ranges=(),
         complications=(),
+        latencies=(),
         episodes=1,
         backend="kinematic",
     )
     result = architectures(grid, tmp_path / "py", workers=1)
     argv = ["architectures", "--families", "u-trap", "--errors", "none;no_map", "--knowledge", "none"]
-    argv += ["--ranges", "none", "--complications", "none", "--episodes", "1", "--backend", "kinematic"]
+    argv += ["--ranges", "none", "--complications", "none", "--latencies", "none", "--episodes", "1"]
+    argv += ["--backend", "kinematic"]
     assert main([*argv, "--workers", "1", "--out", str(tmp_path / "cli")]) == 0
-    for name in ("criteria.md", "episodes.csv"):
+    for name in ("criteria.md", "episodes.csv", "cells.csv"):
         assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
     assert (tmp_path / "py" / "criteria.md").read_text() == result.table
-    assert result.episodes == 10 and len(result.rows) == 16  # a reactive agent's episode fills both cells
+    assert result.episodes == len(result.rows) == 10 and len(result.cells) == 16  # a reactive agent's
+    # episode stands for both map errors: one row, two cells

@@ -19,6 +19,7 @@ import psutil
 import pytest
 
 from sim.cli import main
+from sim.experiments.architectures import _run as real_run
 from sim.experiments.engines import Dask, Failure, Pool, run_job, sweep
 from tests.helpers import ROOT, run_cli
 
@@ -131,17 +132,29 @@ def test_an_interrupted_sweep_keeps_its_rows_in_one_line_and_resumes(tmp_path, g
     assert (out / "episodes.csv").read_bytes() == (tmp_path / "whole" / "episodes.csv").read_bytes()
 
 
-def test_run_all_of_the_architectures_grid_names_an_episode_that_fails_twice():
-    from planner.scene import load_scene
-    from sim.experiments.engines import run_all
-    from sim.experiments.rows import job
+def test_an_architectures_episode_that_fails_twice_is_an_error_row_left_out_of_every_rate(
+    tmp_path, monkeypatch
+):
+    import sim.experiments.architectures as arch
 
-    jobs = [job(a, load_scene("u_trap"), "bundled", 0, "kinematic", max_steps=20) for a in ("bug2", "bug0")]
-    with pytest.raises(
-        RuntimeError, match=r"episode bundled/u_trap/0/bug0/ failed twice: RuntimeError: a simu"
-    ):
-        run_all(failing, jobs, 2)
-    assert [r[0]["outcome"] for r in run_all(run_job, jobs, 2)] == ["timeout", "timeout"]
+    monkeypatch.setattr(arch, "_run", bug0_fails)  # the pool's forked workers inherit it
+    argv = ["architectures", "--out", str(tmp_path), "--families", "u-trap", "--errors", "none"]
+    argv += ["--episodes", "1", "--knowledge", "none", "--ranges", "none", "--complications", "none"]
+    assert main([*argv, "--latencies", "none", "--backend", "kinematic", "--max-time", "5"]) == 0
+    rows = list(csv.DictReader(io.StringIO((tmp_path / "episodes.csv").read_text())))
+    bad = [r for r in rows if r["outcome"] == "error"]
+    assert [r["agent"] for r in bad] == ["bug0"] and bad[0]["error"] == "RuntimeError: a simulated crash"
+    table = (tmp_path / "criteria.md").read_text()
+    assert "1 episode ended in an error (no result): left out of every rate." in table
+    success = next(line for line in table.splitlines() if line.startswith("| success, map: exact |"))
+    assert success.split(" | ")[2] == "-"  # bug0's column: no episode with a result
+
+
+def bug0_fails(job):
+    """The architectures grid's episode, but bug0's raises every time (module level: workers import it)."""
+    if job.config.agent == "bug0":
+        raise RuntimeError("a simulated crash")
+    return real_run(job)
 
 
 def raising(job):

@@ -1,0 +1,196 @@
+"""The Criteria table's numbers are what its files say: every k/n of criteria.md is recomputed here from
+episodes.csv and cells.csv (n the distinct episodes behind the cell, by an implementation of its own); the
+grid runs on the sweep engines, and an interrupted run resumed gives the uninterrupted run's files, byte for
+byte."""
+
+from __future__ import annotations
+
+import csv
+import io
+import re
+import signal
+
+import psutil
+import pytest
+
+from planner.errors import UsageError
+from sim.cli import main
+from sim.experiments.grid import AGENT_ORDER, Grid
+from tests.helpers import run_cli
+
+GRID = ["architectures", "--families", "u-trap,convex-sparse,enclosed", "--episodes", "1", "--max-time", "60"]
+GRID += ["--errors", "none;no_map;blocker:1", "--knowledge", "none", "--ranges", "2"]
+GRID += ["--complications", "dynamic:3,0.3;odom:0.05", "--latencies", "0.5", "--backend", "kinematic"]
+"""A small grid with every kind of cell: shared map errors, a blocker, a complication, a short lidar, a
+latency and the enclosed family."""
+
+
+@pytest.fixture(scope="module")
+def grid(tmp_path_factory):
+    out = tmp_path_factory.mktemp("grid")
+    assert main([*GRID, "--workers", "2", "--out", str(out)]) == 0
+    return out
+
+
+def read(path):
+    return list(csv.DictReader(io.StringIO(path.read_text())))
+
+
+def table_rows(text: str) -> dict[str, list[str]]:
+    """criteria.md's table rows by label (the first table's; the by-condition table's prefixed 'false: ')."""
+    out: dict[str, list[str]] = {}
+    prefix = ""
+    for line in text.splitlines():
+        if line.startswith("False no_path"):
+            prefix = "false: "
+        if line.startswith("| ") and not line.startswith("| criterion"):
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            out[prefix + cells[0]] = cells[1:]
+    return out
+
+
+def behind(cells, rows, agent, keep) -> list[dict]:
+    """The distinct episodes (not errors) behind an agent's cells that ``keep`` accepts."""
+    ids = {int(c["episode"]) for c in cells if c["agent"] == agent and keep(c)}
+    return [rows[i] for i in sorted(ids) if rows[i]["outcome"] != "error"]
+
+
+def test_every_rate_counts_the_distinct_episodes_behind_it(grid):
+    rows = {int(r["episode"]): r for r in read(grid / "episodes.csv")}
+    cells = read(grid / "cells.csv")
+    table = table_rows((grid / "criteria.md").read_text())
+    base = lambda c: c["lidar_range"] == "4.0" and c["latency"] == "0.0"  # noqa: E731
+    opened = lambda c: base(c) and c["family"] != "enclosed"  # noqa: E731
+    first = lambda c: int(c["seed"]) < 1  # noqa: E731
+    reach = lambda r: r["optimal_length"] != ""  # noqa: E731
+    ok = lambda r: r["outcome"] == "success"  # noqa: E731
+    declared = lambda r: r["outcome"] in ("no_path", "declared_unreachable")  # noqa: E731
+    errors = ("", "no_map", "blocker:1")
+    expect = {
+        "success, pooled (2 families; pooled over the 3 map errors)": (
+            lambda c: opened(c) and c["condition"] in errors,
+            ok,
+        ),
+        "success, `u-trap`, exact map": (
+            lambda c: base(c) and c["family"] == "u-trap" and c["condition"] == "",
+            ok,
+        ),
+        "success, `convex-sparse`, exact map": (
+            lambda c: base(c) and c["family"] == "convex-sparse" and c["condition"] == "",
+            ok,
+        ),
+        "success, map: no_map": (lambda c: opened(c) and c["condition"] == "no_map", ok),
+        "success, map: blocker:1": (lambda c: opened(c) and c["condition"] == "blocker:1", ok),
+        "success, exact map + `dynamic:3,0.3` (the first seed)": (
+            lambda c: opened(c) and c["condition"] == "dynamic:3,0.3" and first(c),
+            ok,
+        ),
+        "success, `dynamic:3,0.3`, latency 0.5 s per decision (the first seed)": (
+            lambda c: c["latency"] == "0.5" and c["condition"] == "dynamic:3,0.3",
+            ok,
+        ),
+        "correct no_path / declared_unreachable on `enclosed`, lidar 2 m; the first seed": (
+            lambda c: c["family"] == "enclosed" and c["lidar_range"] == "2.0" and c["condition"] == "",
+            declared,
+        ),
+        "correct no_path / declared_unreachable on `enclosed`, lidar 4 m": (
+            lambda c: c["family"] == "enclosed" and base(c) and c["condition"] == "",
+            declared,
+        ),
+        "success, exact map, lidar 2 m (the first seed)": (
+            lambda c: c["family"] != "enclosed" and c["lidar_range"] == "2.0",
+            ok,
+        ),
+        "false: `odom:0.05`": (lambda c: c["condition"] == "odom:0.05" and base(c), declared),
+        "false: `no_map`": (lambda c: c["condition"] == "no_map" and base(c), declared),
+    }
+    for label, (keep, hit) in expect.items():
+        assert label in table, label
+        for a, cell in zip(AGENT_ORDER, table[label], strict=False):
+            rs = behind(cells, rows, a, keep)
+            if label.startswith("false: "):
+                rs = [r for r in rs if reach(r) and r["family"] != "enclosed"]
+            k, n = sum(map(hit, rs)), len(rs)
+            assert cell.startswith(f"{k}/{n} ("), (label, a, cell, k, n)
+    # the pooled row of a map-free agent counts its shared episode once: n is the worlds plus the blockers'
+    pooled = table["success, pooled (2 families; pooled over the 3 map errors)"]
+    bug0 = pooled[AGENT_ORDER.index("bug0")]
+    planned = pooled[AGENT_ORDER.index("planned")]
+    assert re.match(r"\d+/4 \(", bug0) and re.match(r"\d+/6 \(", planned), (bug0, planned)
+
+
+def test_the_architecture_columns_aggregate_their_agents(grid):
+    table = table_rows((grid / "criteria.md").read_text())
+    row = table["success, map: no_map"]
+    agents = dict(zip(AGENT_ORDER, row, strict=False))
+    arch = row[len(AGENT_ORDER) :]
+    rates = {
+        a: int(agents[a].split("(")[1].split(" ")[0]) for a in ("bug1", "bug2", "tangentbug", "subsumption")
+    }
+    best = max(rates.values())
+    assert re.match(rf"\w+ {best} %; ", arch[2]), arch[2]
+    assert arch[0] == agents["planned"].split("(")[1].split(")")[0]  # one agent: its rate
+
+
+def test_the_latency_sweep_and_thinking_rows_exist(grid):
+    text = (grid / "criteria.md").read_text()
+    table = table_rows(text)
+    assert "success, `dynamic:3,0.3`, latency 0 s per decision (the first seed)" in table
+    first = table["time to first motion (simulated, median; exact map)"]
+    for a in ("planned", "hybrid"):
+        assert float(first[AGENT_ORDER.index(a)].split(" ")[0]) > 0, (a, first)
+    assert "decisions per simulated second (median; exact map)" in table
+    rows = read(grid / "episodes.csv")
+    late = [r for r in rows if r["latency"] == "0.5" and r["decisions"]]
+    assert late and all(float(r["think_p50"]) >= 0.5 for r in late)
+
+
+def test_an_interrupted_grid_resumes_to_the_same_files(grid, tmp_path):
+    out = tmp_path / "o"
+    p = run_cli(*GRID, "--workers", "2", "--out", str(out))
+    deadline_rows = 6
+    import time
+
+    t0 = time.time()
+    while (out / "episodes.csv").exists() is False or (out / "episodes.csv").read_text().count(
+        "\n"
+    ) < deadline_rows:
+        assert p.poll() is None, p.communicate()
+        assert time.time() - t0 < 300
+        time.sleep(0.05)
+    workers = psutil.Process(p.pid).children()
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    _, alive = psutil.wait_procs(workers, timeout=10)
+    assert not alive
+    assert not (out / "criteria.md").exists()
+    assert main([*GRID, "--workers", "2", "--out", str(out), "--resume"]) == 0
+    for name in ("episodes.csv", "cells.csv", "criteria.md"):
+        assert (out / name).read_bytes() == (grid / name).read_bytes(), name
+
+
+def test_resume_refuses_another_grid(grid, tmp_path, capsys):
+    out = tmp_path / "o"
+    (out).mkdir()
+    for name in ("episodes.csv", "timing.csv", "sweep.json"):
+        (out / name).write_bytes((grid / name).read_bytes())
+    argv = [*GRID, "--out", str(out), "--resume", "--seed", "5"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "--resume:" in err and "sweep.json: command: the grid there had" in err
+
+
+def test_grid_options_are_checked():
+    with pytest.raises(UsageError, match="--think: one of none, model, measured"):
+        Grid(think="fast")
+    with pytest.raises(UsageError, match="--latencies: a latency needs thinking charged"):
+        Grid(think="none")
+    with pytest.raises(UsageError, match="--latencies: each above 0"):
+        Grid(latencies=(-1.0,))
+    assert (
+        Grid(think="none", latencies=())
+        .command()
+        .endswith("--latencies none --backend pybullet --think none")
+    )
