@@ -68,6 +68,13 @@ def add(sub) -> None:
         "wall clock, or not at all (default: %(default)s)",
     )
     a.add_argument(
+        "--time-limit",
+        choices=("theory", "fixed"),
+        default=default.time_limit,
+        help="theory: Bug1, Bug2 and planned end where their path bound says they must have finished; fixed: "
+        "every agent at --max-time (default: %(default)s)",
+    )
+    a.add_argument(
         "--max-time",
         type=float,
         default=None,
@@ -139,6 +146,7 @@ def main(args) -> int:
         backend=args.backend,
         think=args.think,
         max_time=args.max_time,
+        time_limit=args.time_limit,
     )
     from sim.experiments.architectures import architectures  # the simulator, when a grid runs
 

@@ -22,6 +22,9 @@ from sim.episode.think import MAX_LATENCY, THINK_MODES
 from sim.world.noise import Noise
 from sim.world.robot import robot_problem as body_problem
 
+TIME_LIMITS = ("fixed", "theory")
+"""How an episode's time limit is set (:attr:`EpisodeConfig.time_limit`)."""
+
 MIN_LIDAR_RANGE, MAX_LIDAR_RANGE = 0.5, 30.0
 """The lidar ranges an episode may have [m]."""
 
@@ -77,6 +80,9 @@ class EpisodeConfig:
     counted-work model, deterministic) or ``measured`` (the wall clock)."""
     latency: float = 0.0
     """A fixed cost added to every decision when thinking is charged [s]."""
+    time_limit: str = "fixed"
+    """``fixed``: every episode ends at ``max_steps`` (300 s by default); ``theory``: an agent whose algorithm
+    bounds its path (Bug1, Bug2, planned) ends at the limit its bound gives (:mod:`sim.episode.budget`)."""
     by: str = field(default="the simulator", compare=False)
     """Who builds it, named in its errors (``qfree run``)."""
 
@@ -121,6 +127,8 @@ class EpisodeConfig:
             return f"{self.by}: latency: must be 0 to {MAX_LATENCY:g} s, got {self.latency!r}"
         if self.latency and self.think == "none":
             return f"{self.by}: latency: a latency needs thinking charged (think model or measured)"
+        if self.time_limit not in TIME_LIMITS:
+            return f"{self.by}: time_limit: must be one of {', '.join(TIME_LIMITS)}, got {self.time_limit!r}"
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             return f"{self.by}: seed: must be a whole number >= 0, got {self.seed!r}"
         try:

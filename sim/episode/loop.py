@@ -23,6 +23,7 @@ from planner.scene import Scene
 from sim.agents import REGISTRY, AgentConfig, Given, make_agent, work
 from sim.constants import Outcome
 from sim.env.nav import NavEnv
+from sim.episode.budget import CAP_S, Budget
 from sim.episode.config import EpisodeConfig
 from sim.episode.think import Clock, model_seconds
 from sim.output.video import Mp4Writer
@@ -66,6 +67,9 @@ class EpisodeResult:
     agent's reset), ``first_motion_ms`` (reset until the first non-zero action), ``act_ms`` (every
     ``act()``) and, with ``think="measured"``, ``decisions``: each decision's cost [s] and the work it counted
     (:mod:`sim.agents.work`; ``scripts/calibrate_think.py`` fits the model to them)."""
+    time_limit_s: float | None = None
+    """With ``time_limit="theory"`` and an agent whose algorithm bounds its path: the limit its bound gave at
+    the end [s] (:mod:`sim.episode.budget`; None: the fixed limit)."""
     think: dict | None = None
     """With thinking charged (``config.think``, :mod:`sim.episode.think`): its mode, decisions, total cost
     [s], the share of the episode spent thinking, and the p50, p99 and largest decision cost [s]."""
@@ -113,13 +117,20 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
     if config.video:
         fps = config.fps if not kinematic_video else config.control_hz
         writer = Mp4Writer(video_to, config.size, fps)
+    budget = None
+    max_steps = config.max_steps
+    still = all(
+        o.motion is None for o in config.world.as_world().obstacles
+    )  # the bounds assume a still world
+    if config.time_limit == "theory" and Budget.applies(config.agent) and still:
+        max_steps = round(CAP_S * config.control_hz)  # the bound's limit ends it sooner
     env = NavEnv(
         scene=config.world.as_world(),
         lidar=LidarConfig(range_max=config.lidar_range),
         backend=config.backend,
         render_mode="rgb_array" if kinematic_video else None,
         size=config.size,
-        max_steps=config.max_steps,
+        max_steps=max_steps,
         control_hz=config.control_hz,
         proofs=config.proofs,
         fps=config.fps,
@@ -131,6 +142,9 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
     try:
         obs, info = env.reset(seed=config.seed)
         agent = make_agent(config.agent, agent_config(env, config))
+        if max_steps != config.max_steps:
+            budget = Budget(env.scene, config.agent, agent.cfg)
+        limit_s = None
         thinking = config.think != "none"
         clock = Clock(env.dt) if thinking else None
         before = work.snapshot()
@@ -183,6 +197,11 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
             if terminated or truncated:
                 outcome = Outcome(info["outcome"])  # success, collision or timeout, as the env ends episodes
                 break
+            if budget is not None:
+                limit_s = budget.limit_s(agent)
+                if limit_s is not None and steps * env.dt >= limit_s - 1e-9:
+                    outcome = Outcome.TIMEOUT  # past what its theory allows
+                    break
         env.flush_frames()
         x, y = env.trail[-1][1:3]
         result = EpisodeResult(
@@ -206,6 +225,7 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
             timing={"reset_ms": reset_ms, "first_motion_ms": first_motion_ms, "act_ms": act_ms}
             | ({"decisions": traced} if traced else {}),
             think=None if clock is None else clock.summary(steps * env.dt) | {"mode": config.think},
+            time_limit_s=limit_s if budget is not None else None,
         )
         if writer is not None:
             writer.close()

@@ -50,6 +50,7 @@ from planner.perturb import parse_ops
 from planner.scene import printable
 from sim.agents import REGISTRY
 from sim.constants import DECLARED, Outcome
+from sim.episode.budget import BASE_S, CAP_S, SLACK
 from sim.episode.config import EpisodeConfig
 from sim.episode.think import rates_said
 from sim.experiments.engines import Failure, csv_line, engine, read_log, same_qfree, sweep
@@ -81,9 +82,10 @@ NEEDS = {
 THINK_FIELDS = ["decisions", "think_time", "think_share", "think_p50", "think_p99"]
 """Per episode with thinking charged: decisions, their total cost [s], the share of the episode's time spent
 thinking, the p50 and p99 decision cost [s]."""
-FIELDS_ALL = ["episode", *FIELDS[:5], "lidar_range", "latency", *FIELDS[5:], *THINK_FIELDS]
+FIELDS_ALL = ["episode", *FIELDS[:5], "lidar_range", "latency", *FIELDS[5:], *THINK_FIELDS, "time_limit"]
 """``episodes.csv``'s columns: one row per distinct episode (``map_error`` is the perturbation its world and
-map were run with: ``""`` for a map-free agent's episode that stands for several map errors)."""
+map were run with: ``""`` for a map-free agent's episode that stands for several map errors; ``time_limit``
+the limit its theory gave, empty where the fixed limit held)."""
 CELL_FIELDS = ["episode", "family", "seed", "agent", "condition", "lidar_range", "latency"]
 """``cells.csv``'s columns: which episode stands for which (condition, lidar range, latency) of an agent."""
 TIMING_FIELDS = [
@@ -156,7 +158,11 @@ def grid_jobs(grid: Grid) -> tuple[list[Job], list[Cell]]:
                             j = replace(
                                 j,
                                 config=replace(
-                                    j.config, lidar_range=lidar, think=grid.think, latency=latency
+                                    j.config,
+                                    lidar_range=lidar,
+                                    think=grid.think,
+                                    latency=latency,
+                                    time_limit=grid.time_limit,
                                 ),
                             )
                             distinct[key] = len(jobs)
@@ -187,6 +193,7 @@ def _run(j: Job) -> tuple[dict, dict, dict]:
         "think_share": None if t.get("share") is None else round(t["share"], 6),
         "think_p50": None if t.get("p50_s") is None else round(t["p50_s"], 6),
         "think_p99": None if t.get("p99_s") is None else round(t["p99_s"], 6),
+        "time_limit": None if r.time_limit_s is None else round(r.time_limit_s, 3),
     }
     return row, timing, identity()
 
@@ -475,6 +482,15 @@ def _header(grid: Grid) -> list[str]:
             "Thinking is charged to simulated time by the wall clock (`--think measured`: not reproducible);"
             " while an agent thinks the robot keeps its last command."
         )
+    cap = "300 s" if grid.max_time is None else f"{grid.max_time:g} s"
+    if grid.time_limit == "theory":
+        said.append(
+            f"Bug1, Bug2 and planned end at the limit their path bound gives ({BASE_S:g} s + {SLACK:g} x the "
+            f"bound over their speed, at most {CAP_S:g} s, re-read as they meet obstacles; `time_limit` in "
+            f"`episodes.csv`), in a world that stands still; every other episode at the fixed {cap}."
+        )
+    elif grid.max_time is not None:
+        said.append(f"Every episode ends at {cap} of simulated time.")
     said.append(
         "Every rate is k/n (p %) [Wilson 95 %], n the distinct episodes behind it (`cells.csv` maps the "
         "cells to the episodes of `episodes.csv`); an architecture's column gives its best agent's rate and "
@@ -704,6 +720,23 @@ def criteria(rows: list[dict], cells, grid: Grid) -> str:
             f"false no_path / unreachable, every condition ({len(conditions)}; distinct episodes)",
             reachable,
             lambda r: r["outcome"] in DECLARED,
+        )
+
+        bounded = ("bug1", "bug2", "planned")
+        if grid.time_limit == "theory":
+            t.rate(
+                "timeouts past the limit the theory gives (Bug1, Bug2, planned: a broken promise; every "
+                "condition, still worlds)",
+                lambda r: r["agent"] in bounded and r["time_limit"] is not None,
+                lambda r: r["outcome"] == Outcome.TIMEOUT,
+            )
+        cap = "the fixed limit" if grid.max_time is None else f"the fixed {grid.max_time:g} s"
+        t.rate(
+            f"timeouts at {cap} ("
+            + ("agents without a bound, and moving worlds; " if grid.time_limit == "theory" else "")
+            + "every condition)",
+            lambda r: r["time_limit"] is None,
+            lambda r: r["outcome"] == Outcome.TIMEOUT,
         )
 
         def bound_held(r):

@@ -89,6 +89,9 @@ class Grid:
     backend: str = "pybullet"
     think: str = "model"
     """How deliberation is charged to simulated time (:mod:`sim.episode.think`)."""
+    time_limit: str = "theory"
+    """``theory``: Bug1, Bug2 and planned end at the limit their bound gives (:mod:`sim.episode.budget`);
+    ``fixed``: every agent at ``max_time``."""
     max_time: float | None = None
     """Every episode's limit in simulated time (None: the env's, 300 s) [s]."""
 
@@ -144,6 +147,12 @@ class Grid:
                 "measured); add --latencies none"
             )
         parse_ops(self.latency_under, "--latency-under")
+        from sim.episode.config import TIME_LIMITS
+
+        if self.time_limit not in TIME_LIMITS:
+            raise UsageError(
+                f"qfree architectures: --time-limit: one of {', '.join(TIME_LIMITS)}, got {self.time_limit!r}"
+            )
         if self.max_time is not None and not (
             math.isfinite(self.max_time) and 1.0 <= self.max_time <= 3600.0
         ):
@@ -163,7 +172,8 @@ class Grid:
             f'qfree architectures --out DIR --families {",".join(self.families)} --errors "'
             f'{listed(self.errors)}" --knowledge "{listed(self.knowledge)}" --ranges {ranges} '
             f'--complications "{listed(self.complications)}" --episodes {self.episodes} --seed {self.seed} '
-            f"--latencies {latencies} --backend {self.backend} --think {self.think}"
+            f"--latencies {latencies} --backend {self.backend} --think {self.think} "
+            f"--time-limit {self.time_limit}"
             + ("" if self.max_time is None else f" --max-time {self.max_time:g}")
         )
 

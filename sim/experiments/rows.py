@@ -5,8 +5,8 @@ Bug bounds (Lumelsky & Stepanov 1987), for a robot that passes between two bodie
 plus margin fits and follows boundaries at up to ``follow_distance``: the obstacles it meets are the connected
 parts of the bodies grown by that half-width, nearest to its hit points; p_i bounds the walk around one (its
 ring's length, plus 2 pi times the extra following distance for an outer ring) and n_i is the number of times
-the M-line crosses its ring (:func:`met_rings`). Bug1: length <= D + 1.5 sum p_i; Bug2: length <= D + 0.5
-sum n_i p_i. SPL follows Anderson et al. 2018.
+the M-line crosses its ring (:func:`sim.episode.budget.met_rings`). Bug1: length <= D + 1.5 sum p_i; Bug2:
+length <= D + 0.5 sum n_i p_i. SPL follows Anderson et al. 2018.
 """
 
 from __future__ import annotations
@@ -16,8 +16,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import shapely
-from shapely.geometry import LineString, Point, box
 
 from planner.perturb import describe
 from planner.perturb import perturb as apply
@@ -25,6 +23,7 @@ from planner.plan import DISC_CSPACE
 from planner.scene import Scene
 from sim.agents import AgentConfig
 from sim.constants import CONTROL_HZ, LIDAR_RANGE, SWEEP_VIDEO_SIZE, Outcome
+from sim.episode.budget import bug_bounds, met_rings  # noqa: F401  (met_rings: re-exported)
 from sim.episode.config import EpisodeConfig
 from sim.episode.loop import EpisodeResult, run_episode
 from sim.output.files import OutputSet
@@ -123,52 +122,6 @@ def job(
         by="qfree compare",
     )
     return Job(config, family, describe(tuple(perturb)), video)
-
-
-def met_rings(scene: Scene, hits, follow: float, passing: float) -> list[tuple[LineString, float]]:
-    """The obstacles the robot met, as (ring, p): their boundary rings and the length p of a walk around them.
-
-    The robot passes between two bodies only where its half-width plus margin (``passing``) fits on both
-    sides, so the obstacles it can circle are the connected parts of the bodies grown by ``passing`` (the
-    arena's walls are one body), and their boundaries are the rings of that union: the C-space boundary of the
-    lecture, for a robot whose reference distance is ``passing``. The ring met at a hit point or a followed
-    boundary point is the one nearest to it. The robot walks that ring at up to ``follow``
-    instead: an offset of delta outward lengthens a closed curve by at most 2 pi delta (an outer ring) and an
-    offset inward only shortens it (a ring round a room), so p = length + 2 pi (follow - passing) for an
-    outer ring and the length for an inner one.
-    """
-    xmin, ymin, xmax, ymax = scene.bounds
-    walls = box(xmin - 1, ymin - 1, xmax + 1, ymax + 1).difference(box(xmin, ymin, xmax, ymax))
-    grown = shapely.get_parts(
-        shapely.union_all(
-            [b.buffer(passing, quad_segs=16) for b in (walls, *(o.polygon for o in scene.obstacles))]
-        )
-    )
-    rings = [
-        (ring, outer)
-        for g in grown
-        for ring, outer in [(g.exterior, True)] + [(i, False) for i in g.interiors]
-    ]
-    met: dict[int, tuple[LineString, float]] = {}
-    for h in hits:
-        k = min(range(len(rings)), key=lambda i: rings[i][0].distance(Point(h)))
-        ring, outer = rings[k]
-        met[k] = (ring, ring.length + (2 * math.pi * max(0.0, follow - passing) if outer else 0.0))
-    return list(met.values())
-
-
-def bug_bounds(scene: Scene, hits, follow: float, passing: float) -> tuple[float, float]:
-    """(Bug1 bound, Bug2 bound) for an episode's hit points and followed boundary points."""
-    d = math.dist(scene.start[:2], scene.goal)
-    met = met_rings(scene, hits, follow, passing)
-    mline = LineString([scene.start[:2], scene.goal])
-    b1 = d + 1.5 * sum(p for _, p in met)
-    b2 = d
-    for ring, p in met:
-        inter = mline.intersection(ring)
-        n = len(shapely.get_parts(inter)) if not inter.is_empty else 0
-        b2 += 0.5 * n * p
-    return b1, b2
 
 
 def episode_row(job: Job) -> dict:

@@ -112,6 +112,14 @@ def test_every_rate_counts_the_distinct_episodes_behind_it(grid):
                 rs = [r for r in rs if reach(r) and r["family"] != "enclosed"]
             k, n = sum(map(hit, rs)), len(rs)
             assert cell.startswith(f"{k}/{n} ("), (label, a, cell, k, n)
+    # the theory's limits: every bounded agent's still-world episode has one, and its timeouts are counted
+    label = next(k for k in table if k.startswith("timeouts past the limit the theory gives"))
+    for a, cell in zip(AGENT_ORDER, table[label], strict=False):
+        rs = [r for r in rows.values() if r["agent"] == a and r["time_limit"] and r["outcome"] != "error"]
+        if a in ("bug1", "bug2", "planned"):
+            assert rs and all("dynamic" not in r["map_error"] for r in rs)
+        k = sum(r["outcome"] == "timeout" for r in rs)
+        assert cell.startswith(f"{k}/{len(rs)} (") if rs else cell == "-", (a, cell)
     # the pooled row of a map-free agent counts its shared episode once: n is the worlds plus the blockers'
     pooled = table["success, pooled (2 families; pooled over the 3 map errors)"]
     bug0 = pooled[AGENT_ORDER.index("bug0")]
@@ -192,5 +200,5 @@ def test_grid_options_are_checked():
     assert (
         Grid(think="none", latencies=())
         .command()
-        .endswith("--latencies none --backend pybullet --think none")
+        .endswith("--latencies none --backend pybullet --think none --time-limit theory")
     )
