@@ -25,9 +25,11 @@ from sim.control.pursuit import PursuitConfig
 
 @dataclass(frozen=True, slots=True)
 class Given:
-    """What an agent is given at reset besides the observation: the map (``None`` for a reactive agent)."""
+    """What an agent is given at reset besides the observation: the map (``None`` for a reactive agent) and
+    the episode's seed (for an agent that draws at random)."""
 
     map: Scene | None = None
+    seed: int = 0
 
 
 @dataclass(frozen=True, slots=True)

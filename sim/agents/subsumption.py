@@ -1,26 +1,33 @@
-"""A subsumption agent (Brooks 1986): layers of behaviours, the higher ones subsuming the lower.
+"""A subsumption agent as Brooks layered it (1986): levels of competence, no world model.
 
-Each layer is a small module that reads the scan and proposes a command, or nothing. Brooks' two ways for a
-higher layer to subsume a lower one are both here:
+Brooks' robot was built bottom up, each level a working robot on its own and each higher level added on top
+of it, reading the sensors itself and reaching into the lower level only through two kinds of node:
 
-- **suppression** (a node on an output line): when a higher layer proposes a command it replaces the lower
-  layer's on the way to the motors;
-- **inhibition** (a node on a line, without a replacement): a layer silences a line, and nothing flows.
+- **suppression** (a node on an input line): a higher module's output replaces the lower one's for as long
+  as the higher one keeps sending;
+- **inhibition** (a node on an output line): a higher module silences a line, and nothing flows.
 
-The layers, from the bottom:
+The levels here, from the bottom (the first three are his; the fourth gives the robot the task of this
+testbed, a goal):
 
-0. ``avoid``: ``runaway`` turns away from the nearest return within ``danger`` (the reflex of the bottom
-   level), and ``collide`` *inhibits* forward motion of whatever command reaches the motors when the body
-   would come within ``body_margin`` of a return in the next step (it sits last, so no layer can override it);
-1. ``follow``: when the way to the goal is blocked, keeps the blocking boundary on the right at
-   ``follow_distance`` (a :class:`~sim.agents.follower.BoundaryFollower`) and *suppresses* ``runaway``;
-2. ``seek``: when the corridor toward the goal is free, heads for it and *suppresses* ``follow``; while
-   ``follow`` has followed for less than ``leave_after`` it *inhibits* ``seek`` (a boundary is not left
-   the moment it is met).
+0. **avoid**: ``feelforce`` sums a repulsive force from every return within ``DANGER`` (inverse square of
+   the distance, away from it); ``runaway`` turns the robot along that force when it is strong; ``collide``
+   *inhibits* the forward motion of whatever command reaches the motors when the body would come within
+   ``body_margin`` of a return in the next step (it sits last: no level overrides it);
+1. **wander**: every ``WANDER_S`` (drawn at random, seeded by the episode) a new heading, near the current
+   one; ``avoid`` adds the repulsive force to it and *suppresses* ``runaway``'s heading;
+2. **follow** (explore): when the way ahead is blocked, keep that boundary on the right at
+   ``follow_distance`` (a :class:`~sim.agents.follower.BoundaryFollower`) and *suppress* wander; a bout
+   ends when its time runs out (``BOUT_S``, drawn at random), and ``follow`` then *inhibits* itself and
+   ``seek`` for as long, so that wander takes the robot elsewhere;
+3. **seek**: while the corridor toward the goal is free, head for it and *suppress* follow and wander; for
+   ``leave_after`` metres after a bout of following began, seek is *inhibited* (a boundary is not left the
+   moment it is met).
 
-Nothing plans and nothing is remembered beyond the follower's boundary point and how far it has followed: the
-agent behaves like Bug0 and loops in the same traps, which it reports as Bug0 does (a second hit within
-``hit_repeat`` of an earlier one).
+It keeps no map, no hit points and no memory of where it has been: a few timers, the follower's tracked
+point and its random generator (:meth:`Subsumption.stats` says which level drove each step). So unlike Bug0
+it never declares a loop (it cannot know it is in one): where Bug0 circles back to a hit point and stops, the
+random bouts and wander can take this one out of the trap, or it wanders until the episode's limit.
 """
 
 from __future__ import annotations
@@ -32,12 +39,21 @@ import numpy as np
 
 from sim.agents.base import AgentBase, Given, register
 from sim.agents.follower import BoundaryFollower
-from sim.agents.motion import to_goal
-from sim.agents.scan import Scan
-from sim.constants import Outcome
+from sim.agents.motion import steer, to_goal
+from sim.agents.scan import Scan, wrap
 
-DANGER = 0.3
-"""Returns nearer than this to the centre make ``runaway`` turn away [m]."""
+DANGER = 0.45
+"""Returns nearer than this push the robot away (``feelforce``) [m]."""
+RUNAWAY_FORCE = 8.0
+"""A force this strong makes ``runaway`` turn along it [1/m^2]."""
+WANDER_S = (4.0, 10.0)
+"""Wander picks a new heading after a time drawn from this range [s]..."""
+WANDER_TURN = math.pi / 2
+"""...within this of the current heading [rad]."""
+BOUT_S = (3.0, 60.0)
+"""A bout of following lasts a time drawn from this range [s]..."""
+REST_S = (2.0, 6.0)
+"""...and follow is then inhibited for a time drawn from this one [s]."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,42 +63,82 @@ class Command:
     source: str
 
 
-class Runaway:
-    """Layer 0: turn away from the nearest return inside ``DANGER``."""
+def feelforce(scan: Scan) -> np.ndarray:
+    """The repulsive force of the returns within DANGER, in the robot frame: sum of -p / |p|^3."""
+    pts = scan.points
+    if not len(pts):
+        return np.zeros(2)
+    d = np.hypot(pts[:, 0], pts[:, 1])
+    near = (d < DANGER) & (d > 1e-6)
+    if not near.any():
+        return np.zeros(2)
+    p, dn = pts[near], d[near]
+    return -(p / dn[:, None] ** 3).sum(axis=0)
 
-    def propose(self, scan: Scan) -> Command | None:
-        if not scan.hit.any() or float(scan.ranges.min()) >= DANGER:
+
+class Runaway:
+    """Level 0: when the force is strong, turn along it (and creep)."""
+
+    def propose(self, scan: Scan, force: np.ndarray) -> Command | None:
+        if float(np.hypot(*force)) < RUNAWAY_FORCE:
             return None
-        k = int(np.argmin(scan.ranges))
-        away = scan.bearings[k] + math.pi
-        away = math.atan2(math.sin(away), math.cos(away))
+        away = math.atan2(force[1], force[0])
         return Command(0.05 * max(0.0, math.cos(away)), scan.cfg.steer_gain * away, "runaway")
 
 
-class Follow:
-    """Layer 1: follow the boundary in the way to the goal, on the right hand."""
+class Wander:
+    """Level 1: a random heading (world frame) every few seconds, plus the force: ``avoid``."""
 
-    def __init__(self) -> None:
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+        self.heading: float | None = None
+        self.left = 0.0
+
+    def propose(self, scan: Scan, force: np.ndarray) -> Command:
+        c = scan.cfg
+        th = scan.pose[2]
+        self.left -= c.dt
+        if self.heading is None or self.left <= 0.0:
+            self.heading = th + float(self.rng.uniform(-WANDER_TURN, WANDER_TURN))
+            self.left = float(self.rng.uniform(*WANDER_S))
+        want = np.array([math.cos(self.heading - th), math.sin(self.heading - th)]) + 0.05 * force
+        v, omega = steer(scan, wrap(math.atan2(want[1], want[0])))
+        return Command(v, omega, "wander")
+
+
+class Follow:
+    """Level 2: follow the boundary ahead on the right for a bout, then stand down as long."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
         self.follower = BoundaryFollower()
         self.active = False
         self.followed = 0.0
+        self.left = 0.0
+        self.rest = 0.0
 
-    def propose(self, scan: Scan, hits: list) -> Command | None:
+    def propose(self, scan: Scan) -> Command | None:
         c = scan.cfg
+        if self.rest > 0.0:  # inhibited after a bout
+            self.rest -= c.dt
+            return None
         if not self.active:
             if not scan.blocked_ahead():
                 return None
-            p = scan.position
-            hits.append((float(p[0]), float(p[1])))
             self.active, self.followed = True, 0.0
+            self.left = float(self.rng.uniform(*BOUT_S))
             self.follower.start(scan.blocking_point())
+        self.left -= c.dt
+        if self.left <= 0.0:
+            self.active, self.rest = False, float(self.rng.uniform(*REST_S))
+            return None
         self.followed += abs(scan.speed) * c.dt
         v, omega = self.follower.step(scan, "right")
         return Command(v, omega, "follow")
 
 
 class Seek:
-    """Layer 2: head for the goal while the corridor to it is free."""
+    """Level 3: head for the goal while the corridor to it is free."""
 
     def propose(self, scan: Scan) -> Command | None:
         c = scan.cfg
@@ -95,31 +151,33 @@ class Seek:
 
 @register("subsumption", order=45)
 class Subsumption(AgentBase):
-    """Subsumption (Brooks 1986): avoid < follow < seek, by suppression and inhibition."""
+    """Subsumption (Brooks 1986): avoid < wander < follow < seek, by suppression and inhibition; no model."""
 
     def reset(self, obs: dict, given: Given) -> None:
         super().reset(obs, given)
-        self.runaway, self.follow, self.seek = Runaway(), Follow(), Seek()
+        rng = np.random.default_rng([given.seed, 1986])
+        self.runaway, self.wander, self.follow, self.seek = Runaway(), Wander(rng), Follow(rng), Seek()
         self.walked = self.follow.follower.walked
         self.sources: dict[str, int] = {}
 
     def act(self, obs: dict) -> np.ndarray:
         c = self.cfg
         scan = Scan.of(obs, c)
-        out = self.runaway.propose(scan)  # layer 0
-        hits = len(self.hits)
-        follow = self.follow.propose(scan, self.hits)  # layer 1
-        if len(self.hits) > hits and any(math.dist(self.hits[-1], h) < c.hit_repeat for h in self.hits[:-1]):
-            self.status = Outcome.LOOP  # met the same boundary point again: the Bug0 trap
+        force = feelforce(scan)
+        out = self.runaway.propose(scan, force)  # level 0
+        out = self.wander.propose(scan, force) or out  # level 1: avoid suppresses runaway
+        was = self.follow.active
+        follow = self.follow.propose(scan)  # level 2
+        if self.follow.active and not was:
+            p = scan.position
+            self.hits.append((float(p[0]), float(p[1])))  # where a bout began (for the bounds' reading)
         if follow is not None:
-            out = follow  # suppression: follow replaces runaway
-        inhibited = self.follow.active and self.follow.followed <= c.leave_after
-        seek = None if inhibited else self.seek.propose(scan)  # layer 2 (inhibited just after a hit)
+            out = follow  # suppresses wander
+        inhibited = self.follow.active  # a bout of following holds the goal off until its time runs out
+        seek = None if inhibited else self.seek.propose(scan)  # level 3
         if seek is not None:
-            out = seek  # suppression: seek replaces follow
+            out = seek  # suppresses follow and wander
             self.follow.active = False
-        if out is None:
-            out = Command(c.cruise, 0.0, "forward")
         v = out.v
         if not scan.clear_after(0.0, max(v, 0.0) * c.dt + c.body_margin):  # collide inhibits forward motion
             v = 0.0
@@ -127,5 +185,5 @@ class Subsumption(AgentBase):
         return self.action(v, out.omega)
 
     def stats(self) -> dict:
-        """Control steps won by each behaviour (``runaway``, ``follow``, ``seek``, ``forward``)."""
+        """Control steps won by each level (``runaway``, ``wander``, ``follow``, ``seek``)."""
         return {"behaviours": dict(sorted(self.sources.items()))}

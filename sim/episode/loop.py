@@ -21,6 +21,8 @@ import numpy as np
 
 from planner.scene import Scene
 from sim.agents import REGISTRY, AgentConfig, Given, make_agent, work
+from sim.agents.state import EVERY as STATE_EVERY
+from sim.agents.state import look_ahead_m, state_bytes
 from sim.constants import Outcome
 from sim.env.nav import NavEnv
 from sim.episode.budget import CAP_S, Budget
@@ -67,6 +69,11 @@ class EpisodeResult:
     agent's reset), ``first_motion_ms`` (reset until the first non-zero action), ``act_ms`` (every
     ``act()``) and, with ``think="measured"``, ``decisions``: each decision's cost [s] and the work it counted
     (:mod:`sim.agents.work`; ``scripts/calibrate_think.py`` fits the model to them)."""
+    state_bytes: int = 0
+    """The most memory the agent held between decisions, sampled every
+    :data:`sim.agents.state.EVERY` decisions and at the end [B] (:func:`sim.agents.state.state_bytes`)."""
+    look_ahead_m: float = 0.0
+    """The farthest point of a path it committed to, from where it stood, over the same samples [m]."""
     time_limit_s: float | None = None
     """With ``time_limit="theory"`` and an agent whose algorithm bounds its path: the limit its bound gave at
     the end [s] (:mod:`sim.episode.budget`; None: the fixed limit)."""
@@ -149,7 +156,9 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
         clock = Clock(env.dt) if thinking else None
         before = work.snapshot()
         t0 = time.perf_counter()
-        agent.reset(obs, Given(map=config.agent_map if REGISTRY[config.agent].uses_map else None))
+        agent.reset(
+            obs, Given(map=config.agent_map if REGISTRY[config.agent].uses_map else None, seed=config.seed)
+        )
         reset_ms = 1000 * (time.perf_counter() - t0)
         act_ms: list[float] = []
         traced: list[tuple[float, dict]] = []  # measured: each decision's wall clock and counted work
@@ -162,6 +171,7 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
         steps = 0
         outcome = None
         command = np.zeros(2, np.float32)  # what the robot executes while the agent thinks
+        held, ahead = state_bytes(agent), look_ahead_m(agent, obs["pose"])  # sampled as it decides
         while True:
             if agent.status != Outcome.RUNNING:
                 outcome = Outcome(agent.status)  # what the agent declared
@@ -171,6 +181,9 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
                 action = agent.act(obs)
                 wall = time.perf_counter() - t1
                 act_ms.append(1000 * wall)
+                if len(act_ms) % STATE_EVERY == 1:
+                    held = max(held, state_bytes(agent))
+                    ahead = max(ahead, look_ahead_m(agent, obs["pose"]))
                 if clock is None:
                     command, ready = action, steps * env.dt
                 else:
@@ -203,6 +216,7 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
                     outcome = Outcome.TIMEOUT  # past what its theory allows
                     break
         env.flush_frames()
+        held = max(held, state_bytes(agent))
         x, y = env.trail[-1][1:3]
         result = EpisodeResult(
             agent=config.agent,
@@ -226,6 +240,8 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
             | ({"decisions": traced} if traced else {}),
             think=None if clock is None else clock.summary(steps * env.dt) | {"mode": config.think},
             time_limit_s=limit_s if budget is not None else None,
+            state_bytes=held,
+            look_ahead_m=ahead,
         )
         if writer is not None:
             writer.close()

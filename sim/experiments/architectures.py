@@ -82,7 +82,17 @@ NEEDS = {
 THINK_FIELDS = ["decisions", "think_time", "think_share", "think_p50", "think_p99"]
 """Per episode with thinking charged: decisions, their total cost [s], the share of the episode's time spent
 thinking, the p50 and p99 decision cost [s]."""
-FIELDS_ALL = ["episode", *FIELDS[:5], "lidar_range", "latency", *FIELDS[5:], *THINK_FIELDS, "time_limit"]
+FIELDS_ALL = [
+    "episode",
+    *FIELDS[:5],
+    "lidar_range",
+    "latency",
+    *FIELDS[5:],
+    *THINK_FIELDS,
+    "time_limit",
+    "state_bytes",
+    "look_ahead",
+]
 """``episodes.csv``'s columns: one row per distinct episode (``map_error`` is the perturbation its world and
 map were run with: ``""`` for a map-free agent's episode that stands for several map errors; ``time_limit``
 the limit its theory gave, empty where the fixed limit held)."""
@@ -194,6 +204,8 @@ def _run(j: Job) -> tuple[dict, dict, dict]:
         "think_p50": None if t.get("p50_s") is None else round(t["p50_s"], 6),
         "think_p99": None if t.get("p99_s") is None else round(t["p99_s"], 6),
         "time_limit": None if r.time_limit_s is None else round(r.time_limit_s, 3),
+        "state_bytes": r.state_bytes,
+        "look_ahead": round(r.look_ahead_m, 3),
     }
     return row, timing, identity()
 
@@ -748,6 +760,23 @@ def criteria(rows: list[dict], cells, grid: Grid) -> str:
             bound_held,
         )
 
+    t.section("what places it (measured)")
+    placed = _placement(every, grid)
+    t.text(
+        "uses the map (given it at reset: the registry's, by construction)",
+        lambda a: _yes(REGISTRY[a].uses_map),
+    )
+    t.text(
+        f"state kept between decisions (median over episodes; largest) ({scope})",
+        lambda a: placed[a]["state"],
+    )
+    t.rate(
+        f"episodes whose committed path reaches beyond the lidar's range ({scope})",
+        open_cell,
+        lambda r: float(r["look_ahead"] or 0.0) > float(r["lidar_range"]),
+    )
+    t.text("placed by these numbers (rule below the table)", lambda a: placed[a]["column"])
+
     t.section("hardware")
     t.text("needs", lambda a: NEEDS.get(a, "-"))
     if open_families and "" in errors and grid.ranges:
@@ -767,6 +796,7 @@ def criteria(rows: list[dict], cells, grid: Grid) -> str:
         if e.startswith("odom") or e.startswith("lidar_noise"):
             t.rate(f"success, exact map + `{e}` ({first})", *complication(e))
     lines += t.lines
+    lines += ["", PLACEMENT_RULE]
 
     if open_families and conditions:
         lines += ["", "False no_path / declared_unreachable where the world has a path, by condition:", ""]
@@ -791,6 +821,43 @@ def criteria(rows: list[dict], cells, grid: Grid) -> str:
             f"{errs} episode{'s' if errs > 1 else ''} ended in an error (no result): left out of every rate.",
         ]
     return "\n".join(lines) + "\n"
+
+
+REACTIVE_BYTES = 1024
+"""An agent whose median state is under this keeps a few numbers: reactive by the measure [B]."""
+PLACEMENT_RULE = (
+    "Placed by the numbers: an agent whose committed path reaches beyond its lidar in some episode plans "
+    "past what it senses: hybrid if it also replans on what it senses (replans in some episode), else "
+    f"deliberative; one that does not keeps either a few numbers (median state under {REACTIVE_BYTES} B: "
+    "reactive) or modes, hit points and a followed boundary (behavior-based); within a factor 2 of that "
+    "threshold it is a borderline case, and says so."
+)
+
+
+def _yes(b: bool) -> str:
+    return "yes" if b else "no"
+
+
+def _placement(every: list[dict], grid: Grid) -> dict[str, dict[str, str]]:
+    """Per agent, its state figures and the column its measured numbers put it in (:data:`PLACEMENT_RULE`)."""
+    out = {}
+    for a in AGENT_ORDER:
+        rs = distinct([r for r in every if r["agent"] == a and r["map_error"] in grid.errors])
+        sizes = [int(r["state_bytes"]) for r in rs if r.get("state_bytes") is not None]
+        if not sizes:
+            out[a] = {"state": "-", "column": "-"}
+            continue
+        med = statistics.median(sizes)
+        beyond = any(float(r["look_ahead"] or 0.0) > float(r["lidar_range"]) for r in rs)
+        replans = any((r.get("replans") or 0) > 0 for r in rs)
+        if beyond:
+            column = "hybrid" if replans else "deliberative"
+        else:
+            column = "reactive" if med < REACTIVE_BYTES else "behavior-based"
+            if REACTIVE_BYTES / 2 <= med < 2 * REACTIVE_BYTES:
+                column += " (borderline)"
+        out[a] = {"state": f"{med / 1024:.1f} KiB; {max(sizes) / 1024:.1f} KiB", "column": column}
+    return out
 
 
 def _conditions(grid: Grid, every: list[dict]) -> list[tuple[str, object]]:

@@ -1,5 +1,6 @@
 """VFH (its histogram, VFH+'s candidates, hysteresis and stall detector) and the
-subsumption agent (each layer wins where it should; collide inhibits every layer's forward motion)."""
+subsumption agent (each level wins where it should; collide inhibits every level's forward motion; it gets out
+of the trap Bug0 loops in, never declares, and draws from the episode's seed)."""
 
 import math
 
@@ -133,14 +134,30 @@ def test_subsumption_collide_inhibits_forward_motion():
     assert v == 0.0
 
 
-def test_subsumption_loops_in_the_u_trap_as_bug0_does_and_passes_open_scenes():
+def test_subsumption_gets_out_of_the_u_trap_where_bug0_loops_and_passes_open_scenes():
+    """Brooks' layers with no world model: a bout of wall following holds the goal off until its random
+    time runs out, so one long enough takes the robot round the trap that Bug0 circles back into."""
     u = rotated_u_trap(2.0, 2.0, 0.2, 0.7, 1.5, 1.5, 0.1)
     rows = {a: one_row(a, u, "test", 0, "kinematic") for a in ("subsumption", "bug0")}
-    assert rows["subsumption"]["outcome"] == rows["bug0"]["outcome"] == "loop"
+    assert rows["bug0"]["outcome"] == "loop"
+    assert rows["subsumption"]["outcome"] == "success" and rows["subsumption"]["contacts"] == 0
     box = [(4, 2), (5, 2), (5, 3), (4, 3)]
     open_scene = make([box], (1, 2.5), (8, 2.6), bounds=(0, 0, 9, 5), radius=0.18)
     row = one_row("subsumption", open_scene, "test", 0, "kinematic")
     assert row["outcome"] == "success" and row["contacts"] == 0
+
+
+def test_subsumption_never_declares_and_draws_from_the_episode_seed():
+    """It cannot know it is trapped (no memory of where it has been): in an enclosure it wanders to the
+    limit; its random bouts and headings come from the episode's seed (the same seed, the same walk)."""
+    from planner.generate import generate_scene
+
+    enclosed = generate_scene("enclosed", 0, 0)
+    row = one_row("subsumption", enclosed, "enclosed", 0, "kinematic", max_steps=600)
+    assert row["outcome"] == "timeout"
+    trap = generate_scene("u-trap", 900, 1)
+    a, b, c = (one_row("subsumption", trap, "u-trap", seed, "kinematic") for seed in (1, 1, 2))
+    assert a == b and a["path_length"] != c["path_length"]
 
 
 @pytest.mark.parametrize("agent", ["vfh", "subsumption"])

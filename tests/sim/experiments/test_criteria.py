@@ -140,6 +140,17 @@ def test_the_architecture_columns_aggregate_their_agents(grid):
     assert arch[0] == agents["planned"].split("(")[1].split(")")[0]  # one agent: its rate
 
 
+def test_the_agents_are_placed_by_what_was_measured(grid):
+    table = table_rows((grid / "criteria.md").read_text())
+    placed = dict(zip(AGENT_ORDER, table["placed by these numbers (rule below the table)"], strict=False))
+    assert placed["planned"] == "deliberative" and placed["hybrid"] == "hybrid"  # it replans without a map
+    assert placed["bug1"].startswith("behavior-based") and placed["bug2"].startswith("behavior-based")
+    rows = read(grid / "episodes.csv")
+    assert all(int(r["state_bytes"]) > 0 for r in rows if r["outcome"] != "error")
+    beyond = [r for r in rows if float(r["look_ahead"]) > float(r["lidar_range"])]
+    assert beyond and {r["agent"] for r in beyond} <= {"planned", "hybrid"}
+
+
 def test_the_latency_sweep_and_thinking_rows_exist(grid):
     text = (grid / "criteria.md").read_text()
     table = table_rows(text)
