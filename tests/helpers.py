@@ -65,3 +65,22 @@ def one_row(
     from sim.experiments.rows import episode_row, job  # at use: the CLI helpers import no simulator
 
     return episode_row(job(agent, scene, family, seed, backend, **options))
+
+
+def rows_in(path: Path) -> int:
+    """Rows of a CSV log so far (0 before it exists)."""
+    try:
+        return max(0, path.read_text().count("\n") - 1)
+    except FileNotFoundError:
+        return 0
+
+
+def wait_rows(path: Path, n: int, p: subprocess.Popen, timeout: float = 120) -> None:
+    """Wait until the sweep ``p`` has logged ``n`` rows in ``path`` (it must still be running)."""
+    import time
+
+    deadline = time.time() + timeout
+    while rows_in(path) < n:
+        assert p.poll() is None, p.communicate()
+        assert time.time() < deadline, "the sweep wrote too few rows in time"
+        time.sleep(0.05)

@@ -53,7 +53,7 @@ from sim.constants import DECLARED, Outcome
 from sim.episode.budget import BASE_S, CAP_S, SLACK
 from sim.episode.config import EpisodeConfig
 from sim.episode.think import rates_said
-from sim.experiments.engines import Failure, csv_line, engine, read_log, same_qfree, sweep
+from sim.experiments.engines import Failure, csv_line, engine, logged, read_log
 from sim.experiments.grid import (
     AGENT_ORDER,
     ARCHITECTURES,
@@ -63,10 +63,9 @@ from sim.experiments.grid import (
     knowledge_levels,
     seeds_said,
 )
-from sim.experiments.rows import FIELDS, Job, episode, error_row, job, key_of, row_of
+from sim.experiments.rows import FIELDS, INT_FIELDS, Job, episode, error_row, job, parse_row, row_of
 from sim.experiments.stats import wilson
 from sim.output.files import OutputSet, output_path, prepare_dir
-from sim.output.progress import episodes_bar
 from sim.output.provenance import identity
 
 NEEDS = {
@@ -110,6 +109,7 @@ TIMING_FIELDS = [
     "acts",
 ]
 """``timing.csv``'s columns: each episode's wall-clock figures (machine-dependent)."""
+COMMAND = "qfree architectures"
 OUTPUTS = ("episodes.csv", "cells.csv", "timing.csv", "criteria.md", "timing.md", "knowledge.png")
 
 
@@ -261,7 +261,7 @@ def architectures(
             timed = {k: v for k, v in timed.items() if k in done}
     header = csv_line(dict(zip(FIELDS_ALL, FIELDS_ALL, strict=True)), FIELDS_ALL)
     timing_header = csv_line(dict(zip(TIMING_FIELDS, TIMING_FIELDS, strict=True)), TIMING_FIELDS)
-    runner = engine(workers, cluster)  # a cluster of another qfree is refused before any file is written
+    runner = engine(workers, cluster, COMMAND)  # a cluster of another qfree is refused before any file
     todo = [k for k in range(len(jobs)) if k not in done]
     wall0 = time.perf_counter()
     try:
@@ -272,42 +272,27 @@ def architectures(
                 timing_header + "".join(timed[k] for k in sorted(timed)), newline=""
             )
             files.commit(replaces=[output_path(out, n, x) for n, x in _outputs_made_at_the_end()])
-        bar = episodes_bar(len(jobs), len(done))
-        failed = 0
-        try:
-            with (
-                open(log_path, "a", newline="", encoding="utf-8") as log,
-                open(timing_path, "a", newline="", encoding="utf-8") as tlog,
-            ):
-                results = sweep(_run, jobs, runner, todo)
-                try:
-                    for k, result in results:
-                        if isinstance(result, Failure):
-                            row = error_row(jobs[k], result.error) | _cell_of(jobs[k])
-                            timing: dict = {}
-                            failed += 1
-                        else:
-                            row, timing, ran = result
-                            same_qfree(
-                                f"the worker that ran episode {'/'.join(key_of(jobs[k]))}",
-                                ran,
-                                "--cluster",
-                            )
-                        row["episode"] = k
-                        timing = timing | {"episode": k, "agent": row["agent"], "outcome": row["outcome"]}
-                        # the timing line first: an episode whose row is logged has its timing
-                        timed[k] = csv_line(timing, TIMING_FIELDS)
-                        tlog.write(timed[k])
-                        tlog.flush()
-                        done[k] = csv_line(row, FIELDS_ALL)
-                        log.write(done[k])
-                        log.flush()
-                        bar.update()
-                        bar.set_postfix_str(f"failed {failed}", refresh=False)
-                finally:
-                    results.close()
-        finally:
-            bar.close()
+        with (
+            open(log_path, "a", newline="", encoding="utf-8") as log,
+            open(timing_path, "a", newline="", encoding="utf-8") as tlog,
+        ):
+
+            def record(k: int, result) -> None:
+                if isinstance(result, Failure):
+                    row, timing = error_row(jobs[k], result.error) | _cell_of(jobs[k]), {}
+                else:
+                    row, timing, _ = result
+                row["episode"] = k
+                timing = timing | {"episode": k, "agent": row["agent"], "outcome": row["outcome"]}
+                # the timing line first: an episode whose row is logged has its timing
+                timed[k] = csv_line(timing, TIMING_FIELDS)
+                tlog.write(timed[k])
+                tlog.flush()
+                done[k] = csv_line(row, FIELDS_ALL)
+                log.write(done[k])
+                log.flush()
+
+            logged(_run, jobs, runner, todo, len(done), record, COMMAND)
     finally:
         runner.close()
     wall = time.perf_counter() - wall0
@@ -372,27 +357,13 @@ def _same_grid(state_path: Path, state: dict) -> None:
             )
 
 
-TEXT = frozenset({"family", "scene", "map_error", "agent", "outcome", "checks_run", "error"})
-INTS = frozenset(
-    {"episode", "seed", "contacts", "contact_steps", "overlap_pixels", "replans", "steps", "decisions"}
-)
+INTS = INT_FIELDS | {"episode", "decisions", "state_bytes"}
+"""The whole-number columns of ``episodes.csv``."""
 
 
 def _typed(values: dict[str, str]) -> dict:
     """A row of episodes.csv with its types (empty cells None)."""
-    row: dict = {}
-    for f, v in values.items():
-        if f in TEXT:
-            row[f] = v
-        elif v == "":
-            row[f] = None
-        elif f in INTS:
-            row[f] = int(v)
-        elif v in ("True", "False"):
-            row[f] = v == "True"
-        else:
-            row[f] = float(v)
-    return row
+    return parse_row(values, INTS)
 
 
 def expand(rows: list[dict], cells) -> list[dict]:

@@ -29,12 +29,11 @@ from planner.scene import Scene, load_scene, printable, scene_digest
 from sim.agents import AGENTS
 from sim.constants import CONTROL_HZ, EXIT_OK, EXIT_SWEEP_ERRORS, LIDAR_RANGE, Outcome
 from sim.episode.config import robot_problem
-from sim.experiments.engines import Failure, csv_line, engine, read_log, run_job, same_qfree, sweep
+from sim.experiments.engines import Failure, csv_line, engine, logged, read_log, run_job
 from sim.experiments.report import report_html
 from sim.experiments.rows import FIELDS, KEY_FIELDS, Job, error_row, job, key_of, parse_row
 from sim.experiments.summary import charts, summary
 from sim.output.files import OutputSet, output_path, prepare_dir
-from sim.output.progress import episodes_bar
 
 OUTPUTS = (("summary", ".md"), ("compare", ".png"), ("report", ".html"))
 """The files a sweep writes when it ends, beside its log (``episodes.csv``) and state (``sweep.json``)."""
@@ -200,34 +199,24 @@ def compare(options: CompareOptions) -> Sweep:
             files.temp(state_path).write_text(json.dumps(manifest | {"complete": False}, indent=1) + "\n")
             files.temp(log_path).write_text(header + "".join(done[k] for k in sorted(done)), newline="")
             files.commit(replaces=stale)
-        todo = [k for k in range(len(jobs)) if k not in done]
-        failed = 0  # error rows of an earlier run were dropped from the log: they run again
+        todo = [k for k in range(len(jobs)) if k not in done]  # an earlier run's error rows run again
         wall0 = time.perf_counter()
-        bar = episodes_bar(len(jobs), len(done))
-        try:
-            with open(log_path, "a", newline="", encoding="utf-8") as log:
-                results = sweep(run_job, jobs, runner, todo)
-                try:
-                    for k, result in results:
-                        if isinstance(result, Failure):
-                            row, mp4 = error_row(jobs[k], result.error), None
-                            failed += 1
-                        else:
-                            row, mp4, ran = result
-                            same_qfree(f"the worker that ran episode {'/'.join(key_of(jobs[k]))}", ran)
-                        if mp4 is not None and videos is not None:  # the video first: a row has its video
-                            with OutputSet(videos) as clip:
-                                clip.temp(Path(str(jobs[k].video))).write_bytes(mp4)
-                                clip.commit()
-                        done[k] = csv_line(row, FIELDS)
-                        log.write(done[k])
-                        log.flush()
-                        bar.update()
-                        bar.set_postfix_str(f"failed {failed}", refresh=False)
-                finally:
-                    results.close()
-        finally:
-            bar.close()
+        with open(log_path, "a", newline="", encoding="utf-8") as log:
+
+            def record(k: int, result) -> None:
+                if isinstance(result, Failure):
+                    row, mp4 = error_row(jobs[k], result.error), None
+                else:
+                    row, mp4, _ = result
+                if mp4 is not None and videos is not None:  # the video first: a row has its video
+                    with OutputSet(videos) as clip:
+                        clip.temp(Path(str(jobs[k].video))).write_bytes(mp4)
+                        clip.commit()
+                done[k] = csv_line(row, FIELDS)
+                log.write(done[k])
+                log.flush()
+
+            logged(run_job, jobs, runner, todo, len(done), record)
     finally:
         runner.close()
     text = header + "".join(done[k] for k in range(len(jobs)))

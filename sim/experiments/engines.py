@@ -41,6 +41,7 @@ from planner.errors import UsageError
 from planner.scene import printable
 from sim.constants import Outcome
 from sim.experiments.rows import episode_row
+from sim.output.progress import episodes_bar
 from sim.output.provenance import identity
 
 RETRIES = 1
@@ -89,13 +90,13 @@ def run_job(job) -> tuple[dict, bytes | None, dict]:
         return row, local.read_bytes() if local.exists() else None, identity()
 
 
-def same_qfree(where: str, theirs: dict, option: str = "--cluster") -> None:
+def same_qfree(where: str, theirs: dict, option: str = "--cluster", command: str = "qfree compare") -> None:
     """Refuse, in one line, a worker whose qfree (version and source digest) is not this process's."""
     mine = identity()
     if (theirs.get("qfree"), theirs.get("source")) != (mine["qfree"], mine["source"]):
         version, source = (printable(str(theirs.get(k))) for k in ("qfree", "source"))
         raise UsageError(
-            f"qfree compare: {option}: {printable(where, 80)} runs qfree {version} (source {source}), this "
+            f"{command}: {option}: {printable(where, 80)} runs qfree {version} (source {source}), this "
             f"machine qfree {mine['qfree']} (source {mine['source']}): install the same wheel on every "
             "worker (README: Sweeps)"
         )
@@ -170,13 +171,14 @@ class Dask:
     restarts = False
     """Dask re-runs a dead worker's task itself and keeps its other workers: nothing to rebuild."""
 
-    def __init__(self, address: str) -> None:
+    def __init__(self, address: str, command: str = "qfree compare") -> None:
+        self.command = command
         try:
             import dask
             from distributed import Client, LocalCluster
         except ImportError:
             raise UsageError(
-                'qfree compare: --cluster: needs Dask: pip install ".[cluster]" in qfree\'s folder'
+                f'{command}: --cluster: needs Dask: pip install ".[cluster]" in qfree\'s folder'
             ) from None
         self.address = address
         self._cluster = None
@@ -197,7 +199,7 @@ class Dask:
                 self.client = Client(address, timeout="10s")
             except (OSError, TimeoutError) as exc:
                 raise UsageError(
-                    f"qfree compare: --cluster: cannot reach the scheduler at {printable(address, 120)} "
+                    f"{command}: --cluster: cannot reach the scheduler at {printable(address, 120)} "
                     f"({one_line(exc)})"
                 ) from None
         try:
@@ -218,11 +220,11 @@ class Dask:
             theirs = self.client.run(identity)
         except Exception as exc:
             raise UsageError(
-                f"qfree compare: --cluster: a worker cannot run this qfree ({one_line(exc)}): install the "
+                f"{self.command}: --cluster: a worker cannot run this qfree ({one_line(exc)}): install the "
                 "same wheel on every worker (README: Sweeps)"
             ) from None
         for address, ident in sorted(theirs.items()):
-            same_qfree(f"worker {address}", ident)
+            same_qfree(f"worker {address}", ident, command=self.command)
 
     @property
     def slots(self) -> int:
@@ -284,9 +286,44 @@ def _import(names: list[str]) -> None:
             pass
 
 
-def engine(workers: int, cluster: str | None) -> Pool | Dask:
-    """The engine ``--workers`` / ``--cluster`` ask for."""
-    return Dask(cluster) if cluster else Pool(workers)
+def engine(workers: int, cluster: str | None, command: str = "qfree compare") -> Pool | Dask:
+    """The engine ``--workers`` / ``--cluster`` ask for (``command`` names the command in its errors)."""
+    return Dask(cluster, command) if cluster else Pool(workers)
+
+
+def logged(
+    fn: Callable,
+    jobs: Sequence,
+    runner: Pool | Dask,
+    todo: Iterable[int],
+    initial: int,
+    record: Callable[[int, Any], None],
+    command: str = "qfree compare",
+) -> None:
+    """Run the episodes ``todo`` of ``jobs`` on ``runner`` (:func:`sweep`) under a progress bar that starts at
+    ``initial`` done, calling ``record(k, result)`` as each completes (``result``: the worker's tuple, whose
+    last item says which qfree ran it, or a :class:`Failure`). A result from a worker of another qfree stops
+    the sweep with a one-line error; an interrupt cancels what has not started."""
+    from sim.experiments.rows import key_of
+
+    failed = 0
+    bar = episodes_bar(len(jobs), initial)
+    try:
+        results = sweep(fn, jobs, runner, todo)
+        try:
+            for k, result in results:
+                if isinstance(result, Failure):
+                    failed += 1
+                else:
+                    where = f"the worker that ran episode {'/'.join(key_of(jobs[k]))}"
+                    same_qfree(where, result[-1], command=command)
+                record(k, result)
+                bar.update()
+                bar.set_postfix_str(f"failed {failed}", refresh=False)
+        finally:
+            results.close()
+    finally:
+        bar.close()
 
 
 def sweep(

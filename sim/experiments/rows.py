@@ -224,15 +224,16 @@ def error_row(job: Job, error: str) -> dict:
     }
 
 
-def parse_row(values: dict[str, str]) -> dict:
-    """A row read back from episodes.csv with its types: what :func:`row_of` made (empty cells are None)."""
+def parse_row(values: dict[str, str], ints: frozenset[str] = INT_FIELDS) -> dict:
+    """A row read back from episodes.csv with its types: what :func:`row_of` made (empty cells are None;
+    ``ints``: the whole-number columns)."""
     row: dict = {}
     for f, v in values.items():
         if f in TEXT_FIELDS:
             row[f] = v
         elif v == "":
             row[f] = None
-        elif f in INT_FIELDS:
+        elif f in ints:
             row[f] = int(v)
         elif f in BOOL_FIELDS:
             row[f] = v == "True"

@@ -16,7 +16,7 @@ import pytest
 from planner.errors import UsageError
 from sim.cli import main
 from sim.experiments.grid import AGENT_ORDER, Grid
-from tests.helpers import run_cli
+from tests.helpers import run_cli, wait_rows
 
 GRID = ["architectures", "--families", "u-trap,convex-sparse,enclosed", "--episodes", "1", "--max-time", "60"]
 GRID += ["--errors", "none;no_map;blocker:1", "--knowledge", "none", "--ranges", "2"]
@@ -167,16 +167,7 @@ def test_the_latency_sweep_and_thinking_rows_exist(grid):
 def test_an_interrupted_grid_resumes_to_the_same_files(grid, tmp_path):
     out = tmp_path / "o"
     p = run_cli(*GRID, "--workers", "2", "--out", str(out))
-    deadline_rows = 6
-    import time
-
-    t0 = time.time()
-    while (out / "episodes.csv").exists() is False or (out / "episodes.csv").read_text().count(
-        "\n"
-    ) < deadline_rows:
-        assert p.poll() is None, p.communicate()
-        assert time.time() - t0 < 300
-        time.sleep(0.05)
+    wait_rows(out / "episodes.csv", 5, p, timeout=300)
     workers = psutil.Process(p.pid).children()
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)

@@ -21,7 +21,7 @@ import pytest
 from sim.cli import main
 from sim.experiments.architectures import _run as real_run
 from sim.experiments.engines import Dask, Failure, Pool, run_job, sweep
-from tests.helpers import ROOT, run_cli
+from tests.helpers import ROOT, rows_in, run_cli, wait_rows
 
 DONE_WHEN = ["compare", "--agents", "planned,bug2", "--family", "convex-sparse", "--episodes", "20"]
 DONE_WHEN += ["--seed", "3", "--no-video"]
@@ -37,21 +37,6 @@ SMALL_BASE = [
 ]
 SMALL = [*SMALL_BASE, "--max-steps", "200"]
 """Six short kinematic episodes."""
-
-
-def rows_in(path: Path) -> int:
-    try:
-        return max(0, path.read_text().count("\n") - 1)
-    except FileNotFoundError:
-        return 0
-
-
-def wait_rows(path: Path, n: int, p: subprocess.Popen, timeout: float = 120) -> None:
-    deadline = time.time() + timeout
-    while rows_in(path) < n:
-        assert p.poll() is None, p.communicate()
-        assert time.time() < deadline, "the sweep wrote too few rows in time"
-        time.sleep(0.05)
 
 
 @pytest.fixture(scope="module")
