@@ -84,3 +84,20 @@ def wait_rows(path: Path, n: int, p: subprocess.Popen, timeout: float = 120) -> 
         assert p.poll() is None, p.communicate()
         assert time.time() < deadline, "the sweep wrote too few rows in time"
         time.sleep(0.05)
+
+
+def interrupt(p: subprocess.Popen, group: bool = False) -> None:
+    """Ctrl-C a running sweep (SIGINT to it, or to its whole process group as a terminal sends it): it exits
+    130 with one line and no traceback, and leaves no worker behind."""
+    import psutil
+
+    workers = psutil.Process(p.pid).children()
+    if group:
+        os.killpg(p.pid, signal.SIGINT)
+    else:
+        p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    _, alive = psutil.wait_procs(workers, timeout=10)
+    assert not alive

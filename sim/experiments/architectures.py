@@ -44,16 +44,14 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.errors import UsageError
 from planner.generate import generate_scene
 from planner.perturb import parse_ops
-from planner.scene import printable
 from sim.agents import REGISTRY
 from sim.constants import DECLARED, Outcome
 from sim.episode.budget import BASE_S, CAP_S, SLACK
 from sim.episode.config import EpisodeConfig
 from sim.episode.think import rates_said
-from sim.experiments.engines import Failure, csv_line, engine, logged, read_log
+from sim.experiments.engines import Failure, csv_line, engine, logged, read_log, same_state
 from sim.experiments.grid import (
     AGENT_ORDER,
     ARCHITECTURES,
@@ -340,21 +338,7 @@ def _cell_of(j: Job) -> dict:
 
 def _same_grid(state_path: Path, state: dict) -> None:
     """Refuse ``--resume`` into a folder whose grid had other parameters (rows of two grids would mix)."""
-    shown = printable(str(state_path), 200)
-    try:
-        old = json.loads(state_path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise UsageError(f"--resume: {shown}: missing, so the episodes beside it cannot be trusted") from None
-    except (OSError, ValueError, UnicodeDecodeError) as exc:
-        raise UsageError(f"--resume: {shown}: unreadable ({exc.__class__.__name__})") from None
-    if not isinstance(old, dict):
-        raise UsageError(f"--resume: {shown}: not a grid's state")
-    for name, value in state.items():
-        if value != old.get(name):
-            raise UsageError(
-                f"--resume: {shown}: {name}: the grid there had {printable(repr(old.get(name)), 80)}, "
-                f"this one {printable(repr(value), 80)}"
-            )
+    same_state(state_path, state, "grid")
 
 
 INTS = INT_FIELDS | {"episode", "decisions", "state_bytes"}

@@ -29,7 +29,7 @@ from planner.scene import Scene, load_scene, printable, scene_digest
 from sim.agents import AGENTS
 from sim.constants import CONTROL_HZ, EXIT_OK, EXIT_SWEEP_ERRORS, LIDAR_RANGE, Outcome
 from sim.episode.config import robot_problem
-from sim.experiments.engines import Failure, csv_line, engine, logged, read_log, run_job
+from sim.experiments.engines import Failure, csv_line, engine, logged, read_log, run_job, same_state
 from sim.experiments.report import report_html
 from sim.experiments.rows import FIELDS, KEY_FIELDS, Job, error_row, job, key_of, parse_row
 from sim.experiments.summary import charts, summary
@@ -245,18 +245,4 @@ def compare(options: CompareOptions) -> Sweep:
 
 def _same_sweep(state_path: Path, manifest: dict) -> None:
     """Refuse ``--resume`` into a folder whose sweep had other parameters (rows of two sweeps would mix)."""
-    shown = printable(str(state_path), 200)
-    try:
-        old = json.loads(state_path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise UsageError(f"--resume: {shown}: missing, so the episodes beside it cannot be trusted") from None
-    except (OSError, ValueError, UnicodeDecodeError) as exc:
-        raise UsageError(f"--resume: {shown}: unreadable ({exc.__class__.__name__})") from None
-    if not isinstance(old, dict):
-        raise UsageError(f"--resume: {shown}: not a sweep's state")
-    for name, value in manifest.items():
-        if json.loads(json.dumps(value)) != old.get(name):
-            raise UsageError(
-                f"--resume: {shown}: {name}: the sweep there had {printable(repr(old.get(name)), 60)}, "
-                f"this one {printable(repr(value), 60)}"
-            )
+    same_state(state_path, manifest, "sweep")

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import json
 import os
 import signal
 import tempfile
@@ -435,3 +436,23 @@ def read_log(path: Path, fields: Sequence[str], key_fields: Sequence[str], index
         if values[fields.index("outcome")] != Outcome.ERROR:
             out[k] = line.rstrip("\r\n") + "\r\n"
     return out
+
+
+def same_state(state_path: Path, state: dict, what: str) -> None:
+    """Refuse ``--resume`` into a folder whose ``what`` (sweep, grid) had other parameters than ``state``
+    (its ``sweep.json``; rows of two would mix), in one line."""
+    shown = printable(str(state_path), 200)
+    try:
+        old = json.loads(state_path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise UsageError(f"--resume: {shown}: missing, so the episodes beside it cannot be trusted") from None
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        raise UsageError(f"--resume: {shown}: unreadable ({exc.__class__.__name__})") from None
+    if not isinstance(old, dict):
+        raise UsageError(f"--resume: {shown}: not a {what}'s state")
+    for name, value in state.items():
+        if json.loads(json.dumps(value)) != old.get(name):
+            raise UsageError(
+                f"--resume: {shown}: {name}: the {what} there had {printable(repr(old.get(name)), 60)}, "
+                f"this one {printable(repr(value), 60)}"
+            )

@@ -8,15 +8,13 @@ from __future__ import annotations
 import csv
 import io
 import re
-import signal
 
-import psutil
 import pytest
 
 from planner.errors import UsageError
 from sim.cli import main
 from sim.experiments.grid import AGENT_ORDER, Grid
-from tests.helpers import run_cli, wait_rows
+from tests.helpers import interrupt, run_cli, wait_rows
 
 GRID = ["architectures", "--families", "u-trap,convex-sparse,enclosed", "--episodes", "1", "--max-time", "60"]
 GRID += ["--errors", "none;no_map;blocker:1", "--knowledge", "none", "--ranges", "2"]
@@ -168,13 +166,7 @@ def test_an_interrupted_grid_resumes_to_the_same_files(grid, tmp_path):
     out = tmp_path / "o"
     p = run_cli(*GRID, "--workers", "2", "--out", str(out))
     wait_rows(out / "episodes.csv", 5, p, timeout=300)
-    workers = psutil.Process(p.pid).children()
-    p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=60)
-    assert p.returncode == 130, err
-    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
-    _, alive = psutil.wait_procs(workers, timeout=10)
-    assert not alive
+    interrupt(p)
     assert not (out / "criteria.md").exists()
     assert main([*GRID, "--workers", "2", "--out", str(out), "--resume"]) == 0
     for name in ("episodes.csv", "cells.csv", "criteria.md"):

@@ -21,7 +21,7 @@ import pytest
 from sim.cli import main
 from sim.experiments.architectures import _run as real_run
 from sim.experiments.engines import Dask, Failure, Pool, run_job, sweep
-from tests.helpers import ROOT, rows_in, run_cli, wait_rows
+from tests.helpers import ROOT, interrupt, rows_in, run_cli, wait_rows
 
 DONE_WHEN = ["compare", "--agents", "planned,bug2", "--family", "convex-sparse", "--episodes", "20"]
 DONE_WHEN += ["--seed", "3", "--no-video"]
@@ -101,16 +101,7 @@ def test_an_interrupted_sweep_keeps_its_rows_in_one_line_and_resumes(tmp_path, g
     out = tmp_path / "o"
     p = run_cli(*argv, "--out", str(out), start_new_session=group)
     wait_rows(out / "episodes.csv", 2, p)
-    workers = psutil.Process(p.pid).children()
-    if group:
-        os.killpg(p.pid, signal.SIGINT)
-    else:
-        p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=60)
-    assert p.returncode == 130, err
-    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
-    _, alive = psutil.wait_procs(workers, timeout=10)
-    assert not alive
+    interrupt(p, group)
     assert 2 <= rows_in(out / "episodes.csv") < 10 and not (out / "summary.md").exists()
     assert main([*argv, "--out", str(out), "--resume"]) == 0
     assert main([*argv, "--out", str(tmp_path / "whole")]) == 0
