@@ -125,12 +125,9 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
         fps = config.fps if not kinematic_video else config.control_hz
         writer = Mp4Writer(video_to, config.size, fps)
     budget = None
-    max_steps = config.max_steps
-    still = all(
-        o.motion is None for o in config.world.as_world().obstacles
-    )  # the bounds assume a still world
-    if config.time_limit == "theory" and Budget.applies(config.agent) and still:
-        max_steps = round(CAP_S * config.control_hz)  # the bound's limit ends it sooner
+    still = all(o.motion is None for o in config.world.as_world().obstacles)  # the bounds' assumption
+    bounded = config.time_limit == "theory" and Budget.applies(config.agent) and still
+    max_steps = round(CAP_S * config.control_hz) if bounded else config.max_steps  # the bound ends it sooner
     env = NavEnv(
         scene=config.world.as_world(),
         lidar=LidarConfig(range_max=config.lidar_range),
@@ -149,7 +146,7 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
     try:
         obs, info = env.reset(seed=config.seed)
         agent = make_agent(config.agent, agent_config(env, config))
-        if max_steps != config.max_steps:
+        if bounded:
             budget = Budget(env.scene, config.agent, agent.cfg)
         limit_s = None
         thinking = config.think != "none"

@@ -108,7 +108,6 @@ TIMING_FIELDS = [
 ]
 """``timing.csv``'s columns: each episode's wall-clock figures (machine-dependent)."""
 COMMAND = "qfree architectures"
-OUTPUTS = ("episodes.csv", "cells.csv", "timing.csv", "criteria.md", "timing.md", "knowledge.png")
 
 
 def _uses_map(agent: str) -> bool:
@@ -367,11 +366,6 @@ def distinct(rows: list[dict]) -> list[dict]:
         if r["outcome"] != Outcome.ERROR:
             seen.setdefault(r["episode"], r)
     return [seen[k] for k in sorted(seen)]
-
-
-def _order(grid: Grid, e: str) -> int:
-    known = [*grid.errors, *grid.knowledge, *grid.complications]
-    return known.index(e) if e in known else len(known)
 
 
 # --------------------------------------------------------------------------------------------------
