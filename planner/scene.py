@@ -16,6 +16,8 @@ closing vertex and repeated consecutive vertices are dropped.
 
 from __future__ import annotations
 
+import bisect
+import functools
 import hashlib
 import json
 import math
@@ -102,21 +104,42 @@ class Motion:
             >>> Motion(((0.0, 0.0), (2.0, 0.0)), 1.0).offset([0.5, 2.0, 3.5]).tolist()
             [[0.5, 0.0], [2.0, 0.0], [0.5, 0.0]]
         """
-        w = np.asarray(self.waypoints, float)
-        seg = np.hypot(*np.diff(w, axis=0).T)
-        cum = np.concatenate([[0.0], np.cumsum(seg)])
-        total = cum[-1]
-        ts = np.atleast_1d(np.asarray(t, float))
+        if np.ndim(t) == 0:
+            return np.array(self._at(float(t)))
+        w, seg, cum, total = _track(self.waypoints)
+        w = np.asarray(w)
+        seg, cum = np.asarray(seg), np.asarray(cum)
+        ts = np.asarray(t, float)
         s = np.mod(ts * self.speed, 2 * total)
         s = np.where(s > total, 2 * total - s, s)
         k = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(seg) - 1)
         frac = (s - cum[k]) / np.where(seg[k] > 0, seg[k], 1.0)
         pos = w[k] + frac[:, None] * (w[k + 1] - w[k])
-        out = pos - w[0]
-        return out[0] if np.ndim(t) == 0 else out
+        return pos - w[0]
+
+    def _at(self, t: float) -> tuple[float, float]:
+        """:meth:`offset` at one time, in floats: the same operations, so the same numbers, without the
+        arrays (a moving obstacle is placed at every physics step)."""
+        w, seg, cum, total = _track(self.waypoints)
+        s = (t * self.speed) % (2 * total)
+        if s > total:
+            s = 2 * total - s
+        k = min(max(bisect.bisect_right(cum, s) - 1, 0), len(seg) - 1)
+        frac = (s - cum[k]) / (seg[k] if seg[k] > 0 else 1.0)
+        (x0, y0), (xa, ya), (xb, yb) = w[0], w[k], w[k + 1]
+        return xa + frac * (xb - xa) - x0, ya + frac * (yb - ya) - y0
 
     def to_dict(self) -> dict[str, Any]:
         return {"waypoints": [list(p) for p in self.waypoints], "speed": self.speed}
+
+
+@functools.lru_cache(maxsize=256)
+def _track(waypoints: tuple[Point, ...]):
+    """A motion's polyline as (points, segment lengths, cumulative lengths, total), as plain floats."""
+    w = np.asarray(waypoints, float)
+    seg = np.hypot(*np.diff(w, axis=0).T)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    return w.tolist(), seg.tolist(), cum.tolist(), float(cum[-1])
 
 
 @dataclass(frozen=True, slots=True)

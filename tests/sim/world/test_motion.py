@@ -172,3 +172,17 @@ def test_the_bug_bounds_are_not_claimed_for_a_world_that_moves():
     still = one_row("bug2", load_scene("u_trap"), "t", 0, "kinematic")
     assert moving["bug2_bound"] is None and moving["bug2_bound_held"] is None
     assert still["bug2_bound"] is not None and still["bug2_bound_held"] is True
+
+
+def test_one_time_gives_the_numbers_of_many_times():
+    """A mover is placed at every physics step through the scalar path, which uses no arrays: it gives the
+    array path's numbers bit for bit, a zero-length segment and times past many turns included."""
+    rng = np.random.default_rng(5)
+    for _ in range(40):
+        w = [tuple(float(c) for c in p) for p in rng.uniform(-5, 5, (int(rng.integers(2, 6)), 2))]
+        w.insert(1, w[0])  # a zero-length segment
+        m = Motion(tuple(w), float(rng.uniform(0.05, 2.0)))
+        t = np.concatenate([np.arange(0.0, 300.0, 37 / 240), rng.uniform(0, 1000, 100)])
+        many = m.offset(t)
+        assert many.shape == (len(t), 2)
+        assert all(m.offset(float(ti)).tobytes() == row.tobytes() for ti, row in zip(t, many, strict=True))
