@@ -104,6 +104,8 @@ class AgentConfig:
     from the last chosen direction (the paper's goal-oriented set, mu1 > mu2 + mu3) [-]."""
     vfh_stall_s: float = 5.0
     """VFH stops with ``loop`` after this long without forward motion [s]."""
+    vfh_cycle_s: float = 10.0
+    """VFH stops with ``loop`` when its state repeats at least this long after [s]."""
     vfh_smoothing: int = 2
     """Half-width l of VFH's smoothing window [sectors]."""
     vfh_wide: int = 18

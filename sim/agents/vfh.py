@@ -19,11 +19,15 @@ Every step, from this scan:
    still to make.
 
 It remembers the binary histogram and its last direction, nothing of the world. Without forward motion for
-``vfh_stall_s`` (boxed in, or turning to and fro) it stops with ``loop``. Before 2026-12-21 it was the
-memoryless VFH: one threshold, the valley nearest the goal; beside a wall, or short of a goal in a corner,
-it stalled there. Held-out convex-sparse and concave-traps worlds (``qfree compare --family F --agents
-vfh,bug0 --episodes N --seed S --no-video``; seeds 900 (6 each) and 4242 (8 each), 28 episodes): it reached
-24 goals, Bug0 27; now 28 (and 16 of 16 on seed 31337, 8 each, Bug0 15).
+``vfh_stall_s`` (boxed in, or turning to and fro) it stops with ``loop``; and also when it comes back to where
+it was in the state it was in (the same 0.1 m cell, heading sector, last direction and binary histogram, at
+least ``vfh_cycle_s`` later): circling, it would go round again, as it holds nothing else that could change
+its mind. It finds the repeat as Brent's cycle detection does, comparing each step with one remembered state
+that moves on at doubling intervals, so the memory stays a few numbers. Before 2026-12-21 it was the
+memoryless VFH: one threshold, the valley nearest the goal; beside a wall, or short of a goal in a corner, it
+stalled there. Held-out convex-sparse and concave-traps worlds (``qfree compare --family F --agents vfh,bug0
+--episodes N --seed S --no-video``; seeds 900 (6 each) and 4242 (8 each), 28 episodes): it reached 24 goals,
+Bug0 27; now 28 (and 16 of 16 on seed 31337, 8 each, Bug0 15), the same with the cycle detector (2026-12-22).
 
 In a cylinder field whose only way is a lane of half-width w it sees no valley into the lane when
 w < r + margin + window sin(half a sector) (0.35 m here): each cylinder at the lane's edge within the window,
@@ -35,6 +39,7 @@ histogram's nature (measured: 0 of 12 cylinder-field worlds with their 0.6 m lan
 from __future__ import annotations
 
 import math
+import zlib
 from dataclasses import replace
 
 import numpy as np
@@ -44,6 +49,8 @@ from sim.agents.motion import to_goal
 from sim.agents.scan import Scan, wrap
 from sim.constants import Outcome
 
+CYCLE_CELL = 0.1
+"""The cell a repeated state is compared in [m]."""
 SECTORS = 72
 """Histogram sectors of 5 degrees, as in the paper [-]."""
 
@@ -115,6 +122,12 @@ class VFH(AgentBase):
         """The world-frame sector chosen last (None before the first choice)."""
         self.still_s = 0.0
         """Time since it last moved forward [s]."""
+        self.anchor: tuple[int, ...] | None = None
+        """The state remembered to find a repeat (Brent): cell, heading sector, last direction, histogram."""
+        self.since = 0
+        """Steps since the remembered state [-]."""
+        self.power = 1
+        """The remembered state moves on after this many steps, doubling each time [-]."""
 
     def act(self, obs: dict) -> np.ndarray:
         c = self.cfg
@@ -140,6 +153,7 @@ class VFH(AgentBase):
             key=lambda s: (mu1 * _apart(s, target) + mu2 * _apart(s, nose) + mu3 * _apart(s, last), s),
         )
         self.last = k
+        self._cycle(scan.pose, nose, k)
         heading = wrap((k - nose) * alpha)
         v = c.cruise * (1.0 - min(float(h[0]), c.vfh_slow) / c.vfh_slow) * max(0.0, math.cos(heading)) ** 2
         if not scan.clear_after(0.0, v * c.dt + c.body_margin):
@@ -148,6 +162,22 @@ class VFH(AgentBase):
             return self._stand(c.heading_gain * heading)
         self.still_s = 0.0
         return self.action(v, c.heading_gain * heading)
+
+    def _cycle(self, pose, nose: int, last: int) -> None:
+        """``loop`` when this step's state repeats the remembered one, at least ``vfh_cycle_s`` after it."""
+        c = self.cfg
+        key = (
+            int(round(pose[0] / CYCLE_CELL)),
+            int(round(pose[1] / CYCLE_CELL)),
+            nose,
+            last,
+            zlib.crc32(np.packbits(self.blocked).tobytes()),
+        )
+        self.since += 1
+        if key == self.anchor and self.since * c.dt >= c.vfh_cycle_s - 1e-9:
+            self.status = Outcome.LOOP
+        elif self.since >= self.power:
+            self.anchor, self.since, self.power = key, 0, 2 * self.power
 
     def _stand(self, omega: float) -> np.ndarray:
         """No forward motion this step: ``loop`` once that has lasted ``vfh_stall_s``."""

@@ -1,4 +1,4 @@
-"""VFH (its histogram, VFH+'s candidates, hysteresis and stall detector) and the
+"""VFH (its histogram, VFH+'s candidates, hysteresis, stall and cycle detectors) and the
 subsumption agent (each level wins where it should; collide inhibits every level's forward motion; it gets out
 of the trap Bug0 loops in, never declares, and draws from the episode's seed)."""
 
@@ -102,6 +102,35 @@ def test_vfh_stops_with_loop_when_it_cannot_move_forward():
         assert agent.status is Outcome.RUNNING
     agent.act(_obs(np.full(72, 0.3)))
     assert agent.status is Outcome.LOOP
+
+
+def _circling(agent, steps, period, radius=1.0):
+    """Drive ``agent`` round a circle of ``period`` steps (heading fixed, goal far ahead, free space): the
+    same poses, so the same states, every revolution. The step at which it declares (None: it does not)."""
+    free = np.full(72, CFG.range_max)
+    for i in range(steps):
+        a = 2 * math.pi * (i % period) / period
+        x, y = radius * math.cos(a), radius * math.sin(a)
+        agent.act(_obs(free, (x, y, 0.0), (math.hypot(100 - x, y), math.atan2(-y, 100 - x))))
+        if agent.status is not Outcome.RUNNING:
+            return i
+    return None
+
+
+def test_vfh_declares_a_loop_when_its_state_repeats_and_not_before():
+    """Round the same circle in the same state: ``loop`` once a state repeats (Brent's detector finds it
+    within a few revolutions), never within the first revolution (no state has come back) nor before
+    ``vfh_cycle_s``; on a straight line, never."""
+    period = 150  # 15 s a revolution
+    at = _circling(_agent_at(np.full(72, CFG.range_max)), 6 * period, period)
+    assert at is not None and period <= at < 5 * period
+    assert at * CFG.dt >= CFG.vfh_cycle_s
+    short = _circling(_agent_at(np.full(72, CFG.range_max)), 12 * 40, 40)  # 4 s a revolution: found later
+    assert short is not None and short * CFG.dt >= CFG.vfh_cycle_s
+    line = _agent_at(np.full(72, CFG.range_max))
+    for i in range(1000):
+        line.act(_obs(np.full(72, CFG.range_max), (0.03 * i, 0.0, 0.0), (100.0 - 0.03 * i, 0.0)))
+    assert line.status is Outcome.RUNNING
 
 
 def test_vfh_reaches_goals_among_convex_obstacles_without_contact():
