@@ -10,11 +10,13 @@ the fixed limit (300 s, or the config's ``max_steps``), and a timeout there is w
 
 with D the start-goal distance and p_i the obstacles' perimeters as :func:`met_rings` measures them (the
 rings of the bodies grown by the robot's passing width, the ones nearest the hit points and followed boundary
-points). The Bug bounds grow as the agent meets obstacles, so the limit is re-read every control step:
-limit = :data:`BASE_S` + :data:`SLACK` x bound / speed (the agent's cruise speed, the planned agent's top
-speed), at most :data:`CAP_S`. A world with moving obstacles keeps the fixed limit (the bounds are for a
-world that stands still). An episode that runs past it ends as ``timeout`` with the limit reported: the
-agent walked more than its theory allows, a defect of the agent (or of the bound's reading of the world).
+points). The Bug bounds grow as the agent meets obstacles, so the limit is re-read every control step: limit =
+:data:`BASE_S` + :data:`SLACK` x bound / speed (the agent's cruise speed, the planned agent's top speed), at
+most :data:`CAP_S`. A world with moving obstacles, or odometry that drifts, keeps the fixed limit: the bounds
+are for a world that stands still and a robot that knows where it is (with drift, the Bug agents' leave points
+and M-line are where they believe, and the bound says nothing). An episode that runs past it ends as
+``timeout`` with the limit reported: the agent walked more than its theory allows, a defect of the agent (or
+of the bound's reading of the world).
 """
 
 from __future__ import annotations
@@ -34,6 +36,11 @@ CAP_S = 1800.0
 """A theory limit is at most this [s]."""
 BOUNDED = ("bug1", "bug2", "planned")
 """The agents whose algorithm bounds their path."""
+
+
+def bounds_hold(world: Scene, odom_sigma: float) -> bool:
+    """The Bug bounds' assumptions: a world that stands still and a robot that knows where it is."""
+    return odom_sigma == 0.0 and all(o.motion is None for o in world.obstacles)
 
 
 def met_rings(scene: Scene, hits, follow: float, passing: float) -> list[tuple[LineString, float]]:

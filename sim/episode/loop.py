@@ -25,7 +25,7 @@ from sim.agents.state import EVERY as STATE_EVERY
 from sim.agents.state import look_ahead_m, state_bytes
 from sim.constants import Outcome
 from sim.env.nav import NavEnv
-from sim.episode.budget import CAP_S, Budget
+from sim.episode.budget import CAP_S, Budget, bounds_hold
 from sim.episode.config import EpisodeConfig
 from sim.episode.think import Clock, model_seconds
 from sim.output.video import Mp4Writer
@@ -125,8 +125,11 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
         fps = config.fps if not kinematic_video else config.control_hz
         writer = Mp4Writer(video_to, config.size, fps)
     budget = None
-    still = all(o.motion is None for o in config.world.as_world().obstacles)  # the bounds' assumption
-    bounded = config.time_limit == "theory" and Budget.applies(config.agent) and still
+    bounded = (
+        config.time_limit == "theory"
+        and Budget.applies(config.agent)
+        and bounds_hold(config.world.as_world(), config.noise.odom_sigma)
+    )
     max_steps = round(CAP_S * config.control_hz) if bounded else config.max_steps  # the bound ends it sooner
     env = NavEnv(
         scene=config.world.as_world(),

@@ -23,7 +23,7 @@ from planner.plan import DISC_CSPACE
 from planner.scene import Scene
 from sim.agents import AgentConfig
 from sim.constants import CONTROL_HZ, LIDAR_RANGE, SWEEP_VIDEO_SIZE, Outcome
-from sim.episode.budget import bug_bounds, met_rings  # noqa: F401  (met_rings: re-exported)
+from sim.episode.budget import bounds_hold, bug_bounds, met_rings  # noqa: F401  (met_rings: re-exported)
 from sim.episode.config import EpisodeConfig
 from sim.episode.loop import EpisodeResult, run_episode
 from sim.output.files import OutputSet
@@ -170,7 +170,7 @@ def row_of(job: Job, r: EpisodeResult) -> dict:
     cfg = AgentConfig().with_overrides(dict(spec.agent_settings))
     met = r.hits + r.walked[::10]  # the points of the boundaries followed
     world = spec.world.as_world()
-    still = all(o.motion is None for o in world.obstacles)  # the bounds are for a world that stands still
+    still = bounds_hold(world, spec.noise.odom_sigma)
     b1, b2 = bug_bounds(world, met, cfg.follow_distance, world.robot_radius + cfg.pass_margin)
     row["bug1_bound"] = round(b1, 6) if spec.agent == "bug1" and still else None
     row["bug1_bound_held"] = (path <= b1) if spec.agent == "bug1" and r.success and still else None

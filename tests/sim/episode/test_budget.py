@@ -64,6 +64,17 @@ def test_an_agent_without_a_bound_and_a_moving_world_keep_the_fixed_limit():
     assert r.time_limit_s is None and r.steps <= 50
 
 
+def test_drifting_odometry_keeps_the_fixed_limit():
+    """The bounds are for a robot that knows where it is: with drift the Bug agents and planned keep the fixed
+    limit (and the rows no bound check)."""
+    from sim.world.noise import Noise
+
+    scene = generate_scene("concave-traps", 0, 0)
+    for agent in ("bug1", "bug2", "planned"):
+        r = run(scene, agent, time_limit="theory", noise=Noise(odom_sigma=0.05), max_steps=60)
+        assert r.time_limit_s is None and r.steps <= 60, agent
+
+
 def test_the_config_checks_the_time_limit():
     from planner.errors import UsageError
 
