@@ -11,7 +11,7 @@ from planner.errors import UsageError
 from sim.cli.args import SEED, cluster_address, int_at_least
 from sim.constants import BACKEND_NAMES
 from sim.episode.think import THINK_MODES
-from sim.experiments.grid import COMPLICATION_SEEDS, RANGE_SEEDS, Grid
+from sim.experiments.grid import Grid
 
 
 def add(sub) -> None:
@@ -39,13 +39,13 @@ def add(sub) -> None:
     a.add_argument(
         "--ranges",
         default=",".join(f"{r:g}" for r in default.ranges),
-        help=f"lidar ranges [m] besides 4 m, exact map, first {RANGE_SEEDS} seeds; ','-separated, or none "
+        help="lidar ranges [m] besides 4 m, exact map, first --range-seeds seeds; ','-separated, or none "
         "(default: %(default)s)",
     )
     a.add_argument(
         "--complications",
         default=";".join(default.complications),
-        help=f"complications with the exact map on the first {COMPLICATION_SEEDS} seeds of each family, "
+        help="complications with the exact map on the first --complication-seeds seeds of each family, "
         "';'-separated, or none (default: %(default)s)",
     )
     a.add_argument(
@@ -54,11 +54,22 @@ def add(sub) -> None:
         default=default.episodes,
         help="seeds per family (default: %(default)s)",
     )
+    for option, n, what in (
+        ("--complication-seeds", default.complication_seeds, "the complications and latencies"),
+        ("--range-seeds", default.range_seeds, "the short lidar ranges"),
+    ):
+        a.add_argument(
+            option,
+            type=int_at_least(1),
+            default=n,
+            help=f"{what} run on this many first seeds of each family, at most --episodes (default: "
+            "%(default)s; the full grid: 5 with --episodes 20)",
+        )
     a.add_argument(
         "--latencies",
         default=",".join(f"{v:g}" for v in default.latencies),
         help=f"latencies [s] added to every decision, run under {default.latency_under} on the first "
-        f"{COMPLICATION_SEEDS} seeds; ','-separated, or none (default: %(default)s)",
+        "--complication-seeds seeds; ','-separated, or none (default: %(default)s)",
     )
     a.add_argument(
         "--think",
@@ -142,6 +153,8 @@ def main(args) -> int:
         latencies=ranges(args.latencies, "--latencies", "s"),
         complications=listed(args.complications, "--complications"),
         episodes=args.episodes,
+        complication_seeds=args.complication_seeds,
+        range_seeds=args.range_seeds,
         seed=args.seed,
         backend=args.backend,
         think=args.think,

@@ -4,7 +4,7 @@ MIT 6.141 "Control Architectures" names four architectures and leaves its select
 is represented by agents (deliberative: ``planned``; reactive: ``bug0``, ``vfh``; behavior-based: ``bug1``,
 ``bug2``, ``tangentbug``, ``subsumption``; hybrid: ``hybrid``), run paired over a grid of scene families x
 conditions: map errors (seeded perturbations of the map, :mod:`planner.perturb`) on every seed and, on the
-first ``COMPLICATION_SEEDS`` seeds of each family with the exact map, the complications beyond the map
+first ``--complication-seeds`` seeds of each family with the exact map, the complications beyond the map
 (moving discs, noisy lidar, odometry drift, wheel-gain error), shorter lidars, and latencies added to every
 decision under moving discs. The four criteria are measured:
 
@@ -55,8 +55,6 @@ from sim.experiments.engines import Failure, csv_line, engine, logged, read_log,
 from sim.experiments.grid import (
     AGENT_ORDER,
     ARCHITECTURES,
-    COMPLICATION_SEEDS,
-    RANGE_SEEDS,
     Grid,
     knowledge_levels,
     seeds_said,
@@ -138,7 +136,8 @@ def grid_jobs(grid: Grid) -> tuple[list[Job], list[Cell]]:
         for i in range(grid.episodes):
             scene_seed = grid.seed + i
             scene = generate_scene(family, grid.seed, i)
-            first = i < COMPLICATION_SEEDS and family != "enclosed"  # enclosed: scored on correctness only
+            # enclosed: scored on correctness only
+            first = i < grid.complication_seeds and family != "enclosed"
             extra = [c for c in grid.complications if c not in grid.errors] if first else []
             runs = [(e, 0.0) for e in (*grid.errors, *knowledge, *extra)]
             if first:
@@ -148,7 +147,7 @@ def grid_jobs(grid: Grid) -> tuple[list[Job], list[Cell]]:
                 # a blocker or a moving disc changes the world, noise every agent's episode: not shared
                 world_changes = any(o.name in ("blocker", "dynamic") or o.is_noise for o in ops)
                 for agent in AGENT_ORDER:
-                    short = error == "" and latency == 0.0 and i < RANGE_SEEDS
+                    short = error == "" and latency == 0.0 and i < grid.range_seeds
                     for lidar in (4.0,) + (grid.ranges if short else ()):
                         shared = _uses_map(agent) or world_changes
                         key = (family, i, agent, lidar, latency, error if shared else "")
@@ -448,7 +447,8 @@ def _header(grid: Grid) -> list[str]:
         said.append(
             f"Bug1, Bug2 and planned end at the limit their path bound gives ({BASE_S:g} s + {SLACK:g} x the "
             f"bound over their speed, at most {CAP_S:g} s, re-read as they meet obstacles; `time_limit` in "
-            f"`episodes.csv`), in a world that stands still; every other episode at the fixed {cap}."
+            f"`episodes.csv`), in a world that stands still with exact odometry; every other episode at "
+            f"the fixed {cap}."
         )
     elif grid.max_time is not None:
         said.append(f"Every episode ends at {cap} of simulated time.")
@@ -687,14 +687,14 @@ def criteria(rows: list[dict], cells, grid: Grid) -> str:
         if grid.time_limit == "theory":
             t.rate(
                 "timeouts past the limit the theory gives (Bug1, Bug2, planned: a broken promise; every "
-                "condition, still worlds)",
+                "condition, still worlds with exact odometry)",
                 lambda r: r["agent"] in bounded and r["time_limit"] is not None,
                 lambda r: r["outcome"] == Outcome.TIMEOUT,
             )
         cap = "the fixed limit" if grid.max_time is None else f"the fixed {grid.max_time:g} s"
         t.rate(
             f"timeouts at {cap} ("
-            + ("agents without a bound, and moving worlds; " if grid.time_limit == "theory" else "")
+            + ("agents without a bound, moving worlds and drift; " if grid.time_limit == "theory" else "")
             + "every condition)",
             lambda r: r["time_limit"] is None,
             lambda r: r["outcome"] == Outcome.TIMEOUT,
@@ -737,7 +737,7 @@ def criteria(rows: list[dict], cells, grid: Grid) -> str:
                     and r["latency"] == 0.0
                     and r["map_error"] == ""
                     and r["family"] != "enclosed"
-                    and int(r["seed"]) - grid.seed < RANGE_SEEDS
+                    and int(r["seed"]) - grid.seed < grid.range_seeds
                 ),
                 _success,
             )

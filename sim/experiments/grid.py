@@ -45,9 +45,10 @@ COMPLICATIONS = ("dynamic:3,0.3", "lidar_noise:0.02,0.05", "odom:0.05", "actuati
 """Complications beyond the map, each run with the exact map (none of them shares an episode)."""
 
 
-COMPLICATION_SEEDS = 5
-"""Seeds per family of the complication runs (every agent's episode is its own: 5 keeps the default grid
-within an hour on two workers) [-]."""
+COMPLICATION_SEEDS = 2
+"""Seeds per family of the complication and latency runs by default (every agent's episode there is its
+own, and a moving world's episodes are long: with 2, the default grid took 49.8 min on two workers at
+e77244c; the full grid's 5 is ``--complication-seeds 5``) [-]."""
 
 
 RANGES = (1.0, 2.0)
@@ -62,8 +63,8 @@ LATENCY_UNDER = "dynamic:3,0.3"
 """The complication the latency sweep runs under (moving discs: where being late matters)."""
 
 
-RANGE_SEEDS = 5
-"""Seeds per family of the hardware row's short-range runs [-]."""
+RANGE_SEEDS = 2
+"""Seeds per family of the hardware row's short-range runs by default [-]."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,14 +78,18 @@ class Grid:
     knowledge: tuple[str, ...] = ("unmapped:0.75",)
     """Map errors run only for ``knowledge.png`` (not in the table)."""
     ranges: tuple[float, ...] = RANGES
-    """Lidar ranges of the hardware row besides 4 m (exact map, the first :data:`RANGE_SEEDS` seeds) [m]."""
+    """Lidar ranges of the hardware row besides 4 m (exact map, the first ``range_seeds`` seeds) [m]."""
     complications: tuple[str, ...] = COMPLICATIONS
-    """Complications beyond the map, with the exact map on the first :data:`COMPLICATION_SEEDS` seeds."""
+    """Complications beyond the map, with the exact map on the first ``complication_seeds`` seeds."""
     latencies: tuple[float, ...] = LATENCIES
     """Latencies added to every decision, each run under ``latency_under`` on the complication seeds [s]."""
     latency_under: str = LATENCY_UNDER
-    episodes: int = 20
+    episodes: int = 10
     """Seeds per family [-]."""
+    complication_seeds: int = COMPLICATION_SEEDS
+    """The complications and latencies run on this many first seeds of each family (at most ``episodes``)."""
+    range_seeds: int = RANGE_SEEDS
+    """The short lidar ranges run on this many first seeds of each family (at most ``episodes``)."""
     seed: int = 0
     backend: str = "pybullet"
     think: str = "model"
@@ -94,14 +99,6 @@ class Grid:
     ``fixed``: every agent at ``max_time``."""
     max_time: float | None = None
     """Every episode's limit in simulated time (None: the env's, 300 s) [s]."""
-
-    @property
-    def complication_seeds(self) -> int:
-        return min(COMPLICATION_SEEDS, self.episodes)
-
-    @property
-    def range_seeds(self) -> int:
-        return min(RANGE_SEEDS, self.episodes)
 
     def __post_init__(self) -> None:
         if not self.families:
@@ -159,6 +156,15 @@ class Grid:
             raise UsageError(f"qfree architectures: --max-time: 1 to 3600 s, got {self.max_time:g}")
         if self.episodes < 1:
             raise UsageError(f"qfree architectures: --episodes: at least 1, got {self.episodes}")
+        for option, n in (
+            ("--complication-seeds", self.complication_seeds),
+            ("--range-seeds", self.range_seeds),
+        ):
+            if n < 1:
+                raise UsageError(f"qfree architectures: {option}: at least 1, got {n}")
+        # the first seeds of the grid's seeds: at most all of them
+        object.__setattr__(self, "complication_seeds", min(self.complication_seeds, self.episodes))
+        object.__setattr__(self, "range_seeds", min(self.range_seeds, self.episodes))
 
     def command(self) -> str:
         """The command line that runs this grid."""
@@ -171,7 +177,8 @@ class Grid:
         return (
             f'qfree architectures --out DIR --families {",".join(self.families)} --errors "'
             f'{listed(self.errors)}" --knowledge "{listed(self.knowledge)}" --ranges {ranges} '
-            f'--complications "{listed(self.complications)}" --episodes {self.episodes} --seed {self.seed} '
+            f'--complications "{listed(self.complications)}" --episodes {self.episodes} --complication-seeds '
+            f"{self.complication_seeds} --range-seeds {self.range_seeds} --seed {self.seed} "
             f"--latencies {latencies} --backend {self.backend} --think {self.think} "
             f"--time-limit {self.time_limit}"
             + ("" if self.max_time is None else f" --max-time {self.max_time:g}")

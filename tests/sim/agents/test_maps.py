@@ -246,7 +246,8 @@ def test_the_criteria_table_is_deterministic(tmp_path):
     assert table.startswith(
         "# Criteria For Selection, measured\n\n`qfree architectures --out DIR --families u-trap --errors "
         '"none;no_map" --knowledge "unmapped:0.75" --ranges 1,2 --complications "odom:0.05" --episodes 1 '
-        "--seed 0 --latencies none --backend kinematic --think model --time-limit theory`: 8 agents on the "
+        "--complication-seeds 1 --range-seeds 1 --seed 0 --latencies none --backend kinematic --think model "
+        "--time-limit theory`: 8 agents on the "
         "same seeded scenes (`u-trap`; 1 seed from 0 each)"
     )
     rows = list(csv.DictReader(io.StringIO(outs[0][0].decode())))

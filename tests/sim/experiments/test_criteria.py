@@ -196,3 +196,29 @@ def test_grid_options_are_checked():
         .command()
         .endswith("--latencies none --backend pybullet --think none --time-limit theory")
     )
+
+
+def test_the_complications_and_short_ranges_run_on_the_first_seeds_asked():
+    """``--complication-seeds`` and ``--range-seeds`` pick the first seeds of each family (at most all of
+    them); ``enclosed`` has no complications; 0 is refused."""
+    from sim.experiments.architectures import grid_jobs
+
+    g = Grid(
+        families=("convex-sparse", "enclosed"),
+        errors=("",),
+        knowledge=(),
+        episodes=3,
+        seed=7,
+        complication_seeds=1,
+        range_seeds=2,
+    )
+    _, cells = grid_jobs(g)
+    beyond = {(c.family, c.seed) for c in cells if c.condition in g.complications or c.latency}
+    assert beyond == {("convex-sparse", 7)}
+    assert {(c.family, c.seed) for c in cells if c.lidar != 4.0} == {
+        (f, s) for f in g.families for s in (7, 8)
+    }
+    assert "--complication-seeds 1 --range-seeds 2" in g.command()
+    assert Grid(episodes=1).complication_seeds == 1 and Grid(episodes=1).range_seeds == 1
+    with pytest.raises(UsageError, match="--complication-seeds: at least 1, got 0"):
+        Grid(complication_seeds=0)
