@@ -105,7 +105,7 @@ class Motion:
             [[0.5, 0.0], [2.0, 0.0], [0.5, 0.0]]
         """
         if np.ndim(t) == 0:
-            return np.array(self._at(float(t)))
+            return np.array(self.at(float(t)))
         w, seg, cum, total = _track(self.waypoints)
         w = np.asarray(w)
         seg, cum = np.asarray(seg), np.asarray(cum)
@@ -117,9 +117,13 @@ class Motion:
         pos = w[k] + frac[:, None] * (w[k + 1] - w[k])
         return pos - w[0]
 
-    def _at(self, t: float) -> tuple[float, float]:
-        """:meth:`offset` at one time, in floats: the same operations, so the same numbers, without the
-        arrays (a moving obstacle is placed at every physics step)."""
+    def at(self, t: float) -> tuple[float, float]:
+        """:meth:`offset` at one time, as floats: the same operations, so the same numbers, without the
+        arrays (a moving obstacle is placed at every physics step).
+
+            >>> Motion(((0.0, 0.0), (2.0, 0.0)), 1.0).at(3.5)
+            (0.5, 0.0)
+        """
         w, seg, cum, total = _track(self.waypoints)
         s = (t * self.speed) % (2 * total)
         if s > total:

@@ -41,6 +41,8 @@ TOUCH_TOL = 1e-3
 """A contact point on the still obstacles' compound touches every obstacle this much nearer than the
 nearest one's distance, or less [m] (Bullet's point lies within about a millimetre of the surface)."""
 
+_UPRIGHT = (0.0, 0.0, 0.0, 1.0)
+"""The moving obstacles' orientation (they translate only)."""
 OBSTACLE_RGBA = (0.30, 0.30, 0.33, 1.0)
 WALL_RGBA = (0.15, 0.15, 0.15, 1.0)
 
@@ -272,11 +274,10 @@ class World:
 
     def place_movers(self, t: float) -> None:
         """Put every moving obstacle where its motion has it at time ``t``."""
+        cid, reset = self.client, pb.resetBasePositionAndOrientation
         for bid, base, motion in self.movers:
-            dx, dy = motion.offset(t)
-            pb.resetBasePositionAndOrientation(
-                bid, [base[0] + dx, base[1] + dy, base[2]], [0, 0, 0, 1], physicsClientId=self.client
-            )
+            dx, dy = motion.at(t)
+            reset(bid, [base[0] + dx, base[1] + dy, base[2]], _UPRIGHT, physicsClientId=cid)
 
     def step(self, observe: bool = True) -> None:
         """One physics step, then every observer (unless ``observe`` is False: a caller that has proved

@@ -14,7 +14,7 @@ WITH_EXAMPLES = {
     "planner.errors": 1,
     "planner.generate": 2,
     "planner.plan": 3,
-    "planner.scene": 3,
+    "planner.scene": 4,
     "planner.tolerance": 2,
     "planner.visibility.predicates": 5,
 }
