@@ -148,8 +148,8 @@ class Scan:
         """:attr:`points` of the rays in ``hit`` only (a subset of :attr:`hit`): an agent that sets some
         returns apart, a moving obstacle's, reads the rest with this."""
         xy = self.xy
-        nxt = np.roll(xy, -1, axis=0)
-        joined = hit & np.roll(hit, -1)
+        nxt = np.concatenate((xy[1:], xy[:1]))  # the next ray's point (np.roll's, without its overhead)
+        joined = hit & np.concatenate((hit[1:], hit[:1]))
         count = np.where(joined, np.ceil(np.hypot(*(nxt - xy).T) / self.cfg.spacing), 1).astype(int)
         count[~hit] = 0
         idx = np.repeat(np.arange(len(xy)), count)
@@ -203,13 +203,7 @@ class Scan:
             return labels
         xy = self.xy[idx]
         near = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) < self.cfg.passing
-        lab = np.arange(len(idx))
-        while True:  # propagate the least label through the relation until it settles
-            new = np.where(near, lab[None, :], len(idx)).min(axis=1)
-            if np.array_equal(new, lab):
-                break
-            lab = new
-        labels[idx] = lab
+        labels[idx] = least_in_component(near)
         return labels
 
     def nearest_return(self, point: np.ndarray) -> tuple[int, float]:
@@ -243,3 +237,23 @@ class Scan:
             return False
         d, b = self.goal_distance, self.goal_bearing
         return not self.corridor_free(b, min(d, self.cfg.follow_distance + self.cfg.pass_margin))
+
+
+def least_in_component(near: np.ndarray) -> np.ndarray:
+    """For each node of the symmetric, reflexive relation ``near`` (n x n booleans), the least node of its
+    connected component.
+
+    Labels start as the nodes themselves; each round takes the least label among a node's neighbours, then
+    jumps to its label's label (which lies in the same component and is no greater). A round that changes
+    nothing leaves every label no greater than its neighbours', so constant on a component: its least node,
+    whose label never moves. The jump halves a chain's remaining length, so a chain of n needs about
+    log2(n) rounds rather than n.
+    """
+    n = len(near)
+    lab = np.arange(n)
+    while True:
+        new = np.where(near, lab[None, :], n).min(axis=1)
+        new = new[new]
+        if np.array_equal(new, lab):
+            return lab
+        lab = new

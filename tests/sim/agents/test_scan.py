@@ -7,7 +7,7 @@ import pytest
 
 from sim.agents import AgentConfig
 from sim.agents.follower import BoundaryFollower, BoundaryWalk
-from sim.agents.scan import Scan, free_length, in_corridor
+from sim.agents.scan import Scan, free_length, in_corridor, least_in_component
 from sim.world.lidar import cast_rays
 
 CFG = AgentConfig()
@@ -110,3 +110,25 @@ def test_config_overrides_are_checked():
     with pytest.raises(ValueError, match="finite"):
         AgentConfig().with_overrides({"cruise": float("nan")})
     assert AgentConfig(radius=0.3).side_clearance == pytest.approx(0.38)
+
+
+def test_each_return_is_labelled_with_the_least_return_of_its_component():
+    """least_in_component against networkx's components, on random relations and on chains (the longest
+    a label must travel), including one node alone and everything joined."""
+    import networkx as nx
+
+    rng = np.random.default_rng(3)
+    cases = [np.eye(1, dtype=bool), np.ones((6, 6), bool)]
+    for n in (2, 7, 40, 72):
+        chain = np.eye(n, dtype=bool) | np.eye(n, k=1, dtype=bool) | np.eye(n, k=-1, dtype=bool)
+        order = rng.permutation(n)
+        cases += [chain, chain[np.ix_(order, order)]]
+        for p in (0.02, 0.08, 0.3):
+            a = rng.random((n, n)) < p
+            cases.append(a | a.T | np.eye(n, dtype=bool))
+    for near in cases:
+        g = nx.from_numpy_array(near.astype(int))
+        want = np.empty(len(near), int)
+        for comp in nx.connected_components(g):
+            want[list(comp)] = min(comp)
+        assert least_in_component(near).tolist() == want.tolist()
