@@ -53,6 +53,8 @@ CYCLE_CELL = 0.1
 """The cell a repeated state is compared in [m]."""
 SECTORS = 72
 """Histogram sectors of 5 degrees, as in the paper [-]."""
+_SECTOR = np.arange(SECTORS)
+_CENTRES = _SECTOR * (2 * math.pi / SECTORS)
 
 
 def polar_histogram(scan: Scan) -> np.ndarray:
@@ -65,13 +67,14 @@ def polar_histogram(scan: Scan) -> np.ndarray:
     beta = scan.bearings[near]
     m = 1.0 - d / c.vfh_window
     spread = np.arcsin(np.minimum(1.0, (c.radius + c.pass_margin) / np.maximum(d, 1e-9)))
-    centres = np.arange(SECTORS) * alpha
-    for b, g, mk in zip(beta, spread, m, strict=True):
-        off = np.abs(np.arctan2(np.sin(centres - b), np.cos(centres - b)))
-        h[off <= g + alpha / 2] += mk
+    rel = _CENTRES[None, :] - beta[:, None]  # one row per return
+    off = np.abs(np.arctan2(np.sin(rel), np.cos(rel)))
+    # each return adds its magnitude to the sectors it covers; a sum down the rows adds them in the returns'
+    # order, as a loop over the returns would (tests/sim/agents/test_reactive.py holds it to the bit)
+    h = h + np.where(off <= (spread + alpha / 2)[:, None], m[:, None], 0.0).sum(axis=0)
     ell = c.vfh_smoothing
     weights = (ell + 1 - np.abs(np.arange(-ell, ell + 1))).astype(float)
-    smooth = sum(w * np.roll(h, -k) for k, w in zip(range(-ell, ell + 1), weights, strict=True))
+    smooth = sum(w * h[(_SECTOR + k) % SECTORS] for k, w in zip(range(-ell, ell + 1), weights, strict=True))
     return smooth / (2 * ell + 1)
 
 

@@ -49,6 +49,35 @@ def test_vfh_histogram_is_empty_in_free_space_and_blocks_an_enlarged_obstacle():
     assert spread <= widest <= spread + 5 + 5 * CFG.vfh_smoothing  # the enlargement, then the smoothing
 
 
+def _histogram_one_return_at_a_time(scan: Scan) -> np.ndarray:
+    """The histogram as the paper writes it (and qfree did before 2026-12-22): each return in turn adds its
+    magnitude to the sectors its enlarged cell covers, then the smoothing window, as rolls."""
+    c, alpha = scan.cfg, 2 * math.pi / SECTORS
+    h = np.zeros(SECTORS)
+    near = scan.hit & (scan.ranges < c.vfh_window)
+    d, beta = scan.ranges[near], scan.bearings[near]
+    spread = np.arcsin(np.minimum(1.0, (c.radius + c.pass_margin) / np.maximum(d, 1e-9)))
+    centres = np.arange(SECTORS) * alpha
+    for b, g, mk in zip(beta, spread, 1.0 - d / c.vfh_window, strict=True):
+        h[np.abs(np.arctan2(np.sin(centres - b), np.cos(centres - b))) <= g + alpha / 2] += mk
+    ell = c.vfh_smoothing
+    weights = (ell + 1 - np.abs(np.arange(-ell, ell + 1))).astype(float)
+    return sum(w * np.roll(h, -k) for k, w in zip(range(-ell, ell + 1), weights, strict=True)) / (2 * ell + 1)
+
+
+def test_the_histogram_is_the_one_return_at_a_time_sum_to_the_bit():
+    """polar_histogram (all returns at once) gives the loop's numbers bit for bit on random scans, sparse and
+    dense: VFH's choices, and so every episode, are those of the loop."""
+    rng = np.random.default_rng(11)
+    for i in range(400):
+        r = np.minimum(rng.uniform(0.05, 1.2 * CFG.range_max, 72), CFG.range_max)
+        if i % 2:
+            r[rng.random(72) < 0.8] = CFG.range_max
+        pose = (rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-4, 4))
+        scan = Scan.of(_obs(r, pose), CFG)
+        assert polar_histogram(scan).tobytes() == _histogram_one_return_at_a_time(scan).tobytes()
+
+
 def test_vfh_candidates_are_vfh_plus():
     free = np.zeros(72, bool)
     assert candidates(free, 0, 18) == []
