@@ -26,6 +26,7 @@ TangentBug has proved it.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import replace
@@ -147,10 +148,10 @@ class HybridAgent(AgentBase):
         if self.known:
             x, y, _ = scan.pose
             far = scan.to_world(scan.returns(np.maximum(scan.trusted - 0.1, 0.0)))
-            rays = shapely.linestrings([[[x, y], [px, py]] for px, py in far])
+            rays = shapely.linestrings(np.stack([np.broadcast_to((x, y), far.shape), far], axis=1))
             keep, suspect = [], set()
             for poly in self.known:
-                core = poly.buffer(-0.05)
+                core = _core(poly)
                 if not core.is_empty and np.count_nonzero(shapely.intersects(rays, core)) >= 2:
                     if id(poly) in self.suspect:
                         self.dropped += 1
@@ -335,3 +336,12 @@ class HybridAgent(AgentBase):
 
     def act_fallback(self, obs: dict) -> np.ndarray:
         return self.fallback.act(obs) if self.fallback is not None else self.action(0.0, 0.0)
+
+
+@functools.lru_cache(maxsize=4096)
+def _core(poly: Polygon) -> Polygon:
+    """A map obstacle less 5 cm all round, prepared: what a ray must cross to count against it (a pure
+    function of the obstacle, kept here and not in the agent, whose state it is not)."""
+    core = poly.buffer(-0.05)
+    shapely.prepare(core)
+    return core

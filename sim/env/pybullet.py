@@ -211,10 +211,11 @@ class PyBulletBackend:
             for _ in range(substeps - bare):
                 world.step()
             substeps = 0
+        pose = robot.pose
         for k in range(substeps):
             world.step(observe=k >= first or k == substeps - 1)
             if poses is not None:
-                poses.append(self.robot.pose())
+                poses.append(pose())
             if camera is not None:
                 self._substeps += 1
                 if self._substeps % self.camera_every == 0:
