@@ -47,8 +47,12 @@ COMPLICATIONS = ("dynamic:3,0.3", "lidar_noise:0.02,0.05", "odom:0.05", "actuati
 
 COMPLICATION_SEEDS = 2
 """Seeds per family of the complication and latency runs by default (every agent's episode there is its
-own, and a moving world's episodes are long: with 2, the default grid took 49.8 min on two workers at
-e77244c; the full grid's 5 is ``--complication-seeds 5``) [-]."""
+own, and a moving world's episodes are long; the full grid's 5 is ``--complication-seeds 5``) [-]."""
+
+
+EPISODES = 8
+"""Seeds per family by default, so that the default grid fits in 45 min on two workers here (10 took 49.8
+min at e77244c; docs/results.md has the run of 8); the full grid's 20 is ``--episodes 20`` [-]."""
 
 
 RANGES = (1.0, 2.0)
@@ -84,7 +88,7 @@ class Grid:
     latencies: tuple[float, ...] = LATENCIES
     """Latencies added to every decision, each run under ``latency_under`` on the complication seeds [s]."""
     latency_under: str = LATENCY_UNDER
-    episodes: int = 10
+    episodes: int = EPISODES
     """Seeds per family [-]."""
     complication_seeds: int = COMPLICATION_SEEDS
     """The complications and latencies run on this many first seeds of each family (at most ``episodes``)."""
