@@ -11,6 +11,11 @@ over the total measured time, and the median and p99 decision both ways.
 
     python scripts/calibrate_think.py                 # 2 seeds of 5 families, 8 agents, kinematic
     python scripts/calibrate_think.py --seeds 3 --backend pybullet
+    python scripts/calibrate_think.py --localiser     # the localiser's two rates, the others held
+
+``--localiser`` runs ``planned+loc`` and ``hybrid+loc`` with drifting odometry (``odom:0.05``) and fits only
+the localiser's kinds (particles moved, particle-beam likelihoods) to what the decisions cost beyond the
+model's other rates, which it holds as they are: the grid's other agents keep their costs.
 
 The decisions are timed one at a time in this process, so run it on an idle machine: the fit is as good as
 the clock.
@@ -32,10 +37,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from planner import plan  # noqa: E402
 from planner.generate import generate_scene  # noqa: E402
-from sim.agents.work import KINDS  # noqa: E402
+from sim.agents.work import KINDS, LOCALISER_KINDS  # noqa: E402
 from sim.episode.config import EpisodeConfig  # noqa: E402
 from sim.episode.loop import run_episode  # noqa: E402
+from sim.episode.think import RATES, model_seconds  # noqa: E402
 from sim.experiments.grid import AGENT_ORDER  # noqa: E402
+from sim.world.noise import Noise  # noqa: E402
 
 FAMILIES = ("convex-sparse", "concave-traps", "rooms-corridors", "mazes", "u-trap")
 
@@ -58,7 +65,10 @@ def main(argv=None) -> int:
     p.add_argument("--first", type=int, default=1000, help="first seed (default: %(default)s)")
     p.add_argument("--backend", default="kinematic", choices=("kinematic", "pybullet"))
     p.add_argument("--max-time", type=float, default=120.0, help="simulated seconds per episode")
+    p.add_argument("--localiser", action="store_true", help="fit the localiser's rates only")
     args = p.parse_args(argv)
+    if args.localiser:
+        return localiser(args)
     plan.PREPARED = 0  # no build is shared: an agent's reset pays for its plan's build, as it is charged
     rows: list[tuple[str, float, dict]] = []
     firsts: list[tuple[str, int]] = []  # the map users' first decisions (their plans), by row
@@ -81,7 +91,8 @@ def main(argv=None) -> int:
                 rows += [(agent, cost, work) for cost, work in traced]
                 if traced and agent in ("planned", "hybrid"):
                     firsts.append((agent, len(rows) - len(traced)))
-    a = np.array([[1.0] + [float(w[k]) for k in KINDS] for _, _, w in rows])
+    kinds = [k for k in KINDS if k not in LOCALISER_KINDS]
+    a = np.array([[1.0] + [float(w[k]) for k in kinds] for _, _, w in rows])
     b = np.array([c for _, c, _ in rows])
     x = nnls(a, b)
     model = a @ x
@@ -89,8 +100,10 @@ def main(argv=None) -> int:
     print(f"# {platform.processor() or platform.machine()}, Python {platform.python_version()}")
     print(f"DECISION_S = {x[0]:.4g}")
     print("RATES: dict[str, float] = {")
-    for k, v in zip(KINDS, x[1:], strict=True):
+    for k, v in zip(kinds, x[1:], strict=True):
         print(f'    "{k}": {v:.4g},')
+    for k in LOCALISER_KINDS:
+        print(f'    "{k}": {RATES[k]:.4g},  # --localiser')
     print("}")
     print()
     print(
@@ -121,6 +134,45 @@ def main(argv=None) -> int:
     print(
         f"\nlargest decision: {rows[worst][0]}, measured {1000 * b[worst]:.1f} ms, modelled "
         f"{1000 * model[worst]:.1f} ms"
+    )
+    assert math.isfinite(float(x.sum()))
+    return 0
+
+
+def localiser(args) -> int:
+    """The localiser's rates: its decisions, less what the other rates charge, fitted to its counts."""
+    rows: list[tuple[str, float, dict]] = []
+    t0 = time.perf_counter()
+    for family in FAMILIES:
+        for i in range(args.seeds):
+            scene = generate_scene(family, args.first, i)
+            for agent in ("planned", "hybrid"):
+                config = EpisodeConfig(
+                    world=scene,
+                    agent=agent,
+                    seed=args.first + i,
+                    backend=args.backend,
+                    geometry=False,
+                    think="measured",
+                    localize=True,
+                    noise=Noise(odom_sigma=0.05),
+                    max_steps=EpisodeConfig.steps(args.max_time),
+                )
+                traced = run_episode(config).timing.get("decisions", [])[1:]  # the first holds the reset
+                rows += [(agent, cost, work) for cost, work in traced]
+    others = {k: v for k, v in RATES.items() if k not in LOCALISER_KINDS}
+    a = np.array([[float(w.get(k, 0)) for k in LOCALISER_KINDS] for _, _, w in rows])
+    b = np.array([c - model_seconds({k: n for k, n in w.items() if k in others}) for _, c, w in rows])
+    x = nnls(a, b)
+    print(f"# {len(rows)} decisions of planned+loc and hybrid+loc in {time.perf_counter() - t0:.0f} s")
+    print(f"# {platform.processor() or platform.machine()}, Python {platform.python_version()}")
+    for k, v in zip(LOCALISER_KINDS, x, strict=True):
+        print(f'    "{k}": {v:.4g},')
+    full = a @ x + np.array([model_seconds({k: n for k, n in w.items() if k in others}) for _, _, w in rows])
+    meas = np.array([c for _, c, _ in rows])
+    print(
+        f"modelled / measured total {full.sum() / meas.sum():.2f}; median decision measured "
+        f"{1000 * statistics.median(meas):.2f} ms, modelled {1000 * statistics.median(full):.2f} ms"
     )
     assert math.isfinite(float(x.sum()))
     return 0

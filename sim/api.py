@@ -159,12 +159,14 @@ def run(
     fps: int = VIDEO_FPS,
     size: tuple[int, int] = VIDEO_SIZE,
     cspace: str = DISC_CSPACE,
+    localize: bool = False,
 ) -> Report:
     """Run ``agent`` (any of ``sim.agents.REGISTRY``) on ``scene`` in PyBullet with the three proofs of Q_free
     (physics contacts, the exact geometric clearance, the camera's pixels) and return its :class:`Report`.
 
     ``map`` is what a map-using agent is given (default: the scene's own map); ``cspace`` how the disc's
-    C-obstacles are drawn for L* and the planned agent (``exact`` arcs, or ``polygonal`` 32-gons). With
+    C-obstacles are drawn for L* and the planned agent (``exact`` arcs, or ``polygonal`` 32-gons);
+    ``localize`` has a map-using agent read its pose from a particle filter on its map. With
     ``out`` (a folder), the run writes ``<scene>.json``, ``.png`` and (with ``video``) ``.mp4`` into it, all
     or none. The same arguments give the same report, bit for bit, but for its ``timing``. Bad input raises
     :class:`~planner.errors.QfreeError` (a one-line message naming the file, the field and the problem).
@@ -183,6 +185,7 @@ def run(
         size=size,
         agent_settings=(("controller", controller),),
         cspace=cspace,
+        localize=localize,
         by="run",
     )
     folder = None if out is None else Path(out)

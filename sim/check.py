@@ -186,6 +186,7 @@ def check(
     controller: str = "regulated",
     max_time: float | None = None,
     cspace: str = DISC_CSPACE,
+    localize: bool = False,
     workers: int = 1,
     cluster: str | None = None,
     junit: Path | None = None,
@@ -200,6 +201,8 @@ def check(
     if max_time is not None and not max_time > 0:
         raise UsageError(f"qfree check: --max-time: must be more than 0 s, got {max_time:g}")
     options = {"agent": agent, "controller": controller, "video": out is not None, "cspace": cspace}
+    if localize:
+        options["localize"] = True
     if max_time is not None:
         options["max_time"] = max_time
     jobs = [CheckJob(s, tuple(options.items()), out is not None) for s in scenes]

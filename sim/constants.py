@@ -78,7 +78,11 @@ class Outcome(StrEnum):
 
     RUNNING = "running"
     SUCCESS = "success"
-    """The true pose reached the goal (within the env's tolerance)."""
+    """The true pose reached the goal (within the env's tolerance); in an episode that ends on the agent's
+    declaration, the agent declared its arrival and the true pose was within that tolerance."""
+    FALSE_ARRIVAL = "false_arrival"
+    """The agent declared its arrival from its own estimate, but its true pose was not within the goal
+    tolerance (its odometry drifted, or it localised wrongly)."""
     TIMEOUT = "timeout"
     """The episode's step limit ran out."""
     COLLISION = "collision"

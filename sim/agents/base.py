@@ -55,6 +55,12 @@ class AgentConfig:
     """Turn rate at action +1 [rad/s]."""
     dt: float = 0.1
     """Control period [s]."""
+    goal_tolerance: float = 0.1
+    """The agent declares its arrival when it believes itself this near the goal (the env's tolerance) [m]."""
+    goal_heading: float | None = None
+    """... and, for a footprint robot whose scene gives one, facing this heading [rad] (None: any)."""
+    heading_tolerance: float = 0.05
+    """... within this [rad]."""
     # the planned agent
     cspace: str = DISC_CSPACE
     """How the planned agent draws its map's C-obstacles: ``polygonal`` or ``exact`` (:mod:`planner.arcs`)."""
@@ -209,6 +215,16 @@ class Agent(Protocol):
     def act(self, obs: dict) -> np.ndarray: ...
 
 
+def believes_arrived(obs: dict, cfg: AgentConfig) -> bool:
+    """Whether the observation's pose (the odometry: the agent's estimate unless it localises) is within
+    ``cfg.goal_tolerance`` of the goal, facing ``cfg.goal_heading`` if there is one. With exact odometry it
+    is the env's own test of the true pose, number for number."""
+    if float(obs["goal"][0]) > cfg.goal_tolerance:
+        return False
+    h = cfg.goal_heading
+    return h is None or abs(math.remainder(float(obs["pose"][2]) - h, 2 * math.pi)) <= cfg.heading_tolerance
+
+
 class AgentBase:
     """Shared state and helpers of the bundled agents (optional: the protocol is the contract)."""
 
@@ -228,6 +244,11 @@ class AgentBase:
         d, b = obs["goal"]
         self.goal = np.array([x + d * math.cos(th + b), y + d * math.sin(th + b)])
         self.start = np.array([x, y])
+
+    def arrived(self, obs: dict) -> bool:
+        """The agent's declaration that it has arrived, from its own estimate of its pose (the episode loop
+        asks after every step; an agent that keeps its own estimate answers from it)."""
+        return believes_arrived(obs, self.cfg)
 
     def action(self, v: float, omega: float) -> np.ndarray:
         """(v, omega) as the env's normalised action."""
@@ -271,6 +292,33 @@ def register(name: str, *, uses_map: bool = False, order: int = 100, footprints:
 
 def agent_names() -> tuple[str, ...]:
     return tuple(REGISTRY)
+
+
+LOCALISED = "+loc"
+"""The suffix that names a map-using agent run with the localiser (``planned+loc``)."""
+
+
+def split_localised(name: str) -> tuple[str, bool]:
+    """``planned+loc`` -> (``planned``, True); ``planned`` -> (``planned``, False)."""
+    return (name[: -len(LOCALISED)], True) if name.endswith(LOCALISED) else (name, False)
+
+
+def localised_problem(name: str) -> str | None:
+    """Why ``name`` (an agent, perhaps with :data:`LOCALISED`) names no agent to run, or None."""
+    base, loc = split_localised(name)
+    if base not in REGISTRY:
+        named = ", ".join([*REGISTRY, *(a + LOCALISED for a, s in REGISTRY.items() if s.uses_map)])
+        return f"unknown agent {name!r} (choose from {named})"
+    if loc and not REGISTRY[base].uses_map:
+        using = ", ".join(a for a, s in REGISTRY.items() if s.uses_map)
+        return f"agent {base} has no map to localise against (only {using} take {LOCALISED})"
+    return None
+
+
+def agent_rank(name: str) -> tuple[int, bool]:
+    """Where ``name`` sorts among the agents: the registry's order, a localised agent after its plain self."""
+    base, loc = split_localised(name)
+    return list(REGISTRY).index(base), loc
 
 
 def make_agent(name: str, cfg: AgentConfig = AgentConfig()) -> Agent:

@@ -24,10 +24,16 @@ KINDS = (
     "graph_edges",
     "expanded",
     "query_edges",
+    "particles",
+    "particle_beams",
 )
 """What is counted: lidar rays read, (direction, point) pairs of free-length tests, map obstacle vertices
 grown into C-obstacles, visibility-graph vertices, candidate vertex pairs (v (v - 1) / 2), edges kept, nodes
-expanded by the search, start and goal edges tested [-]."""
+expanded by the search, start and goal edges tested, the localiser's particles moved and its (particle,
+beam) likelihoods [-]."""
+
+LOCALISER_KINDS = ("particles", "particle_beams")
+"""The localiser's kinds (:mod:`sim.agents.localise`): their rates are fitted apart from the others'."""
 
 WORK: Counter[str] = Counter()
 """This process's counts since it started, by kind."""

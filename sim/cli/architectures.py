@@ -91,6 +91,12 @@ def add(sub) -> None:
         default=None,
         help="every episode's limit in simulated seconds (default: the env's, 300 s)",
     )
+    a.add_argument(
+        "--localize",
+        action="store_true",
+        help="run planned and hybrid a second time localising on their map (columns planned+loc, "
+        "hybrid+loc; default: odometry only)",
+    )
     a.add_argument("--seed", type=SEED, default=default.seed, help="the first seed (default: %(default)s)")
     a.add_argument(
         "--workers", type=int_at_least(1), default=2, help="worker processes (default: %(default)s)"
@@ -160,6 +166,7 @@ def main(args) -> int:
         think=args.think,
         max_time=args.max_time,
         time_limit=args.time_limit,
+        localize=args.localize,
     )
     from sim.experiments.architectures import architectures  # the simulator, when a grid runs
 

@@ -179,6 +179,16 @@ def add_max_time(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_localize(parser: argparse.ArgumentParser) -> None:
+    """``--localize``: a map-using agent localises on its map (``run``, ``check``, ``compare``)."""
+    parser.add_argument(
+        "--localize",
+        action="store_true",
+        help="the map-using agent (planned, hybrid) reads its pose from a particle filter on its map "
+        "(Monte Carlo localisation, sim.agents.localise) instead of its odometry (default: odometry)",
+    )
+
+
 def add_cspace(parser: argparse.ArgumentParser) -> None:
     """``--cspace``: the disc's C-obstacles for L* and the planned agent (``run``, ``check``, ``compare``)."""
     parser.add_argument("--cspace", choices=CSPACES, default=DISC_CSPACE, help=CSPACE_HELP)

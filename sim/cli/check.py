@@ -12,6 +12,7 @@ from sim.cli.args import (
     AGENT_HELP,
     CONTROLLER_HELP,
     add_cspace,
+    add_localize,
     add_max_time,
     cluster_address,
     int_in,
@@ -55,6 +56,7 @@ def add(sub) -> None:
     )
     add_max_time(k)
     add_cspace(k)
+    add_localize(k)
 
 
 def main(args) -> int:
@@ -73,6 +75,7 @@ def main(args) -> int:
         controller=args.controller,
         max_time=args.max_time,
         cspace=args.cspace,
+        localize=args.localize,
         workers=args.workers,
         cluster=args.cluster,
         junit=args.junit,

@@ -7,11 +7,13 @@ import sys
 from pathlib import Path
 
 from planner.generate import FAMILIES
-from sim.agents import AGENTS
+from sim.agents import AGENTS, REGISTRY
+from sim.agents.base import LOCALISED
 from sim.cli.args import (
     RATE_HELP,
     SEED,
     add_cspace,
+    add_localize,
     cluster_address,
     divides_physics,
     int_at_least,
@@ -101,13 +103,17 @@ def add(sub) -> None:
         help="make every scene's map wrong, or its senses and wheels: OP[,OP] (default: none)",
     )
     add_cspace(m)
+    add_localize(m)
 
 
 def main(args) -> int:
     from sim.experiments.compare import CompareOptions, compare  # the simulator, when the command runs
 
+    agents = tuple(a for a in args.agents.split(",") if a)
+    if args.localize:  # the map users localise: planned -> planned+loc
+        agents = tuple(a + LOCALISED if REGISTRY.get(a) and REGISTRY[a].uses_map else a for a in agents)
     options = dict(
-        agents=tuple(a for a in args.agents.split(",") if a),
+        agents=agents,
         out=args.out,
         backend=args.backend,
         control_hz=args.control_hz,

@@ -16,6 +16,7 @@ from sim.cli.args import (
     SCENE_HELP,
     SEED,
     add_cspace,
+    add_localize,
     add_max_time,
     divides_physics,
     size,
@@ -65,6 +66,7 @@ def add(sub) -> None:
     r.add_argument("--seed", type=SEED, default=0, help="the episode's seed (default: %(default)s)")
     add_max_time(r)
     add_cspace(r)
+    add_localize(r)
 
 
 def main(args) -> int:
@@ -84,6 +86,7 @@ def main(args) -> int:
         size=args.size,
         agent_settings=(("controller", args.controller),),
         cspace=args.cspace,
+        localize=args.localize,
         by="qfree run",
     )
     report, code = run_scene(config, out, progress=True)

@@ -20,6 +20,9 @@ break), and is truncated at the step limit (the registered ``max_episode_steps``
 ``max_steps`` argument). ``info`` (nothing from the wall clock):
 
 - ``outcome``: ``running``, ``success``, ``collision`` or ``timeout`` (the vocabulary of ``qfree compare``);
+- with ``arrival="declared"`` (the episode loop's: the agent, not the env, says when it has arrived; the env
+  then never ends an episode on success), ``at_goal``: whether the true pose meets the success test, and
+  ``goal_distance``: its true distance to the goal [m];
 - ``is_success``; ``contact_onsets``: contacts begun so far (a touch held over many steps counts once);
 - ``cost``: 1 for a step with any contact, else 0 (the safety-gymnasium convention: ``sum(cost)`` is the
   number of steps in contact);
@@ -117,6 +120,7 @@ class NavEnv(gym.Env):
         noise=None,
         cspace: str = DISC_CSPACE,
         label: str | None = None,
+        arrival: str = "truth",
     ) -> None:
         if scene is not None and family is not None:
             raise ValueError("give scene or family, not both (a family draws a new scene each reset)")
@@ -154,6 +158,11 @@ class NavEnv(gym.Env):
             )
         if cspace not in CSPACES:
             raise ValueError(f"cspace must be one of {', '.join(CSPACES)}, got {cspace!r}")
+        if arrival not in ARRIVALS:
+            raise ValueError(f"arrival must be one of {', '.join(map(repr, ARRIVALS))}, got {arrival!r}")
+        self.arrival = arrival
+        """``truth``: the episode ends when the true pose reaches the goal; ``declared``: the caller ends it
+        when the agent declares its arrival, and ``info["at_goal"]`` says whether the true pose is there."""
         self.cspace = cspace
         """How L* draws the disc's C-obstacles (``polygonal`` or ``exact``)."""
         self.label = label
@@ -434,7 +443,8 @@ class NavEnv(gym.Env):
         cost = int(self.backend.bump)
         self.stuck = self.stuck + 1 if cost else 0
         terminated = truncated = False
-        if dist <= self.limits.goal_tolerance and self._heading_reached(th):
+        at_goal = dist <= self.limits.goal_tolerance and self._heading_reached(th)
+        if at_goal and self.arrival == "truth":
             self.outcome, terminated = Outcome.SUCCESS, True
         elif self.stuck * self.dt >= STUCK_S - 1e-9:
             self.outcome, terminated = Outcome.COLLISION, True
@@ -442,7 +452,10 @@ class NavEnv(gym.Env):
             self.outcome, truncated = Outcome.TIMEOUT, True
         reward = (self._last_dist - dist) - 1.0 * cost + (10.0 if self.outcome == Outcome.SUCCESS else 0.0)
         self._last_dist = dist
-        return self._obs((x, y, th)), float(reward), terminated, truncated, self._info(cost)
+        info = self._info(cost)
+        if self.arrival != "truth":
+            info |= {"at_goal": at_goal, "goal_distance": dist}
+        return self._obs((x, y, th)), float(reward), terminated, truncated, info
 
     def _heading_reached(self, theta: float) -> bool:
         """A footprint robot with a goal heading must also face it (a disc turns freely: its goal heading is
@@ -462,6 +475,9 @@ class NavEnv(gym.Env):
             self.backend.close()
             self.backend = None
 
+
+ARRIVALS = ("truth", "declared")
+"""How an episode reaches its goal (:attr:`NavEnv.arrival`)."""
 
 BACKENDS = {"pybullet": PyBulletBackend, "kinematic": KinematicEnvBackend}
 assert tuple(BACKENDS) == BACKEND_NAMES

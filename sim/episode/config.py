@@ -17,7 +17,7 @@ from planner.plan import CSPACES, DISC_CSPACE
 from planner.scene import Scene
 from sim.agents import REGISTRY, AgentConfig, footprint_problem
 from sim.constants import CONTROL_HZ, LIDAR_RANGE, PHYSICS_HZ, VIDEO_FPS, VIDEO_SIZE
-from sim.env.nav import BACKENDS
+from sim.env.nav import ARRIVALS, BACKENDS
 from sim.episode.think import MAX_LATENCY, THINK_MODES
 from sim.world.noise import Noise
 from sim.world.robot import robot_problem as body_problem
@@ -83,6 +83,14 @@ class EpisodeConfig:
     time_limit: str = "fixed"
     """``fixed``: every episode ends at ``max_steps`` (300 s by default); ``theory``: an agent whose algorithm
     bounds its path (Bug1, Bug2, planned) ends at the limit its bound gives (:mod:`sim.episode.budget`)."""
+    localize: bool = False
+    """The map-using agent reads its pose from a particle filter on its map (:mod:`sim.agents.localise`)
+    instead of the odometry."""
+    arrival: str = "declared"
+    """``declared``: the episode ends when the agent declares its arrival from its own estimate
+    (``success`` if its true pose is then within the goal tolerance, else ``false_arrival``); ``truth``: when
+    the true pose reaches the goal, as the gym env ends it. With exact odometry the two are the same episode,
+    step for step."""
     by: str = field(default="the simulator", compare=False)
     """Who builds it, named in its errors (``qfree run``)."""
 
@@ -129,6 +137,11 @@ class EpisodeConfig:
             return f"{self.by}: latency: a latency needs thinking charged (think model or measured)"
         if self.time_limit not in TIME_LIMITS:
             return f"{self.by}: time_limit: must be one of {', '.join(TIME_LIMITS)}, got {self.time_limit!r}"
+        if self.localize and not REGISTRY[self.agent].uses_map:
+            using = ", ".join(a for a, spec in REGISTRY.items() if spec.uses_map)
+            return f"{self.by}: localize: agent {self.agent} has no map to localise against ({using} have)"
+        if self.arrival not in ARRIVALS:
+            return f"{self.by}: arrival: must be one of {', '.join(ARRIVALS)}, got {self.arrival!r}"
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             return f"{self.by}: seed: must be a whole number >= 0, got {self.seed!r}"
         try:

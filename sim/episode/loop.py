@@ -21,6 +21,8 @@ import numpy as np
 
 from planner.scene import Scene
 from sim.agents import REGISTRY, AgentConfig, Given, make_agent, work
+from sim.agents.base import believes_arrived
+from sim.agents.localise import Localised
 from sim.agents.state import EVERY as STATE_EVERY
 from sim.agents.state import look_ahead_m, state_bytes
 from sim.constants import Outcome
@@ -77,6 +79,13 @@ class EpisodeResult:
     time_limit_s: float | None = None
     """With ``time_limit="theory"`` and an agent whose algorithm bounds its path: the limit its bound gave at
     the end [s] (:mod:`sim.episode.budget`; None: the fixed limit)."""
+    localisation: dict | None = None
+    """With ``localize``: the filter's ``particles``, sensor ``updates``, and its position error against the
+    true pose after every control step (``error_m``, rounded to 0.1 mm) with its ``median_m``, ``p95_m`` and
+    ``max_m`` [m]."""
+    declared: dict | None = None
+    """Where the agent declared its arrival (``arrival="declared"``): ``t_s`` [s] and the true pose's
+    ``true_distance_m`` from the goal then [m]; None: it did not declare."""
     think: dict | None = None
     """With thinking charged (``config.think``, :mod:`sim.episode.think`): its mode, decisions, total cost
     [s], the share of the episode spent thinking, and the p50, p99 and largest decision cost [s]."""
@@ -97,6 +106,13 @@ class EpisodeResult:
         )
 
 
+def arrived(agent, obs: dict) -> bool:
+    """Whether ``agent`` declares its arrival on ``obs``: its own ``arrived`` (an agent that keeps its own
+    estimate of its pose), else what its odometry says (:func:`sim.agents.base.believes_arrived`)."""
+    own = getattr(agent, "arrived", None)
+    return bool(own(obs)) if own is not None else believes_arrived(obs, agent.cfg)
+
+
 def agent_config(env: NavEnv, config: EpisodeConfig) -> AgentConfig:
     """The agent's body, sensor and rates from the env, with the config's overrides."""
     base = AgentConfig(
@@ -107,6 +123,9 @@ def agent_config(env: NavEnv, config: EpisodeConfig) -> AgentConfig:
         max_speed=env.limits.max_speed,
         max_omega=env.limits.max_omega,
         dt=env.dt,
+        goal_tolerance=env.limits.goal_tolerance,
+        goal_heading=config.world.goal_heading if config.world.footprint is not None else None,
+        heading_tolerance=env.limits.heading_tolerance,
     )
     return base.with_overrides({"cspace": config.cspace} | dict(config.agent_settings))
 
@@ -145,10 +164,14 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
         noise=config.noise,
         cspace=config.cspace,
         label=f"{config.world.name} [{config.agent}]",
+        arrival=config.arrival,
     )
     try:
         obs, info = env.reset(seed=config.seed)
         agent = make_agent(config.agent, agent_config(env, config))
+        if config.localize:
+            agent = Localised(agent)
+        errors: list[float] = []  # the localiser's position error, each control step [m]
         if bounded:
             budget = Budget(env.scene, config.agent, agent.cfg)
         limit_s = None
@@ -169,7 +192,7 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
         if kinematic_video:
             writer.write(env.render())
         steps = 0
-        outcome = None
+        outcome = declared = None
         command = np.zeros(2, np.float32)  # what the robot executes while the agent thinks
         held, ahead = state_bytes(agent), look_ahead_m(agent, obs["pose"])  # sampled as it decides
         while True:
@@ -207,6 +230,15 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
                 writer.write(env.render())
             if progress is not None:
                 progress(info["sim_time"])
+            if config.localize:
+                ex, ey, _ = agent.localised(obs)["pose"]
+                errors.append(math.hypot(ex - env.trail[-1][1], ey - env.trail[-1][2]))
+            if config.arrival == "declared" and arrived(agent, obs):
+                # the agent says it is there: the truth says whether it is (before any other ending, as the
+                # env puts success first)
+                declared = {"t_s": round(steps * env.dt, 6), "true_distance_m": float(info["goal_distance"])}
+                outcome = Outcome.SUCCESS if info["at_goal"] else Outcome.FALSE_ARRIVAL
+                break
             if terminated or truncated:
                 outcome = Outcome(info["outcome"])  # success, collision or timeout, as the env ends episodes
                 break
@@ -242,6 +274,8 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
             time_limit_s=limit_s if budget is not None else None,
             state_bytes=held,
             look_ahead_m=ahead,
+            declared=declared,
+            localisation=_localisation(agent, errors) if config.localize else None,
         )
         if writer is not None:
             writer.close()
@@ -252,6 +286,20 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
         raise
     finally:
         env.close()
+
+
+def _localisation(agent, errors: list[float]) -> dict:
+    """What the episode reports of its localiser (:attr:`EpisodeResult.localisation`)."""
+    e = np.asarray(errors, float)
+    stat = (lambda f: round(float(f(e)), 6)) if len(e) else (lambda f: None)
+    return {
+        "particles": len(agent.filter.particles),
+        "updates": agent.filter.updates,
+        "median_m": stat(np.median),
+        "p95_m": stat(lambda v: np.percentile(v, 95)),
+        "max_m": stat(np.max),
+        "error_m": [round(v, 4) for v in errors],
+    }
 
 
 NEAR = 0.1

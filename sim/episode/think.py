@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import math
 
+from sim.agents.work import LOCALISER_KINDS
+
 THINK_MODES = ("none", "model", "measured")
 """How deliberation is charged: not at all, by the counted-work model, by the wall clock."""
 
@@ -42,9 +44,15 @@ RATES: dict[str, float] = {
     "graph_edges": 0.0,
     "expanded": 3.086e-05,
     "query_edges": 6.747e-04,
+    "particles": 3.428e-07,
+    "particle_beams": 0.0,
 }
 """Seconds per counted operation (:data:`sim.agents.work.KINDS`), as fitted (a rate of 0: the fit found the
-operation's time carried by the others)."""
+operation's time carried by the others). The localiser's two (:data:`sim.agents.work.LOCALISER_KINDS`) were
+fitted apart, the others held, by ``python scripts/calibrate_think.py --localiser --seeds 1`` on 2026-12-22 on
+the same machine: 2,637 decisions of ``planned+loc`` and ``hybrid+loc`` with ``odom:0.05`` on 5 held-out
+scenes, kinematic; modelled / measured total 1.00, median decision 2.08 ms measured, 1.00 ms modelled (every
+step both moves and senses the cloud, so the fit carries both on the particles moved)."""
 
 CALIBRATION = (
     "fitted by `python scripts/calibrate_think.py --seeds 2` on 2026-12-22 on this project's 2-core x86_64 "
@@ -61,9 +69,11 @@ def model_seconds(work: dict[str, int]) -> float:
     return DECISION_S + math.fsum(RATES[k] * n for k, n in sorted(work.items()))
 
 
-def rates_said() -> str:
-    """The model's rates in one sentence (``criteria.md`` prints it)."""
-    per = ", ".join(f"{k} {1e9 * v:.3g} ns" for k, v in RATES.items() if v)
+def rates_said(localise: bool = False) -> str:
+    """The model's rates in one sentence (``criteria.md`` prints it), the localiser's with ``localise``."""
+    per = ", ".join(
+        f"{k} {1e9 * v:.3g} ns" for k, v in RATES.items() if v and (localise or k not in LOCALISER_KINDS)
+    )
     return f"{1e6 * DECISION_S:.3g} us a decision, then per operation {per} ({CALIBRATION})"
 
 

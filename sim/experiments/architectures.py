@@ -47,6 +47,7 @@ import numpy as np
 from planner.generate import generate_scene
 from planner.perturb import parse_ops
 from sim.agents import REGISTRY
+from sim.agents.base import split_localised
 from sim.constants import DECLARED, Outcome
 from sim.episode.budget import BASE_S, CAP_S, SLACK
 from sim.episode.config import EpisodeConfig
@@ -109,7 +110,7 @@ COMMAND = "qfree architectures"
 
 
 def _uses_map(agent: str) -> bool:
-    return REGISTRY[agent].uses_map
+    return REGISTRY[split_localised(agent)[0]].uses_map
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,7 +147,7 @@ def grid_jobs(grid: Grid) -> tuple[list[Job], list[Cell]]:
                 ops = parse_ops(error) if error else ()
                 # a blocker or a moving disc changes the world, noise every agent's episode: not shared
                 world_changes = any(o.name in ("blocker", "dynamic") or o.is_noise for o in ops)
-                for agent in AGENT_ORDER:
+                for agent in grid.agents:
                     short = error == "" and latency == 0.0 and i < grid.range_seeds
                     for lidar in (4.0,) + (grid.ranges if short else ()):
                         shared = _uses_map(agent) or world_changes
@@ -302,7 +303,7 @@ def architectures(
     for c in cells:
         w.writerow([c.episode, c.family, c.seed, c.agent, c.condition, c.lidar, c.latency])
     table = criteria(rows, cells, grid)
-    timing_md = timing_table(timings, wall, len(todo), len(jobs), runner, grid.backend)
+    timing_md = timing_table(timings, wall, len(todo), len(jobs), runner, grid.backend, grid.agents)
     chart = output_path(out, "knowledge", ".png")
     with OutputSet(out) as files:
         files.temp(log_path).write_text(text, newline="")
@@ -401,7 +402,7 @@ def _header(grid: Grid) -> list[str]:
     seeds = f"{grid.episodes} seed{'s' if grid.episodes > 1 else ''} from {grid.seed}"
     fams = ", ".join(f"`{f}`" for f in grid.families)
     said = [
-        f"`{grid.command()}`: {len(AGENT_ORDER)} agents on the same seeded scenes ({fams}; {seeds} each), "
+        f"`{grid.command()}`: {len(grid.agents)} agents on the same seeded scenes ({fams}; {seeds} each), "
         f"paired, on the {grid.backend} backend, under the map error{'s' if len(grid.errors) > 1 else ''} "
         f"{errors}."
     ]
@@ -435,7 +436,7 @@ def _header(grid: Grid) -> list[str]:
     elif grid.think == "model":
         said.append(
             "Thinking is charged to simulated time by the counted-work model (`--think model`): "
-            f"{rates_said()}; while an agent thinks the robot keeps its last command."
+            f"{rates_said(grid.localize)}; while an agent thinks the robot keeps its last command."
         )
     else:
         said.append(
@@ -463,11 +464,13 @@ def _header(grid: Grid) -> list[str]:
 class Table:
     """``criteria.md``'s main table: one column per agent, then one per architecture."""
 
-    def __init__(self, cells: list[dict]) -> None:
+    def __init__(self, cells: list[dict], architectures=ARCHITECTURES) -> None:
         self.cells = cells
+        self.architectures = architectures
+        self.agents = tuple(a for _, agents in architectures for a in agents)
         self.lines: list[str] = []
-        header = ["criterion"] + [f"{arch}: {a}" for arch, agents in ARCHITECTURES for a in agents]
-        header += [f"**{arch}** (best; median)" for arch, _ in ARCHITECTURES]
+        header = ["criterion"] + [f"{arch}: {a}" for arch, agents in architectures for a in agents]
+        header += [f"**{arch}** (best; median)" for arch, _ in architectures]
         self.width = len(header)
         self.lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
 
@@ -481,11 +484,11 @@ class Table:
         """A rate row: of the distinct episodes each agent has in the cells ``keep`` selects, those ``hit``
         accepts."""
         got: dict[str, tuple[int, int]] = {}
-        for a in AGENT_ORDER:
+        for a in self.agents:
             rs = self.select(a, keep)
             got[a] = (sum(bool(hit(r)) for r in rs), len(rs))
-        row = [_rate(*got[a]) for a in AGENT_ORDER]
-        for _, agents in ARCHITECTURES:
+        row = [_rate(*got[a]) for a in self.agents]
+        for _, agents in self.architectures:
             shares = [(got[a][0] / got[a][1], a) for a in agents if got[a][1]]
             if not shares:
                 row.append("-")
@@ -499,12 +502,17 @@ class Table:
 
     def value(self, label: str, keep, fn) -> None:
         """A row of one figure per agent, ``fn`` of its distinct episodes (no architecture aggregate)."""
-        row = [fn(self.select(a, keep)) for a in AGENT_ORDER]
-        self.lines.append("| " + label + " | " + " | ".join(row) + " |" + " |" * len(ARCHITECTURES))
+        row = [fn(self.select(a, keep)) for a in self.agents]
+        self.lines.append("| " + label + " | " + " | ".join(row) + " |" + " |" * len(self.architectures))
 
     def text(self, label: str, fn) -> None:
         self.lines.append(
-            "| " + label + " | " + " | ".join(fn(a) for a in AGENT_ORDER) + " |" + " |" * len(ARCHITECTURES)
+            "| "
+            + label
+            + " | "
+            + " | ".join(fn(a) for a in self.agents)
+            + " |"
+            + " |" * len(self.architectures)
         )
 
 
@@ -533,7 +541,7 @@ def criteria(rows: list[dict], cells, grid: Grid) -> str:
     def first_seeds(r) -> bool:
         return int(r["seed"]) - grid.seed < first_n
 
-    t = Table(every)
+    t = Table(every, grid.architectures)
     lines = ["# Criteria For Selection, measured", "", " ".join(_header(grid)), ""]
     scope = _scope(grid)
     t.section("task and environment")
@@ -682,6 +690,12 @@ def criteria(rows: list[dict], cells, grid: Grid) -> str:
             reachable,
             lambda r: r["outcome"] in DECLARED,
         )
+        t.rate(
+            "false arrivals: declared at the goal from its own estimate, the true pose outside the 0.1 m "
+            f"(every condition, {len(conditions)})",
+            reachable,
+            lambda r: r["outcome"] == Outcome.FALSE_ARRIVAL,
+        )
 
         bounded = ("bug1", "bug2", "planned")
         if grid.time_limit == "theory":
@@ -749,19 +763,19 @@ def criteria(rows: list[dict], cells, grid: Grid) -> str:
 
     if open_families and conditions:
         lines += ["", "False no_path / declared_unreachable where the world has a path, by condition:", ""]
-        f = Table(every)
+        f = Table(every, grid.architectures)
         for label, keep in conditions:
             f.rate(label, lambda r, keep=keep: keep(r) and reachable(r), lambda r: r["outcome"] in DECLARED)
         lines += f.lines
 
     counts: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
-    for a in AGENT_ORDER:
+    for a in grid.agents:
         for r in distinct([r for r in every if r["agent"] == a and open_cell(r)]):
             counts[a][r["outcome"]] += 1
     if counts:
         excluded = ", `enclosed` excluded" if "enclosed" in grid.families else ""
         lines += ["", f"Outcomes, distinct episodes ({scope}{excluded}):", ""]
-        for a in AGENT_ORDER:
+        for a in grid.agents:
             lines.append(f"- {a}: " + ", ".join(f"{o} {n}" for o, n in sorted(counts[a].items())))
     errs = sum(r["outcome"] == Outcome.ERROR for r in rows)
     if errs:
@@ -790,7 +804,7 @@ def _yes(b: bool) -> str:
 def _placement(every: list[dict], grid: Grid) -> dict[str, dict[str, str]]:
     """Per agent, its state figures and the column its measured numbers put it in (:data:`PLACEMENT_RULE`)."""
     out = {}
-    for a in AGENT_ORDER:
+    for a in grid.agents:
         rs = distinct([r for r in every if r["agent"] == a and r["map_error"] in grid.errors])
         sizes = [int(r["state_bytes"]) for r in rs if r.get("state_bytes") is not None]
         if not sizes:
@@ -843,7 +857,9 @@ def _ms(v) -> float | None:
     return None if v in (None, "") else float(v)
 
 
-def timing_table(timings: list[dict], wall: float, ran: int, episodes: int, runner, backend: str) -> str:
+def timing_table(
+    timings: list[dict], wall: float, ran: int, episodes: int, runner, backend: str, agents=AGENT_ORDER
+) -> str:
     """``timing.md``: per agent, the median over episodes of each episode's wall-clock figures, and the
     worst episode's."""
     by = defaultdict(list)
@@ -859,7 +875,7 @@ def timing_table(timings: list[dict], wall: float, ran: int, episodes: int, runn
         "| act() p99, median of episodes | worst episode's p99 | slowest act() | reset ms (median) |",
         "|---|---|---|---|---|---|---|",
     ]
-    for a in AGENT_ORDER:
+    for a in agents:
         ts = [t for t in by[a] if _ms(t.get("act_p50_ms")) is not None]
         if not ts:
             continue
@@ -891,9 +907,9 @@ def knowledge_chart(rows: list[dict], grid: Grid, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     levels = knowledge_levels(grid)
-    fig, axes = plt.subplots(2, len(ARCHITECTURES), figsize=(13, 6), sharex=True, sharey="row")
+    fig, axes = plt.subplots(2, len(grid.architectures), figsize=(13, 6), sharex=True, sharey="row")
     top = 1.0
-    for col, (arch, agents) in enumerate(ARCHITECTURES):
+    for col, (arch, agents) in enumerate(grid.architectures):
         ax_s, ax_c = axes[0, col], axes[1, col]
         for k, a in enumerate(agents):
             xs, succ, cont, ns = [], [], [], []

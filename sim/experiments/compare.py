@@ -26,7 +26,7 @@ from planner.generate import generate_scene
 from planner.perturb import describe
 from planner.plan import DISC_CSPACE
 from planner.scene import Scene, load_scene, printable, scene_digest
-from sim.agents import AGENTS
+from sim.agents.base import localised_problem, split_localised
 from sim.constants import CONTROL_HZ, EXIT_OK, EXIT_SWEEP_ERRORS, LIDAR_RANGE, Outcome
 from sim.episode.config import robot_problem
 from sim.experiments.engines import Failure, csv_line, engine, logged, read_log, run_job, same_state
@@ -72,16 +72,15 @@ class CompareOptions:
         if not self.agents:
             raise UsageError("qfree compare: --agents: name at least one agent")
         for a in self.agents:
-            if a not in AGENTS:
-                raise UsageError(
-                    f"qfree compare: --agents: unknown agent {a!r} (choose from {', '.join(AGENTS)})"
-                )
+            problem = localised_problem(a)
+            if problem:
+                raise UsageError(f"qfree compare: --agents: {problem}")
             if self.agents.count(a) > 1:
                 raise UsageError(f"qfree compare: --agents: {a} is named twice")
         if not self.scenes:
             raise UsageError("qfree compare: --scenes: name at least one scene")
         for _, scene, _ in self.scenes:
-            problem = robot_problem(scene, "qfree compare", self.agents)
+            problem = robot_problem(scene, "qfree compare", [split_localised(a)[0] for a in self.agents])
             if problem:
                 raise UsageError(problem)
 

@@ -23,6 +23,9 @@ ARCHITECTURES = (
 
 AGENT_ORDER = tuple(a for _, agents in ARCHITECTURES for a in agents)
 
+LOCALISED_AGENTS = ("planned", "hybrid")
+"""The map users that ``--localize`` runs a second time, localising on their map (``planned+loc``)."""
+
 
 DEFAULT_FAMILIES = ("convex-sparse", "concave-traps", "rooms-corridors", "mazes", "u-trap", "enclosed")
 
@@ -103,6 +106,23 @@ class Grid:
     ``fixed``: every agent at ``max_time``."""
     max_time: float | None = None
     """Every episode's limit in simulated time (None: the env's, 300 s) [s]."""
+    localize: bool = False
+    """Run the map users a second time localising on their map (``planned+loc``, ``hybrid+loc``)."""
+
+    @property
+    def architectures(self) -> tuple[tuple[str, tuple[str, ...]], ...]:
+        """:data:`ARCHITECTURES`, with each localised agent beside its unlocalised self under ``localize``."""
+        if not self.localize:
+            return ARCHITECTURES
+        return tuple(
+            (arch, tuple(b for a in agents for b in ((a, a + "+loc") if a in LOCALISED_AGENTS else (a,))))
+            for arch, agents in ARCHITECTURES
+        )
+
+    @property
+    def agents(self) -> tuple[str, ...]:
+        """The grid's agents, in the table's order."""
+        return tuple(a for _, agents in self.architectures for a in agents)
 
     def __post_init__(self) -> None:
         if not self.families:
@@ -186,6 +206,7 @@ class Grid:
             f"--latencies {latencies} --backend {self.backend} --think {self.think} "
             f"--time-limit {self.time_limit}"
             + ("" if self.max_time is None else f" --max-time {self.max_time:g}")
+            + (" --localize" if self.localize else "")
         )
 
 

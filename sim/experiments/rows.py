@@ -22,6 +22,7 @@ from planner.perturb import perturb as apply
 from planner.plan import DISC_CSPACE
 from planner.scene import Scene
 from sim.agents import AgentConfig
+from sim.agents.base import LOCALISED, split_localised
 from sim.constants import CONTROL_HZ, LIDAR_RANGE, SWEEP_VIDEO_SIZE, Outcome
 from sim.episode.budget import bounds_hold, bug_bounds, met_rings  # noqa: F401  (met_rings: re-exported)
 from sim.episode.config import EpisodeConfig
@@ -102,7 +103,9 @@ def job(
     lidar_range: float = LIDAR_RANGE,
     cspace: str = DISC_CSPACE,
 ) -> Job:
-    """A :class:`Job` of one agent on one scene, its map perturbed by ``perturb`` (seeded by ``seed``)."""
+    """A :class:`Job` of one agent on one scene, its map perturbed by ``perturb`` (seeded by ``seed``); an
+    agent named with ``+loc`` (``planned+loc``) localises on its map."""
+    agent, localize = split_localised(agent)
     if perturb:
         scene = apply(scene, tuple(perturb), seed)
     config = EpisodeConfig(
@@ -119,6 +122,7 @@ def job(
         lidar_range=lidar_range,
         noise=Noise.from_ops(perturb),
         cspace=cspace,
+        localize=localize,
         by="qfree compare",
     )
     return Job(config, family, describe(tuple(perturb)), video)
@@ -150,7 +154,7 @@ def row_of(job: Job, r: EpisodeResult) -> dict:
         "scene": spec.world.name,
         "seed": spec.seed,
         "map_error": job.map_error,
-        "agent": spec.agent,
+        "agent": spec.agent + (LOCALISED if spec.localize else ""),
         "outcome": r.outcome,
         "path_length": round(path, 6),
         "optimal_length": None if optimal is None else round(optimal, 6),
@@ -218,7 +222,7 @@ def error_row(job: Job, error: str) -> dict:
         "scene": spec.world.name,
         "seed": spec.seed,
         "map_error": job.map_error,
-        "agent": spec.agent,
+        "agent": spec.agent + (LOCALISED if spec.localize else ""),
         "outcome": Outcome.ERROR,
         "error": error,
     }
@@ -245,4 +249,5 @@ def parse_row(values: dict[str, str], ints: frozenset[str] = INT_FIELDS) -> dict
 def key_of(job: Job) -> tuple[str, ...]:
     """An episode's key as its CSV cells read (:data:`KEY_FIELDS`)."""
     spec = job.config
-    return (job.family, spec.world.name, str(spec.seed), spec.agent, job.map_error)
+    agent = spec.agent + (LOCALISED if spec.localize else "")
+    return (job.family, spec.world.name, str(spec.seed), agent, job.map_error)

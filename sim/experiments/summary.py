@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.agents import AGENTS
+from sim.agents.base import agent_rank
 from sim.constants import Outcome
 from sim.experiments.stats import wilson
 
@@ -27,7 +27,7 @@ def summary(rows: list[dict]) -> str:
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     errors = 0
-    for (fam, agent), every in sorted(groups.items(), key=lambda kv: (kv[0][0], AGENTS.index(kv[0][1]))):
+    for (fam, agent), every in sorted(groups.items(), key=lambda kv: (kv[0][0], agent_rank(kv[0][1]))):
         rs = [r for r in every if r["outcome"] != Outcome.ERROR]
         errors += len(every) - len(rs)
         n = len(rs)
@@ -67,7 +67,7 @@ def summary(rows: list[dict]) -> str:
         by_agent = defaultdict(list)
         for r in searched:
             by_agent[r["agent"]].append(float(r["search_ratio"]))
-        for agent, ratios in sorted(by_agent.items(), key=lambda kv: AGENTS.index(kv[0])):
+        for agent, ratios in sorted(by_agent.items(), key=lambda kv: agent_rank(kv[0])):
             n = sum(r["agent"] == agent and r["family"] == "long-wall" for r in rows)
             med, top = statistics.median(ratios), max(ratios)
             lines.append(f"| {agent} | {len(ratios)} of {n} | {med:.2f} | {top:.2f} |")
@@ -95,7 +95,7 @@ def charts(rows: list[dict], out: Path) -> None:
     import matplotlib.pyplot as plt
 
     rows = [r for r in rows if r["outcome"] != Outcome.ERROR]
-    agents = [a for a in AGENTS if any(r["agent"] == a for r in rows)]
+    agents = sorted({r["agent"] for r in rows}, key=agent_rank)
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
     counts = []
     for a in agents:
