@@ -74,6 +74,8 @@ NEEDS = {
     "vfh": "goal bearing, odometry, lidar",
     "subsumption": "goal bearing, odometry, lidar",
     "hybrid": "a map (may be wrong or empty), localisation, lidar",
+    "planned+loc": "a map, odometry, lidar (it localises on the map with them)",
+    "hybrid+loc": "a map (may be wrong or empty), odometry, lidar (it localises on the map with them)",
 }
 THINK_FIELDS = ["decisions", "think_time", "think_share", "think_p50", "think_p99"]
 """Per episode with thinking charged: decisions, their total cost [s], the share of the episode's time spent
@@ -727,7 +729,7 @@ def criteria(rows: list[dict], cells, grid: Grid) -> str:
     placed = _placement(every, grid)
     t.text(
         "uses the map (given it at reset: the registry's, by construction)",
-        lambda a: _yes(REGISTRY[a].uses_map),
+        lambda a: _yes(_uses_map(a)),
     )
     t.text(
         f"state kept between decisions (median over episodes; largest) ({scope})",

@@ -222,3 +222,49 @@ def test_the_complications_and_short_ranges_run_on_the_first_seeds_asked():
     assert Grid(episodes=1).complication_seeds == 1 and Grid(episodes=1).range_seeds == 1
     with pytest.raises(UsageError, match="--complication-seeds: at least 1, got 0"):
         Grid(complication_seeds=0)
+
+
+def test_localize_adds_the_localised_map_users_beside_the_others(tmp_path):
+    """``--localize``: planned+loc and hybrid+loc get their own columns (their own episodes, under every
+    condition), the command line says so, the model's sentence gives the localiser's rate, and under
+    ``odom:0.05`` the false-arrival row counts the episodes where the odometry agents declared wrongly."""
+    out = tmp_path / "g"
+    args = [
+        "architectures",
+        "--families",
+        "u-trap",
+        "--episodes",
+        "2",
+        "--errors",
+        "none",
+        "--knowledge",
+        "none",
+    ]
+    args += [
+        "--ranges",
+        "none",
+        "--complications",
+        "odom:0.05",
+        "--latencies",
+        "none",
+        "--backend",
+        "kinematic",
+    ]
+    assert main([*args, "--localize", "--workers", "2", "--out", str(out)]) == 0
+    text = (out / "criteria.md").read_text()
+    header = next(line for line in text.splitlines() if line.startswith("| criterion"))
+    assert "deliberative: planned | deliberative: planned+loc" in header and "hybrid: hybrid+loc" in header
+    assert "--localize`" in text and "particles 343 ns" in text
+    rows = read(out / "episodes.csv")
+    loc = [r for r in rows if r["agent"].endswith("+loc")]
+    assert {r["agent"] for r in loc} == {"planned+loc", "hybrid+loc"} and len(loc) == 2 * 2 * 2
+    table = table_rows(text)
+    label = next(k for k in table if k.startswith("false arrivals"))
+    agents = Grid(localize=True).agents
+    got = dict(zip(agents, table[label], strict=False))
+    odom = [r for r in rows if r["map_error"] == "odom:0.05"]
+    for a in agents:
+        k = sum(r["outcome"] == "false_arrival" for r in rows if r["agent"] == a)
+        n = sum(r["agent"] == a for r in rows)
+        assert got[a].startswith(f"{k}/{n} "), (a, got[a])
+    assert any(r["outcome"] == "false_arrival" for r in odom if not r["agent"].endswith("+loc"))
