@@ -20,6 +20,9 @@ break), and is truncated at the step limit (the registered ``max_episode_steps``
 ``max_steps`` argument). ``info`` (nothing from the wall clock):
 
 - ``outcome``: ``running``, ``success``, ``collision`` or ``timeout`` (the vocabulary of ``qfree compare``);
+- with ``localize=True``, ``pose`` (and the goal's distance and bearing, read from it) is a particle
+  filter's estimate on the scene's map, fed the odometry and the lidar (:mod:`sim.agents.localise`), seeded
+  from the reset's generator after the noise's draws;
 - with ``arrival="declared"`` (the episode loop's: the agent, not the env, says when it has arrived; the env
   then never ends an episode on success), ``at_goal``: whether the true pose meets the success test, and
   ``goal_distance``: its true distance to the goal [m];
@@ -121,6 +124,7 @@ class NavEnv(gym.Env):
         cspace: str = DISC_CSPACE,
         label: str | None = None,
         arrival: str = "truth",
+        localize: bool = False,
     ) -> None:
         if scene is not None and family is not None:
             raise ValueError("give scene or family, not both (a family draws a new scene each reset)")
@@ -161,6 +165,10 @@ class NavEnv(gym.Env):
         if arrival not in ARRIVALS:
             raise ValueError(f"arrival must be one of {', '.join(map(repr, ARRIVALS))}, got {arrival!r}")
         self.arrival = arrival
+        self.localize = bool(localize)
+        """The observation's pose is a particle filter's on the scene's map (:mod:`sim.agents.localise`), fed
+        the odometry and the lidar, instead of the odometry's."""
+        self._localiser = None
         """``truth``: the episode ends when the true pose reaches the goal; ``declared``: the caller ends it
         when the agent declares its arrival, and ``info["at_goal"]`` says whether the true pose is there."""
         self.cspace = cspace
@@ -305,7 +313,19 @@ class NavEnv(gym.Env):
 
             track = RobotConfig(radius=self.scene.robot_radius, footprint=self.scene.footprint).track
             self._noise = NoiseState(self.noise, np.random.default_rng(self.np_random.integers(2**63)), track)
-        return self._obs(), self._info(0)
+        self._localiser = None
+        if self.localize:  # drawn after the noise: the noise is the same with or without the filter
+            from sim.agents.localise import ParticleFilter
+
+            x, y, th = (float(q) for q in self.backend.pose)
+            self._localiser = ParticleFilter(
+                self.scene.as_map(),
+                (x, y, math.atan2(math.sin(th), math.cos(th))),
+                self.lidar.angles,
+                self.lidar.range_max,
+                int(self.np_random.integers(2**63)),
+            )
+        return self._obs(first=True), self._info(0)
 
     def noise_report(self) -> dict | None:
         """What the episode's noise drew (wheel gains, the pose observation's drift now), or None."""
@@ -389,13 +409,16 @@ class NavEnv(gym.Env):
         x, y, _ = self.backend.pose
         return math.hypot(self.scene.goal[0] - x, self.scene.goal[1] - y)
 
-    def _obs(self, pose=None) -> dict:
+    def _obs(self, pose=None, first: bool = False) -> dict:
         x, y, th = self.backend.pose if pose is None else pose
         ranges = self.backend.ranges()
         if self._noise is not None:  # what the agent senses: its odometry drifts, its lidar is noisy
             x, y = x + float(self._noise.drift[0]), y + float(self._noise.drift[1])
             ranges = self._noise.ranges(ranges, self.lidar.range_max)
         th = math.atan2(math.sin(th), math.cos(th))  # inside the observation space whatever the start theta
+        if self._localiser is not None:  # the filter's pose, from the odometry and the lidar
+            est = self._localiser.estimate() if first else self._localiser.step((x, y, th), ranges)
+            x, y, th = (float(v) for v in est)
         gx, gy = self.scene.goal
         bearing = math.atan2(gy - y, gx - x) - th
         bearing = math.atan2(math.sin(bearing), math.cos(bearing))

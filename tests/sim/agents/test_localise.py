@@ -178,3 +178,29 @@ def test_localize_is_refused_for_an_agent_without_a_map():
 
     assert localised_problem("planned+loc") is None and localised_problem("hybrid") is None
     assert "has no map" in localised_problem("bug2+loc") and "unknown agent" in localised_problem("nope+loc")
+
+
+def test_the_env_can_observe_a_localised_pose():
+    """``NavEnv(localize=True)``: the observation's pose is the filter's. Driven the same way with the same
+    seed and drifting odometry, the localised pose stays nearer the truth than the odometry's, and the noise
+    drawn is the same with and without the filter."""
+    from sim.env.nav import NavEnv
+    from sim.world.noise import Noise
+
+    def drive(localize):
+        env = NavEnv(scene="u_trap", backend="kinematic", noise=Noise(odom_sigma=0.1), localize=localize)
+        obs, _ = env.reset(seed=5)
+        errors = []
+        for k in range(60):
+            obs, *_ = env.step(np.array([0.8, 0.3 if k % 20 < 10 else -0.3]))
+            x, y = env.trail[-1][1:3]
+            errors.append(math.hypot(obs["pose"][0] - x, obs["pose"][1] - y))
+        drift = env.noise_report()["final_drift_m"]
+        env.close()
+        return np.array(errors), drift
+
+    odometry, drift = drive(False)
+    localised, drift_too = drive(True)
+    assert drift == drift_too
+    assert odometry[-20:].mean() > 0.05 and np.median(localised) < 0.02
+    assert localised[-20:].mean() < odometry[-20:].mean() / 3
