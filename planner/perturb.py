@@ -18,14 +18,18 @@ obstacle kept with ``in_map: false`` plus its map copy with ``in_world: false``.
   forth at V m/s, each sweeping 3 m across it at a seeded place along it (30 to 70 % of its length) and
   starting at a seeded point of its sweep, clear of the start and the goal.
 
-Three more operations are not about the map but about the robot's senses and wheels; they leave the scene
-as it is and are applied by the episode (:class:`sim.noise.Noise`), seeded by its seed:
+Five more operations are not about the map but about the robot's senses and wheels; they leave the scene
+as it is and are applied by the episode (:class:`sim.world.noise.Noise`), seeded by its seed:
 
 - ``lidar_noise:S,P``: Gaussian noise of S m on every lidar range, and each ray lost (reading its maximum
   range) with probability P;
 - ``odom:S``: the ``pose`` observation drifts by a random walk of S m per square root of metre travelled (the
   goal's distance and bearing are read from that pose);
-- ``actuation:G``: each wheel's speed off by a gain error drawn once per episode, uniform in [-G, G].
+- ``actuation:G``: each wheel's speed off by a gain error drawn once per episode, uniform in [-G, G];
+- ``wheel_noise:S``: each wheel's speed off by a gain error drawn again at every control step, Gaussian with
+  S standard deviation (slip, an uneven floor);
+- ``delay:T``: every command reaches the wheels T s late (whole control steps; the robot stands until the
+  first arrives): a transport delay, where ``latency`` (:mod:`sim.episode.think`) delays the decision.
 
 Deterministic per (scene, operations, seed). The walls are always known.
 """
@@ -44,7 +48,7 @@ from shapely.geometry import LineString, Point, Polygon, box
 from planner.errors import UsageError
 from planner.scene import Obstacle, Scene
 
-NOISE_OPS = ("lidar_noise", "odom", "actuation")
+NOISE_OPS = ("lidar_noise", "odom", "actuation", "wheel_noise", "delay")
 """The operations on the robot's senses and wheels (the episode applies them; the scene is unchanged)."""
 OPS = ("unmapped", "blocker", "phantom", "jitter", "shift", "rotate", "no_map", "dynamic", *NOISE_OPS)
 """The perturbation operations."""
@@ -121,8 +125,10 @@ def parse_ops(text: str, where: str = "--perturb") -> tuple[Op, ...]:
         value = _number(where, name, arg, part)
         if name == "odom" and value > 1.0:
             raise UsageError(f"{where}: odom is at most 1 m per square root of metre, got {value:g}")
-        if name == "actuation" and value > 0.5:
-            raise UsageError(f"{where}: actuation is a gain error of at most 0.5, got {value:g}")
+        if name in ("actuation", "wheel_noise") and value > 0.5:
+            raise UsageError(f"{where}: {name} is a gain error of at most 0.5, got {value:g}")
+        if name == "delay" and value > 2.0:
+            raise UsageError(f"{where}: delay is at most 2 s, got {value:g}")
         if name == "unmapped" and value > 1:
             raise UsageError(f"{where}: unmapped is a fraction from 0 to 1, got {value:g}")
         if name in ("blocker", "phantom") and (value != int(value) or value > MAX_COUNT):

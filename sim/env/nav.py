@@ -312,7 +312,8 @@ class NavEnv(gym.Env):
             from sim.world.robot import RobotConfig  # PyBullet's module: only when the noise needs the track
 
             track = RobotConfig(radius=self.scene.robot_radius, footprint=self.scene.footprint).track
-            self._noise = NoiseState(self.noise, np.random.default_rng(self.np_random.integers(2**63)), track)
+            rng = np.random.default_rng(self.np_random.integers(2**63))
+            self._noise = NoiseState(self.noise, rng, track, self.dt)
         self._localiser = None
         if self.localize:  # drawn after the noise: the noise is the same with or without the filter
             from sim.agents.localise import ParticleFilter

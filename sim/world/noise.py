@@ -8,6 +8,7 @@ the pose, the goal's distance and bearing read from that pose) and how its comma
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,10 @@ class Noise:
     """Random-walk drift of the pose observation per square root of metre travelled [m/sqrt(m)]."""
     wheel_gain: float = 0.0
     """Each wheel's speed is off by a gain error drawn once per episode, uniform in ``[-G, G]`` [-]."""
+    wheel_sigma: float = 0.0
+    """... and by one drawn again every control step, Gaussian with this standard deviation [-]."""
+    delay_s: float = 0.0
+    """Every command reaches the wheels this late (rounded to whole control steps) [s]."""
 
     @classmethod
     def from_ops(cls, ops) -> Noise:
@@ -35,20 +40,35 @@ class Noise:
                 kw["odom_sigma"] = op.value
             elif op.name == "actuation":
                 kw["wheel_gain"] = op.value
+            elif op.name == "wheel_noise":
+                kw["wheel_sigma"] = op.value
+            elif op.name == "delay":
+                kw["delay_s"] = op.value
         return cls(**kw)
 
     @property
     def active(self) -> bool:
-        return any((self.lidar_sigma, self.lidar_dropout, self.odom_sigma, self.wheel_gain))
+        return any(
+            (
+                self.lidar_sigma,
+                self.lidar_dropout,
+                self.odom_sigma,
+                self.wheel_gain,
+                self.wheel_sigma,
+                self.delay_s,
+            )
+        )
 
 
 class NoiseState:
     """One episode's draws: the wheel gains at reset, then the lidar noise and the drift step by step."""
 
-    def __init__(self, noise: Noise, rng: np.random.Generator, track: float) -> None:
+    def __init__(self, noise: Noise, rng: np.random.Generator, track: float, dt: float = 0.1) -> None:
         self.noise = noise
         self.rng = rng
         self.track = track
+        self.late: deque[tuple[float, float]] = deque([(0.0, 0.0)] * round(noise.delay_s / dt))
+        """Commands given and not yet at the wheels, oldest first (``delay``): the robot stands at first."""
         g = noise.wheel_gain
         self.gains = (0.0, 0.0) if g == 0 else tuple(float(v) for v in rng.uniform(-g, g, 2))
         """(left, right) wheel gain errors [-]."""
@@ -56,8 +76,16 @@ class NoiseState:
         """The pose observation's offset from the truth now [m]."""
 
     def command(self, v: float, omega: float) -> tuple[float, float]:
-        """(v, omega) as the wheels execute it: each wheel's speed scaled by 1 + its gain error."""
+        """(v, omega) as the wheels execute it: the command given ``delay`` ago, each wheel's speed scaled
+        by 1 + its gain error (the episode's, plus this step's draw)."""
+        if self.late:
+            self.late.append((v, omega))
+            v, omega = self.late.popleft()
         gl, gr = self.gains
+        s = self.noise.wheel_sigma
+        if s > 0:  # drawn every step, whether it moves or not: the draws do not depend on the commands
+            dl, dr = self.rng.normal(0.0, s, 2)
+            gl, gr = gl + float(dl), gr + float(dr)
         if gl == gr == 0.0:
             return v, omega
         b = self.track

@@ -80,6 +80,38 @@ def test_wheel_gains_scale_each_wheel():
     assert NoiseState(Noise(), np.random.default_rng(2), 0.3).command(0.4, 1.0) == (0.4, 1.0)
 
 
+def test_per_step_wheel_noise_is_drawn_every_step_with_its_spread():
+    """``wheel_noise:S``: each wheel's gain is drawn again every control step, N(0, S), on top of the
+    episode's (none here); straight ahead, v varies with spread S v / sqrt(2) and omega appears."""
+    state = NoiseState(Noise(wheel_sigma=0.1), np.random.default_rng(3), 0.3)
+    out = np.array([state.command(0.4, 0.0) for _ in range(4000)])
+    assert out[:, 0].std() == pytest.approx(0.1 * 0.4 / math.sqrt(2), rel=0.05)
+    assert abs(out[:, 0].mean() - 0.4) < 0.002 and out[:, 1].std() > 0.1
+    assert len({tuple(o) for o in out[:10]}) == 10  # a new draw each step
+
+
+def test_a_command_delay_holds_every_command_back_whole_steps():
+    """``delay:T``: the wheels execute the command given T s before (T = 0.3 s: three steps at 10 Hz),
+    standing first; 0 changes nothing."""
+    state = NoiseState(Noise(delay_s=0.3), np.random.default_rng(0), 0.3, dt=0.1)
+    got = [state.command(float(k), 0.0) for k in range(1, 7)]
+    assert got == [(0.0, 0.0)] * 3 + [(1.0, 0.0), (2.0, 0.0), (3.0, 0.0)]
+    assert NoiseState(Noise(delay_s=0.0), np.random.default_rng(0), 0.3).command(0.4, 1.0) == (0.4, 1.0)
+    ops = parse_ops("wheel_noise:0.05,delay:0.2")
+    assert Noise.from_ops(ops) == Noise(wheel_sigma=0.05, delay_s=0.2) and all(o.is_noise for o in ops)
+    for bad, why in [("delay:3", "at most 2 s"), ("wheel_noise:0.6", "at most 0.5")]:
+        with pytest.raises(UsageError, match=why):
+            parse_ops(bad)
+
+
+def test_a_delayed_robot_reaches_the_goal_later_and_the_episode_says_so():
+    """The same episode with the commands 0.5 s late: the robot stands for the first 0.5 s, then drives."""
+    r = one_row("planned", load_scene("u_trap"), "t", 0, "kinematic")
+    late = one_row("planned", load_scene("u_trap"), "t", 0, "kinematic", perturb=parse_ops("delay:0.5"))
+    assert r["outcome"] == "success" and late["outcome"] in ("success", "blocked", "timeout")
+    assert late["steps"] != r["steps"]
+
+
 @pytest.mark.parametrize("backend", ["kinematic", "pybullet"])
 def test_the_pose_observation_drifts_and_the_truth_does_not(backend):
     env = NavEnv("u_trap", backend=backend, noise=Noise(odom_sigma=0.1), proofs=("contacts", "geometry"))
