@@ -227,7 +227,8 @@ def test_the_complications_and_short_ranges_run_on_the_first_seeds_asked():
 def test_localize_adds_the_localised_map_users_beside_the_others(tmp_path):
     """``--localize``: planned+loc and hybrid+loc get their own columns (their own episodes, under every
     condition), the command line says so, the model's sentence gives the localiser's rate, and under
-    ``odom:0.05`` the false-arrival row counts the episodes where the odometry agents declared wrongly."""
+    ``odom:0.05`` the false-arrival row counts the episodes where the odometry agents declared wrongly. Run
+    twice, the same bytes (the filters are seeded by the episodes)."""
     out = tmp_path / "g"
     args = [
         "architectures",
@@ -251,6 +252,9 @@ def test_localize_adds_the_localised_map_users_beside_the_others(tmp_path):
         "kinematic",
     ]
     assert main([*args, "--localize", "--workers", "2", "--out", str(out)]) == 0
+    assert main([*args, "--localize", "--workers", "2", "--out", str(tmp_path / "again")]) == 0
+    for name in ("criteria.md", "episodes.csv", "cells.csv"):
+        assert (out / name).read_bytes() == (tmp_path / "again" / name).read_bytes(), name
     text = (out / "criteria.md").read_text()
     header = next(line for line in text.splitlines() if line.startswith("| criterion"))
     assert "deliberative: planned | deliberative: planned+loc" in header and "hybrid: hybrid+loc" in header
