@@ -6,6 +6,7 @@ Modules, one per family: :mod:`~sim.agents.base` (the protocol, :class:`AgentCon
 Bug2), :mod:`~sim.agents.tangent_bug`, :mod:`~sim.agents.planned`, :mod:`~sim.agents.hybrid`
 (and its mover watch, :mod:`~sim.agents.movers`), :mod:`~sim.agents.doubling` (the lost cow),
 :mod:`~sim.agents.vfh` (the vector field histogram), :mod:`~sim.agents.subsumption` (Brooks' layers),
+:mod:`~sim.agents.localise` (Monte Carlo localisation on the agent's map, ``--localize``),
 :mod:`~sim.agents.work` (the work a decision counted, for ``--think model``), :mod:`~sim.agents.state` (the
 state an agent keeps and its look-ahead, measured).
 Pure Python and numpy: the agents run unchanged in the PyBullet world and in the kinematic test world.

@@ -106,11 +106,12 @@ class EpisodeResult:
         )
 
 
-def arrived(agent, obs: dict) -> bool:
+def arrived(agent, obs: dict, cfg: AgentConfig) -> bool:
     """Whether ``agent`` declares its arrival on ``obs``: its own ``arrived`` (an agent that keeps its own
-    estimate of its pose), else what its odometry says (:func:`sim.agents.base.believes_arrived`)."""
+    estimate of its pose), else what its odometry says (:func:`sim.agents.base.believes_arrived`, with the
+    ``cfg`` it was made with: an agent of the bare protocol has no ``cfg`` of its own)."""
     own = getattr(agent, "arrived", None)
-    return bool(own(obs)) if own is not None else believes_arrived(obs, agent.cfg)
+    return bool(own(obs)) if own is not None else believes_arrived(obs, cfg)
 
 
 def agent_config(env: NavEnv, config: EpisodeConfig) -> AgentConfig:
@@ -168,7 +169,8 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
     )
     try:
         obs, info = env.reset(seed=config.seed)
-        agent = make_agent(config.agent, agent_config(env, config))
+        made_with = agent_config(env, config)
+        agent = make_agent(config.agent, made_with)
         if config.localize:
             agent = Localised(agent)
         errors: list[float] = []  # the localiser's position error, each control step [m]
@@ -233,7 +235,7 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
             if config.localize:
                 ex, ey, _ = agent.localised(obs)["pose"]
                 errors.append(math.hypot(ex - env.trail[-1][1], ey - env.trail[-1][2]))
-            if config.arrival == "declared" and arrived(agent, obs):
+            if config.arrival == "declared" and arrived(agent, obs, made_with):
                 # the agent says it is there: the truth says whether it is (before any other ending, as the
                 # env puts success first)
                 declared = {"t_s": round(steps * env.dt, 6), "true_distance_m": float(info["goal_distance"])}
