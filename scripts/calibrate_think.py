@@ -59,6 +59,26 @@ def nnls(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         keep.pop(int(np.argmin(sol)))
 
 
+def decisions(args, agents, **config):
+    """(agent, its decisions' (cost, work)) of every agent on every held-out scene, timed with
+    ``think="measured"`` and the ``config`` given."""
+    for family in FAMILIES:
+        for i in range(args.seeds):
+            scene = generate_scene(family, args.first, i)
+            for agent in agents:
+                episode = EpisodeConfig(
+                    world=scene,
+                    agent=agent,
+                    seed=args.first + i,
+                    backend=args.backend,
+                    geometry=False,
+                    think="measured",
+                    max_steps=EpisodeConfig.steps(args.max_time),
+                    **config,
+                )
+                yield agent, run_episode(episode).timing.get("decisions", [])
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=2, help="seeds per family (default: %(default)s)")
@@ -73,24 +93,10 @@ def main(argv=None) -> int:
     rows: list[tuple[str, float, dict]] = []
     firsts: list[tuple[str, int]] = []  # the map users' first decisions (their plans), by row
     t0 = time.perf_counter()
-    for family in FAMILIES:
-        for i in range(args.seeds):
-            scene = generate_scene(family, args.first, i)
-            for agent in AGENT_ORDER:
-                config = EpisodeConfig(
-                    world=scene,
-                    agent=agent,
-                    seed=args.first + i,
-                    backend=args.backend,
-                    geometry=False,
-                    think="measured",
-                    max_steps=EpisodeConfig.steps(args.max_time),
-                )
-                r = run_episode(config)
-                traced = r.timing.get("decisions", [])
-                rows += [(agent, cost, work) for cost, work in traced]
-                if traced and agent in ("planned", "hybrid"):
-                    firsts.append((agent, len(rows) - len(traced)))
+    for agent, traced in decisions(args, AGENT_ORDER):
+        rows += [(agent, cost, work) for cost, work in traced]
+        if traced and agent in ("planned", "hybrid"):
+            firsts.append((agent, len(rows) - len(traced)))
     kinds = [k for k in KINDS if k not in LOCALISER_KINDS]
     a = np.array([[1.0] + [float(w[k]) for k in kinds] for _, _, w in rows])
     b = np.array([c for _, c, _ in rows])
@@ -143,23 +149,8 @@ def localiser(args) -> int:
     """The localiser's rates: its decisions, less what the other rates charge, fitted to its counts."""
     rows: list[tuple[str, float, dict]] = []
     t0 = time.perf_counter()
-    for family in FAMILIES:
-        for i in range(args.seeds):
-            scene = generate_scene(family, args.first, i)
-            for agent in ("planned", "hybrid"):
-                config = EpisodeConfig(
-                    world=scene,
-                    agent=agent,
-                    seed=args.first + i,
-                    backend=args.backend,
-                    geometry=False,
-                    think="measured",
-                    localize=True,
-                    noise=Noise(odom_sigma=0.05),
-                    max_steps=EpisodeConfig.steps(args.max_time),
-                )
-                traced = run_episode(config).timing.get("decisions", [])[1:]  # the first holds the reset
-                rows += [(agent, cost, work) for cost, work in traced]
+    for agent, traced in decisions(args, ("planned", "hybrid"), localize=True, noise=Noise(odom_sigma=0.05)):
+        rows += [(agent, cost, work) for cost, work in traced[1:]]  # the first holds the reset
     others = {k: v for k, v in RATES.items() if k not in LOCALISER_KINDS}
     a = np.array([[float(w.get(k, 0)) for k in LOCALISER_KINDS] for _, _, w in rows])
     b = np.array([c - model_seconds({k: n for k, n in w.items() if k in others}) for _, c, w in rows])
