@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 import shapely
-from shapely.geometry import Point, Polygon, box
+from shapely.geometry import Point, box
 
 from planner.generate import generate_scene
 from planner.scene import load_scene
@@ -118,17 +118,18 @@ def test_an_unmapped_obstacle_does_not_pull_the_estimate_away():
     assert np.median(np.hypot(*(est[:, :2] - truth[:, :2]).T)) < 0.06
 
 
-def test_a_huge_arena_coarsens_the_field_to_fit():
-    scene = generate_scene("convex-sparse", 0, 0)
-    small = LikelihoodField(scene, 0.02, 0.5)
-    assert small.res == 0.02
-    big = Polygon([(0, 0), (4000, 0), (4000, 4000), (0, 4000)])
-    assert big.area > 0
+def test_a_huge_arena_coarsens_the_field_to_fit(monkeypatch):
+    """An arena whose field would pass MAX_FIELD_CELLS gets coarser cells, never more of them."""
     from dataclasses import replace
 
-    huge = replace(scene, bounds=(0.0, 0.0, 4000.0, 4000.0))
+    import sim.agents.localise as localise
+
+    scene = generate_scene("convex-sparse", 0, 0)
+    assert LikelihoodField(scene, 0.02, 0.5).res == 0.02
+    monkeypatch.setattr(localise, "MAX_FIELD_CELLS", 20_000)
+    huge = replace(scene, bounds=(0.0, 0.0, 400.0, 400.0))
     field = LikelihoodField(huge, 0.02, 0.5)
-    assert field.distance.size <= 1.01 * 4_000_000 and field.res > 0.02
+    assert field.distance.size <= 1.05 * 20_000 and field.res > 2.0
 
 
 def test_the_config_defaults_are_amcls_orders_of_magnitude():
