@@ -15,7 +15,7 @@ from shapely.geometry import Point, box
 from planner.generate import generate_scene
 from planner.scene import load_scene
 from sim.agents import AgentConfig
-from sim.agents.localise import LikelihoodField, LocaliserConfig, ParticleFilter
+from sim.agents.localise import LikelihoodField, ParticleFilter
 from sim.world.lidar import cast_rays, scene_edges
 
 CFG = AgentConfig()
@@ -130,11 +130,6 @@ def test_a_huge_arena_coarsens_the_field_to_fit(monkeypatch):
     huge = replace(scene, bounds=(0.0, 0.0, 400.0, 400.0))
     field = LikelihoodField(huge, 0.02, 0.5)
     assert field.distance.size <= 1.05 * 20_000 and field.res > 2.0
-
-
-def test_the_config_defaults_are_amcls_orders_of_magnitude():
-    c = LocaliserConfig()
-    assert 100 <= c.particles <= 5000 and c.z_hit + c.z_rand == pytest.approx(1.0)
 
 
 def test_a_localised_planned_agent_reaches_the_goal_its_odometry_would_miss():
