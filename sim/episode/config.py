@@ -16,7 +16,7 @@ from planner.errors import UsageError
 from planner.plan import CSPACES, DISC_CSPACE
 from planner.scene import Scene
 from sim.agents import REGISTRY, AgentConfig, footprint_problem
-from sim.constants import CONTROL_HZ, LIDAR_RANGE, PHYSICS_HZ, VIDEO_FPS, VIDEO_SIZE
+from sim.constants import CONTROL_HZ, LIDAR_RANGE, LIDAR_RAYS, PHYSICS_HZ, VIDEO_FPS, VIDEO_SIZE
 from sim.env.nav import ARRIVALS, BACKENDS
 from sim.episode.think import MAX_LATENCY, THINK_MODES
 from sim.world.noise import Noise
@@ -27,6 +27,9 @@ TIME_LIMITS = ("fixed", "theory")
 
 MIN_LIDAR_RANGE, MAX_LIDAR_RANGE = 0.5, 30.0
 """The lidar ranges an episode may have [m]."""
+
+MIN_LIDAR_RAYS, MAX_LIDAR_RAYS = 4, 1440
+"""The lidar ray counts an episode may have (a quarter turn apart to a quarter degree) [-]."""
 
 
 def robot_problem(scene: Scene, command: str = "the simulator", agents=None) -> str | None:
@@ -71,6 +74,8 @@ class EpisodeConfig:
     ``pursuit`` for the planned agent's tracker)."""
     lidar_range: float = LIDAR_RANGE
     """The lidar's range [m] (the agent is told it)."""
+    lidar_rays: int = LIDAR_RAYS
+    """The lidar's rays, evenly spaced over the full turn, ray 0 ahead (the agent is told their bearings)."""
     noise: Noise = Noise()
     """What the agent's senses and wheels get wrong (:mod:`sim.world.noise`), drawn from the seed."""
     cspace: str = DISC_CSPACE
@@ -123,6 +128,15 @@ class EpisodeConfig:
             and MIN_LIDAR_RANGE <= self.lidar_range <= MAX_LIDAR_RANGE
         ):
             return f"{self.by}: lidar_range: must be {MIN_LIDAR_RANGE:g} to {MAX_LIDAR_RANGE:g} m"
+        if (
+            isinstance(self.lidar_rays, bool)
+            or not isinstance(self.lidar_rays, int)
+            or not MIN_LIDAR_RAYS <= self.lidar_rays <= MAX_LIDAR_RAYS
+        ):
+            return (
+                f"{self.by}: lidar_rays: a whole number of {MIN_LIDAR_RAYS} to {MAX_LIDAR_RAYS} rays, "
+                f"got {self.lidar_rays!r}"
+            )
         if self.cspace not in CSPACES:
             return f"{self.by}: cspace: must be one of {', '.join(CSPACES)}, got {self.cspace!r}"
         if self.think not in THINK_MODES:

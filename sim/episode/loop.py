@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time
+import tracemalloc
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -69,8 +70,11 @@ class EpisodeResult:
     timing: dict = field(default_factory=dict)
     """Wall-clock figures (machine-dependent, kept out of every deterministic output): ``reset_ms`` (the
     agent's reset), ``first_motion_ms`` (reset until the first non-zero action), ``act_ms`` (every
-    ``act()``) and, with ``think="measured"``, ``decisions``: each decision's cost [s] and the work it counted
-    (:mod:`sim.agents.work`; ``scripts/calibrate_think.py`` fits the model to them)."""
+    ``act()``), ``act_cpu_ms`` (the CPU time of the thread in every ``act()``), with ``trace_memory``
+    ``peak_bytes`` (the most Python memory one call of the agent, its reset or an ``act()``, held at once
+    above what was allocated when it began: :mod:`tracemalloc`) and, with ``think="measured"``,
+    ``decisions``: each decision's cost [s] and the work it counted (:mod:`sim.agents.work`;
+    ``scripts/calibrate_think.py`` fits the model to them)."""
     state_bytes: int = 0
     """The most memory the agent held between decisions, sampled every
     :data:`sim.agents.state.EVERY` decisions and at the end [B] (:func:`sim.agents.state.state_bytes`)."""
@@ -131,11 +135,16 @@ def agent_config(env: NavEnv, config: EpisodeConfig) -> AgentConfig:
     return base.with_overrides({"cspace": config.cspace} | dict(config.agent_settings))
 
 
-def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=None) -> EpisodeResult:
+def run_episode(
+    config: EpisodeConfig, video_to: Path | None = None, progress=None, trace_memory: bool = False
+) -> EpisodeResult:
     """Run one episode; ``progress`` (optional) is called with the simulated time after every step.
 
     With ``config.video`` the MP4 is written to ``video_to``, complete when this returns, and removed if it
-    raises.
+    raises. With ``trace_memory``, :mod:`tracemalloc` traces the episode from just before the agent's reset
+    and ``timing["peak_bytes"]`` is the most one call of the agent (its reset or an act()) held at once
+    above what was allocated when the call began (the episode is the same; its act() times are not:
+    tracing slows Python's allocations).
     """
     if config.video and video_to is None:
         raise ValueError("run_episode: the config records a video: say where it goes (video_to)")
@@ -153,7 +162,7 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
     max_steps = round(CAP_S * config.control_hz) if bounded else config.max_steps  # the bound ends it sooner
     env = NavEnv(
         scene=config.world.as_world(),
-        lidar=LidarConfig(range_max=config.lidar_range),
+        lidar=LidarConfig(rays=config.lidar_rays, range_max=config.lidar_range),
         backend=config.backend,
         render_mode="rgb_array" if kinematic_video else None,
         size=config.size,
@@ -180,12 +189,20 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
         thinking = config.think != "none"
         clock = Clock(env.dt) if thinking else None
         before = work.snapshot()
+        peak = None
+        if trace_memory:
+            tracemalloc.start()
+            base = tracemalloc.get_traced_memory()[0]
         t0 = time.perf_counter()
         agent.reset(
             obs, Given(map=config.agent_map if REGISTRY[config.agent].uses_map else None, seed=config.seed)
         )
         reset_ms = 1000 * (time.perf_counter() - t0)
+        if trace_memory:
+            peak = tracemalloc.get_traced_memory()[1] - base
         act_ms: list[float] = []
+        act_cpu_ms: list[float] = []
+        filtering = 0.0  # the localiser's updates since the last decision [s of CPU]
         traced: list[tuple[float, dict]] = []  # measured: each decision's wall clock and counted work
         first_motion_s = first_motion_ms = None
         # the agent's own plan at the start, if it has one (an agent that replans shows its first)
@@ -202,10 +219,17 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
                 outcome = Outcome(agent.status)  # what the agent declared
                 break
             if clock is None or clock.free(steps):
-                t1 = time.perf_counter()
+                if trace_memory:
+                    base = tracemalloc.get_traced_memory()[0]
+                    tracemalloc.reset_peak()
+                c1, t1 = time.thread_time(), time.perf_counter()
                 action = agent.act(obs)
                 wall = time.perf_counter() - t1
+                act_cpu_ms.append(1000 * (time.thread_time() - c1 + filtering))
+                filtering = 0.0
                 act_ms.append(1000 * wall)
+                if trace_memory:
+                    peak = max(peak, tracemalloc.get_traced_memory()[1] - base)
                 if len(act_ms) % STATE_EVERY == 1:
                     held = max(held, state_bytes(agent))
                     ahead = max(ahead, look_ahead_m(agent, obs["pose"]))
@@ -233,7 +257,9 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
             if progress is not None:
                 progress(info["sim_time"])
             if config.localize:
-                ex, ey, _ = agent.localised(obs)["pose"]
+                c1 = time.thread_time()
+                ex, ey, _ = agent.localised(obs)["pose"]  # the filter's update on this observation
+                filtering += time.thread_time() - c1  # the CPU of the decision that reads it
                 errors.append(math.hypot(ex - env.trail[-1][1], ey - env.trail[-1][2]))
             if config.arrival == "declared" and arrived(agent, obs, made_with):
                 # the agent says it is there: the truth says whether it is (before any other ending, as the
@@ -270,7 +296,13 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
             first_motion_s=first_motion_s,
             near_s=_near_time(env.scene, env.trail, env.dt),
             noise=env.noise_report(),
-            timing={"reset_ms": reset_ms, "first_motion_ms": first_motion_ms, "act_ms": act_ms}
+            timing={
+                "reset_ms": reset_ms,
+                "first_motion_ms": first_motion_ms,
+                "act_ms": act_ms,
+                "act_cpu_ms": act_cpu_ms,
+            }
+            | ({"peak_bytes": peak} if trace_memory else {})
             | ({"decisions": traced} if traced else {}),
             think=None if clock is None else clock.summary(steps * env.dt) | {"mode": config.think},
             time_limit_s=limit_s if budget is not None else None,
@@ -287,6 +319,8 @@ def run_episode(config: EpisodeConfig, video_to: Path | None = None, progress=No
             writer.abort()
         raise
     finally:
+        if trace_memory and tracemalloc.is_tracing():
+            tracemalloc.stop()
         env.close()
 
 

@@ -87,6 +87,9 @@ class Job:
     """The perturbations that made the scene's map wrong (``""``: the map is the world)."""
     video: Path | None = None
     """Where the episode's MP4 is written (None: no video)."""
+    trace_memory: bool = False
+    """Trace its memory (:func:`sim.episode.loop.run_episode`'s ``trace_memory``: the same episode, slower
+    act() calls)."""
 
 
 def job(
@@ -137,9 +140,9 @@ def episode_row(job: Job) -> dict:
 def episode(job: Job) -> EpisodeResult:
     """One episode of one agent (its MP4 written all or nothing if the job has a video)."""
     if job.video is None:
-        return run_episode(job.config)
+        return run_episode(job.config, trace_memory=job.trace_memory)
     with OutputSet(Path(job.video).parent) as files:
-        r = run_episode(job.config, files.temp(Path(job.video)))
+        r = run_episode(job.config, files.temp(Path(job.video)), trace_memory=job.trace_memory)
         files.commit()
     return r
 
