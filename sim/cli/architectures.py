@@ -11,7 +11,7 @@ from planner.errors import UsageError
 from sim.cli.args import SEED, cluster_address, int_at_least
 from sim.constants import BACKEND_NAMES
 from sim.episode.think import THINK_MODES
-from sim.experiments.grid import Grid
+from sim.experiments.grid import PRESETS, Grid
 
 
 def add(sub) -> None:
@@ -28,31 +28,55 @@ def add(sub) -> None:
     )
     a.add_argument(
         "--errors",
-        default=";".join(e or "none" for e in default.errors),
-        help="map errors of the table, ';'-separated, none: the exact map (default: %(default)s)",
+        default=None,
+        help=("map errors of the table, ';'-separated, none: the exact map (default: {})").format(
+            ";".join(e or "none" for e in default.errors)
+        ),
     )
     a.add_argument(
         "--knowledge",
-        default=";".join(default.knowledge),
-        help="map errors run only for knowledge.png, ';'-separated, or none (default: %(default)s)",
+        default=None,
+        help=("map errors run only for knowledge.png, ';'-separated, or none (default: {})").format(
+            ";".join(default.knowledge)
+        ),
     )
     a.add_argument(
         "--ranges",
-        default=",".join(f"{r:g}" for r in default.ranges),
-        help="lidar ranges [m] besides 4 m, exact map, first --range-seeds seeds; ','-separated, or none "
-        "(default: %(default)s)",
+        default=None,
+        help=(
+            "lidar ranges [m] besides 4 m, exact map, first --range-seeds seeds; ','-separated, or none "
+            "(default: {})"
+        ).format(",".join(f"{r:g}" for r in default.ranges)),
     )
     a.add_argument(
         "--complications",
-        default=";".join(default.complications),
-        help="complications with the exact map on the first --complication-seeds seeds of each family, "
-        "';'-separated, or none (default: %(default)s)",
+        default=None,
+        help=(
+            "complications with the exact map on the first --complication-seeds seeds of each family, "
+            "';'-separated, or none (default: {})"
+        ).format(";".join(default.complications)),
+    )
+    a.add_argument(
+        "--rays",
+        default=None,
+        help=(
+            "lidar ray counts besides 72, exact map, 4 m, first --range-seeds seeds; ','-separated, or none "
+            "(default: {})"
+        ).format(",".join(str(n) for n in default.rays)),
+    )
+    a.add_argument(
+        "--preset",
+        choices=tuple(PRESETS),
+        default="default",
+        help="complications: the complications the default grid leaves out (map displacements, mover "
+        "speeds, wheel noise, delay, a combined cell; with --localize), run apart; an option given stands "
+        "over the preset's value (default: %(default)s)",
     )
     a.add_argument(
         "--episodes",
         type=int_at_least(1),
-        default=default.episodes,
-        help="seeds per family (default: %(default)s)",
+        default=None,
+        help=f"seeds per family (default: {default.episodes})",
     )
     for option, n, what in (
         ("--complication-seeds", default.complication_seeds, "the complications and latencies"),
@@ -61,15 +85,17 @@ def add(sub) -> None:
         a.add_argument(
             option,
             type=int_at_least(1),
-            default=n,
+            default=None,
             help=f"{what} run on this many first seeds of each family, at most --episodes (default: "
-            "%(default)s; the full grid: 5 with --episodes 20)",
+            f"{n}; the full grid: 5 with --episodes 20)",
         )
     a.add_argument(
         "--latencies",
-        default=",".join(f"{v:g}" for v in default.latencies),
-        help=f"latencies [s] added to every decision, run under {default.latency_under} on the first "
-        "--complication-seeds seeds; ','-separated, or none (default: %(default)s)",
+        default=None,
+        help=(
+            f"latencies [s] added to every decision, run under {default.latency_under} on the first "
+            "--complication-seeds seeds; ','-separated, or none (default: {})"
+        ).format(",".join(f"{v:g}" for v in default.latencies)),
     )
     a.add_argument(
         "--think",
@@ -150,24 +176,52 @@ def ranges(text: str, option: str = "--ranges", unit: str = "m") -> tuple[float,
     return tuple(out)
 
 
-def main(args) -> int:
-    grid = Grid(
+def rays(text: str) -> tuple[int, ...]:
+    """``--rays``: whole numbers, ','-separated, or none."""
+    if text.strip() in ("", "none"):
+        return ()
+    out = []
+    for part in text.split(","):
+        try:
+            out.append(int(part))
+        except ValueError:
+            raise UsageError(f"qfree architectures: --rays: expected whole numbers, got {part!r}") from None
+    return tuple(out)
+
+
+def grid_of(args) -> Grid:
+    """The grid the parsed options name: each option given, else its ``--preset``'s value, else the default
+    grid's."""
+    preset, default = PRESETS[args.preset], Grid()
+
+    def pick(key: str, text, parse):
+        """The option's value if given, else the preset's, else the default grid's."""
+        if text is not None:
+            return parse(text)
+        return preset.get(key, getattr(default, key))
+
+    return Grid(
         families=tuple(f for f in args.families.split(",") if f),
-        errors=listed(args.errors, "--errors"),
-        knowledge=listed(args.knowledge, "--knowledge"),
-        ranges=ranges(args.ranges),
-        latencies=ranges(args.latencies, "--latencies", "s"),
-        complications=listed(args.complications, "--complications"),
-        episodes=args.episodes,
-        complication_seeds=args.complication_seeds,
-        range_seeds=args.range_seeds,
+        errors=pick("errors", args.errors, lambda t: listed(t, "--errors")),
+        knowledge=pick("knowledge", args.knowledge, lambda t: listed(t, "--knowledge")),
+        ranges=pick("ranges", args.ranges, ranges),
+        rays=pick("rays", args.rays, rays),
+        latencies=pick("latencies", args.latencies, lambda t: ranges(t, "--latencies", "s")),
+        complications=pick("complications", args.complications, lambda t: listed(t, "--complications")),
+        episodes=pick("episodes", args.episodes, int),
+        complication_seeds=pick("complication_seeds", args.complication_seeds, int),
+        range_seeds=pick("range_seeds", args.range_seeds, int),
         seed=args.seed,
         backend=args.backend,
         think=args.think,
         max_time=args.max_time,
         time_limit=args.time_limit,
-        localize=args.localize,
+        localize=args.localize or preset.get("localize", False),
     )
+
+
+def main(args) -> int:
+    grid = grid_of(args)
     from sim.experiments.architectures import architectures  # the simulator, when a grid runs
 
     result = architectures(grid, args.out, args.workers, args.cluster, args.resume)

@@ -18,8 +18,10 @@ decision under moving discs. The four criteria are measured:
 - correctness and completeness: correct ``no_path``/``declared_unreachable`` on ``enclosed`` at every lidar
   range (and the timeouts there), false ones wherever the world has a path, under every condition; Bug bound
   violations;
-- hardware: what each needs, success with a lidar of 1, 2 and 4 m range, and against odometry drift and lidar
-  noise.
+- hardware: what each needs, success with a lidar of 1, 2 and 4 m range and of 8, 18 and 72 rays, and
+  against odometry drift and lidar noise; in ``timing.md`` the CPU time per decision (per episode p50 and
+  p99, their median and the worst episode) and the most memory one call of the agent held (traced on the
+  hardware row's exact-map episodes).
 
 Every rate is k/n (p %) [Wilson 95 %] with n the distinct episodes behind it. An agent that ignores the map
 runs one episode per world, which stands for every map error that leaves the world alone (all but
@@ -48,7 +50,7 @@ from planner.generate import generate_scene
 from planner.perturb import parse_ops
 from sim.agents import REGISTRY
 from sim.agents.base import split_localised
-from sim.constants import DECLARED, Outcome
+from sim.constants import DECLARED, LIDAR_RAYS, Outcome
 from sim.episode.budget import BASE_S, CAP_S, SLACK
 from sim.episode.config import EpisodeConfig
 from sim.episode.think import rates_said
@@ -84,6 +86,7 @@ FIELDS_ALL = [
     "episode",
     *FIELDS[:5],
     "lidar_range",
+    "lidar_rays",
     "latency",
     *FIELDS[5:],
     *THINK_FIELDS,
@@ -94,8 +97,9 @@ FIELDS_ALL = [
 """``episodes.csv``'s columns: one row per distinct episode (``map_error`` is the perturbation its world and
 map were run with: ``""`` for a map-free agent's episode that stands for several map errors; ``time_limit``
 the limit its theory gave, empty where the fixed limit held)."""
-CELL_FIELDS = ["episode", "family", "seed", "agent", "condition", "lidar_range", "latency"]
-"""``cells.csv``'s columns: which episode stands for which (condition, lidar range, latency) of an agent."""
+CELL_FIELDS = ["episode", "family", "seed", "agent", "condition", "lidar_range", "lidar_rays", "latency"]
+"""``cells.csv``'s columns: which episode stands for which (condition, lidar range and rays, latency) of an
+agent."""
 TIMING_FIELDS = [
     "episode",
     "agent",
@@ -106,8 +110,15 @@ TIMING_FIELDS = [
     "act_p99_ms",
     "act_max_ms",
     "acts",
+    "cpu_p50_ms",
+    "cpu_p99_ms",
+    "peak_kib",
 ]
-"""``timing.csv``'s columns: each episode's wall-clock figures (machine-dependent)."""
+"""``timing.csv``'s columns: each episode's wall-clock and CPU figures (machine-dependent): the p50 and p99
+of its decisions' thread CPU time (``act()``, and a localiser's updates), and on the traced episodes (the
+hardware row's: exact map, 4 m, 72 rays, the first ``--range-seeds`` seeds) the most memory one call of the
+agent held at once [KiB] (:func:`sim.episode.loop.run_episode`); a traced episode's CPU figures are left
+empty (tracing slows it)."""
 COMMAND = "qfree architectures"
 
 
@@ -117,7 +128,8 @@ def _uses_map(agent: str) -> bool:
 
 @dataclass(frozen=True, slots=True)
 class Cell:
-    """One (agent, family, seed, condition, lidar range, latency) of the grid and the episode behind it."""
+    """One (agent, family, seed, condition, lidar range and rays, latency) of the grid and the episode behind
+    it."""
 
     episode: int
     family: str
@@ -127,6 +139,7 @@ class Cell:
     """The map error or complication (``""``: the exact map)."""
     lidar: float
     latency: float
+    rays: int = LIDAR_RAYS
 
 
 def grid_jobs(grid: Grid) -> tuple[list[Job], list[Cell]]:
@@ -151,9 +164,14 @@ def grid_jobs(grid: Grid) -> tuple[list[Job], list[Cell]]:
                 world_changes = any(o.name in ("blocker", "dynamic") or o.is_noise for o in ops)
                 for agent in grid.agents:
                     short = error == "" and latency == 0.0 and i < grid.range_seeds
-                    for lidar in (4.0,) + (grid.ranges if short else ()):
+                    sensors = [(4.0, LIDAR_RAYS)]
+                    if short:
+                        sensors += [(r, LIDAR_RAYS) for r in grid.ranges]
+                        if family != "enclosed":
+                            sensors += [(4.0, n) for n in grid.rays]
+                    for lidar, rays in sensors:
                         shared = _uses_map(agent) or world_changes
-                        key = (family, i, agent, lidar, latency, error if shared else "")
+                        key = (family, i, agent, lidar, rays, latency, error if shared else "")
                         if key not in distinct:
                             j = job(
                                 agent,
@@ -169,21 +187,33 @@ def grid_jobs(grid: Grid) -> tuple[list[Job], list[Cell]]:
                                 config=replace(
                                     j.config,
                                     lidar_range=lidar,
+                                    lidar_rays=rays,
                                     think=grid.think,
                                     latency=latency,
                                     time_limit=grid.time_limit,
                                 ),
                             )
+                            # the hardware row's memory: traced on its standard sensor's episodes
+                            traced = (
+                                i < grid.range_seeds
+                                and (lidar, rays, latency) == (4.0, LIDAR_RAYS, 0.0)
+                                and family != "enclosed"
+                                and key[-1] == ""  # the exact map's world
+                            )
                             distinct[key] = len(jobs)
-                            jobs.append(j)
-                        cells.append(Cell(distinct[key], family, scene_seed, agent, error, lidar, latency))
+                            jobs.append(replace(j, trace_memory=traced))
+                        cells.append(
+                            Cell(distinct[key], family, scene_seed, agent, error, lidar, latency, rays)
+                        )
     return jobs, cells
 
 
 def _run(j: Job) -> tuple[dict, dict, dict]:
     """A worker's part of one episode: its row, its wall-clock figures and which qfree ran it."""
     r = episode(j)
-    act = r.timing["act_ms"]
+    act, cpu = r.timing["act_ms"], r.timing["act_cpu_ms"]
+    untraced = cpu and not j.trace_memory
+    peak = r.timing.get("peak_bytes")
     timing = {
         "reset_ms": round(r.timing["reset_ms"], 3),
         "first_motion_ms": None
@@ -193,8 +223,11 @@ def _run(j: Job) -> tuple[dict, dict, dict]:
         "act_p99_ms": round(float(np.percentile(act, 99)), 4) if act else None,
         "act_max_ms": round(max(act), 4) if act else None,
         "acts": len(act),
+        "cpu_p50_ms": round(float(np.percentile(cpu, 50)), 4) if untraced else None,
+        "cpu_p99_ms": round(float(np.percentile(cpu, 99)), 4) if untraced else None,
+        "peak_kib": None if peak is None else round(peak / 1024, 1),
     }
-    row = row_of(j, r) | {"lidar_range": j.config.lidar_range, "latency": j.config.latency}
+    row = row_of(j, r) | _cell_of(j)
     t = r.think or {}
     row |= {
         "decisions": t.get("decisions"),
@@ -303,7 +336,7 @@ def architectures(
     w = csv.writer(cells_text)
     w.writerow(CELL_FIELDS)
     for c in cells:
-        w.writerow([c.episode, c.family, c.seed, c.agent, c.condition, c.lidar, c.latency])
+        w.writerow([c.episode, c.family, c.seed, c.agent, c.condition, c.lidar, c.rays, c.latency])
     table = criteria(rows, cells, grid)
     timing_md = timing_table(timings, wall, len(todo), len(jobs), runner, grid.backend, grid.agents)
     chart = output_path(out, "knowledge", ".png")
@@ -334,7 +367,11 @@ def _outputs_made_at_the_end() -> list[tuple[str, str]]:
 
 
 def _cell_of(j: Job) -> dict:
-    return {"lidar_range": j.config.lidar_range, "latency": j.config.latency}
+    return {
+        "lidar_range": j.config.lidar_range,
+        "lidar_rays": j.config.lidar_rays,
+        "latency": j.config.latency,
+    }
 
 
 def _same_grid(state_path: Path, state: dict) -> None:
@@ -342,7 +379,7 @@ def _same_grid(state_path: Path, state: dict) -> None:
     same_state(state_path, state, "grid")
 
 
-INTS = INT_FIELDS | {"episode", "decisions", "state_bytes"}
+INTS = INT_FIELDS | {"episode", "decisions", "state_bytes", "lidar_rays"}
 """The whole-number columns of ``episodes.csv``."""
 
 
@@ -352,11 +389,13 @@ def _typed(values: dict[str, str]) -> dict:
 
 
 def expand(rows: list[dict], cells) -> list[dict]:
-    """One row per cell: its episode's row with the cell's condition (as ``map_error``), lidar range and
-    latency. Shared episodes appear once per cell they stand for: pool over them with :func:`distinct`."""
+    """One row per cell: its episode's row with the cell's condition (as ``map_error``), lidar range and rays,
+    and latency. Shared episodes appear once per cell they stand for: pool over them with
+    :func:`distinct`."""
     by_id = {r["episode"]: r for r in rows}
     return [
-        by_id[c.episode] | {"map_error": c.condition, "lidar_range": c.lidar, "latency": c.latency}
+        by_id[c.episode]
+        | {"map_error": c.condition, "lidar_range": c.lidar, "lidar_rays": c.rays, "latency": c.latency}
         for c in cells
     ]
 
@@ -427,6 +466,12 @@ def _header(grid: Grid) -> list[str]:
         listed = ", ".join(f"{r:g} m" for r in grid.ranges)
         said.append(
             f"Lidar ranges {listed} (besides 4 m) run with the exact map on {seeds_said(grid.range_seeds)}."
+        )
+    if grid.rays and open_families:
+        listed = ", ".join(str(n) for n in grid.rays)
+        said.append(
+            f"Lidars of {listed} rays (besides {LIDAR_RAYS}; 4 m) run with the exact map on the same seeds"
+            + (" but `enclosed`." if "enclosed" in grid.families else ".")
         )
     levels = knowledge_levels(grid)
     if len(levels) >= 2:
@@ -534,8 +579,8 @@ def criteria(rows: list[dict], cells, grid: Grid) -> str:
     first_n, ranged_n = grid.complication_seeds, grid.range_seeds
     open_families = [f for f in grid.families if f != "enclosed"]
 
-    def base(r) -> bool:  # a cell of the table's map errors, 4 m lidar, no added latency
-        return r["lidar_range"] == 4.0 and r["latency"] == 0.0
+    def base(r) -> bool:  # a cell of the table's map errors, the 4 m lidar of 72 rays, no added latency
+        return r["lidar_range"] == 4.0 and r["lidar_rays"] == LIDAR_RAYS and r["latency"] == 0.0
 
     def open_cell(r) -> bool:
         return base(r) and r["family"] != "enclosed" and r["map_error"] in errors
@@ -597,7 +642,7 @@ def criteria(rows: list[dict], cells, grid: Grid) -> str:
     if complications and "" in errors:
         t.rate(f"success, exact map ({first})", *complication(""))
     for e in complications:
-        if e.startswith("dynamic") or e.startswith("actuation"):
+        if not e.startswith(("odom", "lidar_noise")):  # those two: under hardware
             t.rate(f"success, exact map + `{e}` ({first})", *complication(e))
         if e.startswith("dynamic"):
             t.rate(f"success with 0 contacts, `{e}` ({first})", *complication(e, clean=True))
@@ -750,6 +795,21 @@ def criteria(rows: list[dict], cells, grid: Grid) -> str:
                 f"success, exact map, lidar {rng:g} m ({seeds_said(ranged_n)})",
                 lambda r, rng=rng: (
                     r["lidar_range"] == rng
+                    and r["lidar_rays"] == LIDAR_RAYS
+                    and r["latency"] == 0.0
+                    and r["map_error"] == ""
+                    and r["family"] != "enclosed"
+                    and int(r["seed"]) - grid.seed < grid.range_seeds
+                ),
+                _success,
+            )
+    if open_families and "" in errors and grid.rays:
+        for n in sorted((*grid.rays, LIDAR_RAYS)):
+            t.rate(
+                f"success, exact map, lidar of {n} rays, 4 m ({seeds_said(ranged_n)})",
+                lambda r, n=n: (
+                    r["lidar_range"] == 4.0
+                    and r["lidar_rays"] == n
                     and r["latency"] == 0.0
                     and r["map_error"] == ""
                     and r["family"] != "enclosed"
@@ -760,6 +820,11 @@ def criteria(rows: list[dict], cells, grid: Grid) -> str:
     for e in complications:
         if e.startswith("odom") or e.startswith("lidar_noise"):
             t.rate(f"success, exact map + `{e}` ({first})", *complication(e))
+    if open_families and "" in errors:
+        t.text(
+            "CPU per decision, working memory",
+            lambda a: "in timing.md (measured on the machine that ran it)",
+        )
     lines += t.lines
     lines += ["", PLACEMENT_RULE]
 
@@ -807,7 +872,13 @@ def _placement(every: list[dict], grid: Grid) -> dict[str, dict[str, str]]:
     """Per agent, its state figures and the column its measured numbers put it in (:data:`PLACEMENT_RULE`)."""
     out = {}
     for a in grid.agents:
-        rs = distinct([r for r in every if r["agent"] == a and r["map_error"] in grid.errors])
+        rs = distinct(
+            [
+                r
+                for r in every
+                if r["agent"] == a and r["map_error"] in grid.errors and r["lidar_rays"] == LIDAR_RAYS
+            ]
+        )
         sizes = [int(r["state_bytes"]) for r in rs if r.get("state_bytes") is not None]
         if not sizes:
             out[a] = {"state": "-", "column": "-"}
@@ -829,13 +900,18 @@ def _conditions(grid: Grid, every: list[dict]) -> list[tuple[str, object]]:
     """Every condition the grid ran, as (label, cell filter): map errors, knowledge levels, complications,
     lidar ranges and latencies."""
     out = []
-    ran = {(r["map_error"], r["lidar_range"], r["latency"]) for r in every}
+    ran = {(r["map_error"], r["lidar_range"], r["latency"]) for r in every if r["lidar_rays"] == LIDAR_RAYS}
     for e in dict.fromkeys((*grid.errors, *grid.knowledge, *grid.complications)):
         if (e, 4.0, 0.0) in ran:
             out.append(
                 (
                     f"`{e or 'exact map'}`",
-                    lambda r, e=e: r["map_error"] == e and r["lidar_range"] == 4.0 and r["latency"] == 0.0,
+                    lambda r, e=e: (
+                        r["map_error"] == e
+                        and r["lidar_range"] == 4.0
+                        and r["lidar_rays"] == LIDAR_RAYS
+                        and r["latency"] == 0.0
+                    ),
                 )
             )
     for rng in grid.ranges:
@@ -843,6 +919,13 @@ def _conditions(grid: Grid, every: list[dict]) -> list[tuple[str, object]]:
             (
                 f"exact map, lidar {rng:g} m",
                 lambda r, rng=rng: r["map_error"] == "" and r["lidar_range"] == rng,
+            )
+        )
+    for n in grid.rays:
+        out.append(
+            (
+                f"exact map, lidar of {n} rays",
+                lambda r, n=n: r["map_error"] == "" and r["lidar_rays"] == n,
             )
         )
     for lat in grid.latencies:
@@ -892,6 +975,40 @@ def timing_table(
             f"| {a} | {_f(med('first_motion_ms'), '.1f')} | {_f(med('act_p50_ms'))} | "
             f"{_f(med('act_p99_ms'))} | {worst:.2f} | {slowest:.1f} | {_f(med('reset_ms'), '.1f')} |"
         )
+    hardware = []
+    for a in agents:
+        cpu = [t for t in by[a] if _ms(t.get("cpu_p50_ms")) is not None]
+        peaks = [_ms(t["peak_kib"]) for t in by[a] if _ms(t.get("peak_kib")) is not None]
+        if not cpu and not peaks:
+            continue
+        p50 = [_ms(t["cpu_p50_ms"]) for t in cpu]
+        p99 = [_ms(t["cpu_p99_ms"]) for t in cpu]
+
+        def mid(v):
+            return statistics.median(v) if v else None
+
+        hardware.append(
+            f"| {a} | {len(cpu)} | {_f(mid(p50), '.3f')} | {_f(mid(p99), '.3f')} | "
+            f"{_f(max(p99) if p99 else None, '.3f')} | {len(peaks)} | {_f(mid(peaks), '.0f')} | "
+            f"{_f(max(peaks) if peaks else None, '.0f')} |"
+        )
+    if hardware:
+        lines += [
+            "",
+            "## Hardware: CPU per decision and working memory",
+            "",
+            "CPU: the thread's CPU time in each act() (and a localiser's updates since the last one), per "
+            "episode its p50 and p99, then the median over episodes and the worst episode's p99 (the traced "
+            "episodes left out). Memory: on the traced episodes (exact map, 4 m, 72 rays, the hardware row's "
+            "seeds), the most Python memory one call of the agent (its reset or an act()) held at once above "
+            "what was allocated when it began (tracemalloc; a cache that an earlier episode in the same "
+            "worker filled is not counted again).",
+            "",
+            "| agent | episodes | CPU p50 [ms], median | CPU p99 [ms], median | worst episode's p99 [ms] "
+            "| traced episodes | working memory [KiB], median | largest [KiB] |",
+            "|---|---|---|---|---|---|---|---|",
+            *hardware,
+        ]
     return "\n".join(lines) + "\n"
 
 
@@ -922,6 +1039,7 @@ def knowledge_chart(rows: list[dict], grid: Grid, path: Path) -> None:
                     if r["agent"] == a
                     and r["map_error"] == error
                     and r["lidar_range"] == 4.0
+                    and r["lidar_rays"] == LIDAR_RAYS
                     and r["family"] != "enclosed"
                 ]
                 if not rs:

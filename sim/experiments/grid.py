@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from planner.errors import UsageError
 from planner.generate import FAMILIES
 from planner.perturb import parse_ops
+from sim.constants import LIDAR_RAYS
 
 ARCHITECTURES = (
     ("deliberative", ("planned",)),
@@ -71,6 +72,10 @@ LATENCY_UNDER = "dynamic:3,0.3"
 """The complication the latency sweep runs under (moving discs: where being late matters)."""
 
 
+RAYS = (8, 18)
+"""Lidar ray counts of the hardware row besides the default 72 (4 m range, exact map) [-]."""
+
+
 RANGE_SEEDS = 2
 """Seeds per family of the hardware row's short-range runs by default [-]."""
 
@@ -87,6 +92,8 @@ class Grid:
     """Map errors run only for ``knowledge.png`` (not in the table)."""
     ranges: tuple[float, ...] = RANGES
     """Lidar ranges of the hardware row besides 4 m (exact map, the first ``range_seeds`` seeds) [m]."""
+    rays: tuple[int, ...] = RAYS
+    """Lidar ray counts of the hardware row besides 72 (4 m, exact map, the same seeds; not ``enclosed``)."""
     complications: tuple[str, ...] = COMPLICATIONS
     """Complications beyond the map, with the exact map on the first ``complication_seeds`` seeds."""
     latencies: tuple[float, ...] = LATENCIES
@@ -150,6 +157,18 @@ class Grid:
                 raise UsageError(
                     f"qfree architectures: --ranges: each is 0.5 to 30 m and not the default 4 m, got {r:g}"
                 )
+        from sim.episode.config import MAX_LIDAR_RAYS, MIN_LIDAR_RAYS
+
+        for n in self.rays:
+            if isinstance(n, bool) or not isinstance(n, int) or not MIN_LIDAR_RAYS <= n <= MAX_LIDAR_RAYS:
+                raise UsageError(
+                    f"qfree architectures: --rays: each a whole number of {MIN_LIDAR_RAYS} to "
+                    f"{MAX_LIDAR_RAYS}, got {n!r}"
+                )
+            if n == LIDAR_RAYS:
+                raise UsageError(f"qfree architectures: --rays: {LIDAR_RAYS} is the default, run anyway")
+        if len(set(self.rays)) != len(self.rays):
+            raise UsageError("qfree architectures: --rays: a ray count is named twice")
         from sim.episode.think import MAX_LATENCY, THINK_MODES
 
         if self.think not in THINK_MODES:
@@ -198,10 +217,11 @@ class Grid:
             return sep.join(v or "none" for v in values) or "none"
 
         ranges = ",".join(f"{r:g}" for r in self.ranges) or "none"
+        rays = ",".join(str(n) for n in self.rays) or "none"
         latencies = ",".join(f"{v:g}" for v in self.latencies) or "none"
         return (
             f'qfree architectures --out DIR --families {",".join(self.families)} --errors "'
-            f'{listed(self.errors)}" --knowledge "{listed(self.knowledge)}" --ranges {ranges} '
+            f'{listed(self.errors)}" --knowledge "{listed(self.knowledge)}" --ranges {ranges} --rays {rays} '
             f'--complications "{listed(self.complications)}" --episodes {self.episodes} --complication-seeds '
             f"{self.complication_seeds} --range-seeds {self.range_seeds} --seed {self.seed} "
             f"--latencies {latencies} --backend {self.backend} --think {self.think} "
@@ -219,3 +239,35 @@ def knowledge_levels(grid: Grid) -> list[tuple[str, float]]:
     """The map errors of the grid that are levels of map knowledge, with the fraction of obstacles known."""
     ran = {*grid.errors, *grid.knowledge}
     return [(e, known) for e, known in KNOWLEDGE if e in ran]
+
+
+COMPLICATIONS_GRID = {
+    "errors": ("", "jitter:0.05", "shift:0.2", "rotate:3"),
+    "knowledge": (),
+    "ranges": (),
+    "rays": (),
+    "latencies": (),
+    "complications": (
+        "dynamic:3,0.1",
+        "dynamic:3,0.3",
+        "dynamic:3,0.6",
+        "wheel_noise:0.05",
+        "delay:0.2",
+        "actuation:0.1",
+        "odom:0.05",
+        "lidar_noise:0.02,0.05",
+        "dynamic:3,0.3,lidar_noise:0.02,0.05,odom:0.05,unmapped:0.25",
+    ),
+    "episodes": 2,
+    "complication_seeds": 2,
+    "localize": True,
+}
+"""``--preset complications``: the complications the default grid leaves out, run apart from it: map errors
+that displace the map's obstacles (vertex jitter of 5 cm, a shift of 20 cm, a turn of 3 degrees about the
+map's centre), moving discs at 0.1, 0.3 and 0.6 m/s, per-step wheel noise, commands 0.2 s late, the
+default grid's four, and all of moving discs, lidar noise, odometry drift and an unmapped obstacle in one
+cell, with the localised map users beside the others."""
+
+
+PRESETS = {"default": {}, "complications": COMPLICATIONS_GRID}
+"""The grids ``qfree architectures --preset`` names: a preset's values stand where an option is not given."""

@@ -245,7 +245,8 @@ def test_the_criteria_table_is_deterministic(tmp_path):
     assert "counted-work model (`--think model`)" in table
     assert table.startswith(
         "# Criteria For Selection, measured\n\n`qfree architectures --out DIR --families u-trap --errors "
-        '"none;no_map" --knowledge "unmapped:0.75" --ranges 1,2 --complications "odom:0.05" --episodes 1 '
+        '"none;no_map" --knowledge "unmapped:0.75" --ranges 1,2 --rays 8,18 --complications "odom:0.05" '
+        "--episodes 1 "
         "--complication-seeds 1 --range-seeds 1 --seed 0 --latencies none --backend kinematic --think model "
         "--time-limit theory`: 8 agents on the "
         "same seeded scenes (`u-trap`; 1 seed from 0 each)"
@@ -259,24 +260,29 @@ def test_the_criteria_table_is_deterministic(tmp_path):
         "map_error",
         "agent",
         "lidar_range",
-        "latency",
+        "lidar_rays",
     ]
     assert [int(r["episode"]) for r in rows] == list(range(len(rows)))  # one row per distinct episode
     cells = list(csv.DictReader(io.StringIO(outs[0][1].decode())))
-    assert {(c["condition"], c["lidar_range"]) for c in cells} == {
-        ("", "4.0"),
-        ("no_map", "4.0"),
-        ("unmapped:0.75", "4.0"),
-        ("", "1.0"),
-        ("", "2.0"),
-        ("odom:0.05", "4.0"),
+    assert {(c["condition"], c["lidar_range"], c["lidar_rays"]) for c in cells} == {
+        ("", "4.0", "72"),
+        ("no_map", "4.0", "72"),
+        ("unmapped:0.75", "4.0", "72"),
+        ("", "1.0", "72"),
+        ("", "2.0", "72"),
+        ("", "4.0", "8"),
+        ("", "4.0", "18"),
+        ("odom:0.05", "4.0", "72"),
     }
     by = {int(r["episode"]): r for r in rows}
     for c in cells:  # each cell names an episode of its agent, run with the map error it stands for or none
         r = by[int(c["episode"])]
-        assert (r["agent"], r["family"], r["lidar_range"]) == (c["agent"], c["family"], c["lidar_range"])
+        run = (r["agent"], r["family"], r["lidar_range"], r["lidar_rays"])
+        assert run == (c["agent"], c["family"], c["lidar_range"], c["lidar_rays"])
         assert r["map_error"] in (c["condition"], "")
-    reactive = [c for c in cells if c["agent"] == "bug0" and c["lidar_range"] == "4.0"]
+    reactive = [
+        c for c in cells if c["agent"] == "bug0" and c["lidar_range"] == "4.0" and c["lidar_rays"] == "72"
+    ]
     assert len(reactive) == 4 and len({c["episode"] for c in reactive}) == 2  # map errors share; odom not
 
 
@@ -286,6 +292,7 @@ def test_architectures_runs_exactly_the_cells_its_flags_ask_for(tmp_path, capsys
     (tmp_path / "knowledge.png").write_bytes(b"a chart of an earlier grid")
     argv = ["architectures", "--out", str(tmp_path), "--families", "convex-sparse", "--errors", "none"]
     argv += ["--episodes", "1", "--knowledge", "none", "--ranges", "none", "--complications", "none"]
+    argv += ["--rays", "none"]
     assert main([*argv, "--latencies", "none", "--backend", "kinematic", "--workers", "1"]) == 0
     assert "8 episodes (8 grid cells) in" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == [

@@ -17,10 +17,10 @@ from sim.experiments.grid import AGENT_ORDER, Grid
 from tests.helpers import interrupt, run_cli, wait_rows
 
 GRID = ["architectures", "--families", "u-trap,convex-sparse,enclosed", "--episodes", "1", "--max-time", "60"]
-GRID += ["--errors", "none;no_map;blocker:1", "--knowledge", "none", "--ranges", "2"]
+GRID += ["--errors", "none;no_map;blocker:1", "--knowledge", "none", "--ranges", "2", "--rays", "8"]
 GRID += ["--complications", "dynamic:3,0.3;odom:0.05", "--latencies", "0.5", "--backend", "kinematic"]
-"""A small grid with every kind of cell: shared map errors, a blocker, a complication, a short lidar, a
-latency and the enclosed family."""
+"""A small grid with every kind of cell: shared map errors, a blocker, a complication, a short lidar, a lidar
+of few rays, a latency and the enclosed family."""
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +57,7 @@ def test_every_rate_counts_the_distinct_episodes_behind_it(grid):
     rows = {int(r["episode"]): r for r in read(grid / "episodes.csv")}
     cells = read(grid / "cells.csv")
     table = table_rows((grid / "criteria.md").read_text())
-    base = lambda c: c["lidar_range"] == "4.0" and c["latency"] == "0.0"  # noqa: E731
+    base = lambda c: c["lidar_range"] == "4.0" and c["lidar_rays"] == "72" and c["latency"] == "0.0"  # noqa: E731
     opened = lambda c: base(c) and c["family"] != "enclosed"  # noqa: E731
     first = lambda c: int(c["seed"]) < 1  # noqa: E731
     reach = lambda r: r["optimal_length"] != ""  # noqa: E731
@@ -99,6 +99,19 @@ def test_every_rate_counts_the_distinct_episodes_behind_it(grid):
             lambda c: c["family"] != "enclosed" and c["lidar_range"] == "2.0",
             ok,
         ),
+        "success, exact map, lidar 4 m (the first seed)": (
+            lambda c: opened(c) and c["condition"] == "" and first(c),
+            ok,
+        ),
+        "success, exact map, lidar of 8 rays, 4 m (the first seed)": (
+            lambda c: c["family"] != "enclosed" and c["lidar_rays"] == "8",
+            ok,
+        ),
+        "success, exact map, lidar of 72 rays, 4 m (the first seed)": (
+            lambda c: opened(c) and c["condition"] == "" and first(c),
+            ok,
+        ),
+        "false: exact map, lidar of 8 rays": (lambda c: c["lidar_rays"] == "8", declared),
         "false: `odom:0.05`": (lambda c: c["condition"] == "odom:0.05" and base(c), declared),
         "false: `no_map`": (lambda c: c["condition"] == "no_map" and base(c), declared),
     }
@@ -191,6 +204,12 @@ def test_grid_options_are_checked():
         Grid(think="none")
     with pytest.raises(UsageError, match="--latencies: each above 0"):
         Grid(latencies=(-1.0,))
+    with pytest.raises(UsageError, match="--rays: each a whole number of 4 to 1440, got 2"):
+        Grid(rays=(2,))
+    with pytest.raises(UsageError, match="--rays: 72 is the default"):
+        Grid(rays=(72,))
+    with pytest.raises(UsageError, match="--rays: a ray count is named twice"):
+        Grid(rays=(8, 8))
     assert (
         Grid(think="none", latencies=())
         .command()
@@ -218,7 +237,10 @@ def test_the_complications_and_short_ranges_run_on_the_first_seeds_asked():
     assert {(c.family, c.seed) for c in cells if c.lidar != 4.0} == {
         (f, s) for f in g.families for s in (7, 8)
     }
-    assert "--complication-seeds 1 --range-seeds 2" in g.command()
+    assert {(c.family, c.seed, c.rays) for c in cells if c.rays != 72} == {
+        ("convex-sparse", s, n) for s in (7, 8) for n in g.rays
+    }  # the ray counts on the same seeds, not on enclosed
+    assert "--complication-seeds 1 --range-seeds 2" in g.command() and "--rays 8,18" in g.command()
     assert Grid(episodes=1).complication_seeds == 1 and Grid(episodes=1).range_seeds == 1
     with pytest.raises(UsageError, match="--complication-seeds: at least 1, got 0"):
         Grid(complication_seeds=0)
@@ -243,6 +265,8 @@ def test_localize_adds_the_localised_map_users_beside_the_others(tmp_path):
     ]
     args += [
         "--ranges",
+        "none",
+        "--rays",
         "none",
         "--complications",
         "odom:0.05",
@@ -272,3 +296,67 @@ def test_localize_adds_the_localised_map_users_beside_the_others(tmp_path):
         n = sum(r["agent"] == a for r in rows)
         assert got[a].startswith(f"{k}/{n} "), (a, got[a])
     assert any(r["outcome"] == "false_arrival" for r in odom if not r["agent"].endswith("+loc"))
+
+
+def test_the_hardware_row_measures_cpu_and_memory(grid):
+    """timing.csv: the thread's CPU per decision of every untraced episode, and the working memory of the
+    traced ones (the hardware row's exact-map, 4 m, 72-ray episodes on the first --range-seeds seeds, not
+    enclosed), whose CPU is left out; timing.md tables them per agent."""
+    rows = {r["episode"]: r for r in read(grid / "episodes.csv")}
+    timing = read(grid / "timing.csv")
+    for t in timing:
+        r = rows[t["episode"]]
+        if r["outcome"] == "error" or not t["acts"] or t["acts"] == "0":
+            continue
+        traced = (
+            r["map_error"] == ""
+            and r["lidar_range"] == "4.0"
+            and r["lidar_rays"] == "72"
+            and r["latency"] == "0.0"
+            and r["family"] != "enclosed"
+            and int(r["seed"]) < 1
+        )
+        if traced:
+            assert t["peak_kib"] and float(t["peak_kib"]) > 0 and t["cpu_p50_ms"] == "", t
+        elif not traced:
+            assert t["peak_kib"] == "" and 0 <= float(t["cpu_p50_ms"]) <= float(t["cpu_p99_ms"]), t
+    text = (grid / "timing.md").read_text()
+    assert "## Hardware: CPU per decision and working memory" in text
+    for a in AGENT_ORDER:
+        assert re.search(
+            rf"^\| {a} \| \d+ \| [\d.]+ \| [\d.]+ \| [\d.]+ \| [1-9]\d* \| \d+ \| \d+ \|$", text, re.M
+        ), a
+
+
+def test_an_episode_senses_with_the_rays_it_is_given():
+    from planner.scene import load_scene as load
+    from sim.episode.config import EpisodeConfig
+    from sim.episode.loop import run_episode
+
+    with pytest.raises(UsageError, match="qfree run: lidar_rays: a whole number of 4 to 1440 rays, got 3"):
+        EpisodeConfig(world=load("u_trap"), lidar_rays=3, by="qfree run")
+    config = EpisodeConfig(world=load("u_trap"), agent="bug0", backend="kinematic", lidar_rays=8, max_steps=5)
+    r = run_episode(config)
+    assert r.steps == 5 and len(r.timing["act_cpu_ms"]) == 5 and "peak_bytes" not in r.timing
+    traced = run_episode(config, trace_memory=True)
+    assert traced.trajectory == r.trajectory and traced.timing["peak_bytes"] > 0
+
+
+def test_the_complications_preset_runs_apart_and_options_stand_over_it():
+    from sim.cli import build_parser
+    from sim.cli.architectures import grid_of
+    from sim.experiments.grid import COMPLICATIONS_GRID
+
+    parse = build_parser().parse_args
+    g = grid_of(parse(["architectures", "--out", "x", "--preset", "complications"]))
+    assert g.complications == COMPLICATIONS_GRID["complications"] and g.localize and g.episodes == 2
+    assert g.errors == ("", "jitter:0.05", "shift:0.2", "rotate:3") and g.rays == () and g.ranges == ()
+    assert any("dynamic" in c and "odom" in c and "unmapped" in c for c in g.complications)  # combined
+    assert {c for c in g.complications if c.startswith("dynamic:3,") and "," not in c[10:]} == {
+        "dynamic:3,0.1",
+        "dynamic:3,0.3",
+        "dynamic:3,0.6",
+    }
+    given = grid_of(parse(["architectures", "--out", "x", "--preset", "complications", "--episodes", "8"]))
+    assert given.episodes == 8 and given.complications == g.complications
+    assert grid_of(parse(["architectures", "--out", "x"])) == Grid()

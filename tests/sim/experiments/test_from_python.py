@@ -45,6 +45,7 @@ def test_architectures_from_python_writes_what_the_command_line_writes(tmp_path)
         errors=("", "no_map"),
         knowledge=(),
         ranges=(),
+        rays=(),
         complications=(),
         latencies=(),
         episodes=1,
@@ -53,7 +54,7 @@ def test_architectures_from_python_writes_what_the_command_line_writes(tmp_path)
     result = architectures(grid, tmp_path / "py", workers=1)
     argv = ["architectures", "--families", "u-trap", "--errors", "none;no_map", "--knowledge", "none"]
     argv += ["--ranges", "none", "--complications", "none", "--latencies", "none", "--episodes", "1"]
-    argv += ["--backend", "kinematic"]
+    argv += ["--rays", "none", "--backend", "kinematic"]
     assert main([*argv, "--workers", "1", "--out", str(tmp_path / "cli")]) == 0
     for name in ("criteria.md", "episodes.csv", "cells.csv"):
         assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
