@@ -49,6 +49,9 @@ class AgentConfig:
     """Lidar ray bearings in the robot frame [rad]."""
     range_max: float = LIDAR_RANGE
     """Lidar range [m]."""
+    sensor: str = "lidar"
+    """``lidar``, or ``bump``: ``angles`` are a bump ring's switches, and a value short of ``range_max`` is a
+    closed one (:mod:`sim.world.bumper`)."""
     max_speed: float = COMMAND_SPEED
     """Speed at action +1 [m/s]."""
     max_omega: float = COMMAND_OMEGA
@@ -266,22 +269,26 @@ class AgentSpec:
     order: int = field(default=0, compare=False)
     footprints: bool = False
     """Drives a polygon footprint robot (``robot.footprint``); the others keep their distances from a disc."""
+    touch: bool = False
+    """Works with a bump ring alone (``sensor="bump"``: contact switches, no lidar)."""
 
 
 REGISTRY: dict[str, AgentSpec] = {}
 """Every agent by name, in its ``order`` (the order of tables and charts)."""
 
 
-def register(name: str, *, uses_map: bool = False, order: int = 100, footprints: bool = False):
+def register(
+    name: str, *, uses_map: bool = False, order: int = 100, footprints: bool = False, touch: bool = False
+):
     """Class decorator: add an agent class to :data:`REGISTRY` under ``name`` (``order`` places it in
-    tables and charts; ties keep registration order)."""
+    tables and charts; ties keep registration order; ``touch``: it works with a bump ring alone)."""
 
     def add(cls):
         if name in REGISTRY:
             raise ValueError(f"agent {name!r} is registered twice")
         doc = (cls.__doc__ or "").strip().splitlines()
         cls.name = name
-        REGISTRY[name] = AgentSpec(name, cls, uses_map, doc[0] if doc else "", order, footprints)
+        REGISTRY[name] = AgentSpec(name, cls, uses_map, doc[0] if doc else "", order, footprints, touch)
         ordered = sorted(REGISTRY.values(), key=lambda a: a.order)  # sorted() is stable
         REGISTRY.clear()
         REGISTRY.update((a.name, a) for a in ordered)

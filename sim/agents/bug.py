@@ -62,7 +62,7 @@ class ReactiveAgent(AgentBase):
         return self.follower.blocks(scan, b, min(d, self.cfg.follow_distance + 0.3))
 
 
-@register("bug0", order=10)
+@register("bug0", order=10, touch=True)
 class Bug0(ReactiveAgent):
     """Bug0: to the goal; follow a boundary until the goal direction is free (no memory; it can loop)."""
 
@@ -90,7 +90,7 @@ class Bug0(ReactiveAgent):
         return self.follower.step(scan, "right")
 
 
-@register("bug1", order=20)
+@register("bug1", order=20, touch=True)
 class Bug1(ReactiveAgent):
     """Bug1: circumnavigate each obstacle met, leave from its point closest to the goal."""
 
@@ -129,7 +129,7 @@ class Bug1(ReactiveAgent):
         return 0.0, 0.0
 
 
-@register("bug2", order=30)
+@register("bug2", order=30, touch=True)
 class Bug2(ReactiveAgent):
     """Bug2: along the M-line; follow a boundary until the M-line is met closer to the goal."""
 

@@ -9,9 +9,10 @@ Observation (``Dict``): ``lidar`` ranges [m] (N rays, ray 0 ahead, counter-clock
 robot's centre; cast exactly in the scan plane against the world's prisms, or with PyBullet's ray casts,
 see :class:`PyBulletBackend`), ``goal`` (distance [m], bearing [rad]) in the robot frame,
 ``pose`` (x [m], y [m], theta [rad] in [-pi, pi]) from odometry, ``twist`` (v [m/s], omega [rad/s]),
-``bump`` (contact during the last step). Action: ``Box(-1, 1, (2,))`` scaled to (v, omega) within the
-robot's limits; an action of another shape or with a non-finite value is a ``ValueError``. Control at
-``control_hz`` (10 Hz) with 240 Hz physics substeps.
+``bump`` (contact during the last step); with ``bumper`` (:mod:`sim.world.bumper`) the robot has no lidar,
+and ``lidar`` holds its contact switches instead (the skirt's radius where one is closed). Action:
+``Box(-1, 1, (2,))`` scaled to (v, omega) within the robot's limits; an action of another shape or with a
+non-finite value is a ``ValueError``. Control at ``control_hz`` (10 Hz) with 240 Hz physics substeps.
 
 Reward: progress toward the goal [m] each step, +10 on success, -1 per step in contact. An episode
 terminates on success (within ``goal_tolerance``; a footprint robot whose scene gives a goal heading also
@@ -74,6 +75,7 @@ from sim.env.kinematic import KinematicEnvBackend
 from sim.env.pybullet import PyBulletBackend
 from sim.output.overlay import Overlay
 from sim.proofs.clearance import first_overlap, trajectory_clearance
+from sim.world.bumper import Bumper
 from sim.world.lidar import LidarConfig
 from sim.world.noise import Noise, NoiseState
 from sim.world.robot import robot_problem
@@ -83,6 +85,8 @@ PROOFS = ("contacts", "geometry", "camera")
 footprint at every physics substep, and the camera's overlap count (PyBullet only)."""
 WORLD = MAX_COORDINATE
 """Bound of the pose and goal-distance observations [m] (scenes may sit far from the origin)."""
+BUMPER_CAST = 1.0
+"""How far a bumper's skirt rays are cast: beyond any skirt a scene's robot has [m]."""
 STUCK_S = 5.0
 """An episode ends as ``collision`` after this long in continuous contact [s]."""
 RESET_OPTIONS = frozenset({"scene"})
@@ -125,6 +129,7 @@ class NavEnv(gym.Env):
         label: str | None = None,
         arrival: str = "truth",
         localize: bool = False,
+        bumper: Bumper | None = None,
     ) -> None:
         if scene is not None and family is not None:
             raise ValueError("give scene or family, not both (a family draws a new scene each reset)")
@@ -164,6 +169,15 @@ class NavEnv(gym.Env):
             raise ValueError(f"cspace must be one of {', '.join(CSPACES)}, got {cspace!r}")
         if arrival not in ARRIVALS:
             raise ValueError(f"arrival must be one of {', '.join(map(repr, ARRIVALS))}, got {arrival!r}")
+        if bumper is not None and (lidar is not None or localize):
+            raise ValueError(
+                "a robot with a bumper has no lidar: give bumper, or lidar and localize, not both"
+            )
+        self.bumper = bumper
+        """The robot's only range sensor is this bump ring (:mod:`sim.world.bumper`): the observation's
+        ``lidar`` holds its switches, sampled by :attr:`Bumper.rays` rays of 1 m (None: the lidar)."""
+        if bumper is not None:
+            lidar = LidarConfig(rays=bumper.rays, range_max=BUMPER_CAST)
         self.arrival = arrival
         self.localize = bool(localize)
         """The observation's pose is a particle filter's on the scene's map (:mod:`sim.agents.localise`), fed
@@ -200,7 +214,7 @@ class NavEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_space = spaces.Dict(
             {
-                "lidar": spaces.Box(0.0, self.lidar.range_max, (self.lidar.rays,), np.float32),
+                "lidar": spaces.Box(0.0, self.lidar.range_max, (len(self.sensed_angles),), np.float32),
                 "goal": spaces.Box(np.array([0.0, -math.pi]), np.array([WORLD, math.pi]), dtype=np.float64),
                 "pose": spaces.Box(
                     np.array([-WORLD, -WORLD, -math.pi]), np.array([WORLD, WORLD, math.pi]), dtype=np.float64
@@ -406,6 +420,17 @@ class NavEnv(gym.Env):
             },
         }
 
+    @property
+    def sensed_angles(self) -> np.ndarray:
+        """The bearings of the observation's ``lidar`` values in the robot frame: the lidar's rays, or the
+        bumper's switches [rad]."""
+        return self.lidar.angles if self.bumper is None else self.bumper.angles
+
+    def sensed_range(self, radius: float) -> float:
+        """What the observation's ``lidar`` reads where nothing is sensed, for a robot of ``radius``: the
+        lidar's range, or an open switch's reading [m]."""
+        return self.lidar.range_max if self.bumper is None else self.bumper.open_reading(radius)
+
     def _goal_distance(self) -> float:
         x, y, _ = self.backend.pose
         return math.hypot(self.scene.goal[0] - x, self.scene.goal[1] - y)
@@ -416,6 +441,8 @@ class NavEnv(gym.Env):
         if self._noise is not None:  # what the agent senses: its odometry drifts, its lidar is noisy
             x, y = x + float(self._noise.drift[0]), y + float(self._noise.drift[1])
             ranges = self._noise.ranges(ranges, self.lidar.range_max)
+        if self.bumper is not None:  # the skirt's rays, read as its switches
+            ranges = self.bumper.read(ranges, self.scene.robot_radius)
         th = math.atan2(math.sin(th), math.cos(th))  # inside the observation space whatever the start theta
         if self._localiser is not None:  # the filter's pose, from the odometry and the lidar
             est = self._localiser.estimate() if first else self._localiser.step((x, y, th), ranges)

@@ -28,6 +28,9 @@ TIME_LIMITS = ("fixed", "theory")
 MIN_LIDAR_RANGE, MAX_LIDAR_RANGE = 0.5, 30.0
 """The lidar ranges an episode may have [m]."""
 
+SENSORS = ("lidar", "bump")
+"""What an episode's robot senses its surroundings with (:attr:`EpisodeConfig.sensor`)."""
+
 MIN_LIDAR_RAYS, MAX_LIDAR_RAYS = 4, 1440
 """The lidar ray counts an episode may have (a quarter turn apart to a quarter degree) [-]."""
 
@@ -76,6 +79,9 @@ class EpisodeConfig:
     """The lidar's range [m] (the agent is told it)."""
     lidar_rays: int = LIDAR_RAYS
     """The lidar's rays, evenly spaced over the full turn, ray 0 ahead (the agent is told their bearings)."""
+    sensor: str = "lidar"
+    """``lidar``; or ``bump``: no lidar, only a ring of contact switches (:mod:`sim.world.bumper`), for the
+    agents that can work with touch alone (the Bug family) on a disc robot."""
     noise: Noise = Noise()
     """What the agent's senses and wheels get wrong (:mod:`sim.world.noise`), drawn from the seed."""
     cspace: str = DISC_CSPACE
@@ -137,6 +143,18 @@ class EpisodeConfig:
                 f"{self.by}: lidar_rays: a whole number of {MIN_LIDAR_RAYS} to {MAX_LIDAR_RAYS} rays, "
                 f"got {self.lidar_rays!r}"
             )
+        if self.sensor not in SENSORS:
+            return f"{self.by}: sensor: must be one of {', '.join(SENSORS)}, got {self.sensor!r}"
+        if self.sensor == "bump":
+            touch = ", ".join(a for a, spec in REGISTRY.items() if spec.touch)
+            if not REGISTRY[self.agent].touch:
+                return f"{self.by}: sensor: agent {self.agent} needs a lidar (a bump ring is for {touch})"
+            if self.world.footprint is not None:
+                return f"{self.by}: sensor: a bump ring is for a disc robot; the scene gives a footprint"
+            if self.localize:
+                return f"{self.by}: sensor: a bump ring gives no scan to localise with"
+            if (self.lidar_range, self.lidar_rays) != (LIDAR_RANGE, LIDAR_RAYS):
+                return f"{self.by}: sensor: a robot with a bump ring has no lidar to give a range or rays"
         if self.cspace not in CSPACES:
             return f"{self.by}: cspace: must be one of {', '.join(CSPACES)}, got {self.cspace!r}"
         if self.think not in THINK_MODES:

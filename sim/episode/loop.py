@@ -33,6 +33,7 @@ from sim.episode.config import EpisodeConfig
 from sim.episode.think import Clock, model_seconds
 from sim.output.video import Mp4Writer
 from sim.proofs.clearance import clearances
+from sim.world.bumper import Bumper
 from sim.world.lidar import LidarConfig
 
 
@@ -110,6 +111,12 @@ class EpisodeResult:
         )
 
 
+BUMP_FOLLOW = 0.03
+"""An agent with a bump ring follows a boundary this far beyond its skirt (measured on two seeds of
+``convex-sparse`` and ``concave-traps``, kinematic: at the lidar's 0.42 m from the centre, it keeps losing
+the wall it can only touch) [m]."""
+
+
 def arrived(agent, obs: dict, cfg: AgentConfig) -> bool:
     """Whether ``agent`` declares its arrival on ``obs``: its own ``arrived`` (an agent that keeps its own
     estimate of its pose), else what its odometry says (:func:`sim.agents.base.believes_arrived`, with the
@@ -123,8 +130,9 @@ def agent_config(env: NavEnv, config: EpisodeConfig) -> AgentConfig:
     base = AgentConfig(
         radius=config.world.robot_radius,
         footprint=config.world.footprint,
-        angles=tuple(env.lidar.angles.tolist()),
-        range_max=env.lidar.range_max,
+        angles=tuple(env.sensed_angles.tolist()),
+        range_max=env.sensed_range(config.world.robot_radius),
+        sensor=config.sensor,
         max_speed=env.limits.max_speed,
         max_omega=env.limits.max_omega,
         dt=env.dt,
@@ -132,7 +140,10 @@ def agent_config(env: NavEnv, config: EpisodeConfig) -> AgentConfig:
         goal_heading=config.world.goal_heading if config.world.footprint is not None else None,
         heading_tolerance=env.limits.heading_tolerance,
     )
-    return base.with_overrides({"cspace": config.cspace} | dict(config.agent_settings))
+    touch = {}
+    if config.sensor == "bump":  # the boundary is followed at the skirt, where the switches feel it
+        touch = {"follow_distance": Bumper().skirt(config.world.robot_radius) + BUMP_FOLLOW}
+    return base.with_overrides({"cspace": config.cspace} | touch | dict(config.agent_settings))
 
 
 def run_episode(
@@ -162,7 +173,10 @@ def run_episode(
     max_steps = round(CAP_S * config.control_hz) if bounded else config.max_steps  # the bound ends it sooner
     env = NavEnv(
         scene=config.world.as_world(),
-        lidar=LidarConfig(rays=config.lidar_rays, range_max=config.lidar_range),
+        lidar=None
+        if config.sensor == "bump"
+        else LidarConfig(rays=config.lidar_rays, range_max=config.lidar_range),
+        bumper=Bumper() if config.sensor == "bump" else None,
         backend=config.backend,
         render_mode="rgb_array" if kinematic_video else None,
         size=config.size,

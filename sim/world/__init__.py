@@ -4,7 +4,8 @@ Modules: :mod:`~sim.world.bullet` (the quiet PyBullet import), :mod:`~sim.world.
 DIRECT client, the scene's obstacles as exact prisms, walls, the bounds' local frame), :mod:`~sim.world.robot`
 (the generated differential-drive robot, a disc or a polygon footprint, and what it can be built as),
 :mod:`~sim.world.moving` (moving obstacles), :mod:`~sim.world.lidar` (the lidar's geometry, cast exactly in
-its scan plane), :mod:`~sim.world.kinematic` (the 2-D kinematic test double), :mod:`~sim.world.noise` (noisy
+its scan plane), :mod:`~sim.world.bumper` (a ring of contact switches, for a robot without a lidar),
+:mod:`~sim.world.kinematic` (the 2-D kinematic test double), :mod:`~sim.world.noise` (noisy
 senses and wheels).
 
 What this room may import: :mod:`planner` and :mod:`sim.constants` only (the lowest room of ``sim/``).
