@@ -65,6 +65,12 @@ def add(sub) -> None:
         ).format(",".join(str(n) for n in default.rays)),
     )
     a.add_argument(
+        "--no-bump",
+        action="store_true",
+        help="leave out the hardware row's bump-ring runs of Bug0, Bug1 and Bug2 (no lidar: contact switches "
+        "only; default: run them on the first --range-seeds seeds, exact map)",
+    )
+    a.add_argument(
         "--preset",
         choices=tuple(PRESETS),
         default="default",
@@ -217,6 +223,7 @@ def grid_of(args) -> Grid:
         max_time=args.max_time,
         time_limit=args.time_limit,
         localize=args.localize or preset.get("localize", False),
+        bump=not args.no_bump and preset.get("bump", True),
     )
 
 

@@ -120,6 +120,8 @@ hardware row's: exact map, 4 m, 72 rays, the first ``--range-seeds`` seeds) the 
 agent held at once [KiB] (:func:`sim.episode.loop.run_episode`); a traced episode's CPU figures are left
 empty (tracing slows it)."""
 COMMAND = "qfree architectures"
+BUMP = 0
+"""``lidar_rays`` of an episode whose robot has no lidar, only a bump ring (``sensor="bump"``)."""
 
 
 def _uses_map(agent: str) -> bool:
@@ -169,6 +171,8 @@ def grid_jobs(grid: Grid) -> tuple[list[Job], list[Cell]]:
                         sensors += [(r, LIDAR_RAYS) for r in grid.ranges]
                         if family != "enclosed":
                             sensors += [(4.0, n) for n in grid.rays]
+                            if grid.bump and REGISTRY[agent].touch:
+                                sensors.append((4.0, BUMP))
                     for lidar, rays in sensors:
                         shared = _uses_map(agent) or world_changes
                         key = (family, i, agent, lidar, rays, latency, error if shared else "")
@@ -187,7 +191,8 @@ def grid_jobs(grid: Grid) -> tuple[list[Job], list[Cell]]:
                                 config=replace(
                                     j.config,
                                     lidar_range=lidar,
-                                    lidar_rays=rays,
+                                    lidar_rays=LIDAR_RAYS if rays == BUMP else rays,
+                                    sensor="bump" if rays == BUMP else "lidar",
                                     think=grid.think,
                                     latency=latency,
                                     time_limit=grid.time_limit,
@@ -369,7 +374,7 @@ def _outputs_made_at_the_end() -> list[tuple[str, str]]:
 def _cell_of(j: Job) -> dict:
     return {
         "lidar_range": j.config.lidar_range,
-        "lidar_rays": j.config.lidar_rays,
+        "lidar_rays": BUMP if j.config.sensor == "bump" else j.config.lidar_rays,
         "latency": j.config.latency,
     }
 
@@ -466,6 +471,12 @@ def _header(grid: Grid) -> list[str]:
         listed = ", ".join(f"{r:g} m" for r in grid.ranges)
         said.append(
             f"Lidar ranges {listed} (besides 4 m) run with the exact map on {seeds_said(grid.range_seeds)}."
+        )
+    if grid.bump and open_families:
+        said.append(
+            "Bug0, Bug1 and Bug2 run with a bump ring and no lidar (`lidar_rays` 0: 8 contact switches on a "
+            "skirt 5 cm beyond the body) with the exact map on the same seeds"
+            + (" but `enclosed`." if "enclosed" in grid.families else ".")
         )
     if grid.rays and open_families:
         listed = ", ".join(str(n) for n in grid.rays)
@@ -817,8 +828,28 @@ def criteria(rows: list[dict], cells, grid: Grid) -> str:
                 ),
                 _success,
             )
+    if open_families and "" in errors and grid.bump:
+
+        def bumped(r):
+            return (
+                r["lidar_rays"] == BUMP
+                and r["map_error"] == ""
+                and r["family"] != "enclosed"
+                and int(r["seed"]) - grid.seed < grid.range_seeds
+            )
+
+        t.rate(
+            f"success with a bump ring and no lidar (Bug0, Bug1, Bug2; exact map; {seeds_said(ranged_n)})",
+            bumped,
+            _success,
+        )
+        t.value(
+            f"contact onsets per 100 episodes, bump ring ({seeds_said(ranged_n)})",
+            bumped,
+            lambda rs: f"{100 * sum(int(r['contacts']) for r in rs) / len(rs):.1f}" if rs else "-",
+        )
     for e in complications:
-        if e.startswith("odom") or e.startswith("lidar_noise"):
+        if e.startswith(("odom", "lidar_noise")):
             t.rate(f"success, exact map + `{e}` ({first})", *complication(e))
     if open_families and "" in errors:
         t.text(
@@ -927,6 +958,10 @@ def _conditions(grid: Grid, every: list[dict]) -> list[tuple[str, object]]:
                 f"exact map, lidar of {n} rays",
                 lambda r, n=n: r["map_error"] == "" and r["lidar_rays"] == n,
             )
+        )
+    if grid.bump:
+        out.append(
+            ("exact map, bump ring, no lidar", lambda r: r["map_error"] == "" and r["lidar_rays"] == BUMP)
         )
     for lat in grid.latencies:
         out.append(

@@ -94,6 +94,9 @@ class Grid:
     """Lidar ranges of the hardware row besides 4 m (exact map, the first ``range_seeds`` seeds) [m]."""
     rays: tuple[int, ...] = RAYS
     """Lidar ray counts of the hardware row besides 72 (4 m, exact map, the same seeds; not ``enclosed``)."""
+    bump: bool = True
+    """The hardware row runs the agents that can work with touch alone (Bug0, Bug1, Bug2) with a bump ring
+    and no lidar (:mod:`sim.world.bumper`) on the same episodes' worlds (``lidar_rays`` 0)."""
     complications: tuple[str, ...] = COMPLICATIONS
     """Complications beyond the map, with the exact map on the first ``complication_seeds`` seeds."""
     latencies: tuple[float, ...] = LATENCIES
@@ -226,6 +229,7 @@ class Grid:
             f"{self.complication_seeds} --range-seeds {self.range_seeds} --seed {self.seed} "
             f"--latencies {latencies} --backend {self.backend} --think {self.think} "
             f"--time-limit {self.time_limit}"
+            + ("" if self.bump else " --no-bump")
             + ("" if self.max_time is None else f" --max-time {self.max_time:g}")
             + (" --localize" if self.localize else "")
         )
@@ -246,6 +250,7 @@ COMPLICATIONS_GRID = {
     "knowledge": (),
     "ranges": (),
     "rays": (),
+    "bump": False,
     "latencies": (),
     "complications": (
         "dynamic:3,0.1",

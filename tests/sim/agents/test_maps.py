@@ -272,6 +272,7 @@ def test_the_criteria_table_is_deterministic(tmp_path):
         ("", "2.0", "72"),
         ("", "4.0", "8"),
         ("", "4.0", "18"),
+        ("", "4.0", "0"),  # the bump ring's
         ("odom:0.05", "4.0", "72"),
     }
     by = {int(r["episode"]): r for r in rows}
@@ -292,7 +293,7 @@ def test_architectures_runs_exactly_the_cells_its_flags_ask_for(tmp_path, capsys
     (tmp_path / "knowledge.png").write_bytes(b"a chart of an earlier grid")
     argv = ["architectures", "--out", str(tmp_path), "--families", "convex-sparse", "--errors", "none"]
     argv += ["--episodes", "1", "--knowledge", "none", "--ranges", "none", "--complications", "none"]
-    argv += ["--rays", "none"]
+    argv += ["--rays", "none", "--no-bump"]
     assert main([*argv, "--latencies", "none", "--backend", "kinematic", "--workers", "1"]) == 0
     assert "8 episodes (8 grid cells) in" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == [

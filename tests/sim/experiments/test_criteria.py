@@ -112,6 +112,11 @@ def test_every_rate_counts_the_distinct_episodes_behind_it(grid):
             ok,
         ),
         "false: exact map, lidar of 8 rays": (lambda c: c["lidar_rays"] == "8", declared),
+        "success with a bump ring and no lidar (Bug0, Bug1, Bug2; exact map; the first seed)": (
+            lambda c: c["lidar_rays"] == "0",
+            ok,
+        ),
+        "false: exact map, bump ring, no lidar": (lambda c: c["lidar_rays"] == "0", declared),
         "false: `odom:0.05`": (lambda c: c["condition"] == "odom:0.05" and base(c), declared),
         "false: `no_map`": (lambda c: c["condition"] == "no_map" and base(c), declared),
     }
@@ -122,7 +127,9 @@ def test_every_rate_counts_the_distinct_episodes_behind_it(grid):
             if label.startswith("false: "):
                 rs = [r for r in rs if reach(r) and r["family"] != "enclosed"]
             k, n = sum(map(hit, rs)), len(rs)
-            assert cell.startswith(f"{k}/{n} ("), (label, a, cell, k, n)
+            assert cell.startswith(f"{k}/{n} (") if n else cell == "-", (label, a, cell, k, n)
+    bumped = {c["agent"] for c in cells if c["lidar_rays"] == "0"}
+    assert bumped == {"bug0", "bug1", "bug2"}  # the agents born with touch sensors, and only they
     # the theory's limits: every bounded agent's still-world episode has one, and its timeouts are counted
     label = next(k for k in table if k.startswith("timeouts past the limit the theory gives"))
     for a, cell in zip(AGENT_ORDER, table[label], strict=False):
@@ -238,8 +245,8 @@ def test_the_complications_and_short_ranges_run_on_the_first_seeds_asked():
         (f, s) for f in g.families for s in (7, 8)
     }
     assert {(c.family, c.seed, c.rays) for c in cells if c.rays != 72} == {
-        ("convex-sparse", s, n) for s in (7, 8) for n in g.rays
-    }  # the ray counts on the same seeds, not on enclosed
+        ("convex-sparse", s, n) for s in (7, 8) for n in (*g.rays, 0)
+    }  # the ray counts and the bump ring (0) on the same seeds, not on enclosed
     assert "--complication-seeds 1 --range-seeds 2" in g.command() and "--rays 8,18" in g.command()
     assert Grid(episodes=1).complication_seeds == 1 and Grid(episodes=1).range_seeds == 1
     with pytest.raises(UsageError, match="--complication-seeds: at least 1, got 0"):
@@ -268,6 +275,7 @@ def test_localize_adds_the_localised_map_users_beside_the_others(tmp_path):
         "none",
         "--rays",
         "none",
+        "--no-bump",
         "--complications",
         "odom:0.05",
         "--latencies",
@@ -360,3 +368,4 @@ def test_the_complications_preset_runs_apart_and_options_stand_over_it():
     given = grid_of(parse(["architectures", "--out", "x", "--preset", "complications", "--episodes", "8"]))
     assert given.episodes == 8 and given.complications == g.complications
     assert grid_of(parse(["architectures", "--out", "x"])) == Grid()
+    assert not g.bump and not grid_of(parse(["architectures", "--out", "x", "--no-bump"])).bump

@@ -46,6 +46,7 @@ def test_architectures_from_python_writes_what_the_command_line_writes(tmp_path)
         knowledge=(),
         ranges=(),
         rays=(),
+        bump=False,
         complications=(),
         latencies=(),
         episodes=1,
@@ -54,7 +55,7 @@ def test_architectures_from_python_writes_what_the_command_line_writes(tmp_path)
     result = architectures(grid, tmp_path / "py", workers=1)
     argv = ["architectures", "--families", "u-trap", "--errors", "none;no_map", "--knowledge", "none"]
     argv += ["--ranges", "none", "--complications", "none", "--latencies", "none", "--episodes", "1"]
-    argv += ["--rays", "none", "--backend", "kinematic"]
+    argv += ["--rays", "none", "--no-bump", "--backend", "kinematic"]
     assert main([*argv, "--workers", "1", "--out", str(tmp_path / "cli")]) == 0
     for name in ("criteria.md", "episodes.csv", "cells.csv"):
         assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name

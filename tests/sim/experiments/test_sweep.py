@@ -116,7 +116,7 @@ def test_an_architectures_episode_that_fails_twice_is_an_error_row_left_out_of_e
     monkeypatch.setattr(arch, "_run", bug0_fails)  # the pool's forked workers inherit it
     argv = ["architectures", "--out", str(tmp_path), "--families", "u-trap", "--errors", "none"]
     argv += ["--episodes", "1", "--knowledge", "none", "--ranges", "none", "--complications", "none"]
-    argv += ["--rays", "none"]
+    argv += ["--rays", "none", "--no-bump"]
     assert main([*argv, "--latencies", "none", "--backend", "kinematic", "--max-time", "5"]) == 0
     rows = list(csv.DictReader(io.StringIO((tmp_path / "episodes.csv").read_text())))
     bad = [r for r in rows if r["outcome"] == "error"]
