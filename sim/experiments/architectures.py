@@ -800,44 +800,39 @@ def criteria(rows: list[dict], cells, grid: Grid) -> str:
 
     t.section("hardware")
     t.text("needs", lambda a: NEEDS.get(a, "-"))
+
+    def sensed(rng: float, rays: int):
+        """The hardware row's cells of a lidar (or the bump ring, rays 0): exact map, no added latency,
+        the first ``--range-seeds`` seeds, ``enclosed`` apart."""
+
+        def keep(r) -> bool:
+            return (
+                r["lidar_range"] == rng
+                and r["lidar_rays"] == rays
+                and r["latency"] == 0.0
+                and r["map_error"] == ""
+                and r["family"] != "enclosed"
+                and int(r["seed"]) - grid.seed < grid.range_seeds
+            )
+
+        return keep
+
     if open_families and "" in errors and grid.ranges:
         for rng in (*grid.ranges, 4.0):
             t.rate(
                 f"success, exact map, lidar {rng:g} m ({seeds_said(ranged_n)})",
-                lambda r, rng=rng: (
-                    r["lidar_range"] == rng
-                    and r["lidar_rays"] == LIDAR_RAYS
-                    and r["latency"] == 0.0
-                    and r["map_error"] == ""
-                    and r["family"] != "enclosed"
-                    and int(r["seed"]) - grid.seed < grid.range_seeds
-                ),
+                sensed(rng, LIDAR_RAYS),
                 _success,
             )
     if open_families and "" in errors and grid.rays:
         for n in sorted((*grid.rays, LIDAR_RAYS)):
             t.rate(
                 f"success, exact map, lidar of {n} rays, 4 m ({seeds_said(ranged_n)})",
-                lambda r, n=n: (
-                    r["lidar_range"] == 4.0
-                    and r["lidar_rays"] == n
-                    and r["latency"] == 0.0
-                    and r["map_error"] == ""
-                    and r["family"] != "enclosed"
-                    and int(r["seed"]) - grid.seed < grid.range_seeds
-                ),
+                sensed(4.0, n),
                 _success,
             )
     if open_families and "" in errors and grid.bump:
-
-        def bumped(r):
-            return (
-                r["lidar_rays"] == BUMP
-                and r["map_error"] == ""
-                and r["family"] != "enclosed"
-                and int(r["seed"]) - grid.seed < grid.range_seeds
-            )
-
+        bumped = sensed(4.0, BUMP)
         t.rate(
             f"success with a bump ring and no lidar (Bug0, Bug1, Bug2; exact map; {seeds_said(ranged_n)})",
             bumped,
