@@ -336,16 +336,29 @@ def test_the_hardware_row_measures_cpu_and_memory(grid):
         ), a
 
 
-def test_an_episode_senses_with_the_rays_it_is_given():
+def test_an_episode_senses_with_the_rays_it_is_given(monkeypatch):
+    import sim.episode.loop as loop
     from planner.scene import load_scene as load
     from sim.episode.config import EpisodeConfig
     from sim.episode.loop import run_episode
+
+    seen = []  # (bearings the agent is told, ranges it reads), each act()
+    made = loop.make_agent
+
+    def watched(name, cfg):
+        agent = made(name, cfg)
+        act = agent.act
+        agent.act = lambda obs: seen.append((len(cfg.angles), len(obs["lidar"]))) or act(obs)
+        return agent
+
+    monkeypatch.setattr(loop, "make_agent", watched)
 
     with pytest.raises(UsageError, match="qfree run: lidar_rays: a whole number of 4 to 1440 rays, got 3"):
         EpisodeConfig(world=load("u_trap"), lidar_rays=3, by="qfree run")
     config = EpisodeConfig(world=load("u_trap"), agent="bug0", backend="kinematic", lidar_rays=8, max_steps=5)
     r = run_episode(config)
     assert r.steps == 5 and len(r.timing["act_cpu_ms"]) == 5 and "peak_bytes" not in r.timing
+    assert seen == [(8, 8)] * 5
     traced = run_episode(config, trace_memory=True)
     assert traced.trajectory == r.trajectory and traced.timing["peak_bytes"] > 0
 
