@@ -66,12 +66,22 @@ class _Sweep:
             return min(math.hypot(ax - px, ay - py), math.hypot(bx - px, by - py))
         return ((ax - px) * ey - (ay - py) * ex) / den
 
-    def _wedge_blocks(self, node: int, dx: float, dy: float) -> bool:
+    def _wedges(self, p: int, others: np.ndarray, vx: np.ndarray, vy: np.ndarray) -> np.ndarray:
+        """For each target ``others[i]`` (at ``(vx, vy)[i]`` from p): whether the segment p-w leaves p into
+        an obstacle wedge of p, or arrives at w from inside one of w's (the shared wedge test, element-wise
+        over all targets at once: the same floating-point operations as one target at a time)."""
         bd = self.bd
-        for k in self.occ[node]:
-            if _in_obstacle_wedge(bd.A[k], bd.C[k], bd.B[k], np.float64(dx), np.float64(dy), REL_TOL):
-                return True
-        return False
+        out = np.zeros(len(others), bool)
+        for k in self.occ[p]:
+            out |= _in_obstacle_wedge(bd.A[k], bd.C[k], bd.B[k], vx, vy, REL_TOL)
+        at = np.full(len(self.nodes), -1)
+        at[others] = np.arange(len(others))
+        target = at[bd.node_of]  # each corner occurrence's target index, -1 for p's own
+        k = np.flatnonzero(target >= 0)
+        i = target[k]
+        back = _in_obstacle_wedge(bd.A[k], bd.C[k], bd.B[k], -vx[i], -vy[i], REL_TOL)
+        out[i[back]] = True
+        return out
 
     def visible_from(self, p: int) -> list[int]:
         bd, eps = self.bd, self.eps
@@ -121,6 +131,7 @@ class _Sweep:
         ray_l = ray.tolist()
         roles = self._roles(p, rank.tolist(), ray_l, angle.tolist())
         near = self._near_degenerate(others, ang, dist)
+        walled = self._wedges(p, others, vx, vy).tolist()
         active = sorted(
             (e for e, role in enumerate(roles) if role is not None and role[2]),
             key=lambda e: self._ray_distance(e, px, py, 1.0, 0.0),
@@ -128,9 +139,11 @@ class _Sweep:
         visible = []
         prev_w = -1
         margin = self.NEAR * eps
-        for w, wx, wy, dw in zip(others.tolist(), vx.tolist(), vy.tolist(), dist.tolist(), strict=True):
+        for w, wx, wy, dw, wall in zip(
+            others.tolist(), vx.tolist(), vy.tolist(), dist.tolist(), walled, strict=True
+        ):
             ux, uy = wx / dw, wy / dw
-            if self._wedge_blocks(p, wx, wy) or self._wedge_blocks(w, -wx, -wy):
+            if wall:
                 vis = False
             elif (
                 (prev_w >= 0 and ray_l[prev_w] == ray_l[w])
