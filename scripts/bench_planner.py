@@ -51,7 +51,7 @@ from planner.generate import benchmark_scene, random_free_points  # noqa: E402
 from planner.plan import Planner  # noqa: E402
 
 ANCHOR_PACKAGES = ["numpy<2", "extremitypathfinder[numba]==2.7.2", "pyvisgraph==0.2.1", "tqdm"]
-LIMITS = {"naive": 800, "sweep": 1600, "pyvisgraph": 1600, "extremitypathfinder": 3200, "reduced": 10**9}
+LIMITS = {"naive": 800, "sweep": 3200, "pyvisgraph": 1600, "extremitypathfinder": 3200, "reduced": 10**9}
 
 
 def ensure_anchor_venv(path: Path) -> Path:

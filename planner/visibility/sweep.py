@@ -1,5 +1,11 @@
 """Method 2 of the lecture: Lee's rotational plane sweep (Lee 1978; de Berg et al. 2008, ch. 15), per
-vertex an angular sort and a sorted list of the edges the sweep ray crosses: O(n^2 log n)."""
+vertex an angular sort and a sorted array of the edges the sweep ray crosses: O(n^2 log n) for the sorts
+and searches, plus a shift of the active edges at each insertion and removal (a memory move of k entries
+for k edges on the ray).
+
+The preparation of each vertex (sort, rays, wedge tests, the near-degenerate filter) is vectorised here;
+the sequential loop over its targets runs compiled (:mod:`planner.visibility._sweep_kernel`); the targets
+the loop cannot decide beyond a margin go, all of a vertex's at once, to the segment predicate naive uses."""
 
 from __future__ import annotations
 
@@ -53,6 +59,13 @@ class _Sweep:
         self.occ: list[list[int]] = [[] for _ in range(n)]
         for k, a in enumerate(self.ea):
             self.occ[a].append(k)
+        # the same as arrays for the compiled loop: coordinates, edge ends, incident edges (CSR, in order)
+        self.nx = np.ascontiguousarray(bd.nodes[:, 0], np.float64)
+        self.ny = np.ascontiguousarray(bd.nodes[:, 1], np.float64)
+        self.ea_a = np.array(self.ea, np.int64)
+        self.eb_a = np.array(self.eb, np.int64)
+        self.inc_ptr = np.cumsum([0] + [len(es) for es in self.incident]).astype(np.int64)
+        self.inc_idx = np.array([e for es in self.incident for e in es], np.int64)
 
     # ---- geometry helpers on Python floats (the sweep is sequential by nature)
 
@@ -77,9 +90,9 @@ class _Sweep:
         at = np.full(len(self.nodes), -1)
         at[others] = np.arange(len(others))
         target = at[bd.node_of]  # each corner occurrence's target index, -1 for p's own
-        k = np.flatnonzero(target >= 0)
-        i = target[k]
-        back = _in_obstacle_wedge(bd.A[k], bd.C[k], bd.B[k], -vx[i], -vy[i], REL_TOL)
+        ks = np.flatnonzero(target >= 0)
+        i = target[ks]
+        back = _in_obstacle_wedge(bd.A[ks], bd.C[ks], bd.B[ks], -vx[i], -vy[i], REL_TOL)
         out[i[back]] = True
         return out
 
@@ -89,7 +102,7 @@ class _Sweep:
         n = len(self.nodes)
         if n < 2:
             return []
-        others = np.array([i for i in range(n) if i != p])
+        others = np.delete(np.arange(n), p)
         vx = bd.nodes[others, 0] - px
         vy = bd.nodes[others, 1] - py
         dist = np.hypot(vx, vy)
@@ -128,41 +141,47 @@ class _Sweep:
         ray[others] = group
         angle = np.zeros(n)
         angle[others] = ang
-        ray_l = ray.tolist()
-        roles = self._roles(p, rank.tolist(), ray_l, angle.tolist())
+        first, second, across = self._roles(p, rank, ray, angle)
         near = self._near_degenerate(others, ang, dist)
-        walled = self._wedges(p, others, vx, vy).tolist()
+        walled = self._wedges(p, others, vx, vy)
         active = sorted(
-            (e for e, role in enumerate(roles) if role is not None and role[2]),
-            key=lambda e: self._ray_distance(e, px, py, 1.0, 0.0),
+            np.flatnonzero(across).tolist(), key=lambda e: self._ray_distance(e, px, py, 1.0, 0.0)
         )  # the edges across the initial ray (+x), nearest first
-        visible = []
-        prev_w = -1
-        margin = self.NEAR * eps
-        for w, wx, wy, dw, wall in zip(
-            others.tolist(), vx.tolist(), vy.tolist(), dist.tolist(), walled, strict=True
-        ):
-            ux, uy = wx / dw, wy / dw
-            if wall:
-                vis = False
-            elif (
-                (prev_w >= 0 and ray_l[prev_w] == ray_l[w])
-                or w in near
-                or (active and abs(self._ray_distance(active[0], px, py, ux, uy) - dw) <= margin)
-            ):
-                # behind another vertex on its ray, or a comparison within the margin of a degenerate
-                # case: the shared segment predicate decides, exactly as for naive
-                vis = not bool(_blocked_all_edges(bd, bd.nodes[p][None], bd.nodes[w][None])[0])
-            else:
-                vis = not (active and self._ray_distance(active[0], px, py, ux, uy) < dw - eps)
-            if vis:
-                visible.append(w)
-            self._update(active, w, px, py, ux, uy, dw, roles)
-            prev_w = w
-        return visible
+        same_ray = np.zeros(len(others), bool)
+        same_ray[1:] = group[1:] == group[:-1]
+        status = _kernel()(
+            px,
+            py,
+            others,
+            vx,
+            vy,
+            dist,
+            walled,
+            same_ray | near,
+            self.nx,
+            self.ny,
+            self.ea_a,
+            self.eb_a,
+            self.inc_ptr,
+            self.inc_idx,
+            first,
+            second,
+            across,
+            np.array(active, np.int64),
+            eps,
+            self.NEAR * eps,
+        )
+        ask = np.flatnonzero(status == _EXACT)
+        if len(ask):
+            # behind another vertex on its ray, or a comparison within the margin of a degenerate case:
+            # the shared segment predicate decides, exactly as for naive (all such targets of p at once)
+            Q = bd.nodes[others[ask]]
+            blocked = _blocked_all_edges(bd, np.broadcast_to(bd.nodes[p], Q.shape), Q)
+            status[ask] = np.where(blocked, _HIDDEN, _SEEN)
+        return others[status == _SEEN].tolist()
 
-    def _near_degenerate(self, others: np.ndarray, ang: np.ndarray, dist: np.ndarray) -> set[int]:
-        """Targets w with another vertex within ``NEAR * eps`` of the segment from p to w.
+    def _near_degenerate(self, others: np.ndarray, ang: np.ndarray, dist: np.ndarray) -> np.ndarray:
+        """Whether each target w has another vertex within ``NEAR * eps`` of the segment from p to w.
 
         For them the sweep's angular order and the segment predicate's length tolerance may disagree
         (a vertex can be on the segment within eps and still on a ray of its own), so the sweep hands
@@ -171,77 +190,54 @@ class _Sweep:
         each w looks at the vertices in an angular window of m / (closest vertex distance).
         """
         m = self.NEAR * self.eps
+        flagged = np.zeros(len(others), bool)
         if len(others) < 2:
-            return set()
+            return flagged
         order = np.argsort(ang, kind="stable")
-        sa, so, sd = ang[order], others[order], dist[order]
+        sa, sd = ang[order], dist[order]
         width = min(math.pi, 1.01 * m / max(float(sd.min()), m))
         ext = np.concatenate([sa - 2 * math.pi, sa, sa + 2 * math.pi])
+        n = len(sa)
         lo = np.searchsorted(ext, sa - width, "left")
         hi = np.searchsorted(ext, sa + width, "right")
-        flagged = set()
-        n = len(sa)
-        for i in np.flatnonzero(hi - lo > 1).tolist():
-            ks = np.arange(lo[i], hi[i]) % n
-            ks = ks[ks != i]
-            # perpendicular distance of each u from the line p-w, and whether it lies before w's end
-            off = sd[ks] * np.abs(np.sin(sa[ks] - sa[i]))
-            along = sd[ks] * np.cos(sa[ks] - sa[i])
-            if np.any((off <= m) & (along <= sd[i] + m) & (along >= -m)):
-                flagged.add(int(so[i]))
+        crowded = np.flatnonzero(hi - lo > 1)
+        if not len(crowded):
+            return flagged
+        # every (w, u) pair of a crowded window at once: i the position of w, ks that of u (mod n)
+        count = hi[crowded] - lo[crowded]
+        i = np.repeat(crowded, count)
+        start = np.repeat(lo[crowded] - np.cumsum(count) + count, count)
+        ks = (start + np.arange(len(i))) % n
+        own = ks != i
+        i, ks = i[own], ks[own]
+        # perpendicular distance of each u from the line p-w, and whether it lies before w's end
+        off = sd[ks] * np.abs(np.sin(sa[ks] - sa[i]))
+        along = sd[ks] * np.cos(sa[ks] - sa[i])
+        hit = i[(off <= m) & (along <= sd[i] + m) & (along >= -m)]
+        flagged[order[hit]] = True
         return flagged
 
-    def _roles(self, p: int, rank, ray, angle) -> list[tuple[int, int, bool] | None]:
-        """Each edge as the sweep from p meets it: (first end, second end, across the initial ray), or None
-        for an edge the sweep never crosses (incident to p, or along one ray)."""
-        roles: list[tuple[int, int, bool] | None] = []
-        for a, b in zip(self.ea, self.eb, strict=True):
-            if a == p or b == p or rank[a] < 0 or rank[b] < 0 or ray[a] == ray[b]:
-                roles.append(None)
-                continue
-            lo, hi = (a, b) if rank[a] < rank[b] else (b, a)
-            # an edge subtends less than half a turn from p: a wider angle between the ends in sweep order
-            # means it spans the initial ray
-            roles.append((lo, hi, angle[hi] - angle[lo] > math.pi))
-        return roles
+    def _roles(self, p: int, rank: np.ndarray, ray: np.ndarray, angle: np.ndarray):
+        """Each edge as the sweep from p meets it: its first and second end in sweep order (-1 for an edge
+        the sweep never crosses: incident to p, or along one ray) and whether it lies across the initial
+        ray."""
+        a, b = self.ea_a, self.eb_a
+        valid = (a != p) & (b != p) & (rank[a] >= 0) & (rank[b] >= 0) & (ray[a] != ray[b])
+        a_first = rank[a] < rank[b]
+        first = np.where(valid, np.where(a_first, a, b), -1)
+        second = np.where(valid, np.where(a_first, b, a), -1)
+        # an edge subtends less than half a turn from p: a wider angle between the ends in sweep order
+        # means it spans the initial ray
+        across = valid & (angle[np.maximum(second, 0)] - angle[np.maximum(first, 0)] > math.pi)
+        return first, second, across
 
-    def _update(self, active, w, px, py, ux, uy, dw, roles) -> None:
-        """At vertex w: drop the edges that end at w in sweep order, insert those that start there."""
-        inserts = []
-        for e in self.incident[w]:
-            if roles[e] is None:
-                continue
-            first, second, across = roles[e]
-            if (w == first) != across:  # the edge starts at w
-                if e not in active:
-                    inserts.append((e, second if w == first else first))
-            elif e in active:
-                active.remove(e)
-        for e, o in inserts:
-            self._insert(active, e, o, w, px, py, ux, uy, dw)
 
-    def _insert(self, active, e, o, w, px, py, ux, uy, dw) -> None:
-        lo, hi = 0, len(active)
-        ox, oy = self.nodes[o]
-        wx, wy = self.nodes[w]
-        while lo < hi:
-            mid = (lo + hi) // 2
-            f = active[mid]
-            t = self._ray_distance(f, px, py, ux, uy)
-            if t < dw - self.eps:
-                lo = mid + 1
-            elif t > dw + self.eps:
-                hi = mid
-            else:
-                # both meet the ray at w: the one turning towards p is closer just after the ray
-                fa, fb = self.ea[f], self.eb[f]
-                fo = fb if fa == w else fa
-                fx, fy = self.nodes[fo]
-                s_new = (ox - wx) * (fy - wy) - (oy - wy) * (fx - wx)
-                s_p = (ox - wx) * (py - wy) - (oy - wy) * (px - wx)
-                # f is farther than the new edge iff f's other end lies on the far side of the new edge
-                if (s_new > 0) != (s_p > 0):
-                    hi = mid
-                else:
-                    lo = mid + 1
-        active.insert(lo, e)
+_HIDDEN, _SEEN, _EXACT = 0, 1, 2
+"""A target's status after the sweep from one vertex: hidden, seen, or left to the exact predicate."""
+
+
+def _kernel():
+    """The sweep's loop over the targets of one vertex (compiled by numba on first use, and cached)."""
+    from planner.visibility._sweep_kernel import sweep_one
+
+    return sweep_one

@@ -108,6 +108,35 @@ def test_naive_and_sweep_give_identical_edge_sets(seed):
         assert naive == sweep
 
 
+def test_the_sweep_decides_most_targets_itself_and_leaves_few_to_the_exact_predicate(monkeypatch):
+    """The near-degenerate filter is a filter: on a general-position scene the sweep's own comparison
+    decides nearly every (vertex, target) pair, and the few it hands to the segment predicate are batched
+    per vertex (one call each), not one call a target. The edge set is naive's either way."""
+    import planner.visibility.sweep as sweep_module
+    from planner.generate import benchmark_scene
+    from planner.visibility.boundary import Boundary
+
+    scene = benchmark_scene(400, 1)
+    bd = Boundary.from_free(configuration_space(scene).free, scene.scale)
+    calls, targets = [], []
+    exact = sweep_module._blocked_all_edges
+
+    def counted(bd_, P, Q):
+        calls.append(1)
+        targets.append(len(P))
+        return exact(bd_, P, Q)
+
+    monkeypatch.setattr(sweep_module, "_blocked_all_edges", counted)
+    _, edges = sweep_module.sweep_edges(bd)
+    n = len(bd.nodes)
+    assert len(calls) <= n  # at most one call a vertex
+    assert sum(targets) < 0.01 * n * (n - 1)  # under 1 % of the ordered pairs
+    want = visibility_graph(configuration_space(scene).free, scene.scale, "naive").edge_set()
+    monkeypatch.undo()
+    assert visibility_graph(configuration_space(scene).free, scene.scale, "sweep").edge_set() == want
+    assert len(edges) == len(want)
+
+
 @pytest.mark.parametrize("name", bundled_scene_names())
 def test_bundled_scenes_methods_agree_with_reference_on_their_cspace(name):
     scene = load_scene(name)
