@@ -26,6 +26,11 @@ builds, queries and peak memory (each in a subprocess), then ``qfree run`` episo
 only (pyvisgraph also no holes), and a field's 8-gons touch and overlap, so they are not run on these:
 
     python scripts/bench_planner.py --clutter --out bench-out/clutter.md
+
+``--first-sweep`` times what the table's medians leave out: a new process's first sweep (numba compiling
+the sweep's loop on an empty cache, then loading it from the cache), beside the same process's second:
+
+    python scripts/bench_planner.py --first-sweep --out bench-out/first-sweep.md
 """
 
 from __future__ import annotations
@@ -415,6 +420,50 @@ def rotation(args) -> int:
     return 0
 
 
+FIRST_SWEEP = """
+import sys, time
+sys.path.insert(0, sys.argv[1])
+from planner.plan import Planner
+from planner.scene import load_scene
+scene = load_scene(sys.argv[2])
+times = []
+for _ in range(2):
+    t = time.perf_counter()
+    Planner.prepare(scene, "sweep")
+    times.append(time.perf_counter() - t)
+print(*times)
+"""
+
+
+def first_sweep(args) -> int:
+    """What a process's first sweep costs beyond the table's medians: numba's compilation on a fresh cache,
+    then loading the cached loop, each the first build of a new process beside its second build."""
+    lines = [
+        f"# The sweep's first build in a process (CPython {platform.python_version()}, scene {args.scene})",
+        "",
+        "Command: `python scripts/bench_planner.py " + " ".join(sys.argv[1:]) + "`",
+        "",
+        "| process | first build s | second build s |",
+        "|---|---|---|",
+    ]
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for label in ("fresh numba cache (compiles)", "cache filled (loads)", "cache filled (loads)"):
+            out = subprocess.run(
+                [sys.executable, "-c", FIRST_SWEEP, str(ROOT), args.scene],
+                env=env,
+                check=True,
+                capture_output=True,
+                text=True,
+            ).stdout.split()
+            lines.append(f"| {label} | {float(out[0]):.3f} | {float(out[1]):.3f} |")
+    text = "\n".join(lines) + "\n"
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(text)
+    print(text)
+    return 0
+
+
 def main() -> int:
     if len(sys.argv) > 1 and sys.argv[1] == "--worker":
         return worker(*sys.argv[2:6])
@@ -439,7 +488,11 @@ def main() -> int:
     ap.add_argument("--rotation", action="store_true", help="a footprint robot in (x, y, theta) instead")
     ap.add_argument("--clutter", action="store_true", help="cylinder fields of 100-800 beside rooms_doors")
     ap.add_argument("--slices", default="36,72,144", help="with --rotation: the slice counts K")
+    ap.add_argument("--first-sweep", action="store_true", help="the sweep's first build in a new process")
+    ap.add_argument("--scene", default="u_trap", help="with --first-sweep: the scene")
     args = ap.parse_args()
+    if args.first_sweep:
+        return first_sweep(args)
     if args.rotation:
         return rotation(args)
     if args.clutter:
