@@ -691,7 +691,8 @@ class TangentGraph:
         return len(hit) == 0
 
     def _point_tangents(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The free tangents from point ``p`` to the circles: circle, angle of the tangent point, length."""
+        """The tangents from point ``p`` to the circles, free or not: circle, angle of the tangent point, and
+        the tangent point."""
         R = self.R
         v = p - self.centres
         d = np.hypot(v[:, 0], v[:, 1])
@@ -713,17 +714,26 @@ class TangentGraph:
             ks.append(at[good])
             ws.append(w[good])
         kk, ww = np.concatenate(ks), np.concatenate(ws)
-        q = self.centres[kk] + R * _unit(ww)
-        free = self._free_segments(np.broadcast_to(p, q.shape).copy(), q)
-        return kk[free], ww[free], np.hypot(*(q[free] - p).T)
+        return kk, ww, self.centres[kk] + R * _unit(ww)
 
-    def shortest(self, s: tuple[float, float], g: tuple[float, float]) -> ArcPath | None:
-        """The shortest path from ``s`` to ``g`` (local frame), or None (both ends must be free)."""
+    def shortest(self, s: tuple[float, float], g: tuple[float, float], lazy: bool = True) -> ArcPath | None:
+        """The shortest path from ``s`` to ``g`` (local frame), or None (both ends must be free).
+
+        A* over the tangent graph and the tangents from ``s`` and ``g``. The tangents are candidates whose
+        segment is tested lazily (as the point robot's query edges, :mod:`planner.search`): in the order
+        of a lower bound on the length of any path through them (|s t| + |t g|), in doubling batches, each
+        batch before the search pops an entry whose f-value reaches it; a free tangent then joins the graph
+        with its arcs, and the nodes already expanded relax into it. A node is therefore expanded only once
+        every tangent that could lead to it more cheaply is in the graph: the same lengths as testing every
+        tangent first, with most of them never tested (``lazy=False`` tests them all first: the reference the
+        tests hold the lazy search to).
+        """
         s_, g_ = np.asarray(s, float), np.asarray(g, float)
         n0 = len(self.node_circle)
         extra: dict[int, list[tuple[int, float, int]]] = {}
         angle: dict[int, tuple[int, float]] = {}
         START, GOAL = -1, -2
+        gx, gy = float(g_[0]), float(g_[1])
 
         def link(a: int, b: int, L: float, kind: int) -> None:
             extra.setdefault(a, []).append((b, L, kind))
@@ -732,48 +742,27 @@ class TangentGraph:
         direct = self._free_segments(s_[None], g_[None])[0]
         if direct:
             link(START, GOAL, float(np.hypot(*(g_ - s_))), 0)
-        next_id = n0
+        # the candidate tangents of both ends, by the lower bound |s t| + |t g| of a path through them
+        c_end, c_k, c_w, c_q, c_len = [], [], [], [], []
         for end, p in ((START, s_), (GOAL, g_)):
-            ks, ws, Ls = self._point_tangents(p)
-            offs_all = _on_arc(ws, self.starts[ks], self.sweeps[ks]) if len(ks) else np.zeros(0)
-            arcs_k, arcs_a0, arcs_sw, arcs_pair = [], [], [], []
-            for k, w, L, off in zip(ks.tolist(), ws.tolist(), Ls.tolist(), offs_all.tolist(), strict=True):
-                node = next_id
-                next_id += 1
-                angle[node] = (k, w)
-                link(end, node, L, 0)
-                offs, ids = self.on_circle.get(k, (np.zeros(0), np.zeros(0, int)))
-                at = int(np.searchsorted(offs, off))
-                for m in (at - 1, at):
-                    if 0 <= m < len(ids):
-                        lo, hi = sorted((off, float(offs[m])))
-                        arcs_k.append(k)
-                        arcs_a0.append(self.starts[k] + lo)
-                        arcs_sw.append(hi - lo)
-                        arcs_pair.append((node, int(ids[m])))
-            if arcs_k:
-                free = self._free_arcs(np.asarray(arcs_k), np.asarray(arcs_a0), np.asarray(arcs_sw))
-                for (a, b), sw, f in zip(arcs_pair, arcs_sw, free.tolist(), strict=True):
-                    if f:
-                        link(a, b, self.R * sw, 1)
-        # query nodes of the start and of the goal on the same circle
-        by_circle: dict[int, list[int]] = {}
-        for node, (k, _) in angle.items():
-            by_circle.setdefault(k, []).append(node)
-        pk, pa0, psw, pairs = [], [], [], []
-        for k, nodes in by_circle.items():
-            for x in range(len(nodes)):
-                for y in range(x + 1, len(nodes)):
-                    lo, hi = sorted((self._off(k, angle[nodes[x]][1]), self._off(k, angle[nodes[y]][1])))
-                    pk.append(k)
-                    pa0.append(self.starts[k] + lo)
-                    psw.append(hi - lo)
-                    pairs.append((nodes[x], nodes[y]))
-        if pk:
-            free = self._free_arcs(np.asarray(pk), np.asarray(pa0), np.asarray(psw))
-            for (a, b), sw, f in zip(pairs, psw, free.tolist(), strict=True):
-                if f:
-                    link(a, b, self.R * sw, 1)
+            ks, ws, qs = self._point_tangents(p)
+            c_end.append(np.full(len(ks), end))
+            c_k.append(ks)
+            c_w.append(ws)
+            c_q.append(qs)
+            c_len.append(np.hypot(qs[:, 0] - p[0], qs[:, 1] - p[1]))
+        cand_end, cand_k, cand_w = np.concatenate(c_end), np.concatenate(c_k), np.concatenate(c_w)
+        cand_q, cand_len = np.concatenate(c_q), np.concatenate(c_len)
+        bound = np.hypot(cand_q[:, 0] - s_[0], cand_q[:, 1] - s_[1]) + np.hypot(
+            cand_q[:, 0] - gx, cand_q[:, 1] - gy
+        )
+        order = np.argsort(bound, kind="stable")
+        bound_l = (bound[order] - self.eps).tolist()  # a little early: rounding never makes a tangent late
+        if not lazy:
+            bound_l = [-math.inf] * len(bound_l)
+        next_c, batch = 0, 32
+        next_id = n0
+        by_circle: dict[int, list[int]] = {}  # the query nodes on each circle
 
         def pos(node: int) -> np.ndarray:
             if node == START:
@@ -794,7 +783,6 @@ class TangentGraph:
                 xy[:, 1].tolist(),
             )
         nbr, lens, kinds_, indptr, node_x, node_y = self._lists
-        gx, gy = float(g_[0]), float(g_[1])
 
         def neighbours(node: int):
             if 0 <= node < n0:
@@ -812,7 +800,72 @@ class TangentGraph:
         prev: dict[int, tuple[int, int]] = {}
         heap = [(h(START), 0.0, START)]
         done: set[int] = set()
-        while heap:
+
+        def relax(u: int, v: int, L: float, kind: int) -> None:
+            nd = dist[u] + L
+            if nd < dist.get(v, math.inf) - 1e-15:
+                dist[v] = nd
+                prev[v] = (u, kind)
+                heapq.heappush(heap, (nd + h(v), nd, v))
+
+        def add_tangents(take: np.ndarray) -> None:
+            """Test the candidates ``take``; join the free ones to the graph with their arcs."""
+            nonlocal next_id
+            P = np.where((cand_end[take] == START)[:, None], s_, g_)
+            free = self._free_segments(P, cand_q[take])
+            new: list[tuple[int, int, float]] = []
+            for c in take[free].tolist():
+                node = next_id
+                next_id += 1
+                k, w = int(cand_k[c]), float(cand_w[c])
+                angle[node] = (k, w)
+                new.append((node, int(cand_end[c]), float(cand_len[c])))
+            added = []  # (a, b, length, kind) in the order the eager graph linked them
+            for node, end, L in new:
+                added.append((end, node, L, 0))
+            arcs_k, arcs_a0, arcs_sw, arcs_pair = [], [], [], []
+            for node, _, _ in new:
+                k, w = angle[node]
+                off = self._off(k, w)
+                offs, ids = self.on_circle.get(k, (np.zeros(0), np.zeros(0, int)))
+                at = int(np.searchsorted(offs, off))
+                for m in (at - 1, at):
+                    if 0 <= m < len(ids):
+                        lo, hi = sorted((off, float(offs[m])))
+                        arcs_k.append(k)
+                        arcs_a0.append(self.starts[k] + lo)
+                        arcs_sw.append(hi - lo)
+                        arcs_pair.append((node, int(ids[m])))
+                # the query nodes already on this circle (of the start or of the goal)
+                for other in by_circle.get(k, []):
+                    lo, hi = sorted((self._off(k, angle[other][1]), off))
+                    arcs_k.append(k)
+                    arcs_a0.append(self.starts[k] + lo)
+                    arcs_sw.append(hi - lo)
+                    arcs_pair.append((other, node))
+                by_circle.setdefault(k, []).append(node)
+            if arcs_k:
+                ok = self._free_arcs(np.asarray(arcs_k), np.asarray(arcs_a0), np.asarray(arcs_sw))
+                for (a, b), sw, f in zip(arcs_pair, arcs_sw, ok.tolist(), strict=True):
+                    if f:
+                        added.append((a, b, self.R * sw, 1))
+            for a, b, L, kind in added:
+                link(a, b, L, kind)
+                # a node expanded already relaxes into the new one (its distance is final)
+                if a in done:
+                    relax(a, b, L, kind)
+                elif b in done:
+                    relax(b, a, L, kind)
+
+        while heap or next_c < len(bound_l):
+            # every tangent whose bound the next pop reaches joins the graph first
+            while next_c < len(bound_l) and (not heap or bound_l[next_c] <= heap[0][0]):
+                take = order[next_c : next_c + batch]
+                next_c += len(take)
+                batch *= 2
+                add_tangents(take)
+            if not heap:
+                continue
             _, d, u = heapq.heappop(heap)
             if u in done:
                 continue

@@ -263,3 +263,37 @@ def test_qfree_run_on_the_exact_path_keeps_every_proof(scene, tmp_path):
     assert report["cspace"] == "exact"
     lo, up = _bounds(scene)
     assert lo.length - 1e-9 <= report["optimal_length_m"] <= up.length + 1e-9
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_the_lazy_tangents_give_the_eager_paths_and_test_few_of_them(seed, monkeypatch):
+    """The start's and goal's tangents are tested lazily, by a lower bound on the paths through them: the
+    same path, piece for piece and bit for bit, as testing every tangent first, with fewer than half of
+    them tested on a 400-vertex scene."""
+    from dataclasses import replace
+
+    from planner.arcs import TangentGraph
+    from planner.generate import benchmark_scene, random_free_points
+    from planner.plan import ExactPlanner
+
+    scene = replace(benchmark_scene(400, seed), robot_radius=0.18, margin=0.05)
+    planner = ExactPlanner.prepare(scene)
+    g = planner.graph
+    tested = []
+    segments = TangentGraph._free_segments
+
+    def counted(self, p, q, kp=None, kq=None):
+        tested.append(len(p))
+        return segments(self, p, q, kp, kq)
+
+    monkeypatch.setattr(TangentGraph, "_free_segments", counted)
+    pts = random_free_points(scene, 12, seed)
+    for s, t in zip(pts[:6], pts[6:], strict=True):
+        a, b = tuple(planner._local(s)), tuple(planner._local(t))
+        tested.clear()
+        lazy = g.shortest(a, b)
+        lazy_tested = sum(tested)
+        tested.clear()
+        eager = g.shortest(a, b, lazy=False)
+        assert lazy == eager
+        assert lazy_tested < 0.5 * sum(tested)
