@@ -78,17 +78,30 @@ def minkowski_sum_convex(p: np.ndarray, q: np.ndarray) -> np.ndarray:
         >>> minkowski_sum_convex(sq, sq).tolist()
         [[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]]
     """
-    a = _start_lowest(_drop_duplicates(_ccw_array(p)))
-    b = _start_lowest(_drop_duplicates(_ccw_array(q)))
-    n, m = len(a), len(b)
+    return _merge_rings(convex_ring(p), convex_ring(q))
+
+
+def convex_ring(p: np.ndarray) -> np.ndarray:
+    """A convex polygon's vertex ring as :func:`minkowski_sum_convex` merges it: counter-clockwise, without
+    repeated vertices, from its lowest-leftmost vertex (for many sums of one polygon: make it once)."""
+    return _start_lowest(_drop_duplicates(_ccw_array(p)))
+
+
+def _merge_rings(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The Minkowski sum of two :func:`convex_ring` rings: their edges merged by angle, in Python floats (the
+    same operations as on numpy scalars, a tenth of the time)."""
+    A, B = a.tolist(), b.tolist()
+    n, m = len(A), len(B)
     out = []
     i = j = 0
     # each polygon's edges, taken from its lowest-leftmost vertex, come in increasing polar angle
     while i < n or j < m:
-        out.append(a[i % n] + b[j % m])
-        ea = a[(i + 1) % n] - a[i % n]
-        eb = b[(j + 1) % m] - b[j % m]
-        cross = ea[0] * eb[1] - ea[1] * eb[0]
+        ax, ay = A[i % n]
+        bx, by = B[j % m]
+        out.append((ax + bx, ay + by))
+        a1x, a1y = A[(i + 1) % n]
+        b1x, b1y = B[(j + 1) % m]
+        cross = (a1x - ax) * (b1y - by) - (a1y - ay) * (b1x - bx)
         if j >= m or (i < n and cross > 0):
             i += 1
         elif i >= n or cross < 0:
@@ -96,7 +109,7 @@ def minkowski_sum_convex(p: np.ndarray, q: np.ndarray) -> np.ndarray:
         else:
             i += 1
             j += 1
-    return _drop_collinear(np.array(out))
+    return _drop_collinear(out)
 
 
 def _drop_duplicates(pts: np.ndarray) -> np.ndarray:
@@ -112,7 +125,7 @@ def _start_lowest(pts: np.ndarray) -> np.ndarray:
     return np.roll(pts, -k, axis=0)
 
 
-def _drop_collinear(pts: np.ndarray) -> np.ndarray:
+def _drop_collinear(pts: list[tuple[float, float]]) -> np.ndarray:
     """Keep the vertices of a counter-clockwise convex ring that turn left by more than rounding.
 
     Two nearly parallel edges of the inputs can be merged in either order when their angles differ by less
@@ -120,16 +133,18 @@ def _drop_collinear(pts: np.ndarray) -> np.ndarray:
     way. The turn's cross product carries an error of a few ulps of the coordinates times the edge lengths,
     so a vertex is kept only when its turn exceeds that and ``REL_TOL``.
     """
-    keep = []
     n = len(pts)
-    ulps = 8 * np.finfo(float).eps * max(float(np.max(np.abs(pts))), 1e-300)
+    ulps = 8 * float(np.finfo(float).eps) * max(max(max(abs(x), abs(y)) for x, y in pts), 1e-300)
+    keep = []
     for k in range(n):
-        a, b, c = pts[k - 1], pts[k], pts[(k + 1) % n]
-        cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0])
-        ab, bc = float(np.linalg.norm(b - a)), float(np.linalg.norm(c - b))
+        (ax, ay), (bx, by), (cx, cy) = pts[k - 1], pts[k], pts[(k + 1) % n]
+        cross = (bx - ax) * (cy - by) - (by - ay) * (cx - bx)
+        # |b - a| and |c - b| as numpy's norm takes them (the square root of the sum of squares)
+        ab = math.sqrt((bx - ax) * (bx - ax) + (by - ay) * (by - ay))
+        bc = math.sqrt((cx - bx) * (cx - bx) + (cy - by) * (cy - by))
         if ab > 0 and cross > REL_TOL * ab * bc + ulps * (ab + bc):
-            keep.append(k)
-    return pts[keep] if len(keep) >= 3 else pts
+            keep.append(pts[k])
+    return np.array(keep if len(keep) >= 3 else pts, float).reshape(-1, 2)
 
 
 def convex_decomposition(polygon: Polygon) -> list[np.ndarray]:

@@ -38,7 +38,13 @@ import shapely
 from shapely.geometry import LineString, Polygon
 
 from planner.cspace import _ccw_array as _ccw
-from planner.cspace import convex_decomposition, minkowski_sum_convex, regular_polygon, rotate
+from planner.cspace import (
+    convex_decomposition,
+    convex_ring,
+    minkowski_sum_convex,
+    regular_polygon,
+    rotate,
+)
 from planner.errors import SceneError
 from planner.footprint import circumscribed_radius, disc_bounds, footprint_polygon
 from planner.plan import Status
@@ -164,6 +170,12 @@ class Slices:
         pieces = convex_decomposition(foot)
         bodies = [Polygon(o.vertices) for o in scene.obstacles if o.motion is None]
         body_pieces = [p for b in bodies for p in convex_decomposition(b)]
+        # every convex piece of every obstacle as one array of rings, for the K slices' sums
+        body_rings = [convex_ring(b) for b in body_pieces]
+        ring_starts = np.cumsum([0] + [len(r) for r in body_rings]).astype(np.int64)
+        ring_points = np.vstack(body_rings) if body_rings else np.zeros((0, 2))
+        if body_rings:
+            from planner._minkowski_kernel import sums_with
         self.k_count = k_count
         self.bounds = scene.bounds
         self.width = 2 * math.pi / k_count
@@ -181,7 +193,9 @@ class Slices:
                 samples = np.vstack([rotate(p, a) for a in angles])
                 hull = np.asarray(shapely.convex_hull(shapely.multipoints(samples)).exterior.coords)[:-1]
                 swept.append(minkowski_sum_convex(_ccw(hull), disc))
-            sums = [Polygon(minkowski_sum_convex(b, -t)) for b in body_pieces for t in swept]
+            # each obstacle piece plus each reflected swept piece (in that order: obstacle, then piece)
+            per_piece = [sums_with(ring_points, ring_starts, convex_ring(-t)) for t in swept if body_rings]
+            sums = [Polygon(pts[at[q] : at[q + 1]]) for q in range(len(body_rings)) for pts, at in per_piece]
             c_obs = shapely.union_all(sums) if sums else Polygon()
             sweep = np.vstack(swept)
             fx0, fy0 = sweep.min(axis=0)

@@ -288,3 +288,29 @@ def test_whenever_ompl_finds_a_path_qfree_finds_one_and_every_qfree_path_replays
         elif plan.status is not Status.SOLVED:
             both_failed += 1
     assert compared >= 3 and both_failed >= 1, (ompl_found, compared, both_failed)  # neither side is vacuous
+
+
+def test_the_compiled_sums_are_minkowski_sum_convex_bit_for_bit():
+    """The slices' compiled batch of Minkowski sums gives :func:`minkowski_sum_convex`'s vertices exactly, on
+    random convex polygons from 3 to 40 vertices, nearly parallel edges and degenerate slivers included."""
+    import shapely
+
+    from planner._minkowski_kernel import sums_with
+    from planner.cspace import convex_ring, minkowski_sum_convex
+
+    rng = np.random.default_rng(5)
+    polys = []
+    for i in range(300):
+        pts = rng.normal(size=(int(rng.integers(3, 41)), 2)) * rng.uniform(1e-3, 1e3)
+        if i % 7 == 0:
+            pts[:, 1] *= 1e-7  # a sliver: nearly every edge nearly parallel
+        hull = np.asarray(shapely.convex_hull(shapely.multipoints(pts)).exterior.coords)[:-1]
+        if len(hull) >= 3:
+            polys.append(hull)
+    rings = [convex_ring(p) for p in polys]
+    starts = np.cumsum([0] + [len(r) for r in rings]).astype(np.int64)
+    for t in polys[:20]:
+        got, at = sums_with(np.vstack(rings), starts, convex_ring(t))
+        for q, p in enumerate(polys):
+            want = minkowski_sum_convex(p, t)
+            assert np.array_equal(got[at[q] : at[q + 1]], want)
