@@ -215,23 +215,21 @@ def test_with_a_perfect_map_hybrid_matches_planned(family, index):
 
 
 def test_the_criteria_table_is_deterministic(tmp_path):
+    """Two runs of one grid give the same bytes; the table names its agents and conditions, and its first
+    line is the command line of the grid run (the default ranges, rays and bump ring, said of a grid built
+    from the same flags without them: those cells are the Criteria tests', tests/sim/experiments)."""
+    from sim.cli import build_parser
+    from sim.cli.architectures import grid_of
+    from sim.experiments.architectures import grid_jobs
+
     outs = []
     names = ("episodes.csv", "cells.csv", "criteria.md", "knowledge.png")
+    base = ["architectures", "--families", "u-trap", "--episodes", "1", "--workers", "2"]
+    base += ["--errors", "none;no_map", "--backend", "kinematic"]
+    base += ["--complications", "odom:0.05", "--latencies", "none"]
     for k in range(2):
         out = tmp_path / str(k)
-        argv = [
-            "architectures",
-            "--out",
-            str(out),
-            "--families",
-            "u-trap",
-            "--episodes",
-            "1",
-            "--workers",
-            "2",
-        ]
-        argv += ["--errors", "none;no_map", "--backend", "kinematic"]
-        argv += ["--complications", "odom:0.05", "--latencies", "none"]
+        argv = [base[0], "--out", str(out), *base[1:], "--ranges", "none", "--rays", "none", "--no-bump"]
         assert main(argv) == 0
         outs.append([(out / f).read_bytes() for f in names])
     assert outs[0] == outs[1]
@@ -245,11 +243,16 @@ def test_the_criteria_table_is_deterministic(tmp_path):
     assert "counted-work model (`--think model`)" in table
     assert table.startswith(
         "# Criteria For Selection, measured\n\n`qfree architectures --out DIR --families u-trap --errors "
-        '"none;no_map" --knowledge "unmapped:0.75" --ranges 1,2 --rays 8,18 --complications "odom:0.05" '
+        '"none;no_map" --knowledge "unmapped:0.75" --ranges none --rays none --complications "odom:0.05" '
         "--episodes 1 "
         "--complication-seeds 1 --range-seeds 1 --seed 0 --latencies none --backend kinematic --think model "
-        "--time-limit theory`: 8 agents on the "
+        "--time-limit theory --no-bump`: 8 agents on the "
         "same seeded scenes (`u-trap`; 1 seed from 0 each)"
+    )
+    defaults = grid_of(build_parser().parse_args([*base, "--out", str(tmp_path / "unused")]))
+    assert defaults.command().startswith(
+        'qfree architectures --out DIR --families u-trap --errors "none;no_map" --knowledge "unmapped:0.75" '
+        '--ranges 1,2 --rays 8,18 --complications "odom:0.05" --episodes 1 --complication-seeds 1'
     )
     rows = list(csv.DictReader(io.StringIO(outs[0][0].decode())))
     assert list(rows[0])[:8] == [
@@ -268,13 +271,19 @@ def test_the_criteria_table_is_deterministic(tmp_path):
         ("", "4.0", "72"),
         ("no_map", "4.0", "72"),
         ("unmapped:0.75", "4.0", "72"),
-        ("", "1.0", "72"),
-        ("", "2.0", "72"),
-        ("", "4.0", "8"),
-        ("", "4.0", "18"),
-        ("", "4.0", "0"),  # the bump ring's
         ("odom:0.05", "4.0", "72"),
     }
+    assert {(c.condition, c.lidar, c.rays) for c in grid_jobs(defaults)[1]} == {
+        ("", 4.0, 72),
+        ("no_map", 4.0, 72),
+        ("unmapped:0.75", 4.0, 72),
+        ("", 1.0, 72),
+        ("", 2.0, 72),
+        ("", 4.0, 8),
+        ("", 4.0, 18),
+        ("", 4.0, 0),  # the bump ring's
+        ("odom:0.05", 4.0, 72),
+    }  # the flags' defaults add the short ranges, the few-ray lidars and the bump ring
     by = {int(r["episode"]): r for r in rows}
     for c in cells:  # each cell names an episode of its agent, run with the map error it stands for or none
         r = by[int(c["episode"])]

@@ -23,6 +23,10 @@ GRID += ["--complications", "dynamic:3,0.3;odom:0.05", "--latencies", "0.5", "--
 of few rays, a latency and the enclosed family."""
 
 
+pytestmark = pytest.mark.xdist_group("criteria-grid")
+"""One worker runs this module's tests under pytest-xdist, so its module fixture is built once."""
+
+
 @pytest.fixture(scope="module")
 def grid(tmp_path_factory):
     out = tmp_path_factory.mktemp("grid")
@@ -182,15 +186,21 @@ def test_the_latency_sweep_and_thinking_rows_exist(grid):
     assert late and all(float(r["think_p50"]) >= 0.5 for r in late)
 
 
-def test_an_interrupted_grid_resumes_to_the_same_files(grid, tmp_path):
+def test_an_interrupted_grid_resumes_to_the_same_files(tmp_path):
+    """Every kind of cell of the module's grid, on one family (a third of its episodes): interrupted after 5
+    episodes and resumed, the files of the uninterrupted run, byte for byte."""
+    one = list(GRID)
+    one[one.index("--families") + 1] = "u-trap"
+    uninterrupted = tmp_path / "u"
+    assert main([*one, "--workers", "2", "--out", str(uninterrupted)]) == 0
     out = tmp_path / "o"
-    p = run_cli(*GRID, "--workers", "2", "--out", str(out))
+    p = run_cli(*one, "--workers", "2", "--out", str(out))
     wait_rows(out / "episodes.csv", 5, p, timeout=300)
     interrupt(p)
     assert not (out / "criteria.md").exists()
-    assert main([*GRID, "--workers", "2", "--out", str(out), "--resume"]) == 0
+    assert main([*one, "--workers", "2", "--out", str(out), "--resume"]) == 0
     for name in ("episodes.csv", "cells.csv", "criteria.md"):
-        assert (out / name).read_bytes() == (grid / name).read_bytes(), name
+        assert (out / name).read_bytes() == (uninterrupted / name).read_bytes(), name
 
 
 def test_resume_refuses_another_grid(grid, tmp_path, capsys):
@@ -264,7 +274,7 @@ def test_localize_adds_the_localised_map_users_beside_the_others(tmp_path):
         "--families",
         "u-trap",
         "--episodes",
-        "2",
+        "1",
         "--errors",
         "none",
         "--knowledge",
@@ -293,7 +303,7 @@ def test_localize_adds_the_localised_map_users_beside_the_others(tmp_path):
     assert "--localize`" in text and "particles 343 ns" in text
     rows = read(out / "episodes.csv")
     loc = [r for r in rows if r["agent"].endswith("+loc")]
-    assert {r["agent"] for r in loc} == {"planned+loc", "hybrid+loc"} and len(loc) == 2 * 2 * 2
+    assert {r["agent"] for r in loc} == {"planned+loc", "hybrid+loc"} and len(loc) == 2 * 1 * 2
     table = table_rows(text)
     label = next(k for k in table if k.startswith("false arrivals"))
     agents = Grid(localize=True).agents

@@ -25,7 +25,13 @@ from tests.helpers import ROOT, interrupt, rows_in, run_cli, wait_rows
 
 DONE_WHEN = ["compare", "--agents", "planned,bug2", "--family", "convex-sparse", "--episodes", "20"]
 DONE_WHEN += ["--seed", "3", "--no-video"]
-"""The issue's sweep: 40 PyBullet episodes."""
+"""The issue's sweep: 40 PyBullet episodes (``test_the_pybullet_sweep_is_byte_identical_on_every_engine``,
+``-m slow``)."""
+ENGINES_SWEEP = [*DONE_WHEN, "--backend", "kinematic"]
+"""The same 40 episodes on the kinematic backend (5 s on two workers, against about 30 s in PyBullet): what
+the engine tests run. The engines neither know nor care which backend steps an episode; the PyBullet sweep on
+every engine is the slow test above, and PyBullet episodes through the pool with videos are
+``test_videos_come_back_to_the_sweeps_folder_as_bytes``'s."""
 SMALL_BASE = [
     "compare",
     "--agents",
@@ -39,11 +45,15 @@ SMALL = [*SMALL_BASE, "--max-steps", "200"]
 """Six short kinematic episodes."""
 
 
+pytestmark = pytest.mark.xdist_group("sweep-reference")
+"""One worker runs this module's tests under pytest-xdist, so its module fixture is built once."""
+
+
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
-    """The issue's sweep on one worker, uninterrupted: its episodes.csv's bytes."""
+    """The engines' sweep on one worker, uninterrupted: its episodes.csv's bytes."""
     out = tmp_path_factory.mktemp("ref")
-    assert main([*DONE_WHEN, "--workers", "1", "--out", str(out)]) == 0
+    assert main([*ENGINES_SWEEP, "--workers", "1", "--out", str(out)]) == 0
     data = (out / "episodes.csv").read_bytes()
     assert data.count(b"\n") == 41
     return data
@@ -52,14 +62,14 @@ def reference(tmp_path_factory):
 def test_the_csv_is_byte_identical_on_two_workers_and_on_a_local_dask_cluster(reference, tmp_path, capsys):
     for engine in (["--workers", "2"], ["--cluster", "local:2"]):
         out = tmp_path / engine[1].replace(":", "")
-        assert main([*DONE_WHEN, *engine, "--out", str(out)]) == 0
+        assert main([*ENGINES_SWEEP, *engine, "--out", str(out)]) == 0
         assert (out / "episodes.csv").read_bytes() == reference, engine
         assert "40 episodes run" in capsys.readouterr().err
 
 
 def test_a_worker_killed_mid_sweep_loses_and_repeats_no_episode(reference, tmp_path):
     out = tmp_path / "o"
-    p = run_cli(*DONE_WHEN, "--workers", "2", "--out", str(out))
+    p = run_cli(*ENGINES_SWEEP, "--workers", "2", "--out", str(out))
     wait_rows(out / "episodes.csv", 3, p)
     workers = psutil.Process(p.pid).children()
     assert len(workers) == 2
@@ -72,7 +82,7 @@ def test_a_worker_killed_mid_sweep_loses_and_repeats_no_episode(reference, tmp_p
 
 def test_compare_killed_outright_resumes_to_the_same_csv_and_leaves_no_worker(reference, tmp_path):
     out = tmp_path / "o"
-    p = run_cli(*DONE_WHEN, "--workers", "2", "--out", str(out))
+    p = run_cli(*ENGINES_SWEEP, "--workers", "2", "--out", str(out))
     wait_rows(out / "episodes.csv", 4, p)
     workers = psutil.Process(p.pid).children()
     p.send_signal(signal.SIGKILL)
@@ -82,13 +92,26 @@ def test_compare_killed_outright_resumes_to_the_same_csv_and_leaves_no_worker(re
     kept = rows_in(out / "episodes.csv")
     assert 4 <= kept < 40
     assert not (out / "summary.md").exists()  # the sweep did not finish: no summary of it
-    p = run_cli(*DONE_WHEN, "--workers", "2", "--out", str(out), "--resume")
+    p = run_cli(*ENGINES_SWEEP, "--workers", "2", "--out", str(out), "--resume")
     _, err = p.communicate(timeout=300)
     assert p.returncode == 0, err
     assert f"{40 - kept} episodes run" in err and f"{kept} resumed" in err
     assert (out / "episodes.csv").read_bytes() == reference
     keys = [tuple(r[:5]) for r in csv.reader(io.StringIO((out / "episodes.csv").read_text()))][1:]
     assert len(keys) == len(set(keys)) == 40
+
+
+@pytest.mark.slow
+def test_the_pybullet_sweep_is_byte_identical_on_every_engine(tmp_path, capsys):
+    """The issue's own sweep, 40 PyBullet episodes: one worker, two, and a local Dask cluster write the same
+    episodes.csv."""
+    outs = []
+    for engine in (["--workers", "1"], ["--workers", "2"], ["--cluster", "local:2"]):
+        out = tmp_path / engine[1].replace(":", "")
+        assert main([*DONE_WHEN, *engine, "--out", str(out)]) == 0
+        assert "40 episodes run" in capsys.readouterr().err
+        outs.append((out / "episodes.csv").read_bytes())
+    assert outs[0].count(b"\n") == 41 and outs[1] == outs[0] and outs[2] == outs[0]
 
 
 @pytest.mark.parametrize("group", [False, True], ids=["to-compare", "to-its-process-group"])
