@@ -5,7 +5,9 @@
    robot drives; steps/s for each, medians of ``--repeats`` runs, in one process, alternating.
 2. The real ``qfree run`` code path (``sim.episode.report.run_scene``) on the default scene, with 640x480
    video at
-   30 fps and with no video: real-time factor = simulated time / wall time, medians of ``--repeats`` runs.
+   30 fps and with no video: real-time factor = simulated time / wall time, medians of ``--repeats`` runs;
+   beside it, the time the same runs spent inside ``stepSimulation`` (timed around each call): the
+   physics' own limit for that episode, simulated time / physics time, which no run can beat.
 
     python scripts/bench_sim.py            # writes bench-out/sim.md
 """
@@ -13,6 +15,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import platform
 import statistics
@@ -61,6 +64,27 @@ def steps_per_second(scene, polled: bool, steps: int) -> float:
         return steps / (time.perf_counter() - t)
 
 
+@contextlib.contextmanager
+def timed_physics():
+    """``stepSimulation`` timed around each call while the block runs; yields a one-item list, the seconds
+    spent in it (reset it to 0 to time a new stretch)."""
+    spent = [0.0]
+    step = pb.stepSimulation
+
+    def timed(*args, **kwargs):
+        t = time.perf_counter()
+        try:
+            return step(*args, **kwargs)
+        finally:
+            spent[0] += time.perf_counter() - t
+
+    pb.stepSimulation = timed
+    try:
+        yield spent
+    finally:
+        pb.stepSimulation = step
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=5)
@@ -77,15 +101,17 @@ def main() -> int:
     b, p = statistics.median(bare), statistics.median(polled)
 
     run_scene_obj = load_scene(args.scene)
-    rtf_video, rtf_plain = [], []
-    with tempfile.TemporaryDirectory() as tmp:
+    rtf_video, rtf_plain, limit = [], [], []
+    with tempfile.TemporaryDirectory() as tmp, timed_physics() as physics_s:
         for _ in range(args.repeats):
             rep, _ = run_scene(
                 EpisodeConfig(world=run_scene_obj, video=True, fps=30, size=(640, 480)), Path(tmp)
             )
             rtf_video.append(rep["timing"]["realtime_factor"])
+            physics_s[0] = 0.0
             rep, _ = run_scene(EpisodeConfig(world=run_scene_obj), Path(tmp))
             rtf_plain.append(rep["timing"]["realtime_factor"])
+            limit.append(rep["sim_time_s"] / physics_s[0])
     sim_time = rep["sim_time_s"]
     lines = [
         f"# Simulation benchmark ({platform.python_implementation()} {platform.python_version()}, "
@@ -105,6 +131,8 @@ def main() -> int:
         f"{', '.join(f'{v:.2f}' for v in rtf_video)} |",
         f"| `qfree run {args.scene} --no-video` | {statistics.median(rtf_plain):.1f}x real time | "
         f"{', '.join(f'{v:.1f}' for v in rtf_plain)} |",
+        f"| its physics alone (simulated / time in stepSimulation, same runs) | "
+        f"{statistics.median(limit):.1f}x real time | {', '.join(f'{v:.1f}' for v in limit)} |",
         "",
         f"The run of `{args.scene}` simulates {sim_time:.1f} s; real-time factor = simulated / wall time of "
         "the whole run (planning, world building, video encoding and file writing included).",
