@@ -135,7 +135,8 @@ def main() -> int:
         f"{statistics.median(limit):.1f}x real time | {', '.join(f'{v:.1f}' for v in limit)} |",
         "",
         f"The run of `{args.scene}` simulates {sim_time:.1f} s; real-time factor = simulated / wall time of "
-        "the whole run (planning, world building, video encoding and file writing included).",
+        "the run (planning, world building and video encoding included; the PNG figure and the JSON report, "
+        "written after the clock stops, are not).",
     ]
     text = "\n".join(lines) + "\n"
     args.out.parent.mkdir(parents=True, exist_ok=True)
