@@ -361,6 +361,50 @@ def worker(method: str, scene_path: str, query_path: str, repeats: str) -> int:
     return 0
 
 
+def ompl_se2(scene, vertices, goal_heading, budget: float):
+    """OMPL's RRT-Connect in SE(2) for the footprint, with the exact validity test qfree's tests use (the
+    footprint clear of every obstacle by the margin, shapely), then OMPL's path simplification: (solved,
+    seconds planning + simplifying, xy length of the simplified path)."""
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    from planner.cspace import footprint_at
+    from planner.footprint import gap
+
+    space = ob.SE2StateSpace()
+    limits = ob.RealVectorBounds(2)
+    xmin, ymin, xmax, ymax = scene.bounds
+    limits.setLow(0, xmin)
+    limits.setHigh(0, xmax)
+    limits.setLow(1, ymin)
+    limits.setHigh(1, ymax)
+    space.setBounds(limits)
+    setup = og.SimpleSetup(space)
+    setup.setStateValidityChecker(
+        lambda st: gap(scene, footprint_at(vertices, st.getX(), st.getY(), st.getYaw())) >= scene.margin
+    )
+    ends = []
+    for x, y, theta in (scene.start, (*scene.goal[:2], goal_heading)):
+        st = space.allocState()
+        st.setX(x)
+        st.setY(y)
+        st.setYaw(theta)
+        ends.append(st)
+    setup.setStartAndGoalStates(*ends)
+    setup.getSpaceInformation().setStateValidityCheckingResolution(0.002)
+    setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
+    t0 = time.perf_counter()
+    solved = bool(setup.solve(budget)) and setup.haveExactSolutionPath()
+    if solved:
+        setup.simplifySolution()
+    spent = time.perf_counter() - t0
+    if not solved:
+        return False, spent, math.inf
+    path = setup.getSolutionPath()
+    xy = [(path.getState(i).getX(), path.getState(i).getY()) for i in range(path.getStateCount())]
+    return True, spent, sum(math.dist(a, b) for a, b in zip(xy, xy[1:], strict=False))
+
+
 def rotation(args) -> int:
     """A rectangular footprint planned in (x, y, theta): the slices' build time against K, and the time of a
     query (the disc bounds, then the lattice search on the slices built), on scenes of about 50, 200 and 800
@@ -379,11 +423,20 @@ def rotation(args) -> int:
         "0.05 m lattice; random pentagons in a 20 m box; build = median of the repeats; query = the disc "
         "bounds, then (when they do not decide) the lattice search on the slices built, between random "
         f"starts and goals free for the footprint (seed {args.seed}); {platform.machine()}, "
-        f"{os.cpu_count()} cores.",
+        f"{os.cpu_count()} cores. OMPL (the test extra's) on each query the lattice decided: RRT-Connect in "
+        "SE(2) with the exact validity test (the footprint clear by the margin), the goal heading the one "
+        f"qfree's path arrives with, {args.ompl_budget:g} s at most, then its path simplification; length "
+        "= the simplified path's xy length over qfree's driven length.",
         "",
-        "| obstacle vertices | K | slices build [s] | queries | decided by | query median [s] | max [s] |",
-        "|---|---|---|---|---|---|---|",
+        "| obstacle vertices | K | slices build [s] | queries | decided by | query median [s] | max [s] | "
+        "OMPL RRT-Connect + simplify on the same queries: solved, median [s], xy length / qfree's (median) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
+    if not args.no_anchors:
+        from ompl import util as ou
+
+        ou.RNG.setSeed(args.seed)  # once, before OMPL first samples: the same runs every time
+        ou.setLogLevel(ou.LOG_WARN)
     for count in (10, 40, 160):
         scene = pentagons_scene(count, args.seed, size=20.0)
         scene = replace(scene, robot_radius=0.18, margin=0.05)
@@ -396,6 +449,7 @@ def rotation(args) -> int:
                 builds.append(time.perf_counter() - t0)
             rng = np.random.default_rng([args.seed, count, k])
             times: dict[str, list[float]] = {}
+            anchors: dict[str, list[tuple[bool, float, float]]] = {}
             done = 0
             while done < args.queries:
                 sx, sy, gx, gy = rng.uniform(1.0, 19.0, 4)
@@ -405,12 +459,27 @@ def rotation(args) -> int:
                 q = replace(scene, start=(float(sx), float(sy), float(st)), goal=(float(gx), float(gy)))
                 t0 = time.perf_counter()
                 result = plan_footprint(q, rect, None, k, slices=sl)
-                times.setdefault(f"{result.how} ({result.status.value})", []).append(time.perf_counter() - t0)
+                key = f"{result.how} ({result.status.value})"
+                times.setdefault(key, []).append(time.perf_counter() - t0)
+                if not args.no_anchors and result.how == "slices":
+                    # OMPL needs a goal heading: the one qfree's plan arrives with
+                    heading = result.motions[-1].theta if result.motions else gt
+                    ok, spent, length = ompl_se2(q, rect, heading, args.ompl_budget)
+                    ratio = length / result.length if ok else math.inf
+                    anchors.setdefault(key, []).append((ok, spent, ratio))
                 done += 1
             for how, ts in sorted(times.items()):
+                runs = anchors.get(how, [])
+                solved = [r for r in runs if r[0]]
+                anchor = (
+                    f"{len(solved)}/{len(runs)}, {statistics.median(r[1] for r in runs):.3f}, "
+                    + (f"{statistics.median(r[2] for r in solved):.2f}" if solved else "-")
+                    if runs
+                    else ""
+                )
                 lines.append(
                     f"| {nv} | {k} | {statistics.median(builds):.2f} | {len(ts)} | {how} | "
-                    f"{statistics.median(ts):.3f} | {max(ts):.3f} |"
+                    f"{statistics.median(ts):.3f} | {max(ts):.3f} | {anchor} |"
                 )
             print(lines[-1], file=sys.stderr, flush=True)
     text = "\n".join(lines) + "\n"
@@ -488,6 +557,7 @@ def main() -> int:
     ap.add_argument("--rotation", action="store_true", help="a footprint robot in (x, y, theta) instead")
     ap.add_argument("--clutter", action="store_true", help="cylinder fields of 100-800 beside rooms_doors")
     ap.add_argument("--slices", default="36,72,144", help="with --rotation: the slice counts K")
+    ap.add_argument("--ompl-budget", type=float, default=10.0, help="with --rotation: OMPL's s a query")
     ap.add_argument("--first-sweep", action="store_true", help="the sweep's first build in a new process")
     ap.add_argument("--scene", default="u_trap", help="with --first-sweep: the scene")
     args = ap.parse_args()
