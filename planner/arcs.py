@@ -866,18 +866,14 @@ class TangentGraph:
                 add_tangents(take)
             if not heap:
                 continue
-            _, d, u = heapq.heappop(heap)
+            _, _, u = heapq.heappop(heap)
             if u in done:
                 continue
             done.add(u)
             if u == GOAL:
                 break
             for v, L, kind in neighbours(u):
-                nd = d + L
-                if nd < dist.get(v, math.inf) - 1e-15:
-                    dist[v] = nd
-                    prev[v] = (u, kind)
-                    heapq.heappush(heap, (nd + h(v), nd, v))
+                relax(u, v, L, kind)  # a node's first pop carries its least distance, dist[u]
         if GOAL not in done:
             return None
         route = [GOAL]
