@@ -362,37 +362,13 @@ def worker(method: str, scene_path: str, query_path: str, repeats: str) -> int:
 
 
 def ompl_se2(scene, vertices, goal_heading, budget: float):
-    """OMPL's RRT-Connect in SE(2) for the footprint, with the exact validity test qfree's tests use (the
-    footprint clear of every obstacle by the margin, shapely), then OMPL's path simplification: (solved,
-    seconds planning + simplifying, xy length of the simplified path)."""
-    from ompl import base as ob
-    from ompl import geometric as og
+    """OMPL's RRT-Connect in SE(2) for the footprint, the problem qfree's tests cross-check with
+    (:func:`tests.oracle.ompl_se2_setup`: the exact validity test, the footprint clear of every obstacle by
+    the margin), then OMPL's path simplification: (solved, seconds planning + simplifying, xy length of the
+    simplified path)."""
+    from tests.oracle import ompl_se2_setup  # the footprint tests' OMPL problem, the same anchor
 
-    from planner.cspace import footprint_at
-    from planner.footprint import gap
-
-    space = ob.SE2StateSpace()
-    limits = ob.RealVectorBounds(2)
-    xmin, ymin, xmax, ymax = scene.bounds
-    limits.setLow(0, xmin)
-    limits.setHigh(0, xmax)
-    limits.setLow(1, ymin)
-    limits.setHigh(1, ymax)
-    space.setBounds(limits)
-    setup = og.SimpleSetup(space)
-    setup.setStateValidityChecker(
-        lambda st: gap(scene, footprint_at(vertices, st.getX(), st.getY(), st.getYaw())) >= scene.margin
-    )
-    ends = []
-    for x, y, theta in (scene.start, (*scene.goal[:2], goal_heading)):
-        st = space.allocState()
-        st.setX(x)
-        st.setY(y)
-        st.setYaw(theta)
-        ends.append(st)
-    setup.setStartAndGoalStates(*ends)
-    setup.getSpaceInformation().setStateValidityCheckingResolution(0.002)
-    setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
+    setup, _ = ompl_se2_setup(scene, vertices, goal_heading)
     t0 = time.perf_counter()
     solved = bool(setup.solve(budget)) and setup.haveExactSolutionPath()
     if solved:

@@ -63,3 +63,42 @@ def path_stays_free(result, free, origin, tol: float) -> bool:
         grown.covers(LineString([a, b])) if a != b else grown.covers(Point(a))
         for a, b in zip(wp[:-1], wp[1:], strict=False)
     )
+
+
+def ompl_se2_setup(scene, vertices, goal_heading: float):
+    """OMPL's SE(2) problem for a footprint robot, the independent anchor of the footprint planner (the test
+    extra's OMPL): the scene's bounds, a state valid when the footprint keeps the scene's margin from every
+    obstacle (exactly, by shapely), the scene's start and its goal at ``goal_heading``, motions checked every
+    0.2 % of the space's extent, and RRT-Connect. Returns (OMPL's SimpleSetup, the validity test on (x, y,
+    theta)); the caller solves it."""
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    from planner.cspace import footprint_at
+    from planner.footprint import gap
+
+    space = ob.SE2StateSpace()
+    limits = ob.RealVectorBounds(2)
+    xmin, ymin, xmax, ymax = scene.bounds
+    limits.setLow(0, xmin)
+    limits.setHigh(0, xmax)
+    limits.setLow(1, ymin)
+    limits.setHigh(1, ymax)
+    space.setBounds(limits)
+    setup = og.SimpleSetup(space)
+
+    def valid(x: float, y: float, theta: float) -> bool:
+        return gap(scene, footprint_at(vertices, x, y, theta)) >= scene.margin
+
+    setup.setStateValidityChecker(lambda s: valid(s.getX(), s.getY(), s.getYaw()))
+    ends = []
+    for x, y, theta in (scene.start, (*scene.goal[:2], goal_heading)):
+        s = space.allocState()
+        s.setX(x)
+        s.setY(y)
+        s.setYaw(theta)
+        ends.append(s)
+    setup.setStartAndGoalStates(*ends)
+    setup.getSpaceInformation().setStateValidityCheckingResolution(0.002)
+    setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
+    return setup, valid

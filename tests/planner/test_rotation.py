@@ -214,40 +214,14 @@ def ompl_path(scene, vertices, goal_heading: float, budget: float = 2.0):
     """OMPL's RRT-Connect path in SE(2) for the footprint (clear by the margin), re-checked exactly along
     its interpolation; None when OMPL found none in ``budget`` s or its path fails the exact check (its
     discrete motion checks can miss a thin obstacle)."""
-    from ompl import base as ob
-    from ompl import geometric as og
     from ompl import util as ou
 
-    from planner.footprint import gap
+    from tests.oracle import ompl_se2_setup
 
     if not _SEEDED:  # OMPL takes a seed once per process, before it first samples: the same runs every time
         ou.RNG.setSeed(14)
         _SEEDED.append(True)
-
-    space = ob.SE2StateSpace()
-    limits = ob.RealVectorBounds(2)
-    xmin, ymin, xmax, ymax = scene.bounds
-    limits.setLow(0, xmin)
-    limits.setHigh(0, xmax)
-    limits.setLow(1, ymin)
-    limits.setHigh(1, ymax)
-    space.setBounds(limits)
-    setup = og.SimpleSetup(space)
-
-    def valid(x, y, theta) -> bool:
-        return gap(scene, footprint_at(vertices, x, y, theta)) >= scene.margin
-
-    setup.setStateValidityChecker(lambda s: valid(s.getX(), s.getY(), s.getYaw()))
-    ends = []
-    for x, y, theta in (scene.start, (*scene.goal[:2], goal_heading)):
-        s = space.allocState()
-        s.setX(x)
-        s.setY(y)
-        s.setYaw(theta)
-        ends.append(s)
-    setup.setStartAndGoalStates(*ends)
-    setup.getSpaceInformation().setStateValidityCheckingResolution(0.002)
-    setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
+    setup, valid = ompl_se2_setup(scene, vertices, goal_heading)
     if not setup.solve(budget) or not setup.haveExactSolutionPath():
         return None
     path = setup.getSolutionPath()
