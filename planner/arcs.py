@@ -813,18 +813,16 @@ class TangentGraph:
             nonlocal next_id
             P = np.where((cand_end[take] == START)[:, None], s_, g_)
             free = self._free_segments(P, cand_q[take])
-            new: list[tuple[int, int, float]] = []
+            new = []  # the free tangents' nodes
+            added = []  # the links they bring: (a, b, length, kind), their ends' segments first
             for c in take[free].tolist():
                 node = next_id
                 next_id += 1
-                k, w = int(cand_k[c]), float(cand_w[c])
-                angle[node] = (k, w)
-                new.append((node, int(cand_end[c]), float(cand_len[c])))
-            added = []  # (a, b, length, kind) in the order the eager graph linked them
-            for node, end, L in new:
-                added.append((end, node, L, 0))
+                angle[node] = (int(cand_k[c]), float(cand_w[c]))
+                new.append(node)
+                added.append((int(cand_end[c]), node, float(cand_len[c]), 0))
             arcs_k, arcs_a0, arcs_sw, arcs_pair = [], [], [], []
-            for node, _, _ in new:
+            for node in new:
                 k, w = angle[node]
                 off = self._off(k, w)
                 offs, ids = self.on_circle.get(k, (np.zeros(0), np.zeros(0, int)))

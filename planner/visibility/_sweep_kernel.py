@@ -83,6 +83,7 @@ def sweep_one(
                 if ea[f] != w and eb[f] != w:
                     t = ray_distance(f, px, py, ux, uy, nx, ny, ea, eb)
                     break
+            # the statuses of planner.visibility.sweep: 0 hidden, 1 seen, 2 left to the exact predicate
             if ask[j] or abs(t - dw) <= margin:
                 status[j] = 2
             elif not t < dw - eps:
