@@ -89,7 +89,7 @@ def convex_ring(p: np.ndarray) -> np.ndarray:
 
 def _merge_rings(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The Minkowski sum of two :func:`convex_ring` rings: their edges merged by angle, in Python floats (the
-    same operations as on numpy scalars, a tenth of the time)."""
+    same operations as on numpy scalars, without their per-operation overhead)."""
     A, B = a.tolist(), b.tolist()
     n, m = len(A), len(B)
     out = []
