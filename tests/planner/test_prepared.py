@@ -12,7 +12,6 @@ import pytest
 from planner.generate import generate_scene
 from planner.optimum import optimum
 from planner.plan import BUILDS, prepare, structure_key
-from planner.scene import load_scene
 
 planning = importlib.import_module("planner.plan")  # the module (planner.plan is also the function)
 
@@ -28,8 +27,11 @@ def test_one_world_is_built_once_whatever_its_start_goal_or_name():
     )
     assert prepare(moved) is a and prepare(scene.as_map()) is a
     assert BUILDS["exact"] - before == 1
-    assert structure_key(scene) != structure_key(load_scene("u_trap"))
-    grown = prepare(load_scene("u_trap"))
+    # another world no other test prepares (a bundled one may be in this process's store already: the
+    # suite's tests share worker processes in no fixed order)
+    other = generate_scene("u-trap", 4344)
+    assert structure_key(scene) != structure_key(other)
+    grown = prepare(other)
     assert grown is not a and BUILDS["exact"] - before == 2
 
 
