@@ -25,13 +25,13 @@ Examples:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import shapely
 from shapely.geometry import Point, Polygon
 
-from planner.plan import ExactPlanner, PlanResult, Status
+from planner.plan import ExactPlanner, PlanResult, Status, prepare
 from planner.scene import Scene
 
 Verdict = Literal["no_path", "any_heading", "undecided"]
@@ -87,12 +87,22 @@ def disc_bounds(scene: Scene, vertices, margin: float | None = None) -> DiscBoun
     m = scene.margin if margin is None else margin
     r_in, r_out = inscribed_radius(vertices), circumscribed_radius(vertices)
     start, goal = scene.start[:2], scene.goal[:2]
-    inner = ExactPlanner.prepare(scene, radius=r_in, margin=m).query(start, goal)
+    inner = _disc(scene, r_in, m).query(start, goal)
     if inner.status is not Status.SOLVED:
         return DiscBounds(r_in, r_out, "no_path", inner, None)
-    outer = ExactPlanner.prepare(scene, radius=r_out, margin=m).query(start, goal)
+    outer = _disc(scene, r_out, m).query(start, goal)
     verdict: Verdict = "any_heading" if outer.status is Status.SOLVED else "undecided"
     return DiscBounds(r_in, r_out, verdict, inner, outer)
+
+
+def _disc(scene: Scene, radius: float, margin: float) -> ExactPlanner:
+    """The exact planner of the disc of ``radius`` grown by ``margin`` in ``scene``'s world, from the
+    process's store of prepared planners (:func:`planner.plan.prepare`: many queries of one world, one
+    build)."""
+    disc = replace(scene, robot_radius=radius, margin=margin, footprint=None)  # its key holds the radius
+    if radius + margin <= 0:
+        return ExactPlanner.prepare(disc)  # says why it cannot
+    return prepare(disc)
 
 
 def gap(scene: Scene, polygon: Polygon) -> float:

@@ -78,6 +78,25 @@ def test_a_corridor_with_two_bends_turning_at_the_junctions():
     assert len(turns) >= 3  # out of the first room's heading, at each junction, and to the goal's heading
 
 
+def test_the_disc_bounds_of_one_world_are_built_once_whatever_the_query():
+    """Many queries of one world (the bench's, a run's) share the two disc planners' builds, and get the
+    plans a fresh build gives."""
+    from dataclasses import replace
+
+    from planner.plan import BUILDS, ExactPlanner
+
+    scene = parse_scene(two_rooms(0.55, room=3.6))  # a world no other test prepares
+    before = BUILDS["exact"]
+    first = disc_bounds(scene, RECT)
+    moved = replace(scene, start=(1.0, 1.0, 0.0))
+    second = disc_bounds(moved, RECT)
+    assert first.verdict == second.verdict == "undecided"
+    assert BUILDS["exact"] - before == 2  # the inscribed disc and the circumscribed one, once each
+    fresh = ExactPlanner.prepare(moved, radius=second.inscribed, margin=moved.margin)
+    direct = fresh.query(moved.start[:2], moved.goal[:2])
+    assert second.inner.waypoints == direct.waypoints and second.inner.length == direct.length
+
+
 def test_a_corridor_narrower_than_the_inscribed_disc_is_no_path_proved_by_the_disc():
     plan = plan_footprint(parse_scene(two_rooms(0.38)), RECT)
     assert plan.status is Status.NO_PATH and plan.how == "inscribed_disc" and "a proof" in plan.meaning
