@@ -25,11 +25,12 @@ inscribed disc's "no path" is a proof).
 
 from __future__ import annotations
 
-import heapq
 import json
 import math
+import threading
 import time
 from collections import OrderedDict
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -65,6 +66,8 @@ JOIN_RANGE = 2.0
 MAX_LATTICE = 50_000_000
 """The most (point, slice) states a lattice may hold (its mask takes a byte each): the scene's bounds, the
 resolution and the slices decide it, so a larger one is refused (``SceneError`` on ``bounds``), not built."""
+FILING_CELLS = 128
+"""The compiled search files the free sets' edges in cells of 1/128 of the bounds' longer side."""
 MAX_NODES = 2_000_000
 """The lattice search gives up (no path at this resolution, said so) past this many expanded nodes."""
 
@@ -208,6 +211,33 @@ class Slices:
             shapely.prepare(free)
             self.free.append(free)
         self.build_s = time.perf_counter() - t0
+        self._filed: tuple | None = None
+
+    def filed(self) -> tuple:
+        """The free sets' boundaries as edges filed in a grid of cells over the bounds, for the compiled
+        search's exact tests (:mod:`planner._lattice_kernel`): made on first use, then kept."""
+        if self._filed is None:
+            from planner._lattice_kernel import cell_status, file_edges
+
+            ends = []
+            for free in self.free:
+                rings = shapely.get_rings(shapely.get_parts(free))
+                xy, ring = shapely.get_coordinates(rings, return_index=True)
+                same = ring[1:] == ring[:-1]
+                ends.append(np.hstack([xy[:-1][same], xy[1:][same]]) if len(xy) else np.zeros((0, 4)))
+            edges = np.vstack(ends)
+            estart = np.cumsum([0] + [len(e) for e in ends]).astype(np.int64)
+            xmin, ymin, xmax, ymax = self.bounds
+            cell = max(xmax - xmin, ymax - ymin) / FILING_CELLS
+            x0, y0 = xmin - cell, ymin - cell
+            cols = math.ceil((xmax - xmin) / cell) + 3
+            rows = math.ceil((ymax - ymin) / cell) + 3
+            edges = np.ascontiguousarray(edges)
+            first, starts, filed = file_edges(edges, estart, x0, y0, cell, cols, rows)
+            status = np.full(self.k_count * cols * rows, -1, np.int8)
+            self._filed = (edges, first, starts, filed, status, (x0, y0, cell, cols, rows))
+            cell_status(*self._filed)
+        return self._filed
 
     def centre(self, k: int) -> float:
         return _wrap(k * self.width)
@@ -234,16 +264,6 @@ def route_states(start, motions) -> list[tuple[float, float, float]]:
             x, y = m.x, m.y
             out.append((x, y, theta))
     return out
-
-
-def _turn(slices: Slices, x: float, y: float, k0: int, k1: int) -> list[int] | None:
-    """The slices a turn at (x, y) from slice k0 to k1 passes, the shorter way that is free, or None."""
-    n = slices.k_count
-    for steps, sign in sorted([((k1 - k0) % n, 1), ((k0 - k1) % n, -1)]):
-        way = [(k0 + sign * i) % n for i in range(steps + 1)]
-        if all(slices.point_free(k, x, y) for k in way):
-            return way
-    return None
 
 
 def _primitives(k_count: int, width: float) -> list[list[tuple[int, int]]]:
@@ -359,9 +379,36 @@ class LatticeTooLarge(ValueError):
         )
 
 
+_LOCK = threading.Lock()
+"""One lattice search at a time: the compiled search asks shapely about unsure cases through one module
+global (:data:`planner._lattice_kernel._ACTIVE`)."""
+
+
+@contextmanager
+def asking(slices: Slices):
+    """The compiled tests of :mod:`planner._lattice_kernel` may ask shapely about ``slices``' free sets
+    within this block (one block at a time in a process)."""
+    from planner import _lattice_kernel as kernel
+
+    with _LOCK:
+        kernel._ACTIVE[:] = slices.free
+        try:
+            yield kernel
+        finally:
+            kernel._ACTIVE.clear()
+
+
 def _search(slices: Slices, start, goal, goal_heading, h: float):
-    """A* on the lattice: (motions or None, (length, turned), nodes expanded or -1 for a blocked start, -2
-    for a blocked goal, seconds)."""
+    """A* on the lattice, compiled (:mod:`planner._lattice_kernel`): (motions or None, (length, turned),
+    nodes expanded or -1 for a blocked start, -2 for a blocked goal, seconds).
+
+    A node is (i, j, k), the grid point start + h (i, j) in slice k, ordered in the heap by (f, g, node).
+    It expands to its neighbouring slices where its point is free in them, to the points of its slice's
+    drive primitives whose segment the slice's free set covers, and, within ``JOIN_RANGE`` of the goal, to
+    the goal, when the point can turn to the goal's direction and drive straight to it. The heuristic is the
+    driving still to do (the grid's geodesic through points free in some slice, at least the straight
+    line) plus the turn to the goal's heading that remains whatever the way. The collision mask is filled
+    as the search asks."""
     t0 = time.perf_counter()
     sx, sy, s_theta = start
     gx, gy = goal
@@ -372,129 +419,85 @@ def _search(slices: Slices, start, goal, goal_heading, h: float):
     ends = [slice_of(goal_heading, n)] if goal_heading is not None else range(n)
     if not any(slices.point_free(k, gx, gy) for k in ends):
         return None, (math.inf, 0.0), -2, time.perf_counter() - t0
-    prims = _primitives(n, slices.width)
-    step_turn = TURN_COST * slices.width
     xmin, ymin, xmax, ymax = slices.bounds
     i0, i1 = math.floor((xmin - sx) / h), math.ceil((xmax - sx) / h)
     j0, j1 = math.floor((ymin - sy) / h), math.ceil((ymax - sy) / h)
     states = n * (i1 - i0 + 1) * (j1 - j0 + 1)
     if states > MAX_LATTICE:
         raise LatticeTooLarge(states, n, h)
-    gx_, gy_ = np.meshgrid(sx + h * np.arange(i0, i1 + 1), sy + h * np.arange(j0, j1 + 1), indexing="ij")
-    # every lattice point's membership of every slice's free set, at once
-    mask = np.stack([shapely.intersects_xy(f, gx_, gy_) for f in slices.free])
-    ni, nj = mask.shape[1:]
+    from planner import _lattice_kernel as kernel
 
-    def xy(i: int, j: int) -> tuple[float, float]:
-        return sx + i * h, sy + j * h
-
-    def free(i: int, j: int, k: int) -> bool:
+    ni, nj = i1 - i0 + 1, j1 - j0 + 1
+    geo = slices.filed()
+    mask = np.full((n, ni, nj), kernel.UNKNOWN, np.int8)
+    xs = (sx + h * np.arange(i0, i1 + 1)).tolist()
+    ys = (sy + h * np.arange(j0, j1 + 1)).tolist()
+    # CPython's hypot and atan2, not LLVM's: the distances the heuristic and the goal's join add
+    euclid = np.array([[math.hypot(gx - x, gy - y) for y in ys] for x in xs])
+    jphi = np.zeros((ni, nj))
+    jkg = np.zeros((ni, nj), np.int64)
+    for a, b in zip(*np.nonzero(euclid <= JOIN_RANGE), strict=True):
+        phi = math.atan2(gy - ys[b], gx - xs[a])
+        jphi[a, b], jkg[a, b] = phi, slice_of(phi, n)
+    centre = np.array([slices.centre(k) for k in range(n)])
+    kg_centre = np.array([slice_of(c, n) for c in centre.tolist()], np.int64)
+    at_goal = [slices.point_free(k, gx, gy) for k in range(n)]
+    k_end = slice_of(goal_heading, n) if goal_heading is not None else 0
+    end_ok = np.array([_way(at_goal, kg, k_end) is not None for kg in range(n)])
+    turnh = np.zeros(n)
+    if goal_heading is not None:
+        w = slices.width
+        turnh = np.array([TURN_COST * max(0.0, abs(_wrap(goal_heading - k * w)) - w / 2) for k in range(n)])
+    prims = _primitives(n, slices.width)
+    p_start = np.cumsum([0] + [len(p) for p in prims]).astype(np.int64)
+    flat = [v for p in prims for v in p]
+    p_a = np.array([a for a, _ in flat], np.int64)
+    p_b = np.array([b for _, b in flat], np.int64)
+    p_cost = np.array([h * math.hypot(a, b) for a, b in flat])
+    jseg = np.full((ni, nj), kernel.UNKNOWN, np.int8)  # the join's segment from each point, once tested
+    with asking(slices):
+        togo = _grid_distances(
+            kernel.any_free(*geo, mask, sx, sy, h, i0, j0), ((gx - sx) / h - i0, (gy - sy) / h - j0), h
+        )
+        expanded, cost, chain = kernel.search(
+            geo,
+            mask,
+            (float(sx), float(sy), float(h), i0, j0, k_start, TURN_COST * slices.width),
+            (p_start, p_a, p_b, p_cost),
+            (euclid, togo, turnh, jphi, jkg, jseg, centre, kg_centre, end_ok),
+            (float(gx), float(gy), goal_heading is not None, float(goal_heading or 0.0)),
+            (JOIN_RANGE, TURN_COST, MAX_NODES),
+        )
+        if cost == math.inf:
+            return None, (math.inf, 0.0), expanded, time.perf_counter() - t0
+        i, j, k = (int(v) for v in chain[-1])
+        x, y = sx + i * h, sy + j * h
         a, b = i - i0, j - j0
-        return 0 <= a < ni and 0 <= b < nj and bool(mask[k, a, b])
-
-    def turn_at(i: int, j: int, k0: int, k1: int) -> list[int] | None:
-        a, b = i - i0, j - j0
-        for steps, sign in sorted([((k1 - k0) % n, 1), ((k0 - k1) % n, -1)]):
-            way = [(k0 + sign * s) % n for s in range(steps + 1)]
-            if mask[way, a, b].all():
-                return way
-        return None
-
-    togo = _grid_distances(np.asarray(mask.any(axis=0)), ((gx - sx) / h - i0, (gy - sy) / h - j0), h)
-
-    def heuristic(i: int, j: int, k: int) -> float:
-        """Driving still to do (the grid's geodesic, at least the straight line), plus the turn to the goal's
-        heading that remains whatever the way (the slice's heading is within half a slice of the robot's)."""
-        x, y = xy(i, j)
-        euclid = math.hypot(gx - x, gy - y)
-        a, b = i - i0, j - j0
-        grid = togo[a, b] if 0 <= a < ni and 0 <= b < nj else math.inf
-        drive = euclid if grid == math.inf else max(euclid, grid)
-        if goal_heading is None:
-            return drive
-        return drive + TURN_COST * max(0.0, abs(_wrap(goal_heading - k * slices.width)) - slices.width / 2)
-
-    start_node = (0, 0, k_start)
-    done = (0, 0, -1)  # the goal's node: no slice is -1
-    best: dict[tuple[int, int, int], float] = {start_node: 0.0}
-    parent: dict = {start_node: None}
-    heap: list[tuple[float, float, tuple[int, int, int]]] = [(heuristic(0, 0, k_start), 0.0, start_node)]
-    goal_done: tuple | None = None
-    expanded = 0
-
-    while heap:
-        f, g, node = heapq.heappop(heap)
-        if node == done:
-            break
-        if g > best.get(node, math.inf):
-            continue
-        expanded += 1
-        if expanded > MAX_NODES:
-            break
-        i, j, k = node
-        x, y = xy(i, j)
-        # the goal, straight from here after a turn to its direction
-        d = math.hypot(gx - x, gy - y)
-        phi = math.atan2(gy - y, gx - x) if d > 1e-12 else slices.centre(k)
-        kg = slice_of(phi, n)
-        turn = turn_at(i, j, k, kg) if d <= JOIN_RANGE and free(i, j, kg) else None
-        if turn is not None and (d <= 1e-12 or slices.segment_free(kg, (x, y), (gx, gy))):
-            extra = 0.0
-            end_turn = None
-            if goal_heading is not None:
-                end_turn = _turn(slices, gx, gy, kg, slice_of(goal_heading, n))
-            if goal_heading is None or end_turn is not None:
-                extra = TURN_COST * (
-                    abs(_wrap(phi - slices.centre(k)))
-                    + (abs(_wrap(goal_heading - phi)) if goal_heading is not None else 0.0)
-                )
-                cost = g + d + extra
-                if cost < best.get(done, math.inf):
-                    best[done] = cost
-                    goal_done = (node, turn, end_turn)
-                    heapq.heappush(heap, (cost, cost, done))
-        for dk in (1, -1):
-            k2 = (k + dk) % n
-            nxt = (i, j, k2)
-            if free(i, j, k2):
-                g2 = g + step_turn
-                if g2 < best.get(nxt, math.inf):
-                    best[nxt] = g2
-                    parent[nxt] = node
-                    heapq.heappush(heap, (g2 + heuristic(i, j, k2), g2, nxt))
-        moves = []
-        for a, b in prims[k]:
-            nxt = (i + a, j + b, k)
-            g2 = g + h * math.hypot(a, b)
-            if free(i + a, j + b, k) and g2 < best.get(nxt, math.inf):
-                moves.append((nxt, g2))
-        if not moves:
-            continue
-        segs = np.array([[(x, y), xy(n2[0], n2[1])] for n2, _ in moves])
-        clear = shapely.covers(slices.free[k], shapely.linestrings(segs))  # one call for every drive
-        for (nxt, g2), ok in zip(moves, clear, strict=True):
-            if ok and g2 < best.get(nxt, math.inf):
-                best[nxt] = g2
-                parent[nxt] = node
-                heapq.heappush(heap, (g2 + heuristic(nxt[0], nxt[1], k), g2, nxt))
+        d = float(euclid[a, b])
+        kg = int(jkg[a, b]) if d > 1e-12 else int(kg_centre[k])
+        here = [bool(kernel.free_at(*geo, mask, q, a, b, x, y)) for q in range(n)]
+        turn = _way(here, k, kg)
+    end_turn = _way(at_goal, kg, k_end) if goal_heading is not None else None
     search_s = time.perf_counter() - t0
-    if goal_done is None:
-        return None, (math.inf, 0.0), expanded, search_s
-    last, turn, end_turn = goal_done
-    chain = []
-    node = last
-    while node is not None:
-        chain.append(node)
-        node = parent[node]
-    chain.reverse()
     # (point, slice) steps: the lattice's, then the turn to the goal's direction, the goal, its heading
-    steps = [(xy(i, j), k) for i, j, k in chain]
+    steps = [((sx + i * h, sy + j * h), k) for i, j, k in chain.tolist()]
     steps += [(steps[-1][0], k) for k in turn[1:]]
     steps.append(((gx, gy), turn[-1]))
     if end_turn is not None:
         steps += [((gx, gy), k) for k in end_turn[1:]]
     motions, length, turned = _motions(steps, s_theta, goal_heading, slices.k_count)
     return motions, (length, turned), expanded, search_s
+
+
+def _way(free: list[bool], k0: int, k1: int) -> list[int] | None:
+    """The slices a turn from slice k0 to k1 passes, the shorter way among those free (``free[k]``: the
+    point is free in slice k), or None."""
+    n = len(free)
+    for steps, sign in sorted([((k1 - k0) % n, 1), ((k0 - k1) % n, -1)]):
+        way = [(k0 + sign * i) % n for i in range(steps + 1)]
+        if all(free[k] for k in way):
+            return way
+    return None
 
 
 KNIGHT_RATIO = 1.0 / math.cos(math.atan(0.5) / 2)
@@ -507,39 +510,29 @@ def _grid_distances(free: np.ndarray, goal: tuple[float, float], h: float) -> np
     1.0824 times longer) and less one diagonal for the off-grid goal; inf where the grid does not reach.
     The search's heuristic: where the grid cannot follow a way the lattice can (a gap between grid points)
     it may overestimate and cost optimality, never a path (the search re-opens nodes)."""
-    ni, nj = free.shape
-    dist = np.full(free.shape, math.inf)
-    heap = []
+    from planner._lattice_kernel import grid_distances
+
     ga, gb = goal
-    for a in (math.floor(ga), math.ceil(ga)):
-        for b in (math.floor(gb), math.ceil(gb)):
-            if 0 <= a < ni and 0 <= b < nj and free[a, b]:
-                d0 = h * math.hypot(a - ga, b - gb)
-                if d0 < dist[a, b]:
-                    dist[a, b] = d0
-                    heap.append((d0, a, b))
-    heapq.heapify(heap)
+    seeds = [
+        (a, b, h * math.hypot(a - ga, b - gb))
+        for a in (math.floor(ga), math.ceil(ga))
+        for b in (math.floor(gb), math.ceil(gb))
+    ]
     moves = [
         (da, db, h * math.hypot(da, db))
         for da in (-2, -1, 0, 1, 2)
         for db in (-2, -1, 0, 1, 2)
         if (da or db) and math.gcd(da, db) == 1
     ]
-    while heap:
-        d, a, b = heapq.heappop(heap)
-        if d > dist[a, b]:
-            continue
-        for da, db, w in moves:
-            a2, b2 = a + da, b + db
-            if not (0 <= a2 < ni and 0 <= b2 < nj and free[a2, b2]) or d + w >= dist[a2, b2]:
-                continue
-            sa, sb = (da > 0) - (da < 0), (db > 0) - (db < 0)
-            if (abs(da) == 2 or abs(db) == 2) and not (  # a knight's move: the two points it passes too
-                free[a + sa * (abs(da) == 2), b + sb * (abs(db) == 2)] and free[a + sa, b + sb]
-            ):
-                continue
-            dist[a2, b2] = d + w
-            heapq.heappush(heap, (d + w, a2, b2))
+    dist = grid_distances(
+        free,
+        np.array([a for a, _, _ in seeds], np.int64),
+        np.array([b for _, b, _ in seeds], np.int64),
+        np.array([d for _, _, d in seeds]),
+        np.array([a for a, _, _ in moves], np.int64),
+        np.array([b for _, b, _ in moves], np.int64),
+        np.array([w for _, _, w in moves]),
+    )
     return np.maximum(dist / KNIGHT_RATIO - h * math.sqrt(2), 0.0)
 
 

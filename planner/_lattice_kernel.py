@@ -1,0 +1,635 @@
+"""The footprint planner's lattice search compiled by numba (``cache=True``: compiled once per machine, in
+``__pycache__``). :mod:`planner.rotation` prepares the arrays and imports this module when a plan needs the
+lattice, so a plan the disc bounds decide never loads numba.
+
+Two exact tests against a slice's free set, asked only where the search goes (the collision mask is filled
+lazily, a lattice point in a slice the first time the search asks for it):
+
+- *point*: is (x, y) in the closed free set? The even-odd count of the boundary's edges that the ray to +x
+  crosses before the next cell no edge touches, whose answer is known;
+- *segment*: does the closed free set cover the segment between two of its points? Yes when no edge of the
+  boundary meets the segment, no when one crosses it properly.
+
+The boundary's edges are filed in a grid of cells over the scene's bounds (an edge in every cell its
+bounding box, widened a hair, touches), so a test reads only the edges near it, and a cell no edge touches
+is wholly free or wholly not (:func:`cell_status`, by counting, without a sign). Signs of orientations are
+taken only when certain: beyond three times Shewchuk's forward error bound. Where a sign is not certain (a
+point on or a hair from an edge, a drive along one) the test asks shapely, the authority, through
+``numba.objmode`` (:func:`point_exact`, :func:`segment_exact`): so every answer is the one
+``shapely.intersects_xy`` and ``covers`` give, and the search is the former Python search's, node for node:
+its floating-point operations are the same, its heap orders entries by the same keys (any heap pops unique
+keys in one order), and the values CPython computes differently from LLVM's libm (``math.hypot``,
+``math.atan2``) come in as arrays CPython computed. The search keeps its nodes' costs in pages of 8 x 8
+points of a slice, made when it first reaches one, so memory follows the nodes reached.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+UNKNOWN = -1
+UNSURE = -2
+ERR = 1e-15
+"""Relative bound on an orientation's rounding error (Shewchuk's ccwerrboundA is 3.3e-16)."""
+
+_ACTIVE: list = []
+"""The free sets of the slices being searched, for the exact tests (set by :func:`planner.rotation.asking`,
+one block at a time)."""
+
+
+def point_exact(k: int, x: float, y: float) -> int:
+    """shapely's answer: 1 if slice k's free set holds (x, y)."""
+    import shapely
+
+    return int(bool(shapely.intersects_xy(_ACTIVE[k], x, y)))
+
+
+def segment_exact(k: int, ax: float, ay: float, bx: float, by: float) -> int:
+    """shapely's answer: 1 if slice k's free set covers the segment from (ax, ay) to (bx, by)."""
+    from shapely.geometry import LineString
+
+    return int(bool(_ACTIVE[k].covers(LineString([(ax, ay), (bx, by)]))))
+
+
+@numba.njit(cache=True, inline="always")
+def orient(ax, ay, bx, by, cx, cy):
+    """+1 when c is certainly left of a->b, -1 certainly right, 0 when the sign is not certain."""
+    dl = (bx - ax) * (cy - ay)
+    dr = (by - ay) * (cx - ax)
+    det = dl - dr
+    bound = ERR * (abs(dl) + abs(dr))
+    if det > bound:
+        return 1
+    if det < -bound:
+        return -1
+    return 0
+
+
+@numba.njit(cache=True)
+def file_edges(edges, estart, x0, y0, cell, cols, rows):
+    """The edges (rows x1, y1, x2, y2; slice k's from ``estart[k]``) filed by cell: (the first cell of each
+    edge's box: column, row; per slice and cell, where its edges start in ``filed``; ``filed``)."""
+    n = estart.size - 1
+    m = edges.shape[0]
+    ncell = cols * rows
+    c0 = np.empty(m, np.int32)
+    r0 = np.empty(m, np.int32)
+    c1 = np.empty(m, np.int32)
+    r1 = np.empty(m, np.int32)
+    counts = np.zeros(n * ncell + 1, np.int64)
+    for k in range(n):
+        for e in range(estart[k], estart[k + 1]):
+            lo_x, hi_x = min(edges[e, 0], edges[e, 2]), max(edges[e, 0], edges[e, 2])
+            lo_y, hi_y = min(edges[e, 1], edges[e, 3]), max(edges[e, 1], edges[e, 3])
+            wx = 1e-9 * (abs(lo_x) + abs(hi_x) + cell)
+            wy = 1e-9 * (abs(lo_y) + abs(hi_y) + cell)
+            c0[e] = max(0, min(cols - 1, int(math.floor((lo_x - wx - x0) / cell))))
+            c1[e] = max(0, min(cols - 1, int(math.floor((hi_x + wx - x0) / cell))))
+            r0[e] = max(0, min(rows - 1, int(math.floor((lo_y - wy - y0) / cell))))
+            r1[e] = max(0, min(rows - 1, int(math.floor((hi_y + wy - y0) / cell))))
+            for r in range(r0[e], r1[e] + 1):
+                for c in range(c0[e], c1[e] + 1):
+                    counts[k * ncell + r * cols + c + 1] += 1
+    starts = np.cumsum(counts)
+    filed = np.empty(starts[-1], np.int32)
+    fill = starts[:-1].copy()
+    for k in range(n):
+        for e in range(estart[k], estart[k + 1]):
+            for r in range(r0[e], r1[e] + 1):
+                for c in range(c0[e], c1[e] + 1):
+                    at = k * ncell + r * cols + c
+                    filed[fill[at]] = e
+                    fill[at] += 1
+    first = np.empty((m, 2), np.int32)
+    first[:, 0] = c0
+    first[:, 1] = r0
+    return first, starts, filed
+
+
+@numba.njit(cache=True, inline="always")
+def _crossings(edges, first, starts, filed, status, grid, k, x, y, row, c_lo, c_hi):
+    """The parity of the edges filed in cells c_lo..c_hi of the row that the ray from (x, y) to +x crosses
+    (each edge once); UNSURE where a sign is not certain, 2 when (x, y) is on a horizontal or vertical
+    edge (exact)."""
+    x0, y0, cell, cols, rows = grid
+    base = k * cols * rows + row * cols
+    inside = 0
+    for c in range(c_lo, c_hi + 1):
+        for q in range(starts[base + c], starts[base + c + 1]):
+            e = filed[q]
+            if c != max(c_lo, first[e, 0]):
+                continue  # met already, in a cell to the left
+            ax, ay, bx, by = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]
+            if y < min(ay, by) or y > max(ay, by) or x > max(ax, bx):
+                continue
+            straddles = (ay > y) != (by > y)
+            if x < min(ax, bx):
+                inside ^= straddles
+                continue
+            if ay == by or ax == bx:
+                return 2  # on a horizontal or vertical edge (its box holds the point)
+            o = orient(ax, ay, bx, by, x, y)
+            if o == 0:
+                return UNSURE
+            if straddles and (o > 0) == (by > ay):
+                inside ^= 1
+    return inside
+
+
+@numba.njit(cache=True)
+def cell_status(edges, first, starts, filed, status, grid):
+    """Per slice, each cell no edge touches: wholly in (1) or out of (0) the free set. Along each row's
+    centre line from the left (outside the bounds), the parity of the edges that straddle it, counted up
+    to each empty cell: those edges lie in the non-empty cells before it (an edge crossing the line
+    there is filed there), each once (in the first such cell it is filed in). Exact: no sign is taken."""
+    x0, y0, cell, cols, rows = grid
+    n = status.size // (cols * rows)
+    for k in range(n):
+        for r in range(rows):
+            base = k * cols * rows + r * cols
+            y = y0 + (r + 0.5) * cell
+            parity = 0
+            run = 0  # the first cell after the last empty one
+            for c in range(cols):
+                if starts[base + c] != starts[base + c + 1]:
+                    continue
+                for c2 in range(run, c):
+                    for q in range(starts[base + c2], starts[base + c2 + 1]):
+                        e = filed[q]
+                        if c2 == max(run, first[e, 0]):
+                            parity ^= (edges[e, 1] > y) != (edges[e, 3] > y)
+                status[base + c] = parity
+                run = c + 1
+    return status
+
+
+@numba.njit(cache=True)
+def point_free(edges, first, starts, filed, status, grid, k, x, y):
+    """1 / 0: (x, y) in / not in slice k's closed free set (shapely's answer where unsure)."""
+    x0, y0, cell, cols, rows = grid
+    col = int(math.floor((x - x0) / cell))
+    row = int(math.floor((y - y0) / cell))
+    if col < 0 or row < 0 or col >= cols or row >= rows:
+        return 0  # the free set lies within the scene's bounds, inside the cells
+    at = k * cols * rows + row * cols + col
+    empty = starts[at] == starts[at + 1]
+    if empty and status[at] >= 0:
+        return status[at]
+    # the edges crossed on the way to the next empty cell of the row, whose answer is known
+    end = col + 1
+    base = k * cols * rows + row * cols
+    while end < cols and (starts[base + end] != starts[base + end + 1] or status[base + end] < 0):
+        end += 1
+    v = _crossings(edges, first, starts, filed, status, grid, k, x, y, row, col, end - 1)
+    if v == 2:
+        v = 1
+    elif v >= 0 and end < cols:
+        v ^= status[base + end]
+    if v == UNSURE:
+        v = point_asked(k, x, y)
+    if empty:
+        status[at] = v
+    return v
+
+
+@numba.njit(cache=True)
+def point_asked(k, x, y):
+    """shapely's answer for a point :func:`point_free` was unsure of."""
+    with numba.objmode(v="int64"):
+        v = point_exact(k, x, y)
+    return v
+
+
+@numba.njit(cache=True, inline="always")
+def segment_scan(edges, first, starts, filed, grid, seen, k, ax, ay, bx, by):
+    """1 / 0: slice k's closed free set covers / does not cover the segment from a to b, a in the set;
+    UNSURE where a sign is not (:func:`segment_asked` then asks shapely). Reads the edges filed in the
+    cells the segment spans, column by column (the rows it spans in a column, widened a hair); ``seen``:
+    per edge, the last test that read it (its last element counts the tests)."""
+    x0, y0, cell, cols, rows = grid
+    seen[-1] += 1
+    tick = seen[-1]
+    lx, hx = min(ax, bx), max(ax, bx)
+    ly, hy = min(ay, by), max(ay, by)
+    c_lo = max(0, int(math.floor((lx - x0) / cell)))
+    c_hi = min(cols - 1, int(math.floor((hx - x0) / cell)))
+    slope = (by - ay) / (bx - ax) if bx != ax else 0.0
+    unsure = False
+    for c in range(c_lo, c_hi + 1):
+        if c_lo == c_hi:
+            ya, yb = ly, hy
+        else:
+            # the segment's y where it enters and leaves the column
+            xa = max(lx, x0 + c * cell)
+            xb = min(hx, x0 + (c + 1) * cell)
+            ya = ay + (xa - ax) * slope
+            yb = ay + (xb - ax) * slope
+            ya, yb = max(ly, min(ya, yb)), min(hy, max(ya, yb))
+        w = 1e-9 * (abs(ya) + abs(yb) + cell)
+        r_lo = max(0, int(math.floor((ya - w - y0) / cell)))
+        r_hi = min(rows - 1, int(math.floor((yb + w - y0) / cell)))
+        for r in range(r_lo, r_hi + 1):
+            at = k * cols * rows + r * cols + c
+            for q in range(starts[at], starts[at + 1]):
+                e = filed[q]
+                if seen[e] == tick:
+                    continue
+                seen[e] = tick
+                px, py, qx, qy = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]
+                if max(px, qx) < lx or min(px, qx) > hx or max(py, qy) < ly or min(py, qy) > hy:
+                    continue
+                o1 = orient(ax, ay, bx, by, px, py)
+                o2 = orient(ax, ay, bx, by, qx, qy)
+                if o1 != 0 and o1 == o2:
+                    continue
+                o3 = orient(px, py, qx, qy, ax, ay)
+                o4 = orient(px, py, qx, qy, bx, by)
+                if o3 != 0 and o3 == o4:
+                    continue
+                if o1 != 0 and o2 != 0 and o3 != 0 and o4 != 0:
+                    return 0  # a proper crossing: the segment leaves the free set
+                unsure = True
+    return UNSURE if unsure else 1
+
+
+@numba.njit(cache=True)
+def segment_free(edges, first, starts, filed, grid, seen, k, ax, ay, bx, by):
+    """:func:`segment_scan`, shapely asked where it is unsure (for the goal's join: one call a point)."""
+    v = segment_scan(edges, first, starts, filed, grid, seen, k, ax, ay, bx, by)
+    return segment_asked(k, ax, ay, bx, by) if v == UNSURE else v
+
+
+@numba.njit(cache=True)
+def segment_asked(k, ax, ay, bx, by):
+    """shapely's answer for a segment :func:`segment_scan` was unsure of."""
+    with numba.objmode(v="int64"):
+        v = segment_exact(k, ax, ay, bx, by)
+    return v
+
+
+@numba.njit(cache=True, inline="always")
+def free_at(edges, first, starts, filed, status, grid, mask, k, a, b, x, y):
+    """The lattice point (a, b)'s membership of slice k, from the mask or tested now and kept."""
+    v = mask[k, a, b]
+    if v == UNKNOWN:
+        v = point_free(edges, first, starts, filed, status, grid, k, x, y)
+        mask[k, a, b] = v
+    return v == 1
+
+
+@numba.njit(cache=True)
+def any_free(edges, first, starts, filed, status, grid, mask, sx, sy, h, i0, j0):
+    """Per lattice point, whether some slice's free set holds it: known from its cell where some slice
+    holds the whole cell free or every slice holds it wholly not, else the slices tried in turn."""
+    x0, y0, cell, cols, rows = grid
+    n, ni, nj = mask.shape
+    ncell = cols * rows
+    whole = np.zeros(ncell, np.int8)  # 1: free in some slice; 0: in none; -1: ask the points
+    for c in range(ncell):
+        v = 0
+        for k in range(n):
+            at = k * ncell + c
+            if starts[at] != starts[at + 1] or status[at] < 0:
+                v = -1
+            elif status[at] == 1:
+                v = 1
+                break
+        whole[c] = v
+    out = np.zeros((ni, nj), np.bool_)
+    last = 0
+    for a in range(ni):
+        x = sx + (a + i0) * h
+        col = int(math.floor((x - x0) / cell))
+        for b in range(nj):
+            y = sy + (b + j0) * h
+            row = int(math.floor((y - y0) / cell))
+            if 0 <= col < cols and 0 <= row < rows and whole[row * cols + col] >= 0:
+                out[a, b] = whole[row * cols + col] == 1
+                continue
+            at = row * cols + col
+            for q in range(n):
+                k = (last + q) % n  # from the slice that held the last point asked: near points, near slices
+                if starts[k * ncell + at] == starts[k * ncell + at + 1] and status[k * ncell + at] == 0:
+                    continue  # the cell is wholly out of this slice's free set
+                if free_at(edges, first, starts, filed, status, grid, mask, k, a, b, x, y):
+                    out[a, b] = True
+                    last = k
+                    break
+    return out
+
+
+@numba.njit(cache=True)
+def grid_distances(free, seeds_a, seeds_b, seeds_d, moves_a, moves_b, moves_w):
+    """Dijkstra from the grid points about the goal (``seeds_*``) through the free grid points (see
+    :func:`planner.rotation._grid_distances`, which seeds and scales it)."""
+    ni, nj = free.shape
+    dist = np.full((ni, nj), np.inf)
+    hd = np.empty(64)
+    ha = np.empty(64, np.int64)
+    hb = np.empty(64, np.int64)
+    size = 0
+    for s in range(seeds_a.size):
+        a, b, d0 = seeds_a[s], seeds_b[s], seeds_d[s]
+        if 0 <= a < ni and 0 <= b < nj and free[a, b]:
+            if d0 < dist[a, b]:
+                dist[a, b] = d0
+                hd, ha, hb, size = _push3(hd, ha, hb, size, d0, a, b)
+    while size:
+        d, a, b = hd[0], ha[0], hb[0]
+        size = _pop3(hd, ha, hb, size)
+        if d > dist[a, b]:
+            continue
+        for m in range(moves_a.size):
+            da, db, w = moves_a[m], moves_b[m], moves_w[m]
+            a2, b2 = a + da, b + db
+            if not (0 <= a2 < ni and 0 <= b2 < nj and free[a2, b2]) or d + w >= dist[a2, b2]:
+                continue
+            sa = (da > 0) - (da < 0)
+            sb = (db > 0) - (db < 0)
+            if abs(da) == 2 or abs(db) == 2:  # a knight's move: the two points it passes too
+                if not (free[a + sa * (abs(da) == 2), b + sb * (abs(db) == 2)] and free[a + sa, b + sb]):
+                    continue
+            dist[a2, b2] = d + w
+            hd, ha, hb, size = _push3(hd, ha, hb, size, d + w, a2, b2)
+    return dist
+
+
+@numba.njit(cache=True)
+def _less3(d1, a1, b1, d2, a2, b2):
+    if d1 != d2:
+        return d1 < d2
+    if a1 != a2:
+        return a1 < a2
+    return b1 < b2
+
+
+@numba.njit(cache=True)
+def _push3(hd, ha, hb, size, d, a, b):
+    if size == hd.size:
+        hd = np.concatenate((hd, np.empty(size)))
+        ha = np.concatenate((ha, np.empty(size, np.int64)))
+        hb = np.concatenate((hb, np.empty(size, np.int64)))
+    i = size
+    while i > 0:
+        p = (i - 1) // 2
+        if not _less3(d, a, b, hd[p], ha[p], hb[p]):
+            break
+        hd[i], ha[i], hb[i] = hd[p], ha[p], hb[p]
+        i = p
+    hd[i], ha[i], hb[i] = d, a, b
+    return hd, ha, hb, size + 1
+
+
+@numba.njit(cache=True)
+def _pop3(hd, ha, hb, size):
+    size -= 1
+    d, a, b = hd[size], ha[size], hb[size]
+    i = 0
+    while True:
+        c = 2 * i + 1
+        if c >= size:
+            break
+        if c + 1 < size and _less3(hd[c + 1], ha[c + 1], hb[c + 1], hd[c], ha[c], hb[c]):
+            c += 1
+        if not _less3(hd[c], ha[c], hb[c], d, a, b):
+            break
+        hd[i], ha[i], hb[i] = hd[c], ha[c], hb[c]
+        i = c
+    if size > 0:
+        hd[i], ha[i], hb[i] = d, a, b
+    return size
+
+
+@numba.njit(cache=True, inline="always")
+def _before(heap, u, v):
+    """Whether heap row u comes before row v in heapq's order of (f, g, (i, j, k)) entries."""
+    for c in range(3):
+        if heap[u, c] != heap[v, c]:
+            return heap[u, c] < heap[v, c]
+    return False
+
+
+@numba.njit(cache=True, inline="always")
+def _move(heap, dst, src):
+    for c in range(3):
+        heap[dst, c] = heap[src, c]
+
+
+@numba.njit(cache=True, inline="always")
+def _push(heap, size, f, g, node):
+    """Adds the entry (f, g, node) to the 4-ary heap of ``size`` rows (``node``: a number in the order of
+    the nodes' (i, j, k), exact in float64); returns the heap (grown when full) and its size."""
+    if size + 1 >= heap.shape[0]:
+        grown = np.empty((2 * heap.shape[0], 3))
+        grown[: heap.shape[0]] = heap
+        heap = grown
+    row = heap.shape[0] - 1  # the spare last row holds the new entry while it sifts up
+    heap[row, 0], heap[row, 1], heap[row, 2] = f, g, node
+    at = size
+    while at > 0:
+        p = (at - 1) // 4
+        if not _before(heap, row, p):
+            break
+        _move(heap, at, p)
+        at = p
+    _move(heap, at, row)
+    return heap, size + 1
+
+
+@numba.njit(cache=True, inline="always")
+def _pop(heap, size):
+    """Removes the heap's first entry (read it from row 0 first); returns the new size."""
+    size -= 1
+    row = heap.shape[0] - 1
+    _move(heap, row, size)
+    at = 0
+    while True:
+        c = 4 * at + 1
+        if c >= size:
+            break
+        best = c
+        for d in range(c + 1, min(c + 4, size)):
+            if _before(heap, d, best):
+                best = d
+        if not _before(heap, best, row):
+            break
+        _move(heap, at, best)
+        at = best
+    if size > 0:
+        _move(heap, at, row)
+    return size
+
+
+@numba.njit(cache=True)
+def _wrap(a):
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+@numba.njit(cache=True)
+def _turn_free(edges, first, starts, filed, status, grid, mask, a, b, x, y, k0, k1, n):
+    """Whether a turn at the lattice point from slice k0 to k1 is free, the shorter way first (ties: the
+    clockwise way first, as ``sorted`` orders them)."""
+    up, down = (k1 - k0) % n, (k0 - k1) % n
+    for w in range(2):
+        if (w == 0) == (down <= up):
+            steps, sign = down, -1
+        else:
+            steps, sign = up, 1
+        ok = True
+        for s in range(steps + 1):
+            if not free_at(edges, first, starts, filed, status, grid, mask, (k0 + sign * s) % n, a, b, x, y):
+                ok = False
+                break
+        if ok:
+            return True
+    return False
+
+
+@numba.njit(cache=True, inline="always")
+def _best(pages, store, k, a, b):
+    """The best cost found to node (k, a, b), inf if none."""
+    page = pages[k, a >> 3, b >> 3]
+    if page < 0:
+        return np.inf
+    return store[page, ((a & 7) << 3) | (b & 7), 0]
+
+
+@numba.njit(cache=True, inline="always")
+def _keep(pages, store, used, k, a, b, g, parent):
+    """Records cost g and parent for node (k, a, b): the nodes' costs live in pages of 8 x 8 points of a
+    slice, made when the search first reaches one (near nodes near in memory); returns the store (grown
+    when full) and the pages it uses."""
+    page = pages[k, a >> 3, b >> 3]
+    if page < 0:
+        if used == store.shape[0]:
+            grown = np.empty((2 * used, 64, 2))
+            grown[:used] = store
+            store = grown
+        page = used
+        store[page, :, 0] = np.inf
+        pages[k, a >> 3, b >> 3] = page
+        used += 1
+    at = ((a & 7) << 3) | (b & 7)
+    store[page, at, 0] = g
+    store[page, at, 1] = parent
+    return store, used
+
+
+@numba.njit(cache=True)
+def search(geo, mask, lattice, prims, join, goal, limits):
+    """A* on the lattice, as :func:`planner.rotation._search` describes it: (nodes expanded, the goal's cost
+    (inf: none), the (i, j, k) chain from the start to the node the goal was joined from)."""
+    sx, sy, h, i0, j0, k_start, step_turn = lattice
+    p_start, p_a, p_b, p_cost = prims
+    euclid, togo, turnh, jphi, jkg, jseg, centre, kg_centre, end_ok = join
+    gx, gy, has_heading, heading = goal
+    join_range, turn_cost, max_nodes = limits
+    n, ni, nj = mask.shape
+    inf = np.inf
+    edges, first, starts, filed, status, grid = geo
+    seen = np.zeros(edges.shape[0] + 1, np.int64)
+
+    # the best cost found to each node, and its parent there
+    pages = np.full((n, (ni + 7) >> 3, (nj + 7) >> 3), -1, np.int64)
+    store = np.empty((256, 64, 2))
+    used = 0
+    heap = np.empty((1024, 3))
+
+    a0, b0 = -i0, -j0
+    store, used = _keep(pages, store, used, k_start, a0, b0, 0.0, -1.0)
+    e0, t0 = euclid[a0, b0], togo[a0, b0]
+    f0 = e0 if t0 == inf else (t0 if t0 > e0 else e0)
+    if has_heading:
+        f0 = f0 + turnh[k_start]
+    m = n + 1  # a heap entry's node: (a nj + b) m + k + 1, in the order of (i, j, k); the goal's k is -1
+    heap, size = _push(heap, 0, f0, 0.0, (a0 * nj + b0) * m + k_start + 1)
+    best_done = inf
+    last = -1
+    expanded = 0
+    while size:
+        g, key = heap[0, 1], int(heap[0, 2])
+        size = _pop(heap, size)
+        k = key % m - 1
+        if k == -1:
+            break  # the goal's node
+        a, b = (key // m) // nj, (key // m) % nj
+        i, j = a + i0, b + j0
+        node = (k * ni + a) * nj + b
+        if g > _best(pages, store, k, a, b):
+            continue
+        expanded += 1
+        if expanded > max_nodes:
+            break
+        x, y = sx + i * h, sy + j * h
+        # the goal, straight from here after a turn to its direction
+        d = euclid[a, b]
+        if d <= join_range:
+            if d > 1e-12:
+                phi, kg = jphi[a, b], jkg[a, b]
+            else:
+                phi, kg = centre[k], kg_centre[k]
+            if free_at(edges, first, starts, filed, status, grid, mask, kg, a, b, x, y) and _turn_free(
+                edges, first, starts, filed, status, grid, mask, a, b, x, y, k, kg, n
+            ):
+                clear = d <= 1e-12
+                if not clear:
+                    if jseg[a, b] == UNKNOWN:
+                        jseg[a, b] = segment_free(edges, first, starts, filed, grid, seen, kg, x, y, gx, gy)
+                    clear = jseg[a, b] == 1
+                if clear and (not has_heading or end_ok[kg]):
+                    extra = abs(_wrap(phi - centre[k]))
+                    extra = turn_cost * (extra + (abs(_wrap(heading - phi)) if has_heading else 0.0))
+                    cost = g + d + extra
+                    if cost < best_done:
+                        best_done = cost
+                        last = node
+                        heap, size = _push(heap, size, cost, cost, (a0 * nj + b0) * m)
+        for dk in (1, -1):
+            k2 = (k + dk) % n
+            if free_at(edges, first, starts, filed, status, grid, mask, k2, a, b, x, y):
+                g2 = g + step_turn
+                if g2 < _best(pages, store, k2, a, b):
+                    store, used = _keep(pages, store, used, k2, a, b, g2, node)
+                    e2, t2 = euclid[a, b], togo[a, b]
+                    f2 = e2 if t2 == inf else (t2 if t2 > e2 else e2)
+                    if has_heading:
+                        f2 = f2 + turnh[k2]
+                    heap, size = _push(heap, size, g2 + f2, g2, (a * nj + b) * m + k2 + 1)
+        for p in range(p_start[k], p_start[k + 1]):
+            i2, j2 = i + p_a[p], j + p_b[p]
+            a2, b2 = i2 - i0, j2 - j0
+            if not (0 <= a2 < ni and 0 <= b2 < nj):
+                continue
+            x2, y2 = sx + i2 * h, sy + j2 * h
+            if not free_at(edges, first, starts, filed, status, grid, mask, k, a2, b2, x2, y2):
+                continue
+            g2 = g + p_cost[p]
+            if g2 >= _best(pages, store, k, a2, b2):
+                continue
+            v = segment_scan(edges, first, starts, filed, grid, seen, k, x, y, x2, y2)
+            if v == UNSURE:
+                v = segment_asked(k, x, y, x2, y2)
+            if v == 1:
+                store, used = _keep(pages, store, used, k, a2, b2, g2, node)
+                e2, t2 = euclid[a2, b2], togo[a2, b2]
+                f2 = e2 if t2 == inf else (t2 if t2 > e2 else e2)
+                if has_heading:
+                    f2 = f2 + turnh[k]
+                heap, size = _push(heap, size, g2 + f2, g2, (a2 * nj + b2) * m + k + 1)
+    # the chain of parents from the goal's node back to the start, then turned round
+    length = 0
+    at = last
+    while at != -1:
+        length += 1
+        ka, a, b = at // (ni * nj), (at // nj) % ni, at % nj
+        at = int(store[pages[ka, a >> 3, b >> 3], ((a & 7) << 3) | (b & 7), 1])
+    out = np.empty((length, 3), np.int64)
+    at = last
+    for q in range(length - 1, -1, -1):
+        ka, a, b = at // (ni * nj), (at // nj) % ni, at % nj
+        out[q, 0], out[q, 1], out[q, 2] = a + i0, b + j0, ka
+        at = int(store[pages[ka, a >> 3, b >> 3], ((a & 7) << 3) | (b & 7), 1])
+    return expanded, best_done, out

@@ -1,0 +1,99 @@
+"""The compiled lattice search (planner/_lattice_kernel.py) gives shapely's answers and the former Python
+search's plans: its point and segment tests against ``shapely.intersects_xy`` and ``covers`` on random
+points and segments and on the degenerate ones (free sets' vertices, points on their edges, drives along
+them), and whole searches against the Python search kept in tests/planner/lattice_reference.py, motion for
+motion and node for node, with and without a goal heading."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import LineString
+
+from planner import rotation
+from planner.rotation import Slices, asking
+from planner.scene import parse_scene
+from tests.planner import lattice_reference
+from tests.scenegen import RECT, two_bends, two_rooms
+
+
+@pytest.fixture(scope="module")
+def slices():
+    return Slices(parse_scene(two_rooms(0.5)), RECT, 36)
+
+
+def probe_points(free, rng, count: int = 400) -> np.ndarray:
+    """Random points of the bounds, the free set's vertices, its edges' midpoints and points a hair off
+    them, and points on the lattice rows the vertices lie on."""
+    xy = shapely.get_coordinates(shapely.boundary(free))
+    xmin, ymin, xmax, ymax = free.bounds
+    mids = 0.5 * (xy[:-1] + xy[1:])
+    near = mids + rng.normal(0.0, 1e-12, mids.shape)
+    rows = np.column_stack([rng.uniform(xmin, xmax, len(xy)), xy[:, 1]])
+    wide = rng.uniform((xmin - 0.5, ymin - 0.5), (xmax + 0.5, ymax + 0.5), (count, 2))
+    return np.vstack([xy, mids, near, rows, wide])
+
+
+def test_a_point_is_in_a_slice_exactly_when_shapely_says_so(slices):
+    rng = np.random.default_rng(0)
+    edges, first, starts, filed, status, grid = slices.filed()
+    with asking(slices) as kernel:
+        for k in range(0, slices.k_count, 5):
+            free = slices.free[k]
+            pts = probe_points(free, rng)
+            want = shapely.intersects_xy(free, pts[:, 0], pts[:, 1])
+            got = [kernel.point_free(edges, first, starts, filed, status, grid, k, x, y) for x, y in pts]
+            assert np.array_equal(np.array(got, bool), want), k
+
+
+def test_a_segment_is_free_exactly_when_shapely_says_the_free_set_covers_it(slices):
+    rng = np.random.default_rng(1)
+    edges, first, starts, filed, _, grid = slices.filed()
+    seen = np.zeros(len(edges) + 1, np.int64)
+    asked = 0
+    with asking(slices) as kernel:
+        for k in range(0, slices.k_count, 5):
+            free = slices.free[k]
+            pts = probe_points(free, rng, 200)
+            pts = pts[shapely.intersects_xy(free, pts[:, 0], pts[:, 1])]
+            ring = shapely.get_coordinates(shapely.boundary(free))
+            pairs = [(pts[i], pts[j]) for i, j in rng.integers(0, len(pts), (600, 2))]
+            pairs += [(ring[i], ring[i + 1]) for i in range(len(ring) - 1)]  # along the boundary
+            pairs += [(ring[i], ring[i + 1] + 0.5 * (ring[i + 1] - ring[i])) for i in range(len(ring) - 1)]
+            for a, b in pairs:
+                want = bool(free.covers(LineString([a, b])))
+                v = kernel.segment_scan(edges, first, starts, filed, grid, seen, k, *a, *b)
+                asked += v == kernel.UNSURE
+                got = kernel.segment_free(edges, first, starts, filed, grid, seen, k, *a, *b)
+                assert got == want, (k, a, b)
+    assert asked > 0  # the boundary's own edges are the unsure cases shapely decides
+
+
+CASES = [
+    (two_rooms(0.5), 36, None),
+    (two_rooms(0.7), 36, math.pi / 2),
+    (two_bends(0.6), 36, None),
+    (two_bends(0.6), 72, -2.5),
+]
+
+
+@pytest.mark.parametrize(("scene", "k_count", "heading"), CASES)
+def test_the_compiled_search_is_the_python_search_motion_for_motion(scene, k_count, heading):
+    scene = parse_scene(scene)
+    sl = Slices(scene, RECT, k_count)
+    args = (sl, scene.start, scene.goal[:2], heading, rotation.RESOLUTION)
+    got, want = rotation._search(*args), lattice_reference.search(*args)
+    assert got[2] == want[2] and got[1] == want[1]  # nodes expanded; (length, turned) to the bit
+    assert [m.to_dict() for m in got[0]] == [m.to_dict() for m in want[0]]
+
+
+def test_a_search_stopped_at_its_node_limit_stops_where_the_python_one_does(monkeypatch):
+    monkeypatch.setattr(rotation, "MAX_NODES", 20)
+    scene = parse_scene(two_rooms(0.5))
+    sl = Slices(scene, RECT, 36)
+    args = (sl, scene.start, scene.goal[:2], None, rotation.RESOLUTION)
+    got, want = rotation._search(*args), lattice_reference.search(*args)
+    assert got[0] is None and want[0] is None and got[2] == want[2] == 21
