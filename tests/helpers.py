@@ -19,8 +19,9 @@ def _default_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def run_cli(*args, cwd=None, **kw):
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+def run_cli(*args, cwd=None, env=None, **kw):
+    """``qfree *args`` in a subprocess; ``env``: variables added to this process's."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}
     return subprocess.Popen(
         [sys.executable, "-m", "sim.cli", *args],
         stdout=subprocess.PIPE,

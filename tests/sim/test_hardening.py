@@ -8,7 +8,6 @@ import os
 import signal
 import threading
 import time
-from pathlib import Path
 
 import pytest
 
@@ -269,9 +268,12 @@ def test_an_interrupted_run_leaves_the_previous_complete_set(tmp_path, sig, code
     assert first.returncode == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     assert set(before) == {"spiral.json", "spiral.png", "spiral.mp4"}
-    tmp_before = set(Path("/tmp").glob("qfree-world-*"))
+    private = tmp_path / "tmp"  # the run's own temporary folder: other tests' worlds are not in it
+    private.mkdir()
     # a slow second run (120 camera frames a second at 320x240: about 11 s here, against 3.5 s for the first)
-    second = run_cli("run", "spiral", "--out", str(out), "--size", "320x240", "--fps", "120")
+    second = run_cli(
+        "run", "spiral", "--out", str(out), "--size", "320x240", "--fps", "120", env={"TMPDIR": str(private)}
+    )
     deadline = time.time() + 60
     while time.time() < deadline and not any(p.name.startswith(".qfree-tmp-") for p in out.iterdir()):
         time.sleep(0.05)
@@ -281,7 +283,7 @@ def test_an_interrupted_run_leaves_the_previous_complete_set(tmp_path, sig, code
     assert second.returncode == code, err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
-    assert set(Path("/tmp").glob("qfree-world-*")) <= tmp_before
+    assert not list(private.iterdir())  # no world folder left behind
 
 
 @pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
