@@ -27,10 +27,12 @@ only (pyvisgraph also no holes), and a field's 8-gons touch and overlap, so they
 
     python scripts/bench_planner.py --clutter --out bench-out/clutter.md
 
-``--first-sweep`` times what the table's medians leave out: a new process's first sweep (numba compiling
-the sweep's loop on an empty cache, then loading it from the cache), beside the same process's second:
+``--first-sweep`` times what the tables' medians leave out: a new process's first sweep (numba compiling
+the sweep's loop on an empty cache, then loading it from the cache), beside the same process's second;
+``--first-lattice`` the same for a footprint robot's plan through the lattice (long_robot_corridor):
 
     python scripts/bench_planner.py --first-sweep --out bench-out/first-sweep.md
+    python scripts/bench_planner.py --first-lattice --out bench-out/first-lattice.md
 """
 
 from __future__ import annotations
@@ -396,7 +398,8 @@ def rotation(args) -> int:
         "",
         f"`python scripts/bench_planner.py --rotation --slices {args.slices} --queries {args.queries} "
         f"--repeats {args.repeats}`: a 0.6 x 0.3 m rectangle (axle 0.15 m from its back), margin 0.05 m, "
-        "0.05 m lattice; random pentagons in a 20 m box; build = median of the repeats; query = the disc "
+        "0.05 m lattice; random pentagons in a 20 m box (their vertices in the first column), then two 12 m "
+        "room grids of the rooms-corridors family at K = 72; build = median of the repeats; query = the disc "
         "bounds, then (when they do not decide) the lattice search on the slices built, between random "
         f"starts and goals free for the footprint (seed {args.seed}); {platform.machine()}, "
         f"{os.cpu_count()} cores. OMPL (the test extra's) on each query the lattice decided: RRT-Connect in "
@@ -413,22 +416,34 @@ def rotation(args) -> int:
 
         ou.RNG.setSeed(args.seed)  # once, before OMPL first samples: the same runs every time
         ou.setLogLevel(ou.LOG_WARN)
-    for count in (10, 40, 160):
-        scene = pentagons_scene(count, args.seed, size=20.0)
-        scene = replace(scene, robot_radius=0.18, margin=0.05)
+    from planner.generate import generate_scene
+
+    # (label, random stream, scene): random pentagons in a 20 m box, then the first two 12 m room grids of the
+    # rooms-corridors family (3 x 3 rooms of 4 m, 0.9 m doors, furniture), at K = 72 only
+    worlds = [
+        (None, count, replace(pentagons_scene(count, args.seed, size=20.0), robot_radius=0.18, margin=0.05))
+        for count in (10, 40, 160)
+    ]
+    grids = [i for i in range(40) if generate_scene("rooms-corridors", i, 0).bounds[2:] == (12.0, 12.0)][:2]
+    worlds += [
+        (f"12 m room grid {i}", 1000 + i, replace(generate_scene("rooms-corridors", i, 0), margin=0.05))
+        for i in grids
+    ]
+    for label, stream, scene in worlds:
         nv = sum(len(o.vertices) for o in scene.obstacles)
-        for k in ks:
+        size = scene.bounds[2]
+        for k in ks if label is None else [72]:
             builds = []
             for _ in range(args.repeats):
                 t0 = time.perf_counter()
                 sl = Slices(scene, rect, k)
                 builds.append(time.perf_counter() - t0)
-            rng = np.random.default_rng([args.seed, count, k])
+            rng = np.random.default_rng([args.seed, stream, k])
             times: dict[str, list[float]] = {}
             anchors: dict[str, list[tuple[bool, float, float]]] = {}
             done = 0
             while done < args.queries:
-                sx, sy, gx, gy = rng.uniform(1.0, 19.0, 4)
+                sx, sy, gx, gy = rng.uniform(1.0, size - 1.0, 4)
                 st, gt = rng.uniform(-math.pi, math.pi, 2)
                 if not (sl.point_free(slice_of(st, k), sx, sy) and sl.point_free(slice_of(gt, k), gx, gy)):
                     continue
@@ -453,8 +468,9 @@ def rotation(args) -> int:
                     if runs
                     else ""
                 )
+                world = nv if label is None else f"{label}: {nv}"
                 lines.append(
-                    f"| {nv} | {k} | {statistics.median(builds):.2f} | {len(ts)} | {how} | "
+                    f"| {world} | {k} | {statistics.median(builds):.2f} | {len(ts)} | {how} | "
                     f"{statistics.median(ts):.3f} | {max(ts):.3f} | {anchor} |"
                 )
             print(lines[-1], file=sys.stderr, flush=True)
@@ -480,22 +496,41 @@ print(*times)
 """
 
 
+FIRST_LATTICE = """
+import sys, time
+sys.path.insert(0, sys.argv[1])
+from planner import rotation
+from planner.scene import load_scene
+scene = load_scene(sys.argv[2])
+times = []
+for _ in range(2):
+    rotation._plans.clear()
+    t = time.perf_counter()
+    plan = rotation.plan_footprint(scene, scene.footprint)
+    assert plan.how == "slices", plan.how
+    times.append(time.perf_counter() - t)
+print(*times)
+"""
+
+
 def first_sweep(args) -> int:
-    """What a process's first sweep costs beyond the table's medians: numba's compilation on a fresh cache,
-    then loading the cached loop, each the first build of a new process beside its second build."""
+    """What a process's first sweep (or, ``--first-lattice``, footprint plan through the lattice) costs
+    beyond the table's medians: numba's compilation on a fresh cache, then loading the cached code, each
+    the first build of a new process beside its second build."""
+    what, script = ("lattice plan", FIRST_LATTICE) if args.first_lattice else ("sweep build", FIRST_SWEEP)
     lines = [
-        f"# The sweep's first build in a process (CPython {platform.python_version()}, scene {args.scene})",
+        f"# A process's first {what} (CPython {platform.python_version()}, scene {args.scene})",
         "",
         "Command: `python scripts/bench_planner.py " + " ".join(sys.argv[1:]) + "`",
         "",
-        "| process | first build s | second build s |",
+        f"| process | first {what} s | second {what} s |",
         "|---|---|---|",
     ]
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         for label in ("fresh numba cache (compiles)", "cache filled (loads)", "cache filled (loads)"):
             out = subprocess.run(
-                [sys.executable, "-c", FIRST_SWEEP, str(ROOT), args.scene],
+                [sys.executable, "-c", script, str(ROOT), args.scene],
                 env=env,
                 check=True,
                 capture_output=True,
@@ -535,9 +570,15 @@ def main() -> int:
     ap.add_argument("--slices", default="36,72,144", help="with --rotation: the slice counts K")
     ap.add_argument("--ompl-budget", type=float, default=10.0, help="with --rotation: OMPL's s a query")
     ap.add_argument("--first-sweep", action="store_true", help="the sweep's first build in a new process")
-    ap.add_argument("--scene", default="u_trap", help="with --first-sweep: the scene")
+    ap.add_argument(
+        "--first-lattice", action="store_true", help="a footprint plan's first lattice search, new process"
+    )
+    ap.add_argument(
+        "--scene", default=None, help="with --first-sweep (u_trap) or --first-lattice (long_robot_corridor)"
+    )
     args = ap.parse_args()
-    if args.first_sweep:
+    if args.first_sweep or args.first_lattice:
+        args.scene = args.scene or ("long_robot_corridor" if args.first_lattice else "u_trap")
         return first_sweep(args)
     if args.rotation:
         return rotation(args)
