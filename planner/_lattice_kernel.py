@@ -518,6 +518,15 @@ def _keep(pages, store, used, k, a, b, g, parent):
     return store, used
 
 
+@numba.njit(cache=True, inline="always")
+def _heuristic(euclid, togo, turnh, has_heading, a, b, k):
+    """The driving still to do from point (a, b) (the grid's geodesic, at least the straight line), plus
+    the turn to the goal's heading that slice k leaves whatever the way: the Python search's sum."""
+    e, t = euclid[a, b], togo[a, b]
+    drive = e if t == np.inf else (t if t > e else e)
+    return drive + turnh[k] if has_heading else drive
+
+
 @numba.njit(cache=True)
 def search(geo, mask, lattice, prims, join, goal, limits):
     """A* on the lattice, as :func:`planner.rotation._search` describes it: (nodes expanded, the goal's cost
@@ -540,10 +549,7 @@ def search(geo, mask, lattice, prims, join, goal, limits):
 
     a0, b0 = -i0, -j0
     store, used = _keep(pages, store, used, k_start, a0, b0, 0.0, -1.0)
-    e0, t0 = euclid[a0, b0], togo[a0, b0]
-    f0 = e0 if t0 == inf else (t0 if t0 > e0 else e0)
-    if has_heading:
-        f0 = f0 + turnh[k_start]
+    f0 = _heuristic(euclid, togo, turnh, has_heading, a0, b0, k_start)
     m = n + 1  # a heap entry's node: (a nj + b) m + k + 1, in the order of (i, j, k); the goal's k is -1
     heap, size = _push(heap, 0, f0, 0.0, (a0 * nj + b0) * m + k_start + 1)
     best_done = inf
@@ -593,11 +599,8 @@ def search(geo, mask, lattice, prims, join, goal, limits):
                 g2 = g + step_turn
                 if g2 < _best(pages, store, k2, a, b):
                     store, used = _keep(pages, store, used, k2, a, b, g2, node)
-                    e2, t2 = euclid[a, b], togo[a, b]
-                    f2 = e2 if t2 == inf else (t2 if t2 > e2 else e2)
-                    if has_heading:
-                        f2 = f2 + turnh[k2]
-                    heap, size = _push(heap, size, g2 + f2, g2, (a * nj + b) * m + k2 + 1)
+                    f2 = g2 + _heuristic(euclid, togo, turnh, has_heading, a, b, k2)
+                    heap, size = _push(heap, size, f2, g2, (a * nj + b) * m + k2 + 1)
         for p in range(p_start[k], p_start[k + 1]):
             i2, j2 = i + p_a[p], j + p_b[p]
             a2, b2 = i2 - i0, j2 - j0
@@ -614,11 +617,8 @@ def search(geo, mask, lattice, prims, join, goal, limits):
                 v = segment_asked(k, x, y, x2, y2)
             if v == 1:
                 store, used = _keep(pages, store, used, k, a2, b2, g2, node)
-                e2, t2 = euclid[a2, b2], togo[a2, b2]
-                f2 = e2 if t2 == inf else (t2 if t2 > e2 else e2)
-                if has_heading:
-                    f2 = f2 + turnh[k]
-                heap, size = _push(heap, size, g2 + f2, g2, (a2 * nj + b2) * m + k + 1)
+                f2 = g2 + _heuristic(euclid, togo, turnh, has_heading, a2, b2, k)
+                heap, size = _push(heap, size, f2, g2, (a2 * nj + b2) * m + k + 1)
     # the chain of parents from the goal's node back to the start, then turned round
     length = 0
     at = last
