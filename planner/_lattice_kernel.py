@@ -327,19 +327,17 @@ def grid_distances(free, seeds_a, seeds_b, seeds_d, moves_a, moves_b, moves_w):
     :func:`planner.rotation._grid_distances`, which seeds and scales it)."""
     ni, nj = free.shape
     dist = np.full((ni, nj), np.inf)
-    hd = np.empty(64)
-    ha = np.empty(64, np.int64)
-    hb = np.empty(64, np.int64)
+    heap = np.empty((64, 3))  # entries (d, a, b), as heapq orders the tuples
     size = 0
     for s in range(seeds_a.size):
         a, b, d0 = seeds_a[s], seeds_b[s], seeds_d[s]
         if 0 <= a < ni and 0 <= b < nj and free[a, b]:
             if d0 < dist[a, b]:
                 dist[a, b] = d0
-                hd, ha, hb, size = _push3(hd, ha, hb, size, d0, a, b)
+                heap, size = _push(heap, size, d0, a, b)
     while size:
-        d, a, b = hd[0], ha[0], hb[0]
-        size = _pop3(hd, ha, hb, size)
+        d, a, b = heap[0, 0], int(heap[0, 1]), int(heap[0, 2])
+        size = _pop(heap, size)
         if d > dist[a, b]:
             continue
         for m in range(moves_a.size):
@@ -353,59 +351,14 @@ def grid_distances(free, seeds_a, seeds_b, seeds_d, moves_a, moves_b, moves_w):
                 if not (free[a + sa * (abs(da) == 2), b + sb * (abs(db) == 2)] and free[a + sa, b + sb]):
                     continue
             dist[a2, b2] = d + w
-            hd, ha, hb, size = _push3(hd, ha, hb, size, d + w, a2, b2)
+            heap, size = _push(heap, size, d + w, a2, b2)
     return dist
-
-
-@numba.njit(cache=True)
-def _less3(d1, a1, b1, d2, a2, b2):
-    if d1 != d2:
-        return d1 < d2
-    if a1 != a2:
-        return a1 < a2
-    return b1 < b2
-
-
-@numba.njit(cache=True)
-def _push3(hd, ha, hb, size, d, a, b):
-    if size == hd.size:
-        hd = np.concatenate((hd, np.empty(size)))
-        ha = np.concatenate((ha, np.empty(size, np.int64)))
-        hb = np.concatenate((hb, np.empty(size, np.int64)))
-    i = size
-    while i > 0:
-        p = (i - 1) // 2
-        if not _less3(d, a, b, hd[p], ha[p], hb[p]):
-            break
-        hd[i], ha[i], hb[i] = hd[p], ha[p], hb[p]
-        i = p
-    hd[i], ha[i], hb[i] = d, a, b
-    return hd, ha, hb, size + 1
-
-
-@numba.njit(cache=True)
-def _pop3(hd, ha, hb, size):
-    size -= 1
-    d, a, b = hd[size], ha[size], hb[size]
-    i = 0
-    while True:
-        c = 2 * i + 1
-        if c >= size:
-            break
-        if c + 1 < size and _less3(hd[c + 1], ha[c + 1], hb[c + 1], hd[c], ha[c], hb[c]):
-            c += 1
-        if not _less3(hd[c], ha[c], hb[c], d, a, b):
-            break
-        hd[i], ha[i], hb[i] = hd[c], ha[c], hb[c]
-        i = c
-    if size > 0:
-        hd[i], ha[i], hb[i] = d, a, b
-    return size
 
 
 @numba.njit(cache=True, inline="always")
 def _before(heap, u, v):
-    """Whether heap row u comes before row v in heapq's order of (f, g, (i, j, k)) entries."""
+    """Whether heap row u comes before row v: its three numbers compared in turn, as heapq compares
+    tuples."""
     for c in range(3):
         if heap[u, c] != heap[v, c]:
             return heap[u, c] < heap[v, c]
@@ -420,8 +373,9 @@ def _move(heap, dst, src):
 
 @numba.njit(cache=True, inline="always")
 def _push(heap, size, f, g, node):
-    """Adds the entry (f, g, node) to the 4-ary heap of ``size`` rows (``node``: a number in the order of
-    the nodes' (i, j, k), exact in float64); returns the heap (grown when full) and its size."""
+    """Adds the entry (f, g, node) to the 4-ary heap of ``size`` rows (the search's: ``node`` a number in
+    the order of the nodes' (i, j, k), exact in float64; the grid's: (d, a, b)); returns the heap (grown
+    when full) and its size."""
     if size + 1 >= heap.shape[0]:
         grown = np.empty((2 * heap.shape[0], 3))
         grown[: heap.shape[0]] = heap
