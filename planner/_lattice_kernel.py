@@ -70,8 +70,8 @@ def orient(ax, ay, bx, by, cx, cy):
 
 @numba.njit(cache=True)
 def file_edges(edges, estart, x0, y0, cell, cols, rows):
-    """The edges (rows x1, y1, x2, y2; slice k's from ``estart[k]``) filed by cell: (the first cell of each
-    edge's box: column, row; per slice and cell, where its edges start in ``filed``; ``filed``)."""
+    """The edges (rows x1, y1, x2, y2; slice k's from ``estart[k]``) filed by cell: (the first column of
+    each edge's box; per slice and cell, where its edges start in ``filed``; ``filed``)."""
     n = estart.size - 1
     m = edges.shape[0]
     ncell = cols * rows
@@ -103,14 +103,11 @@ def file_edges(edges, estart, x0, y0, cell, cols, rows):
                     at = k * ncell + r * cols + c
                     filed[fill[at]] = e
                     fill[at] += 1
-    first = np.empty((m, 2), np.int32)
-    first[:, 0] = c0
-    first[:, 1] = r0
-    return first, starts, filed
+    return c0, starts, filed
 
 
 @numba.njit(cache=True, inline="always")
-def _crossings(edges, first, starts, filed, status, grid, k, x, y, row, c_lo, c_hi):
+def _crossings(edges, first, starts, filed, grid, k, x, y, row, c_lo, c_hi):
     """The parity of the edges filed in cells c_lo..c_hi of the row that the ray from (x, y) to +x crosses
     (each edge once); UNSURE where a sign is not certain, 2 when (x, y) is on a horizontal or vertical
     edge (exact)."""
@@ -120,7 +117,7 @@ def _crossings(edges, first, starts, filed, status, grid, k, x, y, row, c_lo, c_
     for c in range(c_lo, c_hi + 1):
         for q in range(starts[base + c], starts[base + c + 1]):
             e = filed[q]
-            if c != max(c_lo, first[e, 0]):
+            if c != max(c_lo, first[e]):
                 continue  # met already, in a cell to the left
             ax, ay, bx, by = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]
             if y < min(ay, by) or y > max(ay, by) or x > max(ax, bx):
@@ -159,7 +156,7 @@ def cell_status(edges, first, starts, filed, status, grid):
                 for c2 in range(run, c):
                     for q in range(starts[base + c2], starts[base + c2 + 1]):
                         e = filed[q]
-                        if c2 == max(run, first[e, 0]):
+                        if c2 == max(run, first[e]):
                             parity ^= (edges[e, 1] > y) != (edges[e, 3] > y)
                 status[base + c] = parity
                 run = c + 1
@@ -183,7 +180,7 @@ def point_free(edges, first, starts, filed, status, grid, k, x, y):
     base = k * cols * rows + row * cols
     while end < cols and (starts[base + end] != starts[base + end + 1] or status[base + end] < 0):
         end += 1
-    v = _crossings(edges, first, starts, filed, status, grid, k, x, y, row, col, end - 1)
+    v = _crossings(edges, first, starts, filed, grid, k, x, y, row, col, end - 1)
     if v == 2:
         v = 1
     elif v >= 0 and end < cols:
@@ -204,7 +201,7 @@ def point_asked(k, x, y):
 
 
 @numba.njit(cache=True, inline="always")
-def segment_scan(edges, first, starts, filed, grid, seen, k, ax, ay, bx, by):
+def segment_scan(edges, starts, filed, grid, seen, k, ax, ay, bx, by):
     """1 / 0: slice k's closed free set covers / does not cover the segment from a to b, a in the set;
     UNSURE where a sign is not (:func:`segment_asked` then asks shapely). Reads the edges filed in the
     cells the segment spans, column by column (the rows it spans in a column, widened a hair); ``seen``:
@@ -256,9 +253,9 @@ def segment_scan(edges, first, starts, filed, grid, seen, k, ax, ay, bx, by):
 
 
 @numba.njit(cache=True)
-def segment_free(edges, first, starts, filed, grid, seen, k, ax, ay, bx, by):
+def segment_free(edges, starts, filed, grid, seen, k, ax, ay, bx, by):
     """:func:`segment_scan`, shapely asked where it is unsure (for the goal's join: one call a point)."""
-    v = segment_scan(edges, first, starts, filed, grid, seen, k, ax, ay, bx, by)
+    v = segment_scan(edges, starts, filed, grid, seen, k, ax, ay, bx, by)
     return segment_asked(k, ax, ay, bx, by) if v == UNSURE else v
 
 
@@ -537,7 +534,7 @@ def search(geo, mask, lattice, prims, join, goal, limits):
                 clear = d <= 1e-12
                 if not clear:
                     if jseg[a, b] == UNKNOWN:
-                        jseg[a, b] = segment_free(edges, first, starts, filed, grid, seen, kg, x, y, gx, gy)
+                        jseg[a, b] = segment_free(edges, starts, filed, grid, seen, kg, x, y, gx, gy)
                     clear = jseg[a, b] == 1
                 if clear and (not has_heading or end_ok[kg]):
                     extra = abs(_wrap(phi - centre[k]))
@@ -566,7 +563,7 @@ def search(geo, mask, lattice, prims, join, goal, limits):
             g2 = g + p_cost[p]
             if g2 >= _best(pages, store, k, a2, b2):
                 continue
-            v = segment_scan(edges, first, starts, filed, grid, seen, k, x, y, x2, y2)
+            v = segment_scan(edges, starts, filed, grid, seen, k, x, y, x2, y2)
             if v == UNSURE:
                 v = segment_asked(k, x, y, x2, y2)
             if v == 1:

@@ -51,7 +51,7 @@ def test_a_point_is_in_a_slice_exactly_when_shapely_says_so(slices):
 
 def test_a_segment_is_free_exactly_when_shapely_says_the_free_set_covers_it(slices):
     rng = np.random.default_rng(1)
-    edges, first, starts, filed, _, grid = slices.filed()
+    edges, _, starts, filed, _, grid = slices.filed()
     seen = np.zeros(len(edges) + 1, np.int64)
     asked = 0
     with asking(slices) as kernel:
@@ -65,9 +65,9 @@ def test_a_segment_is_free_exactly_when_shapely_says_the_free_set_covers_it(slic
             pairs += [(ring[i], ring[i + 1] + 0.5 * (ring[i + 1] - ring[i])) for i in range(len(ring) - 1)]
             for a, b in pairs:
                 want = bool(free.covers(LineString([a, b])))
-                v = kernel.segment_scan(edges, first, starts, filed, grid, seen, k, *a, *b)
+                v = kernel.segment_scan(edges, starts, filed, grid, seen, k, *a, *b)
                 asked += v == kernel.UNSURE
-                got = kernel.segment_free(edges, first, starts, filed, grid, seen, k, *a, *b)
+                got = kernel.segment_free(edges, starts, filed, grid, seen, k, *a, *b)
                 assert got == want, (k, a, b)
     assert asked > 0  # the boundary's own edges are the unsure cases shapely decides
 
