@@ -102,9 +102,11 @@ def header(img: np.ndarray, *texts: str) -> None:
     room = img.shape[1] - 8
     choice = (texts[-1], 0.3)
     for text in texts:
-        fits = [sc for sc in (0.42, 0.38, 0.34, 0.3) if cv2.getTextSize(text, font, sc, 1)[0][0] <= room]
-        if fits:
-            choice = (text, fits[0])
+        scale = next(
+            (sc for sc in (0.42, 0.38, 0.34, 0.3) if cv2.getTextSize(text, font, sc, 1)[0][0] <= room), None
+        )
+        if scale is not None:  # the largest that fits (measured from the largest down, up to the first fit)
+            choice = (text, scale)
             break
     cv2.rectangle(img, (0, 0), (img.shape[1], HEADER_PX), (255, 255, 255), -1)
     cv2.putText(img, choice[0], (4, 14), font, choice[1], (20, 20, 20), 1, cv2.LINE_AA)
