@@ -278,11 +278,63 @@ def free_at(edges, first, starts, filed, status, grid, mask, k, a, b, x, y):
 
 
 @numba.njit(cache=True)
-def any_free(edges, first, starts, filed, status, grid, mask, sx, sy, h, i0, j0):
+def file_near(edges, reach, x0, y0, cell, cols, rows):
+    """The edges (rows x1, y1, x2, y2) filed by the cells within ``reach`` of their boxes (widened a hair):
+    (per cell, where its edges start in ``filed``; ``filed``)."""
+    ncell = cols * rows
+    m = edges.shape[0]
+    lo = np.empty((m, 4), np.int64)
+    counts = np.zeros(ncell + 1, np.int64)
+    for e in range(m):
+        lo_x, hi_x = min(edges[e, 0], edges[e, 2]), max(edges[e, 0], edges[e, 2])
+        lo_y, hi_y = min(edges[e, 1], edges[e, 3]), max(edges[e, 1], edges[e, 3])
+        wx = 1e-9 * (abs(lo_x) + abs(hi_x) + cell) + reach
+        wy = 1e-9 * (abs(lo_y) + abs(hi_y) + cell) + reach
+        lo[e, 0] = max(0, min(cols - 1, int(math.floor((lo_x - wx - x0) / cell))))
+        lo[e, 1] = max(0, min(cols - 1, int(math.floor((hi_x + wx - x0) / cell))))
+        lo[e, 2] = max(0, min(rows - 1, int(math.floor((lo_y - wy - y0) / cell))))
+        lo[e, 3] = max(0, min(rows - 1, int(math.floor((hi_y + wy - y0) / cell))))
+        for r in range(lo[e, 2], lo[e, 3] + 1):
+            for c in range(lo[e, 0], lo[e, 1] + 1):
+                counts[r * cols + c + 1] += 1
+    starts = np.cumsum(counts)
+    filed = np.empty(starts[-1], np.int32)
+    fill = starts[:-1].copy()
+    for e in range(m):
+        for r in range(lo[e, 2], lo[e, 3] + 1):
+            for c in range(lo[e, 0], lo[e, 1] + 1):
+                filed[fill[r * cols + c]] = e
+                fill[r * cols + c] += 1
+    return starts, filed
+
+
+@numba.njit(cache=True, inline="always")
+def _within(obstacles, near_starts, near_filed, reach, at, x, y):
+    """Whether an edge of the obstacles filed in cell ``at`` (:func:`file_near`) lies nearer than ``reach``
+    to (x, y)."""
+    r2 = reach * reach
+    for q in range(near_starts[at], near_starts[at + 1]):
+        e = near_filed[q]
+        ax, ay, bx, by = obstacles[e, 0], obstacles[e, 1], obstacles[e, 2], obstacles[e, 3]
+        dx, dy = bx - ax, by - ay
+        l2 = dx * dx + dy * dy
+        t = 0.0 if l2 == 0.0 else max(0.0, min(1.0, ((x - ax) * dx + (y - ay) * dy) / l2))
+        ex, ey = x - (ax + t * dx), y - (ay + t * dy)
+        if ex * ex + ey * ey < r2:
+            return True
+    return False
+
+
+@numba.njit(cache=True)
+def any_free(edges, first, starts, filed, status, grid, mask, sx, sy, h, i0, j0, near):
     """Per lattice point, whether some slice's free set holds it: known from its cell where some slice
-    holds the whole cell free or every slice holds it wholly not, else the slices tried in turn."""
+    holds the whole cell free or every slice holds it wholly not; else, when an obstacle's edge lies nearer
+    than ``near``'s reach, in no slice (each slice's C-obstacle holds the obstacles grown by the disc about
+    the axle inside the footprint, plus the margin: the reach is that radius less a millionth), and the
+    mask records it for every slice; else the slices tried in turn."""
     x0, y0, cell, cols, rows = grid
     n, ni, nj = mask.shape
+    obstacles, near_starts, near_filed, reach = near
     ncell = cols * rows
     whole = np.zeros(ncell, np.int8)  # 1: free in some slice; 0: in none; -1: ask the points
     for c in range(ncell):
@@ -307,6 +359,10 @@ def any_free(edges, first, starts, filed, status, grid, mask, sx, sy, h, i0, j0)
                 out[a, b] = whole[row * cols + col] == 1
                 continue
             at = row * cols + col
+            if reach > 0.0 and 0 <= col < cols and 0 <= row < rows:
+                if _within(obstacles, near_starts, near_filed, reach, at, x, y):
+                    mask[:, a, b] = 0  # in every slice's C-obstacle: not free anywhere, proven
+                    continue
             for q in range(n):
                 k = (last + q) % n  # from the slice that held the last point asked: near points, near slices
                 if starts[k * ncell + at] == starts[k * ncell + at + 1] and status[k * ncell + at] == 0:

@@ -47,7 +47,7 @@ from planner.cspace import (
     rotate,
 )
 from planner.errors import SceneError
-from planner.footprint import circumscribed_radius, disc_bounds, footprint_polygon
+from planner.footprint import circumscribed_radius, disc_bounds, footprint_polygon, inscribed_radius
 from planner.plan import Status
 from planner.scene import Scene
 
@@ -210,8 +210,23 @@ class Slices:
                 free = arena.difference(c_obs) if not c_obs.is_empty else arena
             shapely.prepare(free)
             self.free.append(free)
+        # the obstacles' edges, and how near to one a point is in every slice's C-obstacle: each slice's
+        # C-obstacle holds the obstacles grown by the disc about the axle inside the footprint (r_in) and by
+        # the margin (the swept pieces hold the footprint, their disc polygon circumscribes the margin's
+        # disc), so nearer than r_in + m to an obstacle is nowhere free; a millionth less for rounding
+        rings = [np.asarray(b.exterior.coords) for b in bodies]
+        self._obstacle_edges = (
+            np.ascontiguousarray(np.vstack([np.hstack([r[:-1], r[1:]]) for r in rings]))
+            if rings
+            else np.zeros((0, 4))
+        )
+        r_in = inscribed_radius(vertices)
+        self.dead_reach = (r_in + m) * (1 - 1e-6) if r_in > 0 else 0.0
+        """Nearer than this to an obstacle's edge a point is free in no slice [m] (0: no such bound, the
+        axle outside the footprint)."""
         self.build_s = time.perf_counter() - t0
         self._filed: tuple | None = None
+        self._near: tuple | None = None
 
     def filed(self) -> tuple:
         """The free sets' boundaries as edges filed in a grid of cells over the bounds, for the compiled
@@ -238,6 +253,18 @@ class Slices:
             self._filed = (edges, first, starts, filed, status, (x0, y0, cell, cols, rows))
             cell_status(*self._filed)
         return self._filed
+
+    def near(self) -> tuple:
+        """The obstacles' edges filed by the cells of :meth:`filed` within :attr:`dead_reach` of them, for
+        the compiled search's test of points free in no slice: (edges, starts, filed, reach)."""
+        if self._near is None:
+            from planner._lattice_kernel import file_near
+
+            x0, y0, cell, cols, rows = self.filed()[5]
+            edges = self._obstacle_edges
+            starts, filed = file_near(edges, self.dead_reach, x0, y0, cell, cols, rows)
+            self._near = (edges, starts, filed, float(self.dead_reach))
+        return self._near
 
     def centre(self, k: int) -> float:
         return _wrap(k * self.width)
@@ -457,7 +484,9 @@ def _search(slices: Slices, start, goal, goal_heading, h: float):
     jseg = np.full((ni, nj), kernel.UNKNOWN, np.int8)  # the join's segment from each point, once tested
     with asking(slices):
         togo = _grid_distances(
-            kernel.any_free(*geo, mask, sx, sy, h, i0, j0), ((gx - sx) / h - i0, (gy - sy) / h - j0), h
+            kernel.any_free(*geo, mask, sx, sy, h, i0, j0, slices.near()),
+            ((gx - sx) / h - i0, (gy - sy) / h - j0),
+            h,
         )
         expanded, cost, chain = kernel.search(
             geo,

@@ -17,7 +17,7 @@ from planner import rotation
 from planner.rotation import Slices, asking
 from planner.scene import parse_scene
 from tests.planner import lattice_reference
-from tests.scenegen import RECT, two_bends, two_rooms
+from tests.scenegen import L_SHAPE, RECT, random_polygons, two_bends, two_rooms
 
 
 @pytest.fixture(scope="module")
@@ -97,3 +97,58 @@ def test_a_search_stopped_at_its_node_limit_stops_where_the_python_one_does(monk
     args = (sl, scene.start, scene.goal[:2], None, rotation.RESOLUTION)
     got, want = rotation._search(*args), lattice_reference.search(*args)
     assert got[0] is None and want[0] is None and got[2] == want[2] == 21
+
+
+def star_world(seed: int) -> dict:
+    """Star-shaped obstacles (concave, acute tips) in a 12 m box, the rectangle's margin 5 cm."""
+    d = random_polygons(seed, count=9, star=True).to_dict()  # in a 100 m box: scaled to 12 m
+    d["obstacles"] = [{"vertices": [[0.12 * x, 0.12 * y] for x, y in o["vertices"]]} for o in d["obstacles"]]
+    d["bounds"] = [0.12 * v for v in d["bounds"]]
+    d["start"] = [0.12 * d["start"][0], 0.12 * d["start"][1], 0.0]
+    d["goal"] = [0.12 * v for v in d["goal"]]
+    d["margin"] = 0.05
+    return d
+
+
+@pytest.mark.parametrize(
+    ("world", "footprint", "k_count"),
+    [
+        (star_world(4), RECT, 36),
+        (star_world(5), L_SHAPE, 24),
+        (two_rooms(0.7), RECT, 36),
+    ],
+    ids=["stars-rect", "stars-L", "rooms-rect"],
+)
+def test_any_free_is_the_union_of_the_slices_and_its_shortcut_is_proven(world, footprint, k_count):
+    """On a 0.1 m lattice over the bounds: a point is free in some slice by any_free exactly when shapely
+    says one of the free sets holds it; every mask entry any_free wrote, its shortcut's included, is
+    shapely's answer; and the shortcut was taken (points within the reach of an obstacle, found here by
+    shapely's own distance, exist and are free in no slice)."""
+    scene = parse_scene(world)
+    sl = Slices(scene, footprint, k_count)
+    assert sl.dead_reach > 0.05
+    xmin, ymin, xmax, ymax = scene.bounds
+    h, sx, sy = 0.1, xmin + 0.013, ymin + 0.029
+    ni, nj = int((xmax - xmin) / h), int((ymax - ymin) / h)
+    geo = sl.filed()
+    with asking(sl) as kernel:
+        mask = np.full((k_count, ni, nj), kernel.UNKNOWN, np.int8)
+        out = kernel.any_free(*geo, mask, sx, sy, h, 0, 0, sl.near())
+    xs, ys = np.meshgrid(sx + h * np.arange(ni), sy + h * np.arange(nj), indexing="ij")
+    truth = np.array([shapely.intersects_xy(f, xs, ys) for f in sl.free])  # (k, i, j)
+    assert np.array_equal(out, truth.any(axis=0))
+    known = mask != kernel.UNKNOWN
+    assert np.array_equal(mask[known] == 1, truth[known])
+    walls = shapely.union_all([shapely.Polygon(o.vertices).boundary for o in scene.obstacles])
+    near = shapely.distance(walls, shapely.points(xs, ys)) < 0.999 * sl.dead_reach
+    assert near.sum() > 100 and not truth[:, near].any()
+    # the shortcut was taken: it writes 0 in every slice, where the slices tried in turn skip those whose
+    # free set leaves the point's whole cell out (a point known from its cell has no entry written)
+    asked = near & known.any(axis=0)
+    assert asked.sum() > 50 and (mask[:, asked] == 0).all()
+
+
+def test_no_shortcut_when_the_axle_is_outside_the_footprint():
+    ahead = [(0.1, -0.1), (0.5, -0.1), (0.5, 0.1), (0.1, 0.1)]  # the axle 0.1 m behind the body
+    sl = Slices(parse_scene(two_rooms(0.7)), ahead, 12)
+    assert sl.dead_reach == 0.0 and sl.near()[3] == 0.0
