@@ -23,8 +23,9 @@ GRID += ["--complications", "dynamic:3,0.3;odom:0.05", "--latencies", "0.5", "--
 of few rays, a latency and the enclosed family."""
 
 
-pytestmark = pytest.mark.xdist_group("criteria-grid")
-"""One worker runs this module's tests under pytest-xdist, so its module fixture is built once."""
+shares_grid = pytest.mark.xdist_group("criteria-grid")
+"""On the tests that read the module's grid: one pytest-xdist worker runs them, so the fixture is built once
+(the module's other tests, which run grids of their own, go to any worker)."""
 
 
 @pytest.fixture(scope="module")
@@ -57,6 +58,7 @@ def behind(cells, rows, agent, keep) -> list[dict]:
     return [rows[i] for i in sorted(ids) if rows[i]["outcome"] != "error"]
 
 
+@shares_grid
 def test_every_rate_counts_the_distinct_episodes_behind_it(grid):
     rows = {int(r["episode"]): r for r in read(grid / "episodes.csv")}
     cells = read(grid / "cells.csv")
@@ -149,6 +151,7 @@ def test_every_rate_counts_the_distinct_episodes_behind_it(grid):
     assert re.match(r"\d+/4 \(", bug0) and re.match(r"\d+/6 \(", planned), (bug0, planned)
 
 
+@shares_grid
 def test_the_architecture_columns_aggregate_their_agents(grid):
     table = table_rows((grid / "criteria.md").read_text())
     row = table["success, map: no_map"]
@@ -162,6 +165,7 @@ def test_the_architecture_columns_aggregate_their_agents(grid):
     assert arch[0] == agents["planned"].split("(")[1].split(")")[0]  # one agent: its rate
 
 
+@shares_grid
 def test_the_agents_are_placed_by_what_was_measured(grid):
     table = table_rows((grid / "criteria.md").read_text())
     placed = dict(zip(AGENT_ORDER, table["placed by these numbers (rule below the table)"], strict=False))
@@ -173,6 +177,7 @@ def test_the_agents_are_placed_by_what_was_measured(grid):
     assert beyond and {r["agent"] for r in beyond} <= {"planned", "hybrid"}
 
 
+@shares_grid
 def test_the_latency_sweep_and_thinking_rows_exist(grid):
     text = (grid / "criteria.md").read_text()
     table = table_rows(text)
@@ -203,6 +208,7 @@ def test_an_interrupted_grid_resumes_to_the_same_files(tmp_path):
         assert (out / name).read_bytes() == (uninterrupted / name).read_bytes(), name
 
 
+@shares_grid
 def test_resume_refuses_another_grid(grid, tmp_path, capsys):
     out = tmp_path / "o"
     (out).mkdir()
@@ -316,6 +322,7 @@ def test_localize_adds_the_localised_map_users_beside_the_others(tmp_path):
     assert any(r["outcome"] == "false_arrival" for r in odom if not r["agent"].endswith("+loc"))
 
 
+@shares_grid
 def test_the_hardware_row_measures_cpu_and_memory(grid):
     """timing.csv: the thread's CPU per decision of every untraced episode, and the working memory of the
     traced ones (the hardware row's exact-map, 4 m, 72-ray episodes on the first --range-seeds seeds, not

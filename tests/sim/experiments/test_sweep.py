@@ -45,8 +45,9 @@ SMALL = [*SMALL_BASE, "--max-steps", "200"]
 """Six short kinematic episodes."""
 
 
-pytestmark = pytest.mark.xdist_group("sweep-reference")
-"""One worker runs this module's tests under pytest-xdist, so its module fixture is built once."""
+shares_reference = pytest.mark.xdist_group("sweep-reference")
+"""On the tests that read the module's reference sweep: one pytest-xdist worker runs them, so the fixture is
+built once (the module's other tests go to any worker)."""
 
 
 @pytest.fixture(scope="module")
@@ -59,6 +60,7 @@ def reference(tmp_path_factory):
     return data
 
 
+@shares_reference
 def test_the_csv_is_byte_identical_on_two_workers_and_on_a_local_dask_cluster(reference, tmp_path, capsys):
     for engine in (["--workers", "2"], ["--cluster", "local:2"]):
         out = tmp_path / engine[1].replace(":", "")
@@ -67,6 +69,7 @@ def test_the_csv_is_byte_identical_on_two_workers_and_on_a_local_dask_cluster(re
         assert "40 episodes run" in capsys.readouterr().err
 
 
+@shares_reference
 def test_a_worker_killed_mid_sweep_loses_and_repeats_no_episode(reference, tmp_path):
     out = tmp_path / "o"
     p = run_cli(*ENGINES_SWEEP, "--workers", "2", "--out", str(out))
@@ -80,6 +83,7 @@ def test_a_worker_killed_mid_sweep_loses_and_repeats_no_episode(reference, tmp_p
     assert (out / "episodes.csv").read_bytes() == reference
 
 
+@shares_reference
 def test_compare_killed_outright_resumes_to_the_same_csv_and_leaves_no_worker(reference, tmp_path):
     out = tmp_path / "o"
     p = run_cli(*ENGINES_SWEEP, "--workers", "2", "--out", str(out))
