@@ -12,6 +12,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -264,10 +265,15 @@ def test_a_dask_scheduler_address_gives_the_same_rows_as_the_pool(tmp_path, caps
     assert f"on Dask({address})" in capsys.readouterr().err
 
 
-def test_videos_come_back_to_the_sweeps_folder_as_bytes(tmp_path, capsys):
+def test_videos_come_back_to_the_sweeps_folder_as_bytes(tmp_path, capsys, monkeypatch):
     """The workers write each MP4 in a folder of their own and return its bytes: on a Dask cluster too, the
-    videos land in --out, identical to the pool's, and no worker-side file is left."""
-    before = set(Path(os.environ.get("TMPDIR", "/tmp")).glob("qfree-video-*"))
+    videos land in --out, identical to the pool's, and no worker-side file is left (in a temporary folder of
+    this test's own, which the pool's forked workers and the cluster's spawned ones both use: the shared one
+    holds other tests' sweeps' folders while they run)."""
+    private = tmp_path / "tmp"
+    private.mkdir()
+    monkeypatch.setenv("TMPDIR", str(private))
+    monkeypatch.setattr(tempfile, "tempdir", str(private))
     outs = []
     for engine in (["--workers", "2"], ["--cluster", "local:2"]):
         out = tmp_path / engine[1].replace(":", "")
@@ -275,7 +281,7 @@ def test_videos_come_back_to_the_sweeps_folder_as_bytes(tmp_path, capsys):
         outs.append({p.name: p.read_bytes() for p in (out / "videos").iterdir()})
     assert len(outs[0]) == 6 and all(v[4:8] == b"ftyp" for v in outs[0].values())
     assert outs[0] == outs[1]
-    assert set(Path(os.environ.get("TMPDIR", "/tmp")).glob("qfree-video-*")) <= before
+    assert not list(private.glob("qfree-video-*"))
     capsys.readouterr()
 
 
