@@ -21,6 +21,13 @@ its floating-point operations are the same, its heap orders entries by the same 
 keys in one order), and the values CPython computes differently from LLVM's libm (``math.hypot``,
 ``math.atan2``) come in as arrays CPython computed. The search keeps its nodes' costs in pages of 8 x 8
 points of a slice, made when it first reaches one, so memory follows the nodes reached.
+
+Written for numba's reference counts: a helper inlined into the search that takes arrays and calls a
+function compiled apart, or returns an array, costs an atomic increment and decrement of each array's count
+at every call (perf found those half of the 716 k-node bench search's time). So the mask's check is written
+out where the search and :func:`any_free` read it (:func:`point_free`, compiled apart, is called directly
+when the mask does not know), and the search grows its heap and its store itself (:func:`_grown`,
+:func:`_grown_store`) instead of taking them back from :func:`_push` and :func:`_keep`.
 """
 
 from __future__ import annotations
@@ -367,7 +374,10 @@ def any_free(edges, first, starts, filed, status, grid, mask, sx, sy, h, i0, j0,
                 k = (last + q) % n  # from the slice that held the last point asked: near points, near slices
                 if starts[k * ncell + at] == starts[k * ncell + at + 1] and status[k * ncell + at] == 0:
                     continue  # the cell is wholly out of this slice's free set
-                if free_at(edges, first, starts, filed, status, grid, mask, k, a, b, x, y):
+                v = mask[k, a, b]  # free_at written out (the module's note on reference counts)
+                if v == UNKNOWN:
+                    v = mask[k, a, b] = point_free(edges, first, starts, filed, status, grid, k, x, y)
+                if v == 1:
                     out[a, b] = True
                     last = k
                     break
@@ -387,7 +397,9 @@ def grid_distances(free, seeds_a, seeds_b, seeds_d, moves_a, moves_b, moves_w):
         if 0 <= a < ni and 0 <= b < nj and free[a, b]:
             if d0 < dist[a, b]:
                 dist[a, b] = d0
-                heap, size = _push(heap, size, d0, a, b)
+                if size + 2 > heap.shape[0]:
+                    heap = _grown(heap)
+                size = _push(heap, size, d0, a, b)
     while size:
         d, a, b = heap[0, 0], int(heap[0, 1]), int(heap[0, 2])
         size = _pop(heap, size)
@@ -404,7 +416,9 @@ def grid_distances(free, seeds_a, seeds_b, seeds_d, moves_a, moves_b, moves_w):
                 if not (free[a + sa * (abs(da) == 2), b + sb * (abs(db) == 2)] and free[a + sa, b + sb]):
                     continue
             dist[a2, b2] = d + w
-            heap, size = _push(heap, size, d + w, a2, b2)
+            if size + 2 > heap.shape[0]:
+                heap = _grown(heap)
+            size = _push(heap, size, d + w, a2, b2)
     return dist
 
 
@@ -424,15 +438,19 @@ def _move(heap, dst, src):
         heap[dst, c] = heap[src, c]
 
 
+@numba.njit(cache=True)
+def _grown(heap):
+    """The heap's rows in an array twice as long."""
+    out = np.empty((2 * heap.shape[0], heap.shape[1]))
+    out[: heap.shape[0]] = heap
+    return out
+
+
 @numba.njit(cache=True, inline="always")
 def _push(heap, size, f, g, node):
     """Adds the entry (f, g, node) to the 4-ary heap of ``size`` rows (the search's: ``node`` a number in
-    the order of the nodes' (i, j, k), exact in float64; the grid's: (d, a, b)); returns the heap (grown
-    when full) and its size."""
-    if size + 1 >= heap.shape[0]:
-        grown = np.empty((2 * heap.shape[0], 3))
-        grown[: heap.shape[0]] = heap
-        heap = grown
+    the order of the nodes' (i, j, k), exact in float64; the grid's: (d, a, b)); returns the new size. The
+    heap must have a row to spare beyond it (``size + 2 <= len(heap)``: grow it with :func:`_grown`)."""
     row = heap.shape[0] - 1  # the spare last row holds the new entry while it sifts up
     heap[row, 0], heap[row, 1], heap[row, 2] = f, g, node
     at = size
@@ -443,7 +461,7 @@ def _push(heap, size, f, g, node):
         _move(heap, at, p)
         at = p
     _move(heap, at, row)
-    return heap, size + 1
+    return size + 1
 
 
 @numba.njit(cache=True, inline="always")
@@ -504,17 +522,21 @@ def _best(pages, store, k, a, b):
     return store[page, ((a & 7) << 3) | (b & 7), 0]
 
 
+@numba.njit(cache=True)
+def _grown_store(store):
+    """The store's pages in an array twice as long."""
+    out = np.empty((2 * store.shape[0], 64, 2))
+    out[: store.shape[0]] = store
+    return out
+
+
 @numba.njit(cache=True, inline="always")
 def _keep(pages, store, used, k, a, b, g, parent):
     """Records cost g and parent for node (k, a, b): the nodes' costs live in pages of 8 x 8 points of a
-    slice, made when the search first reaches one (near nodes near in memory); returns the store (grown
-    when full) and the pages it uses."""
+    slice, made when the search first reaches one (near nodes near in memory); returns the pages the store
+    uses. The store must have a page to spare (``used < len(store)``: grow it with :func:`_grown_store`)."""
     page = pages[k, a >> 3, b >> 3]
     if page < 0:
-        if used == store.shape[0]:
-            grown = np.empty((2 * used, 64, 2))
-            grown[:used] = store
-            store = grown
         page = used
         store[page, :, 0] = np.inf
         pages[k, a >> 3, b >> 3] = page
@@ -522,7 +544,7 @@ def _keep(pages, store, used, k, a, b, g, parent):
     at = ((a & 7) << 3) | (b & 7)
     store[page, at, 0] = g
     store[page, at, 1] = parent
-    return store, used
+    return used
 
 
 @numba.njit(cache=True, inline="always")
@@ -554,15 +576,23 @@ def search(geo, mask, lattice, prims, join, goal, limits):
     used = 0
     heap = np.empty((1024, 3))
 
+    p_most = 0
+    for q in range(n):
+        p_most = max(p_most, p_start[q + 1] - p_start[q])
     a0, b0 = -i0, -j0
-    store, used = _keep(pages, store, used, k_start, a0, b0, 0.0, -1.0)
+    used = _keep(pages, store, used, k_start, a0, b0, 0.0, -1.0)
     f0 = _heuristic(euclid, togo, turnh, has_heading, a0, b0, k_start)
     m = n + 1  # a heap entry's node: (a nj + b) m + k + 1, in the order of (i, j, k); the goal's k is -1
-    heap, size = _push(heap, 0, f0, 0.0, (a0 * nj + b0) * m + k_start + 1)
+    size = _push(heap, 0, f0, 0.0, (a0 * nj + b0) * m + k_start + 1)
     best_done = inf
     last = -1
     expanded = 0
     while size:
+        # room for what this node can add: its pushes (two turns, its primitives, the goal) and its pages
+        if size + p_most + 4 > heap.shape[0]:
+            heap = _grown(heap)
+        if used + p_most + 2 > store.shape[0]:
+            store = _grown_store(store)
         g, key = heap[0, 1], int(heap[0, 2])
         size = _pop(heap, size)
         k = key % m - 1
@@ -584,9 +614,10 @@ def search(geo, mask, lattice, prims, join, goal, limits):
                 phi, kg = jphi[a, b], jkg[a, b]
             else:
                 phi, kg = centre[k], kg_centre[k]
-            if free_at(edges, first, starts, filed, status, grid, mask, kg, a, b, x, y) and _turn_free(
-                edges, first, starts, filed, status, grid, mask, a, b, x, y, k, kg, n
-            ):
+            v = mask[kg, a, b]
+            if v == UNKNOWN:
+                v = mask[kg, a, b] = point_free(edges, first, starts, filed, status, grid, kg, x, y)
+            if v == 1 and _turn_free(edges, first, starts, filed, status, grid, mask, a, b, x, y, k, kg, n):
                 clear = d <= 1e-12
                 if not clear:
                     if jseg[a, b] == UNKNOWN:
@@ -599,22 +630,28 @@ def search(geo, mask, lattice, prims, join, goal, limits):
                     if cost < best_done:
                         best_done = cost
                         last = node
-                        heap, size = _push(heap, size, cost, cost, (a0 * nj + b0) * m)
+                        size = _push(heap, size, cost, cost, (a0 * nj + b0) * m)
         for dk in (1, -1):
             k2 = (k + dk) % n
-            if free_at(edges, first, starts, filed, status, grid, mask, k2, a, b, x, y):
+            v = mask[k2, a, b]
+            if v == UNKNOWN:
+                v = mask[k2, a, b] = point_free(edges, first, starts, filed, status, grid, k2, x, y)
+            if v == 1:
                 g2 = g + step_turn
                 if g2 < _best(pages, store, k2, a, b):
-                    store, used = _keep(pages, store, used, k2, a, b, g2, node)
+                    used = _keep(pages, store, used, k2, a, b, g2, node)
                     f2 = g2 + _heuristic(euclid, togo, turnh, has_heading, a, b, k2)
-                    heap, size = _push(heap, size, f2, g2, (a * nj + b) * m + k2 + 1)
+                    size = _push(heap, size, f2, g2, (a * nj + b) * m + k2 + 1)
         for p in range(p_start[k], p_start[k + 1]):
             i2, j2 = i + p_a[p], j + p_b[p]
             a2, b2 = i2 - i0, j2 - j0
             if not (0 <= a2 < ni and 0 <= b2 < nj):
                 continue
             x2, y2 = sx + i2 * h, sy + j2 * h
-            if not free_at(edges, first, starts, filed, status, grid, mask, k, a2, b2, x2, y2):
+            v = mask[k, a2, b2]
+            if v == UNKNOWN:
+                v = mask[k, a2, b2] = point_free(edges, first, starts, filed, status, grid, k, x2, y2)
+            if v != 1:
                 continue
             g2 = g + p_cost[p]
             if g2 >= _best(pages, store, k, a2, b2):
@@ -623,9 +660,9 @@ def search(geo, mask, lattice, prims, join, goal, limits):
             if v == UNSURE:
                 v = segment_asked(k, x, y, x2, y2)
             if v == 1:
-                store, used = _keep(pages, store, used, k, a2, b2, g2, node)
+                used = _keep(pages, store, used, k, a2, b2, g2, node)
                 f2 = g2 + _heuristic(euclid, togo, turnh, has_heading, a2, b2, k)
-                heap, size = _push(heap, size, f2, g2, (a2 * nj + b2) * m + k + 1)
+                size = _push(heap, size, f2, g2, (a2 * nj + b2) * m + k + 1)
     # the chain of parents from the goal's node back to the start, then turned round
     length = 0
     at = last
