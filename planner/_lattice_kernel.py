@@ -76,9 +76,10 @@ def orient(ax, ay, bx, by, cx, cy):
 
 
 @numba.njit(cache=True)
-def file_edges(edges, estart, x0, y0, cell, cols, rows):
-    """The edges (rows x1, y1, x2, y2; slice k's from ``estart[k]``) filed by cell: (the first column of
-    each edge's box; per slice and cell, where its edges start in ``filed``; ``filed``)."""
+def file_edges(edges, estart, x0, y0, cell, cols, rows, reach):
+    """The edges (rows x1, y1, x2, y2; slice k's from ``estart[k]``) filed by cell, each in the cells within
+    ``reach`` of its box (widened a hair): (the first column of each edge's cells; per slice and cell, where
+    its edges start in ``filed``; ``filed``)."""
     n = estart.size - 1
     m = edges.shape[0]
     ncell = cols * rows
@@ -91,8 +92,8 @@ def file_edges(edges, estart, x0, y0, cell, cols, rows):
         for e in range(estart[k], estart[k + 1]):
             lo_x, hi_x = min(edges[e, 0], edges[e, 2]), max(edges[e, 0], edges[e, 2])
             lo_y, hi_y = min(edges[e, 1], edges[e, 3]), max(edges[e, 1], edges[e, 3])
-            wx = 1e-9 * (abs(lo_x) + abs(hi_x) + cell)
-            wy = 1e-9 * (abs(lo_y) + abs(hi_y) + cell)
+            wx = 1e-9 * (abs(lo_x) + abs(hi_x) + cell) + reach
+            wy = 1e-9 * (abs(lo_y) + abs(hi_y) + cell) + reach
             c0[e] = max(0, min(cols - 1, int(math.floor((lo_x - wx - x0) / cell))))
             c1[e] = max(0, min(cols - 1, int(math.floor((hi_x + wx - x0) / cell))))
             r0[e] = max(0, min(rows - 1, int(math.floor((lo_y - wy - y0) / cell))))
@@ -284,41 +285,10 @@ def free_at(edges, first, starts, filed, status, grid, mask, k, a, b, x, y):
     return v == 1
 
 
-@numba.njit(cache=True)
-def file_near(edges, reach, x0, y0, cell, cols, rows):
-    """The edges (rows x1, y1, x2, y2) filed by the cells within ``reach`` of their boxes (widened a hair):
-    (per cell, where its edges start in ``filed``; ``filed``)."""
-    ncell = cols * rows
-    m = edges.shape[0]
-    lo = np.empty((m, 4), np.int64)
-    counts = np.zeros(ncell + 1, np.int64)
-    for e in range(m):
-        lo_x, hi_x = min(edges[e, 0], edges[e, 2]), max(edges[e, 0], edges[e, 2])
-        lo_y, hi_y = min(edges[e, 1], edges[e, 3]), max(edges[e, 1], edges[e, 3])
-        wx = 1e-9 * (abs(lo_x) + abs(hi_x) + cell) + reach
-        wy = 1e-9 * (abs(lo_y) + abs(hi_y) + cell) + reach
-        lo[e, 0] = max(0, min(cols - 1, int(math.floor((lo_x - wx - x0) / cell))))
-        lo[e, 1] = max(0, min(cols - 1, int(math.floor((hi_x + wx - x0) / cell))))
-        lo[e, 2] = max(0, min(rows - 1, int(math.floor((lo_y - wy - y0) / cell))))
-        lo[e, 3] = max(0, min(rows - 1, int(math.floor((hi_y + wy - y0) / cell))))
-        for r in range(lo[e, 2], lo[e, 3] + 1):
-            for c in range(lo[e, 0], lo[e, 1] + 1):
-                counts[r * cols + c + 1] += 1
-    starts = np.cumsum(counts)
-    filed = np.empty(starts[-1], np.int32)
-    fill = starts[:-1].copy()
-    for e in range(m):
-        for r in range(lo[e, 2], lo[e, 3] + 1):
-            for c in range(lo[e, 0], lo[e, 1] + 1):
-                filed[fill[r * cols + c]] = e
-                fill[r * cols + c] += 1
-    return starts, filed
-
-
 @numba.njit(cache=True, inline="always")
 def _within(obstacles, near_starts, near_filed, reach, at, x, y):
-    """Whether an edge of the obstacles filed in cell ``at`` (:func:`file_near`) lies nearer than ``reach``
-    to (x, y)."""
+    """Whether an edge of the obstacles filed in cell ``at`` (by :func:`file_edges` within ``reach``) lies
+    nearer than ``reach`` to (x, y)."""
     r2 = reach * reach
     for q in range(near_starts[at], near_starts[at + 1]):
         e = near_filed[q]

@@ -248,7 +248,7 @@ class Slices:
             cols = math.ceil((xmax - xmin) / cell) + 3
             rows = math.ceil((ymax - ymin) / cell) + 3
             edges = np.ascontiguousarray(edges)
-            first, starts, filed = file_edges(edges, estart, x0, y0, cell, cols, rows)
+            first, starts, filed = file_edges(edges, estart, x0, y0, cell, cols, rows, 0.0)
             status = np.full(self.k_count * cols * rows, -1, np.int8)
             self._filed = (edges, first, starts, filed, status, (x0, y0, cell, cols, rows))
             cell_status(*self._filed)
@@ -258,11 +258,12 @@ class Slices:
         """The obstacles' edges filed by the cells of :meth:`filed` within :attr:`dead_reach` of them, for
         the compiled search's test of points free in no slice: (edges, starts, filed, reach)."""
         if self._near is None:
-            from planner._lattice_kernel import file_near
+            from planner._lattice_kernel import file_edges
 
             x0, y0, cell, cols, rows = self.filed()[5]
             edges = self._obstacle_edges
-            starts, filed = file_near(edges, self.dead_reach, x0, y0, cell, cols, rows)
+            one = np.array([0, len(edges)], np.int64)  # all in one "slice"
+            _, starts, filed = file_edges(edges, one, x0, y0, cell, cols, rows, float(self.dead_reach))
             self._near = (edges, starts, filed, float(self.dead_reach))
         return self._near
 
