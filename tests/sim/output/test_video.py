@@ -13,10 +13,10 @@ from sim.output.video import Mp4Writer, read_frame_count
 
 
 def frames(n: int, w: int = 64, h: int = 48) -> list[np.ndarray]:
-    """Flat colour frames, one colour each (far apart in every channel), so each decoded frame is
-    recognisable by its colour."""
-    rng = np.random.default_rng(3)
-    return [np.broadcast_to(rng.integers(20, 236, 3, dtype=np.uint8), (h, w, 3)).copy() for _ in range(n)]
+    """Flat colour frames, frame i's colour (20 + 5 i, 230 - 5 i, 40 + 4 i): each 5 levels from the next in
+    red and green, beyond the check's 4, so a frame lost or out of order shows in the colours read back."""
+    assert n <= 40
+    return [np.full((h, w, 3), (20 + 5 * i, 230 - 5 * i, 40 + 4 * i), np.uint8) for i in range(n)]
 
 
 def test_every_frame_comes_back_in_order_with_its_colour(tmp_path):
@@ -31,8 +31,8 @@ def test_every_frame_comes_back_in_order_with_its_colour(tmp_path):
     back = [np.frombuffer(b, np.uint8).reshape(48, 64, 3) for b in reader]
     assert len(back) == 40
     for want, got in zip(shown, back, strict=True):
-        # a full-range or BT.709 mix-up shifts a colour by 10 levels or more; x264 at crf 23 on a flat frame
-        # and the 8-bit round trip move it by a few
+        # x264 at crf 23 on a flat frame and the 8-bit round trip move a colour by a few levels; red and blue
+        # swapped (BGR for RGB) fails this (checked), as would a frame lost or out of order
         err = np.abs(got.astype(int).mean(axis=(0, 1)) - want[0, 0].astype(int))
         assert err.max() <= 4, (want[0, 0], got.mean(axis=(0, 1)))
 
