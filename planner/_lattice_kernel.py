@@ -27,7 +27,10 @@ function compiled apart, or returns an array, costs an atomic increment and decr
 at every call (perf found those half of the 716 k-node bench search's time). So the mask's check is written
 out where the search and :func:`any_free` read it (:func:`point_free`, compiled apart, is called directly
 when the mask does not know), and the search grows its heap and its store itself (:func:`_grown`,
-:func:`_grown_store`) instead of taking them back from :func:`_push` and :func:`_keep`.
+:func:`_grown_store`) instead of taking them back from :func:`_push` and :func:`_keep`. What counts remain
+(an inlined helper with a loop, whose increment and decrement the pruning pass cannot pair) the search
+avoids by reading every array through a :func:`_borrow`-ed view, which has no count to change: the arrays
+it owns are kept alive to its end by :func:`_alive`.
 """
 
 from __future__ import annotations
@@ -36,6 +39,28 @@ import math
 
 import numba
 import numpy as np
+from numba.core import cgutils, types
+from numba.extending import intrinsic
+
+
+@intrinsic
+def _borrow(typingctx, arr):
+    """A view of array ``arr`` with no reference count of its own (a NULL meminfo, so numba's increments
+    and decrements of it are a test and a return): valid only while the caller keeps ``arr`` alive."""
+    if not isinstance(arr, types.Array):
+        return None
+
+    def codegen(context, builder, sig, args):
+        src = context.make_array(arr)(context, builder, value=args[0])
+        view = context.make_array(arr)(context, builder)
+        view.meminfo = cgutils.get_null_value(view.meminfo.type)
+        view.parent = cgutils.get_null_value(view.parent.type)
+        view.nitems, view.itemsize, view.data = src.nitems, src.itemsize, src.data
+        view.shape, view.strides = src.shape, src.strides
+        return view._getvalue()
+
+    return arr(arr), codegen
+
 
 UNKNOWN = -1
 UNSURE = -2
@@ -526,6 +551,12 @@ def _heuristic(euclid, togo, turnh, has_heading, a, b, k):
     return drive + turnh[k] if has_heading else drive
 
 
+@numba.njit(cache=True, inline="never")
+def _alive(a, b, c, d):
+    """Nothing: a use of the arrays behind :func:`search`'s borrowed views, so they live to its end."""
+    return a.size + b.size + c.size + d.size
+
+
 @numba.njit(cache=True)
 def search(geo, mask, lattice, prims, join, goal, limits):
     """A* on the lattice, as :func:`planner.rotation._search` describes it: (nodes expanded, the goal's cost
@@ -538,13 +569,24 @@ def search(geo, mask, lattice, prims, join, goal, limits):
     n, ni, nj = mask.shape
     inf = np.inf
     edges, first, starts, filed, status, grid = geo
-    seen = np.zeros(edges.shape[0] + 1, np.int64)
+    # every array read through a view without a count (the module's note on reference counts): the
+    # caller's live in the caller's tuples, the search's own in *_own to the end (_alive)
+    edges, first, starts = _borrow(edges), _borrow(first), _borrow(starts)
+    filed, status = _borrow(filed), _borrow(status)
+    mask, euclid, togo, turnh = _borrow(mask), _borrow(euclid), _borrow(togo), _borrow(turnh)
+    jphi, jkg, jseg, centre = _borrow(jphi), _borrow(jkg), _borrow(jseg), _borrow(centre)
+    kg_centre, end_ok = _borrow(kg_centre), _borrow(end_ok)
+    p_start, p_a, p_b, p_cost = _borrow(p_start), _borrow(p_a), _borrow(p_b), _borrow(p_cost)
+    seen_own = np.zeros(edges.shape[0] + 1, np.int64)
+    seen = _borrow(seen_own)
 
     # the best cost found to each node, and its parent there
-    pages = np.full((n, (ni + 7) >> 3, (nj + 7) >> 3), -1, np.int64)
-    store = np.empty((256, 64, 2))
+    pages_own = np.full((n, (ni + 7) >> 3, (nj + 7) >> 3), -1, np.int64)
+    store_own = np.empty((256, 64, 2))
+    pages, store = _borrow(pages_own), _borrow(store_own)
     used = 0
-    heap = np.empty((1024, 3))
+    heap_own = np.empty((1024, 3))
+    heap = _borrow(heap_own)
 
     p_most = 0
     for q in range(n):
@@ -560,9 +602,11 @@ def search(geo, mask, lattice, prims, join, goal, limits):
     while size:
         # room for what this node can add: its pushes (two turns, its primitives, the goal) and its pages
         if size + p_most + 4 > heap.shape[0]:
-            heap = _grown(heap)
+            heap_own = _grown(heap)
+            heap = _borrow(heap_own)
         if used + p_most + 2 > store.shape[0]:
-            store = _grown_store(store)
+            store_own = _grown_store(store)
+            store = _borrow(store_own)
         g, key = heap[0, 1], int(heap[0, 2])
         size = _pop(heap, size)
         k = key % m - 1
@@ -646,4 +690,5 @@ def search(geo, mask, lattice, prims, join, goal, limits):
         ka, a, b = at // (ni * nj), (at // nj) % ni, at % nj
         out[q, 0], out[q, 1], out[q, 2] = a + i0, b + j0, ka
         at = int(store[pages[ka, a >> 3, b >> 3], ((a & 7) << 3) | (b & 7), 1])
+    _alive(seen_own, pages_own, store_own, heap_own)
     return expanded, best_done, out
