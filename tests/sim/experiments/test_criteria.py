@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import io
 import re
+import shutil
 
 import pytest
 
@@ -16,7 +17,7 @@ from sim.cli import main
 from sim.experiments.grid import AGENT_ORDER, Grid
 from tests.helpers import interrupt, run_cli, wait_rows
 
-GRID = ["architectures", "--families", "u-trap,convex-sparse,enclosed", "--episodes", "1", "--max-time", "60"]
+GRID = ["architectures", "--families", "u-trap,convex-sparse,enclosed", "--episodes", "1", "--max-time", "30"]
 GRID += ["--errors", "none;no_map;blocker:1", "--knowledge", "none", "--ranges", "2", "--rays", "8"]
 GRID += ["--complications", "dynamic:3,0.3;odom:0.05", "--latencies", "0.5", "--backend", "kinematic"]
 """A small grid with every kind of cell: shared map errors, a blocker, a complication, a short lidar, a lidar
@@ -269,11 +270,12 @@ def test_the_complications_and_short_ranges_run_on_the_first_seeds_asked():
         Grid(complication_seeds=0)
 
 
-def test_localize_adds_the_localised_map_users_beside_the_others(tmp_path):
+def test_localize_adds_the_localised_map_users_beside_the_others(tmp_path, capsys):
     """``--localize``: planned+loc and hybrid+loc get their own columns (their own episodes, under every
     condition), the command line says so, the model's sentence gives the localiser's rate, and under
     ``odom:0.05`` the false-arrival row counts the episodes where the odometry agents declared wrongly. Run
-    twice, the same bytes (the filters are seeded by the episodes)."""
+    again, the same bytes: the localised episodes' rows dropped from a copy of the run and the grid resumed
+    there, they run again in fresh workers (the filters are seeded by the episodes, not by the process)."""
     out = tmp_path / "g"
     args = [
         "architectures",
@@ -298,9 +300,18 @@ def test_localize_adds_the_localised_map_users_beside_the_others(tmp_path):
         "none",
         "--backend",
         "kinematic",
+        "--max-time",
+        "60",
     ]
     assert main([*args, "--localize", "--workers", "2", "--out", str(out)]) == 0
-    assert main([*args, "--localize", "--workers", "2", "--out", str(tmp_path / "again")]) == 0
+    again = tmp_path / "again"
+    shutil.copytree(out, again)
+    lines = (again / "episodes.csv").read_text().splitlines(keepends=True)
+    kept = [line for line in lines if "+loc," not in line]
+    assert len(lines) - len(kept) == 2 * 1 * 2
+    (again / "episodes.csv").write_text("".join(kept))
+    assert main([*args, "--localize", "--workers", "2", "--out", str(again), "--resume"]) == 0
+    assert f", {len(kept) - 1} resumed)" in capsys.readouterr().err  # the other 4 ran again
     for name in ("criteria.md", "episodes.csv", "cells.csv"):
         assert (out / name).read_bytes() == (tmp_path / "again" / name).read_bytes(), name
     text = (out / "criteria.md").read_text()

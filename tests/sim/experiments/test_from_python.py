@@ -51,11 +51,12 @@ def test_architectures_from_python_writes_what_the_command_line_writes(tmp_path)
         latencies=(),
         episodes=1,
         backend="kinematic",
+        max_time=60.0,
     )
     result = architectures(grid, tmp_path / "py", workers=1)
     argv = ["architectures", "--families", "u-trap", "--errors", "none;no_map", "--knowledge", "none"]
     argv += ["--ranges", "none", "--complications", "none", "--latencies", "none", "--episodes", "1"]
-    argv += ["--rays", "none", "--no-bump", "--backend", "kinematic"]
+    argv += ["--rays", "none", "--no-bump", "--backend", "kinematic", "--max-time", "60"]
     assert main([*argv, "--workers", "1", "--out", str(tmp_path / "cli")]) == 0
     for name in ("criteria.md", "episodes.csv", "cells.csv"):
         assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name

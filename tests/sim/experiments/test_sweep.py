@@ -28,10 +28,12 @@ DONE_WHEN = ["compare", "--agents", "planned,bug2", "--family", "convex-sparse",
 DONE_WHEN += ["--seed", "3", "--no-video"]
 """The issue's sweep: 40 PyBullet episodes (``test_the_pybullet_sweep_is_byte_identical_on_every_engine``,
 ``-m slow``)."""
-ENGINES_SWEEP = [*DONE_WHEN, "--backend", "kinematic"]
-"""The same 40 episodes on the kinematic backend (5 s on two workers, against about 30 s in PyBullet): what
-the engine tests run. The engines neither know nor care which backend steps an episode; the PyBullet sweep on
-every engine is the slow test above, and PyBullet episodes through the pool with videos are
+ENGINES_SWEEP = ["compare", "--agents", "planned,bug2", "--family", "convex-sparse", "--episodes", "10"]
+ENGINES_SWEEP += ["--seed", "3", "--no-video", "--backend", "kinematic"]
+"""Its first 20 episodes (10 scenes) on the kinematic backend: what the engine tests run. The engines neither
+know nor care which backend steps an episode or how many there are (a worker is killed, or compare itself,
+after 3 or 4 rows, with 16 or more still to run); the PyBullet sweep of 40 on every engine is the slow test
+below, and PyBullet episodes through the pool with videos are
 ``test_videos_come_back_to_the_sweeps_folder_as_bytes``'s."""
 SMALL_BASE = [
     "compare",
@@ -57,7 +59,7 @@ def reference(tmp_path_factory):
     out = tmp_path_factory.mktemp("ref")
     assert main([*ENGINES_SWEEP, "--workers", "1", "--out", str(out)]) == 0
     data = (out / "episodes.csv").read_bytes()
-    assert data.count(b"\n") == 41
+    assert data.count(b"\n") == 21
     return data
 
 
@@ -67,7 +69,7 @@ def test_the_csv_is_byte_identical_on_two_workers_and_on_a_local_dask_cluster(re
         out = tmp_path / engine[1].replace(":", "")
         assert main([*ENGINES_SWEEP, *engine, "--out", str(out)]) == 0
         assert (out / "episodes.csv").read_bytes() == reference, engine
-        assert "40 episodes run" in capsys.readouterr().err
+        assert "20 episodes run" in capsys.readouterr().err
 
 
 @shares_reference
@@ -95,15 +97,15 @@ def test_compare_killed_outright_resumes_to_the_same_csv_and_leaves_no_worker(re
     _, alive = psutil.wait_procs(workers, timeout=10)
     assert not alive, "a pool worker outlived the sweep that started it"
     kept = rows_in(out / "episodes.csv")
-    assert 4 <= kept < 40
+    assert 4 <= kept < 20
     assert not (out / "summary.md").exists()  # the sweep did not finish: no summary of it
     p = run_cli(*ENGINES_SWEEP, "--workers", "2", "--out", str(out), "--resume")
     _, err = p.communicate(timeout=300)
     assert p.returncode == 0, err
-    assert f"{40 - kept} episodes run" in err and f"{kept} resumed" in err
+    assert f"{20 - kept} episodes run" in err and f"{kept} resumed" in err
     assert (out / "episodes.csv").read_bytes() == reference
     keys = [tuple(r[:5]) for r in csv.reader(io.StringIO((out / "episodes.csv").read_text()))][1:]
-    assert len(keys) == len(set(keys)) == 40
+    assert len(keys) == len(set(keys)) == 20
 
 
 @pytest.mark.slow
