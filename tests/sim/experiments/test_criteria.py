@@ -192,21 +192,26 @@ def test_the_latency_sweep_and_thinking_rows_exist(grid):
     assert late and all(float(r["think_p50"]) >= 0.5 for r in late)
 
 
-def test_an_interrupted_grid_resumes_to_the_same_files(tmp_path):
-    """Every kind of cell of the module's grid, on one family (a third of its episodes): interrupted after 5
-    episodes and resumed, the files of the uninterrupted run, byte for byte."""
-    one = list(GRID)
-    one[one.index("--families") + 1] = "u-trap"
-    uninterrupted = tmp_path / "u"
-    assert main([*one, "--workers", "2", "--out", str(uninterrupted)]) == 0
+@shares_grid
+def test_an_interrupted_grid_resumes_to_the_same_files(grid, tmp_path):
+    """The module's grid with every sixth episode's row dropped (cells of every kind among them), resumed,
+    interrupted after 5 of those ran (the stale criteria.md gone, none written) and resumed again: the files
+    of the uninterrupted run, byte for byte."""
     out = tmp_path / "o"
-    p = run_cli(*one, "--workers", "2", "--out", str(out))
-    wait_rows(out / "episodes.csv", 5, p, timeout=300)
+    shutil.copytree(grid, out)
+    lines = (out / "episodes.csv").read_text().splitlines(keepends=True)
+    kept = [lines[0]] + [line for k, line in enumerate(lines[1:]) if k % 6 != 5]
+    (out / "episodes.csv").write_text("".join(kept))
+    dropped = [next(csv.reader([line])) for k, line in enumerate(lines[1:]) if k % 6 == 5]
+    assert {r[1] for r in dropped} == {"u-trap", "convex-sparse", "enclosed"}
+    assert len({r[4] for r in dropped}) >= 3 and len(dropped) >= 20  # map errors and complications
+    p = run_cli(*GRID, "--workers", "2", "--out", str(out), "--resume")
+    wait_rows(out / "episodes.csv", len(kept) - 1 + 5, p, timeout=300)
     interrupt(p)
     assert not (out / "criteria.md").exists()
-    assert main([*one, "--workers", "2", "--out", str(out), "--resume"]) == 0
+    assert main([*GRID, "--workers", "2", "--out", str(out), "--resume"]) == 0
     for name in ("episodes.csv", "cells.csv", "criteria.md"):
-        assert (out / name).read_bytes() == (uninterrupted / name).read_bytes(), name
+        assert (out / name).read_bytes() == (grid / name).read_bytes(), name
 
 
 @shares_grid

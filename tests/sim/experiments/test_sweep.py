@@ -121,21 +121,21 @@ def test_the_pybullet_sweep_is_byte_identical_on_every_engine(tmp_path, capsys):
     assert outs[0].count(b"\n") == 41 and outs[1] == outs[0] and outs[2] == outs[0]
 
 
+@shares_reference
 @pytest.mark.parametrize("group", [False, True], ids=["to-compare", "to-its-process-group"])
-def test_an_interrupted_sweep_keeps_its_rows_in_one_line_and_resumes(tmp_path, group):
+def test_an_interrupted_sweep_keeps_its_rows_in_one_line_and_resumes(reference, tmp_path, group):
     """Ctrl-C (SIGINT to compare alone, or to its whole process group as a terminal sends it): exit 130 with
     one line, no traceback, the finished rows kept, no summary, no worker left; --resume then gives the
-    uninterrupted sweep's CSV."""
-    argv = ["compare", "--agents", "planned,bug2", "--family", "convex-sparse", "--episodes", "5"]
-    argv += ["--seed", "7", "--no-video", "--workers", "2"]
+    uninterrupted sweep's CSV (PyBullet workers signalled with their group: tests/sim/test_hardening.py's
+    parallel check)."""
+    argv = [*ENGINES_SWEEP, "--workers", "2"]
     out = tmp_path / "o"
     p = run_cli(*argv, "--out", str(out), start_new_session=group)
     wait_rows(out / "episodes.csv", 2, p)
     interrupt(p, group)
-    assert 2 <= rows_in(out / "episodes.csv") < 10 and not (out / "summary.md").exists()
+    assert 2 <= rows_in(out / "episodes.csv") < 20 and not (out / "summary.md").exists()
     assert main([*argv, "--out", str(out), "--resume"]) == 0
-    assert main([*argv, "--out", str(tmp_path / "whole")]) == 0
-    assert (out / "episodes.csv").read_bytes() == (tmp_path / "whole" / "episodes.csv").read_bytes()
+    assert (out / "episodes.csv").read_bytes() == reference
 
 
 def test_an_architectures_episode_that_fails_twice_is_an_error_row_left_out_of_every_rate(
