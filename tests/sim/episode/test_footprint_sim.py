@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import json
 import math
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -20,6 +22,7 @@ from sim.episode.config import EpisodeConfig
 from sim.episode.loop import run_episode
 from sim.proofs.clearance import footprint_clearances
 from sim.world.robot import EMPTY_ARENA, Robot, RobotConfig, steady_state_twist
+from tests.helpers import ROOT
 from tests.helpers import run_cli as _popen
 from tests.scenegen import RECT, two_bends, two_rooms
 
@@ -34,6 +37,18 @@ NOTCHED = [
     (-0.15, 0.15),
 ]
 """A concave footprint: the rectangle with a notch in its left side."""
+
+
+LOADED = (
+    "import sys\n"
+    "from sim.cli import main\n"
+    "code = main(sys.argv[1:])\n"
+    "names = ('numba', 'planner._lattice_kernel', 'planner._minkowski_kernel')\n"
+    "heavy = [m for m in names if m in sys.modules]\n"
+    "print('loaded:', ', '.join(heavy) or 'none', file=sys.stderr)\n"
+    "sys.exit(code)\n"
+)
+"""``qfree ARGV`` in this interpreter, then which of the compiled kernels (and numba) it loaded, on stderr."""
 
 
 def run_cli(argv) -> tuple[int, str, str]:
@@ -176,14 +191,18 @@ def test_a_corridor_with_two_bends_is_driven_with_every_proof_holding():
     assert r.agent_stats["plan_how"] == "slices" and r.agent_stats["max_lateral_m"] < scene.margin
 
 
-def test_a_corridor_narrower_than_the_inscribed_disc_is_no_path_exit_3_within_a_second(tmp_path):
+def test_a_corridor_narrower_than_the_inscribed_disc_is_no_path_exit_3_without_the_lattice(tmp_path):
+    """The inscribed disc's proof decides: ``plan`` and ``run`` exit 3 and never load the lattice's kernel
+    or numba (no slices built, nothing compiled: the answer costs the disc planner's query; its time is
+    the bench's to measure, not a test's)."""
     path = tmp_path / "narrow.json"
     path.write_text(json.dumps(with_footprint(two_rooms(0.28), RECT)))
     for argv in (["plan", str(path)], ["run", str(path), "--no-video", "--out", str(tmp_path / "o")]):
-        t0 = time.perf_counter()
-        code, stdout, err = run_cli(argv)
-        # a subprocess: its interpreter start and imports are in the time
-        assert code == 3 and time.perf_counter() - t0 < 1.0 + 2.5 * (argv[0] == "run"), (argv, err)
+        proc = subprocess.run(
+            [sys.executable, "-c", LOADED, *argv], capture_output=True, text=True, cwd=ROOT, timeout=600
+        )
+        assert proc.returncode == 3, (argv, proc.stderr)
+        assert proc.stderr.splitlines()[-1] == "loaded: none", (argv, proc.stderr)
     report = json.loads((tmp_path / "o" / "rooms_0.28.json").read_text())
     assert report["status"] == "no_path" and report["outcome"] == "no_path"
     assert report["robot"]["plan"]["how"] == "inscribed_disc"
