@@ -303,6 +303,7 @@ def test_architectures_runs_exactly_the_cells_its_flags_ask_for(tmp_path, capsys
     argv = ["architectures", "--out", str(tmp_path), "--families", "convex-sparse", "--errors", "none"]
     argv += ["--episodes", "1", "--knowledge", "none", "--ranges", "none", "--complications", "none"]
     argv += ["--rays", "none", "--no-bump"]
+    argv += ["--max-time", "60"]  # the kinds of cells are the point, not how long an episode may last
     assert main([*argv, "--latencies", "none", "--backend", "kinematic", "--workers", "1"]) == 0
     assert "8 episodes (8 grid cells) in" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == [
