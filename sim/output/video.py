@@ -43,10 +43,11 @@ class Mp4Writer:
             macro_block_size=2,
             quality=None,
             output_params=["-crf", "23", "-preset", "ultrafast", "-tune", "animation"],
-            # ffmpeg's own messages, fatal ones only: an aborted run (interrupted, or killed) leaves it to
-            # fail on a folder or a pipe that is gone, which is not the user's concern; a frame it cannot
-            # take still raises here (its pipe breaks)
-            ffmpeg_log_level="fatal",
+            # none of ffmpeg's own messages (it runs in a process group of its own and writes to our
+            # stderr): a run interrupted or killed mid-frame (a sweep's worker is stopped with SIGKILL)
+            # leaves it a torn last frame, which ffmpeg 9 reports at its "fatal" level ("Decode error rate
+            # 1 exceeds maximum") after the command's own one line; a pipe that breaks still raises here
+            ffmpeg_log_level="quiet",
         )
         self._gen.send(None)
         w, h = size

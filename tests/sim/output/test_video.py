@@ -1,8 +1,11 @@
 """The MP4 writer: frames converted to yuv420p by OpenCV keep their colours (BT.601 limited range, as ffmpeg
-decodes them), every frame written is in the file, in order, and a pipe that breaks under the writer thread
-is raised in the caller's thread, never lost."""
+decodes them), every frame written is in the file, in order, a pipe that breaks under the writer thread is
+raised in the caller's thread, never lost, and an encoder a killed process left mid-frame says nothing."""
 
 from __future__ import annotations
+
+import subprocess
+import sys
 
 import imageio_ffmpeg
 import numpy as np
@@ -59,3 +62,27 @@ def test_an_encoder_that_dies_is_raised_by_the_next_write_or_by_close(tmp_path):
             video.write(big)
         video.close()
     video.abort()  # after the error: nothing left to stop, and no second error
+
+
+TORN = """
+import os, sys
+from sim.output.video import Mp4Writer
+video = Mp4Writer(sys.argv[1], (64, 48), 10)
+video._finish()  # the writer thread stopped, nothing sent
+ffmpeg = video._gen.gi_frame.f_locals["p"]  # imageio-ffmpeg's Popen of the encoder
+ffmpeg.stdin.write(bytes(1000))  # 1000 bytes of the first frame's 4608
+ffmpeg.stdin.flush()
+os._exit(0)  # killed mid-frame, as a sweep stops a worker
+"""
+
+
+def test_an_encoder_left_a_torn_frame_by_a_killed_process_prints_nothing(tmp_path):
+    """A sweep's worker stopped with SIGKILL while its writer thread is in its first frame: its encoder, in
+    a process group of its own, reads a torn frame and ends; nothing of it reaches the terminal, where the
+    command's one line is (ffmpeg 9 says "Decode error rate 1 exceeds maximum 0.666667" at its "fatal"
+    level: this test failed with that level). The run reads stderr to its end, so it waits for the encoder,
+    which holds it too."""
+    out = subprocess.run(
+        [sys.executable, "-c", TORN, str(tmp_path / "v.mp4")], capture_output=True, text=True, timeout=60
+    )
+    assert out.returncode == 0 and out.stderr == "", out.stderr
