@@ -46,7 +46,8 @@ from numba.extending import intrinsic
 @intrinsic
 def _borrow(typingctx, arr):
     """A view of array ``arr`` with no reference count of its own (a NULL meminfo, so numba's increments
-    and decrements of it are a test and a return): valid only while the caller keeps ``arr`` alive."""
+    and decrements of it are a test and a return): valid only while the caller keeps ``arr`` alive, and
+    never to be returned to Python (it would not own its data)."""
     if not isinstance(arr, types.Array):
         return None
 
