@@ -48,7 +48,8 @@ LOADED = (
     "print('loaded:', ', '.join(heavy) or 'none', file=sys.stderr)\n"
     "sys.exit(code)\n"
 )
-"""``qfree ARGV`` in this interpreter, then which of the compiled kernels (and numba) it loaded, on stderr."""
+"""For ``python -c LOADED ARGV``: ``qfree ARGV`` in that interpreter, then which of the compiled kernels
+(and numba) it loaded, as its last line on stderr."""
 
 
 def run_cli(argv) -> tuple[int, str, str]:
