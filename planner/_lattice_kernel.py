@@ -22,6 +22,14 @@ keys in one order), and the values CPython computes differently from LLVM's libm
 ``math.atan2``) come in as arrays CPython computed. The search keeps its nodes' costs in pages of 8 x 8
 points of a slice, made when it first reaches one, so memory follows the nodes reached.
 
+Its queue is a bucket queue in front of a 4-ary heap (the 716 k-node bench search pushes 2.7 M entries, and
+a heap of them all spent its pops in cache misses): the heap holds the entries of the current bucket, a
+span of keys ``width`` wide, and any key below it (a heuristic that is not consistent gives those); an
+entry beyond waits unsorted in its bucket's chunks until the heap runs dry and its bucket comes up. The
+buckets' keys are ordered (the bucket is the floor of a rounded quotient, monotone in the key), so the
+pops are the heap's own, in the same order. The last bucket is an overflow for keys beyond the others:
+when only it is left, its entries are filed again from its least key on.
+
 Written for numba's reference counts: a helper inlined into the search that takes arrays and calls a
 function compiled apart, or returns an array, costs an atomic increment and decrement of each array's count
 at every call (perf found those half of the 716 k-node bench search's time). So the mask's check is written
@@ -484,6 +492,94 @@ def _pop(heap, size):
     return size
 
 
+CHUNK = 32
+"""Entries in a chunk of the search's bucket queue."""
+
+
+@numba.njit(cache=True)
+def _grown_pool(pool):
+    """The queue's chunks in an array twice as long."""
+    out = np.empty((2 * pool.shape[0], pool.shape[1], 3))
+    out[: pool.shape[0]] = pool
+    return out
+
+
+@numba.njit(cache=True, inline="always")
+def _slot(f, base, width, cur, buckets):
+    """The bucket of key f: ``cur``, the heap's, when f is not beyond the current bucket (a key below it
+    comes from a heuristic that is not consistent), the last, the overflow's, when f is beyond the others.
+    The floor of a rounded quotient is monotone in f, so a bucket's keys are all below the next one's."""
+    t = (f - base) / width
+    if t < cur + 1:
+        return cur
+    if t >= buckets - 1:
+        return buckets - 1
+    return int(t)
+
+
+@numba.njit(cache=True, inline="always")
+def _file(pool, heads, top, free_c, b, f, g, node):
+    """Files the entry (f, g, node) in bucket b, unsorted, in the chunk at the head of its list (a new
+    one when that is full: a freed chunk, else the pool's next); returns (top, free_c). A chunk's row
+    ``CHUNK`` holds its fill and the chunk after it (-1: none); the pool must have a chunk to spare
+    beyond ``top``."""
+    c = heads[b]
+    if c < 0 or pool[c, CHUNK, 0] == CHUNK:
+        if free_c >= 0:
+            fresh = free_c
+            free_c = int(pool[fresh, CHUNK, 1])
+        else:
+            fresh = top
+            top += 1
+        pool[fresh, CHUNK, 0] = 0.0
+        pool[fresh, CHUNK, 1] = c
+        heads[b] = fresh
+        c = fresh
+    at = int(pool[c, CHUNK, 0])
+    pool[c, at, 0], pool[c, at, 1], pool[c, at, 2] = f, g, node
+    pool[c, CHUNK, 0] = at + 1
+    return top, free_c
+
+
+@numba.njit(cache=True, inline="always")
+def _unload(heap, size, pool, free_c, c):
+    """Pushes chunk c's entries onto the heap (which must have ``CHUNK`` rows to spare) and frees the
+    chunk; returns (size, free_c, the chunk after c)."""
+    for r in range(int(pool[c, CHUNK, 0])):
+        size = _push(heap, size, pool[c, r, 0], pool[c, r, 1], pool[c, r, 2])
+    after = int(pool[c, CHUNK, 1])
+    pool[c, CHUNK, 1] = free_c
+    return size, c, after
+
+
+@numba.njit(cache=True, inline="always")
+def _refile(heap, size, pool, heads, top, free_c, c, base, width, cur, buckets):
+    """Files chunk c's entries again, by ``base`` (onto the heap, which must have ``CHUNK`` rows to
+    spare, or into their buckets: the pool must have ``CHUNK`` chunks to spare), then frees it; returns
+    (size, top, free_c, the chunk after c)."""
+    for r in range(int(pool[c, CHUNK, 0])):
+        f, g, node = pool[c, r, 0], pool[c, r, 1], pool[c, r, 2]
+        b = _slot(f, base, width, cur, buckets)
+        if b == cur:
+            size = _push(heap, size, f, g, node)
+        else:
+            top, free_c = _file(pool, heads, top, free_c, b, f, g, node)
+    after = int(pool[c, CHUNK, 1])
+    pool[c, CHUNK, 1] = free_c
+    return size, top, c, after
+
+
+@numba.njit(cache=True, inline="always")
+def _least(pool, c):
+    """The least key in the chunks from c on."""
+    least = np.inf
+    while c >= 0:
+        for r in range(int(pool[c, CHUNK, 0])):
+            least = min(least, pool[c, r, 0])
+        c = int(pool[c, CHUNK, 1])
+    return least
+
+
 @numba.njit(cache=True)
 def _wrap(a):
     return (a + math.pi) % (2 * math.pi) - math.pi
@@ -553,9 +649,9 @@ def _heuristic(euclid, togo, turnh, has_heading, a, b, k):
 
 
 @numba.njit(cache=True, inline="never")
-def _alive(a, b, c, d):
+def _alive(a, b, c, d, e, f):
     """Nothing: a use of the arrays behind :func:`search`'s borrowed views, so they live to its end."""
-    return a.size + b.size + c.size + d.size
+    return a.size + b.size + c.size + d.size + e.size + f.size
 
 
 @numba.njit(cache=True)
@@ -566,7 +662,7 @@ def search(geo, mask, lattice, prims, join, goal, limits):
     p_start, p_a, p_b, p_cost = prims
     euclid, togo, turnh, jphi, jkg, jseg, centre, kg_centre, end_ok = join
     gx, gy, has_heading, heading = goal
-    join_range, turn_cost, max_nodes = limits
+    join_range, turn_cost, max_nodes, buckets, width = limits
     n, ni, nj = mask.shape
     inf = np.inf
     edges, first, starts, filed, status, grid = geo
@@ -586,8 +682,14 @@ def search(geo, mask, lattice, prims, join, goal, limits):
     store_own = np.empty((256, 64, 2))
     pages, store = _borrow(pages_own), _borrow(store_own)
     used = 0
+    # the queue: the heap holds the current bucket's entries, the buckets beyond wait in the pool's chunks
     heap_own = np.empty((1024, 3))
     heap = _borrow(heap_own)
+    pool_own = np.empty((256, CHUNK + 1, 3))
+    pool = _borrow(pool_own)
+    heads_own = np.full(buckets, -1, np.int64)
+    heads = _borrow(heads_own)
+    top, free_c, cur = 0, -1, 0
 
     p_most = 0
     for q in range(n):
@@ -597,11 +699,46 @@ def search(geo, mask, lattice, prims, join, goal, limits):
     f0 = _heuristic(euclid, togo, turnh, has_heading, a0, b0, k_start)
     m = n + 1  # a heap entry's node: (a nj + b) m + k + 1, in the order of (i, j, k); the goal's k is -1
     size = _push(heap, 0, f0, 0.0, (a0 * nj + b0) * m + k_start + 1)
+    goal_key = (a0 * nj + b0) * m  # the goal's entries: at the start's point, k -1
+    base = f0  # the keys' origin of the buckets
     best_done = inf
     last = -1
     expanded = 0
-    while size:
-        # room for what this node can add: its pushes (two turns, its primitives, the goal) and its pages
+    while True:
+        while size == 0 and cur < buckets - 1:
+            cur += 1
+            if cur == buckets - 1:
+                # only the overflow is left: its entries filed again, from its least key on
+                c = heads[cur]
+                if c < 0:
+                    break
+                heads[cur] = -1
+                base, cur = _least(pool, c), 0
+                while c >= 0:
+                    if size + CHUNK + 2 > heap.shape[0]:
+                        heap_own = _grown(heap)
+                        heap = _borrow(heap_own)
+                    if top + CHUNK + 1 > pool.shape[0]:
+                        pool_own = _grown_pool(pool)
+                        pool = _borrow(pool_own)
+                    size, top, free_c, c = _refile(
+                        heap, size, pool, heads, top, free_c, c, base, width, cur, buckets
+                    )
+                continue
+            c = heads[cur]
+            heads[cur] = -1
+            while c >= 0:
+                if size + CHUNK + 2 > heap.shape[0]:
+                    heap_own = _grown(heap)
+                    heap = _borrow(heap_own)
+                size, free_c, c = _unload(heap, size, pool, free_c, c)
+        if size == 0:
+            break
+        # room for what this node can add: its pushes (two turns, its primitives, the goal), its chunks and
+        # its pages
+        if top + p_most + 4 > pool.shape[0]:
+            pool_own = _grown_pool(pool)
+            pool = _borrow(pool_own)
         if size + p_most + 4 > heap.shape[0]:
             heap_own = _grown(heap)
             heap = _borrow(heap_own)
@@ -645,7 +782,11 @@ def search(geo, mask, lattice, prims, join, goal, limits):
                     if cost < best_done:
                         best_done = cost
                         last = node
-                        size = _push(heap, size, cost, cost, (a0 * nj + b0) * m)
+                        slot = _slot(cost, base, width, cur, buckets)
+                        if slot == cur:
+                            size = _push(heap, size, cost, cost, goal_key)
+                        else:
+                            top, free_c = _file(pool, heads, top, free_c, slot, cost, cost, goal_key)
         for dk in (1, -1):
             k2 = (k + dk) % n
             v = mask[k2, a, b]
@@ -656,7 +797,11 @@ def search(geo, mask, lattice, prims, join, goal, limits):
                 if g2 < _best(pages, store, k2, a, b):
                     used = _keep(pages, store, used, k2, a, b, g2, node)
                     f2 = g2 + _heuristic(euclid, togo, turnh, has_heading, a, b, k2)
-                    size = _push(heap, size, f2, g2, (a * nj + b) * m + k2 + 1)
+                    slot = _slot(f2, base, width, cur, buckets)
+                    if slot == cur:
+                        size = _push(heap, size, f2, g2, (a * nj + b) * m + k2 + 1)
+                    else:
+                        top, free_c = _file(pool, heads, top, free_c, slot, f2, g2, (a * nj + b) * m + k2 + 1)
         for p in range(p_start[k], p_start[k + 1]):
             i2, j2 = i + p_a[p], j + p_b[p]
             a2, b2 = i2 - i0, j2 - j0
@@ -677,7 +822,11 @@ def search(geo, mask, lattice, prims, join, goal, limits):
             if v == 1:
                 used = _keep(pages, store, used, k, a2, b2, g2, node)
                 f2 = g2 + _heuristic(euclid, togo, turnh, has_heading, a2, b2, k)
-                size = _push(heap, size, f2, g2, (a2 * nj + b2) * m + k + 1)
+                slot = _slot(f2, base, width, cur, buckets)
+                if slot == cur:
+                    size = _push(heap, size, f2, g2, (a2 * nj + b2) * m + k + 1)
+                else:
+                    top, free_c = _file(pool, heads, top, free_c, slot, f2, g2, (a2 * nj + b2) * m + k + 1)
     # the chain of parents from the goal's node back to the start, then turned round
     length = 0
     at = last
@@ -691,5 +840,5 @@ def search(geo, mask, lattice, prims, join, goal, limits):
         ka, a, b = at // (ni * nj), (at // nj) % ni, at % nj
         out[q, 0], out[q, 1], out[q, 2] = a + i0, b + j0, ka
         at = int(store[pages[ka, a >> 3, b >> 3], ((a & 7) << 3) | (b & 7), 1])
-    _alive(seen_own, pages_own, store_own, heap_own)
+    _alive(seen_own, pages_own, store_own, heap_own, pool_own, heads_own)
     return expanded, best_done, out

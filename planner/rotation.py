@@ -70,6 +70,10 @@ FILING_CELLS = 128
 """The compiled search files the free sets' edges in cells of 1/128 of the bounds' longer side."""
 MAX_NODES = 2_000_000
 """The lattice search gives up (no path at this resolution, said so) past this many expanded nodes."""
+QUEUE_BUCKETS = 1 << 15
+"""Buckets of the lattice search's queue (the last an overflow, filed again when the search reaches it)."""
+BUCKET_WIDTH = 1 / 32
+"""Keys a bucket of the queue spans [lattice spacings]."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -496,7 +500,7 @@ def _search(slices: Slices, start, goal, goal_heading, h: float):
             (p_start, p_a, p_b, p_cost),
             (euclid, togo, turnh, jphi, jkg, jseg, centre, kg_centre, end_ok),
             (float(gx), float(gy), goal_heading is not None, float(goal_heading or 0.0)),
-            (JOIN_RANGE, TURN_COST, MAX_NODES),
+            (JOIN_RANGE, TURN_COST, MAX_NODES, QUEUE_BUCKETS, BUCKET_WIDTH * h),
         )
         if cost == math.inf:
             return None, (math.inf, 0.0), expanded, time.perf_counter() - t0

@@ -99,6 +99,22 @@ def test_a_search_stopped_at_its_node_limit_stops_where_the_python_one_does(monk
     assert got[0] is None and want[0] is None and got[2] == want[2] == 21
 
 
+@pytest.mark.parametrize(("buckets", "width"), [(1, 1 / 32), (2, 1 / 32), (3, 1.0), (7, 1 / 256)])
+def test_the_queue_pops_in_the_python_heaps_order_whatever_its_buckets(monkeypatch, buckets, width):
+    """One bucket is a plain heap; two put every entry beyond the current bucket in the overflow, filed
+    again each time the heap runs dry; three and seven, wide and narrow, go through the overflow too (a
+    refiling that loses every other entry fails all three). Each search is the Python one, node for
+    node."""
+    monkeypatch.setattr(rotation, "QUEUE_BUCKETS", buckets)
+    monkeypatch.setattr(rotation, "BUCKET_WIDTH", width)
+    scene = parse_scene(two_rooms(0.7))
+    sl = Slices(scene, RECT, 36)
+    args = (sl, scene.start, scene.goal[:2], math.pi / 2, rotation.RESOLUTION)
+    got, want = rotation._search(*args), lattice_reference.search(*args)
+    assert got[2] == want[2] and got[1] == want[1]
+    assert [m.to_dict() for m in got[0]] == [m.to_dict() for m in want[0]]
+
+
 def star_world(seed: int) -> dict:
     """Star-shaped obstacles (concave, acute tips) in a 12 m box, the rectangle's margin 5 cm."""
     d = random_polygons(seed, count=9, star=True).to_dict()  # in a 100 m box: scaled to 12 m
