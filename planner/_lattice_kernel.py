@@ -649,9 +649,9 @@ def _heuristic(euclid, togo, turnh, has_heading, a, b, k):
 
 
 @numba.njit(cache=True, inline="never")
-def _alive(a, b, c, d, e, f):
+def _alive(a, b, c, d, e, f, g):
     """Nothing: a use of the arrays behind :func:`search`'s borrowed views, so they live to its end."""
-    return a.size + b.size + c.size + d.size + e.size + f.size
+    return a.size + b.size + c.size + d.size + e.size + f.size + g.size
 
 
 @numba.njit(cache=True)
@@ -694,6 +694,8 @@ def search(geo, mask, lattice, prims, join, goal, limits):
     p_most = 0
     for q in range(n):
         p_most = max(p_most, p_start[q + 1] - p_start[q])
+    succ_own = np.empty((p_most + 3, 3))
+    succ = _borrow(succ_own)
     a0, b0 = -i0, -j0
     used = _keep(pages, store, used, k_start, a0, b0, 0.0, -1.0)
     f0 = _heuristic(euclid, togo, turnh, has_heading, a0, b0, k_start)
@@ -759,6 +761,7 @@ def search(geo, mask, lattice, prims, join, goal, limits):
         if expanded > max_nodes:
             break
         x, y = sx + i * h, sy + j * h
+        ns = 0  # the entries this node adds, in succ
         # the goal, straight from here after a turn to its direction
         d = euclid[a, b]
         if d <= join_range:
@@ -782,11 +785,8 @@ def search(geo, mask, lattice, prims, join, goal, limits):
                     if cost < best_done:
                         best_done = cost
                         last = node
-                        slot = _slot(cost, base, width, cur, buckets)
-                        if slot == cur:
-                            size = _push(heap, size, cost, cost, goal_key)
-                        else:
-                            top, free_c = _file(pool, heads, top, free_c, slot, cost, cost, goal_key)
+                        succ[ns, 0], succ[ns, 1], succ[ns, 2] = cost, cost, goal_key
+                        ns += 1
         for dk in (1, -1):
             k2 = (k + dk) % n
             v = mask[k2, a, b]
@@ -797,11 +797,8 @@ def search(geo, mask, lattice, prims, join, goal, limits):
                 if g2 < _best(pages, store, k2, a, b):
                     used = _keep(pages, store, used, k2, a, b, g2, node)
                     f2 = g2 + _heuristic(euclid, togo, turnh, has_heading, a, b, k2)
-                    slot = _slot(f2, base, width, cur, buckets)
-                    if slot == cur:
-                        size = _push(heap, size, f2, g2, (a * nj + b) * m + k2 + 1)
-                    else:
-                        top, free_c = _file(pool, heads, top, free_c, slot, f2, g2, (a * nj + b) * m + k2 + 1)
+                    succ[ns, 0], succ[ns, 1], succ[ns, 2] = f2, g2, (a * nj + b) * m + k2 + 1
+                    ns += 1
         for p in range(p_start[k], p_start[k + 1]):
             i2, j2 = i + p_a[p], j + p_b[p]
             a2, b2 = i2 - i0, j2 - j0
@@ -822,11 +819,16 @@ def search(geo, mask, lattice, prims, join, goal, limits):
             if v == 1:
                 used = _keep(pages, store, used, k, a2, b2, g2, node)
                 f2 = g2 + _heuristic(euclid, togo, turnh, has_heading, a2, b2, k)
-                slot = _slot(f2, base, width, cur, buckets)
-                if slot == cur:
-                    size = _push(heap, size, f2, g2, (a2 * nj + b2) * m + k + 1)
-                else:
-                    top, free_c = _file(pool, heads, top, free_c, slot, f2, g2, (a2 * nj + b2) * m + k + 1)
+                succ[ns, 0], succ[ns, 1], succ[ns, 2] = f2, g2, (a2 * nj + b2) * m + k + 1
+                ns += 1
+        # into the queue: this node's bucket's onto the heap, the rest into their buckets
+        for q in range(ns):
+            f2, g2, entry = succ[q, 0], succ[q, 1], succ[q, 2]
+            slot = _slot(f2, base, width, cur, buckets)
+            if slot == cur:
+                size = _push(heap, size, f2, g2, entry)
+            else:
+                top, free_c = _file(pool, heads, top, free_c, slot, f2, g2, entry)
     # the chain of parents from the goal's node back to the start, then turned round
     length = 0
     at = last
@@ -840,5 +842,5 @@ def search(geo, mask, lattice, prims, join, goal, limits):
         ka, a, b = at // (ni * nj), (at // nj) % ni, at % nj
         out[q, 0], out[q, 1], out[q, 2] = a + i0, b + j0, ka
         at = int(store[pages[ka, a >> 3, b >> 3], ((a & 7) << 3) | (b & 7), 1])
-    _alive(seen_own, pages_own, store_own, heap_own, pool_own, heads_own)
+    _alive(seen_own, pages_own, store_own, heap_own, pool_own, heads_own, succ_own)
     return expanded, best_done, out
