@@ -27,8 +27,10 @@ a heap of them all spent its pops in cache misses): the heap holds the entries o
 span of keys ``width`` wide, and any key below it (a heuristic that is not consistent gives those); an
 entry beyond waits unsorted in its bucket's chunks until the heap runs dry and its bucket comes up. The
 buckets' keys are ordered (the bucket is the floor of a rounded quotient, monotone in the key), so the
-pops are the heap's own, in the same order. The last bucket is an overflow for keys beyond the others:
-when only it is left, its entries are filed again from its least key on.
+pops are the heap's own, in the same order. An entry whose node a cheaper way has reached since it was
+filed is dropped when its bucket comes up, not pushed (the search would pop it and pass it by: 45 % of the
+bench search's pops were such). The last bucket is an overflow for keys beyond the others: when only it is
+left, its entries are filed again from its least key on.
 
 Written for numba's reference counts: a helper inlined into the search that takes arrays and calls a
 function compiled apart, or returns an array, costs an atomic increment and decrement of each array's count
@@ -542,11 +544,16 @@ def _file(pool, heads, top, free_c, b, f, g, node):
 
 
 @numba.njit(cache=True, inline="always")
-def _unload(heap, size, pool, free_c, c):
-    """Pushes chunk c's entries onto the heap (which must have ``CHUNK`` rows to spare) and frees the
-    chunk; returns (size, free_c, the chunk after c)."""
+def _unload(heap, size, pool, free_c, c, pages, store, m, nj):
+    """Pushes chunk c's entries onto the heap (which must have ``CHUNK`` rows to spare) but those a
+    cheaper way to their node has made stale since, and frees the chunk; returns (size, free_c, the chunk
+    after c)."""
     for r in range(int(pool[c, CHUNK, 0])):
-        size = _push(heap, size, pool[c, r, 0], pool[c, r, 1], pool[c, r, 2])
+        g, key = pool[c, r, 1], int(pool[c, r, 2])
+        k = key % m - 1
+        if k >= 0 and g > _best(pages, store, k, (key // m) // nj, (key // m) % nj):
+            continue  # the search would pop it and pass it by
+        size = _push(heap, size, pool[c, r, 0], g, pool[c, r, 2])
     after = int(pool[c, CHUNK, 1])
     pool[c, CHUNK, 1] = free_c
     return size, c, after
@@ -733,7 +740,7 @@ def search(geo, mask, lattice, prims, join, goal, limits):
                 if size + CHUNK + 2 > heap.shape[0]:
                     heap_own = _grown(heap)
                     heap = _borrow(heap_own)
-                size, free_c, c = _unload(heap, size, pool, free_c, c)
+                size, free_c, c = _unload(heap, size, pool, free_c, c, pages, store, m, nj)
         if size == 0:
             break
         # room for what this node can add: its pushes (two turns, its primitives, the goal), its chunks and
