@@ -41,13 +41,21 @@ def convex_polygons(draw, max_vertices=10):
     return np.asarray(shapely.geometry.polygon.orient(hull, 1.0).exterior.coords)[:-1]
 
 
+def coincide(a: Polygon, b: Polygon, tol: float) -> bool:
+    """Whether two polygons that should be one up to rounding are: their boundaries, densified, within
+    ``tol`` of each other both ways. Not by an overlay: GEOS 3.14.1 found the intersection of two valid
+    convex hexagons a few ulps apart empty (their symmetric difference the sum of their areas), the case
+    kept in test_two_polygons_a_few_ulps_apart_coincide."""
+    return shapely.hausdorff_distance(a.exterior, b.exterior, densify=0.05) <= tol
+
+
 @settings(max_examples=150, deadline=None)
 @given(convex_polygons(), convex_polygons())
 def test_convex_minkowski_sum_equals_hull_of_vertex_sums(p, q):
     got = Polygon(minkowski_sum_convex(p, q))
     want = MultiPoint((p[:, None, :] + q[None, :, :]).reshape(-1, 2)).convex_hull
     assert got.is_valid
-    assert got.symmetric_difference(want).area <= 1e-9 * max(want.area, 1.0)
+    assert coincide(got, want, 1e-9)
     assert is_convex(np.asarray(got.exterior.coords))
 
 
@@ -69,7 +77,19 @@ def test_nearly_parallel_tiny_edges_give_a_convex_sum():
 def test_minkowski_sum_commutes_with_translation(p, q, dx, dy):
     a = Polygon(minkowski_sum_convex(p + (dx, dy), q))
     b = shapely.affinity.translate(Polygon(minkowski_sum_convex(p, q)), dx, dy)
-    assert a.symmetric_difference(b).area <= 1e-7 * max(a.area, 1.0)
+    assert coincide(a, b, 1e-9)
+
+
+def test_two_polygons_a_few_ulps_apart_coincide():
+    """The example hypothesis found for the test above (it failed by a GEOS overlay, not by the sum)."""
+    p = np.array([[-1.2255817891192724, -1.4190046787023654], [1.6147357821778516, -0.9530232703111094],
+                  [-0.780275318525892, 1.7049326752981533]])  # fmt: skip
+    q = np.array([[-0.38517618958754646, -1.7861898906242133], [0.518321143124485, -1.752192402387206],
+                  [-0.7604034484699264, 1.6615118470683155]])  # fmt: skip
+    a = Polygon(minkowski_sum_convex(p + (3.0937808069712876e-06, 16.0), q))
+    b = shapely.affinity.translate(Polygon(minkowski_sum_convex(p, q)), 3.0937808069712876e-06, 16.0)
+    assert coincide(a, b, 1e-9)
+    assert not coincide(a, shapely.affinity.translate(b, 1e-6, 0.0), 1e-9)
 
 
 STAR = Polygon([(0, 3), (1, 1), (3, 0), (1, -1), (0, -3), (-1, -1), (-3, 0), (-1, 1)])
