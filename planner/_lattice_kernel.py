@@ -23,7 +23,7 @@ keys in one order), and the values CPython computes differently from LLVM's libm
 points of a slice, made when it first reaches one, so memory follows the nodes reached.
 
 Its queue is a bucket queue in front of a 4-ary heap (the 716 k-node bench search pushes 2.7 M entries, and
-a heap of them all spent its pops in cache misses): the heap holds the entries of the current bucket, a
+a heap of them all grew to 1.38 M entries, 33 MB): the heap holds the entries of the current bucket, a
 span of keys ``width`` wide, and any key below it (a heuristic that is not consistent gives those); an
 entry beyond waits unsorted in its bucket's chunks until the heap runs dry and its bucket comes up. The
 buckets' keys are ordered (the bucket is the floor of a rounded quotient, monotone in the key), so the
