@@ -42,11 +42,16 @@ def convex_polygons(draw, max_vertices=10):
 
 
 def coincide(a: Polygon, b: Polygon, tol: float) -> bool:
-    """Whether two polygons that should be one up to rounding are: their boundaries, densified, within
-    ``tol`` of each other both ways. Not by an overlay: GEOS 3.14.1 found the intersection of two valid
-    convex hexagons a few ulps apart empty (their symmetric difference the sum of their areas), the case
-    kept in test_two_polygons_a_few_ulps_apart_coincide."""
-    return shapely.hausdorff_distance(a.exterior, b.exterior, densify=0.05) <= tol
+    """Whether two convex polygons that should be one up to rounding are: each one's vertices within ``tol``
+    of the other's boundary (GEOS' discrete Hausdorff distance; for convex polygons an edge that cuts a
+    corner of the other leaves that corner's vertex far from it, so vertices suffice). An edge of 1e-238 m,
+    which hypothesis draws, has a squared length that underflows to 0 and GEOS divides by it: the warning
+    is silenced here, as the distance stays right (on the case drawn, 0 to the hull and 1e-6 to the hull
+    moved by 1e-6). Not by an overlay: GEOS 3.14.1 found the intersection of two valid convex
+    hexagons a few ulps apart empty (their symmetric difference the sum of their areas), the case kept in
+    test_two_polygons_a_few_ulps_apart_coincide."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return shapely.hausdorff_distance(a.exterior, b.exterior) <= tol
 
 
 @settings(max_examples=150, deadline=None)
