@@ -31,7 +31,15 @@ from typing import Literal
 import shapely
 from shapely.geometry import Point, Polygon
 
-from planner.plan import ExactPlanner, PlanResult, Status, prepare
+from planner.plan import (
+    BOTTLENECK_TOLERANCE,
+    ExactPlanner,
+    PlanResult,
+    Status,
+    bottleneck,
+    invalid_reason,
+    prepare,
+)
 from planner.scene import Scene
 
 Verdict = Literal["no_path", "any_heading", "undecided"]
@@ -114,3 +122,53 @@ def gap(scene: Scene, polygon: Polygon) -> float:
     walls = shapely.box(xmin, ymin, xmax, ymax).exterior
     bodies = [Polygon(o.vertices) for o in scene.obstacles if o.motion is None]
     return float(min([walls.distance(polygon)] + [b.distance(polygon) for b in bodies]))
+
+
+def narrowest_width(vertices) -> float:
+    """The footprint's narrowest width: the least distance between two parallel lines holding it, attained
+    with one line along an edge of its convex hull (the rotating calipers' fact) [m]."""
+    hull = footprint_polygon(vertices).convex_hull
+    pts = shapely.get_coordinates(hull.exterior)[:-1]
+    best = math.inf
+    for (ax, ay), (bx, by) in zip(pts, list(pts[1:]) + [pts[0]], strict=True):
+        nx, ny = by - ay, ax - bx
+        norm = math.hypot(nx, ny)
+        if norm > 0:
+            best = min(best, max(abs((px - ax) * nx + (py - ay) * ny) for px, py in pts) / norm)
+    return best
+
+
+def reason(scene: Scene, status: Status, vertices, heading: float | None = None) -> str | None:
+    """Why a footprint robot's plan ended with ``status``: an invalid start or goal
+    (:func:`planner.plan.invalid_reason`), or for no path the free space's bottleneck against the footprint's
+    narrowest width grown by the margin on both sides (:func:`planner.plan.bottleneck`); None when solved."""
+    if status is not Status.NO_PATH:
+        return invalid_reason(scene, status, footprint=vertices, heading=heading)
+    m = scene.margin
+    width = narrowest_width(vertices) + 2 * m
+    outer = circumscribed_radius(vertices) + m
+    b = bottleneck(scene, outer)
+    if b.at is None:
+        return "the start and the goal are in separate parts of the free space: not even a point gets through"
+    x, y = b.at
+    where = f"at ({x:.3g}, {y:.3g}) between {b.between[0]!r} and {b.between[1]!r}"
+    if abs(b.width - width) <= 2 * BOTTLENECK_TOLERANCE:
+        return (
+            f"the way narrows to {b.width:.3f} m {where}, the footprint's own {width:.3f} m at its narrowest "
+            f"(its width + 2 x margin {m:g}): no room to spare on the lattice"
+        )
+    if b.width < width:
+        return (
+            f"the way narrows to {b.width:.2f} m {where}: the footprint needs {width:.2f} m at its narrowest "
+            f"(its {width - 2 * m:.2f} m width + 2 x margin {m:g})"
+        )
+    if b.width < 2 * outer - 2 * BOTTLENECK_TOLERANCE:
+        return (
+            f"the way is {b.width:.2f} m wide at its narrowest, {where}, more than the footprint's "
+            f"{width:.2f} m (its narrowest width + 2 x margin {m:g}), but no sequence of turns and drives "
+            "on the lattice fits it through"
+        )
+    return (
+        f"a disc holding the footprint at every heading (radius {outer:.2f} m with the margin) gets through, "
+        "but the lattice finds no path at its resolution"
+    )

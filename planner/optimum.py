@@ -4,8 +4,8 @@ For a disc robot, the shortest path among the scene's still obstacles grown by i
 exactly (``cspace="exact"``, circular arcs and their tangents, :class:`planner.plan.ExactPlanner`) or on the
 circumscribed 32-gons (``polygonal``). For a polygon robot (``robot.footprint``), the length driven by its
 (x, y, theta) lattice plan (:func:`planner.rotation.plan_footprint`; at the lattice's resolution, not a proven
-optimum), its drive ends as waypoints. An invalid start or goal is explained
-(:func:`planner.plan.invalid_reason`).
+optimum), its drive ends as waypoints. An invalid start or goal, and no path, are explained
+(:func:`planner.plan.explained`, :func:`planner.footprint.reason`).
 
 Deterministic, so the last :data:`CACHE` results are kept by (scene digest, C-space): the report, the env's
 L* and the planned agent's first plan of one episode are one search.
@@ -18,8 +18,9 @@ Examples:
 
 from __future__ import annotations
 
+from planner.footprint import reason
 from planner.lru import Recent
-from planner.plan import DISC_CSPACE, PlanResult, PlanStats, explained, invalid_reason, prepare
+from planner.plan import DISC_CSPACE, PlanResult, PlanStats, explained, prepare
 from planner.rotation import RotationPlan, plan_footprint
 from planner.scene import Scene, scene_digest
 
@@ -48,7 +49,7 @@ def footprint_result(scene: Scene, plan: RotationPlan) -> PlanResult:
     waypoints: tuple[tuple[float, float], ...] = (start, *drives) if drives else ()
     t = plan.timing
     stats = PlanStats(0, 0, 0, plan.expanded, t.get("slices_s", 0.0), 0.0, t.get("search_s", 0.0))
-    detail = invalid_reason(scene, plan.status, footprint=scene.footprint, heading=scene.goal_heading)
+    detail = reason(scene, plan.status, scene.footprint, scene.goal_heading)
     return PlanResult(
         plan.status, waypoints, plan.length, "slices", "astar", stats, cspace="footprint", detail=detail
     )

@@ -350,20 +350,119 @@ def invalid_reason(
     return f"{where} is {d:.3g} m from {what}: {body} free space does not hold it"
 
 
-def explained(result: PlanResult, scene: Scene, radius: float | None = None, margin: float | None = None):
-    """``result`` with its :attr:`PlanResult.detail` filled in for an invalid start or goal."""
-    from dataclasses import replace
-
-    reason = invalid_reason(scene, result.status, radius, margin)
-    return result if reason is None else replace(result, detail=reason)
-
-
 CSPACES = ("polygonal", "exact")
 """How a disc robot's C-obstacles are drawn: circumscribed polygons (:class:`Planner`) or exactly, with
 circular arcs (:class:`ExactPlanner`)."""
 
 DISC_CSPACE = "exact"
 """The default everywhere (``qfree plan``/``run``/``compare``, the env's L*, the planned agent)."""
+
+
+def explained(
+    result: PlanResult,
+    scene: Scene,
+    radius: float | None = None,
+    margin: float | None = None,
+    cspace: str | None = None,
+):
+    """``result`` with its :attr:`PlanResult.detail` filled in for an invalid start or goal, and for no path:
+    where the free space between start and goal is narrowest and what the robot needs there
+    (:func:`no_path_reason`, on the C-space ``cspace``: the result's own by default)."""
+    from dataclasses import replace
+
+    reason = invalid_reason(scene, result.status, radius, margin)
+    if result.status is Status.NO_PATH:
+        r = scene.robot_radius if radius is None else radius
+        m = scene.margin if margin is None else margin
+        reason = no_path_reason(scene, r + m, cspace or result.cspace, f"radius {r:g} + margin {m:g}")
+    return result if reason is None else replace(result, detail=reason)
+
+
+BOTTLENECK_TOLERANCE = 1e-3
+"""How close the bisection of :func:`bottleneck` brings the widest disc's radius [m]."""
+
+
+@dataclass(frozen=True, slots=True)
+class Bottleneck:
+    """The narrowest place of the widest way from a scene's start to its goal."""
+
+    width: float
+    """Twice the radius of the widest disc that still gets from start to goal (within
+    :data:`BOTTLENECK_TOLERANCE`) [m]; 0 when not even a point does."""
+    at: tuple[float, float] | None
+    """That disc's centre where its path comes closest to the obstacles [m]; None when no point passes."""
+    between: tuple[str, ...]
+    """The two obstacles or walls nearest to ``at`` (empty when ``at`` is None)."""
+
+
+def bottleneck(scene: Scene, need: float, cspace: str = DISC_CSPACE) -> Bottleneck:
+    """The widest way from the scene's start to its goal, for a scene where a disc of radius ``need`` has
+    no path (and its start and goal are free): the largest radius r* in [0, need] at which a disc still has
+    one, found by bisection (a disc that gets through also gets through when smaller, so having a path is
+    monotone in the radius), each probe one C-space build of the kind ``cspace`` names (exact arcs or
+    circumscribed polygons: the one that found no path), O(log(need / tolerance)) builds in all.
+
+    Examples:
+        >>> from planner.scene import load_scene
+        >>> b = bottleneck(load_scene("narrow_passage"), 0.23)
+        >>> round(b.width, 2), b.between
+        (0.4, ('wall_high', 'wall_low'))
+    """
+    still = [o for o in scene.obstacles if o.motion is None]
+    start, goal = scene.start[:2], scene.goal
+
+    def solved(radius: float) -> PlanResult:
+        if radius <= 0:
+            return Planner.prepare(scene, radius=0.0, margin=0.0).query(start, goal)
+        if cspace == "exact":
+            return ExactPlanner.prepare(scene, radius=radius, margin=0.0).query(start, goal)
+        return Planner.prepare(scene, radius=radius, margin=0.0).query(start, goal)
+
+    best = solved(0.0)
+    if not best.solved:
+        return Bottleneck(0.0, None, ())
+    lo, hi = 0.0, need
+    while hi - lo > BOTTLENECK_TOLERANCE:
+        mid = 0.5 * (lo + hi)
+        probe = solved(mid)
+        if probe.solved:
+            lo, best = mid, probe
+        else:
+            hi = mid
+    xmin, ymin, xmax, ymax = scene.bounds
+    line = shapely.LineString(best.waypoints) if len(best.waypoints) > 1 else Point(best.waypoints[0])
+    samples = [line.interpolate(d) for d in np.linspace(0.0, line.length, 200)] if line.length else [line]
+    bodies = [(o.polygon, o.name) for o in still]
+
+    def nearest(p: Point) -> list[tuple[float, str]]:
+        walls = zip((p.x - xmin, xmax - p.x, p.y - ymin, ymax - p.y), WALLS, strict=True)
+        return sorted([(b.distance(p), name) for b, name in bodies] + list(walls))
+
+    at = min(samples, key=lambda p: nearest(p)[0][0])
+    names = tuple(sorted(name for _, name in nearest(at)[:2]))
+    return Bottleneck(2.0 * lo, (float(at.x), float(at.y)), names)
+
+
+def no_path_reason(scene: Scene, need: float, cspace: str = DISC_CSPACE, needs: str = "") -> str:
+    """Why a disc of radius ``need`` finds no path in ``scene`` (its start and goal free), in one line: the
+    :func:`bottleneck` against the width the robot needs (``needs`` says what makes it up).
+
+    Examples:
+        >>> from planner.scene import load_scene
+        >>> why = no_path_reason(load_scene("narrow_passage"), 0.23, needs="radius 0.18 + margin 0.05")
+        >>> print(why.replace(": ", ":\\n"))
+        the way narrows to 0.40 m at (3.8, 3) between 'wall_high' and 'wall_low':
+        the robot needs 0.46 m (2 x (radius 0.18 + margin 0.05))
+    """
+    b = bottleneck(scene, need, cspace)
+    if b.at is None:
+        return "the start and the goal are in separate parts of the free space: not even a point gets through"
+    x, y = b.at
+    a, c = (repr(n) for n in b.between)
+    return (
+        f"the way narrows to {b.width:.2f} m at ({x:.3g}, {y:.3g}) between {a} and {c}: the robot needs "
+        f"{2 * need:.2f} m" + (f" (2 x ({needs}))" if needs else "")
+    )
 
 
 PREPARED = 4
