@@ -17,6 +17,7 @@ closing vertex and repeated consecutive vertices are dropped.
 from __future__ import annotations
 
 import bisect
+import difflib
 import functools
 import hashlib
 import json
@@ -66,7 +67,9 @@ MAX_HEIGHT = 100.0
 NAME_RULE = "1-64 characters of letters, digits, '.', '_' or '-', not starting with a dot"
 _NAME = re.compile(r"[A-Za-z0-9_\-][A-Za-z0-9._\-]{0,63}")
 
-_TOP_FIELDS = {"format", "name", "units", "bounds", "robot", "margin", "start", "goal", "obstacles"}
+_TOP_FIELDS = {"format", "name", "units", "bounds", "robot", "margin", "start", "goal", "obstacles", "expect"}
+EXPECTS = ("pass", "no_path")
+"""What a scene may expect of a run (its ``expect`` field; ``pass`` when it has none)."""
 _REQUIRED = ("format", "name", "bounds", "start", "goal", "obstacles")
 _OBSTACLE_FIELDS = {"name", "vertices", "height", "in_map", "in_world", "motion"}
 _MOTION_FIELDS = {"waypoints", "speed"}
@@ -212,6 +215,10 @@ class Scene:
     wheel axle) [m]; None for a disc of ``robot_radius``."""
     goal_heading: float | None = None
     """The heading the robot must have at the goal [rad]; None: any."""
+    expect: str = "pass"
+    """What a run of the scene is expected to end as (:data:`EXPECTS`): ``pass`` (the goal reached in Q_free)
+    or ``no_path`` (no collision-free path exists: a scene that tests that qfree says so); ``qfree check``
+    passes a scene that ends as it expects."""
 
     @property
     def scale(self) -> float:
@@ -235,7 +242,7 @@ class Scene:
             "start": list(self.start),
             "goal": list(self.goal) + ([self.goal_heading] if self.goal_heading is not None else []),
             "obstacles": [o.to_dict() for o in self.obstacles],
-        }
+        } | ({"expect": self.expect} if self.expect != "pass" else {})
 
     @property
     def map_is_world(self) -> bool:
@@ -321,8 +328,10 @@ def _int(token: str) -> int | _BadNumber:
 
 def scene_digest(scene: Scene) -> str:
     """SHA-256 of the scene's canonical JSON (sorted keys, no spaces), in hex: the same scene gives the same
-    digest whatever file it came from. The one digest of a scene (reports, sweeps, caches)."""
-    text = json.dumps(scene.to_dict(), sort_keys=True, separators=(",", ":"))
+    digest whatever file it came from (its ``expect`` left out: the same task). The one digest of a scene
+    (reports, sweeps, caches)."""
+    data = {k: v for k, v in scene.to_dict().items() if k != "expect"}  # a test's expectation, not the task
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -352,8 +361,14 @@ def resolve_scene(name_or_path: str) -> Path:
     candidate = scenes_dir() / f"{name_or_path}.json"
     if _NAME.fullmatch(name_or_path) and candidate.exists():
         return candidate
-    known = ", ".join(bundled_scene_names())
-    raise SceneError(printable(name_or_path), "", f"no such scene file or bundled scene (bundled: {known})")
+    names = bundled_scene_names()
+    close = difflib.get_close_matches(name_or_path.replace("-", "_").lower(), names, n=1, cutoff=0.6)
+    hint = f"did you mean {close[0]!r}? " if close else ""
+    raise SceneError(
+        printable(name_or_path),
+        "",
+        f"no such scene file or bundled scene ({hint}bundled: {', '.join(names)})",
+    )
 
 
 def _shown(path: Path) -> str:
@@ -362,7 +377,7 @@ def _shown(path: Path) -> str:
     try:
         if path.suffix == ".json" and path.resolve().parent == scenes_dir().resolve():
             return f"bundled:{path.stem}"
-    except OSError:
+    except (OSError, RuntimeError):  # RuntimeError: a symbolic link loop (Python 3.11's resolve)
         pass
     return printable(str(path), 200)
 
@@ -372,6 +387,8 @@ def read_limited(path: Path, source: str, limit: int = MAX_FILE_BYTES) -> bytes:
     be read or one that is larger is a one-line :class:`SceneError` naming ``source`` (untrusted input
     decides nothing about how much is read)."""
     try:
+        if path.is_symlink() and not path.exists():
+            raise SceneError(source, "", "a symbolic link that loops or points to nothing")
         if not path.exists():
             raise SceneError(source, "", "file not found")
         if not path.is_file():
@@ -577,6 +594,10 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
     if total > MAX_VERTICES:
         raise SceneError(source, "obstacles", f"{total} vertices in all, more than the limit {MAX_VERTICES}")
     obstacles = tuple(_parse_obstacle(source, i, o, bounds, eps) for i, o in enumerate(raw_obstacles))
+    expect = data.get("expect", "pass")
+    if expect not in EXPECTS:
+        shown = printable(repr(expect), 40)
+        raise SceneError(source, "expect", f"must be one of {', '.join(EXPECTS)}, got {shown}")
     return Scene(
         name=name,
         bounds=bounds,
@@ -588,6 +609,7 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
         source=source,
         footprint=footprint,
         goal_heading=goal[2] if with_heading else None,
+        expect=expect,
     )
 
 

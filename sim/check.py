@@ -6,9 +6,12 @@ a Dask cluster. A scene whose run raises, or loses its worker, twice is an ``ERR
 writes its files on the worker, in a folder of its own, and sends them back as bytes; they are written into
 ``out`` here, each scene's set all or none.
 
-Exit codes: 0 every scene passed; 4 a proof failed or a goal was not reached; 3 (and no 4) a scene had no
-path where one was expected (every scene checked is expected to have one); 5 a scene gave no result; 2 bad
-input, before any run.
+A scene passes when its run reaches the goal with every proof holding, or, for a scene whose ``expect`` is
+``no_path``, when the run finds no path (exit 3 of ``qfree run``).
+
+Exit codes: 0 every scene passed; 4 a proof failed, a goal was not reached or a scene expecting no path had
+one; 3 (and no 4) a scene had no path where one was expected; 5 a scene gave no result; 2 bad input, before
+any run.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from xml.etree import ElementTree as ET
 from planner.errors import QfreeError, UsageError
 from planner.plan import DISC_CSPACE
 from planner.scene import Scene, load_scene, printable
-from sim.api import failure_message, first_failure, run
+from sim.api import first_failure, run, verdict
 from sim.constants import EXIT_CHECK_FAILED, EXIT_NO_PATH, EXIT_OK, EXIT_SWEEP_ERRORS
 from sim.episode.config import robot_problem
 from sim.experiments.engines import Failure, engine, same_qfree, sweep
@@ -34,8 +37,6 @@ from sim.output.provenance import identity, versions
 
 MAX_SCENES = 10_000
 """Most scenes one check runs (a folder is untrusted: its size decides the time spent) [-]."""
-
-LABELS = {EXIT_OK: "PASS", EXIT_NO_PATH: "NO PATH", EXIT_CHECK_FAILED: "FAIL", EXIT_SWEEP_ERRORS: "ERROR"}
 
 
 def collect(items: list[str], agent: str | None = None) -> tuple[list[Scene], list[str]]:
@@ -110,18 +111,6 @@ def run_job(job: CheckJob) -> tuple[dict, dict[str, bytes], int, float, dict]:
     return dict(report.data), files, report.exit_code, time.perf_counter() - t0, identity()
 
 
-def line(report: dict, code: int) -> str:
-    """One scene's result in one line."""
-    head = f"{LABELS[code]:<7} {report['scene']} [{report['agent']}]"
-    if code == EXIT_OK:
-        clearance = report["min_clearance_m"]
-        return (
-            f"{head}: reached in {report['sim_time_s']:.1f} s, {report['contacts']} contacts, "
-            f"{report['overlap_pixels']} overlap px, clearance {clearance:.3f} m"
-        )
-    return f"{head}: {failure_message(report)}"
-
-
 _XML_BAD = re.compile("[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
 
 
@@ -147,7 +136,8 @@ def junit_xml(results: list[Checked], agent: str) -> bytes:
     suite = ET.SubElement(root, "testsuite", {"name": f"qfree check [{agent}]", **counts})
     props = ET.SubElement(suite, "properties")
     for k, v in versions().items():
-        ET.SubElement(props, "property", {"name": k, "value": v or ""})
+        if v:  # a commit is known only in a checkout: absent, not empty, elsewhere
+            ET.SubElement(props, "property", {"name": k, "value": v})
     for c in results:
         case = ET.SubElement(
             suite,
@@ -163,7 +153,7 @@ def junit_xml(results: list[Checked], agent: str) -> bytes:
         if c.error is not None:
             ET.SubElement(case, "error", {"message": _xml(c.error), "type": "no_result"})
         elif c.code != EXIT_OK:
-            kind, message = first_failure(report) or ("goal_not_reached", report["outcome"])
+            kind, message = failure_of(c)
             fail = ET.SubElement(case, "failure", {"message": _xml(message), "type": kind})
             clearance = report["min_clearance_m"]
             fail.text = _xml(
@@ -242,6 +232,7 @@ def _received(scene: Scene, result, out: Path | None) -> Checked:
         return Checked(scene, {}, code=EXIT_SWEEP_ERRORS, error=result.error)
     report, blobs, code, wall, ran = result
     same_qfree(f"the worker that checked {scene.name}", ran)
+    code = judged(scene, code)
     files: dict[str, str] = {}
     if out is not None and blobs:
         finals = {kind: output_path(out, scene.name, f".{kind}") for kind in ("json", "png", "mp4")}
@@ -255,11 +246,35 @@ def _received(scene: Scene, result, out: Path | None) -> Checked:
     return Checked(scene, report, files, code, wall)
 
 
+def judged(scene: Scene, code: int) -> int:
+    """A run's exit code as a check of ``scene`` counts it: a scene that expects no path passes (0) when the
+    run found none (3) and fails (4) when it did not end so."""
+    if scene.expect == "no_path":
+        return EXIT_OK if code == EXIT_NO_PATH else EXIT_CHECK_FAILED
+    return code
+
+
+def failure_of(c: Checked) -> tuple[str, str]:
+    """(kind, message) of a scene that did not pass: the first failed proof or why the goal was missed
+    (:func:`sim.api.first_failure`), or ``unexpected_path`` for a scene that expects no path."""
+    if c.scene.expect == "no_path":
+        reached = "reached the goal" if c.report["reached"] else f"ended {c.report['outcome']}"
+        return "unexpected_path", f"the scene expects no path, but the run found one and {reached}"
+    return first_failure(c.report) or ("goal_not_reached", c.report["outcome"])
+
+
 def line_of(c: Checked) -> str:
     """One scene's result in one line."""
     if c.error is not None:
-        return f"{LABELS[EXIT_SWEEP_ERRORS]:<7} {c.scene.name}: no result: {c.error}"
-    return line(c.report, c.code)
+        return f"ERROR {c.scene.name}: no result: {c.error}"
+    if c.scene.expect == "no_path":
+        head = f"{'PASS' if c.code == EXIT_OK else 'FAIL'} {c.scene.name} {c.report['agent']}"
+        if c.code == EXIT_OK:
+            found = first_failure(c.report)
+            why = found[1].removeprefix("no path: ") if found else c.report["outcome"]
+            return f"{head}: no path, as the scene expects: {why}"
+        return f"{head}: {failure_of(c)[1]}"
+    return verdict(c.report, c.code)
 
 
 def exit_code(checked: list[Checked]) -> int:

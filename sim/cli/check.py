@@ -7,6 +7,8 @@ import sys
 import time
 from pathlib import Path
 
+from planner.errors import UsageError
+from planner.scene import bundled_scene_names
 from sim.agents import AGENTS
 from sim.cli.args import (
     AGENT_HELP,
@@ -31,7 +33,12 @@ from sim.control.pursuit import CONTROLLERS
 def add(sub) -> None:
     k = sub.add_parser("check", help="scenes as regression tests: all three proofs, JUnit XML for CI")
     k.set_defaults(handler=main)
-    k.add_argument("scenes", nargs="+", metavar="SCENE_OR_DIR", help="scene files, bundled names or folders")
+    k.add_argument("scenes", nargs="*", metavar="SCENE_OR_DIR", help="scene files, bundled names or folders")
+    k.add_argument(
+        "--bundled",
+        action="store_true",
+        help="check every bundled scene too, from any folder (qfree scenes list) (default: only those named)",
+    )
     k.add_argument("--agent", choices=AGENTS, default="planned", help=AGENT_HELP)
     k.add_argument("--controller", choices=CONTROLLERS, default="regulated", help=CONTROLLER_HELP)
     k.add_argument(
@@ -62,7 +69,10 @@ def add(sub) -> None:
 def main(args) -> int:
     from sim.check import check, collect, exit_code  # the simulator, when the command runs
 
-    scenes, errors = collect(args.scenes, args.agent)
+    items = list(args.scenes) + (bundled_scene_names() if args.bundled else [])
+    if not items:
+        raise UsageError("qfree check: name scene files, bundled names or folders, or give --bundled")
+    scenes, errors = collect(items, args.agent)
     if errors:
         for e in errors:
             print(f"error: {e}", file=sys.stderr)
