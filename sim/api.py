@@ -28,7 +28,16 @@ from types import MappingProxyType
 from planner.plan import DISC_CSPACE, PlanResult
 from planner.plan import plan as plan_scene
 from planner.scene import Scene, load_scene
-from sim.constants import CONTROL_HZ, VIDEO_FPS, VIDEO_SIZE, Outcome
+from sim.constants import (
+    CONTROL_HZ,
+    EXIT_CHECK_FAILED,
+    EXIT_NO_PATH,
+    EXIT_OK,
+    VIDEO_FPS,
+    VIDEO_SIZE,
+    Outcome,
+)
+from sim.env.nav import PROOFS
 from sim.episode.config import EpisodeConfig
 from sim.episode.report import OUTPUTS, run_scene
 from sim.output import files as output_files
@@ -166,7 +175,9 @@ def run(
 
     ``map`` is what a map-using agent is given (default: the scene's own map); ``cspace`` how the disc's
     C-obstacles are drawn for L* and the planned agent (``exact`` arcs, or ``polygonal`` 32-gons);
-    ``localize`` has a map-using agent read its pose from a particle filter on its map. With
+    ``localize`` has a map-using agent read its pose from a particle filter on its map. Without ``max_time``
+    a bounded agent (Bug1, Bug2, planned) ends at the limit its path bound gives (:mod:`sim.episode.budget`),
+    any other at 300 s. With
     ``out`` (a folder), the run writes ``<scene>.json``, ``.png`` and (with ``video``) ``.mp4`` into it, all
     or none. The same arguments give the same report, bit for bit, but for its ``timing``. Bad input raises
     :class:`~planner.errors.QfreeError` (a one-line message naming the file, the field and the problem).
@@ -179,6 +190,7 @@ def run(
         seed=seed,
         control_hz=control_hz,
         max_steps=EpisodeConfig.steps(max_time, control_hz),
+        time_limit="theory" if max_time is None else "fixed",
         camera=True,
         video=video and out is not None,
         fps=fps,
@@ -255,6 +267,35 @@ def first_failure(report: Mapping) -> tuple[str, str] | None:
     return "goal_not_reached", f"{outcome}, yet the run did not pass"
 
 
+LABELS = {EXIT_OK: "PASS", EXIT_NO_PATH: "NO PATH", EXIT_CHECK_FAILED: "FAIL"}
+"""What a run's line starts with, by its exit code."""
+
+
+def verdict(report: Mapping, code: int) -> str:
+    """A run's result in one line for a person (``qfree run`` and ``qfree check`` print it): the verdict, the
+    scene, the agent, then what passed or why not, numbers rounded (the report keeps them whole), e.g.
+    "PASS u_trap planned: goal reached in 20.3 s, 0 contacts, clearance 0.032 m, 3 of 3 proofs" or
+    "FAIL u_trap planned: reached the goal, but contact with `u_top` at t=7.2 s, (3.49, 6.00) (contact
+    proof; 3 contacts in all)"."""
+    head = f"{LABELS.get(code, 'FAIL')} {report['scene']} {report['agent']}"
+    run_ = [p for p in PROOFS if p in report["checks_run"]]
+    proofs = f"{len(run_)} of {len(PROOFS)} proofs"
+    if "camera" not in run_ and run_:
+        proofs += " (no camera proof without video frames)"
+    if code == EXIT_OK:
+        clearance = report["min_clearance_m"]
+        return (
+            f"{head}: goal reached in {report['sim_time_s']:.1f} s, {report['contacts']} contacts, "
+            f"clearance {clearance:.3f} m, {proofs}"
+        )
+    why = failure_message(report) or report["outcome"]
+    if report["reached"] and report["checks_run"]:
+        why = f"reached the goal, but {why}"
+    elif code == EXIT_NO_PATH and report["outcome"] != Outcome.NO_PATH:
+        why = f"{report['outcome']}: the agent declared the goal unreachable, {report['contacts']} contacts"
+    return f"{head}: {why}"
+
+
 def assert_q_free(scene: SceneLike, **options) -> Report:
     """Run ``scene`` (:func:`run`'s options) and assert that the robot reached the goal and stayed in Q_free.
 
@@ -262,6 +303,7 @@ def assert_q_free(scene: SceneLike, **options) -> Report:
     PNG and JSON, which are saved under ``options["out"]``, else under the running pytest test's temporary
     folder (qfree's pytest plugin), else in a new temporary folder.
     """
+    __tracebackhide__ = True  # pytest shows the caller's line, not this function's
     world = as_scene(scene)
     if options.get("out") is None:
         if output_files.test_folder is not None:  # a pytest test, with qfree's plugin

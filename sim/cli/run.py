@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import json
+import re
 import sys
 from pathlib import Path
 
+from planner.perturb import describe, perturb
+from planner.plan import DISC_CSPACE
 from planner.scene import load_scene, printable
-from sim.agents import AGENTS
+from sim.agents import AGENTS, REGISTRY
 from sim.cli.args import (
     AGENT_HELP,
     CONTROLLER_HELP,
@@ -19,6 +22,7 @@ from sim.cli.args import (
     add_localize,
     add_max_time,
     divides_physics,
+    perturbations,
     size,
 )
 from sim.constants import CONTROL_HZ, VIDEO_FPS, VIDEO_SIZE
@@ -29,6 +33,7 @@ SHOWN = (
     "agent",
     "outcome",
     "status",
+    "status_detail",
     "passed",
     "reached",
     "contacts",
@@ -42,7 +47,7 @@ SHOWN = (
     "executed_length_m",
     "sim_time_s",
 )
-"""The report's fields ``qfree run`` prints (with ``timing``) as one JSON line."""
+"""The report's fields ``qfree run --json`` prints (with ``timing``) as one JSON line."""
 
 
 def add(sub) -> None:
@@ -50,10 +55,30 @@ def add(sub) -> None:
     r.set_defaults(handler=main)
     r.add_argument("scene", help=SCENE_HELP)
     r.add_argument("--agent", choices=AGENTS, default="planned", help=AGENT_HELP)
-    r.add_argument("--out", type=Path, help="output folder (default: runs/<scene>/)")
+    r.add_argument(
+        "--out",
+        type=Path,
+        help="output folder (default: runs/<scene>/<run>/, <run> the agent and every non-default option "
+        "that changes the run, e.g. planned, planned-plain, bug2-seed3)",
+    )
     r.add_argument("--controller", choices=CONTROLLERS, default="regulated", help=CONTROLLER_HELP)
     r.add_argument(
-        "--no-video", action="store_true", help="write no MP4 and run no camera proof (default: both)"
+        "--no-video",
+        action="store_true",
+        help="write no MP4; the camera proof still runs on the frames, rendered but not encoded (default: "
+        "an MP4)",
+    )
+    r.add_argument(
+        "--json",
+        action="store_true",
+        help="print the report's main fields as one JSON line (default: one line of text)",
+    )
+    r.add_argument(
+        "--perturb",
+        type=perturbations,
+        default=(),
+        help="make the map wrong, add moving obstacles or noise, seeded by --seed (the operations of "
+        "qfree compare --perturb, e.g. shift:0.3,odom:0.02) (default: none)",
     )
     r.add_argument("--fps", type=divides_physics, default=VIDEO_FPS, help=FPS_HELP)
     r.add_argument("--control-hz", type=divides_physics, default=CONTROL_HZ, help=RATE_HELP)
@@ -69,28 +94,58 @@ def add(sub) -> None:
     add_localize(r)
 
 
+def run_folder(scene: str, args) -> Path:
+    """The default output folder of a run: ``runs/<scene>/<run>/``, ``<run>`` the agent and each option that
+    changes the run away from its default, so that two different runs of one scene never share a folder."""
+    parts = [args.agent]
+    if args.controller != "regulated" and REGISTRY[args.agent].uses_map:
+        parts.append(args.controller)
+    if args.localize:
+        parts.append("localize")
+    if args.cspace != DISC_CSPACE:
+        parts.append(args.cspace)
+    if args.perturb:
+        parts.append("perturb-" + re.sub(r"[^A-Za-z0-9.]+", "-", describe(tuple(args.perturb))).strip("-"))
+    if args.seed:
+        parts.append(f"seed{args.seed}")
+    if args.max_time is not None:
+        parts.append(f"max{args.max_time:g}s")
+    if args.control_hz != CONTROL_HZ:
+        parts.append(f"{args.control_hz}hz")
+    return Path("runs") / scene / "-".join(parts)[:120]
+
+
 def main(args) -> int:
-    from sim.episode.config import EpisodeConfig  # the simulator, when the command runs
+    from sim.api import verdict  # the simulator, when the command runs
+    from sim.episode.config import EpisodeConfig
     from sim.episode.report import run_scene
+    from sim.world.noise import Noise
 
     scene = load_scene(args.scene)
-    out = args.out if args.out is not None else Path("runs") / scene.name
+    out = args.out if args.out is not None else run_folder(scene.name, args)
+    ops = tuple(args.perturb)
     config = EpisodeConfig(
-        world=scene,
+        world=perturb(scene, ops, args.seed) if ops else scene,
         agent=args.agent,
         seed=args.seed,
         control_hz=args.control_hz,
         max_steps=EpisodeConfig.steps(args.max_time, args.control_hz),
+        time_limit="theory" if args.max_time is None else "fixed",
         video=not args.no_video,
+        camera=True,
         fps=args.fps,
         size=args.size,
         agent_settings=(("controller", args.controller),),
+        noise=Noise.from_ops(ops),
         cspace=args.cspace,
         localize=args.localize,
         by="qfree run",
     )
     report, code = run_scene(config, out, progress=True)
-    print(json.dumps({k: report.get(k) for k in SHOWN} | {"timing": report["timing"]}))
+    if args.json:
+        print(json.dumps({k: report.get(k) for k in SHOWN} | {"timing": report["timing"]}))
+    else:
+        print(verdict(report, code))
     drove = len(report["trajectory"] or ()) > 1
     written = [f"{scene.name}.json", f"{scene.name}.png"] + (
         [f"{scene.name}.mp4"] if config.video and drove else []

@@ -26,7 +26,7 @@ from sim.control.pursuit import TrackedPath
 from sim.episode.config import EpisodeConfig
 from sim.episode.loop import EpisodeResult, executed_length, run_episode
 from sim.output.figures import drawn_disc_cspace, run_figure
-from sim.output.files import OutputSet, output_path, prepare_dir
+from sim.output.files import OutputSet, output_dir, output_path
 from sim.output.progress import advance, episode_bar
 from sim.output.provenance import versions
 
@@ -58,12 +58,10 @@ def run_scene(config: EpisodeConfig, out: Path | None = None, progress: bool = F
     """
     scene = config.world
     wall0 = time.perf_counter()
-    files = None
-    if out is not None:
-        prepare_dir(out)
-        finals = {k: output_path(out, scene.name, f".{k}") for k in OUTPUTS}
-        files = OutputSet(out)
-    with files if files is not None else contextlib.nullcontext():
+    folder = output_dir(out) if out is not None else contextlib.nullcontext()
+    with folder, OutputSet(out) if out is not None else contextlib.nullcontext() as files:
+        if out is not None:
+            finals = {k: output_path(out, scene.name, f".{k}") for k in OUTPUTS}
         world = scene.as_world()
         optimal = optimum(world, config.cspace)
         video = files.temp(finals["mp4"]) if files is not None and config.video else None
@@ -139,6 +137,7 @@ def make_report(config: EpisodeConfig, optimal: PlanResult, result: EpisodeResul
         "max_cross_track_m": _cross_track(result) if result.waypoints else None,
         "margin_m": scene.margin,
         "sim_time_s": result.sim_time,
+        "time_limit_s": result.time_limit_s,
         "control_hz": config.control_hz,
         "physics_hz": PHYSICS_HZ,
         "robot": _robot(scene, result),

@@ -54,6 +54,8 @@ class CompareOptions:
     control_hz: int = CONTROL_HZ
     lidar_range: float = LIDAR_RANGE
     max_steps: int | None = None
+    """Every episode ends after this many control steps (None: a bounded agent, Bug1, Bug2 or planned, at
+    the limit its path bound gives, :mod:`sim.episode.budget`; any other at 300 s)."""
     perturb: tuple = ()
     """Perturbations (:func:`planner.perturb.parse_ops`) of every scene, each seeded by its scene's seed."""
     cspace: str = DISC_CSPACE
@@ -108,6 +110,7 @@ class CompareOptions:
             "backend": self.backend,
             "control_hz": self.control_hz,
             "max_steps": self.max_steps,
+            "time_limit": "theory" if self.max_steps is None else "fixed",
             "lidar_range": self.lidar_range,
             "perturb": describe(tuple(self.perturb)),
             "cspace": self.cspace,
@@ -160,6 +163,7 @@ def jobs_of(options: CompareOptions, videos: Path | None) -> list[Job]:
                     perturb=options.perturb,
                     lidar_range=options.lidar_range,
                     cspace=options.cspace,
+                    time_limit="theory" if options.max_steps is None else "fixed",
                 )
             )
     return jobs

@@ -105,6 +105,7 @@ def job(
     perturb: tuple = (),
     lidar_range: float = LIDAR_RANGE,
     cspace: str = DISC_CSPACE,
+    time_limit: str = "fixed",
 ) -> Job:
     """A :class:`Job` of one agent on one scene, its map perturbed by ``perturb`` (seeded by ``seed``); an
     agent named with ``+loc`` (``planned+loc``) localises on its map."""
@@ -126,6 +127,7 @@ def job(
         noise=Noise.from_ops(perturb),
         cspace=cspace,
         localize=localize,
+        time_limit=time_limit,
         by="qfree compare",
     )
     return Job(config, family, describe(tuple(perturb)), video)

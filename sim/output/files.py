@@ -13,6 +13,7 @@ An interrupted run removes its temporary files; one killed outright (SIGKILL) ca
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import signal
@@ -103,6 +104,28 @@ def prepare_dir(out: Path | str, option: str = "--out") -> Path:
             except OSError:
                 pass
     return out
+
+
+@contextlib.contextmanager
+def output_dir(out: Path | str, option: str = "--out"):
+    """:func:`prepare_dir` for the extent of a ``with``: the folders it made are removed again, if they are
+    still empty, when the block ends with an exception (an interrupted run leaves no empty folder)."""
+    out = Path(out)
+    made = []
+    for folder in (out, *out.parents):
+        if folder.exists():
+            break
+        made.append(folder)  # deepest first
+    prepared = prepare_dir(out, option)
+    try:
+        yield prepared
+    except BaseException:
+        for folder in made:
+            try:
+                folder.rmdir()  # only an empty one
+            except OSError:
+                break
+        raise
 
 
 def prepare_file(path: Path, option: str) -> Path:

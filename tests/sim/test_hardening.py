@@ -396,7 +396,7 @@ def test_an_output_that_fails_while_it_is_written_is_one_line_and_exit_2(tmp_pat
     assert main(["run", "doorway", "--no-video", "--out", str(out)]) == 2
     err = one_error_line(capsys.readouterr().err)
     assert err == f"error: cannot write {out / 'doorway.png'} (No space left on device)", err
-    assert not any(out.iterdir())
+    assert not out.exists()  # the run made the folder, and removes it with nothing in it
 
 
 def test_qfree_debug_prints_the_traceback_and_keeps_exit_70(capsys, monkeypatch):

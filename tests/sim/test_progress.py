@@ -57,7 +57,7 @@ def test_a_long_run_shows_simulated_time_against_its_limit_on_a_terminal(tmp_pat
     assert any(f.startswith("u_trap [vfh]: ") and "/20 s simulated |" in f and " left" in f for f in frames)
     assert any("u_trap [vfh]: 1" in f for f in frames)  # it moved on while the episode ran
     assert shown.endswith(f"wrote u_trap.json, u_trap.png in {tmp_path}\r\n")
-    assert out.startswith('{"scene": "u_trap", "agent": "vfh", "outcome": "timeout"')
+    assert out.startswith("FAIL u_trap vfh: did not reach the goal: timeout at t=20.0 s")
 
 
 def test_without_a_terminal_a_run_prints_only_its_own_lines(tmp_path):
@@ -72,5 +72,5 @@ def test_check_shows_the_scenes_done_and_the_time_left_on_a_terminal(tmp_path):
     code, shown, out = on_a_terminal(["check", "u_trap", "doorway", "--max-time", "3"], tmp_path)
     assert code == 4
     assert any(f.startswith("scenes: 2/2 done, failed 2 |") and " left, " in f for f in shown.split("\r"))
-    assert out.splitlines()[0].startswith("FAIL    u_trap [planned]: did not reach the goal: timeout")
+    assert out.splitlines()[0].startswith("FAIL u_trap planned: did not reach the goal: timeout")
     assert len(out.splitlines()) == 2  # one line a scene on stdout, the bar on stderr
