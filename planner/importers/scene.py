@@ -91,7 +91,7 @@ def import_scene(
         "format": FORMAT,
         "name": safe_name(name or path.stem),
         "units": "m",
-        "bounds": list(area),
+        "bounds": [round(v, DECIMALS) + 0.0 for v in area],
         "robot": robot if robot is not None else {"radius": DEFAULT_ROBOT_RADIUS},
         "margin": margin,
         "start": list(start) if len(start) == 3 else [*start, 0.0],
@@ -99,6 +99,18 @@ def import_scene(
         "obstacles": obstacles,
     }
     return data, parse_scene(data, source), skipped
+
+
+DECIMALS = 6
+"""Imported coordinates are written to this many decimals (1 um: far below any import's tolerance, half a map
+cell or a Gazebo shape's polygon, and enough to drop float noise such as 1.8875000000000002) [-]."""
+
+
+def _rounded(ring: list) -> list[list[float]]:
+    """A ring's vertices to :data:`DECIMALS` decimals, unless rounding would make the polygon invalid (two
+    vertices a rounding apart): then as they are."""
+    out = [[round(x, DECIMALS) + 0.0, round(y, DECIMALS) + 0.0] for x, y in ring]  # + 0.0: no -0.0
+    return out if shapely.Polygon(out).is_valid else [[x, y] for x, y in ring]
 
 
 def _model_of(where: str) -> str:
@@ -117,11 +129,11 @@ def _obstacles(shapes, area, source: str) -> list[dict]:
         for part in getattr(piece, "geoms", [piece]):
             if not isinstance(part, Polygon) or part.is_empty or part.area <= 0:
                 continue
-            ring = list(orient(shapely.Polygon(part.exterior), 1.0).exterior.coords)[:-1]
+            ring = _rounded(list(orient(shapely.Polygon(part.exterior), 1.0).exterior.coords)[:-1])
             base = safe_name(name, "obstacle")[:58]
             used[base] = used.get(base, 0) + 1
             label = base if used[base] == 1 else f"{base}-{used[base]}"
-            out.append({"name": label, "vertices": [[x, y] for x, y in ring], "height": min(height, 100.0)})
+            out.append({"name": label, "vertices": ring, "height": min(height, 100.0)})
             vertices += len(ring)
     if len(out) > MAX_OBSTACLES or vertices > MAX_VERTICES:
         raise SceneError(
