@@ -38,6 +38,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon
 
+from planner import compiled
 from planner.cspace import _ccw_array as _ccw
 from planner.cspace import (
     convex_decomposition,
@@ -183,6 +184,8 @@ class Slices:
         ring_points = np.vstack(body_rings) if body_rings else np.zeros((0, 2))
         if body_rings:
             from planner._minkowski_kernel import sums_with
+
+            compiled.announce("planner._minkowski_kernel", "the footprint's Minkowski sums")
         self.k_count = k_count
         self.bounds = scene.bounds
         self.width = 2 * math.pi / k_count
@@ -237,6 +240,8 @@ class Slices:
         search's exact tests (:mod:`planner._lattice_kernel`): made on first use, then kept."""
         if self._filed is None:
             from planner._lattice_kernel import cell_status, file_edges
+
+            compiled.announce("planner._lattice_kernel", "the lattice search")
 
             ends = []
             for free in self.free:

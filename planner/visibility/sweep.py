@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from planner import compiled
 from planner.tolerance import REL_TOL
 from planner.visibility.boundary import Boundary
 from planner.visibility.predicates import _blocked_all_edges, _in_obstacle_wedge
@@ -240,4 +241,5 @@ def _kernel():
     """The sweep's loop over the targets of one vertex (compiled by numba on first use, and cached)."""
     from planner.visibility._sweep_kernel import sweep_one
 
+    compiled.announce("planner.visibility._sweep_kernel", "the rotational sweep")
     return sweep_one

@@ -21,6 +21,7 @@ import argparse
 import os
 import sys
 
+from planner import compiled
 from planner.errors import QfreeError
 from planner.scene import printable
 from sim.cli import architectures, check, compare, cspace, plan, run, scenes
@@ -63,9 +64,27 @@ def _join_dashed_values(argv: list[str]) -> list[str]:
     return out
 
 
+RESUMABLE = ("compare", "architectures")
+"""Commands whose sweep keeps the episodes it finished when interrupted, for ``--resume``."""
+
+
+def _stopped(how: str, args) -> str:
+    """The line an interrupted command ends with; a sweep's says that ``--resume`` finishes it."""
+    line = f"{how}: nothing half-written was left"
+    if getattr(args, "command", None) in RESUMABLE:
+        line += (
+            f"; the episodes finished so far are kept: the same qfree {args.command} command with --resume "
+            "runs only the rest"
+        )
+    return line
+
+
 def main(argv: list[str] | None = None) -> int:
+    args = None
     try:
         handle_sigterm()
+        if sys.stderr.isatty():  # a person is watching: say why the first footprint plan takes seconds
+            compiled.notice = lambda text: print(f"qfree: {text}", file=sys.stderr, flush=True)
         parser = build_parser()
         words = sys.argv[1:] if argv is None else list(argv)
         if not words:
@@ -77,11 +96,19 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print("interrupted (SIGINT): nothing half-written was left", file=sys.stderr)
+        print(_stopped("interrupted (SIGINT)", args), file=sys.stderr)
         return EXIT_SIGINT
     except Terminated:
-        print("terminated (SIGTERM): nothing half-written was left", file=sys.stderr)
+        print(_stopped("terminated (SIGTERM)", args), file=sys.stderr)
         return EXIT_SIGTERM
+    except MemoryError:
+        what = f"qfree {args.command}" if getattr(args, "command", None) else "qfree"
+        print(
+            f"error: {what} ran out of memory: the input is too large for this machine; use fewer or simpler "
+            "obstacles (fewer vertices: --tolerance on import), a smaller sweep, or fewer --workers",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
     except Exception as exc:
         problem = unwritable(exc) if isinstance(exc, OSError) else None
         if problem is not None:  # an output that could not be written after all: bad input, as before
