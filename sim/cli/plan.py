@@ -7,12 +7,13 @@ import json
 from dataclasses import replace
 
 from planner.errors import UsageError
-from planner.plan import CSPACES, invalid_reason, shortest
+from planner.footprint import circumscribed_radius, reason
+from planner.plan import CSPACES, shortest
 from planner.rotation import RESOLUTION, SLICES, plan_footprint
 from planner.scene import load_scene
 from planner.search import SEARCHES
 from planner.visibility import METHODS
-from sim.cli.args import SCENE_HELP, int_in, png_file, positive_float
+from sim.cli.args import SCENE_HELP, footprint, int_in, png_file, positive_float
 from sim.constants import EXIT_NO_PATH, EXIT_OK
 from sim.output.files import OutputSet, prepare_file
 
@@ -30,6 +31,12 @@ def add(sub) -> None:
         "--png", type=png_file, help="draw the obstacles, C-obstacles, graph and path (.png) (default: none)"
     )
     p.add_argument("--map", action="store_true", help="plan on the scene's map (default: its world)")
+    p.add_argument(
+        "--footprint",
+        type=footprint,
+        help="plan this polygon robot in (x, y, theta) instead of the scene's robot: 'x,y;x,y;...' in the "
+        "robot frame [m] (x forward, the origin at the axle's midpoint) (default: the scene's robot)",
+    )
     p.add_argument(
         "--cspace",
         choices=CSPACES,
@@ -55,6 +62,13 @@ def main(args) -> int:
         prepare_file(args.png, "--png")
     loaded = load_scene(args.scene)
     scene = loaded.as_map() if args.map else loaded.as_world()
+    if args.footprint is not None:
+        vertices = tuple((float(x), float(y)) for x, y in args.footprint)
+        try:
+            reach = circumscribed_radius(vertices)
+        except ValueError as exc:
+            raise UsageError(f"qfree plan: --footprint: {exc}") from None
+        scene = replace(scene, footprint=vertices, robot_radius=reach)
     if scene.footprint is not None:
         return _plan_footprint(scene, args)
     planner, result = shortest(
@@ -89,13 +103,13 @@ def _plan_footprint(scene, args) -> int:
     ):
         if given is not None:
             raise UsageError(
-                f"qfree plan: {flag}: {scene.source} has a footprint robot, planned in (x, y, theta) "
-                "(--slices, --resolution, --margin)"
+                f"qfree plan: {flag}: a footprint robot ({scene.source}'s or --footprint) is planned in "
+                "(x, y, theta) (--slices, --resolution, --margin)"
             )
     if args.margin is not None:
         scene = replace(scene, margin=args.margin)
     result = plan_footprint(scene, scene.footprint, scene.goal_heading, args.slices, args.resolution)
-    detail = invalid_reason(scene, result.status, footprint=scene.footprint, heading=scene.goal_heading)
+    detail = reason(scene, result.status, scene.footprint, scene.goal_heading)
     if args.json:
         print(json.dumps({"scene": scene.name, **result.to_dict(), "detail": detail}))
     else:
