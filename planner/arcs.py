@@ -47,11 +47,6 @@ BLOCK = 1 << 18
 """Pairs of circles generated at once [-]."""
 TEST = 1 << 15
 """Candidate tangents tested at once (the grid march's arrays grow with the batch) [-]."""
-ALONE = 2.1
-"""A corner is alone when no obstacle edge but its own two comes within ``ALONE * R`` of it. Then every
-point of its arc keeps R from every obstacle, decided without a test: its two edges lie behind the arc's
-tangent lines (their normals are in the corner's normal cone), and the rest is farther than
-(ALONE - 1) R > R [-]."""
 CONE_SLACK = 1e-7
 """The cross-product prefilter of a tangent's normal against a corner's normal cone admits normals up to
 about this far outside it (in angle, rad), a superset of :data:`ANGLE_EPS` [-]."""
@@ -237,6 +232,84 @@ def _grid(polys: list[Polygon], arena, R: float, eps: float, reach: float = 0.0)
     return bd, EdgeGrid.build(bd, reach=reach)
 
 
+class _Cones:
+    """The pairs of circles whose normal cones can hold a common tangent's normals, found by the cones'
+    angular intervals rather than by testing every pair.
+
+    An outer tangent has one normal w at both tangent points, so w lies in both cones; an inner one has w at
+    circle i and w + pi at circle j, so w lies in cone i and in cone j turned by pi. Each cone is an interval
+    of angles [start, start + sweep], widened by :data:`CONE_SLACK` at both ends (the tests that follow admit
+    :data:`ANGLE_EPS`). Two such intervals overlap exactly when one's start lies in the other: for the rows
+    of a block, the starts in a row's interval are one range of the sorted starts, and the intervals holding
+    a row's start are found class by class of widths (each class's widths within a factor of two, so a
+    class's range holds at most about twice the intervals that do hold it). A convex chain's corners have
+    narrow cones: a 5000-vertex near-circle keeps a few pairs per corner, not 5000. A block whose filtered
+    pairs would be more than half of it is kept whole (the filter would cost more than it saves). The pairs
+    kept are in the block's order, so the candidates are those of every pair, in the same order."""
+
+    CLASSES = 40
+    """Classes of cone widths: class k holds widths in (pi / 2^(k+1), pi / 2^k], the last all narrower."""
+
+    def __init__(self, starts: np.ndarray, sweeps: np.ndarray) -> None:
+        self.n = len(starts)
+        self.lo = np.mod(starts - CONE_SLACK, TAU)
+        self.width = sweeps + 2.0 * CONE_SLACK
+        k = np.floor(np.log2(math.pi / np.maximum(self.width, 1e-300)))
+        self.klass = np.clip(k, 0, self.CLASSES - 1).astype(int)
+        self.shifted = []
+        for shift in (0.0, math.pi):  # outer tangents: cone j itself; inner: cone j turned by pi
+            lo = np.mod(starts + shift - CONE_SLACK, TAU)
+            order = np.argsort(lo, kind="stable")
+            every = (np.r_[lo[order], lo[order] + TAU], np.r_[order, order])
+            by_class = []
+            for c in np.unique(self.klass):
+                ids = order[self.klass[order] == c]
+                by_class.append(
+                    (float(self.width[ids].max()), np.r_[lo[ids], lo[ids] + TAU], np.r_[ids, ids])
+                )
+            self.shifted.append((lo, every, by_class))
+
+    @staticmethod
+    def _ranges(rows: np.ndarray, first: np.ndarray, last: np.ndarray, ids: np.ndarray):
+        """(row, id) for each row and each ``ids[first:last]``."""
+        count = np.maximum(last - first, 0)
+        r = np.repeat(rows, count)
+        at = np.arange(len(r)) - np.repeat(np.cumsum(count) - count, count) + np.repeat(first, count)
+        return r, ids[at]
+
+    def pairs(self, i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The pairs of the block (i, j), rows ascending and j > i, whose cones overlap (either kind)."""
+        if not len(i):
+            return i, j
+        rows = np.unique(i)
+        a, w = self.lo[rows], self.width[rows]
+        found_i, found_j = [], []
+        total = 0
+        for lo, (sorted_lo, sorted_ids), by_class in self.shifted:
+            # cone j's start inside row i's interval
+            first = np.searchsorted(sorted_lo, a, "left")
+            last = np.searchsorted(sorted_lo, a + w, "right")
+            total += int(np.maximum(last - first, 0).sum())
+            found_i.append((rows, first, last, sorted_ids, None))
+            # row i's start inside cone j: cone j starts within its class's widest width before it
+            for widest, class_lo, class_ids in by_class:
+                first = np.searchsorted(class_lo, a + TAU - widest, "left")
+                last = np.searchsorted(class_lo, a + TAU, "right")
+                total += int(np.maximum(last - first, 0).sum())
+                found_i.append((rows, first, last, class_ids, lo))
+            if 2 * total > len(i):
+                return i, j
+        for rows_, first, last, ids, lo in found_i:
+            r, c = self._ranges(rows_, first, last, ids)
+            if lo is not None:  # the range is a superset: keep the cones that do hold the row's start
+                hold = np.mod(self.lo[r] - lo[c], TAU) <= self.width[c]
+                r, c = r[hold], c[hold]
+            found_j.append(r * self.n + c)
+        key = np.unique(np.concatenate(found_j))
+        key = key[key % self.n > key // self.n]  # j > i
+        return key // self.n, key % self.n
+
+
 @dataclass
 class TangentGraph:
     """The tangent graph of a scene for a disc of radius ``R`` (local frame)."""
@@ -268,6 +341,8 @@ class TangentGraph:
     """Circles dropped before pairing: their whole arc lies inside other obstacles' C-obstacles [-]."""
     candidates: int = 0
     """Candidate tangents tested for freedom [-]."""
+    pairs: int = 0
+    """Pairs of circles whose tangents were constructed, after the cones' filter (:class:`_Cones`) [-]."""
     _tree: Any = field(default=None, repr=False)
     _bd: Any = field(default=None, repr=False)
     _grid: Any = field(default=None, repr=False)
@@ -275,7 +350,7 @@ class TangentGraph:
     _edge_tree: Any = field(default=None, repr=False)
     _corner_edges: Any = field(default=None, repr=False)
     _alone: Any = field(default=None, repr=False)
-    """Per circle: its corner is alone (:data:`ALONE`)."""
+    """Per circle: its corner is alone, no edge within R of its arc (:meth:`_corners_alone`)."""
     _near_parts: dict = field(default_factory=dict, repr=False)
     """Per circle (after the buried are dropped): the open intervals of its arc nearer than R - eps to an
     edge (:meth:`_covered`), found when an arc piece on it is first tested."""
@@ -336,18 +411,51 @@ class TangentGraph:
         g._connect_circles()
         return g
 
+    def _arc_discs(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per circle of ``ids``: a disc holding its whole arc (centre, radius). An arc of sweep s < pi lies
+        within R sin(s / 2) of its chord's midpoint (the farthest points are its ends), so an edge nearer
+        than rho to the arc is nearer than rho + R sin(s / 2) to that midpoint: a query box the size of the
+        arc, not of the circle."""
+        half = 0.5 * self.sweeps[ids]
+        mid = self.centres[ids] + (self.R * np.cos(half))[:, None] * _unit(self.starts[ids] + half)
+        return mid, self.R * np.sin(half) + self.eps
+
+    def _behind(self, ci: np.ndarray, ei: np.ndarray) -> np.ndarray:
+        """Per (circle, edge) pair: the edge lies behind both tangent lines of the circle's arc ends (each
+        end of it within ``tau`` ahead of the lines through the corner normal to a and to b, the cone's unit
+        vectors). Then every arc point x = c + R u (u in the cone) has (p - c) . u <= tau / cos(s / 2) for
+        every point p of the edge, so |x - p|^2 >= R^2 - 2 R tau / cos(s / 2) = R^2 - R eps / 2 with
+        tau = eps cos(s / 2) / 4: farther than R - eps, exactly, so the edge covers no part of the arc. A
+        convex obstacle's own edges are all behind each of its corners."""
+        c, start, sweep = self.centres[ci], self.starts[ci], self.sweeps[ci]
+        tau = 0.25 * self.eps * np.cos(0.5 * sweep)
+        out = np.ones(len(ci), bool)
+        for cone in (_unit(start), _unit(start + sweep)):
+            for end in (0, 1):
+                d = self._edges[ei, end] - c
+                out &= d[:, 0] * cone[:, 0] + d[:, 1] * cone[:, 1] <= tau
+        return out
+
+    def _near_edges(self, todo: np.ndarray, rho: float) -> tuple[np.ndarray, np.ndarray]:
+        """(circle, edge) pairs, circles ``todo``, where the edge may come nearer than ``rho`` to the arc:
+        every such pair, and few more (the arc's disc, :meth:`_arc_discs`; the edges behind the arc dropped,
+        :meth:`_behind`). Output-sensitive: a corner of a 5000-vertex near-circle meets a handful of edges,
+        not the hundreds within R of it."""
+        mid, reach = self._arc_discs(todo)
+        ci, ei = self._edge_tree.query(shapely.points(mid), predicate="dwithin", distance=reach + rho)
+        ci = todo[ci]
+        keep = ~self._behind(ci, ei)
+        return ci[keep], ei[keep]
+
     def _corners_alone(self) -> np.ndarray:
-        """Per circle: no edge but its corner's own two within ``ALONE * R`` of the corner (:data:`ALONE`)."""
+        """Per circle: no edge can come within R of its arc (every edge near it lies behind it,
+        :meth:`_near_edges`), so every point of the arc keeps R from every obstacle, decided without a test
+        of its pieces."""
         n = len(self.centres)
         if not n or self._edge_tree is None:
             return np.ones(n, bool)
-        pts = shapely.points(self.centres)
-        ci, ei = self._edge_tree.query(pts, predicate="dwithin", distance=ALONE * self.R)
-        seg = self._edges[ei]
-        touching = point_segment_distance(self.centres[ci], seg[:, 0], seg[:, 1]) <= self.eps
-        hits = np.bincount(ci, minlength=n)
-        touches = np.bincount(ci, weights=touching, minlength=n)
-        return (hits == 2) & (touches == 2)
+        ci, _ = self._near_edges(np.arange(n), self.R)
+        return np.bincount(ci, minlength=n) == 0
 
     def _buried(self) -> np.ndarray:
         """Per circle: every point of its arc lies within R - 2 eps of some obstacle edge (so nearer than the
@@ -366,10 +474,10 @@ class TangentGraph:
         of offsets from the arc's start, merged where they overlap, as arrays (circle, lo, hi) sorted by
         circle then lo. ``only``: the circles to do (default all).
 
-        Exact, by pieces: for each edge within R + rho of the corner, the arc is cut where it crosses the
-        boundary of the edge's capsule of radius ``rho`` (the two offset lines and the two end circles, taken
-        whole: a spare cut is harmless); each piece lies wholly inside or outside the capsule, as its
-        midpoint does."""
+        Exact, by pieces: for each edge that may come nearer than ``rho`` (:meth:`_near_edges`), the arc is
+        cut where it crosses the boundary of the edge's capsule of radius ``rho`` (the two offset lines and
+        the two end circles, taken whole: a spare cut is harmless); each piece lies wholly inside or outside
+        the capsule, as its midpoint does."""
         none = (np.zeros(0, int), np.zeros(0), np.zeros(0))
         n = len(self.centres)
         if not n or self._edge_tree is None:
@@ -378,10 +486,7 @@ class TangentGraph:
         todo = np.arange(n) if only is None else np.asarray(only, int)
         if not len(todo):
             return none
-        ci, ei = self._edge_tree.query(
-            shapely.points(self.centres[todo]), predicate="dwithin", distance=R + rho
-        )
-        ci = todo[ci]
+        ci, ei = self._near_edges(todo, rho)
         if not len(ci):
             return none
         c, a, b = self.centres[ci], self._edges[ei, 0], self._edges[ei, 1]
@@ -507,7 +612,7 @@ class TangentGraph:
             free &= ~(passes & out)
         if self._edge_tree is None:
             return free
-        crowded = np.flatnonzero(~self._alone[k])  # a lone corner's arc keeps R from everything (ALONE)
+        crowded = np.flatnonzero(~self._alone[k])  # a lone corner's arc keeps R from everything
         if not len(crowded):
             return free
         # a piece is free when it meets no open interval of its arc nearer than R - e to an edge
@@ -556,8 +661,11 @@ class TangentGraph:
         a_cone, b_cone = _unit(self.starts), _unit(self.starts + self.sweeps)
         ax, ay, bx, by = (np.ascontiguousarray(c) for c in (*a_cone.T, *b_cone.T))
         slack = -CONE_SLACK
+        cones = _Cones(self.starts, self.sweeps)
 
         for i, j in self._pairs():
+            i, j = cones.pairs(i, j)
+            self.pairs += len(i)
             v = self.centres[j] - self.centres[i]
             d = np.hypot(v[:, 0], v[:, 1])
             ok = d > self.eps

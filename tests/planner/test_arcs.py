@@ -91,7 +91,8 @@ CHEAP_CASES = [("pentagons", s) for s in (11, 12)] + [
 @pytest.mark.parametrize("case", CHEAP_CASES, ids=lambda c: f"{c[0]}-{c[1]}")
 def test_the_cheap_tests_decide_every_candidate_as_the_exact_distance_does(case):
     """The tangent graph decides candidate tangents by one march of an edge grid (exact distances to the
-    edges it meets, its corners' own edges skipped) and most arc pieces by a lone corner's geometry (ALONE):
+    edges it meets, its corners' own edges skipped) and most arc pieces by a lone corner's geometry
+    (no edge near its arc):
     on every candidate of these scenes the answer is the GEOS distance test's (>= R - eps to every
     obstacle, in the shrunk arena), and on random arc pieces the exact distance to every edge's."""
     name, seed = case
@@ -297,3 +298,112 @@ def test_the_lazy_tangents_give_the_eager_paths_and_test_few_of_them(seed, monke
         eager = g.shortest(a, b, lazy=False)
         assert lazy == eager
         assert lazy_tested < 0.5 * sum(tested)
+
+
+# ---- the output-sensitive candidate set, against every pair and every edge
+
+
+def _near_circle(n, r=3.0, centre=(10.0, 10.0)):
+    a = 2 * math.pi * np.arange(n) / n
+    return Polygon(np.column_stack([centre[0] + r * np.cos(a), centre[1] + r * np.sin(a)]))
+
+
+def _scene_graph(scene):
+    _, obs, R = _exact(scene)
+    xmin, ymin, xmax, ymax = scene.bounds
+    hx, hy = (xmax - xmin) / 2, (ymax - ymin) / 2
+    return TangentGraph.build(
+        obs, (-hx + R, -hy + R, hx - R, hy - R), R, Tolerance.for_bounds(scene.bounds).eps
+    )
+
+
+SENSITIVE_CASES = {
+    "pentagons": lambda: _graph_of(_pentagons(60, 3), 60.0),
+    "near-circle and squares": lambda: _graph_of(
+        [_near_circle(400)]
+        + [shapely.box(x, 2, x + 0.6, 2.6) for x in (2.0, 5.0, 14.0)]
+        + [shapely.box(12.9, 9.0, 13.5, 9.6), shapely.box(9.8, 6.6, 10.3, 6.8)],  # within 2R of the circle
+        20.0,
+    ),
+    "two near-circles, touching": lambda: _graph_of(
+        [_near_circle(300, 2.0, (6, 10)), _near_circle(301, 2.0, (10, 10.5)), _near_circle(7, 1.0, (15, 4))],
+        20.0,
+    ),
+    "touching_overlapping": lambda: _scene_graph(load_scene("touching_overlapping")),
+}
+
+
+@pytest.mark.parametrize("case", sorted(SENSITIVE_CASES))
+def test_the_cone_filter_keeps_every_candidate_of_every_pair_in_order(case, monkeypatch):
+    """The candidate tangents from the pairs the cones' intervals keep are those from every pair (the
+    quadratic set), the same arrays in the same order; and on convex chains the filter does drop pairs."""
+    import planner.arcs
+
+    g = SENSITIVE_CASES[case]()
+    pairs = g.pairs  # those the build constructed tangents for
+    kept = [np.concatenate(x) for x in zip(*g._candidates(), strict=True)]
+    monkeypatch.setattr(planner.arcs._Cones, "pairs", lambda self, i, j: (i, j))
+    g_all = SENSITIVE_CASES[case]()
+    every_pair = g_all.pairs
+    every = [np.concatenate(x) for x in zip(*g_all._candidates(), strict=True)]
+    assert len(kept[0]) > 0
+    for a, b in zip(kept, every, strict=True):
+        assert np.array_equal(a, b)
+    n = len(g.centres)
+    assert every_pair == n * (n - 1) // 2
+    if "circle" in case:
+        assert pairs < every_pair / 10, (pairs, every_pair)
+    assert g.tangents == g_all.tangents and g.node_angle == g_all.node_angle
+
+
+@pytest.mark.parametrize("case", sorted(SENSITIVE_CASES))
+def test_the_edges_near_an_arc_are_every_edge_that_covers_part_of_it(case, monkeypatch):
+    """The covered parts of every arc found from the edges near it (its disc, those behind it dropped) are
+    those found from every edge of the scene; and a lone corner's arc has no part nearer than R - eps to
+    any edge."""
+    import planner.arcs
+
+    g = SENSITIVE_CASES[case]()
+    rho = [g.R - g.eps, g.R - 2 * g.eps]
+    near = [g._covered(r) for r in rho]
+    E = len(g._edges)
+    monkeypatch.setattr(
+        planner.arcs.TangentGraph,
+        "_near_edges",
+        lambda self, todo, rho: (np.repeat(todo, E), np.tile(np.arange(E), len(todo))),
+    )
+    for r, found in zip(rho, near, strict=True):
+        every = g._covered(r)
+        assert len(every[0]) > 0
+        for a, b in zip(found, every, strict=True):
+            assert np.array_equal(a, b)
+    covered_circles = set(g._covered(g.R - g.eps)[0].tolist())
+    alone = set(np.flatnonzero(g._alone).tolist())
+    assert alone and not alone & covered_circles
+
+
+def test_one_obstacle_of_5000_vertices_builds_in_bounded_memory():
+    """A 5000-vertex near-circle with the default disc: the tangent graph's pairs and edges near each arc
+    grow with the corners, not their square, and the build's peak allocation stays far under 500 MB."""
+    import tracemalloc
+
+    from planner.plan import Status, shortest
+    from planner.scene import parse_scene
+
+    poly = _near_circle(5000)
+    scene = parse_scene(
+        {
+            "format": "qfree-scene/1",
+            "name": "circle5000",
+            "bounds": [0, 0, 20, 20],
+            "start": [5, 10, 0],
+            "goal": [15, 10.5],
+            "obstacles": [{"name": "disc", "vertices": np.asarray(poly.exterior.coords)[:-1].tolist()}],
+        }
+    )
+    tracemalloc.start()
+    _, result = shortest(scene, cspace="exact")
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert result.status is Status.SOLVED and result.length > 10.0
+    assert peak < 300e6, f"{peak / 1e6:.0f} MB"

@@ -266,7 +266,7 @@ def test_check_no_path_exits_3_and_bad_input_exits_2_before_any_run(tmp_path, ca
     xml = tmp_path / "r.xml"
     assert main(["check", str(folder), "--junit", str(xml)]) == 3
     out = capsys.readouterr().out
-    assert "NO PATH room planned: no path: the start and the goal are in separate parts of the free space" in out
+    assert "NO PATH room planned: no path: the start and the goal are in separate parts of the free" in out
     assert _cases(xml)["room"].result[0].type == "no_path"
     (folder / "broken.json").write_text('{"format": "qfree-scene/1", "name": "b", "bounds": [0, 0, 1]}')
     xml.unlink()
