@@ -28,7 +28,7 @@ from planner.errors import QfreeError, UsageError
 from planner.plan import DISC_CSPACE
 from planner.scene import Scene, load_scene, printable
 from sim.api import first_failure, run, verdict
-from sim.constants import EXIT_CHECK_FAILED, EXIT_NO_PATH, EXIT_OK, EXIT_SWEEP_ERRORS
+from sim.constants import EXIT_CHECK_FAILED, EXIT_NO_PATH, EXIT_OK, EXIT_SWEEP_ERRORS, Outcome
 from sim.episode.config import robot_problem
 from sim.experiments.engines import Failure, engine, same_qfree, sweep
 from sim.output.files import OutputSet, output_path, prepare_dir, prepare_file
@@ -249,7 +249,7 @@ def _received(scene: Scene, result, out: Path | None) -> Checked:
 def judged(scene: Scene, code: int) -> int:
     """A run's exit code as a check of ``scene`` counts it: a scene that expects no path passes (0) when the
     run found none (3) and fails (4) when it did not end so."""
-    if scene.expect == "no_path":
+    if scene.expect == Outcome.NO_PATH:
         return EXIT_OK if code == EXIT_NO_PATH else EXIT_CHECK_FAILED
     return code
 
@@ -257,7 +257,7 @@ def judged(scene: Scene, code: int) -> int:
 def failure_of(c: Checked) -> tuple[str, str]:
     """(kind, message) of a scene that did not pass: the first failed proof or why the goal was missed
     (:func:`sim.api.first_failure`), or ``unexpected_path`` for a scene that expects no path."""
-    if c.scene.expect == "no_path":
+    if c.scene.expect == Outcome.NO_PATH:
         reached = "reached the goal" if c.report["reached"] else f"ended {c.report['outcome']}"
         return "unexpected_path", f"the scene expects no path, but the run found one and {reached}"
     return first_failure(c.report) or ("goal_not_reached", c.report["outcome"])
@@ -267,7 +267,7 @@ def line_of(c: Checked) -> str:
     """One scene's result in one line."""
     if c.error is not None:
         return f"ERROR {c.scene.name}: no result: {c.error}"
-    if c.scene.expect == "no_path":
+    if c.scene.expect == Outcome.NO_PATH:
         head = f"{'PASS' if c.code == EXIT_OK else 'FAIL'} {c.scene.name} {c.report['agent']}"
         if c.code == EXIT_OK:
             found = first_failure(c.report)

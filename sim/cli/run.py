@@ -137,6 +137,7 @@ def main(args) -> int:
         size=args.size,
         agent_settings=(("controller", args.controller),),
         noise=Noise.from_ops(ops),
+        perturb=describe(ops),
         cspace=args.cspace,
         localize=args.localize,
         by="qfree run",

@@ -84,6 +84,9 @@ class EpisodeConfig:
     agents that can work with touch alone (the Bug family) on a disc robot."""
     noise: Noise = Noise()
     """What the agent's senses and wheels get wrong (:mod:`sim.world.noise`), drawn from the seed."""
+    perturb: str = ""
+    """The perturbations the world and the noise were made with (``planner.perturb.describe``, e.g.
+    ``"unmapped:0.25,odom:0.01"``; empty for none), as the report names them."""
     cspace: str = DISC_CSPACE
     """How L* and the planned agent draw the disc's C-obstacles: ``exact`` or ``polygonal``."""
     think: str = "none"

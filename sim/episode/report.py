@@ -113,6 +113,7 @@ def make_report(config: EpisodeConfig, optimal: PlanResult, result: EpisodeResul
         "status_detail": optimal.detail,
         "controller": config.controller if REGISTRY[config.agent].uses_map else None,
         "seed": config.seed,
+        "perturb": config.perturb or None,
         "versions": versions(),
         "optimal_length_m": optimal.length if optimal.solved else None,
         "cspace": optimal.cspace,

@@ -125,6 +125,7 @@ def job(
         agent_settings=tuple(agent_settings),
         lidar_range=lidar_range,
         noise=Noise.from_ops(perturb),
+        perturb=describe(tuple(perturb)),
         cspace=cspace,
         localize=localize,
         time_limit=time_limit,
