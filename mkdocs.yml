@@ -2,6 +2,8 @@ site_name: qfree
 site_description: A physics-simulated mobile-robot testbed for motion planning, with proofs that the motion stayed in Q_free.
 docs_dir: docs
 site_dir: site
+exclude_docs: |
+  *.py
 strict: true
 theme:
   name: material
@@ -59,6 +61,7 @@ nav:
   - How it works: design.md
   - Measured results: results.md
   - Known limits: limits.md
+  - Glossary: glossary.md
   - Reference:
       - Command line: reference/cli.md
       - The JSON report: reference/report.md
