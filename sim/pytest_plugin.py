@@ -1,7 +1,7 @@
 """qfree's pytest plugin (the ``pytest11`` entry point ``qfree``; disable with ``-p no:qfree``).
 
 While a test runs, :func:`sim.assert_q_free` saves each run's MP4, PNG and JSON in a fresh folder under the
-test session's temporary folder (``--basetemp``; pytest keeps the last three sessions'), named for the test.
+temporary folder of pytest's run (``--basetemp``; pytest keeps the last three runs'), named for the test.
 The ``q_free`` fixture is :func:`sim.assert_q_free` with the files saved under the test's ``tmp_path``.
 """
 
@@ -36,9 +36,10 @@ def _qfree_test_folder(
 @pytest.fixture
 def q_free(tmp_path: Path) -> Callable:
     """``q_free(scene, **options)``: :func:`sim.assert_q_free` saving its files under ``tmp_path``/<scene>."""
-    import sim.api  # when a test asks for it: the plugin loads with every pytest session
+    import sim.api  # when a test asks for it: the plugin loads with every pytest run
 
     def check(scene, **options):
+        __tracebackhide__ = True  # pytest shows the test's line, not this one
         world = sim.api.as_scene(scene)
         options.setdefault("out", tmp_path / world.name)
         return sim.api.assert_q_free(world, **options)

@@ -72,9 +72,10 @@ def test_the_bundled_scenes_are_those_the_readme_counts_and_names():
 def test_the_commands_table_lists_every_agent():
     from sim.agents import AGENTS
 
-    text = README.read_text(encoding="utf-8")
-    m = re.search(r"`qfree compare --agents ([\w,]+) ", text)
+    reference = (ROOT / "docs" / "reference" / "cli.md").read_text(encoding="utf-8")
+    m = re.search(r"`qfree compare --agents ([\w,]+) ", reference)
     assert m and sorted(m.group(1).split(",")) == sorted(AGENTS)
+    text = README.read_text(encoding="utf-8")
     m = re.search(r"`qfree run SCENE \[--agent ([\w\\|]+)\]", text)
     assert m and sorted(m.group(1).split("\\|")) == sorted(AGENTS)
 

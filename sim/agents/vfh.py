@@ -23,11 +23,11 @@ It remembers the binary histogram and its last direction, nothing of the world. 
 it was in the state it was in (the same 0.1 m cell, heading sector, last direction and binary histogram, at
 least ``vfh_cycle_s`` later): circling, it would go round again, as it holds nothing else that could change
 its mind. It finds the repeat as Brent's cycle detection does, comparing each step with one remembered state
-that moves on at doubling intervals, so the memory stays a few numbers. Before 2026-12-21 it was the
-memoryless VFH: one threshold, the valley nearest the goal; beside a wall, or short of a goal in a corner, it
-stalled there. Held-out convex-sparse and concave-traps worlds (``qfree compare --family F --agents vfh,bug0
---episodes N --seed S --no-video``; seeds 900 (6 each) and 4242 (8 each), 28 episodes): it reached 24 goals,
-Bug0 27; now 28 (and 16 of 16 on seed 31337, 8 each, Bug0 15), the same with the cycle detector (2026-12-22).
+that moves on at doubling intervals, so the memory stays a few numbers. The memoryless VFH (one threshold,
+the valley nearest the goal) stalls beside a wall, or short of a goal in a corner. On held-out convex-sparse
+and concave-traps worlds (``qfree compare --family F --agents vfh,bug0 --episodes N --seed S --no-video``;
+seeds 900 (6 each) and 4242 (8 each), 28 episodes) this one reached 28 goals, Bug0 27, and 16 of 16 on seed
+31337 (8 each), Bug0 15.
 
 In a cylinder field whose only way is a lane of half-width w it sees no valley into the lane when
 w < r + margin + window sin(half a sector) (0.35 m here): each cylinder at the lane's edge within the window,

@@ -49,15 +49,15 @@ RATES: dict[str, float] = {
 }
 """Seconds per counted operation (:data:`sim.agents.work.KINDS`), as fitted (a rate of 0: the fit found the
 operation's time carried by the others). The localiser's two (:data:`sim.agents.work.LOCALISER_KINDS`) were
-fitted apart, the others held, by ``python scripts/calibrate_think.py --localiser --seeds 1`` on 2026-12-22 on
-the same machine: 2,637 decisions of ``planned+loc`` and ``hybrid+loc`` with ``odom:0.05`` on 5 held-out
+fitted apart, the others held, by ``python scripts/calibrate_think.py --localiser --seeds 1`` on the same
+machine: 2,637 decisions of ``planned+loc`` and ``hybrid+loc`` with ``odom:0.05`` on 5 held-out
 scenes, kinematic, with one other process busy on the machine's second core (an idle machine would do
 better: a re-run with two others busy gave 2.2 us a particle and 5.4 ns a particle-beam); modelled /
 measured total 1.00, median decision 2.08 ms measured, 1.00 ms modelled (every step both moves and senses
 the cloud, so that fit carries both on the particles moved)."""
 
 CALIBRATION = (
-    "fitted by `python scripts/calibrate_think.py --seeds 2` on 2026-12-22 on this project's 2-core x86_64 "
+    "fitted by `python scripts/calibrate_think.py --seeds 2` on a 2-core x86_64 "
     "machine, Python 3.11: 37,275 decisions of the 8 agents on 10 held-out scenes of 5 families, kinematic"
 )
 """Where and how :data:`RATES` were fitted."""

@@ -55,9 +55,8 @@ own, and a moving world's episodes are long; the full grid's 5 is ``--complicati
 
 
 EPISODES = 8
-"""Seeds per family by default, so that the default grid fits in 45 min on two workers here (10 took 49.8
-min before the speed-ups of 2026-12-22; docs/results.md has the run of 8); the full grid's 20 is
-``--episodes 20`` [-]."""
+"""Seeds per family by default, so that the default grid fits in about 45 min on two workers
+(docs/results.md has the run of 8); the full grid's 20 is ``--episodes 20`` [-]."""
 
 
 RANGES = (1.0, 2.0)

@@ -1,7 +1,7 @@
 """A differential-drive robot built from the scene's robot: a disc body (``robot.radius``) or an extruded
 polygon (``robot.footprint``), two driven wheels, two casters.
 
-The URDF is generated for each radius. What made it track commanded (v, omega) (see FIELD-NOTES): real
+The URDF is generated for each radius. What makes it track commanded (v, omega), as measured in PyBullet: real
 cylinders (``URDF_USE_IMPLICIT_CYLINDER``); wheel lateral friction 1 and no spinning/rolling friction;
 frictionless casters; three-point support (front caster on the ground, rear caster a few mm above it) with the
 centre of mass ahead of the axle. The wheels sit inside the disc, so the disc is the whole footprint and its

@@ -320,6 +320,7 @@ def test_readme_test_file_in_a_fresh_project_gives_one_pass_and_one_named_failur
     out = proc.stdout
     assert proc.returncode == 1, out + proc.stderr
     assert re.search(r"\b1 failed, 1 passed\b", out), out
+    assert "sim/api.py" not in out and "sim/pytest_plugin.py" not in out  # qfree hides its own frames
     m = re.search(
         r"AssertionError: u_trap \(planned\): (contact with `u_\w+` at t=\d+\.\d s, \([\d.]+, [\d.]+\)).*"
         r"the run is saved as (\S+\.json), (\S+\.png), (\S+\.mp4)",

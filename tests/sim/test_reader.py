@@ -229,14 +229,8 @@ def test_an_expect_that_is_not_known_is_one_line():
         )
 
 
-def test_check_bundled_runs_the_bundled_set_from_any_folder(tmp_path, capsys, monkeypatch):
-    """Every bundled scene ends as it expects (the unreachable ones say so): exit 0 from an empty folder."""
-    monkeypatch.chdir(tmp_path)
-    assert main(["check", "--bundled", "--workers", "2", "--max-time", "120"]) == 0
-    out = capsys.readouterr().out.splitlines()
-    expecting = [line for line in out if "as the scene expects" in line]
-    assert {line.split()[1] for line in expecting} == {"narrow_passage", "enclosed_goal"}
-    assert all(line.startswith("PASS ") for line in out) and len(out) >= 15
+def test_check_without_scenes_says_to_name_some_or_bundled(capsys):
+    """``qfree check --bundled`` itself runs in the tutorials' test, as the regression tutorial writes it."""
     assert main(["check"]) == 2
     assert "--bundled" in one_error_line(capsys.readouterr().err)
 

@@ -50,8 +50,8 @@ def test_vfh_histogram_is_empty_in_free_space_and_blocks_an_enlarged_obstacle():
 
 
 def _histogram_one_return_at_a_time(scan: Scan) -> np.ndarray:
-    """The histogram as the paper writes it (and qfree did before 2026-12-22): each return in turn adds its
-    magnitude to the sectors its enlarged cell covers, then the smoothing window, as rolls."""
+    """The histogram as the paper writes it (the reference the vectorised one is held to): each return in turn
+    adds its magnitude to the sectors its enlarged cell covers, then the smoothing window, as rolls."""
     c, alpha = scan.cfg, 2 * math.pi / SECTORS
     h = np.zeros(SECTORS)
     near = scan.hit & (scan.ranges < c.vfh_window)
