@@ -117,6 +117,12 @@ def test_the_site_builds_strictly_and_its_reference_lists_every_public_name(site
     assert {m for p in ("planner", "sim") for m in _modules(p)} <= names
 
 
+def test_the_site_holds_only_the_site(site):
+    """The build's own helpers (the hooks, the doctest extension) stay in docs/, out of the site."""
+    assert sorted(p.name for p in site.rglob("*.py")) == []
+    assert (site / "glossary" / "index.html").exists() and (site / "run_rooms_doors.gif").exists()
+
+
 def test_the_cli_reference_holds_every_commands_help(site):
     import argparse
 

@@ -140,6 +140,25 @@ def test_a_footprint_that_does_not_fit_says_how_wide_it_is(tmp_path, capsys):
     assert "--footprint" in one_error_line(capsys.readouterr().err)
 
 
+def test_bounded_agents_end_at_their_path_bound_unless_max_time_says(tmp_path, capsys):
+    """`qfree run` and `qfree compare` give Bug1, Bug2 and planned the limit their bound allows, as
+    `qfree architectures --time-limit theory` does; --max-time sets a fixed one."""
+    assert main(["run", "doorway", "--agent", "bug2", "--no-video", "--out", str(tmp_path / "a")]) == 0
+    report = json.loads((tmp_path / "a" / "doorway.json").read_text())
+    bound = report["time_limit_s"]  # Bug2's bound on doorway: D + 0.5 sum n_i p_i at its speed
+    assert bound is not None and bound != 300 and report["sim_time_s"] < bound
+    assert (
+        main(["run", "doorway", "--agent", "bug2", "--no-video", "--max-time", "400", "--out", str(tmp_path)])
+        == 0
+    )
+    assert json.loads((tmp_path / "doorway.json").read_text())["time_limit_s"] is None
+    out = tmp_path / "cmp"
+    args = ["compare", "--agents", "bug2", "--scenes", "doorway", "--backend", "kinematic", "--no-video"]
+    assert main([*args, "--out", str(out)]) == 0
+    assert json.loads((out / "sweep.json").read_text())["time_limit"] == "theory"
+    capsys.readouterr()
+
+
 # ---- where the files go
 
 
