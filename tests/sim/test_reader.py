@@ -28,8 +28,9 @@ PASS_LINE = re.compile(
 )
 
 
-def _scene(tmp_path, name, obstacles, start=(0.5, 1.0, 0.0), goal=(5.5, 1.0), **extra):
-    data = {
+def _data(name, obstacles, start=(0.5, 1.0, 0.0), goal=(5.5, 1.0), **extra) -> dict:
+    """A scene file's content: a 6 x 2 m corridor with ``obstacles``."""
+    return {
         "format": "qfree-scene/1",
         "name": name,
         "bounds": [0, 0, 6, 2],
@@ -37,8 +38,11 @@ def _scene(tmp_path, name, obstacles, start=(0.5, 1.0, 0.0), goal=(5.5, 1.0), **
         "goal": list(goal),
         "obstacles": obstacles,
     } | extra
+
+
+def _scene(tmp_path, name, obstacles, **fields):
     path = tmp_path / f"{name}.json"
-    path.write_text(json.dumps(data))
+    path.write_text(json.dumps(_data(name, obstacles, **fields)))
     return path
 
 
@@ -110,16 +114,7 @@ def test_the_bottleneck_is_measured_not_assumed():
     """The width found is the free space's own: a gap of w reads w (within the bisection's 1 mm), for the
     disc and for the polygonal C-space; a closed wall reads as separate parts."""
     for width in (0.30, 0.44):
-        scene = parse_scene(
-            {
-                "format": "qfree-scene/1",
-                "name": "g",
-                "bounds": [0, 0, 6, 2],
-                "start": [0.5, 1, 0],
-                "goal": [5.5, 1],
-                "obstacles": _gap(width),
-            }
-        )
+        scene = parse_scene(_data("g", _gap(width)))
         for cspace in ("exact", "polygonal"):
             text = no_path_reason(scene, 0.46, cspace)
             got = float(re.search(r"narrows to (\d+\.\d+) m", text).group(1))
@@ -235,17 +230,7 @@ def test_check_passes_a_scene_that_ends_as_it_expects_and_fails_one_that_does_no
 
 def test_an_expect_that_is_not_known_is_one_line():
     with pytest.raises(Exception, match=r"expect: must be one of pass, no_path, got 'maybe'"):
-        parse_scene(
-            {
-                "format": "qfree-scene/1",
-                "name": "x",
-                "bounds": [0, 0, 2, 2],
-                "start": [0.5, 0.5, 0],
-                "goal": [1.5, 1.5],
-                "obstacles": [],
-                "expect": "maybe",
-            }
-        )
+        parse_scene(_data("x", [], expect="maybe"))
 
 
 def test_check_without_scenes_says_to_name_some_or_bundled(capsys):
