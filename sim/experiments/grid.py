@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from planner.errors import UsageError
 from planner.generate import FAMILIES
 from planner.perturb import parse_ops
-from sim.constants import LIDAR_RAYS
+from sim.constants import LIDAR_RANGE, LIDAR_RAYS
 
 ARCHITECTURES = (
     ("deliberative", ("planned",)),
@@ -155,7 +155,7 @@ class Grid:
             if twice:
                 raise UsageError(f"qfree architectures: {option}: {twice[0] or 'none'} is named twice")
         for r in self.ranges:
-            if not 0.5 <= r <= 30.0 or r == 4.0:
+            if not 0.5 <= r <= 30.0 or r == LIDAR_RANGE:
                 raise UsageError(
                     f"qfree architectures: --ranges: each is 0.5 to 30 m and not the default 4 m, got {r:g}"
                 )

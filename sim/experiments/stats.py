@@ -18,3 +18,8 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     low = 0.0 if k == 0 else max(0.0, centre - half)
     high = 1.0 if k == n else min(1.0, centre + half)
     return low, high
+
+
+def figure(x, fmt=".2f") -> str:
+    """A number as a table prints it: ``fmt``, or ``-`` for none."""
+    return "-" if x is None else format(x, fmt)

@@ -220,7 +220,7 @@ def test_the_criteria_table_is_deterministic(tmp_path):
     from the same flags without them: those cells are the Criteria tests', tests/sim/experiments)."""
     from sim.cli import build_parser
     from sim.cli.architectures import grid_of
-    from sim.experiments.architectures import grid_jobs
+    from sim.experiments.cells import grid_jobs
 
     outs = []
     names = ("episodes.csv", "cells.csv", "criteria.md", "knowledge.png")

@@ -249,7 +249,7 @@ def test_grid_options_are_checked():
 def test_the_complications_and_short_ranges_run_on_the_first_seeds_asked():
     """``--complication-seeds`` and ``--range-seeds`` pick the first seeds of each family (at most all of
     them); ``enclosed`` has no complications; 0 is refused."""
-    from sim.experiments.architectures import grid_jobs
+    from sim.experiments.cells import grid_jobs
 
     g = Grid(
         families=("convex-sparse", "enclosed"),
