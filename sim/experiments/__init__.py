@@ -10,9 +10,10 @@ lecture's architectures, light enough for the command line to read), :mod:`~sim.
 (:func:`~sim.experiments.architectures.architectures` of a :class:`~sim.experiments.grid.Grid`: the lecture's
 Criteria For Selection table, run and written) and the parts of that table, one job each:
 :mod:`~sim.experiments.cells` (the grid as jobs and cells), :mod:`~sim.experiments.criteria`
-(``criteria.md``), :mod:`~sim.experiments.placement` (the placement rule and the conditions the rows are
-written for), :mod:`~sim.experiments.timing` (``timing.md``) and :mod:`~sim.experiments.knowledge`
-(``knowledge.png``). Each experiment is a function of typed options: the CLI only turns arguments into them.
+(``criteria.md``), :mod:`~sim.experiments.criteria_rows` (its rows, declared),
+:mod:`~sim.experiments.placement` (the placement rule and the conditions the rows are written for),
+:mod:`~sim.experiments.timing` (``timing.md``) and :mod:`~sim.experiments.knowledge` (``knowledge.png``). Each
+experiment is a function of typed options: the CLI only turns arguments into them.
 
 What this room may import: every room below it (:mod:`sim.episode` and what that may import).
 """
