@@ -37,8 +37,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -46,13 +44,14 @@ import numpy as np
 
 from sim.experiments.cells import CELL_FIELDS, Cell, cell_of, expand, grid_jobs
 from sim.experiments.criteria import criteria
-from sim.experiments.engines import Failure, csv_line, engine, logged, read_log, same_state
+from sim.experiments.engines import Failure, csv_line
 from sim.experiments.grid import (
     Grid,
     knowledge_levels,
 )
 from sim.experiments.knowledge import knowledge_chart
 from sim.experiments.rows import FIELDS, INT_FIELDS, Job, episode, error_row, parse_row, row_of
+from sim.experiments.runner import Log, run_logged, write_state
 from sim.experiments.timing import TIMING_FIELDS, timing_table
 from sim.output.files import OutputSet, output_path, prepare_dir
 from sim.output.provenance import identity
@@ -150,58 +149,37 @@ def architectures(
     out = prepare_dir(out)
     jobs, cells = grid_jobs(grid)
     state = manifest(grid)
-    log_path, timing_path = output_path(out, "episodes", ".csv"), output_path(out, "timing", ".csv")
-    state_path = output_path(out, "sweep", ".json")
-    index = {(str(k),): k for k in range(len(jobs))}
-    done: dict[int, str] = {}
-    timed: dict[int, str] = {}
-    if resume and (log_path.exists() or state_path.exists()):
-        _same_grid(state_path, state)
-        if log_path.exists() and timing_path.exists():
-            done = read_log(log_path, FIELDS_ALL, ("episode",), index)
-            timed = read_log(timing_path, TIMING_FIELDS, ("episode",), index)
-            done = {k: v for k, v in done.items() if k in timed}
-            timed = {k: v for k, v in timed.items() if k in done}
-    header = csv_line(dict(zip(FIELDS_ALL, FIELDS_ALL, strict=True)), FIELDS_ALL)
-    timing_header = csv_line(dict(zip(TIMING_FIELDS, TIMING_FIELDS, strict=True)), TIMING_FIELDS)
-    runner = engine(workers, cluster, COMMAND)  # a cluster of another qfree is refused before any file
-    todo = [k for k in range(len(jobs)) if k not in done]
-    wall0 = time.perf_counter()
-    try:
-        with OutputSet(out) as files:
-            files.temp(state_path).write_text(json.dumps(state | {"complete": False}, indent=1) + "\n")
-            files.temp(log_path).write_text(header + "".join(done[k] for k in sorted(done)), newline="")
-            files.temp(timing_path).write_text(
-                timing_header + "".join(timed[k] for k in sorted(timed)), newline=""
-            )
-            files.commit(replaces=[output_path(out, n, x) for n, x in _outputs_made_at_the_end()])
-        with (
-            open(log_path, "a", newline="", encoding="utf-8") as log,
-            open(timing_path, "a", newline="", encoding="utf-8") as tlog,
-        ):
+    # the timing log first: an episode whose row is logged has its timing
+    timing_log = Log(output_path(out, "timing", ".csv"), TIMING_FIELDS, ("episode",))
+    log = Log(output_path(out, "episodes", ".csv"), FIELDS_ALL, ("episode",))
 
-            def record(k: int, result) -> None:
-                if isinstance(result, Failure):
-                    row, timing = error_row(jobs[k], result.error) | cell_of(jobs[k]), {}
-                else:
-                    row, timing, _ = result
-                row["episode"] = k
-                timing = timing | {"episode": k, "agent": row["agent"], "outcome": row["outcome"]}
-                # the timing line first: an episode whose row is logged has its timing
-                timed[k] = csv_line(timing, TIMING_FIELDS)
-                tlog.write(timed[k])
-                tlog.flush()
-                done[k] = csv_line(row, FIELDS_ALL)
-                log.write(done[k])
-                log.flush()
+    def record(k: int, result) -> list[str]:
+        if isinstance(result, Failure):
+            row, timing = error_row(jobs[k], result.error) | cell_of(jobs[k]), {}
+        else:
+            row, timing, _ = result
+        row["episode"] = k
+        timing = timing | {"episode": k, "agent": row["agent"], "outcome": row["outcome"]}
+        return [csv_line(timing, TIMING_FIELDS), csv_line(row, FIELDS_ALL)]
 
-            logged(_run, jobs, runner, todo, len(done), record, COMMAND)
-    finally:
-        runner.close()
-    wall = time.perf_counter() - wall0
-    text = header + "".join(done[k] for k in range(len(jobs)))
+    ran = run_logged(
+        out,
+        state,
+        "grid",
+        [timing_log, log],
+        jobs,
+        {(str(k),): k for k in range(len(jobs))},
+        _run,
+        record,
+        workers=workers,
+        cluster=cluster,
+        command=COMMAND,
+        resume=resume,
+        stale=[output_path(out, n, x) for n, x in _outputs_made_at_the_end()],
+    )
+    text = ran.text(1)
     rows = [_typed(r) for r in csv.DictReader(io.StringIO(text, newline=""))]
-    timing_text = timing_header + "".join(timed[k] for k in range(len(jobs)))
+    timing_text = ran.text(0)
     timings = list(csv.DictReader(io.StringIO(timing_text, newline="")))
     cells_text = io.StringIO(newline="")
     w = csv.writer(cells_text)
@@ -209,25 +187,25 @@ def architectures(
     for c in cells:
         w.writerow([c.episode, c.family, c.seed, c.agent, c.condition, c.lidar, c.rays, c.latency])
     table = criteria(rows, cells, grid)
-    timing_md = timing_table(timings, wall, len(todo), len(jobs), runner, grid.backend, grid.agents)
+    timing_md = timing_table(timings, ran.wall_s, ran.ran, len(jobs), ran.engine, grid.backend, grid.agents)
     chart = output_path(out, "knowledge", ".png")
     with OutputSet(out) as files:
-        files.temp(log_path).write_text(text, newline="")
-        files.temp(timing_path).write_text(timing_text, newline="")
+        files.temp(log.path).write_text(text, newline="")
+        files.temp(timing_log.path).write_text(timing_text, newline="")
         files.temp(output_path(out, "cells", ".csv")).write_text(cells_text.getvalue(), newline="")
         if len(knowledge_levels(grid)) >= 2:
             knowledge_chart(expand(rows, cells), grid, files.temp(chart))
         files.temp(output_path(out, "timing", ".md")).write_text(timing_md)
         files.temp(output_path(out, "criteria", ".md")).write_text(table)
-        files.temp(state_path).write_text(json.dumps(state | {"complete": True}, indent=1) + "\n")
+        write_state(files, out, state, complete=True)
         files.commit(replaces=[chart])  # a grid without a knowledge curve leaves no old chart behind
     return Criteria(
         table=table,
         rows=tuple(rows),
         cells=tuple(cells),
-        ran=len(todo),
-        wall_s=wall,
-        engine=repr(runner),
+        ran=ran.ran,
+        wall_s=ran.wall_s,
+        engine=repr(ran.engine),
         timing=timing_md,
     )
 
@@ -235,11 +213,6 @@ def architectures(
 def _outputs_made_at_the_end() -> list[tuple[str, str]]:
     """The files only a finished grid writes: an earlier grid's are removed when this one starts."""
     return [("cells", ".csv"), ("criteria", ".md"), ("timing", ".md"), ("knowledge", ".png")]
-
-
-def _same_grid(state_path: Path, state: dict) -> None:
-    """Refuse ``--resume`` into a folder whose grid had other parameters (rows of two grids would mix)."""
-    same_state(state_path, state, "grid")
 
 
 INTS = INT_FIELDS | {"episode", "decisions", "state_bytes", "lidar_rays"}

@@ -16,8 +16,6 @@ Success rates carry a 95 % Wilson interval; SPL follows Anderson et al. 2018.
 from __future__ import annotations
 
 import csv
-import json
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -29,9 +27,10 @@ from planner.scene import Scene, load_scene, printable, scene_digest
 from sim.agents.base import localised_problem, split_localised
 from sim.constants import CONTROL_HZ, EXIT_OK, EXIT_SWEEP_ERRORS, LIDAR_RANGE, Outcome
 from sim.episode.config import robot_problem
-from sim.experiments.engines import Failure, csv_line, engine, logged, read_log, run_job, same_state
+from sim.experiments.engines import Failure, csv_line, run_job
 from sim.experiments.report import report_html
 from sim.experiments.rows import FIELDS, KEY_FIELDS, Job, error_row, job, key_of, parse_row
+from sim.experiments.runner import Log, run_logged, write_state
 from sim.experiments.summary import charts, summary
 from sim.output.files import OutputSet, output_path, prepare_dir
 
@@ -184,68 +183,54 @@ def compare(options: CompareOptions) -> Sweep:
                 f" (an episode is keyed by family, scene, seed, agent and map error)"
             )
     manifest = options.manifest()
-    log_path = output_path(out, "episodes", ".csv")
-    state_path = output_path(out, "sweep", ".json")
-    done: dict[int, str] = {}
-    if options.resume and (log_path.exists() or state_path.exists()):
-        _same_sweep(state_path, manifest)
-        if log_path.exists():
-            done = read_log(log_path, FIELDS, KEY_FIELDS, index)
-        if videos is not None:  # an episode whose video is gone runs again
-            done = {k: line for k, line in done.items() if Path(str(jobs[k].video)).exists()}
-    header = csv_line(dict(zip(FIELDS, FIELDS, strict=True)), FIELDS)
-    stale = [output_path(out, *f) for f in OUTPUTS]
-    # the engine first: a cluster whose workers run another qfree is refused before any file is written
-    runner = engine(options.workers, options.cluster)
-    try:
-        with OutputSet(out) as files:
-            files.temp(state_path).write_text(json.dumps(manifest | {"complete": False}, indent=1) + "\n")
-            files.temp(log_path).write_text(header + "".join(done[k] for k in sorted(done)), newline="")
-            files.commit(replaces=stale)
-        todo = [k for k in range(len(jobs)) if k not in done]  # an earlier run's error rows run again
-        wall0 = time.perf_counter()
-        with open(log_path, "a", newline="", encoding="utf-8") as log:
+    log = Log(output_path(out, "episodes", ".csv"), FIELDS, KEY_FIELDS)
 
-            def record(k: int, result) -> None:
-                if isinstance(result, Failure):
-                    row, mp4 = error_row(jobs[k], result.error), None
-                else:
-                    row, mp4, _ = result
-                if mp4 is not None and videos is not None:  # the video first: a row has its video
-                    with OutputSet(videos) as clip:
-                        clip.temp(Path(str(jobs[k].video))).write_bytes(mp4)
-                        clip.commit()
-                done[k] = csv_line(row, FIELDS)
-                log.write(done[k])
-                log.flush()
+    def record(k: int, result) -> list[str]:
+        if isinstance(result, Failure):
+            row, mp4 = error_row(jobs[k], result.error), None
+        else:
+            row, mp4, _ = result
+        if mp4 is not None and videos is not None:  # the video first: a row has its video
+            with OutputSet(videos) as clip:
+                clip.temp(Path(str(jobs[k].video))).write_bytes(mp4)
+                clip.commit()
+        return [csv_line(row, FIELDS)]
 
-            logged(run_job, jobs, runner, todo, len(done), record)
-    finally:
-        runner.close()
-    text = header + "".join(done[k] for k in range(len(jobs)))
+    ran = run_logged(
+        out,
+        manifest,
+        "sweep",
+        [log],
+        jobs,
+        index,
+        run_job,
+        record,
+        workers=options.workers,
+        cluster=options.cluster,
+        command="qfree compare",
+        resume=options.resume,
+        keep=None if videos is None else lambda k: Path(str(jobs[k].video)).exists(),  # a lost video reruns
+        stale=[output_path(out, *f) for f in OUTPUTS],
+    )
+    text = ran.text()
     rows = [parse_row(r) for r in csv.DictReader(text.splitlines())]
     table = summary(rows)
     with OutputSet(out) as files:
-        files.temp(log_path).write_text(text, newline="")
+        files.temp(log.path).write_text(text, newline="")
         chart = files.temp(output_path(out, "compare", ".png"))
         charts(rows, chart)
         files.temp(output_path(out, "summary", ".md")).write_text(table)
         files.temp(output_path(out, "report", ".html")).write_text(
             report_html(rows, table, chart.read_bytes(), manifest, [j.video for j in jobs], out)
         )
-        files.temp(state_path).write_text(json.dumps(manifest | {"complete": True}, indent=1) + "\n")
+        write_state(files, out, manifest, complete=True)
         files.commit()
     return Sweep(
         rows=tuple(rows),
         summary=table,
         manifest=manifest,
-        ran=len(todo),
-        resumed=len(done) - len(todo),
-        engine=repr(runner),
-        wall_s=time.perf_counter() - wall0,
+        ran=ran.ran,
+        resumed=ran.kept,
+        engine=repr(ran.engine),
+        wall_s=ran.wall_s,
     )
-
-
-def _same_sweep(state_path: Path, manifest: dict) -> None:
-    """Refuse ``--resume`` into a folder whose sweep had other parameters (rows of two sweeps would mix)."""
-    same_state(state_path, manifest, "sweep")
