@@ -352,14 +352,18 @@ def bundled_scene_names() -> list[str]:
 
 
 def resolve_scene(name_or_path: str) -> Path:
-    """A scene file from a path, or the bundled scene of that name."""
+    """A scene file from a path, or the bundled scene of that name (also when a folder of that name is in
+    the working directory: ``qfree run u_trap --out u_trap`` twice)."""
     if not name_or_path:
         raise SceneError("<scene>", "", "the scene argument is empty (give a bundled name or a file path)")
     path = Path(name_or_path)
+    candidate = scenes_dir() / f"{name_or_path}.json"
+    bundled = "/" not in name_or_path and _NAME.fullmatch(name_or_path) and candidate.exists()
+    if bundled and path.is_dir():  # a folder of the same name (a run's --out) is no scene file
+        return candidate
     if path.suffix == ".json" or path.exists() or "/" in name_or_path:
         return path
-    candidate = scenes_dir() / f"{name_or_path}.json"
-    if _NAME.fullmatch(name_or_path) and candidate.exists():
+    if bundled:
         return candidate
     names = bundled_scene_names()
     close = difflib.get_close_matches(name_or_path.replace("-", "_").lower(), names, n=1, cutoff=0.6)

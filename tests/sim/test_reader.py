@@ -247,6 +247,15 @@ def test_a_mistyped_scene_name_suggests_the_bundled_one(capsys):
     assert "did you mean 'u_trap'?" in one_error_line(capsys.readouterr().err)
 
 
+def test_a_folder_named_like_a_bundled_scene_does_not_hide_it(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "doorway", "--no-video", "--out", "doorway"]) == 0
+    assert main(["run", "doorway", "--no-video", "--out", "doorway"]) == 0  # ./doorway/ is the output folder
+    capsys.readouterr()
+    assert main(["plan", "./doorway"]) == 2  # a path is a path
+    assert "not a regular file" in one_error_line(capsys.readouterr().err)
+
+
 def test_a_symbolic_link_loop_is_one_line_and_exit_2(tmp_path, capsys):
     loop = tmp_path / "loop.json"
     os.symlink(loop, loop)
