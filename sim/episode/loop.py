@@ -164,14 +164,33 @@ def run_episode(
     if config.video:
         fps = config.fps if not kinematic_video else config.control_hz
         writer = Mp4Writer(video_to, config.size, fps)
-    budget = None
     bounded = (
         config.time_limit == "theory"
         and Budget.applies(config.agent)
         and bounds_hold(config.world.as_world(), config.noise.odom_sigma)
     )
     max_steps = round(CAP_S * config.control_hz) if bounded else config.max_steps  # the bound ends it sooner
-    env = NavEnv(
+    env = _env_of(config, writer, kinematic_video, max_steps)
+    try:
+        episode = _Episode(config, env, writer if kinematic_video else None, bounded, progress, trace_memory)
+        result = episode.run()
+        if writer is not None:
+            writer.close()
+        return result
+    except BaseException:
+        if writer is not None:
+            writer.abort()
+        raise
+    finally:
+        if trace_memory and tracemalloc.is_tracing():
+            tracemalloc.stop()
+        env.close()
+
+
+def _env_of(config: EpisodeConfig, writer, kinematic_video: bool, max_steps: int | None) -> NavEnv:
+    """The env an episode runs in: the true world, the config's sensors, backend, proofs and noise; its
+    camera's frames go to ``writer`` (PyBullet), or it renders them for the episode to write (kinematic)."""
+    return NavEnv(
         scene=config.world.as_world(),
         lidar=None
         if config.sensor == "bump"
@@ -190,152 +209,174 @@ def run_episode(
         label=f"{config.world.name} [{config.agent}]",
         arrival=config.arrival,
     )
-    try:
-        obs, info = env.reset(seed=config.seed)
-        made_with = agent_config(env, config)
-        agent = make_agent(config.agent, made_with)
-        if config.localize:
-            agent = Localised(agent)
-        errors: list[float] = []  # the localiser's position error, each control step [m]
-        if bounded:
-            budget = Budget(env.scene, config.agent, agent.cfg)
-        limit_s = None
-        thinking = config.think != "none"
-        clock = Clock(env.dt) if thinking else None
-        before = work.snapshot()
-        peak = None
-        if trace_memory:
+
+
+class _Episode:
+    """One episode's loop: the agent decides (when its thinking is done), the env steps, the endings are
+    checked in the env's order; what it measured on the way becomes the :class:`EpisodeResult`."""
+
+    def __init__(self, config: EpisodeConfig, env: NavEnv, frames, bounded: bool, progress, trace: bool):
+        self.config, self.env, self.frames, self.progress, self.trace = config, env, frames, progress, trace
+        self.obs, self.info = env.reset(seed=config.seed)
+        self.made_with = agent_config(env, config)
+        agent = make_agent(config.agent, self.made_with)
+        self.agent = Localised(agent) if config.localize else agent
+        self.errors: list[float] = []  # the localiser's position error, each control step [m]
+        self.budget = Budget(env.scene, config.agent, self.agent.cfg) if bounded else None
+        self.limit_s = None
+        self.clock = Clock(env.dt) if config.think != "none" else None
+        self.before = work.snapshot()
+        self.peak = None
+        self.act_ms: list[float] = []
+        self.act_cpu_ms: list[float] = []
+        self.filtering = 0.0  # the localiser's updates since the last decision [s of CPU]
+        self.traced: list[tuple[float, dict]] = []  # measured: each decision's wall clock and counted work
+        self.first_motion_s = self.first_motion_ms = None
+        self.steps = 0
+        self.outcome = self.declared = None
+        self.command = np.zeros(2, np.float32)  # what the robot executes while the agent thinks
+        self._reset_agent()
+
+    def _reset_agent(self) -> None:
+        config, agent = self.config, self.agent
+        if self.trace:
             tracemalloc.start()
             base = tracemalloc.get_traced_memory()[0]
-        t0 = time.perf_counter()
+        self.t0 = time.perf_counter()
         agent.reset(
-            obs, Given(map=config.agent_map if REGISTRY[config.agent].uses_map else None, seed=config.seed)
+            self.obs,
+            Given(map=config.agent_map if REGISTRY[config.agent].uses_map else None, seed=config.seed),
         )
-        reset_ms = 1000 * (time.perf_counter() - t0)
-        if trace_memory:
-            peak = tracemalloc.get_traced_memory()[1] - base
-        act_ms: list[float] = []
-        act_cpu_ms: list[float] = []
-        filtering = 0.0  # the localiser's updates since the last decision [s of CPU]
-        traced: list[tuple[float, dict]] = []  # measured: each decision's wall clock and counted work
-        first_motion_s = first_motion_ms = None
+        self.reset_ms = 1000 * (time.perf_counter() - self.t0)
+        if self.trace:
+            self.peak = tracemalloc.get_traced_memory()[1] - base
         # the agent's own plan at the start, if it has one (an agent that replans shows its first)
-        waypoints = [(float(x), float(y)) for x, y in getattr(agent, "waypoints", ())]
-        env.show_path(waypoints or None)
-        if kinematic_video:
-            writer.write(env.render())
-        steps = 0
-        outcome = declared = None
-        command = np.zeros(2, np.float32)  # what the robot executes while the agent thinks
-        held, ahead = state_bytes(agent), look_ahead_m(agent, obs["pose"])  # sampled as it decides
+        self.waypoints = [(float(x), float(y)) for x, y in getattr(agent, "waypoints", ())]
+        self.env.show_path(self.waypoints or None)
+        if self.frames is not None:
+            self.frames.write(self.env.render())
+        self.held, self.ahead = state_bytes(agent), look_ahead_m(agent, self.obs["pose"])  # as it decides
+
+    def run(self) -> EpisodeResult:
         while True:
-            if agent.status != Outcome.RUNNING:
-                outcome = Outcome(agent.status)  # what the agent declared
+            if self.agent.status != Outcome.RUNNING:
+                self.outcome = Outcome(self.agent.status)  # what the agent declared
                 break
-            if clock is None or clock.free(steps):
-                if trace_memory:
-                    base = tracemalloc.get_traced_memory()[0]
-                    tracemalloc.reset_peak()
-                c1, t1 = time.thread_time(), time.perf_counter()
-                action = agent.act(obs)
-                wall = time.perf_counter() - t1
-                act_cpu_ms.append(1000 * (time.thread_time() - c1 + filtering))
-                filtering = 0.0
-                act_ms.append(1000 * wall)
-                if trace_memory:
-                    peak = max(peak, tracemalloc.get_traced_memory()[1] - base)
-                if len(act_ms) % STATE_EVERY == 1:
-                    held = max(held, state_bytes(agent))
-                    ahead = max(ahead, look_ahead_m(agent, obs["pose"]))
-                if clock is None:
-                    command, ready = action, steps * env.dt
-                else:
-                    done = work.since(before)
-                    if config.think == "model":
-                        cost = model_seconds(done)
-                    else:  # measured: the call, and the first time the reset with it
-                        cost = wall + (reset_ms / 1000 if not clock.costs else 0.0)
-                        traced.append((cost, done))
-                    ready = clock.decided(steps, action, cost + config.latency)
-                    before = work.snapshot()
-                if first_motion_s is None and np.any(np.asarray(action) != 0):
-                    first_motion_s, first_motion_ms = ready, 1000 * (time.perf_counter() - t0)
-            if clock is not None:
-                due = clock.due(steps)
-                if due is not None:
-                    command = due
-            obs, _, terminated, truncated, info = env.step(command)
-            steps += 1
-            if kinematic_video:
-                writer.write(env.render())
-            if progress is not None:
-                progress(info["sim_time"])
-            if config.localize:
-                c1 = time.thread_time()
-                ex, ey, _ = agent.localised(obs)["pose"]  # the filter's update on this observation
-                filtering += time.thread_time() - c1  # the CPU of the decision that reads it
-                errors.append(math.hypot(ex - env.trail[-1][1], ey - env.trail[-1][2]))
-            if config.arrival == "declared" and arrived(agent, obs, made_with):
-                # the agent says it is there: the truth says whether it is (before any other ending, as the
-                # env puts success first)
-                declared = {"t_s": round(steps * env.dt, 6), "true_distance_m": float(info["goal_distance"])}
-                outcome = Outcome.SUCCESS if info["at_goal"] else Outcome.FALSE_ARRIVAL
+            if self.clock is None or self.clock.free(self.steps):
+                self._decide()
+            if self._step():
                 break
-            if terminated or truncated:
-                outcome = Outcome(info["outcome"])  # success, collision or timeout, as the env ends episodes
-                break
-            if budget is not None:
-                limit_s = budget.limit_s(agent)
-                if limit_s is not None and steps * env.dt >= limit_s - 1e-9:
-                    outcome = Outcome.TIMEOUT  # past what its theory allows
-                    break
-        env.flush_frames()
-        held = max(held, state_bytes(agent))
+        self.env.flush_frames()
+        self.held = max(self.held, state_bytes(self.agent))
+        return self._result()
+
+    def _decide(self) -> None:
+        """The agent's decision on the current observation: its times, its state and, with thinking charged,
+        when its command is ready."""
+        config, agent, clock = self.config, self.agent, self.clock
+        if self.trace:
+            base = tracemalloc.get_traced_memory()[0]
+            tracemalloc.reset_peak()
+        c1, t1 = time.thread_time(), time.perf_counter()
+        action = agent.act(self.obs)
+        wall = time.perf_counter() - t1
+        self.act_cpu_ms.append(1000 * (time.thread_time() - c1 + self.filtering))
+        self.filtering = 0.0
+        self.act_ms.append(1000 * wall)
+        if self.trace:
+            self.peak = max(self.peak, tracemalloc.get_traced_memory()[1] - base)
+        if len(self.act_ms) % STATE_EVERY == 1:
+            self.held = max(self.held, state_bytes(agent))
+            self.ahead = max(self.ahead, look_ahead_m(agent, self.obs["pose"]))
+        if clock is None:
+            self.command, ready = action, self.steps * self.env.dt
+        else:
+            done = work.since(self.before)
+            if config.think == "model":
+                cost = model_seconds(done)
+            else:  # measured: the call, and the first time the reset with it
+                cost = wall + (self.reset_ms / 1000 if not clock.costs else 0.0)
+                self.traced.append((cost, done))
+            ready = clock.decided(self.steps, action, cost + config.latency)
+            self.before = work.snapshot()
+        if self.first_motion_s is None and np.any(np.asarray(action) != 0):
+            self.first_motion_s, self.first_motion_ms = ready, 1000 * (time.perf_counter() - self.t0)
+
+    def _step(self) -> bool:
+        """One control step of the env; whether the episode ended there."""
+        config, agent, env = self.config, self.agent, self.env
+        if self.clock is not None:
+            due = self.clock.due(self.steps)
+            if due is not None:
+                self.command = due
+        self.obs, _, terminated, truncated, self.info = env.step(self.command)
+        self.steps += 1
+        if self.frames is not None:
+            self.frames.write(env.render())
+        if self.progress is not None:
+            self.progress(self.info["sim_time"])
+        if config.localize:
+            c1 = time.thread_time()
+            ex, ey, _ = agent.localised(self.obs)["pose"]  # the filter's update on this observation
+            self.filtering += time.thread_time() - c1  # the CPU of the decision that reads it
+            self.errors.append(math.hypot(ex - env.trail[-1][1], ey - env.trail[-1][2]))
+        if config.arrival == "declared" and arrived(agent, self.obs, self.made_with):
+            # the agent says it is there: the truth says whether it is (before any other ending, as the env
+            # puts success first)
+            self.declared = {
+                "t_s": round(self.steps * env.dt, 6),
+                "true_distance_m": float(self.info["goal_distance"]),
+            }
+            self.outcome = Outcome.SUCCESS if self.info["at_goal"] else Outcome.FALSE_ARRIVAL
+            return True
+        if terminated or truncated:
+            self.outcome = Outcome(
+                self.info["outcome"]
+            )  # success, collision or timeout, as the env ends them
+            return True
+        if self.budget is not None:
+            self.limit_s = self.budget.limit_s(agent)
+            if self.limit_s is not None and self.steps * env.dt >= self.limit_s - 1e-9:
+                self.outcome = Outcome.TIMEOUT  # past what its theory allows
+                return True
+        return False
+
+    def _result(self) -> EpisodeResult:
+        config, agent, env, steps = self.config, self.agent, self.env, self.steps
         x, y = env.trail[-1][1:3]
-        result = EpisodeResult(
+        return EpisodeResult(
             agent=config.agent,
-            outcome=outcome,
+            outcome=self.outcome,
             steps=steps,
             sim_time=steps * env.dt,
-            path_length=float(info["path_length"]),
-            optimal_length=info["optimal_path_length"],
+            path_length=float(self.info["path_length"]),
+            optimal_length=self.info["optimal_path_length"],
             final_distance=math.hypot(x - config.world.goal[0], y - config.world.goal[1]),
             proofs=env.proof_report(),
             trajectory=[[round(t, 6), round(a, 6), round(b, 6), round(c, 6)] for t, a, b, c in env.trail],
             control_hz=config.control_hz,
-            waypoints=waypoints,
+            waypoints=self.waypoints,
             hits=list(agent.hits),
             walked=list(agent.walked),
             agent_stats=dict(agent.stats()) if hasattr(agent, "stats") else {},
-            first_motion_s=first_motion_s,
+            first_motion_s=self.first_motion_s,
             near_s=_near_time(env.scene, env.trail, env.dt),
             noise=env.noise_report(),
             timing={
-                "reset_ms": reset_ms,
-                "first_motion_ms": first_motion_ms,
-                "act_ms": act_ms,
-                "act_cpu_ms": act_cpu_ms,
+                "reset_ms": self.reset_ms,
+                "first_motion_ms": self.first_motion_ms,
+                "act_ms": self.act_ms,
+                "act_cpu_ms": self.act_cpu_ms,
             }
-            | ({"peak_bytes": peak} if trace_memory else {})
-            | ({"decisions": traced} if traced else {}),
-            think=None if clock is None else clock.summary(steps * env.dt) | {"mode": config.think},
-            time_limit_s=limit_s if budget is not None else None,
-            state_bytes=held,
-            look_ahead_m=ahead,
-            declared=declared,
-            localisation=_localisation(agent, errors) if config.localize else None,
+            | ({"peak_bytes": self.peak} if self.trace else {})
+            | ({"decisions": self.traced} if self.traced else {}),
+            think=None if self.clock is None else self.clock.summary(steps * env.dt) | {"mode": config.think},
+            time_limit_s=self.limit_s if self.budget is not None else None,
+            state_bytes=self.held,
+            look_ahead_m=self.ahead,
+            declared=self.declared,
+            localisation=_localisation(agent, self.errors) if config.localize else None,
         )
-        if writer is not None:
-            writer.close()
-        return result
-    except BaseException:
-        if writer is not None:
-            writer.abort()
-        raise
-    finally:
-        if trace_memory and tracemalloc.is_tracing():
-            tracemalloc.stop()
-        env.close()
 
 
 def _localisation(agent, errors: list[float]) -> dict:
