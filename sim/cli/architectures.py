@@ -21,6 +21,13 @@ def add(sub) -> None:
     a.add_argument(
         "--out", type=Path, required=True, help="folder for criteria.md, episodes.csv, ... (required)"
     )
+    _grid_options(a, default)
+    _seed_options(a, default)
+    _run_options(a, default)
+
+
+def _grid_options(a, default: Grid) -> None:
+    """What the grid holds: families, map errors, knowledge levels, sensors, complications, the preset."""
     a.add_argument(
         "--families",
         default=",".join(default.families),
@@ -78,6 +85,10 @@ def add(sub) -> None:
         "speeds, wheel noise, delay, a combined cell; with --localize), run apart; an option given stands "
         "over the preset's value (default: %(default)s)",
     )
+
+
+def _seed_options(a, default: Grid) -> None:
+    """How many seeds each part of the grid runs on, and the latencies run on the first ones."""
     a.add_argument(
         "--episodes",
         type=int_at_least(1),
@@ -103,6 +114,10 @@ def add(sub) -> None:
             "--complication-seeds seeds; ','-separated, or none (default: {})"
         ).format(",".join(f"{v:g}" for v in default.latencies)),
     )
+
+
+def _run_options(a, default: Grid) -> None:
+    """How the episodes run: thinking charged, time limits, localisation, seed, engine, resume, backend."""
     a.add_argument(
         "--think",
         choices=THINK_MODES,

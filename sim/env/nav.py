@@ -105,6 +105,58 @@ class EnvLimits:
     """... and, for a footprint robot whose scene gives a goal heading, within this of it [rad]."""
 
 
+def _check_world(scene, family, backend: str, render_mode, cspace: str) -> None:
+    """The env's world: a scene or a family (not both), a known backend, render mode and C-space."""
+    if scene is not None and family is not None:
+        raise ValueError("give scene or family, not both (a family draws a new scene each reset)")
+    if family is not None and family not in FAMILIES:
+        raise ValueError(f"unknown family {family!r} (choose from {', '.join(FAMILIES)})")
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {', '.join(map(repr, BACKENDS))}, got {backend!r}")
+    if render_mode not in (None, "rgb_array"):
+        raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+    if cspace not in CSPACES:
+        raise ValueError(f"cspace must be one of {', '.join(CSPACES)}, got {cspace!r}")
+
+
+def _check_rates(max_steps, control_hz, fps) -> None:
+    """The step limit, and the control and camera rates: whole numbers, the rates dividing the physics'."""
+    if max_steps is not None and (
+        isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1
+    ):
+        raise ValueError(f"max_steps must be a whole number >= 1, got {max_steps!r}")
+    if (
+        isinstance(control_hz, bool)
+        or not isinstance(control_hz, int)
+        or control_hz < 1
+        or PHYSICS_HZ % control_hz
+    ):
+        raise ValueError(
+            f"control_hz must be a whole number dividing the physics rate {PHYSICS_HZ}, got {control_hz!r}"
+        )
+    if isinstance(fps, bool) or not isinstance(fps, int) or fps < 1 or PHYSICS_HZ % fps:
+        raise ValueError(f"fps must be a whole number dividing the physics rate {PHYSICS_HZ}, got {fps!r}")
+
+
+def _checked_proofs(proofs, backend: str) -> tuple[str, ...]:
+    """The proofs asked for: known ones, the contact proof among them, the camera only where there is one."""
+    proofs = tuple(proofs)
+    unknown = sorted(set(proofs) - set(PROOFS))
+    if unknown or "contacts" not in proofs:
+        raise ValueError(f"proofs must include 'contacts' and be among {PROOFS}, got {proofs!r}")
+    if "camera" in proofs and not BACKENDS[backend].HAS_CAMERA:
+        raise ValueError("the camera proof needs backend='pybullet' (the kinematic world has no camera)")
+    return proofs
+
+
+def _check_sensing(arrival: str, bumper, lidar, localize: bool) -> None:
+    """How the episode ends on arrival, and the sensors: a bump ring, or a lidar (and a localiser)."""
+    if arrival not in ARRIVALS:
+        raise ValueError(f"arrival must be one of {', '.join(map(repr, ARRIVALS))}, got {arrival!r}")
+    if bumper is not None and (lidar is not None or localize):
+        raise ValueError("a robot with a bumper has no lidar: give bumper, or lidar and localize, not both")
+
+
 class NavEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_HZ}
 
@@ -131,48 +183,12 @@ class NavEnv(gym.Env):
         localize: bool = False,
         bumper: Bumper | None = None,
     ) -> None:
-        if scene is not None and family is not None:
-            raise ValueError("give scene or family, not both (a family draws a new scene each reset)")
         if scene is None and family is None:
             scene = "u_trap"
-        if family is not None and family not in FAMILIES:
-            raise ValueError(f"unknown family {family!r} (choose from {', '.join(FAMILIES)})")
-        if backend not in BACKENDS:
-            raise ValueError(f"backend must be one of {', '.join(map(repr, BACKENDS))}, got {backend!r}")
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        if max_steps is not None and (
-            isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1
-        ):
-            raise ValueError(f"max_steps must be a whole number >= 1, got {max_steps!r}")
-        if (
-            isinstance(control_hz, bool)
-            or not isinstance(control_hz, int)
-            or control_hz < 1
-            or PHYSICS_HZ % control_hz
-        ):
-            raise ValueError(
-                f"control_hz must be a whole number dividing the physics rate {PHYSICS_HZ}, "
-                f"got {control_hz!r}"
-            )
-        proofs = tuple(proofs)
-        unknown = sorted(set(proofs) - set(PROOFS))
-        if unknown or "contacts" not in proofs:
-            raise ValueError(f"proofs must include 'contacts' and be among {PROOFS}, got {proofs!r}")
-        if "camera" in proofs and not BACKENDS[backend].HAS_CAMERA:
-            raise ValueError("the camera proof needs backend='pybullet' (the kinematic world has no camera)")
-        if isinstance(fps, bool) or not isinstance(fps, int) or fps < 1 or PHYSICS_HZ % fps:
-            raise ValueError(
-                f"fps must be a whole number dividing the physics rate {PHYSICS_HZ}, got {fps!r}"
-            )
-        if cspace not in CSPACES:
-            raise ValueError(f"cspace must be one of {', '.join(CSPACES)}, got {cspace!r}")
-        if arrival not in ARRIVALS:
-            raise ValueError(f"arrival must be one of {', '.join(map(repr, ARRIVALS))}, got {arrival!r}")
-        if bumper is not None and (lidar is not None or localize):
-            raise ValueError(
-                "a robot with a bumper has no lidar: give bumper, or lidar and localize, not both"
-            )
+        _check_world(scene, family, backend, render_mode, cspace)
+        _check_rates(max_steps, control_hz, fps)
+        proofs = _checked_proofs(proofs, backend)
+        _check_sensing(arrival, bumper, lidar, localize)
         self.bumper = bumper
         """The robot's only range sensor is this bump ring (:mod:`sim.world.bumper`): the observation's
         ``lidar`` holds its switches, sampled by :attr:`Bumper.rays` rays of 1 m (None: the lidar)."""
@@ -211,8 +227,17 @@ class NavEnv(gym.Env):
         """What the agent's senses and wheels get wrong (:mod:`sim.world.noise`; off by default)."""
         self._noise = None
         self.shown_path = None
-        self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
-        self.observation_space = spaces.Dict(
+        self.action_space, self.observation_space = self._spaces()
+        self.backend = None
+        self.scene: Scene | None = None
+        self._pending = None
+        self._resetting = False
+        self._free_cache: OrderedDict[str, object] = OrderedDict()
+
+    def _spaces(self) -> tuple[spaces.Box, spaces.Dict]:
+        """The action (forward speed, turn rate, each in [-1, 1]) and the observation's spaces."""
+        action = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        observation = spaces.Dict(
             {
                 "lidar": spaces.Box(0.0, self.lidar.range_max, (len(self.sensed_angles),), np.float32),
                 "goal": spaces.Box(np.array([0.0, -math.pi]), np.array([WORLD, math.pi]), dtype=np.float64),
@@ -223,11 +248,7 @@ class NavEnv(gym.Env):
                 "bump": spaces.MultiBinary(1),
             }
         )
-        self.backend = None
-        self.scene: Scene | None = None
-        self._pending = None
-        self._resetting = False
-        self._free_cache: OrderedDict[str, object] = OrderedDict()
+        return action, observation
 
     def __getstate__(self):
         if self.backend is not None and not BACKENDS[self.backend_kind].COPYABLE:

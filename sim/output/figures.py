@@ -86,8 +86,6 @@ def draw_scene(ax, scene: Scene, planner=None, graph_edges: bool = True) -> list
     """Arena, obstacles, C-obstacles and (optionally) visibility-graph edges; returns legend handles.
 
     ``planner``: a :class:`~planner.plan.Planner` (its C-space and graph), a :class:`DrawnCSpace`, or None."""
-    from matplotlib.collections import PatchCollection
-
     xmin, ymin, xmax, ymax = scene.bounds
     handles = []
     ax.add_patch(
@@ -99,38 +97,60 @@ def draw_scene(ax, scene: Scene, planner=None, graph_edges: bool = True) -> list
             linewidth=1.5,
         )
     )
-    cspace = getattr(planner, "cspace", planner)
-    if cspace is not None:
-        origin = cspace.origin
-        arena = cspace.arena
-        if not arena.is_empty:
-            band = Polygon(scene_box_local(scene, origin)).difference(arena)
-            draw_geometry(ax, band, origin, facecolor=C_OBSTACLE, alpha=0.45, edgecolor="none")
-        draw_geometry(
-            ax,
-            cspace.c_obstacles,
-            origin,
-            facecolor=C_OBSTACLE,
-            alpha=0.45,
-            edgecolor=C_OBSTACLE,
-            linewidth=0.6,
-        )
-        handles.append(Patch(facecolor=C_OBSTACLE, alpha=0.45, label="C-obstacles (inflated)"))
-        if graph_edges and isinstance(planner, Planner) and len(planner.graph.edges):
-            nodes = planner.graph.nodes + np.asarray(origin)
-            segs = nodes[planner.graph.edges]
-            from matplotlib.collections import LineCollection
+    handles += _draw_cspace(ax, scene, planner, graph_edges)
+    handles += _draw_obstacles(ax, scene)
+    ax.set_xlim(xmin - 0.02 * scene.scale, xmax + 0.02 * scene.scale)
+    ax.set_ylim(ymin - 0.02 * scene.scale, ymax + 0.02 * scene.scale)
+    ax.set_aspect("equal")
+    return handles
 
-            ax.add_collection(LineCollection(segs, colors=GRAPH, linewidths=0.4, alpha=0.7, zorder=1))
-            handles.append(
-                plt.Line2D(
-                    [],
-                    [],
-                    color=GRAPH,
-                    lw=1,
-                    label=f"visibility graph ({planner.graph.method}, {len(segs)} edges)",
-                )
+
+def _draw_cspace(ax, scene: Scene, planner, graph_edges: bool) -> list:
+    """The C-obstacles (and the arena's band the robot cannot reach) and, for a :class:`Planner` asked for
+    them, its visibility graph's edges; their legend handles."""
+    handles: list = []
+    cspace = getattr(planner, "cspace", planner)
+    if cspace is None:
+        return handles
+    origin = cspace.origin
+    arena = cspace.arena
+    if not arena.is_empty:
+        band = Polygon(scene_box_local(scene, origin)).difference(arena)
+        draw_geometry(ax, band, origin, facecolor=C_OBSTACLE, alpha=0.45, edgecolor="none")
+    draw_geometry(
+        ax,
+        cspace.c_obstacles,
+        origin,
+        facecolor=C_OBSTACLE,
+        alpha=0.45,
+        edgecolor=C_OBSTACLE,
+        linewidth=0.6,
+    )
+    handles.append(Patch(facecolor=C_OBSTACLE, alpha=0.45, label="C-obstacles (inflated)"))
+    if graph_edges and isinstance(planner, Planner) and len(planner.graph.edges):
+        nodes = planner.graph.nodes + np.asarray(origin)
+        segs = nodes[planner.graph.edges]
+        from matplotlib.collections import LineCollection
+
+        ax.add_collection(LineCollection(segs, colors=GRAPH, linewidths=0.4, alpha=0.7, zorder=1))
+        handles.append(
+            plt.Line2D(
+                [],
+                [],
+                color=GRAPH,
+                lw=1,
+                label=f"visibility graph ({planner.graph.method}, {len(segs)} edges)",
             )
+        )
+    return handles
+
+
+def _draw_obstacles(ax, scene: Scene) -> list:
+    """The obstacles: those in the map and the world as one collection, those missing from the map hatched,
+    phantoms (in the map only) dashed; their legend handles."""
+    from matplotlib.collections import PatchCollection
+
+    handles: list = []
     plain = []  # the obstacles in the map and in the world: one collection (400 patches drew in 0.4 s)
     for o in scene.obstacles:
         if not o.in_world:  # a phantom: in the map only
@@ -160,9 +180,6 @@ def draw_scene(ax, scene: Scene, planner=None, graph_edges: bool = True) -> list
         handles.append(Patch(facecolor=OBSTACLE, hatch="///", label="not in the map"))
     if any(not o.in_world for o in scene.obstacles):
         handles.append(Patch(fill=False, edgecolor=OBSTACLE, ls="--", label="phantom (map only)"))
-    ax.set_xlim(xmin - 0.02 * scene.scale, xmax + 0.02 * scene.scale)
-    ax.set_ylim(ymin - 0.02 * scene.scale, ymax + 0.02 * scene.scale)
-    ax.set_aspect("equal")
     return handles
 
 
