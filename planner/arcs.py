@@ -836,51 +836,12 @@ class TangentGraph:
         tangent first, with most of them never tested (``lazy=False`` tests them all first: the reference the
         tests hold the lazy search to).
         """
-        s_, g_ = np.asarray(s, float), np.asarray(g, float)
-        n0 = len(self.node_circle)
-        extra: dict[int, list[tuple[int, float, int]]] = {}
-        angle: dict[int, tuple[int, float]] = {}
-        START, GOAL = -1, -2
-        gx, gy = float(g_[0]), float(g_[1])
+        return _TangentQuery(self, s, g, lazy).run()
 
-        def link(a: int, b: int, L: float, kind: int) -> None:
-            extra.setdefault(a, []).append((b, L, kind))
-            extra.setdefault(b, []).append((a, L, kind))
-
-        direct = self._free_segments(s_[None], g_[None])[0]
-        if direct:
-            link(START, GOAL, float(np.hypot(*(g_ - s_))), 0)
-        # the candidate tangents of both ends, by the lower bound |s t| + |t g| of a path through them
-        c_end, c_k, c_w, c_q, c_len = [], [], [], [], []
-        for end, p in ((START, s_), (GOAL, g_)):
-            ks, ws, qs = self._point_tangents(p)
-            c_end.append(np.full(len(ks), end))
-            c_k.append(ks)
-            c_w.append(ws)
-            c_q.append(qs)
-            c_len.append(np.hypot(qs[:, 0] - p[0], qs[:, 1] - p[1]))
-        cand_end, cand_k, cand_w = np.concatenate(c_end), np.concatenate(c_k), np.concatenate(c_w)
-        cand_q, cand_len = np.concatenate(c_q), np.concatenate(c_len)
-        bound = np.hypot(cand_q[:, 0] - s_[0], cand_q[:, 1] - s_[1]) + np.hypot(
-            cand_q[:, 0] - gx, cand_q[:, 1] - gy
-        )
-        order = np.argsort(bound, kind="stable")
-        bound_l = (bound[order] - self.eps).tolist()  # a little early: rounding never makes a tangent late
-        if not lazy:
-            bound_l = [-math.inf] * len(bound_l)
-        next_c, batch = 0, 32
-        next_id = n0
-        by_circle: dict[int, list[int]] = {}  # the query nodes on each circle
-
-        def pos(node: int) -> np.ndarray:
-            if node == START:
-                return s_
-            if node == GOAL:
-                return g_
-            k, w = angle[node] if node >= n0 else (self.node_circle[node], self.node_angle[node])
-            return self.centres[k] + self.R * np.array([math.cos(w), math.sin(w)])
-
-        if self._lists is None:  # Python lists for the search, made once
+    def search_lists(self) -> tuple[list, ...]:
+        """The graph as Python lists for the search (neighbours, lengths, kinds, row starts, node x, node y),
+        made once."""
+        if self._lists is None:
             xy = self.centres[np.asarray(self.node_circle, int)] + self.R * _unit(np.asarray(self.node_angle))
             self._lists = (
                 self._nbr.tolist(),
@@ -890,115 +851,187 @@ class TangentGraph:
                 xy[:, 0].tolist(),
                 xy[:, 1].tolist(),
             )
-        nbr, lens, kinds_, indptr, node_x, node_y = self._lists
+        return self._lists
 
-        def neighbours(node: int):
-            if 0 <= node < n0:
-                for e in range(indptr[node], indptr[node + 1]):
-                    yield nbr[e], lens[e], kinds_[e]
-            yield from extra.get(node, ())
 
-        def h(node: int) -> float:
-            if 0 <= node < n0:
-                return math.hypot(node_x[node] - gx, node_y[node] - gy)
-            x, y = pos(node)
-            return math.hypot(float(x) - gx, float(y) - gy)
+START, GOAL = -1, -2
+"""The query's two end nodes (the graph's own nodes are numbered from 0)."""
 
-        dist = {START: 0.0}
-        prev: dict[int, tuple[int, int]] = {}
-        heap = [(h(START), 0.0, START)]
-        done: set[int] = set()
 
-        def relax(u: int, v: int, L: float, kind: int) -> None:
-            nd = dist[u] + L
-            if nd < dist.get(v, math.inf) - 1e-15:
-                dist[v] = nd
-                prev[v] = (u, kind)
-                heapq.heappush(heap, (nd + h(v), nd, v))
+class _TangentQuery:
+    """One query of a :class:`TangentGraph` (:meth:`TangentGraph.shortest`): the A* search over the graph
+    and the tangents of the start and the goal, which join the graph lazily, in doubling batches, in the
+    order of the lower bound |s t| + |t g| of a path through them."""
 
-        def add_tangents(take: np.ndarray) -> None:
-            """Test the candidates ``take``; join the free ones to the graph with their arcs."""
-            nonlocal next_id
-            P = np.where((cand_end[take] == START)[:, None], s_, g_)
-            free = self._free_segments(P, cand_q[take])
-            new = []  # the free tangents' nodes
-            added = []  # the links they bring: (a, b, length, kind), their ends' segments first
-            for c in take[free].tolist():
-                node = next_id
-                next_id += 1
-                angle[node] = (int(cand_k[c]), float(cand_w[c]))
-                new.append(node)
-                added.append((int(cand_end[c]), node, float(cand_len[c]), 0))
-            arcs_k, arcs_a0, arcs_sw, arcs_pair = [], [], [], []
-            for node in new:
-                k, w = angle[node]
-                off = self._off(k, w)
-                offs, ids = self.on_circle.get(k, (np.zeros(0), np.zeros(0, int)))
-                at = int(np.searchsorted(offs, off))
-                for m in (at - 1, at):
-                    if 0 <= m < len(ids):
-                        lo, hi = sorted((off, float(offs[m])))
-                        arcs_k.append(k)
-                        arcs_a0.append(self.starts[k] + lo)
-                        arcs_sw.append(hi - lo)
-                        arcs_pair.append((node, int(ids[m])))
-                # the query nodes already on this circle (of the start or of the goal)
-                for other in by_circle.get(k, []):
-                    lo, hi = sorted((self._off(k, angle[other][1]), off))
+    def __init__(self, graph: TangentGraph, s, g, lazy: bool) -> None:
+        self.graph = graph
+        self.s, self.g = np.asarray(s, float), np.asarray(g, float)
+        self.gx, self.gy = float(self.g[0]), float(self.g[1])
+        self.n0 = len(graph.node_circle)
+        self.extra: dict[int, list[tuple[int, float, int]]] = {}
+        self.angle: dict[int, tuple[int, float]] = {}
+        if graph._free_segments(self.s[None], self.g[None])[0]:
+            self.link(START, GOAL, float(np.hypot(*(self.g - self.s))), 0)
+        self._candidates(lazy)
+        self.next_c, self.batch, self.next_id = 0, 32, self.n0
+        self.by_circle: dict[int, list[int]] = {}  # the query nodes on each circle
+        self.nbr, self.lens, self.kinds, self.indptr, self.node_x, self.node_y = graph.search_lists()
+        self.dist = {START: 0.0}
+        self.prev: dict[int, tuple[int, int]] = {}
+        self.heap = [(self.h(START), 0.0, START)]
+        self.done: set[int] = set()
+
+    def _candidates(self, lazy: bool) -> None:
+        """The candidate tangents of both ends, by the lower bound |s t| + |t g| of a path through them."""
+        c_end, c_k, c_w, c_q, c_len = [], [], [], [], []
+        for end, p in ((START, self.s), (GOAL, self.g)):
+            ks, ws, qs = self.graph._point_tangents(p)
+            c_end.append(np.full(len(ks), end))
+            c_k.append(ks)
+            c_w.append(ws)
+            c_q.append(qs)
+            c_len.append(np.hypot(qs[:, 0] - p[0], qs[:, 1] - p[1]))
+        self.cand_end, self.cand_k, self.cand_w = (
+            np.concatenate(c_end),
+            np.concatenate(c_k),
+            np.concatenate(c_w),
+        )
+        self.cand_q, self.cand_len = np.concatenate(c_q), np.concatenate(c_len)
+        q = self.cand_q
+        bound = np.hypot(q[:, 0] - self.s[0], q[:, 1] - self.s[1]) + np.hypot(
+            q[:, 0] - self.gx, q[:, 1] - self.gy
+        )
+        self.order = np.argsort(bound, kind="stable")
+        # a little early: rounding never makes a tangent late
+        self.bound_l = (bound[self.order] - self.graph.eps).tolist()
+        if not lazy:
+            self.bound_l = [-math.inf] * len(self.bound_l)
+
+    def link(self, a: int, b: int, L: float, kind: int) -> None:
+        self.extra.setdefault(a, []).append((b, L, kind))
+        self.extra.setdefault(b, []).append((a, L, kind))
+
+    def circle_angle(self, node: int) -> tuple[int, float]:
+        """A node's circle and the angle of its point on it."""
+        if node >= self.n0:
+            return self.angle[node]
+        return self.graph.node_circle[node], self.graph.node_angle[node]
+
+    def pos(self, node: int) -> np.ndarray:
+        if node == START:
+            return self.s
+        if node == GOAL:
+            return self.g
+        k, w = self.circle_angle(node)
+        return self.graph.centres[k] + self.graph.R * np.array([math.cos(w), math.sin(w)])
+
+    def neighbours(self, node: int):
+        if 0 <= node < self.n0:
+            for e in range(self.indptr[node], self.indptr[node + 1]):
+                yield self.nbr[e], self.lens[e], self.kinds[e]
+        yield from self.extra.get(node, ())
+
+    def h(self, node: int) -> float:
+        if 0 <= node < self.n0:
+            return math.hypot(self.node_x[node] - self.gx, self.node_y[node] - self.gy)
+        x, y = self.pos(node)
+        return math.hypot(float(x) - self.gx, float(y) - self.gy)
+
+    def relax(self, u: int, v: int, L: float, kind: int) -> None:
+        nd = self.dist[u] + L
+        if nd < self.dist.get(v, math.inf) - 1e-15:
+            self.dist[v] = nd
+            self.prev[v] = (u, kind)
+            heapq.heappush(self.heap, (nd + self.h(v), nd, v))
+
+    def add_tangents(self, take: np.ndarray) -> None:
+        """Test the candidates ``take``; join the free ones to the graph with their arcs."""
+        graph = self.graph
+        P = np.where((self.cand_end[take] == START)[:, None], self.s, self.g)
+        free = graph._free_segments(P, self.cand_q[take])
+        new = []  # the free tangents' nodes
+        added = []  # the links they bring: (a, b, length, kind), their ends' segments first
+        for c in take[free].tolist():
+            node = self.next_id
+            self.next_id += 1
+            self.angle[node] = (int(self.cand_k[c]), float(self.cand_w[c]))
+            new.append(node)
+            added.append((int(self.cand_end[c]), node, float(self.cand_len[c]), 0))
+        arcs_k, arcs_a0, arcs_sw, arcs_pair = [], [], [], []
+        for node in new:
+            k, w = self.angle[node]
+            off = graph._off(k, w)
+            offs, ids = graph.on_circle.get(k, (np.zeros(0), np.zeros(0, int)))
+            at = int(np.searchsorted(offs, off))
+            for m in (at - 1, at):
+                if 0 <= m < len(ids):
+                    lo, hi = sorted((off, float(offs[m])))
                     arcs_k.append(k)
-                    arcs_a0.append(self.starts[k] + lo)
+                    arcs_a0.append(graph.starts[k] + lo)
                     arcs_sw.append(hi - lo)
-                    arcs_pair.append((other, node))
-                by_circle.setdefault(k, []).append(node)
-            if arcs_k:
-                ok = self._free_arcs(np.asarray(arcs_k), np.asarray(arcs_a0), np.asarray(arcs_sw))
-                for (a, b), sw, f in zip(arcs_pair, arcs_sw, ok.tolist(), strict=True):
-                    if f:
-                        added.append((a, b, self.R * sw, 1))
-            for a, b, L, kind in added:
-                link(a, b, L, kind)
-                # a node expanded already relaxes into the new one (its distance is final)
-                if a in done:
-                    relax(a, b, L, kind)
-                elif b in done:
-                    relax(b, a, L, kind)
+                    arcs_pair.append((node, int(ids[m])))
+            # the query nodes already on this circle (of the start or of the goal)
+            for other in self.by_circle.get(k, []):
+                lo, hi = sorted((graph._off(k, self.angle[other][1]), off))
+                arcs_k.append(k)
+                arcs_a0.append(graph.starts[k] + lo)
+                arcs_sw.append(hi - lo)
+                arcs_pair.append((other, node))
+            self.by_circle.setdefault(k, []).append(node)
+        if arcs_k:
+            ok = graph._free_arcs(np.asarray(arcs_k), np.asarray(arcs_a0), np.asarray(arcs_sw))
+            for (a, b), sw, f in zip(arcs_pair, arcs_sw, ok.tolist(), strict=True):
+                if f:
+                    added.append((a, b, graph.R * sw, 1))
+        for a, b, L, kind in added:
+            self.link(a, b, L, kind)
+            # a node expanded already relaxes into the new one (its distance is final)
+            if a in self.done:
+                self.relax(a, b, L, kind)
+            elif b in self.done:
+                self.relax(b, a, L, kind)
 
-        while heap or next_c < len(bound_l):
+    def run(self) -> ArcPath | None:
+        heap, bound_l = self.heap, self.bound_l
+        while heap or self.next_c < len(bound_l):
             # every tangent whose bound the next pop reaches joins the graph first
-            while next_c < len(bound_l) and (not heap or bound_l[next_c] <= heap[0][0]):
-                take = order[next_c : next_c + batch]
-                next_c += len(take)
-                batch *= 2
-                add_tangents(take)
+            while self.next_c < len(bound_l) and (not heap or bound_l[self.next_c] <= heap[0][0]):
+                take = self.order[self.next_c : self.next_c + self.batch]
+                self.next_c += len(take)
+                self.batch *= 2
+                self.add_tangents(take)
             if not heap:
                 continue
             _, _, u = heapq.heappop(heap)
-            if u in done:
+            if u in self.done:
                 continue
-            done.add(u)
+            self.done.add(u)
             if u == GOAL:
                 break
-            for v, L, kind in neighbours(u):
-                relax(u, v, L, kind)  # a node's first pop carries its least distance, dist[u]
-        if GOAL not in done:
-            return None
+            for v, L, kind in self.neighbours(u):
+                self.relax(u, v, L, kind)  # a node's first pop carries its least distance, dist[u]
+        return self.path() if GOAL in self.done else None
+
+    def path(self) -> ArcPath:
+        """The path the search found, from the goal back along ``prev``."""
+        graph = self.graph
         route = [GOAL]
         kinds = []
         while route[-1] != START:
-            u, kind = prev[route[-1]]
+            u, kind = self.prev[route[-1]]
             kinds.append(kind)
             route.append(u)
         route.reverse()
         kinds.reverse()
-        points = [(float(pos(u)[0]), float(pos(u)[1])) for u in route]
+        points = [(float(self.pos(u)[0]), float(self.pos(u)[1])) for u in route]
         arcs: list[Arc | None] = []
         for (u, v), kind in zip(zip(route[:-1], route[1:], strict=True), kinds, strict=True):
             if kind == 0:
                 arcs.append(None)
                 continue
-            ku, wu = angle[u] if u >= n0 else (self.node_circle[u], self.node_angle[u])
-            _, wv = angle[v] if v >= n0 else (self.node_circle[v], self.node_angle[v])
-            ou, ov = self._off(ku, wu), self._off(ku, wv)
-            c = self.centres[ku]
-            arcs.append(Arc((float(c[0]), float(c[1])), self.R, float(self.starts[ku] + ou), ov - ou))
-        return ArcPath(float(dist[GOAL]), tuple(points), tuple(arcs))
+            ku, wu = self.circle_angle(u)
+            _, wv = self.circle_angle(v)
+            ou, ov = graph._off(ku, wu), graph._off(ku, wv)
+            c = graph.centres[ku]
+            arcs.append(Arc((float(c[0]), float(c[1])), graph.R, float(graph.starts[ku] + ou), ov - ou))
+        return ArcPath(float(self.dist[GOAL]), tuple(points), tuple(arcs))
