@@ -503,6 +503,37 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
     Traceback (most recent call last):
     planner.errors.SceneError: <dict>: colour: unknown field (allowed: ...)
     """
+    name = _top(source, data)
+    bounds, side, eps = _bounds(source, data["bounds"])
+    radius, footprint = (
+        _robot(source, data["robot"], side) if "robot" in data else (DEFAULT_ROBOT_RADIUS, None)
+    )
+    margin = _number(source, "margin", data["margin"], nonneg=True) if "margin" in data else DEFAULT_MARGIN
+    if margin > side:
+        raise SceneError(source, "margin", f"{margin:g} m is larger than the bounds ({side:g} m)")
+    start, goal, with_heading = _ends(source, data["start"], data["goal"], bounds, eps)
+    obstacles = _obstacles(source, data["obstacles"], bounds, eps)
+    expect = data.get("expect", "pass")
+    if expect not in EXPECTS:
+        shown = printable(repr(expect), 40)
+        raise SceneError(source, "expect", f"must be one of {', '.join(EXPECTS)}, got {shown}")
+    return Scene(
+        name=name,
+        bounds=bounds,
+        robot_radius=radius,
+        margin=margin,
+        start=(start[0], start[1], start[2]),
+        goal=(goal[0], goal[1]),
+        obstacles=obstacles,
+        source=source,
+        footprint=footprint,
+        goal_heading=goal[2] if with_heading else None,
+        expect=expect,
+    )
+
+
+def _top(source: str, data: Any) -> str:
+    """The top level: an object of known fields with the required ones, the format, the units; its name."""
     if not isinstance(data, dict):
         raise SceneError(source, "", f"expected a JSON object at top level, got {_kind(data)}")
     _check_fields(source, "", data, _TOP_FIELDS)
@@ -514,8 +545,13 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
     name = _name(source, "name", data["name"])
     if data.get("units", "m") != "m":
         raise SceneError(source, "units", f"only 'm' is supported, got {data['units']!r}")
+    return name
 
-    bx0, by0, bx1, by1 = _numbers(source, "bounds", data["bounds"], 4, "[xmin, ymin, xmax, ymax]")
+
+def _bounds(source: str, raw: Any) -> tuple[tuple[float, float, float, float], float, float]:
+    """``bounds``: the arena, its largest side within the limits and its coordinates within the tolerance
+    policy's range; (bounds, largest side, the length tolerance)."""
+    bx0, by0, bx1, by1 = _numbers(source, "bounds", raw, 4, "[xmin, ymin, xmax, ymax]")
     if not (bx1 > bx0 and by1 > by0):
         raise SceneError(source, "bounds", "need xmin < xmax and ymin < ymax")
     side = max(bx1 - bx0, by1 - by0)
@@ -537,41 +573,41 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
                 f"{v:g} is more than {MAX_OFFSET:g} times the bounds' largest side from the origin "
                 "(the tolerance policy's coordinate range)",
             )
-    bounds = (bx0, by0, bx1, by1)
-    eps = REL_TOL * side
+    return (bx0, by0, bx1, by1), side, REL_TOL * side
 
+
+def _robot(source: str, robot: Any, side: float) -> tuple[float, tuple[Point, ...] | None]:
+    """``robot``: a disc's radius or a polygon's footprint, no larger than the arena; (radius, footprint or
+    None)."""
     radius = DEFAULT_ROBOT_RADIUS
     footprint = None
-    if "robot" in data:
-        robot = data["robot"]
-        if not isinstance(robot, dict):
-            raise SceneError(source, "robot", f"expected an object, got {_kind(robot)}")
-        _check_fields(source, "robot", robot, _ROBOT_FIELDS)
-        if "radius" in robot and "footprint" in robot:
-            raise SceneError(source, "robot", "give radius (a disc) or footprint (a polygon), not both")
-        if "radius" in robot:
-            radius = _number(source, "robot.radius", robot["radius"], nonneg=True)
-            if radius > side:
-                raise SceneError(
-                    source, "robot.radius", f"{radius:g} m is larger than the bounds ({side:g} m)"
-                )
-        if "footprint" in robot:
-            footprint = _footprint(source, robot["footprint"])
-            radius = max(math.hypot(x, y) for x, y in footprint)
-            if radius > side:
-                raise SceneError(
-                    source,
-                    "robot.footprint",
-                    f"reaches {radius:g} m from the axle, more than the bounds ({side:g} m)",
-                )
-    margin = _number(source, "margin", data["margin"], nonneg=True) if "margin" in data else DEFAULT_MARGIN
-    if margin > side:
-        raise SceneError(source, "margin", f"{margin:g} m is larger than the bounds ({side:g} m)")
+    if not isinstance(robot, dict):
+        raise SceneError(source, "robot", f"expected an object, got {_kind(robot)}")
+    _check_fields(source, "robot", robot, _ROBOT_FIELDS)
+    if "radius" in robot and "footprint" in robot:
+        raise SceneError(source, "robot", "give radius (a disc) or footprint (a polygon), not both")
+    if "radius" in robot:
+        radius = _number(source, "robot.radius", robot["radius"], nonneg=True)
+        if radius > side:
+            raise SceneError(source, "robot.radius", f"{radius:g} m is larger than the bounds ({side:g} m)")
+    if "footprint" in robot:
+        footprint = _footprint(source, robot["footprint"])
+        radius = max(math.hypot(x, y) for x, y in footprint)
+        if radius > side:
+            raise SceneError(
+                source,
+                "robot.footprint",
+                f"reaches {radius:g} m from the axle, more than the bounds ({side:g} m)",
+            )
+    return radius, footprint
 
-    # a start or goal outside the arena is no world to plan in: bad input (inside it but in an obstacle, or
-    # too near one for the robot, is an outcome: invalid_start / invalid_goal)
-    start = _numbers(source, "start", data["start"], 3, "[x, y, theta]")
-    raw_goal = data["goal"]
+
+def _ends(source: str, raw_start: Any, raw_goal: Any, bounds, eps: float):
+    """``start`` [x, y, theta] and ``goal`` [x, y] or [x, y, heading], both inside the bounds (inside them
+    but in an obstacle, or too near one for the robot, is an outcome: invalid_start / invalid_goal);
+    (start, goal, whether the goal has a heading)."""
+    bx0, by0, bx1, by1 = bounds
+    start = _numbers(source, "start", raw_start, 3, "[x, y, theta]")
     with_heading = isinstance(raw_goal, list) and len(raw_goal) == 3
     goal = _numbers(source, "goal", raw_goal, 3 if with_heading else 2, "[x, y] or [x, y, heading]")
     for where, pt in (("start", start), ("goal", goal)):
@@ -582,8 +618,12 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
                 where,
                 f"({x:g}, {y:g}) is outside the bounds [{bx0:g}, {by0:g}, {bx1:g}, {by1:g}]",
             )
+    return start, goal, with_heading
 
-    raw_obstacles = data["obstacles"]
+
+def _obstacles(source: str, raw_obstacles: Any, bounds, eps: float) -> tuple[Obstacle, ...]:
+    """``obstacles``: a list within the limits of obstacles and of vertices in all, each one checked
+    (:func:`_parse_obstacle`)."""
     if not isinstance(raw_obstacles, list):
         raise SceneError(source, "obstacles", f"expected a list, got {_kind(raw_obstacles)}")
     if len(raw_obstacles) > MAX_OBSTACLES:
@@ -597,24 +637,7 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
     )
     if total > MAX_VERTICES:
         raise SceneError(source, "obstacles", f"{total} vertices in all, more than the limit {MAX_VERTICES}")
-    obstacles = tuple(_parse_obstacle(source, i, o, bounds, eps) for i, o in enumerate(raw_obstacles))
-    expect = data.get("expect", "pass")
-    if expect not in EXPECTS:
-        shown = printable(repr(expect), 40)
-        raise SceneError(source, "expect", f"must be one of {', '.join(EXPECTS)}, got {shown}")
-    return Scene(
-        name=name,
-        bounds=bounds,
-        robot_radius=radius,
-        margin=margin,
-        start=(start[0], start[1], start[2]),
-        goal=(goal[0], goal[1]),
-        obstacles=obstacles,
-        source=source,
-        footprint=footprint,
-        goal_heading=goal[2] if with_heading else None,
-        expect=expect,
-    )
+    return tuple(_parse_obstacle(source, i, o, bounds, eps) for i, o in enumerate(raw_obstacles))
 
 
 def _footprint(source: str, raw: Any) -> tuple[Point, ...]:
@@ -633,7 +656,7 @@ def _footprint(source: str, raw: Any) -> tuple[Point, ...]:
     return tuple((float(x), float(y)) for x, y in vertices)
 
 
-def _parse_obstacle(
+def _parse_obstacle(  # noqa: C901 (a validator: each branch one check and its one-line error)
     source: str, index: int, raw: Any, bounds: tuple[float, float, float, float], eps: float
 ) -> Obstacle:
     where = f"obstacles[{index}]"

@@ -160,7 +160,7 @@ def _check_sensing(arrival: str, bumper, lidar, localize: bool) -> None:
 class NavEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_HZ}
 
-    def __init__(
+    def __init__(  # noqa: PLR0913 (its keyword options are the env's Gymnasium API, gymnasium.make)
         self,
         scene: str | Path | Scene | dict | None = None,
         family: str | None = None,

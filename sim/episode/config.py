@@ -113,7 +113,7 @@ class EpisodeConfig:
         if problem:
             raise UsageError(problem)
 
-    def problem(self) -> str | None:
+    def problem(self) -> str | None:  # noqa: C901 (a validator: each branch one check and its error)
         """What is wrong with this config, in one line, or None."""
         if self.agent not in REGISTRY:
             return f"{self.by}: agent: unknown agent {self.agent!r} (choose from {', '.join(REGISTRY)})"

@@ -134,7 +134,7 @@ class Grid:
         """The grid's agents, in the table's order."""
         return tuple(a for _, agents in self.architectures for a in agents)
 
-    def __post_init__(self) -> None:
+    def __post_init__(self) -> None:  # noqa: C901 (a validator: each branch one check and its error)
         if not self.families:
             raise UsageError("qfree architectures: --families: name at least one family")
         for f in self.families:
