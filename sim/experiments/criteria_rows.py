@@ -272,14 +272,9 @@ def _families(s: Scope) -> Iterable[dict]:
     return [{"fam": f} for f in s.open_families] if s.exact and len(s.open_families) > 1 else []
 
 
-def _errors(s: Scope) -> Iterable[dict]:
-    return [{"e": e} for e in s.grid.errors]
-
-
-def _complications(s: Scope, sensors: bool) -> Iterable[dict]:
-    """The complications under the task rows (``sensors`` False) or the hardware rows (odometry drift and
-    lidar noise)."""
-    return [{"e": e} for e in s.complications if e.startswith(("odom", "lidar_noise")) == sensors]
+def _sensor_complications(s: Scope) -> Iterable[dict]:
+    """The complications the hardware rows hold: odometry drift and lidar noise."""
+    return [{"e": e} for e in s.complications if e.startswith(("odom", "lidar_noise"))]
 
 
 def _latencies(s: Scope) -> Iterable[dict]:
@@ -503,7 +498,7 @@ ROWS: tuple = (
         "success, exact map + `{e}` ({first})",
         lambda s, r, e: s.complicated(r, e),
         success,
-        over=lambda s: _complications(s, sensors=True),
+        over=_sensor_complications,
     ),
     Text(
         "CPU per decision, working memory",
