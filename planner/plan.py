@@ -457,10 +457,10 @@ def no_path_reason(scene: Scene, need: float, cspace: str = DISC_CSPACE, needs: 
     b = bottleneck(scene, need, cspace)
     if b.at is None:
         return "the start and the goal are in separate parts of the free space: not even a point gets through"
-    x, y = b.at
+    x, y = (f"{v:.2f}".rstrip("0").rstrip(".") for v in b.at)  # centimetres, as the widths
     a, c = (repr(n) for n in b.between)
     return (
-        f"the way narrows to {b.width:.2f} m at ({x:.3g}, {y:.3g}) between {a} and {c}: the robot needs "
+        f"the way narrows to {b.width:.2f} m at ({x}, {y}) between {a} and {c}: the robot needs "
         f"{2 * need:.2f} m" + (f" (2 x ({needs}))" if needs else "")
     )
 

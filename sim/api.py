@@ -281,7 +281,7 @@ def verdict(report: Mapping, code: int) -> str:
     run_ = [p for p in PROOFS if p in report["checks_run"]]
     proofs = f"{len(run_)} of {len(PROOFS)} proofs"
     if "camera" not in run_ and run_:
-        proofs += " (no camera proof without video frames)"
+        proofs += " (the kinematic world has no camera)"
     if code == EXIT_OK:
         clearance = report["min_clearance_m"]
         return (

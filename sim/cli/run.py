@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 import sys
@@ -112,7 +113,10 @@ def run_folder(scene: str, args) -> Path:
         parts.append(f"max{args.max_time:g}s")
     if args.control_hz != CONTROL_HZ:
         parts.append(f"{args.control_hz}hz")
-    return Path("runs") / scene / "-".join(parts)[:120]
+    run = "-".join(parts)
+    if len(run) > 120:  # a long --perturb: cut, with a digest of the whole, so two runs still differ
+        run = f"{run[:100]}-{hashlib.sha256(run.encode()).hexdigest()[:12]}"
+    return Path("runs") / scene / run
 
 
 def main(args) -> int:

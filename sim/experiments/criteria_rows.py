@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from sim.constants import DECLARED, LIDAR_RANGE, LIDAR_RAYS, Outcome
+from sim.episode.budget import BOUNDED
 from sim.experiments.cells import BUMP, uses_map
 from sim.experiments.grid import Grid, seeds_said
 from sim.experiments.placement import placement, row_conditions
@@ -36,9 +37,6 @@ NEEDS = {
     "hybrid+loc": "a map (may be wrong or empty), odometry, lidar (it localises on the map with them)",
 }
 """What each agent needs, as the hardware row says it."""
-
-BOUNDED = ("bug1", "bug2", "planned")
-"""The agents whose path bound gives their time limit."""
 
 
 def scope_said(grid: Grid) -> str:

@@ -13,6 +13,7 @@ from its rows (the canonical logs, tables, charts, the state marked complete) is
 
 from __future__ import annotations
 
+import contextlib
 import json
 import time
 from collections.abc import Callable, Sequence
@@ -112,8 +113,8 @@ def run_logged(
                 kept_lines = "".join(lines[k] for k in sorted(lines))
                 files.temp(log.path).write_text(log.header + kept_lines, newline="")
             files.commit(replaces=list(stale))
-        handles = [open(log.path, "a", newline="", encoding="utf-8") for log in logs]
-        try:
+        with contextlib.ExitStack() as stack:
+            handles = [stack.enter_context(open(log.path, "a", newline="", encoding="utf-8")) for log in logs]
 
             def write(k: int, result) -> None:
                 for handle, lines, line in zip(handles, done, record(k, result), strict=True):
@@ -122,9 +123,6 @@ def run_logged(
                     handle.flush()
 
             logged(fn, jobs, runner, todo, kept, write, command)
-        finally:
-            for handle in handles:
-                handle.close()
     finally:
         runner.close()
     return Ran(tuple(logs), tuple(done), len(todo), kept, runner, time.perf_counter() - wall0)

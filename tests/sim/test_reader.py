@@ -333,3 +333,28 @@ def test_imported_coordinates_are_rounded_to_the_micrometre(tmp_path):
     assert all(len(repr(v).split(".")[-1]) <= 6 for v in numbers)
     _, result = shortest(scene)
     assert result.status is Status.SOLVED
+
+
+def test_long_run_folder_names_are_cut_but_stay_distinct():
+    """Two runs whose options differ only past the 120th character of the folder name keep two folders."""
+    from argparse import Namespace
+
+    from planner.perturb import parse_ops
+    from sim.cli.run import run_folder
+
+    def args(last: str) -> Namespace:
+        ops = parse_ops("unmapped:0.25," + ",".join(["jitter:0.01"] * 12) + f",shift:{last}")
+        return Namespace(
+            agent="planned",
+            controller="regulated",
+            localize=False,
+            cspace="exact",
+            perturb=ops,
+            seed=0,
+            max_time=None,
+            control_hz=10,
+        )
+
+    a, b = run_folder("u_trap", args("0.1")), run_folder("u_trap", args("0.2"))
+    assert a != b and len(a.name) <= 120 and len(b.name) <= 120
+    assert a.name.startswith("planned-perturb-unmapped-0.25-jitter-0.01")
