@@ -61,7 +61,7 @@ def collect(items: list[str], agent: str | None = None) -> tuple[list[Scene], li
             except QfreeError as exc:
                 errors.append(str(exc))
                 continue
-            problem = robot_problem(scene, "qfree check", None if agent is None else [agent])
+            problem = robot_problem(scene, "qfree check")
             if problem:
                 errors.append(problem)
                 continue

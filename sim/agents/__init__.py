@@ -3,7 +3,8 @@
 Modules, one per family: :mod:`~sim.agents.base` (the protocol, the :class:`Body`, the registry),
 :mod:`~sim.agents.config` (:class:`AgentConfig`: the body and each behaviour's gains, composed),
 :mod:`~sim.agents.scan` (one observation read once), :mod:`~sim.agents.motion` (motion primitives),
-:mod:`~sim.agents.follower` (boundary following and loop closing), :mod:`~sim.agents.bug` (Bug0, Bug1,
+:mod:`~sim.agents.follower` (boundary following and loop closing), :mod:`~sim.agents.guard` (the footprint
+guard a polygon robot's agents drive behind), :mod:`~sim.agents.bug` (Bug0, Bug1,
 Bug2), :mod:`~sim.agents.tangent_bug`, :mod:`~sim.agents.planned`, :mod:`~sim.agents.hybrid`
 (and its mover watch, :mod:`~sim.agents.movers`), :mod:`~sim.agents.doubling` (the lost cow),
 :mod:`~sim.agents.vfh` (the vector field histogram), :mod:`~sim.agents.subsumption` (Brooks' layers),
@@ -25,7 +26,6 @@ from sim.agents.base import (
     Body,
     Given,
     agent_names,
-    footprint_problem,
     register,
 )
 from sim.agents.bug import ReactiveAgent
@@ -44,7 +44,6 @@ __all__ = [
     "Given",
     "ReactiveAgent",
     "agent_names",
-    "footprint_problem",
     "make_agent",
     "register",
 ]

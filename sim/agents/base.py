@@ -130,8 +130,9 @@ class AgentSpec:
     """Given the map at reset (a map-using agent); a reactive agent is given nothing but observations."""
     summary: str = ""
     order: int = field(default=0, compare=False)
-    footprints: bool = False
-    """Drives a polygon footprint robot (``robot.footprint``); the others keep their distances from a disc."""
+    own_footprint: bool = False
+    """Checks a polygon robot's footprint itself (the planned agent's lattice plan and swept check); every
+    other agent drives one behind the footprint guard (:mod:`sim.agents.guard`)."""
     touch: bool = False
     """Works with a bump ring alone (``sensor="bump"``: contact switches, no lidar)."""
 
@@ -141,7 +142,7 @@ REGISTRY: dict[str, AgentSpec] = {}
 
 
 def register(
-    name: str, *, uses_map: bool = False, order: int = 100, footprints: bool = False, touch: bool = False
+    name: str, *, uses_map: bool = False, order: int = 100, own_footprint: bool = False, touch: bool = False
 ):
     """Class decorator: add an agent class to :data:`REGISTRY` under ``name`` (``order`` places it in
     tables and charts; ties keep registration order; ``touch``: it works with a bump ring alone)."""
@@ -151,7 +152,7 @@ def register(
             raise ValueError(f"agent {name!r} is registered twice")
         doc = (cls.__doc__ or "").strip().splitlines()
         cls.name = name
-        REGISTRY[name] = AgentSpec(name, cls, uses_map, doc[0] if doc else "", order, footprints, touch)
+        REGISTRY[name] = AgentSpec(name, cls, uses_map, doc[0] if doc else "", order, own_footprint, touch)
         ordered = sorted(REGISTRY.values(), key=lambda a: a.order)  # sorted() is stable
         REGISTRY.clear()
         REGISTRY.update((a.name, a) for a in ordered)
@@ -189,20 +190,3 @@ def agent_rank(name: str) -> tuple[int, bool]:
     """Where ``name`` sorts among the agents: the registry's order, a localised agent after its plain self."""
     base, loc = split_localised(name)
     return list(REGISTRY).index(base), loc
-
-
-def footprint_problem(scene: Scene, agents, where: str | None = None) -> str | None:
-    """Why one of ``agents`` (names) cannot drive the scene's footprint robot, in one line naming the
-    scene's field (or ``where`` the robot came from), or None (a disc, or agents that drive footprints:
-    :attr:`AgentSpec.footprints`)."""
-    if scene.footprint is None:
-        return None
-    refused = [a for a in agents or () if a in REGISTRY and not REGISTRY[a].footprints]
-    if not refused:
-        return None
-    able = ", ".join(a for a, spec in REGISTRY.items() if spec.footprints)
-    where = where or f"{scene.source}: robot.footprint"
-    return (
-        f"{where}: agent {refused[0]} keeps its distances from a disc robot; a footprint robot is driven by "
-        f"{able} only"
-    )

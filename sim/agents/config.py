@@ -5,7 +5,8 @@ Each group of gains is a frozen dataclass beside the code that reads it:
 :class:`~sim.agents.scan.ScanConfig` (how a scan is read), :class:`~sim.agents.follower.FollowConfig`
 (boundary following), :class:`~sim.agents.bug.BugConfig`, :class:`~sim.agents.tangent_bug.TangentBugConfig`,
 :class:`~sim.agents.planned.PlannedConfig`, :class:`~sim.agents.hybrid.HybridConfig`,
-:class:`~sim.agents.vfh.VFHConfig` and :class:`~sim.agents.doubling.DoublingConfig`. The body
+:class:`~sim.agents.vfh.VFHConfig`, :class:`~sim.agents.doubling.DoublingConfig` and
+:class:`~sim.agents.guard.GuardConfig` (a polygon robot's footprint guard). The body
 (:class:`~sim.agents.base.Body`) is set from the env by the episode. An agent reads ``cfg.body`` and its own
 groups (``cfg.vfh.window``).
 
@@ -24,6 +25,7 @@ from sim.agents.base import REGISTRY, Agent, Body
 from sim.agents.bug import BugConfig
 from sim.agents.doubling import DoublingConfig
 from sim.agents.follower import FollowConfig
+from sim.agents.guard import GuardConfig, guarded
 from sim.agents.hybrid import HybridConfig
 from sim.agents.motion import MotionConfig
 from sim.agents.planned import PlannedConfig
@@ -48,11 +50,15 @@ class AgentConfig:
     hybrid: HybridConfig = HybridConfig()
     vfh: VFHConfig = VFHConfig()
     doubling: DoublingConfig = DoublingConfig()
+    guard: GuardConfig = GuardConfig()
 
     @property
     def side_clearance(self) -> float:
-        """Half-width of the corridor that must be free ahead: the radius plus the passing margin [m]."""
-        return self.body.radius + self.scan.pass_margin
+        """Half-width of the corridor that must be free ahead: the radius (a polygon robot's reach to either
+        side of its forward axis) plus the passing margin [m]."""
+        fp = self.body.footprint
+        side = self.body.radius if fp is None else max(abs(y) for _, y in fp)
+        return side + self.scan.pass_margin
 
     @property
     def passing(self) -> float:
@@ -109,6 +115,10 @@ def _checked(name: str, value, now):
 
 
 def make_agent(name: str, cfg: AgentConfig = AgentConfig()) -> Agent:
+    """The agent ``name`` made with ``cfg``; on a polygon robot, one that does not check its own footprint
+    drives behind the footprint guard (:mod:`sim.agents.guard`)."""
     if name not in REGISTRY:
         raise ValueError(f"unknown agent {name!r} (choose from {', '.join(REGISTRY)})")
-    return REGISTRY[name].factory(cfg)
+    spec = REGISTRY[name]
+    agent = spec.factory(cfg)
+    return agent if spec.own_footprint else guarded(agent, cfg)

@@ -149,7 +149,7 @@ def swept_ahead(footprint, ahead: float, pad: float):
     return region
 
 
-@register("planned", uses_map=True, order=0, footprints=True)
+@register("planned", uses_map=True, order=0, own_footprint=True)
 class PlannedAgent(AgentBase):
     """Planned: the visibility-graph shortest path on the map, tracked with regulated pure pursuit."""
 

@@ -287,7 +287,9 @@ class NavEnv(gym.Env):
             self.backend.close()
             self.backend = None
         self.scene = scene
-        self.backend = BACKENDS[self.backend_kind](self.scene, self.lidar, drive=self.drive)
+        loads = self.backend_kind == "pybullet" and self.robot.urdf and self.robot.simulate_urdf
+        own = {"urdf": self.robot.loaded()} if loads else {}
+        self.backend = BACKENDS[self.backend_kind](self.scene, self.lidar, drive=self.drive, **own)
         self.backend.reset()
         self.recorder.reset()
         self.backend.on_frame = self.recorder.frame

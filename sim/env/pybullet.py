@@ -50,12 +50,14 @@ class PyBulletBackend:
     SPEED_SLACK = 1.5
     """Factor on the fastest wheel rim speed bounding the body's speed (velocity-control overshoot) [-]."""
 
-    def __init__(self, scene: Scene, lidar: LidarConfig, drive: tuple[float, float] | None = None) -> None:
+    def __init__(
+        self, scene: Scene, lidar: LidarConfig, drive: tuple[float, float] | None = None, urdf=None
+    ) -> None:
         from sim.proofs.contacts import ContactMonitor
         from sim.world.bullet import pb
         from sim.world.lidar import scene_edges
         from sim.world.physics import WALL_HEIGHT, World
-        from sim.world.robot import Robot, RobotConfig
+        from sim.world.robot import LoadedRobot, Robot, RobotConfig
 
         self.scene = scene
         self.lidar = lidar
@@ -63,7 +65,12 @@ class PyBulletBackend:
         body = RobotConfig(radius=scene.robot_radius, footprint=scene.footprint)
         if drive is not None:  # the robot's own top speed and turn rate, where its profile gives them
             body = replace(body, max_speed=drive[0], max_omega=drive[1])
-        self.robot = Robot(self.world, scene.start, body)
+        # a robot's own URDF (sim.world.urdf.UrdfRobot) is loaded as itself; else qfree's generated robot
+        self.robot = (
+            Robot(self.world, scene.start, body)
+            if urdf is None
+            else LoadedRobot(self.world, scene.start, body, urdf)
+        )
         self.monitor = ContactMonitor(self.robot.id, self.world.bodies, clearance_every=10**9)
         self.world.subscribe(self.monitor)
         self.physics_hz = PHYSICS_HZ

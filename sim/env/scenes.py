@@ -83,8 +83,12 @@ class SceneSource:
         if self.robot is None or self.robot.name == "disc":
             return scene
         scene = dress(scene, self.robot)
-        problem = robot_problem(scene, f"qfree/Nav-v0 with the {self.robot.name} robot")
-        if problem:
+        problem = (
+            None
+            if self.robot.simulate_urdf
+            else robot_problem(scene, f"qfree/Nav-v0 with the {self.robot.name} robot")
+        )
+        if problem:  # a robot loaded from its own URDF is not built by qfree
             raise ValueError(problem)
         return scene
 

@@ -17,7 +17,7 @@ import numpy as np
 from planner.errors import UsageError
 from planner.plan import CSPACES, DISC_CSPACE
 from planner.scene import Scene
-from sim.agents import REGISTRY, AgentConfig, footprint_problem
+from sim.agents import REGISTRY, AgentConfig
 from sim.constants import CONTROL_HZ, LIDAR_RANGE, LIDAR_RAYS, PHYSICS_HZ, VIDEO_FPS, VIDEO_SIZE
 from sim.env.nav import ARRIVALS, BACKENDS
 from sim.episode.think import MAX_LATENCY, THINK_MODES
@@ -39,11 +39,11 @@ MIN_LIDAR_RAYS, MAX_LIDAR_RAYS = 4, 1440
 """The lidar ray counts an episode may have (a quarter turn apart to a quarter degree) [-]."""
 
 
-def robot_problem(scene: Scene, command: str = "the simulator", agents=None, where=None) -> str | None:
-    """Why ``command`` cannot build the scene's robot (:func:`sim.world.robot.robot_problem`), or drive it
-    with ``agents`` (names; None: any agent that drives it), as one line naming the file and the field (or
-    ``where`` the robot came from), or None."""
-    return body_problem(scene, command, where) or footprint_problem(scene, agents, where)
+def robot_problem(scene: Scene, command: str = "the simulator", where=None) -> str | None:
+    """Why ``command`` cannot build the scene's robot (:func:`sim.world.robot.robot_problem`), as one line
+    naming the file and the field (or ``where`` the robot came from), or None (every agent drives every
+    robot that is built)."""
+    return body_problem(scene, command, where)
 
 
 @dataclass(frozen=True, slots=True)
@@ -137,7 +137,7 @@ class EpisodeConfig:
                 f"{self.by}: robot: the world's or map's robot is not the {self.robot} profile's (with_robot)"
             )
         where = None if self.robot == "disc" else f"{self.by}: robot {self.robot}"
-        robot = robot_problem(self.world, self.by, [self.agent], where)
+        robot = None if self.robot_spec.simulate_urdf else robot_problem(self.world, self.by, where)
         if robot:
             return robot
         if self.backend not in BACKENDS:
@@ -251,8 +251,8 @@ def with_robot(world: Scene, robot: str, by: str = "the simulator") -> dict:
     fields = {"world": dress(world, spec), "robot": spec.name}
     if spec.name == "disc":
         return fields
-    problem = body_problem(fields["world"], by, f"{by}: robot {spec.name}")
-    if problem:
+    problem = None if spec.simulate_urdf else body_problem(fields["world"], by, f"{by}: robot {spec.name}")
+    if problem:  # a robot loaded from its own URDF is not built by qfree
         raise UsageError(problem)
     start = fields["world"].as_world()
     gap = float(clearances(start, np.array([start.start]), start.robot_radius, footprint=start.footprint)[0])

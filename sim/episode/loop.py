@@ -23,6 +23,7 @@ import numpy as np
 from planner.scene import Scene
 from sim.agents import REGISTRY, AgentConfig, Body, Given, make_agent, work
 from sim.agents.base import believes_arrived
+from sim.agents.guard import body_relative
 from sim.agents.localise import Localised
 from sim.agents.state import EVERY as STATE_EVERY
 from sim.agents.state import look_ahead_m, state_bytes
@@ -144,7 +145,8 @@ def agent_config(env: NavEnv, config: EpisodeConfig) -> AgentConfig:
     if config.sensor == "bump":  # the boundary is followed at the skirt, where the switches feel it
         touch = {"follow_distance": Bumper().skirt(config.world.robot_radius) + BUMP_FOLLOW}
     settings = {"cspace": config.cspace} | touch | dict(config.agent_settings)
-    return AgentConfig(body=body).with_overrides(settings)
+    made = AgentConfig(body=body)
+    return made.with_overrides(settings | body_relative(made, settings))
 
 
 def run_episode(

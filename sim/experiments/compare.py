@@ -24,7 +24,7 @@ from planner.generate import generate_scene
 from planner.perturb import describe
 from planner.plan import DISC_CSPACE
 from planner.scene import Scene, load_scene, printable, scene_digest
-from sim.agents.base import localised_problem, split_localised
+from sim.agents.base import localised_problem
 from sim.constants import CONTROL_HZ, EXIT_OK, EXIT_SWEEP_ERRORS, LIDAR_RANGE, Outcome
 from sim.episode.config import robot_problem
 from sim.experiments.engines import Failure, csv_line, run_job
@@ -81,7 +81,7 @@ class CompareOptions:
         if not self.scenes:
             raise UsageError("qfree compare: --scenes: name at least one scene")
         for _, scene, _ in self.scenes:
-            problem = robot_problem(scene, "qfree compare", [split_localised(a)[0] for a in self.agents])
+            problem = robot_problem(scene, "qfree compare")
             if problem:
                 raise UsageError(problem)
 

@@ -7,7 +7,8 @@ DIRECT client, the scene's obstacles as exact prisms, walls, the bounds' local f
 its scan plane), :mod:`~sim.world.bumper` (a ring of contact switches, for a robot without a lidar),
 :mod:`~sim.world.kinematic` (the 2-D kinematic test double), :mod:`~sim.world.noise` (noisy
 senses and wheels), :mod:`~sim.world.spec` (the robot's description, :class:`~sim.world.spec.RobotSpec`, and
-the built-in profiles: TurtleBot3, Jackal, Husky).
+the built-in profiles: TurtleBot3, Jackal, Husky), :mod:`~sim.world.urdf` (a robot read from its own URDF:
+wheels, drive, footprint).
 
 What this room may import: :mod:`planner` and :mod:`sim.constants` only (the lowest room of ``sim/``).
 """

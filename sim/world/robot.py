@@ -316,3 +316,116 @@ def robot_problem(scene, command: str = "the simulator", where: str | None = Non
             f"radius, got {scene.robot_radius:g} (qfree plan takes any radius)"
         )
     return None
+
+
+class LoadedRobot(Robot):
+    """A robot loaded from its own URDF (:mod:`sim.world.urdf`): its links, collision shapes and wheel joints
+    as the file gives them, every wheel on a side velocity-controlled alike (a skid-steer robot's four), and
+    a visual-only copy of the footprint riding above the obstacles for the camera proof, fixed to its root
+    link in a copy of the file that qfree writes (its mesh paths made absolute)."""
+
+    WHEEL_GRIP = 1.0
+    """Each wheel's torque limit, as a share of the weight it carries times its radius [-]."""
+    SKID = 0.1
+    """A skid-steer robot's wheels slide along their axles with this share of their friction (Bullet's
+    anisotropic friction), as a skid-steer's tyres scrub: the Husky, commanded 1 rad/s in place on an empty
+    floor, turns at 0.88 rad/s (with the full friction, 0.15), and its axle's midpoint drifts 0.23 m in
+    those 2 s (``tests/sim/world/test_urdf.py``), which is why the ``husky`` profile runs qfree's generated
+    robot [-]."""
+
+    def __init__(self, world, pose, cfg: RobotConfig, urdf) -> None:  # noqa: PLR0913 - the robot and its file
+        self.world = world
+        self.cfg = cfg
+        self.urdf = urdf
+        cid = world.client
+        self._tmp = tempfile.TemporaryDirectory(prefix="qfree-urdf-")
+        path = Path(self._tmp.name) / "robot.urdf"
+        path.write_text(
+            _with_marker(urdf, cfg.footprint, world.max_height + 0.05 - urdf.floor, Path(self._tmp.name))
+        )
+        x, y = world.to_local(pose[0], pose[1])
+        self.id = pb.loadURDF(
+            str(path),
+            [x, y, -urdf.floor + 0.002],
+            pb.getQuaternionFromEuler([0, 0, pose[2]]),
+            flags=pb.URDF_USE_IMPLICIT_CYLINDER,
+            physicsClientId=cid,
+        )
+        self._tmp.cleanup()
+        self.joints = {
+            pb.getJointInfo(self.id, j, physicsClientId=cid)[1].decode(): j
+            for j in range(pb.getNumJoints(self.id, physicsClientId=cid))
+        }
+        self.lefts = [self.joints[n] for n in urdf.left]
+        self.rights = [self.joints[n] for n in urdf.right]
+        self.marker_link = self.joints[MARKER_JOINT]
+        mass = sum(
+            pb.getDynamicsInfo(self.id, link, physicsClientId=cid)[0]
+            for link in range(-1, pb.getNumJoints(self.id, physicsClientId=cid))
+        )
+        wheels = len(self.lefts) + len(self.rights)
+        self.torque = self.WHEEL_GRIP * mass * 9.81 / wheels * urdf.wheel_radius
+        if urdf.kind == "skid_steer":
+            for j in self.lefts + self.rights:  # the wheel's axle is its joint's y axis
+                pb.changeDynamics(self.id, j, anisotropicFriction=[1.0, self.SKID, 1.0], physicsClientId=cid)
+        info = pb.getDynamicsInfo(self.id, -1, physicsClientId=cid)
+        self._inertial_pos, self._inertial_orn = info[3], info[4]
+        self._to_base = pb.invertTransform(self._inertial_pos, self._inertial_orn)
+        self.command(0.0, 0.0)
+
+    def command(self, v: float, omega: float) -> None:
+        """Drive at forward speed v [m/s] and turn rate omega [rad/s] (clipped to the limits): each side's
+        wheels at the rim speed of a differential drive of the URDF's track."""
+        cfg, u = self.cfg, self.urdf
+        v = max(-cfg.max_speed, min(cfg.max_speed, v))
+        omega = max(-cfg.max_omega, min(cfg.max_omega, omega))
+        self.v_cmd, self.omega_cmd = v, omega
+        wl = (v - omega * u.track / 2) / u.wheel_radius
+        wr = (v + omega * u.track / 2) / u.wheel_radius
+        joints = self.lefts + self.rights
+        pb.setJointMotorControlArray(
+            self.id,
+            joints,
+            pb.VELOCITY_CONTROL,
+            targetVelocities=[wl] * len(self.lefts) + [wr] * len(self.rights),
+            forces=[self.torque] * len(joints),
+            physicsClientId=self.world.client,
+        )
+
+
+MARKER_JOINT = "qfree_marker_joint"
+"""The fixed joint by which the camera proof's footprint marker rides on a loaded robot."""
+
+
+def _with_marker(urdf, footprint, marker_z: float, meshes: Path) -> str:
+    """The URDF's text with its mesh paths made absolute and the footprint marker fixed to its root link."""
+    from lxml import etree
+
+    from sim.world.urdf import visual_mesh
+
+    root = etree.fromstring(urdf.text.encode())
+    for mesh in list(root.iter("mesh")):
+        name = mesh.get("filename")
+        if name in urdf.meshes:
+            mesh.set("filename", str(urdf.meshes[name]))
+            continue
+        found = visual_mesh(urdf, name)
+        if found is not None:
+            mesh.set("filename", str(found))
+        else:  # a visual mesh that is not there: the camera sees the marker, not the robot's looks
+            visual = next(a for a in mesh.iterancestors() if a.tag == "visual")
+            visual.getparent().remove(visual)
+    marker = etree.SubElement(root, "link", name="qfree_marker")
+    inertial = etree.SubElement(marker, "inertial")
+    etree.SubElement(inertial, "mass", value="0.001")
+    etree.SubElement(inertial, "inertia", ixx="1e-7", iyy="1e-7", izz="1e-7", ixy="0", ixz="0", iyz="0")
+    for k, text in enumerate(prism_pieces(footprint, 0.0, 0.002)):
+        path = meshes / f"marker{k}.obj"
+        path.write_text(text)
+        visual = etree.SubElement(marker, "visual")
+        etree.SubElement(etree.SubElement(visual, "geometry"), "mesh", filename=str(path))
+    joint = etree.SubElement(root, "joint", name=MARKER_JOINT, type="fixed")
+    etree.SubElement(joint, "parent", link=urdf.root)
+    etree.SubElement(joint, "child", link="qfree_marker")
+    etree.SubElement(joint, "origin", xyz=f"0 0 {marker_z:.6f}")
+    return etree.tostring(root, encoding="unicode")

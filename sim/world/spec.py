@@ -25,6 +25,7 @@ limits and lidar.
 from __future__ import annotations
 
 import difflib
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -152,6 +153,15 @@ class RobotSpec:
     one from the footprint (:mod:`sim.world.robot`)."""
     sources: tuple[str, ...] = field(default=(), compare=False)
     """Where the numbers come from, one line each."""
+    simulate_urdf: bool = False
+    """PyBullet loads ``urdf`` as itself (:class:`sim.world.robot.LoadedRobot`) rather than qfree's robot
+    generated from the footprint. The ``husky`` profile keeps the generated one: its loaded URDF, skid-steer,
+    tracks the planned agent's route 0.149 m off it on ``rooms_doors`` and is blocked there (``qfree run
+    scenes/rooms_doors.json --robot husky``, measured with the URDF loaded), where the generated robot
+    passes."""
+    urdf_folder: str | None = None
+    """The folder ``urdf`` must lie in (a scene's own, for a URDF a scene names; None: a built-in
+    profile's, in pybullet_data, or a file named on the command line)."""
 
     def __post_init__(self) -> None:
         if self.footprint is None:
@@ -169,6 +179,13 @@ class RobotSpec:
             )
         if not poly.contains(Point(0.0, 0.0)):
             raise ValueError(f"robot {self.name}: footprint does not hold the base frame's origin (the axle)")
+
+    def loaded(self):
+        """The robot's own URDF, read (:func:`sim.world.urdf.read_urdf`; a built-in profile's from
+        pybullet_data), or None."""
+        if self.urdf is None:
+            return None
+        return _read(self.urdf, self.urdf_folder)
 
     @property
     def reach(self) -> float:
@@ -286,6 +303,21 @@ PROFILES: dict[str, RobotSpec] = {
     ),
 }
 """The built-in profiles by name (``disc`` is the default)."""
+
+
+@functools.lru_cache(maxsize=16)
+def _read(urdf: str, folder: str | None):
+    """The URDF ``urdf`` read once per process: a relative path is pybullet_data's when no folder holds it."""
+    from pathlib import Path
+
+    from sim.world.urdf import read_urdf
+
+    path = Path(urdf)
+    if folder is None and not path.is_absolute():
+        import pybullet_data
+
+        path = Path(pybullet_data.getDataPath()) / path
+    return read_urdf(path, folder=folder)
 
 
 def dress(scene, spec: RobotSpec):

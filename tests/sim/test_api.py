@@ -359,8 +359,11 @@ def test_a_bundled_scene_is_named_bundled_in_errors_junit_and_reports(tmp_path, 
     copy = tmp_path / "u_trap.json"
     copy.write_text((scenes_dir() / "u_trap.json").read_text())
     assert load_scene(copy).source == str(copy)
-    assert main(["run", "long_robot_corridor", "--agent", "bug2", "--out", str(tmp_path / "x")]) == 2
-    assert capsys.readouterr().err.startswith("error: bundled:long_robot_corridor: robot.footprint: ")
+    argv = ["run", "long_robot_corridor", "--max-time", "1", "--no-video", "--out", str(tmp_path / "x")]
+    assert main(argv) == 4  # not reached in 1 s: the check failed, the report written
+    report = json.loads((tmp_path / "x" / "long_robot_corridor.json").read_text())
+    assert report["scene_source"] == "bundled:long_robot_corridor"
+    capsys.readouterr()
     xml = tmp_path / "r.xml"
     assert main(["check", "doorway", str(copy), "--max-time", "0.5", "--junit", str(xml)]) == 4
     files = {case.name: case._elem.get("file") for case in next(iter(JUnitXml.fromfile(str(xml))))}

@@ -90,10 +90,6 @@ def test_qfree_run_with_a_robot_writes_its_profile(tmp_path, capsys):
     [
         (["run", "u_trap", "--robot", "jakal"], "unknown robot profile 'jakal' (did you mean 'jackal'?)"),
         (
-            ["run", "u_trap", "--robot", "jackal", "--agent", "bug2"],
-            "robot jackal: agent bug2 keeps its distances",
-        ),
-        (
             ["run", "u_trap", "--robot", "turtlebot3_waffle_pi"],
             "robot turtlebot3_waffle_pi: qfree run puts the wheels",
         ),

@@ -210,7 +210,7 @@ def test_a_corridor_narrower_than_the_inscribed_disc_is_no_path_exit_3_without_t
     assert "a proof" in report["robot"]["plan"]["meaning"]
 
 
-def test_agents_that_keep_their_distance_from_a_disc_refuse_a_footprint_in_one_line(tmp_path):
+def test_every_agent_takes_a_footprint_and_a_robot_the_simulator_cannot_build_is_one_line(tmp_path):
     from sim.env.nav import NavEnv
 
     path = tmp_path / "rooms.json"
@@ -219,26 +219,12 @@ def test_agents_that_keep_their_distance_from_a_disc_refuse_a_footprint_in_one_l
     thin.write_text(
         json.dumps(with_footprint(two_rooms(0.7), [(-0.05, -0.05), (0.4, -0.05), (0.4, 0.05), (-0.05, 0.05)]))
     )
-    for argv, says in (
-        (["run", str(path), "--agent", "bug2", "--no-video"], "agent bug2 keeps its distances from a disc"),
-        (
-            [
-                "compare",
-                "--scenes",
-                str(path),
-                "--agents",
-                "planned,bug0",
-                "--no-video",
-                "--out",
-                str(tmp_path / "c"),
-            ],
-            "agent bug0 keeps its distances from a disc",
-        ),
-        (["run", str(thin), "--no-video"], "puts the wheels and casters inside the disc of 0.1 m"),
-    ):
-        code, stdout, err = run_cli(argv)
-        lines = err.strip().splitlines()
-        assert code == 2 and len(lines) == 1 and "robot.footprint: " in lines[0] and says in lines[0], err
+    code, stdout, err = run_cli(["check", str(path), "--agent", "bug2"])
+    assert code == 0, err  # the footprint guard drives it (tests/sim/agents/test_guard.py)
+    code, stdout, err = run_cli(["run", str(thin), "--no-video"])
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "robot.footprint: " in lines[0], err
+    assert "puts the wheels and casters inside the disc of 0.1 m" in lines[0], err
     from gymnasium.utils.env_checker import check_env
 
     env = NavEnv(scene=str(path), backend="kinematic")  # the env itself takes the footprint robot

@@ -1,0 +1,166 @@
+"""The footprint guard: any agent drives a polygon robot, and no command it gives brings the footprint nearer
+than ``body_margin`` to what the robot has sensed.
+
+A reactive agent decides from its scan with the robot's own distances (its passing width from the
+footprint's width, its boundary-following distance beyond the footprint's reach: :func:`body_relative`);
+the guard then checks its command (v, omega), held for ``guard_horizon`` seconds, with the footprint's
+collision checker (:class:`planner.checker.FootprintChecker`, a proof to within its resolution) against the
+sensed points. A command that would come nearer than ``body_margin`` (or nearer than the robot already is,
+where it already is) is replaced by its turn alone, the footprint swept over the turn checked the same way
+(a rectangle's corners reach further than its sides); where that is blocked too, by the same turn on a short
+arc backward or forward, or by backing straight out, at ``guard_escape``, the first that is clear; else by a
+stop. So a long robot turns in place only where its corners swing clear, and the agent's own logic is
+unchanged.
+
+A lidar that does not look all round (a Jackal's 270 degrees) leaves a sector behind the robot unseen, and
+a turn swings the rear corners into it: the guard keeps the points it sensed in the last ``guard_memory``
+control steps (placed by the odometry) in the sector the lidar does not cover now, and checks against
+those too. A point the lidar covers now is read from the scan only, so a moving obstacle leaves no trail.
+
+The guard is the reactive layer of Nav2's collision monitor, and its checker is the footprint collision
+checker every Nav2 controller uses; the agents' decisions are theirs, as they were for the disc.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from planner.checker import FootprintChecker
+from planner.scene import DEFAULT_ROBOT_RADIUS
+from sim.agents.scan import Scan
+
+if TYPE_CHECKING:
+    from sim.agents.base import Agent, Given
+    from sim.agents.config import AgentConfig
+
+
+@dataclass(frozen=True, slots=True)
+class GuardConfig:
+    """How the footprint guard checks an agent's commands."""
+
+    PREFIX = "guard_"
+
+    horizon: float = 0.3
+    """A command must keep the margin while it is held this long: three control steps at 10 Hz [s]."""
+    escape: float = 0.1
+    """The speed of the guard's own way out when the agent's turn is blocked: a turn on a short arc back or
+    forward, or straight back [m/s]."""
+    memory: int = 50
+    """Control steps for which points sensed in a sector the lidar no longer covers are remembered [-]."""
+
+
+def body_relative(cfg: AgentConfig, given: dict) -> dict:
+    """The boundary-following distance of a footprint robot, measured beyond its reach (its circumscribed
+    radius) by as much as the disc's is beyond the disc, so it turns anywhere on its track: the settings to
+    add to ``given`` (a setting a sweep names is left as it is)."""
+    fp = cfg.body.footprint
+    if fp is None or "follow_distance" in given:
+        return {}
+    reach = FootprintChecker(fp).reach
+    return {"follow_distance": cfg.follow.follow_distance - DEFAULT_ROBOT_RADIUS + reach}
+
+
+class FootprintGuard:
+    """An agent (``inner``) driving a polygon robot, its commands checked against the footprint (see the
+    module docstring)."""
+
+    def __init__(self, inner: Agent, cfg: AgentConfig) -> None:
+        self.inner = inner
+        self.cfg = cfg
+        self.name = inner.name
+        self.checker = FootprintChecker(cfg.body.footprint)
+        self.vetoes = 0
+        """Commands replaced by their turn or a stop in this episode [-]."""
+        self._blind = _blind_bins(np.asarray(cfg.body.angles, float))
+        self._seen: deque[np.ndarray] = deque(maxlen=cfg.guard.memory if self._blind.any() else 0)
+
+    @property
+    def status(self):
+        return self.inner.status
+
+    @property
+    def hits(self):
+        return self.inner.hits
+
+    @property
+    def walked(self):
+        return self.inner.walked
+
+    def arrived(self, obs: dict) -> bool:
+        from sim.agents.base import believes_arrived
+
+        own = getattr(self.inner, "arrived", None)
+        return bool(own(obs)) if own is not None else believes_arrived(obs, self.cfg.body)
+
+    def reset(self, obs: dict, given: Given) -> None:
+        self.inner.reset(obs, given)
+        self._seen.clear()
+        self.vetoes = 0
+
+    def act(self, obs: dict) -> np.ndarray:
+        action = np.asarray(self.inner.act(obs), np.float32)
+        scan = Scan.of(obs, self.cfg)
+        pts = np.vstack([scan.points, self._remembered(scan)])
+        if self._seen.maxlen:
+            close = scan.points[np.hypot(*scan.points.T) < self.checker.reach + 1.0]
+            self._seen.append(scan.to_world(close))
+        body = self.cfg.body
+        v, omega = float(action[0]) * body.max_speed, float(action[1]) * body.max_omega
+        keep = min(self.cfg.motion.body_margin, self.checker.clearance(pts) - 1e-9)
+        horizon = self.cfg.guard.horizon
+        if self.checker.motion_clearance(pts, v, omega, horizon) >= keep:
+            return action
+        self.vetoes += 1
+        back = self.cfg.guard.escape
+        for tier in (((0.0, omega),), ((-back, omega), (back, omega)), ((-back, 0.0), (back, 0.0))):
+            free = [(self.checker.motion_clearance(pts, *cmd, horizon), cmd) for cmd in tier if any(cmd)]
+            free = [(d, cmd) for d, cmd in free if d >= keep]
+            if free:
+                return self.inner_action(*max(free)[1])
+        return np.zeros(2, np.float32)
+
+    def inner_action(self, v: float, omega: float) -> np.ndarray:
+        """(v, omega) as the env's normalised action."""
+        b = self.cfg.body
+        return np.array([np.clip(v / b.max_speed, -1, 1), np.clip(omega / b.max_omega, -1, 1)], np.float32)
+
+    def _remembered(self, scan: Scan) -> np.ndarray:
+        """The points sensed in earlier steps (world) that lie, in the robot frame now, where no ray
+        looks."""
+        if not self._seen:
+            return np.empty((0, 2))
+        x, y, th = scan.pose
+        world = np.vstack(self._seen)
+        c, s = math.cos(th), math.sin(th)
+        dx, dy = world[:, 0] - x, world[:, 1] - y
+        local = np.column_stack([c * dx + s * dy, -s * dx + c * dy])
+        local = local[np.hypot(local[:, 0], local[:, 1]) < self.checker.reach + 1.0]
+        bins = ((np.arctan2(local[:, 1], local[:, 0]) + math.pi) / (2 * math.pi) * BINS).astype(int) % BINS
+        return local[self._blind[bins]]
+
+
+BINS = 720
+"""The bearings round the robot, in half-degree bins, that the guard tells seen from unseen [-]."""
+
+
+def _blind_bins(angles: np.ndarray) -> np.ndarray:
+    """Which of :data:`BINS` bearing bins (from -pi) hold no ray within one and a half ray spacings: the
+    sector the lidar does not look at."""
+    if not len(angles):
+        return np.ones(BINS, bool)
+    a = np.sort(np.arctan2(np.sin(angles), np.cos(angles)))
+    spacing = np.diff(np.concatenate([a, a[:1] + 2 * math.pi]))
+    cover = 1.5 * float(np.min(spacing)) if len(a) > 1 else math.pi
+    centres = -math.pi + (np.arange(BINS) + 0.5) * (2 * math.pi / BINS)
+    gap = np.abs(np.arctan2(np.sin(centres[:, None] - a), np.cos(centres[:, None] - a))).min(axis=1)
+    return gap > cover
+
+
+def guarded(agent: Agent, cfg: AgentConfig) -> Agent:
+    """``agent`` behind a :class:`FootprintGuard` when its body is a polygon, else itself."""
+    return agent if cfg.body.footprint is None else FootprintGuard(agent, cfg)

@@ -1,0 +1,150 @@
+"""The footprint guard: every agent drives a polygon robot, its commands checked against the footprint."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from planner.checker import FootprintChecker
+from planner.generate import generate_scene
+from sim.agents import REGISTRY, AgentConfig, Body, Given, make_agent
+from sim.agents.guard import FootprintGuard, _blind_bins, body_relative
+from sim.episode.config import EpisodeConfig, with_robot
+from sim.episode.loop import run_episode
+from sim.world.spec import profile
+
+JACKAL = profile("jackal")
+
+
+class Wants:
+    """A stand-in agent that asks for one command, always."""
+
+    name = "wants"
+
+    def __init__(self, v: float, omega: float, cfg: AgentConfig) -> None:
+        self.action = np.array([v / cfg.body.max_speed, omega / cfg.body.max_omega], np.float32)
+        self.status, self.hits, self.walked = "running", [], []
+
+    def reset(self, obs, given) -> None:
+        pass
+
+    def act(self, obs) -> np.ndarray:
+        return self.action
+
+
+def body(spec=JACKAL, rays: int = 360, fov: float = 2 * math.pi) -> Body:
+    lidar = spec.lidar
+    full = np.arange(rays) * 2 * math.pi / rays
+    angles = np.linspace(-fov / 2, fov / 2, rays) if fov < 2 * math.pi else full
+    return Body(
+        radius=spec.reach,
+        footprint=spec.footprint,
+        angles=tuple(angles.tolist()),
+        range_max=lidar.range_max,
+        max_speed=spec.limits.max_speed,
+        max_omega=spec.limits.max_omega,
+    )
+
+
+def wall_obs(b: Body, y: float) -> dict:
+    """The robot at the origin facing +x beside a wall along y = ``y``: each ray's range to it."""
+    a = np.asarray(b.angles)
+    with np.errstate(divide="ignore"):
+        r = np.where(np.sin(a) * np.sign(y) > 1e-9, abs(y) / np.abs(np.sin(a)), np.inf)
+    return {
+        "pose": np.zeros(3),
+        "lidar": np.minimum(r, b.range_max).astype(np.float32),
+        "goal": np.array([5.0, 0.0]),
+        "twist": np.zeros(2),
+    }
+
+
+def test_a_turn_that_swings_a_corner_into_a_wall_is_not_taken():
+    """Beside a wall nearer than the Jackal's corners reach, a turn toward it is refused; driving along the
+    wall is left as it is."""
+    cfg = AgentConfig(body=body())
+    gap = FootprintChecker(JACKAL.footprint).half_width + 0.06
+    obs = wall_obs(cfg.body, gap)
+    along = FootprintGuard(Wants(0.5, 0.0, cfg), cfg)
+    along.reset(obs, Given())
+    assert np.array_equal(along.act(obs), along.inner.action) and along.vetoes == 0
+    turn = FootprintGuard(Wants(0.0, 1.0, cfg), cfg)
+    turn.reset(obs, Given())
+    out = turn.act(obs)
+    assert turn.vetoes == 1
+    assert not np.array_equal(out, turn.inner.action)
+    v, omega = float(out[0]) * cfg.body.max_speed, float(out[1]) * cfg.body.max_omega
+    pts = _points(cfg, obs)
+    assert turn.checker.motion_clearance(pts, v, omega, cfg.guard.horizon) >= cfg.motion.body_margin
+
+
+def _points(cfg: AgentConfig, obs: dict) -> np.ndarray:
+    from sim.agents.scan import Scan
+
+    return Scan.of(obs, cfg).points
+
+
+def test_a_270_degree_lidar_leaves_a_blind_sector_that_the_guard_remembers():
+    angles = np.linspace(-0.75 * math.pi, 0.75 * math.pi, 270)
+    blind = _blind_bins(angles)
+    assert blind.sum() == pytest.approx(720 * 90 / 360, abs=6)  # the quarter turn behind
+    assert blind[0] and blind[-1] and not blind[360]  # behind (-pi) is blind, ahead (0) is not
+    assert not _blind_bins(np.arange(72) * 2 * math.pi / 72).any()
+
+
+def test_a_wall_seen_before_the_robot_turned_its_back_on_it_still_blocks_a_turn():
+    """The Jackal's lidar sees a wall on its left, then (the pose turned so the wall is behind) does not:
+    the remembered wall still stops a turn that would swing the rear into it."""
+    cfg = AgentConfig(body=body(fov=1.5 * math.pi, rays=270))
+    gap = FootprintChecker(JACKAL.footprint).half_width + 0.06
+    guard = FootprintGuard(Wants(0.0, 1.0, cfg), cfg)
+    seen = wall_obs(cfg.body, gap)
+    guard.reset(seen, Given())
+    guard.act(seen)  # the wall is on the left, seen
+    nothing = np.full_like(seen["lidar"], cfg.body.range_max)
+    behind = dict(seen, lidar=nothing, pose=np.array([0.0, 0.0, -math.pi / 2]))
+    guard.vetoes = 0
+    guard.act(behind)  # the robot faces -y: the wall lies behind it, where the lidar does not look
+    assert guard.vetoes == 1
+
+
+def test_a_disc_robot_is_not_guarded_and_a_polygon_one_is_for_every_agent_but_planned():
+    for name, spec in REGISTRY.items():
+        assert not isinstance(make_agent(name, AgentConfig()), FootprintGuard)
+        on_polygon = make_agent(name, AgentConfig(body=body()))
+        assert isinstance(on_polygon, FootprintGuard) is (not spec.own_footprint), name
+    assert [n for n, s in REGISTRY.items() if s.own_footprint] == ["planned"]
+
+
+def test_the_following_distance_is_measured_beyond_the_footprints_reach():
+    cfg = AgentConfig(body=body())
+    moved = body_relative(cfg, {})["follow_distance"]
+    assert moved == pytest.approx(cfg.follow.follow_distance - 0.18 + JACKAL.reach)
+    assert body_relative(cfg, {"follow_distance": 0.9}) == {}  # a sweep's own value stays
+    assert body_relative(AgentConfig(), {}) == {}  # the disc's is its own
+
+
+def drives_without_contact(robot: str, family: str, seed: int, agents, max_steps: int) -> None:
+    """Each of ``agents`` on one generated scene in the kinematic world: no contact, reached or not; the
+    planned agent and the hybrid reach the goal."""
+    fields = with_robot(generate_scene(family, seed, 0), robot, "test")
+    for name in agents:
+        config = EpisodeConfig(**fields, agent=name, backend="kinematic", max_steps=max_steps)
+        result = run_episode(config)
+        assert result.proofs["contacts"] == 0, (robot, name, result.outcome)
+        assert result.proofs["min_clearance_m"] >= 0, (robot, name)
+        if name in ("planned", "hybrid"):
+            assert result.outcome.value == "success", (robot, name, result.outcome)
+
+
+def test_the_reactive_agents_drive_a_jackal_without_contact():
+    drives_without_contact("jackal", "convex-sparse", 9001, ["planned", "hybrid", "bug2", "vfh"], 600)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", ["jackal", "husky"])
+@pytest.mark.parametrize("family", ["convex-sparse", "u-trap"])
+def test_every_agent_drives_a_profile_without_contact(robot, family):
+    drives_without_contact(robot, family, 9100, list(REGISTRY), 1500)

@@ -1,0 +1,161 @@
+"""A robot from its own URDF: the footprint against its collision geometry, the wheels, the bad files."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pybullet_data
+import pytest
+import shapely
+from shapely.geometry import Polygon, box
+
+from planner.errors import SceneError
+from sim.world.urdf import MAX_URDF_BYTES, read_urdf
+
+HUSKY = Path(pybullet_data.getDataPath()) / "husky" / "husky.urdf"
+
+
+def test_the_huskys_footprint_is_its_collision_geometry_on_the_ground():
+    """pybullet_data's Husky: its chassis box and four wheel cylinders, projected. The cylinders' round faces
+    are drawn outside the circle, so the area is at most 0.5 % above the exact union and never below it."""
+    robot = read_urdf(HUSKY)
+    body = box(-1.0074 / 2, -0.5709 / 2, 1.0074 / 2, 0.5709 / 2)
+    wheels = [
+        box(x - 0.17775, y - 0.1143 / 2, x + 0.17775, y + 0.1143 / 2)
+        for x in (0.256, -0.256)
+        for y in (0.2854, -0.2854)
+    ]
+    exact = shapely.union_all([body, *wheels])
+    got = Polygon(robot.footprint)
+    assert got.is_valid and got.exterior.is_ccw
+    assert exact.area <= got.area <= 1.005 * exact.area
+    assert got.contains(exact.buffer(-1e-6))
+    assert got.bounds == pytest.approx(exact.bounds, abs=0.001)
+    assert robot.left == ("front_left_wheel", "rear_left_wheel")
+    assert robot.right == ("front_right_wheel", "rear_right_wheel")
+    assert robot.kind == "skid_steer"
+    assert robot.wheel_radius == pytest.approx(0.17775)
+    assert robot.track == pytest.approx(2 * 0.2854)
+    assert robot.floor == pytest.approx(0.0, abs=0.001)  # the wheels stand on the base frame's floor
+
+
+def robot_urdf(
+    tmp_path: Path, wheel_joint: str = "continuous", extra: str = "", mesh: str | None = None
+) -> Path:
+    """A robot of another shape than any profile: a triangle-nosed plate on two wheels and a caster
+    sphere, or its base a mesh."""
+    base = (
+        f'<collision><geometry><mesh filename="{mesh}"/></geometry></collision>'
+        if mesh
+        else '<collision><origin xyz="0.1 0 0.1"/><geometry><box size="0.5 0.3 0.08"/></geometry></collision>'
+    )
+    wheel = """<link name="{n}"><collision><origin rpy="1.5708 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.04"/></geometry></collision></link>
+      <joint name="{n}_joint" type="{t}"><parent link="base"/><child link="{n}"/>
+      <origin xyz="0 {y} 0.06"/><axis xyz="0 1 0"/></joint>"""
+    text = f"""<?xml version="1.0"?>
+<robot name="trike">
+  <link name="base">{base}
+    <collision><origin xyz="0.3 0 0.03"/><geometry><sphere radius="0.03"/></geometry></collision>
+  </link>
+  {wheel.format(n="left_wheel", t=wheel_joint, y=0.19)}
+  {wheel.format(n="right_wheel", t="continuous", y=-0.19)}
+  {extra}
+</robot>"""
+    path = tmp_path / "trike.urdf"
+    path.write_text(text)
+    return path
+
+
+def test_a_robot_of_another_shape(tmp_path):
+    robot = read_urdf(robot_urdf(tmp_path))
+    got = Polygon(robot.footprint)
+    plate = box(-0.15, -0.15, 0.35, 0.15)
+    wheels = [box(-0.06, y - 0.02, 0.06, y + 0.02) for y in (0.19, -0.19)]
+    caster = box(0.27, -0.03, 0.33, 0.03)  # a sphere by its bounding cube
+    exact = shapely.union_all([plate, *wheels, caster]).convex_hull  # the wheels stand apart: the hull
+    assert exact.area <= got.area <= 1.01 * exact.area
+    assert got.bounds == pytest.approx(exact.bounds, abs=0.002)
+    assert robot.kind == "differential" and robot.track == pytest.approx(0.38)
+
+
+@pytest.mark.parametrize(
+    ("make", "says"),
+    [
+        (lambda p: robot_urdf(p, wheel_joint="fixed"), "no wheels found"),
+        (lambda p: robot_urdf(p, mesh="meshes/none.stl"), "mesh meshes/none.stl: not found beside the URDF"),
+        (
+            lambda p: _write(p, "x.urdf", "<robot name='a'><xacro:macro name='m'/></robot>"),
+            "is xacro, not URDF",
+        ),
+        (lambda p: _write(p, "x.urdf", "<robot name='a'><link name='b'/>"), "not a URDF qfree can read"),
+        (lambda p: _write(p, "x.urdf", "<robot name='a'><link name='b'/></robot>"), "no collision geometry"),
+        (lambda p: _write(p, "x.urdf", " " * (MAX_URDF_BYTES + 1)), "larger than 2 MiB"),
+        (lambda p: p / "absent.urdf", "no such URDF file"),
+    ],
+    ids=["not-continuous", "mesh-missing", "xacro", "malformed", "no-collision", "too-large", "absent"],
+)
+def test_bad_files_are_one_line_errors(tmp_path, make, says):
+    path = make(tmp_path)
+    with pytest.raises(SceneError) as err:
+        read_urdf(path)
+    line = str(err.value)
+    assert says in line and "\n" not in line and line.startswith(str(path)), line
+
+
+def test_named_wheels_must_be_continuous_joints(tmp_path):
+    path = robot_urdf(tmp_path, wheel_joint="revolute", extra="")
+    with pytest.raises(
+        SceneError, match="joint left_wheel_joint: a wheel joint must be continuous, it is revolute"
+    ):
+        read_urdf(path, wheels=(("left_wheel_joint",), ("right_wheel_joint",)))
+
+
+def test_a_urdf_and_its_meshes_stay_in_their_folder(tmp_path):
+    inside = tmp_path / "scene"
+    inside.mkdir()
+    outside = robot_urdf(tmp_path)
+    with pytest.raises(SceneError, match="is outside"):
+        read_urdf(outside, folder=inside)
+    (tmp_path / "meshes").mkdir()
+    (tmp_path / "meshes" / "base.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    urdf = robot_urdf(inside, mesh="package://trike/meshes/base.obj")  # the package's root is the parent
+    with pytest.raises(SceneError, match="is outside"):
+        read_urdf(urdf, folder=inside)
+    assert read_urdf(urdf).meshes["package://trike/meshes/base.obj"] == (tmp_path / "meshes" / "base.obj")
+
+
+def _write(folder: Path, name: str, text: str) -> Path:
+    path = folder / name
+    path.write_text(text)
+    return path
+
+
+def test_the_loaded_husky_turns_in_place_as_a_skid_steer():
+    """Loaded into PyBullet as itself, commanded 1 rad/s in place: its wheels slide along their axles
+    (sim.world.robot.LoadedRobot.SKID), so it turns at most of the rate; its axle's midpoint drifts (the
+    measured drift is in SKID's docstring)."""
+    import numpy as np
+
+    from planner.scene import parse_scene
+    from sim.world.physics import World
+    from sim.world.robot import EMPTY_ARENA, LoadedRobot, RobotConfig
+    from sim.world.spec import profile
+
+    spec = profile("husky")
+    with World(parse_scene(EMPTY_ARENA)) as world:
+        cfg = RobotConfig(radius=spec.reach, footprint=spec.footprint, max_speed=1.0, max_omega=2.0)
+        robot = LoadedRobot(world, (0.0, 0.0, 0.3), cfg, spec.loaded())
+        assert {"front_left_wheel", "rear_right_wheel"} <= set(robot.joints)
+        for k in range(720):
+            robot.command(0.0, min(1.0, k / 240))
+            world.step()
+        poses = []
+        for _ in range(480):
+            world.step()
+            poses.append(robot.pose())
+    p = np.array(poses)
+    rate = float(np.unwrap(p[:, 2])[-1] - np.unwrap(p[:, 2])[0]) / 2.0
+    assert 0.7 < rate <= 1.0
+    assert math.dist(p[0, :2], p[-1, :2]) == pytest.approx(0.23, abs=0.02)
