@@ -29,7 +29,7 @@ from planner.plan import DISC_CSPACE
 from planner.scene import Scene, load_scene, printable
 from sim.api import first_failure, run, verdict
 from sim.constants import EXIT_CHECK_FAILED, EXIT_NO_PATH, EXIT_OK, EXIT_SWEEP_ERRORS, Outcome
-from sim.episode.config import robot_problem
+from sim.episode.config import robot_problem, with_robot
 from sim.experiments.engines import Failure, engine, same_qfree, sweep
 from sim.output.files import OutputSet, output_path, prepare_dir, prepare_file
 from sim.output.progress import episodes_bar
@@ -181,10 +181,12 @@ def check(
     cluster: str | None = None,
     junit: Path | None = None,
     echo=None,
+    robot: str = "disc",
 ) -> list[Checked]:
     """Check every scene (in order) with ``agent``, on the pool of ``workers`` or on ``cluster``; with ``out``
     keep each scene's JSON, PNG and MP4 there; with ``junit`` write JUnit XML. ``echo`` (a text stream) gets
-    each scene's line, in the scenes' order, as soon as it and the scenes before it are done."""
+    each scene's line, in the scenes' order, as soon as it and the scenes before it are done. ``robot``: a
+    built-in profile every scene is run with (``disc``: each scene's own robot)."""
     out = prepare_dir(out) if out is not None else None
     if junit is not None:
         prepare_file(junit, "--junit")
@@ -195,6 +197,10 @@ def check(
         options["localize"] = True
     if max_time is not None:
         options["max_time"] = max_time
+    if robot != "disc":
+        for s in scenes:
+            with_robot(s, robot, "qfree check")  # one line where the robot cannot be built or fit
+        options["robot"] = robot
     jobs = [CheckJob(s, tuple(options.items()), out is not None) for s in scenes]
     results: dict[int, Checked] = {}
     shown = 0

@@ -7,10 +7,10 @@ the guard then checks its command (v, omega), held for ``guard_horizon`` seconds
 collision checker (:class:`planner.checker.FootprintChecker`, a proof to within its resolution) against the
 sensed points. A command that would come nearer than ``body_margin`` (or nearer than the robot already is,
 where it already is) is replaced by its turn alone, the footprint swept over the turn checked the same way
-(a rectangle's corners reach further than its sides); where that is blocked too, by the same turn on a short
-arc backward or forward, or by backing straight out, at ``guard_escape``, the first that is clear; else by a
-stop. So a long robot turns in place only where its corners swing clear, and the agent's own logic is
-unchanged.
+(a rectangle's corners reach further than its sides); where that is blocked too, by the same turn on a
+short arc backward or forward, else by backing or creeping straight, at ``guard_escape`` (of each pair,
+the clear one that keeps farthest); else by a stop. So a long robot turns in place only where its corners
+swing clear, and the agent's own logic is unchanged.
 
 A lidar that does not look all round (a Jackal's 270 degrees) leaves a sector behind the robot unseen, and
 a turn swings the rear corners into it: the guard keeps the points it sensed in the last ``guard_memory``
@@ -90,6 +90,17 @@ class FootprintGuard:
     @property
     def walked(self):
         return self.inner.walked
+
+    def __getattr__(self, name: str):
+        """What the episode reads of an agent (its ``plan``, ``waypoints``) is the agent's own."""
+        if name == "inner":
+            raise AttributeError(name)
+        return getattr(self.inner, name)
+
+    def stats(self) -> dict:
+        """The agent's own statistics and the guard's vetoes."""
+        own = getattr(self.inner, "stats", None)
+        return (dict(own()) if own is not None else {}) | {"guard_vetoes": self.vetoes}
 
     def arrived(self, obs: dict) -> bool:
         from sim.agents.base import believes_arrived

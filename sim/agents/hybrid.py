@@ -40,7 +40,7 @@ from planner.plan import Planner, PlanResult, prepare
 from planner.scene import Obstacle, Scene
 from sim.agents.base import AgentBase, Given, register
 from sim.agents.movers import MoverWatch
-from sim.agents.planned import clear_of, track
+from sim.agents.planned import PlannedAgent, clear_of, track
 from sim.agents.scan import Scan
 from sim.agents.tangent_bug import TangentBug
 from sim.agents.work import count_plan, map_vertices
@@ -94,6 +94,10 @@ class HybridAgent(AgentBase):
         self.plan_ms: list[float] = []
         self.dropped = 0
         self.controller = None
+        self.lattice_plans = 0
+        self.lattice: PlannedAgent | None = None
+        """A polygon robot's (x, y, theta) lattice plan on the corrected map, driven as the planned agent
+        drives one, where the circumscribed disc finds no path."""
         self.fallback: TangentBug | None = None
         self.since_retry = 0.0
         self.blocked_for = 0.0
@@ -224,6 +228,12 @@ class HybridAgent(AgentBase):
         self.plan_ms.append(1000 * (time.perf_counter() - t0))
         self.blocked_for = 0.0
         self.since_retry = 0.0
+        self.lattice = None
+        if not result.solved and self.map.footprint is not None and self._plan_lattice(obs):
+            self.controller = None
+            self.fallback = None
+            self.waypoints = list(self.lattice.waypoints)
+            return
         if not result.solved:
             self.controller = None
             self.waypoints = []
@@ -243,6 +253,22 @@ class HybridAgent(AgentBase):
             return off_map and clear_of(self.points, px, py, keep)
 
         self.controller = track(np.array(self.waypoints), self.cfg, free)
+
+    def _plan_lattice(self, obs: dict) -> bool:
+        """Plan the polygon in (x, y, theta) on the corrected map from the pose, as the planned agent does
+        (:func:`planner.rotation.plan_footprint`); whether it found a way."""
+        x, y, th = (float(q) for q in obs["pose"])
+        scene = self._scene((x, y, th))
+        agent = PlannedAgent(self.cfg)
+        try:
+            agent.reset(obs, Given(map=scene))
+        except ValueError:  # a lattice too large for the map's size at its resolution
+            return False
+        if agent.status != Outcome.RUNNING:
+            return False
+        self.lattice = agent
+        self.lattice_plans += 1
+        return True
 
     def _first_plan(self, start: tuple[float, float]) -> PlanResult | None:
         """The first plan, on the map as given: from the build the run shares (its L*, the planned agent's
@@ -291,7 +317,8 @@ class HybridAgent(AgentBase):
 
     def stats(self) -> dict:
         """Replans, map obstacles dropped as absent, sensed pieces kept and carved, movers tracked, control
-        steps spent evading them (all deterministic)."""
+        steps spent evading them (all deterministic); for a polygon robot, its lattice plans too."""
+        lattice = {} if self.map.footprint is None else {"lattice_plans": self.lattice_plans}
         return {
             "replans": self.replans,
             "dropped": self.dropped,
@@ -299,7 +326,7 @@ class HybridAgent(AgentBase):
             "carved": self.carved,
             "movers": self.watch.movers_seen,
             "evasions": self.watch.evasions,
-        }
+        } | lattice
 
     # ---- acting
 
@@ -327,6 +354,16 @@ class HybridAgent(AgentBase):
                 if self.fallback.status != Outcome.RUNNING:
                     self.status = self.fallback.status  # TangentBug's proof that the goal is unreachable
                 return out
+        if self.lattice is not None:
+            out = self.lattice.act(obs)
+            if self.lattice.status == Outcome.RUNNING:
+                return out
+            self._close_gap(scan)  # what blocked the polygon's drive is kept off the next plan
+            self._replan(obs)
+            if self.lattice is not None:
+                return self.lattice.act(obs)
+            if self.controller is None:
+                return self.act_fallback(obs)
         if self.controller is None:
             return self.action(0.0, 0.0)
         if changed and self._path_blocked():

@@ -206,7 +206,7 @@ def robot_profile(text: str) -> str:
 
 
 def add_robot(parser: argparse.ArgumentParser) -> None:
-    """``--robot``: the robot's profile (``run``, ``plan``)."""
+    """``--robot``: the robot's profile (``run``, ``plan``, ``compare``, ``check``)."""
     parser.add_argument("--robot", type=robot_profile, default="disc", help=ROBOT_HELP)
 
 

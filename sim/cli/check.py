@@ -16,6 +16,7 @@ from sim.cli.args import (
     add_cspace,
     add_localize,
     add_max_time,
+    add_robot,
     cluster_address,
     int_in,
     xml_file,
@@ -64,6 +65,7 @@ def add(sub) -> None:
     add_max_time(k)
     add_cspace(k)
     add_localize(k)
+    add_robot(k)
 
 
 def main(args) -> int:
@@ -90,6 +92,7 @@ def main(args) -> int:
         cluster=args.cluster,
         junit=args.junit,
         echo=sys.stdout,
+        robot=args.robot,
     )
     codes = [c.code for c in checked]
     passed, failed = codes.count(EXIT_OK), codes.count(EXIT_CHECK_FAILED)

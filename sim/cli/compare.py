@@ -14,6 +14,7 @@ from sim.cli.args import (
     SEED,
     add_cspace,
     add_localize,
+    add_robot,
     cluster_address,
     divides_physics,
     int_at_least,
@@ -104,6 +105,7 @@ def add(sub) -> None:
     )
     add_cspace(m)
     add_localize(m)
+    add_robot(m)
 
 
 def main(args) -> int:
@@ -125,6 +127,7 @@ def main(args) -> int:
         workers=args.workers,
         cluster=args.cluster,
         resume=args.resume,
+        robot=args.robot,
     )
     if args.scenes:
         chosen = CompareOptions.of_scenes(args.scenes.split(","), args.seed, **options)

@@ -289,6 +289,8 @@ class NavEnv(gym.Env):
         self.scene = scene
         loads = self.backend_kind == "pybullet" and self.robot.urdf and self.robot.simulate_urdf
         own = {"urdf": self.robot.loaded()} if loads else {}
+        if self.backend_kind == "pybullet" and not loads and self.robot.wheels is not None:
+            own["wheels"] = self.robot.wheels
         self.backend = BACKENDS[self.backend_kind](self.scene, self.lidar, drive=self.drive, **own)
         self.backend.reset()
         self.recorder.reset()

@@ -51,7 +51,12 @@ class PyBulletBackend:
     """Factor on the fastest wheel rim speed bounding the body's speed (velocity-control overshoot) [-]."""
 
     def __init__(
-        self, scene: Scene, lidar: LidarConfig, drive: tuple[float, float] | None = None, urdf=None
+        self,
+        scene: Scene,
+        lidar: LidarConfig,
+        drive: tuple[float, float] | None = None,
+        urdf=None,
+        wheels: tuple[float, float, float] | None = None,
     ) -> None:
         from sim.proofs.contacts import ContactMonitor
         from sim.world.bullet import pb
@@ -65,6 +70,8 @@ class PyBulletBackend:
         body = RobotConfig(radius=scene.robot_radius, footprint=scene.footprint)
         if drive is not None:  # the robot's own top speed and turn rate, where its profile gives them
             body = replace(body, max_speed=drive[0], max_omega=drive[1])
+        if wheels is not None:  # a differential-drive profile's own wheels: (radius, track, width)
+            body = replace(body, wheel_radius=wheels[0], axle=wheels[1], wheel_width=wheels[2])
         # a robot's own URDF (sim.world.urdf.UrdfRobot) is loaded as itself; else qfree's generated robot
         self.robot = (
             Robot(self.world, scene.start, body)

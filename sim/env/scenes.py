@@ -22,7 +22,7 @@ DRAWS = 10_000
 """A random start or goal is drawn at most this many times before the scene is said to have no free space."""
 
 
-def as_scene(spec) -> Scene:
+def as_scene(spec, check: bool = True) -> Scene:
     """A scene from a bundled name or path, a ``qfree-scene/1`` dict, or a Scene; anything else is refused."""
     if isinstance(spec, Scene):
         scene = spec
@@ -34,7 +34,9 @@ def as_scene(spec) -> Scene:
         raise TypeError(
             f"a scene is a bundled name, a path, a scene dict or a Scene, got {type(spec).__name__}"
         )
-    if scene.footprint is not None:  # (a disc of any radius runs; the CLI refuses what it cannot build)
+    if (
+        check and scene.footprint is not None
+    ):  # (a disc of any radius runs; the CLI refuses what it cannot build)
         problem = robot_problem(scene, "qfree/Nav-v0")
         if problem:
             raise ValueError(problem)
@@ -50,7 +52,8 @@ class SceneSource:
     def __init__(self, fixed, family: str | None, random_start: bool, random_goal: bool, robot=None) -> None:
         self.robot = robot
         """Every scene is dressed in this robot's shape (:func:`sim.world.spec.dress`; None: its own)."""
-        self.fixed = None if fixed is None else self.dressed(as_scene(fixed))
+        own = robot is not None and robot.name != "disc"  # dressed in the robot's shape, checked then
+        self.fixed = None if fixed is None else self.dressed(as_scene(fixed, check=not own))
         self.family = family
         self.random_start = bool(random_start)
         self.random_goal = bool(random_goal)
@@ -67,7 +70,7 @@ class SceneSource:
                 raise ValueError(f"unknown reset option(s) {unknown} (known: {sorted(RESET_OPTIONS)})")
         chosen = (options or {}).get("scene")
         if chosen is not None:
-            scene = self.dressed(as_scene(chosen))
+            scene = self.dressed(as_scene(chosen, check=self.robot is None or self.robot.name == "disc"))
         elif self.fixed is not None:
             scene = self.fixed
         else:
@@ -86,7 +89,9 @@ class SceneSource:
         problem = (
             None
             if self.robot.simulate_urdf
-            else robot_problem(scene, f"qfree/Nav-v0 with the {self.robot.name} robot")
+            else robot_problem(
+                scene, f"qfree/Nav-v0 with the {self.robot.name} robot", wheels=self.robot.wheels
+            )
         )
         if problem:  # a robot loaded from its own URDF is not built by qfree
             raise ValueError(problem)

@@ -39,11 +39,11 @@ MIN_LIDAR_RAYS, MAX_LIDAR_RAYS = 4, 1440
 """The lidar ray counts an episode may have (a quarter turn apart to a quarter degree) [-]."""
 
 
-def robot_problem(scene: Scene, command: str = "the simulator", where=None) -> str | None:
+def robot_problem(scene: Scene, command: str = "the simulator", where=None, wheels=None) -> str | None:
     """Why ``command`` cannot build the scene's robot (:func:`sim.world.robot.robot_problem`), as one line
     naming the file and the field (or ``where`` the robot came from), or None (every agent drives every
     robot that is built)."""
-    return body_problem(scene, command, where)
+    return body_problem(scene, command, where, wheels)
 
 
 @dataclass(frozen=True, slots=True)
@@ -137,7 +137,8 @@ class EpisodeConfig:
                 f"{self.by}: robot: the world's or map's robot is not the {self.robot} profile's (with_robot)"
             )
         where = None if self.robot == "disc" else f"{self.by}: robot {self.robot}"
-        robot = None if self.robot_spec.simulate_urdf else robot_problem(self.world, self.by, where)
+        spec = self.robot_spec
+        robot = None if spec.simulate_urdf else robot_problem(self.world, self.by, where, spec.wheels)
         if robot:
             return robot
         if self.backend not in BACKENDS:
@@ -251,7 +252,11 @@ def with_robot(world: Scene, robot: str, by: str = "the simulator") -> dict:
     fields = {"world": dress(world, spec), "robot": spec.name}
     if spec.name == "disc":
         return fields
-    problem = None if spec.simulate_urdf else body_problem(fields["world"], by, f"{by}: robot {spec.name}")
+    problem = (
+        None
+        if spec.simulate_urdf
+        else body_problem(fields["world"], by, f"{by}: robot {spec.name}", spec.wheels)
+    )
     if problem:  # a robot loaded from its own URDF is not built by qfree
         raise UsageError(problem)
     start = fields["world"].as_world()

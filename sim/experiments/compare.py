@@ -26,7 +26,7 @@ from planner.plan import DISC_CSPACE
 from planner.scene import Scene, load_scene, printable, scene_digest
 from sim.agents.base import localised_problem
 from sim.constants import CONTROL_HZ, EXIT_OK, EXIT_SWEEP_ERRORS, LIDAR_RANGE, Outcome
-from sim.episode.config import robot_problem
+from sim.episode.config import robot_problem, with_robot
 from sim.experiments.engines import Failure, csv_line, run_job
 from sim.experiments.report import report_html
 from sim.experiments.rows import FIELDS, KEY_FIELDS, Job, error_row, job, key_of, parse_row
@@ -66,6 +66,9 @@ class CompareOptions:
     """A Dask cluster: ``local:K`` or a scheduler's ``tcp://HOST:PORT``."""
     resume: bool = False
     """Keep the episodes already in ``out``'s log (the same sweep) and run the rest."""
+    robot: str = "disc"
+    """The robot every episode drives (:data:`sim.world.spec.PROFILES`; ``disc``: each scene's own), with
+    its footprint, limits and lidar (whose range replaces ``lidar_range``)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "out", Path(self.out))  # a str is a path too
@@ -84,6 +87,7 @@ class CompareOptions:
             problem = robot_problem(scene, "qfree compare")
             if problem:
                 raise UsageError(problem)
+            with_robot(scene, self.robot, "qfree compare")  # one line if it cannot drive or fit
 
     @classmethod
     def of_family(cls, family: str, episodes: int, seed: int, **options) -> CompareOptions:
@@ -115,6 +119,7 @@ class CompareOptions:
             "cspace": self.cspace,
             "video": self.video,
             "fields": FIELDS,
+            "robot": self.robot,
         }
 
 
@@ -163,6 +168,7 @@ def jobs_of(options: CompareOptions, videos: Path | None) -> list[Job]:
                     lidar_range=options.lidar_range,
                     cspace=options.cspace,
                     time_limit="theory" if options.max_steps is None else "fixed",
+                    robot=options.robot,
                 )
             )
     return jobs

@@ -21,11 +21,12 @@ from planner.perturb import describe
 from planner.perturb import perturb as apply
 from planner.plan import DISC_CSPACE
 from planner.scene import Scene
-from sim.agents import AgentConfig
+from sim.agents import AgentConfig, Body
 from sim.agents.base import LOCALISED, split_localised
+from sim.agents.guard import body_relative
 from sim.constants import CONTROL_HZ, LIDAR_RANGE, SWEEP_VIDEO_SIZE, Outcome
 from sim.episode.budget import bounds_hold, bug_bounds, met_rings  # noqa: F401  (met_rings: re-exported)
-from sim.episode.config import EpisodeConfig
+from sim.episode.config import EpisodeConfig, with_robot
 from sim.episode.loop import EpisodeResult, run_episode
 from sim.output.files import OutputSet
 from sim.world.noise import Noise
@@ -36,6 +37,7 @@ FIELDS = [
     "seed",
     "map_error",
     "agent",
+    "robot",
     "outcome",
     "path_length",
     "optimal_length",
@@ -74,7 +76,7 @@ INT_FIELDS = frozenset({"seed", "contacts", "contact_steps", "overlap_pixels", "
 BOOL_FIELDS = frozenset({"bug1_bound_held", "bug2_bound_held"})
 
 
-TEXT_FIELDS = frozenset({"family", "scene", "map_error", "agent", "outcome", "checks_run", "error"})
+TEXT_FIELDS = frozenset({"family", "scene", "map_error", "agent", "robot", "outcome", "checks_run", "error"})
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,14 +108,17 @@ def job(
     lidar_range: float = LIDAR_RANGE,
     cspace: str = DISC_CSPACE,
     time_limit: str = "fixed",
+    robot: str = "disc",
 ) -> Job:
     """A :class:`Job` of one agent on one scene, its map perturbed by ``perturb`` (seeded by ``seed``); an
-    agent named with ``+loc`` (``planned+loc``) localises on its map."""
+    agent named with ``+loc`` (``planned+loc``) localises on its map. A ``robot`` profile other than
+    ``disc`` brings its footprint, limits and lidar (its range, not ``lidar_range``)."""
     agent, localize = split_localised(agent)
     if perturb:
         scene = apply(scene, tuple(perturb), seed)
+    fields = with_robot(scene, robot, "qfree compare")
     config = EpisodeConfig(
-        world=scene,
+        **{"lidar_range": lidar_range} | fields,
         agent=agent,
         seed=seed,
         backend=backend,
@@ -123,7 +128,6 @@ def job(
         video=video is not None,
         size=SWEEP_VIDEO_SIZE,
         agent_settings=tuple(agent_settings),
-        lidar_range=lidar_range,
         noise=Noise.from_ops(perturb),
         perturb=describe(tuple(perturb)),
         cspace=cspace,
@@ -161,6 +165,7 @@ def row_of(job: Job, r: EpisodeResult) -> dict:
         "seed": spec.seed,
         "map_error": job.map_error,
         "agent": spec.agent + (LOCALISED if spec.localize else ""),
+        "robot": spec.robot,
         "outcome": r.outcome,
         "path_length": round(path, 6),
         "optimal_length": None if optimal is None else round(optimal, 6),
@@ -177,7 +182,9 @@ def row_of(job: Job, r: EpisodeResult) -> dict:
         "sim_time": round(r.sim_time, 3),
         "steps": r.steps,
     }
-    cfg = AgentConfig().with_overrides(dict(spec.agent_settings))
+    settings = dict(spec.agent_settings)
+    made = AgentConfig(body=Body(footprint=spec.world.footprint))
+    cfg = made.with_overrides(settings | body_relative(made, settings))  # the following distance it drove
     met = r.hits + r.walked[::10]  # the points of the boundaries followed
     world = spec.world.as_world()
     still = bounds_hold(world, spec.noise.odom_sigma)
@@ -229,6 +236,7 @@ def error_row(job: Job, error: str) -> dict:
         "seed": spec.seed,
         "map_error": job.map_error,
         "agent": spec.agent + (LOCALISED if spec.localize else ""),
+        "robot": spec.robot,
         "outcome": Outcome.ERROR,
         "error": error,
     }

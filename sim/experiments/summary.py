@@ -19,9 +19,16 @@ def summary(rows: list[dict]) -> str:
     groups = defaultdict(list)
     for r in rows:
         groups[(r["family"], r["agent"])].append(r)
+    robots = sorted({r.get("robot") or "disc" for r in rows})
+    named = (
+        []
+        if robots == ["disc"]
+        else [f"Robot: {', '.join(robots)} (its profile's footprint, limits, lidar).", ""]
+    )
     lines = [
         "# qfree compare",
         "",
+        *named,
         "| family | agent | episodes | success % [95 % Wilson] | SPL | path/L* median | p90 | max | "
         "contacts | least clearance [m] | overlap px | outcomes |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",

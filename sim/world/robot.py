@@ -36,6 +36,9 @@ from sim.world.bullet import pb
 
 WHEEL_INSET = 0.01
 """A footprint robot's wheels keep this far inside its inscribed disc [m]."""
+CASTER_INSET = 0.025
+"""A profile's generated robot has its casters' centres this far inside the footprint's reach along its x
+axis (a caster is a 0.02 m sphere) [m]."""
 
 ROBOT_RGBA = (0.85, 0.15, 0.15, 1.0)
 EMPTY_ARENA = {
@@ -71,6 +74,9 @@ class RobotConfig:
     """Forward speed limit [m/s]."""
     max_omega: float = MAX_OMEGA
     """Turn rate limit [rad/s]."""
+    axle: float | None = None
+    """The track a robot's profile gives (its wheels where its maker puts them, inside the footprint)
+    [m]; None: the wheels inside the disc, or a footprint's inscribed disc."""
 
     @property
     def inner(self) -> float:
@@ -84,6 +90,8 @@ class RobotConfig:
     @property
     def track(self) -> float:
         """Distance between the wheel contact centres [m]."""
+        if self.axle is not None:
+            return self.axle
         if self.footprint is None:
             return 2 * (self.radius - 0.03 - self.wheel_width / 2)
         # the wheel's rectangle (2 wheel radii long, its width wide) inside the inscribed disc
@@ -107,10 +115,13 @@ def robot_urdf(cfg: RobotConfig, marker_z: float, meshes: Path | None = None) ->
     wr, ww = cfg.wheel_radius, cfg.wheel_width
     y = cfg.track / 2
     caster_r = 0.02
-    caster_x = 0.65 * r
+    front, back = 0.65 * r, -0.65 * r
+    if cfg.axle is not None:  # just inside the footprint's own reach along its x axis, ahead and behind
+        ahead, behind = _on_axis(cfg.footprint)
+        front, back = ahead - CASTER_INSET, behind + CASTER_INSET
     caster_z = -wr + caster_r  # sphere centre height relative to the axle, touching the ground
     body_z = -wr + 0.03 + cfg.body_height / 2  # 3 cm ground clearance under the disc
-    com_x = 0.25 * caster_x  # ahead of the axle: the front caster carries the load
+    com_x = 0.25 * front  # ahead of the axle: the front caster carries the load
     m = cfg.mass
     ixx = m * (3 * r * r + cfg.body_height**2) / 12
     izz = m * r * r / 2
@@ -151,8 +162,8 @@ def robot_urdf(cfg: RobotConfig, marker_z: float, meshes: Path | None = None) ->
     <inertial><origin xyz="{com_x:.6f} 0 {body_z:.6f}"/><mass value="{m}"/>
       <inertia ixx="{ixx:.6f}" iyy="{ixx:.6f}" izz="{izz:.6f}" ixy="0" ixz="0" iyz="0"/></inertial>
     {body}
-    <collision><origin xyz="{caster_x:.6f} 0 {caster_z:.6f}"/><geometry><sphere radius="{caster_r}"/></geometry></collision>
-    <collision><origin xyz="{-caster_x:.6f} 0 {caster_z + 0.003:.6f}"/><geometry><sphere radius="{caster_r}"/></geometry></collision>
+    <collision><origin xyz="{front:.6f} 0 {caster_z:.6f}"/><geometry><sphere radius="{caster_r}"/></geometry></collision>
+    <collision><origin xyz="{back:.6f} 0 {caster_z + 0.003:.6f}"/><geometry><sphere radius="{caster_r}"/></geometry></collision>
   </link>{wheel("wheel_left", 1.0)}{wheel("wheel_right", -1.0)}
   <link name="marker">
     <inertial><mass value="0.001"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial>
@@ -163,6 +174,37 @@ def robot_urdf(cfg: RobotConfig, marker_z: float, meshes: Path | None = None) ->
   </joint>
 </robot>
 """
+
+
+def _wheels_problem(footprint, radius: float, track: float, width: float) -> str | None:
+    """What of the profile's wheels (and the casters on the x axis) the footprint does not hold, or None."""
+    from shapely.geometry import Point, Polygon, box
+
+    poly = Polygon(footprint).buffer(1e-9)
+    for side in (1.0, -1.0):
+        y = side * track / 2
+        if not poly.contains(box(-radius, y - width / 2, radius, y + width / 2)):
+            return f"the wheel at y = {y:+.3f} m (radius {radius:g}, width {width:g})"
+    ahead, behind = _on_axis(footprint)
+    casters = (ahead - CASTER_INSET, behind + CASTER_INSET)
+    if (
+        ahead < CASTER_INSET
+        or -behind < CASTER_INSET
+        or not all(poly.contains(Point(x, 0.0).buffer(0.02)) for x in casters)
+    ):
+        return "a caster (0.02 m) on its x axis"
+    return None
+
+
+def _on_axis(footprint) -> tuple[float, float]:
+    """How far the footprint reaches along its x axis from the origin: ahead (> 0) and behind (< 0) [m]."""
+    from shapely.geometry import LineString, Polygon
+
+    poly = Polygon(footprint)
+    far = 2 * max(abs(c) for v in footprint for c in v) + 1.0
+    ahead = poly.intersection(LineString([(0.0, 0.0), (far, 0.0)])).length
+    behind = poly.intersection(LineString([(0.0, 0.0), (-far, 0.0)])).length
+    return ahead, -behind
 
 
 def _polygon_inertia(footprint, mass: float) -> tuple[float, float]:
@@ -287,17 +329,22 @@ def steady_state_twist(v: float, omega: float, cfg: RobotConfig = RobotConfig())
     return v_m, float(heading[-1] - heading[0]) / 2.0
 
 
-def robot_problem(scene, command: str = "the simulator", where: str | None = None) -> str | None:
+def robot_problem(scene, command: str = "the simulator", where: str | None = None, wheels=None) -> str | None:
     """Why ``command`` cannot build the scene's robot, as one line naming the file and the field (or
     ``where`` the robot came from, ``--robot jackal``), or None: a disc of :data:`~sim.constants.MIN_RADIUS`
     to :data:`~sim.constants.MAX_RADIUS`, or a footprint whose inscribed disc about the axle holds the
-    wheels and casters and whose reach the motors can turn."""
+    wheels and casters (or that holds the ``wheels`` a profile gives, (radius, track, width), and casters
+    on its x axis) and whose reach the motors can turn."""
     if scene.footprint is not None:
         where = where or f"{scene.source}: robot.footprint"
         from planner.footprint import inscribed_radius
 
         r_in = inscribed_radius(scene.footprint)
-        if r_in < MIN_INSCRIBED:
+        if wheels is not None:
+            held = _wheels_problem(scene.footprint, *wheels)
+            if held:
+                return f"{where}: {command} puts {held} inside the footprint, and it does not hold them"
+        elif r_in < MIN_INSCRIBED:
             return (
                 f"{where}: {command} puts the wheels and casters inside the disc of "
                 f"{MIN_INSCRIBED:g} m about the axle's midpoint, but the footprint holds only "

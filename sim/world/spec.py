@@ -103,6 +103,8 @@ class Drive:
     """[m]"""
     track: float = 0.305
     """[m]"""
+    wheel_width: float = 0.025
+    """[m]"""
 
     def __post_init__(self) -> None:
         if self.kind not in DRIVES:
@@ -180,6 +182,16 @@ class RobotSpec:
         if not poly.contains(Point(0.0, 0.0)):
             raise ValueError(f"robot {self.name}: footprint does not hold the base frame's origin (the axle)")
 
+    @property
+    def wheels(self) -> tuple[float, float, float] | None:
+        """The wheels qfree's generated robot is built with (radius, track, width) [m]: a differential drive
+        profile's own; None for the disc and for a skid-steer profile, whose generated robot has its two
+        wheels at the axle's midpoint, inside the footprint's inscribed disc (as a skid-steer's turning
+        centre is)."""
+        if self.name == "disc" or self.drive.kind != "differential":
+            return None
+        return (self.drive.wheel_radius, self.drive.track, self.drive.wheel_width)
+
     def loaded(self):
         """The robot's own URDF, read (:func:`sim.world.urdf.read_urdf`; a built-in profile's from
         pybullet_data), or None."""
@@ -243,7 +255,7 @@ PROFILES: dict[str, RobotSpec] = {
         footprint=_hull(
             _rect(-0.102, 0.038, 0.07), _wheel(0.0, 0.08, 0.033, 0.018), _wheel(0.0, -0.08, 0.033, 0.018)
         ),
-        drive=Drive("differential", 0.033, 0.160),
+        drive=Drive("differential", 0.033, 0.160, 0.018),
         limits=Limits(max_speed=0.22, max_omega=2.84),
         lidar=LidarSpec(**LDS_01, mount=(-0.032, 0.0, 0.172)),
         sources=(
@@ -256,7 +268,7 @@ PROFILES: dict[str, RobotSpec] = {
     "turtlebot3_waffle_pi": RobotSpec(
         "turtlebot3_waffle_pi",
         footprint=_rect(-0.205, 0.077, 0.155),
-        drive=Drive("differential", 0.033, 0.287),
+        drive=Drive("differential", 0.033, 0.287, 0.018),
         limits=Limits(max_speed=0.26, max_omega=1.82),
         lidar=LidarSpec(**LDS_01, mount=(-0.064, 0.0, 0.122)),
         sources=(

@@ -39,8 +39,9 @@ def test_the_env_takes_a_profiles_shape_lidar_and_limits():
     assert plain.robot.name == "disc" and plain.drive is None and plain.lidar.rays == 72
     with pytest.raises(ValueError, match="did you mean 'husky'"):
         NavEnv(scene="rooms_doors", backend="kinematic", robot="husk")
-    with pytest.raises(ValueError, match="robot.footprint: qfree/Nav-v0 with the turtlebot3_burger robot"):
-        NavEnv(scene="rooms_doors", backend="kinematic", robot="turtlebot3_burger")
+    burger = NavEnv(scene="rooms_doors", backend="kinematic", robot="turtlebot3_burger")
+    assert burger.reset(seed=0)[0]["lidar"].shape == (360,)  # built on its own wheels: no refusal
+    burger.close()
 
 
 def test_the_kinematic_world_clips_commands_at_the_robots_limits():
@@ -89,10 +90,6 @@ def test_qfree_run_with_a_robot_writes_its_profile(tmp_path, capsys):
     "argv,problem",
     [
         (["run", "u_trap", "--robot", "jakal"], "unknown robot profile 'jakal' (did you mean 'jackal'?)"),
-        (
-            ["run", "u_trap", "--robot", "turtlebot3_waffle_pi"],
-            "robot turtlebot3_waffle_pi: qfree run puts the wheels",
-        ),
         (["plan", "u_trap", "--robot", "husky", "--footprint", "0,0;1,0;0,1"], "--robot and --footprint"),
     ],
 )
@@ -117,3 +114,103 @@ def test_a_robot_that_does_not_fit_at_the_start_is_one_line():
     ):
         with_robot(generate_scene("rooms-corridors", 501, 0), "husky", "qfree run")
     assert with_robot(generate_scene("rooms-corridors", 500, 0), "husky")["robot"] == "husky"
+
+
+@pytest.mark.parametrize("name", ["turtlebot3_burger", "turtlebot3_waffle_pi"])
+def test_a_turtlebot3_is_built_on_its_own_wheels_and_tracks_its_commands(name):
+    """The generated robot of a differential-drive profile has the maker's wheel radius, track and width,
+    its casters just inside the footprint's reach along x; in PyBullet it drives the commands it is given."""
+    from sim.world.robot import RobotConfig, steady_state_twist
+    from sim.world.spec import profile
+
+    spec = profile(name)
+    radius, track, width = spec.wheels
+    cfg = RobotConfig(
+        radius=spec.reach,
+        footprint=spec.footprint,
+        max_speed=spec.limits.max_speed,
+        max_omega=spec.limits.max_omega,
+        wheel_radius=radius,
+        axle=track,
+        wheel_width=width,
+    )
+    assert cfg.track == track
+    v, omega = steady_state_twist(spec.limits.max_speed, 0.0, cfg)
+    assert v == pytest.approx(spec.limits.max_speed, rel=0.02) and abs(omega) < 0.01
+    v, omega = steady_state_twist(0.15, 1.0, cfg)
+    assert v == pytest.approx(0.15, abs=0.01) and omega == pytest.approx(1.0, rel=0.02)
+
+
+def test_qfree_run_drives_a_turtlebot3_burger_with_three_proofs(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "rooms_doors", "--robot", "turtlebot3_burger", "--no-video", "--out", str(out)]) == 0
+    assert capsys.readouterr().out.startswith("PASS rooms_doors planned: goal reached")
+    report = json.loads((out / "rooms_doors.json").read_text())
+    assert report["robot"]["profile"] == "turtlebot3_burger" and report["contacts"] == 0
+
+
+def test_a_profile_whose_footprint_does_not_hold_its_wheels_is_one_line():
+    from dataclasses import replace
+
+    from planner.scene import load_scene
+    from sim.world.robot import robot_problem
+    from sim.world.spec import dress, profile
+
+    spec = profile("turtlebot3_burger")
+    scene = dress(load_scene("u_trap"), spec)
+    assert robot_problem(scene, "qfree run", "robot x", spec.wheels) is None
+    wide = replace(spec.drive, track=0.3)
+    says = robot_problem(scene, "qfree run", "robot x", (wide.wheel_radius, wide.track, wide.wheel_width))
+    assert says == (
+        "robot x: qfree run puts the wheel at y = +0.150 m (radius 0.033, width 0.018) inside the footprint, "
+        "and it does not hold them"
+    )
+
+
+def test_qfree_compare_with_a_robot_names_it_in_every_row_and_the_summary(tmp_path):
+    import csv
+
+    out = tmp_path / "c"
+    argv = [
+        "compare",
+        "--agents",
+        "planned,bug2",
+        "--family",
+        "convex-sparse",
+        "--episodes",
+        "1",
+        "--seed",
+        "5",
+    ]
+    assert main([*argv, "--backend", "kinematic", "--no-video", "--robot", "jackal", "--out", str(out)]) == 0
+    rows = list(csv.DictReader((out / "episodes.csv").open()))
+    assert [r["robot"] for r in rows] == ["jackal", "jackal"]
+    assert all(r["contacts"] == "0" for r in rows)
+    assert "Robot: jackal" in (out / "summary.md").read_text()
+    assert json.loads((out / "sweep.json").read_text())["robot"] == "jackal"
+    disc = tmp_path / "d"
+    assert main([*argv, "--backend", "kinematic", "--no-video", "--out", str(disc)]) == 0
+    assert {r["robot"] for r in csv.DictReader((disc / "episodes.csv").open())} == {"disc"}
+    assert "Robot:" not in (disc / "summary.md").read_text()  # the default robot's summary as it was
+
+
+def test_qfree_check_with_a_robot_runs_each_scene_with_it(tmp_path, capsys):
+    assert main(["check", "u_trap", "--robot", "jackal", "--out", str(tmp_path)]) == 0
+    report = json.loads((tmp_path / "u_trap.json").read_text())
+    assert report["robot"]["profile"] == "jackal" and report["contacts"] == 0
+    tight = tmp_path / "tight.json"  # the start 0.3 m from a wall: the Husky's 0.5 m half-length does not fit
+    tight.write_text(
+        json.dumps(
+            {
+                "format": "qfree-scene/1",
+                "name": "tight",
+                "bounds": [0, 0, 4, 4],
+                "start": [0.3, 2, 0],
+                "goal": [3, 2],
+                "obstacles": [],
+            }
+        )
+    )
+    capsys.readouterr()
+    assert main(["check", str(tight), "--robot", "husky", "--out", str(tmp_path / "h")]) == 2
+    assert "robot husky: it does not fit at" in one_error_line(capsys.readouterr().err)

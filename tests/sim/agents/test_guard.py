@@ -148,3 +148,18 @@ def test_the_reactive_agents_drive_a_jackal_without_contact():
 @pytest.mark.parametrize("family", ["convex-sparse", "u-trap"])
 def test_every_agent_drives_a_profile_without_contact(robot, family):
     drives_without_contact(robot, family, 9100, list(REGISTRY), 1500)
+
+
+def test_the_hybrid_plans_a_polygon_through_a_corridor_its_circumscribed_disc_cannot_enter():
+    """A 0.5 m corridor between two rooms: the rectangle (0.3 m wide) fits, its circumscribed disc (1.05 m
+    across with the margin) does not; the hybrid's disc plan finds no way, its lattice plan does, and it
+    drives it without contact."""
+    from planner.scene import parse_scene
+    from tests.scenegen import RECT, two_rooms
+
+    data = two_rooms(0.5) | {"robot": {"footprint": [list(v) for v in RECT]}}
+    scene = parse_scene(data)
+    result = run_episode(EpisodeConfig(world=scene, agent="hybrid", backend="kinematic", max_steps=1500))
+    assert result.outcome.value == "success", result.outcome
+    assert result.proofs["contacts"] == 0 and result.proofs["min_clearance_m"] >= 0
+    assert result.agent_stats["lattice_plans"] >= 1
