@@ -77,7 +77,11 @@ MAX_MOTION_WAYPOINTS = 100
 """Most waypoints of one moving obstacle's motion [-]."""
 MAX_MOTION_SPEED = 2.0
 """Fastest a moving obstacle may go [m/s]."""
-_ROBOT_FIELDS = {"radius", "footprint"}
+_ROBOT_FIELDS = {"radius", "footprint", "profile", "urdf"}
+ROBOT_NAME = re.compile(r"[a-z][a-z0-9_]{0,39}")
+"""What a built-in robot profile's name looks like (the scene's ``robot.profile``)."""
+MAX_URDF_PATH = 255
+"""The longest ``robot.urdf`` path a scene may give [characters]."""
 MAX_FOOTPRINT_VERTICES = 64
 """The most vertices a robot footprint may have."""
 
@@ -219,6 +223,12 @@ class Scene:
     """What a run of the scene is expected to end as (:data:`EXPECTS`): ``pass`` (the goal reached in Q_free)
     or ``no_path`` (no collision-free path exists: a scene that tests that qfree says so); ``qfree check``
     passes a scene that ends as it expects."""
+    robot_profile: str | None = None
+    """A built-in robot the scene names (``robot: {"profile": "jackal"}``); the simulator dresses the scene
+    in its shape (``sim.world.spec``), the planner alone plans the disc of ``robot_radius`` until it does."""
+    robot_urdf: str | None = None
+    """A robot's own URDF the scene names (``robot: {"urdf": "robot.urdf"}``), as written: relative to the
+    scene's folder, read by the simulator (``sim.world.urdf``) and never from outside that folder."""
 
     @property
     def scale(self) -> float:
@@ -234,7 +244,11 @@ class Scene:
             "units": "m",
             "bounds": list(self.bounds),
             "robot": (
-                {"footprint": [list(v) for v in self.footprint]}
+                {"profile": self.robot_profile}
+                if self.robot_profile is not None
+                else {"urdf": self.robot_urdf}
+                if self.robot_urdf is not None
+                else {"footprint": [list(v) for v in self.footprint]}
                 if self.footprint is not None
                 else {"radius": self.robot_radius}
             ),
@@ -508,6 +522,7 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
     radius, footprint = (
         _robot(source, data["robot"], side) if "robot" in data else (DEFAULT_ROBOT_RADIUS, None)
     )
+    named = _named_robot(source, data["robot"]) if "robot" in data else (None, None)
     margin = _number(source, "margin", data["margin"], nonneg=True) if "margin" in data else DEFAULT_MARGIN
     if margin > side:
         raise SceneError(source, "margin", f"{margin:g} m is larger than the bounds ({side:g} m)")
@@ -528,6 +543,8 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
         source=source,
         footprint=footprint,
         goal_heading=goal[2] if with_heading else None,
+        robot_profile=named[0],
+        robot_urdf=named[1],
         expect=expect,
     )
 
@@ -600,6 +617,39 @@ def _robot(source: str, robot: Any, side: float) -> tuple[float, tuple[Point, ..
                 f"reaches {radius:g} m from the axle, more than the bounds ({side:g} m)",
             )
     return radius, footprint
+
+
+def _named_robot(source: str, robot: dict) -> tuple[str | None, str | None]:
+    """``robot.profile`` (a built-in robot's name) or ``robot.urdf`` (a relative path to a URDF file), alone:
+    (profile, urdf), each None where not given."""
+    given = [k for k in ("profile", "urdf") if k in robot]
+    if not given:
+        return None, None
+    if len(robot) > 1:
+        others = ", ".join(sorted(set(robot) - {given[0]}))
+        raise SceneError(
+            source, "robot", f"{given[0]} names the whole robot: give it alone, not with {others}"
+        )
+    value = robot[given[0]]
+    if not isinstance(value, str):
+        raise SceneError(source, f"robot.{given[0]}", f"expected a string, got {_kind(value)}")
+    if given[0] == "profile":
+        if not ROBOT_NAME.fullmatch(value):
+            shown = printable(repr(value), 40)
+            raise SceneError(source, "robot.profile", f"not a robot profile's name: {shown}")
+        return value, None
+    if not value or len(value) > MAX_URDF_PATH or "\0" in value or not value.endswith(".urdf"):
+        shown = printable(repr(value), 40)
+        raise SceneError(
+            source,
+            "robot.urdf",
+            f"a relative path to a .urdf file of at most {MAX_URDF_PATH} characters: {shown}",
+        )
+    if value.startswith("/") or ".." in value.replace("\\", "/").split("/"):
+        raise SceneError(
+            source, "robot.urdf", "must stay inside the scene's folder (no absolute path, no ..)"
+        )
+    return None, value
 
 
 def _ends(source: str, raw_start: Any, raw_goal: Any, bounds, eps: float):

@@ -190,15 +190,22 @@ def add_localize(parser: argparse.ArgumentParser) -> None:
 
 
 ROBOT_HELP = (
-    "the robot: a built-in profile (disc, turtlebot3_burger, turtlebot3_waffle_pi, jackal, husky: its "
-    "footprint, limits and lidar), or disc, qfree's robot in the scene's own shape (default: %(default)s)"
+    "the robot: a built-in profile (turtlebot3_burger, turtlebot3_waffle_pi, jackal, husky: its footprint, "
+    "limits and lidar), a robot's own FILE.urdf (its footprint and wheels), or disc: the robot the scene "
+    "names, else qfree's robot in the scene's own shape (default: %(default)s)"
 )
 
 
 def robot_profile(text: str) -> str:
-    """``--robot``: a built-in profile's name (an unknown one names the nearest)."""
+    """``--robot``: a built-in profile's name (an unknown one names the nearest), or a URDF file (its
+    resolved path)."""
     from sim.world.spec import profile
 
+    if text.endswith(".urdf"):
+        path = Path(text)
+        if not path.is_file():
+            raise argparse.ArgumentTypeError(f"no such URDF file {text!r}")
+        return str(path.resolve())
     try:
         return profile(text).name
     except ValueError as exc:

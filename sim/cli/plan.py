@@ -16,7 +16,7 @@ from planner.visibility import METHODS
 from sim.cli.args import SCENE_HELP, add_robot, footprint, int_in, png_file, positive_float
 from sim.constants import EXIT_NO_PATH, EXIT_OK
 from sim.output.files import OutputSet, prepare_file
-from sim.world.spec import dress, profile
+from sim.world.spec import dress, robot_spec, scene_robot
 
 
 def add(sub) -> None:
@@ -67,7 +67,9 @@ def main(args) -> int:
     if args.robot != "disc":
         if args.footprint is not None:
             raise UsageError("qfree plan: --robot and --footprint both give the robot's shape: give one")
-        scene = dress(scene, profile(args.robot))
+        scene = dress(scene, robot_spec(args.robot))
+    elif args.footprint is None and scene_robot(scene) is not None:  # the robot the scene names
+        scene = dress(scene, scene_robot(scene))
     if args.footprint is not None:
         vertices = tuple((float(x), float(y)) for x, y in args.footprint)
         try:

@@ -101,7 +101,10 @@ def run_folder(scene: str, args) -> Path:
     """The default output folder of a run: ``runs/<scene>/<run>/``, ``<run>`` the agent and each option that
     changes the run away from its default, so that two different runs of one scene never share a folder."""
     parts = [args.agent]
-    if args.robot != "disc":
+    if args.robot.endswith(".urdf"):  # a URDF by its file's name, made safe, and its path's digest
+        stem = re.sub(r"[^A-Za-z0-9.]+", "-", Path(args.robot).stem)[:30].strip("-.") or "robot"
+        parts.append(f"urdf-{stem}-{hashlib.sha256(args.robot.encode()).hexdigest()[:8]}")
+    elif args.robot != "disc":
         parts.append(args.robot)
     if args.controller != "regulated" and REGISTRY[args.agent].uses_map:
         parts.append(args.controller)

@@ -24,7 +24,7 @@ from sim.episode.think import MAX_LATENCY, THINK_MODES
 from sim.proofs.clearance import clearances
 from sim.world.noise import Noise
 from sim.world.robot import robot_problem as body_problem
-from sim.world.spec import FULL_TURN, PROFILES, RobotSpec, dress, profile
+from sim.world.spec import FULL_TURN, PROFILES, RobotSpec, dress, robot_spec, scene_robot
 
 TIME_LIMITS = ("fixed", "theory")
 """How an episode's time limit is set (:attr:`EpisodeConfig.time_limit`)."""
@@ -128,7 +128,7 @@ class EpisodeConfig:
         """What is wrong with this config, in one line, or None."""
         if self.agent not in REGISTRY:
             return f"{self.by}: agent: unknown agent {self.agent!r} (choose from {', '.join(REGISTRY)})"
-        if self.robot not in PROFILES:
+        if self.robot not in PROFILES and not str(self.robot).endswith(".urdf"):
             return f"{self.by}: robot: unknown robot profile {self.robot!r} (built in: {', '.join(PROFILES)})"
         if self.robot != "disc" and any(
             s is not None and dress(s, self.robot_spec) != s for s in (self.world, self.map)
@@ -210,8 +210,8 @@ class EpisodeConfig:
 
     @property
     def robot_spec(self) -> RobotSpec:
-        """The robot's description (:func:`sim.world.spec.profile`)."""
-        return PROFILES[self.robot]
+        """The robot's description: a built-in profile, or a URDF's (:func:`sim.world.spec.robot_spec`)."""
+        return PROFILES[self.robot] if self.robot in PROFILES else robot_spec(self.robot)
 
     @property
     def agent_map(self) -> Scene:
@@ -241,11 +241,13 @@ class EpisodeConfig:
 
 
 def with_robot(world: Scene, robot: str, by: str = "the simulator") -> dict:
-    """The :class:`EpisodeConfig` fields that run ``robot`` (a profile's name) on ``world``: the world in
-    its shape (:func:`sim.world.spec.dress`), its name and its lidar's rays, range and field of view; an
-    unknown profile is a :class:`~planner.errors.UsageError` naming the nearest."""
+    """The :class:`EpisodeConfig` fields that run ``robot`` (a profile's name or a ``.urdf`` file; ``disc``:
+    the robot the scene names, else the scene's own shape) on ``world``: the world in its shape
+    (:func:`sim.world.spec.dress`), its name and its lidar's rays, range and field of view; an unknown
+    profile is a :class:`~planner.errors.UsageError` naming the nearest."""
+    named = scene_robot(world) if robot == "disc" else None  # the scene's own, unless --robot names one
     try:
-        spec = profile(robot)
+        spec = named or robot_spec(robot)
     except ValueError as exc:
         raise UsageError(f"{by}: robot: {exc}") from None
     lidar = spec.lidar

@@ -347,6 +347,62 @@ def dress(scene, spec: RobotSpec):
     return replace(scene, footprint=spec.footprint, robot_radius=circumscribed_radius(spec.footprint))
 
 
+def urdf_spec(path, folder=None) -> RobotSpec:
+    """A robot described by its own URDF (:func:`sim.world.urdf.read_urdf`, inside ``folder`` if given): its
+    footprint, wheels and drive from the file; qfree's default limits and lidar (a URDF gives neither a
+    controller's limits nor, in a form qfree reads, a lidar's). Its name is the file's resolved path."""
+    from pathlib import Path
+
+    robot = _read(str(Path(path).resolve()), None if folder is None else str(Path(folder).resolve()))
+    return RobotSpec(
+        str(robot.path),
+        footprint=robot.footprint,
+        drive=Drive(robot.kind, robot.wheel_radius, robot.track, robot.wheel_width),
+        urdf=str(robot.path),
+        urdf_folder=None if folder is None else str(Path(folder).resolve()),
+        sources=(
+            f"{robot.path}: its collision geometry projected on the ground (the footprint), its wheel joints "
+            f"{', '.join(robot.left + robot.right)} (radius {robot.wheel_radius:g}, track {robot.track:g})",
+            "qfree's default limits and lidar",
+        ),
+    )
+
+
+def scene_robot(scene) -> RobotSpec | None:
+    """The robot a scene names (``robot.profile``, or ``robot.urdf`` read from inside the scene's folder),
+    or None; a name that is no profile is a :class:`~planner.errors.SceneError` naming the nearest."""
+    from pathlib import Path
+
+    from planner.errors import SceneError
+    from planner.scene import scenes_dir
+
+    if scene.robot_profile is not None:
+        try:
+            return profile(scene.robot_profile)
+        except ValueError as exc:
+            raise SceneError(scene.source, "robot.profile", str(exc)) from None
+    if scene.robot_urdf is None:
+        return None
+    source = str(scene.source)
+    if source.startswith("bundled:"):
+        folder = scenes_dir()
+    elif Path(source).is_file():
+        folder = Path(source).resolve().parent
+    else:  # a scene given as a dict: the working folder is its folder
+        folder = Path.cwd()
+    path = folder / scene.robot_urdf
+    if not path.is_file():
+        raise SceneError(source, "robot.urdf", f"no such file {scene.robot_urdf!r} in {folder}")
+    return urdf_spec(path, folder)
+
+
+def robot_spec(name: str, folder=None) -> RobotSpec:
+    """A built-in profile by name, or the robot of a URDF file (a name ending ``.urdf``)."""
+    if name.endswith(".urdf"):
+        return urdf_spec(name, folder)
+    return profile(name)
+
+
 def profile(name: str) -> RobotSpec:
     """The built-in profile ``name``; an unknown one is a ValueError that names the nearest."""
     if name in PROFILES:

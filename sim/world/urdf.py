@@ -58,6 +58,8 @@ class UrdfRobot:
     """[m]"""
     track: float
     """[m]"""
+    wheel_width: float
+    """The wheels' cylinder length [m]."""
     footprint: tuple[tuple[float, float], ...]
     """Counter-clockwise, base frame [m]."""
     floor: float
@@ -132,7 +134,7 @@ def read_urdf(
         raise SceneError(source, "", f"not a URDF qfree can read ({first})") from None
     root = urdf.base_link
     pieces, floor = _pieces(urdf, root, path, folder, source, meshes)
-    left, right, radius, track = _wheels(urdf, root, wheels, source)
+    left, right, radius, track, width = _wheels(urdf, root, wheels, source)
     footprint = _footprint(pieces, floor, height, source)
     lidar = None
     if lidar_link is not None:
@@ -140,7 +142,19 @@ def read_urdf(
             raise SceneError(source, f"link {lidar_link}", "no such link (the lidar's)")
         lidar = tuple(float(q) for q in urdf.get_transform(lidar_link, root)[:3, 3])
     return UrdfRobot(
-        path, urdf.robot.name, root, left, right, radius, track, footprint, floor, meshes, lidar, folder
+        path,
+        urdf.robot.name,
+        root,
+        left,
+        right,
+        radius,
+        track,
+        width,
+        footprint,
+        floor,
+        meshes,
+        lidar,
+        folder,
     )
 
 
@@ -251,6 +265,7 @@ def _wheels(urdf, root: str, named, source: str):
     else:
         chosen = [j.name for j in urdf.robot.joints if j.type == "continuous" and _cylinder(urdf, j.child)]
     sides: dict[str, list[tuple[str, float, float]]] = {"left": [], "right": []}
+    widths: list[float] = []
     for name in chosen:
         j = joints[name]
         t = urdf.get_transform(j.child, root)
@@ -264,7 +279,8 @@ def _wheels(urdf, root: str, named, source: str):
             raise SceneError(source, f"joint {name}", "its link has no cylinder collision: no wheel radius")
         y = float(t[1, 3])
         side = "left" if (named is not None and name in named[0]) or (named is None and y > 0) else "right"
-        sides[side].append((name, y, cyl))
+        sides[side].append((name, y, cyl[0]))
+        widths.append(cyl[1])
     if not sides["left"] or not sides["right"]:
         raise SceneError(
             source,
@@ -281,14 +297,15 @@ def _wheels(urdf, root: str, named, source: str):
         tuple(n for n, _, _ in sides["right"]),
         radius,
         track,
+        float(np.mean(widths)),
     )
 
 
-def _cylinder(urdf, link: str) -> float | None:
-    """The radius of the first cylinder collision of ``link``, or None."""
+def _cylinder(urdf, link: str) -> tuple[float, float] | None:
+    """The radius and length of the first cylinder collision of ``link``, or None."""
     for col in urdf.link_map[link].collisions:
         if col.geometry.cylinder is not None:
-            return float(col.geometry.cylinder.radius)
+            return float(col.geometry.cylinder.radius), float(col.geometry.cylinder.length)
     return None
 
 

@@ -294,3 +294,33 @@ def test_obstacle_and_vertex_counts_are_limited():
     ]
     with pytest.raises(SceneError, match=f"more than the limit {MAX_VERTICES}"):
         parse_scene(with_(["obstacles"], [{"vertices": ring}]))
+
+
+def test_a_scene_may_name_its_robot_a_profile_or_a_urdf_beside_it():
+    from planner.errors import SceneError
+    from planner.scene import MAX_URDF_PATH, parse_scene
+
+    base = {
+        "format": "qfree-scene/1",
+        "name": "x",
+        "bounds": [0, 0, 4, 4],
+        "start": [1, 1, 0],
+        "goal": [3, 3],
+    }
+    base["obstacles"] = []
+    for robot in ({"profile": "jackal"}, {"urdf": "robots/trike.urdf"}):
+        scene = parse_scene(base | {"robot": robot})
+        assert scene.to_dict()["robot"] == robot and parse_scene(scene.to_dict()) == scene
+        assert scene.footprint is None  # the simulator dresses it; the planner alone has the default disc
+    for robot, field_, says in (
+        ({"profile": 3}, "robot.profile", "expected a string, got"),
+        ({"profile": "Jackal!"}, "robot.profile", "not a robot profile's name"),
+        ({"urdf": "a/../../b.urdf"}, "robot.urdf", "must stay inside the scene's folder"),
+        ({"urdf": "/etc/robot.urdf"}, "robot.urdf", "must stay inside the scene's folder"),
+        ({"urdf": "robot.xacro"}, "robot.urdf", "a relative path to a .urdf file"),
+        ({"urdf": "r" * MAX_URDF_PATH + ".urdf"}, "robot.urdf", "a relative path to a .urdf file"),
+        ({"urdf": "r.urdf", "footprint": [[0, 0], [1, 0], [0, 1]]}, "robot", "give it alone"),
+    ):
+        with pytest.raises(SceneError) as err:
+            parse_scene(base | {"robot": robot})
+        assert err.value.field == field_ and says in err.value.problem, str(err.value)

@@ -159,3 +159,55 @@ def test_the_loaded_husky_turns_in_place_as_a_skid_steer():
     rate = float(np.unwrap(p[:, 2])[-1] - np.unwrap(p[:, 2])[0]) / 2.0
     assert 0.7 < rate <= 1.0
     assert math.dist(p[0, :2], p[-1, :2]) == pytest.approx(0.23, abs=0.02)
+
+
+def _scene_naming(folder: Path, robot: dict, name: str = "named") -> Path:
+    import json
+
+    data = json.loads((Path(__file__).parents[3] / "scenes" / "u_trap.json").read_text())
+    path = folder / f"{name}.json"
+    path.write_text(json.dumps(data | {"name": name, "robot": robot}))
+    return path
+
+
+def test_a_robot_of_its_own_urdf_runs_a_scene_with_three_proofs(tmp_path, capsys, monkeypatch):
+    """``--robot FILE.urdf`` and a scene's ``robot.urdf``: the trike's footprint and wheels, built by qfree
+    (a differential drive on its own wheels), bug2 driving it in PyBullet; the report names the file."""
+    import json
+
+    from sim.cli import main
+
+    urdf = robot_urdf(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "u_trap", "--robot", str(urdf), "--agent", "bug2", "--no-video"]) == 0
+    assert capsys.readouterr().out.startswith("PASS u_trap bug2: goal reached")
+    (folder,) = (tmp_path / "runs" / "u_trap").iterdir()
+    assert folder.name.startswith("bug2-urdf-trike-")
+    report = json.loads((folder / "u_trap.json").read_text())
+    assert report["robot"]["profile"] == str(urdf.resolve()) and report["contacts"] == 0
+    assert report["robot"]["footprint"] == [list(v) for v in read_urdf(urdf).footprint]
+    scene = _scene_naming(tmp_path, {"urdf": "trike.urdf"})
+    assert main(["plan", str(scene)]) == 0
+    assert "solved" in capsys.readouterr().out
+
+
+def test_a_scene_names_its_robot_in_one_field_and_bad_names_are_one_line(tmp_path, capsys):
+    from planner.scene import load_scene
+    from sim.cli import main
+    from sim.episode.config import with_robot
+
+    named = load_scene(_scene_naming(tmp_path, {"profile": "jackal"}))
+    assert named.robot_profile == "jackal" and named.to_dict()["robot"] == {"profile": "jackal"}
+    fields = with_robot(named, "disc", "test")
+    assert fields["robot"] == "jackal" and fields["lidar_rays"] == 720
+    assert with_robot(named, "husky", "test")["robot"] == "husky"  # --robot names another: it wins
+    for robot, says in (
+        ({"profile": "jackel"}, "robot.profile: unknown robot profile 'jackel' (did you mean 'jackal'?)"),
+        ({"urdf": "../trike.urdf"}, "robot.urdf: must stay inside the scene's folder"),
+        ({"urdf": "absent.urdf"}, "robot.urdf: no such file 'absent.urdf'"),
+        ({"profile": "jackal", "radius": 0.2}, "robot: profile names the whole robot: give it alone"),
+    ):
+        path = _scene_naming(tmp_path, robot, "bad")
+        assert main(["run", str(path), "--no-video", "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and says in err[0] and str(path) in err[0], err
