@@ -9,9 +9,10 @@ from planner.cspace import cspace_slices
 from planner.errors import UsageError
 from planner.rotation import plan_footprint, route_states
 from planner.scene import load_scene
-from sim.cli.args import SCENE_HELP, footprint, int_in, png_file
+from sim.cli.args import SCENE_HELP, add_robot, footprint, int_in, png_file
 from sim.constants import EXIT_OK
 from sim.output.files import OutputSet, prepare_file
+from sim.world.spec import dress, robot_spec, scene_robot
 
 DEFAULT_FOOTPRINT = ((-0.3, -0.15), (0.3, -0.15), (0.3, 0.15), (-0.3, 0.15))
 """The robot drawn when the scene has no footprint: a 0.6 x 0.3 m rectangle about its centre [m]."""
@@ -41,11 +42,18 @@ def add(sub) -> None:
         help="orientations drawn, 1 to 720 (default: %(default)s)",
     )
     c.add_argument("--png", type=png_file, required=True, help="the figure, a .png file (required)")
+    add_robot(c)
 
 
 def main(args) -> int:
     prepare_file(args.png, "--png")
     scene = load_scene(args.scene)
+    if args.robot != "disc" or scene_robot(scene) is not None:  # a profile's, a URDF's, the scene's own
+        if args.footprint is not None:
+            raise UsageError("qfree cspace: --robot and --footprint both give the robot's shape: give one")
+        spec = robot_spec(args.robot) if args.robot != "disc" else scene_robot(scene)
+        if spec.footprint is not None:
+            scene = dress(scene, spec)
     robot = args.footprint
     if robot is None:
         robot = np.asarray(scene.footprint or DEFAULT_FOOTPRINT, float)

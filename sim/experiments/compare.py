@@ -91,9 +91,22 @@ class CompareOptions:
 
     @classmethod
     def of_family(cls, family: str, episodes: int, seed: int, **options) -> CompareOptions:
-        """``episodes`` scenes of a generated family, the i-th drawn with seed ``seed + i``."""
-        scenes = tuple((family, generate_scene(family, seed, i), seed + i) for i in range(episodes))
-        return cls(scenes=scenes, **options)
+        """``episodes`` scenes of a generated family, the i-th drawn with seed ``seed + i``. With a ``robot``
+        profile, the scenes whose start it does not fit (a family's starts are drawn for qfree's disc) are
+        passed over, the next drawn in their place, up to :data:`DRAWS` times ``episodes`` draws."""
+        robot = options.get("robot", "disc")
+        scenes, i = [], 0
+        while len(scenes) < episodes:
+            if i >= DRAWS * episodes:
+                raise UsageError(
+                    f"qfree compare: --robot {robot}: it fits the start of only {len(scenes)} of {i} "
+                    f"{family} scenes drawn from seed {seed}"
+                )
+            scene = generate_scene(family, seed, i)
+            if robot == "disc" or _fits(scene, robot):
+                scenes.append((family, scene, seed + i))
+            i += 1
+        return cls(scenes=tuple(scenes), **options)
 
     @classmethod
     def of_scenes(cls, names, seed: int = 0, **options) -> CompareOptions:
@@ -121,6 +134,18 @@ class CompareOptions:
             "fields": FIELDS,
             "robot": self.robot,
         }
+
+
+DRAWS = 10
+"""How many scenes of a family ``qfree compare --robot`` draws at most for each it runs [-]."""
+
+
+def _fits(scene: Scene, robot: str) -> bool:
+    try:
+        with_robot(scene, robot, "qfree compare")
+    except UsageError:
+        return False
+    return True
 
 
 @dataclass(frozen=True)

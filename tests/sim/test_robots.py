@@ -214,3 +214,23 @@ def test_qfree_check_with_a_robot_runs_each_scene_with_it(tmp_path, capsys):
     capsys.readouterr()
     assert main(["check", str(tight), "--robot", "husky", "--out", str(tmp_path / "h")]) == 2
     assert "robot husky: it does not fit at" in one_error_line(capsys.readouterr().err)
+
+
+def test_qfree_cspace_draws_a_profiles_footprint(tmp_path, capsys):
+    png = tmp_path / "c.png"
+    assert main(["cspace", "u_trap", "--robot", "jackal", "--slices", "4", "--png", str(png)]) == 0
+    assert png.stat().st_size > 0 and "4 C-space slices" in capsys.readouterr().out
+    both = ["cspace", "u_trap", "--robot", "jackal", "--footprint", "0,0;1,0;0,1", "--png", str(png)]
+    assert main(both) == 2
+    assert "--robot and --footprint both give the robot's shape" in one_error_line(capsys.readouterr().err)
+
+
+def test_compare_draws_the_next_scene_where_a_profile_does_not_fit_the_start():
+    from sim.experiments.compare import CompareOptions
+
+    options = CompareOptions.of_family("convex-sparse", 4, 700, agents=("planned",), robot="jackal")
+    assert [seed for _, _, seed in options.scenes] == [700, 702, 703, 704]  # 701's start is too tight
+    from planner.generate import generate_scene
+
+    with pytest.raises(UsageError, match="it does not fit at <convex-sparse seed=700 index=1>'s start"):
+        with_robot(generate_scene("convex-sparse", 700, 1), "jackal", "qfree compare")
