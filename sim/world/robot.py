@@ -233,18 +233,7 @@ class Robot:
         path.write_text(robot_urdf(cfg, world.max_height + 0.05, Path(self._tmp.name)))
         x, y = world.to_local(pose[0], pose[1])
         theta = pose[2]
-        self.id = pb.loadURDF(
-            str(path),
-            [x, y, cfg.wheel_radius + 0.001],
-            pb.getQuaternionFromEuler([0, 0, theta]),
-            flags=pb.URDF_USE_IMPLICIT_CYLINDER,
-            physicsClientId=cid,
-        )
-        self._tmp.cleanup()
-        self.joints = {
-            pb.getJointInfo(self.id, j, physicsClientId=cid)[1].decode(): j
-            for j in range(pb.getNumJoints(self.id, physicsClientId=cid))
-        }
+        self._load(path, (x, y, cfg.wheel_radius + 0.001), theta)
         self.left, self.right = self.joints["wheel_left_joint"], self.joints["wheel_right_joint"]
         self.marker_link = self.joints["marker_joint"]
         pb.changeDynamics(
@@ -265,6 +254,23 @@ class Robot:
         self.command(0.0, 0.0)
         self.v_cmd = 0.0
         self.omega_cmd = 0.0
+
+    def _load(self, path: Path, at: tuple[float, float, float], theta: float) -> None:
+        """Load the URDF at ``path`` at ``at`` (local frame) facing ``theta``, its folder then removed, and
+        name its joints."""
+        cid = self.world.client
+        self.id = pb.loadURDF(
+            str(path),
+            list(at),
+            pb.getQuaternionFromEuler([0, 0, theta]),
+            flags=pb.URDF_USE_IMPLICIT_CYLINDER,
+            physicsClientId=cid,
+        )
+        self._tmp.cleanup()
+        self.joints = {
+            pb.getJointInfo(self.id, j, physicsClientId=cid)[1].decode(): j
+            for j in range(pb.getNumJoints(self.id, physicsClientId=cid))
+        }
 
     def command(self, v: float, omega: float) -> None:
         """Drive at forward speed v [m/s] and turn rate omega [rad/s] (clipped to the limits)."""
@@ -309,11 +315,23 @@ def steady_state_twist(v: float, omega: float, cfg: RobotConfig = RobotConfig())
     """
     import numpy as np
 
+    p = steady_poses(v, omega, lambda world: Robot(world, (0.0, 0.0, 0.3), cfg))
+    heading = np.unwrap(p[:, 2])
+    steps = np.diff(p[:, :2], axis=0)
+    v_m = float(np.sum(steps[:, 0] * np.cos(heading[:-1]) + steps[:, 1] * np.sin(heading[:-1]))) / 2.0
+    return v_m, float(heading[-1] - heading[0]) / 2.0
+
+
+def steady_poses(v: float, omega: float, make):
+    """The poses (x, y, theta) of the robot ``make(world)`` builds in an empty arena, commanded (v, omega):
+    ramped in over 1 s, settled 2 s, then every physics step for 2 s (an array of 480 rows)."""
+    import numpy as np
+
     from planner.scene import parse_scene
     from sim.world.physics import World
 
     with World(parse_scene(EMPTY_ARENA)) as world:
-        robot = Robot(world, (0.0, 0.0, 0.3), cfg)
+        robot = make(world)
         for k in range(720):
             a = min(1.0, k / 240)
             robot.command(v * a, omega * a)
@@ -322,11 +340,7 @@ def steady_state_twist(v: float, omega: float, cfg: RobotConfig = RobotConfig())
         for _ in range(480):
             world.step()
             poses.append(robot.pose())
-    p = np.array(poses)
-    heading = np.unwrap(p[:, 2])
-    steps = np.diff(p[:, :2], axis=0)
-    v_m = float(np.sum(steps[:, 0] * np.cos(heading[:-1]) + steps[:, 1] * np.sin(heading[:-1]))) / 2.0
-    return v_m, float(heading[-1] - heading[0]) / 2.0
+    return np.array(poses)
 
 
 def robot_problem(scene, command: str = "the simulator", where: str | None = None, wheels=None) -> str | None:
@@ -391,18 +405,7 @@ class LoadedRobot(Robot):
             _with_marker(urdf, cfg.footprint, world.max_height + 0.05 - urdf.floor, Path(self._tmp.name))
         )
         x, y = world.to_local(pose[0], pose[1])
-        self.id = pb.loadURDF(
-            str(path),
-            [x, y, -urdf.floor + 0.002],
-            pb.getQuaternionFromEuler([0, 0, pose[2]]),
-            flags=pb.URDF_USE_IMPLICIT_CYLINDER,
-            physicsClientId=cid,
-        )
-        self._tmp.cleanup()
-        self.joints = {
-            pb.getJointInfo(self.id, j, physicsClientId=cid)[1].decode(): j
-            for j in range(pb.getNumJoints(self.id, physicsClientId=cid))
-        }
+        self._load(path, (x, y, -urdf.floor + 0.002), pose[2])
         self.lefts = [self.joints[n] for n in urdf.left]
         self.rights = [self.joints[n] for n in urdf.right]
         self.marker_link = self.joints[MARKER_JOINT]

@@ -138,24 +138,19 @@ def test_the_loaded_husky_turns_in_place_as_a_skid_steer():
     measured drift is in SKID's docstring)."""
     import numpy as np
 
-    from planner.scene import parse_scene
-    from sim.world.physics import World
-    from sim.world.robot import EMPTY_ARENA, LoadedRobot, RobotConfig
+    from sim.world.robot import LoadedRobot, RobotConfig, steady_poses
     from sim.world.spec import profile
 
     spec = profile("husky")
-    with World(parse_scene(EMPTY_ARENA)) as world:
-        cfg = RobotConfig(radius=spec.reach, footprint=spec.footprint, max_speed=1.0, max_omega=2.0)
-        robot = LoadedRobot(world, (0.0, 0.0, 0.3), cfg, spec.loaded())
-        assert {"front_left_wheel", "rear_right_wheel"} <= set(robot.joints)
-        for k in range(720):
-            robot.command(0.0, min(1.0, k / 240))
-            world.step()
-        poses = []
-        for _ in range(480):
-            world.step()
-            poses.append(robot.pose())
-    p = np.array(poses)
+    cfg = RobotConfig(radius=spec.reach, footprint=spec.footprint, max_speed=1.0, max_omega=2.0)
+    made = []
+
+    def husky(world):
+        made.append(LoadedRobot(world, (0.0, 0.0, 0.3), cfg, spec.loaded()))
+        return made[-1]
+
+    p = steady_poses(0.0, 1.0, husky)
+    assert {"front_left_wheel", "rear_right_wheel"} <= set(made[0].joints)
     rate = float(np.unwrap(p[:, 2])[-1] - np.unwrap(p[:, 2])[0]) / 2.0
     assert 0.7 < rate <= 1.0
     assert math.dist(p[0, :2], p[-1, :2]) == pytest.approx(0.23, abs=0.02)
