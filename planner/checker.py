@@ -32,8 +32,8 @@ from planner.footprint import circumscribed_radius, footprint_polygon
 RESOLUTION = 0.01
 """The most any point of the footprint moves between two samples of a checked motion [m]."""
 FAR = 1.0
-"""Clearances are reported up to this; one beyond it reads ``FAR`` (the points that far are not looked at)
-[m]."""
+"""Clearances are reported up to this by default (a call's ``cap``); one beyond it reads the cap (the points
+that far are not looked at) [m]."""
 
 
 @dataclass(frozen=True)
@@ -80,40 +80,45 @@ class FootprintChecker:
         inside = np.count_nonzero(spans & (p[:, 0:1] < cross_x), axis=1) % 2 == 1
         return np.where(inside, 0.0, d)
 
-    def clearance(self, points: np.ndarray, pose: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> float:
-        """The least distance from the placed footprint to any of ``points``, at most :data:`FAR` [m]."""
-        near = self._near(points, pose[:2], 0.0)
-        return min(FAR, float(self.distance(near, pose).min())) if len(near) else FAR
+    def clearance(
+        self, points: np.ndarray, pose: tuple[float, float, float] = (0.0, 0.0, 0.0), cap: float = FAR
+    ) -> float:
+        """The least distance from the placed footprint to any of ``points``, at most ``cap`` [m]."""
+        near = self._near(points, pose[:2], 0.0, cap)
+        return min(cap, float(self.distance(near, pose).min())) if len(near) else cap
 
-    def motion_clearance(self, points: np.ndarray, v: float, omega: float, duration: float) -> float:
+    def motion_clearance(
+        self, points: np.ndarray, v: float, omega: float, duration: float, cap: float = FAR
+    ) -> float:
         """A lower bound on the least distance from the footprint to ``points`` while it drives the
         constant command (v [m/s], omega [rad/s]) from the origin for ``duration`` [s]: the least sampled
         distance less half the most any footprint point moves between samples (see the module docstring), at
-        most :data:`FAR`."""
+        most ``cap`` (the points farther than that from every placed footprint are not looked at)."""
         length, turn = abs(v) * duration, abs(omega) * duration
         n = max(1, math.ceil((length + self.reach * turn) / self.resolution))
-        near = self._near(points, (0.0, 0.0), length)
+        near = self._near(points, (0.0, 0.0), length, cap)
         if not len(near):
-            return FAR
-        s = np.linspace(0.0, duration, n + 1)
-        poses = _arc(v, omega, s)
+            return cap
+        poses = _arc(v, omega, np.linspace(0.0, duration, n + 1))
         step = (length + self.reach * turn) / n
-        pts = near.astype(float)
-        return min(FAR, float(min(self.distance(pts, tuple(q)).min() for q in poses)) - step / 2)
+        # every point in every sampled pose's frame, one call: (poses x points) rows
+        c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+        dx, dy = near[None, :, 0] - poses[:, 0:1], near[None, :, 1] - poses[:, 1:2]
+        local = np.column_stack([(c * dx + s * dy).ravel(), (-s * dx + c * dy).ravel()])
+        return min(cap, float(self.distance(local).min()) - step / 2)
 
     def turn_clear(self, points: np.ndarray, turn: float, margin: float) -> bool:
         """Whether the footprint turned in place by ``turn`` [rad] (either sign) keeps ``margin`` from every
         point all the way."""
         return self.motion_clearance(points, 0.0, turn, 1.0) >= margin
 
-    def _near(self, points: np.ndarray, centre, travel: float) -> np.ndarray:
-        """The points that a footprint placed within ``travel`` of ``centre`` could come within :data:`FAR`
-        of."""
+    def _near(self, points: np.ndarray, centre, travel: float, cap: float) -> np.ndarray:
+        """The points that a footprint placed within ``travel`` of ``centre`` could come within ``cap`` of."""
         pts = np.asarray(points, float).reshape(-1, 2)
         if not len(pts):
             return pts
         d = np.hypot(pts[:, 0] - centre[0], pts[:, 1] - centre[1])
-        return pts[d <= self.reach + travel + FAR]
+        return pts[d <= self.reach + travel + cap]
 
 
 def _into(points: np.ndarray, pose) -> np.ndarray:

@@ -65,6 +65,11 @@ def body_relative(cfg: AgentConfig, given: dict) -> dict:
     return {"follow_distance": cfg.follow.follow_distance - DEFAULT_ROBOT_RADIUS + reach}
 
 
+LOOK = 0.3
+"""The guard tells clearances apart up to this; the points farther from the footprint's motion are not
+looked at [m]."""
+
+
 class FootprintGuard:
     """An agent (``inner``) driving a polygon robot, its commands checked against the footprint (see the
     module docstring)."""
@@ -122,14 +127,16 @@ class FootprintGuard:
             self._seen.append(scan.to_world(close))
         body = self.cfg.body
         v, omega = float(action[0]) * body.max_speed, float(action[1]) * body.max_omega
-        keep = min(self.cfg.motion.body_margin, self.checker.clearance(pts) - 1e-9)
+        keep = min(self.cfg.motion.body_margin, self.checker.clearance(pts, cap=LOOK) - 1e-9)
         horizon = self.cfg.guard.horizon
-        if self.checker.motion_clearance(pts, v, omega, horizon) >= keep:
+        if self.checker.motion_clearance(pts, v, omega, horizon, LOOK) >= keep:
             return action
         self.vetoes += 1
         back = self.cfg.guard.escape
         for tier in (((0.0, omega),), ((-back, omega), (back, omega)), ((-back, 0.0), (back, 0.0))):
-            free = [(self.checker.motion_clearance(pts, *cmd, horizon), cmd) for cmd in tier if any(cmd)]
+            free = [
+                (self.checker.motion_clearance(pts, *cmd, horizon, LOOK), cmd) for cmd in tier if any(cmd)
+            ]
             free = [(d, cmd) for d, cmd in free if d >= keep]
             if free:
                 return self.inner_action(*max(free)[1])

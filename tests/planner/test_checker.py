@@ -41,6 +41,8 @@ def test_clearance_is_capped_at_far():
     assert checker.clearance(np.array([[5.0, 0.0]])) == FAR
     assert checker.clearance(np.empty((0, 2))) == FAR
     assert checker.clearance(np.array([[0.5, 0.0]])) == pytest.approx(0.192)
+    assert checker.clearance(np.array([[0.5, 0.0]]), cap=0.1) == 0.1  # a call's own cap
+    assert checker.motion_clearance(np.array([[0.5, 0.0]]), 0.0, 1.0, 0.5, cap=0.05) == 0.05
 
 
 def swept_distance(vertices, v, omega, duration, point, samples=2000) -> float:
