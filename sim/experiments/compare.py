@@ -92,8 +92,9 @@ class CompareOptions:
     @classmethod
     def of_family(cls, family: str, episodes: int, seed: int, **options) -> CompareOptions:
         """``episodes`` scenes of a generated family, the i-th drawn with seed ``seed + i``. With a ``robot``
-        profile, the scenes whose start it does not fit (a family's starts are drawn for qfree's disc) are
-        passed over, the next drawn in their place, up to :data:`DRAWS` times ``episodes`` draws."""
+        profile, the scenes it does not fit (:func:`_fits`: a family's starts and goals are drawn for qfree's
+        disc) are passed over, the next drawn in their place, up to :data:`DRAWS` times ``episodes``
+        draws."""
         robot = options.get("robot", "disc")
         scenes, i = [], 0
         while len(scenes) < episodes:
@@ -141,11 +142,20 @@ DRAWS = 10
 
 
 def _fits(scene: Scene, robot: str) -> bool:
+    """Whether ``robot`` fits the scene: at its start (:func:`~sim.episode.config.with_robot`), and at its
+    start and goal with the scene's margin, as the footprint planner holds it to (its plan is not an invalid
+    start or goal; a scene with no way through is kept: that is an outcome)."""
+    from planner.plan import Status
+    from planner.rotation import plan_footprint
+
     try:
-        with_robot(scene, robot, "qfree compare")
+        world = with_robot(scene, robot, "qfree compare")["world"]
     except UsageError:
         return False
-    return True
+    if world.footprint is None:
+        return True
+    plan = plan_footprint(world.as_map(), world.footprint, world.goal_heading)
+    return plan.status not in (Status.INVALID_START, Status.INVALID_GOAL)
 
 
 @dataclass(frozen=True)

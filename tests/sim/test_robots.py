@@ -229,8 +229,13 @@ def test_compare_draws_the_next_scene_where_a_profile_does_not_fit_the_start():
     from sim.experiments.compare import CompareOptions
 
     options = CompareOptions.of_family("convex-sparse", 4, 700, agents=("planned",), robot="jackal")
-    assert [seed for _, _, seed in options.scenes] == [700, 702, 703, 704]  # 701's start is too tight
+    assert [seed for _, _, seed in options.scenes] == [702, 703, 704, 705]
     from planner.generate import generate_scene
+    from planner.plan import Status
+    from planner.rotation import plan_footprint
 
     with pytest.raises(UsageError, match="it does not fit at <convex-sparse seed=700 index=1>'s start"):
-        with_robot(generate_scene("convex-sparse", 700, 1), "jackal", "qfree compare")
+        with_robot(generate_scene("convex-sparse", 700, 1), "jackal", "qfree compare")  # 701: it overlaps
+    world = with_robot(generate_scene("convex-sparse", 700, 0), "jackal", "qfree compare")["world"]
+    plan = plan_footprint(world.as_map(), world.footprint, world.goal_heading)  # 700: not with its margin
+    assert plan.status is Status.INVALID_START
