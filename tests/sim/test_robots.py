@@ -237,5 +237,5 @@ def test_compare_draws_the_next_scene_where_a_profile_does_not_fit_the_start():
     with pytest.raises(UsageError, match="it does not fit at <convex-sparse seed=700 index=1>'s start"):
         with_robot(generate_scene("convex-sparse", 700, 1), "jackal", "qfree compare")  # 701: it overlaps
     world = with_robot(generate_scene("convex-sparse", 700, 0), "jackal", "qfree compare")["world"]
-    plan = plan_footprint(world.as_map(), world.footprint, world.goal_heading)  # 700: not with its margin
-    assert plan.status is Status.INVALID_START
+    plan = plan_footprint(world.as_map(), world.footprint, world.goal_heading)  # 700: at its goal, not
+    assert plan.status is Status.INVALID_GOAL  # with its margin
