@@ -127,9 +127,13 @@ def test_the_following_distance_is_measured_beyond_the_footprints_reach():
 
 
 def drives_without_contact(robot: str, family: str, seed: int, agents, max_steps: int) -> None:
-    """Each of ``agents`` on one generated scene in the kinematic world: no contact, reached or not; the
-    planned agent and the hybrid reach the goal."""
-    fields = with_robot(generate_scene(family, seed, 0), robot, "test")
+    """Each of ``agents`` on the first scene of a family drawn from ``seed`` that the robot fits (as
+    ``qfree compare --robot`` draws them), in the kinematic world: no contact, reached or not; the planned
+    agent and the hybrid reach the goal."""
+    from sim.experiments.compare import _fits
+
+    scene = next(s for s in (generate_scene(family, seed, i) for i in range(10)) if _fits(s, robot))
+    fields = with_robot(scene, robot, "test")
     for name in agents:
         config = EpisodeConfig(**fields, agent=name, backend="kinematic", max_steps=max_steps)
         result = run_episode(config)
