@@ -191,9 +191,15 @@ class NavEnv(gym.Env):
         _check_rates(max_steps, control_hz, fps)
         proofs = _checked_proofs(proofs, backend)
         _check_sensing(arrival, bumper, lidar, localize)
+        if robot is None and scene is not None:  # the robot a scene names (robot.profile, robot.urdf)
+            from sim.env.scenes import as_scene
+            from sim.world.spec import scene_robot
+
+            robot = scene_robot(as_scene(scene, check=False))
         self.robot = _as_robot(robot, bumper)
         """The robot (:mod:`sim.world.spec`): its shape is every scene's, its lidar and limits the env's
-        where ``lidar`` and ``limits`` are not given (``disc``: qfree's robot, in each scene's own shape)."""
+        where ``lidar`` and ``limits`` are not given (``disc``: qfree's robot, in each scene's own shape; by
+        default the robot the scene names, if it names one)."""
         own = self.robot.name != "disc"
         if own and lidar is None and bumper is None:
             lidar = self.robot.lidar.config()

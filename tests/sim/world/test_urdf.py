@@ -206,3 +206,17 @@ def test_a_scene_names_its_robot_in_one_field_and_bad_names_are_one_line(tmp_pat
         assert main(["run", str(path), "--no-video", "--out", str(tmp_path / "o")]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and says in err[0] and str(path) in err[0], err
+
+
+def test_the_env_takes_the_robot_a_scene_names(tmp_path):
+    from sim.env.nav import NavEnv
+
+    env = NavEnv(scene=str(_scene_naming(tmp_path, {"profile": "jackal"})), backend="kinematic")
+    obs, _ = env.reset(seed=0)
+    assert env.robot.name == "jackal" and obs["lidar"].shape == (720,)
+    env.close()
+    urdf = robot_urdf(tmp_path)
+    env = NavEnv(scene=str(_scene_naming(tmp_path, {"urdf": "trike.urdf"})), backend="kinematic")
+    env.reset(seed=0)
+    assert env.robot.name == str(urdf.resolve()) and env.scene.footprint == read_urdf(urdf).footprint
+    env.close()
