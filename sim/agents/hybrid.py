@@ -71,6 +71,12 @@ class HybridConfig:
 class HybridAgent(AgentBase):
     """Hybrid: plans on its map, adds what it senses, drops phantoms, replans; TangentBug as a fallback."""
 
+    lattice: PlannedAgent | None = None
+    """A polygon robot's (x, y, theta) lattice plan on the corrected map, driven as the planned agent drives
+    one, where the circumscribed disc finds no path (set for a polygon robot only)."""
+    lattice_plans = 0
+    """Lattice plans made in this episode [-]."""
+
     def reset(self, obs: dict, given: Given) -> None:
         super().reset(obs, given)
         if given.map is None:
@@ -94,10 +100,8 @@ class HybridAgent(AgentBase):
         self.plan_ms: list[float] = []
         self.dropped = 0
         self.controller = None
-        self.lattice_plans = 0
-        self.lattice: PlannedAgent | None = None
-        """A polygon robot's (x, y, theta) lattice plan on the corrected map, driven as the planned agent
-        drives one, where the circumscribed disc finds no path."""
+        if self.map.footprint is not None:  # a disc robot never plans a lattice: it keeps no such state
+            self.lattice, self.lattice_plans = None, 0
         self.fallback: TangentBug | None = None
         self.since_retry = 0.0
         self.blocked_for = 0.0
@@ -228,7 +232,8 @@ class HybridAgent(AgentBase):
         self.plan_ms.append(1000 * (time.perf_counter() - t0))
         self.blocked_for = 0.0
         self.since_retry = 0.0
-        self.lattice = None
+        if self.map.footprint is not None:
+            self.lattice = None
         if not result.solved and self.map.footprint is not None and self._plan_lattice(obs):
             self.controller = None
             self.fallback = None

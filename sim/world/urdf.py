@@ -286,7 +286,7 @@ def _wheels(urdf, root: str, named, source: str):
             source,
             "joint",
             "no wheels found: no continuous joint on each side whose link is a cylinder turning about y "
-            "(name them: robot.wheels)",
+            "(sim.world.urdf.read_urdf names them with wheels=)",
         )
     radius = float(np.mean([r for side in sides.values() for _, _, r in side]))
     track = float(np.mean([y for _, y, _ in sides["left"]]) - np.mean([y for _, y, _ in sides["right"]]))
