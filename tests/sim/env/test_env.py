@@ -139,7 +139,7 @@ def test_compare_cli_writes_csv_summary_charts_and_videos(tmp_path):
     )
     assert code == 0
     lines = (tmp_path / "episodes.csv").read_text().splitlines()
-    assert len(lines) == 4 and lines[0].startswith("family,scene,seed,map_error,agent,outcome")
+    assert len(lines) == 4 and lines[0].startswith("family,scene,seed,map_error,agent,robot,outcome")
     assert "success %" in (tmp_path / "summary.md").read_text()
     assert (tmp_path / "compare.png").stat().st_size > 10_000
     assert len(list((tmp_path / "videos").glob("*.mp4"))) == 3
