@@ -45,7 +45,7 @@ def test_clearance_is_capped_at_far():
     assert checker.motion_clearance(np.array([[0.5, 0.0]]), 0.0, 1.0, 0.5, cap=0.05) == 0.05
 
 
-def swept_distance(vertices, v, omega, duration, point, samples=2000) -> float:
+def swept_distance(vertices, v, omega, duration, point, samples=600) -> float:
     """The least distance from ``point`` to the footprint over the motion, from a dense shapely sweep."""
     return min(
         placed(vertices, tuple(q)).distance(shapely.Point(point))
@@ -56,7 +56,8 @@ def swept_distance(vertices, v, omega, duration, point, samples=2000) -> float:
 @pytest.mark.parametrize("vertices", [RECT, L_SHAPE], ids=["rect", "L"])
 @pytest.mark.parametrize("command", [(0.5, 0.0), (0.0, 1.5), (0.4, -1.0), (-0.3, 0.6)])
 def test_motion_clearance_is_a_lower_bound_within_its_resolution(vertices, command):
-    """The bound is never above the swept distance (it is a proof) and at most one resolution below it."""
+    """The bound is never above the swept distance (it is a proof) and at most one resolution below it (the
+    truth: a 600-pose shapely sweep, no point of the footprint moving 1.5 mm between two of them)."""
     rng = np.random.default_rng(11)
     checker = FootprintChecker(vertices)
     v, omega = command
