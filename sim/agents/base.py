@@ -91,6 +91,11 @@ def believes_arrived(obs: dict, body: Body) -> bool:
     return h is None or abs(math.remainder(float(obs["pose"][2]) - h, 2 * math.pi)) <= body.heading_tolerance
 
 
+def normalised(v: float, omega: float, body: Body) -> np.ndarray:
+    """(v [m/s], omega [rad/s]) as the env's normalised action for ``body``'s speed and turn rate."""
+    return np.array([np.clip(v / body.max_speed, -1, 1), np.clip(omega / body.max_omega, -1, 1)], np.float32)
+
+
 class AgentBase:
     """Shared state and helpers of the bundled agents (optional: the protocol is the contract)."""
 
@@ -118,8 +123,7 @@ class AgentBase:
 
     def action(self, v: float, omega: float) -> np.ndarray:
         """(v, omega) as the env's normalised action."""
-        c = self.cfg.body
-        return np.array([np.clip(v / c.max_speed, -1, 1), np.clip(omega / c.max_omega, -1, 1)], np.float32)
+        return normalised(v, omega, self.cfg.body)
 
 
 @dataclass(frozen=True, slots=True)

@@ -32,6 +32,7 @@ import numpy as np
 
 from planner.checker import FootprintChecker
 from planner.scene import DEFAULT_ROBOT_RADIUS
+from sim.agents.base import believes_arrived, normalised
 from sim.agents.scan import Scan
 
 if TYPE_CHECKING:
@@ -49,7 +50,7 @@ class GuardConfig:
     """A command must keep the margin while it is held this long: three control steps at 10 Hz [s]."""
     escape: float = 0.1
     """The speed of the guard's own way out when the agent's turn is blocked: a turn on a short arc back or
-    forward, or straight back [m/s]."""
+    forward, or straight back or forward [m/s]."""
     memory: int = 50
     """Control steps for which points sensed in a sector the lidar no longer covers are remembered [-]."""
 
@@ -80,7 +81,7 @@ class FootprintGuard:
         self.name = inner.name
         self.checker = FootprintChecker(cfg.body.footprint)
         self.vetoes = 0
-        """Commands replaced by their turn or a stop in this episode [-]."""
+        """Commands the guard replaced by its own (a turn, an arc, a straight move or a stop) [-]."""
         self._blind = _blind_bins(np.asarray(cfg.body.angles, float))
         self._seen: deque[np.ndarray] = deque(maxlen=cfg.guard.memory if self._blind.any() else 0)
 
@@ -98,7 +99,7 @@ class FootprintGuard:
 
     def __getattr__(self, name: str):
         """What the episode reads of an agent (its ``plan``, ``waypoints``) is the agent's own."""
-        if name == "inner":
+        if name == "inner":  # not set yet: no agent to ask
             raise AttributeError(name)
         return getattr(self.inner, name)
 
@@ -108,8 +109,6 @@ class FootprintGuard:
         return (dict(own()) if own is not None else {}) | {"guard_vetoes": self.vetoes}
 
     def arrived(self, obs: dict) -> bool:
-        from sim.agents.base import believes_arrived
-
         own = getattr(self.inner, "arrived", None)
         return bool(own(obs)) if own is not None else believes_arrived(obs, self.cfg.body)
 
@@ -139,13 +138,8 @@ class FootprintGuard:
             ]
             free = [(d, cmd) for d, cmd in free if d >= keep]
             if free:
-                return self.inner_action(*max(free)[1])
+                return normalised(*max(free)[1], body)
         return np.zeros(2, np.float32)
-
-    def inner_action(self, v: float, omega: float) -> np.ndarray:
-        """(v, omega) as the env's normalised action."""
-        b = self.cfg.body
-        return np.array([np.clip(v / b.max_speed, -1, 1), np.clip(omega / b.max_omega, -1, 1)], np.float32)
 
     def _remembered(self, scan: Scan) -> np.ndarray:
         """The points sensed in earlier steps (world) that lie, in the robot frame now, where no ray
