@@ -69,6 +69,9 @@ def body_relative(cfg: AgentConfig, given: dict) -> dict:
 LOOK = 0.3
 """The guard tells clearances apart up to this; the points farther from the footprint's motion are not
 looked at [m]."""
+REMEMBERED = 1.0
+"""Points are remembered out to this beyond the footprint's reach: more than a held command travels (0.3 s
+at 2 m/s, 0.6 m) plus :data:`LOOK` [m]."""
 
 
 class FootprintGuard:
@@ -122,7 +125,7 @@ class FootprintGuard:
         scan = Scan.of(obs, self.cfg)
         pts = np.vstack([scan.points, self._remembered(scan)])
         if self._seen.maxlen:
-            close = scan.points[np.hypot(*scan.points.T) < self.checker.reach + 1.0]
+            close = scan.points[np.hypot(*scan.points.T) < self.checker.reach + REMEMBERED]
             self._seen.append(scan.to_world(close))
         body = self.cfg.body
         v, omega = float(action[0]) * body.max_speed, float(action[1]) * body.max_omega
@@ -151,7 +154,7 @@ class FootprintGuard:
         c, s = math.cos(th), math.sin(th)
         dx, dy = world[:, 0] - x, world[:, 1] - y
         local = np.column_stack([c * dx + s * dy, -s * dx + c * dy])
-        local = local[np.hypot(local[:, 0], local[:, 1]) < self.checker.reach + 1.0]
+        local = local[np.hypot(local[:, 0], local[:, 1]) < self.checker.reach + REMEMBERED]
         bins = ((np.arctan2(local[:, 1], local[:, 0]) + math.pi) / (2 * math.pi) * BINS).astype(int) % BINS
         return local[self._blind[bins]]
 

@@ -36,7 +36,7 @@ def as_scene(spec, check: bool = True) -> Scene:
         )
     if (
         check and scene.footprint is not None
-    ):  # (a disc of any radius runs; the CLI refuses what it cannot build)
+    ):  # a disc of any radius runs; the CLI refuses what it cannot build
         problem = robot_problem(scene, "qfree/Nav-v0")
         if problem:
             raise ValueError(problem)
@@ -52,8 +52,7 @@ class SceneSource:
     def __init__(self, fixed, family: str | None, random_start: bool, random_goal: bool, robot=None) -> None:
         self.robot = robot
         """Every scene is dressed in this robot's shape (:func:`sim.world.spec.dress`; None: its own)."""
-        own = robot is not None and robot.name != "disc"  # dressed in the robot's shape, checked then
-        self.fixed = None if fixed is None else self.dressed(as_scene(fixed, check=not own))
+        self.fixed = None if fixed is None else self.dressed(as_scene(fixed, check=not self._own))
         self.family = family
         self.random_start = bool(random_start)
         self.random_goal = bool(random_goal)
@@ -70,7 +69,7 @@ class SceneSource:
                 raise ValueError(f"unknown reset option(s) {unknown} (known: {sorted(RESET_OPTIONS)})")
         chosen = (options or {}).get("scene")
         if chosen is not None:
-            scene = self.dressed(as_scene(chosen, check=self.robot is None or self.robot.name == "disc"))
+            scene = self.dressed(as_scene(chosen, check=not self._own))
         elif self.fixed is not None:
             scene = self.fixed
         else:
@@ -83,19 +82,18 @@ class SceneSource:
 
     def dressed(self, scene: Scene) -> Scene:
         """``scene`` in the robot's shape, checked to be one the simulator builds (a one-line ValueError)."""
-        if self.robot is None or self.robot.name == "disc":
+        if not self._own:
             return scene
         scene = dress(scene, self.robot)
-        problem = (
-            None
-            if self.robot.simulate_urdf
-            else robot_problem(
-                scene, f"qfree/Nav-v0 with the {self.robot.name} robot", wheels=self.robot.wheels
-            )
-        )
-        if problem:  # a robot loaded from its own URDF is not built by qfree
+        problem = robot_problem(scene, f"qfree/Nav-v0 with the {self.robot.name} robot", spec=self.robot)
+        if problem:
             raise ValueError(problem)
         return scene
+
+    @property
+    def _own(self) -> bool:
+        """A robot of its own dresses every scene (and checks it then), not qfree's disc."""
+        return self.robot is not None and self.robot.name != "disc"
 
     def _randomised(self, scene: Scene, rng: np.random.Generator) -> Scene:
         """The scene with its start pose (and goal) drawn from the free space with ``rng``."""

@@ -23,7 +23,7 @@ from sim.env.nav import ARRIVALS, BACKENDS
 from sim.episode.think import MAX_LATENCY, THINK_MODES
 from sim.proofs.clearance import clearances
 from sim.world.noise import Noise
-from sim.world.robot import robot_problem as body_problem
+from sim.world.robot import robot_problem
 from sim.world.spec import FULL_TURN, PROFILES, RobotSpec, dress, robot_spec, scene_robot
 
 TIME_LIMITS = ("fixed", "theory")
@@ -37,13 +37,6 @@ SENSORS = ("lidar", "bump")
 
 MIN_LIDAR_RAYS, MAX_LIDAR_RAYS = 4, 1440
 """The lidar ray counts an episode may have (a quarter turn apart to a quarter degree) [-]."""
-
-
-def robot_problem(scene: Scene, command: str = "the simulator", where=None, wheels=None) -> str | None:
-    """Why ``command`` cannot build the scene's robot (:func:`sim.world.robot.robot_problem`), as one line
-    naming the file and the field (or ``where`` the robot came from), or None (every agent drives every
-    robot that is built)."""
-    return body_problem(scene, command, where, wheels)
 
 
 @dataclass(frozen=True, slots=True)
@@ -137,8 +130,7 @@ class EpisodeConfig:
                 f"{self.by}: robot: the world's or map's robot is not the {self.robot} profile's (with_robot)"
             )
         where = None if self.robot == "disc" else f"{self.by}: robot {self.robot}"
-        spec = self.robot_spec
-        robot = None if spec.simulate_urdf else robot_problem(self.world, self.by, where, spec.wheels)
+        robot = robot_problem(self.world, self.by, where, self.robot_spec)
         if robot:
             return robot
         if self.backend not in BACKENDS:
@@ -254,12 +246,8 @@ def with_robot(world: Scene, robot: str, by: str = "the simulator") -> dict:
     fields = {"world": dress(world, spec), "robot": spec.name}
     if spec.name == "disc":
         return fields
-    problem = (
-        None
-        if spec.simulate_urdf
-        else body_problem(fields["world"], by, f"{by}: robot {spec.name}", spec.wheels)
-    )
-    if problem:  # a robot loaded from its own URDF is not built by qfree
+    problem = robot_problem(fields["world"], by, f"{by}: robot {spec.name}", spec)
+    if problem:
         raise UsageError(problem)
     start = fields["world"].as_world()
     gap = float(clearances(start, np.array([start.start]), start.robot_radius, footprint=start.footprint)[0])

@@ -83,6 +83,11 @@ class CompareOptions:
                 raise UsageError(f"qfree compare: --agents: {a} is named twice")
         if not self.scenes:
             raise UsageError("qfree compare: --scenes: name at least one scene")
+        if self.robot != "disc" and self.lidar_range != LIDAR_RANGE:
+            raise UsageError(
+                "qfree compare: --lidar-range and --robot both give the lidar's range: the robot's lidar is "
+                "its profile's; give one"
+            )
         for _, scene, _ in self.scenes:
             problem = robot_problem(scene, "qfree compare")
             if problem:
@@ -100,8 +105,8 @@ class CompareOptions:
         while len(scenes) < episodes:
             if i >= DRAWS * episodes:
                 raise UsageError(
-                    f"qfree compare: --robot {robot}: it fits the start of only {len(scenes)} of {i} "
-                    f"{family} scenes drawn from seed {seed}"
+                    f"qfree compare: --robot {robot}: it fits (start and goal, with the margin) only "
+                    f"{len(scenes)} of {i} {family} scenes drawn from seed {seed}"
                 )
             scene = generate_scene(family, seed, i)
             if robot == "disc" or _fits(scene, robot):

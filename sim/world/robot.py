@@ -343,12 +343,16 @@ def steady_poses(v: float, omega: float, make):
     return np.array(poses)
 
 
-def robot_problem(scene, command: str = "the simulator", where: str | None = None, wheels=None) -> str | None:
+def robot_problem(scene, command: str = "the simulator", where: str | None = None, spec=None) -> str | None:
     """Why ``command`` cannot build the scene's robot, as one line naming the file and the field (or
     ``where`` the robot came from, ``--robot jackal``), or None: a disc of :data:`~sim.constants.MIN_RADIUS`
     to :data:`~sim.constants.MAX_RADIUS`, or a footprint whose inscribed disc about the axle holds the
-    wheels and casters (or that holds the ``wheels`` a profile gives, (radius, track, width), and casters
-    on its x axis) and whose reach the motors can turn."""
+    wheels and casters (or that holds the wheels a ``spec``'s differential drive gives,
+    :attr:`~sim.world.spec.RobotSpec.wheels`, and casters on its x axis) and whose reach the motors can
+    turn. A ``spec`` whose URDF is loaded as itself is not built by qfree: None."""
+    if spec is not None and spec.simulate_urdf:
+        return None
+    wheels = None if spec is None else spec.wheels
     if scene.footprint is not None:
         where = where or f"{scene.source}: robot.footprint"
         from planner.footprint import inscribed_radius

@@ -158,9 +158,9 @@ def test_a_profile_whose_footprint_does_not_hold_its_wheels_is_one_line():
 
     spec = profile("turtlebot3_burger")
     scene = dress(load_scene("u_trap"), spec)
-    assert robot_problem(scene, "qfree run", "robot x", spec.wheels) is None
-    wide = replace(spec.drive, track=0.3)
-    says = robot_problem(scene, "qfree run", "robot x", (wide.wheel_radius, wide.track, wide.wheel_width))
+    assert robot_problem(scene, "qfree run", "robot x", spec) is None
+    wide = replace(spec, drive=replace(spec.drive, track=0.3))
+    says = robot_problem(scene, "qfree run", "robot x", wide)
     assert says == (
         "robot x: qfree run puts the wheel at y = +0.150 m (radius 0.033, width 0.018) inside the footprint, "
         "and it does not hold them"
@@ -239,3 +239,9 @@ def test_compare_draws_the_next_scene_where_a_profile_does_not_fit_the_start():
     world = with_robot(generate_scene("convex-sparse", 700, 0), "jackal", "qfree compare")["world"]
     plan = plan_footprint(world.as_map(), world.footprint, world.goal_heading)  # 700: at its goal, not
     assert plan.status is Status.INVALID_GOAL  # with its margin
+
+
+def test_compare_refuses_a_lidar_range_beside_a_robot_whose_lidar_is_its_own(capsys):
+    argv = ["compare", "--family", "u-trap", "--episodes", "1", "--robot", "jackal", "--lidar-range", "8"]
+    assert main([*argv, "--backend", "kinematic", "--no-video"]) == 2
+    assert "--lidar-range and --robot both give the lidar's range" in one_error_line(capsys.readouterr().err)
