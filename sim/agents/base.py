@@ -55,6 +55,9 @@ class Body:
     """Speed at action +1 [m/s]."""
     max_omega: float = COMMAND_OMEGA
     """Turn rate at action +1 [rad/s]."""
+    max_accel: float | None = None
+    """The robot's acceleration limit, the rate its speed may fall at too [m/s^2] (None: the wheels follow a
+    command at once)."""
     dt: float = 0.1
     """Control period [s]."""
     goal_tolerance: float = 0.1
@@ -89,6 +92,13 @@ def believes_arrived(obs: dict, body: Body) -> bool:
         return False
     h = body.goal_heading
     return h is None or abs(math.remainder(float(obs["pose"][2]) - h, 2 * math.pi)) <= body.heading_tolerance
+
+
+def stopping_time(body: Body, v: float) -> float:
+    """How long a command of speed ``v`` [m/s] must be checked ahead for the robot to stop short of what it
+    senses [s]: one control period (the command holds until the next decision), then its braking at
+    ``body.max_accel`` (v / 2a of travel at v: the braking distance v^2 / 2a)."""
+    return body.dt + (0.0 if body.max_accel is None else abs(v) / (2 * body.max_accel))
 
 
 def normalised(v: float, omega: float, body: Body) -> np.ndarray:

@@ -32,7 +32,7 @@ import numpy as np
 
 from planner.checker import FootprintChecker
 from planner.scene import DEFAULT_ROBOT_RADIUS
-from sim.agents.base import believes_arrived, normalised
+from sim.agents.base import believes_arrived, normalised, stopping_time
 from sim.agents.scan import Scan
 
 if TYPE_CHECKING:
@@ -47,7 +47,8 @@ class GuardConfig:
     PREFIX = "guard_"
 
     horizon: float = 0.3
-    """A command must keep the margin while it is held this long: three control steps at 10 Hz [s]."""
+    """A command must keep the margin while it is held this long: three control steps at 10 Hz, or its
+    stopping time (:func:`~sim.agents.base.stopping_time`) if that is longer [s]."""
     escape: float = 0.1
     """The speed of the guard's own way out when the agent's turn is blocked: a turn on a short arc back or
     forward, or straight back or forward [m/s]."""
@@ -130,7 +131,7 @@ class FootprintGuard:
         body = self.cfg.body
         v, omega = float(action[0]) * body.max_speed, float(action[1]) * body.max_omega
         keep = min(self.cfg.motion.body_margin, self.checker.clearance(pts, cap=LOOK) - 1e-9)
-        horizon = self.cfg.guard.horizon
+        horizon = max(self.cfg.guard.horizon, stopping_time(body, v))
         if self.checker.motion_clearance(pts, v, omega, horizon, LOOK) >= keep:
             return action
         self.vetoes += 1

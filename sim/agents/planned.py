@@ -26,12 +26,12 @@ import numpy as np
 import shapely
 
 from planner.plan import DISC_CSPACE, PlanResult, prepare
-from sim.agents.base import AgentBase, Given, register
+from sim.agents.base import AgentBase, Body, Given, register, stopping_time
 from sim.agents.scan import Scan
 from sim.agents.work import count_plan, map_vertices
 from sim.constants import Outcome
 from sim.control.pursuit import CONTROLLERS, PLAIN, PlainPursuit, PursuitConfig, RegulatedPurePursuit
-from sim.control.tracker import MotionTracker
+from sim.control.tracker import MotionTracker, TrackerConfig
 
 if TYPE_CHECKING:
     from sim.agents.config import AgentConfig
@@ -66,7 +66,7 @@ def track(waypoints: np.ndarray, cfg: AgentConfig, is_free):
     trackers = {
         "regulated": lambda: RegulatedPurePursuit(
             waypoints,
-            cfg.planned.pursuit or PursuitConfig(max_speed=cfg.body.max_speed, max_omega=cfg.body.max_omega),
+            cfg.planned.pursuit or pursuit_for(cfg.body),
             is_free=is_free,
         ),
         "plain": lambda: PlainPursuit(waypoints, cfg.planned.pursuit or PLAIN),
@@ -75,6 +75,13 @@ def track(waypoints: np.ndarray, cfg: AgentConfig, is_free):
     if cfg.planned.controller not in trackers:
         raise ValueError(f"unknown controller {cfg.planned.controller!r} (choose from {', '.join(trackers)})")
     return trackers[cfg.planned.controller]()
+
+
+def pursuit_for(body: Body) -> PursuitConfig:
+    """The regulated pursuit's tunables for ``body``'s top speed, turn rate and stopping time."""
+    return PursuitConfig.for_robot(
+        body.max_speed, body.max_omega, stopping_time(body, body.max_speed), body.dt
+    )
 
 
 def clear_of(points: np.ndarray, x: float, y: float, keep: float) -> bool:
@@ -204,18 +211,24 @@ class PlannedAgent(AgentBase):
         if not plan.motions:
             self.status = Outcome.NO_PATH
             return
-        self.tracker = MotionTracker(start[:2], plan.motions)
+        body = self.cfg.body
+        self.tracker = MotionTracker(
+            start[:2], plan.motions, TrackerConfig.for_robot(body.max_speed, body.max_accel)
+        )
         self._ahead = {}
 
     def _footprint_blocked(self, scan: Scan) -> bool:
-        """A sensed point in the footprint swept over what is left of this drive (at most FOOTPRINT_CHECK)."""
+        """A sensed point in the footprint swept over what is left of this drive (at most FOOTPRINT_CHECK, or
+        the distance the robot needs to stop from its cruise speed and keep ``body_margin``, if farther)."""
         t = self.tracker
         if t.done or t.motions[t.index].kind != "drive" or not np.any(scan.hit):
             return False
         m = t.motions[t.index]
         x, y, _ = scan.pose
         left = (m.x - x) * math.cos(m.theta) + (m.y - y) * math.sin(m.theta)
-        ahead = round(min(FOOTPRINT_CHECK, max(left, 0.0)), 2)
+        cruise, body = t.cfg.cruise, self.cfg.body
+        reach = max(FOOTPRINT_CHECK, cruise * stopping_time(body, cruise) + self.cfg.motion.body_margin)
+        ahead = round(min(reach, max(left, 0.0)), 2)
         if ahead not in self._ahead:
             self._ahead[ahead] = swept_ahead(self.map_footprint, ahead, self.cfg.motion.body_margin)
         pts = scan.points

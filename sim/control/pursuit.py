@@ -60,6 +60,26 @@ class PursuitConfig:
     min_check: float = 0.1
     """...and at least this far [m]: a robot blocked at a crawl does not creep up on what blocks it."""
 
+    @classmethod
+    def for_robot(
+        cls, max_speed: float, max_omega: float, stop_s: float = 0.0, dt: float = 0.1
+    ) -> PursuitConfig:
+        """The defaults, for a robot with this top speed and turn rate that needs ``stop_s`` [s] of travel at
+        its top speed to stop after a control period ``dt`` (:func:`sim.agents.base.stopping_time`): the
+        lookahead reaches ``lookahead_time`` at top speed, the slow-down to the goal begins where the
+        deceleration limit can still follow it, and the collision check looks ahead at least that stopping
+        time. Each is the default's where that is larger (qfree's disc: exactly the defaults)."""
+        base = cls()
+        return cls(
+            max_speed=max_speed,
+            max_omega=max_omega,
+            max_lookahead=max(base.max_lookahead, base.lookahead_time * max_speed),
+            approach_distance=max(
+                base.approach_distance, max_speed**2 / (2 * base.max_decel) + max_speed * dt
+            ),
+            collision_horizon=max(base.collision_horizon, stop_s),
+        )
+
 
 CONTROLLERS = ("regulated", "plain")
 """The planned agent's trackers, by name (:class:`RegulatedPurePursuit`, :class:`PlainPursuit`)."""

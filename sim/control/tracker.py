@@ -13,7 +13,7 @@ class TrackerConfig:
     """Tunables of :class:`MotionTracker`, the executor of rotate-in-place and drive-straight motions."""
 
     cruise: float = 0.4
-    """Cruise speed on a straight drive [m/s]."""
+    """Cruise speed on a straight drive [m/s]: :data:`CRUISE_SHARE` of qfree's disc's top speed."""
     max_accel: float = 0.5
     """Speed-up limit [m/s^2]."""
     approach_gain: float = 1.5
@@ -38,6 +38,20 @@ class TrackerConfig:
     max_lean: float = 0.015
     """... but never more than this off the segment's heading [rad] (the slice's heading interval holds the
     motion only so far)."""
+
+    @classmethod
+    def for_robot(cls, max_speed: float, max_accel: float | None) -> TrackerConfig:
+        """The defaults for a robot with this top speed and acceleration limit (None: the default's): it
+        cruises at :data:`CRUISE_SHARE` of its top speed and speeds up at its limit (qfree's disc: exactly
+        the defaults)."""
+        return cls(
+            cruise=CRUISE_SHARE * max_speed, max_accel=cls().max_accel if max_accel is None else max_accel
+        )
+
+
+CRUISE_SHARE = 0.8
+"""A drive cruises at this share of the robot's top speed: the rest is the heading correction's, the
+wheel on the outside of a turn going faster than the axle's midpoint [-]."""
 
 
 @dataclass

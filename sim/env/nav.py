@@ -239,9 +239,10 @@ class NavEnv(gym.Env):
         """Draws each proof camera frame with the overlay for ``frame_sink`` (an MP4 writer's ``write``)."""
         self.noise = noise if noise is not None else Noise()
         """What the agent's senses and wheels get wrong (:mod:`sim.world.noise`; off by default)."""
-        self.senses = layers(self.noise, bumper, self.localize, self.lidar)
+        accel = (self.robot.limits.max_accel, self.robot.limits.max_alpha)
+        self.senses = layers(self.noise, bumper, self.localize, self.lidar, accel)
         """What the readings pass through on their way to the agent, and the commands on theirs to the wheels
-        (:mod:`sim.env.senses`: the noise, the bump ring, the localiser)."""
+        (:mod:`sim.env.senses`: the robot's acceleration limits, the noise, the bump ring, the localiser)."""
         self.action_space, self.observation_space = self._spaces()
         self.backend = None
         self.scene: Scene | None = None

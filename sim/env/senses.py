@@ -4,6 +4,8 @@ The env's core (:class:`~sim.env.nav.NavEnv`) reads the true pose and the backen
 as a :class:`Reading`, through its layers in order; each layer is one concern and may change the reading,
 the command on its way to the wheels, or both:
 
+- :class:`Ramp`: the robot's controller lets the commanded speed and turn rate change only as fast as its
+  acceleration limits allow (as ``diff_drive_controller``'s ``max_acceleration`` does on a ROS robot);
 - :class:`NoisySenses`: the odometry drifts, the lidar is noisy, the wheels err (:mod:`sim.world.noise`);
 - :class:`BumpRing`: the robot has no lidar, only a ring of contact switches (:mod:`sim.world.bumper`);
 - :class:`Localisation`: the pose is a particle filter's estimate on the scene's map
@@ -52,6 +54,41 @@ class Sense(Protocol):
     def moved(self, distance: float) -> None: ...
 
     def observe(self, reading: Reading, first: bool) -> Reading: ...
+
+
+class Ramp:
+    """The robot's acceleration limits (:class:`~sim.world.spec.Limits`): each control step the command
+    reaching the wheels moves from the last one toward the agent's by at most ``max_accel * dt`` in speed
+    and ``max_alpha * dt`` in turn rate (a limit that is None: at once), starting from rest at reset."""
+
+    def __init__(self, max_accel: float | None, max_alpha: float | None) -> None:
+        self.max_accel = max_accel
+        self.max_alpha = max_alpha
+        self.dt = 0.0
+        self.v = self.omega = 0.0
+
+    def reset(self, env) -> None:
+        self.dt = env.dt
+        self.v = self.omega = 0.0
+
+    def command(self, v: float, omega: float) -> tuple[float, float]:
+        self.v = _toward(self.v, v, self.max_accel, self.dt)
+        self.omega = _toward(self.omega, omega, self.max_alpha, self.dt)
+        return self.v, self.omega
+
+    def moved(self, distance: float) -> None:
+        pass
+
+    def observe(self, reading: Reading, first: bool) -> Reading:
+        return reading
+
+
+def _toward(now: float, want: float, rate: float | None, dt: float) -> float:
+    """``want``, or as near it from ``now`` as ``rate`` allows over ``dt``."""
+    if rate is None:
+        return want
+    step = rate * dt
+    return min(now + step, max(now - step, want))
 
 
 class NoisySenses:
@@ -148,10 +185,15 @@ class Localisation:
         return reading
 
 
-def layers(noise: Noise, bumper: Bumper | None, localize: bool, lidar: LidarConfig) -> list[Sense]:
-    """The layers an env with these options passes its readings through, in order (the noise first, the
-    filter last: it reads what the robot senses)."""
+def layers(
+    noise: Noise, bumper: Bumper | None, localize: bool, lidar: LidarConfig, accel=(None, None)
+) -> list[Sense]:
+    """The layers an env with these options passes its readings through, in order (the robot's acceleration
+    limits ``accel``, (linear, angular) or None each, first: they shape the command the wheels then err
+    on; the noise next; the filter last: it reads what the robot senses)."""
     out: list[Sense] = []
+    if any(a is not None for a in accel):
+        out.append(Ramp(*accel))
     if noise.active:
         out.append(NoisySenses(noise, lidar.range_max))
     if bumper is not None:

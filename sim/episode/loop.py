@@ -136,6 +136,7 @@ def agent_config(env: NavEnv, config: EpisodeConfig) -> AgentConfig:
         sensor=config.sensor,
         max_speed=env.limits.max_speed,
         max_omega=env.limits.max_omega,
+        max_accel=env.robot.limits.max_accel,
         dt=env.dt,
         goal_tolerance=env.limits.goal_tolerance,
         goal_heading=config.world.goal_heading if config.world.footprint is not None else None,

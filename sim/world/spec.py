@@ -290,7 +290,7 @@ PROFILES: dict[str, RobotSpec] = {
         sources=(
             "Clearpath Jackal specifications: 508 x 430 x 250 mm, 2.0 m/s",
             "jackal_control/config/control.yaml: linear 2.0 m/s, 20.0 m/s^2; angular 4.0 rad/s,"
-            " 25.0 rad/s^2; jackal_description: wheel radius 0.098, wheels at y = +/-0.187795",
+            " 25.0 rad/s^2; jackal_description/urdf/jackal.urdf.xacro: wheel_radius 0.098, track 0.37559",
             "the BARN Challenge's run.py: JACKAL_LASER_MODEL ust10 (Hokuyo UST-10LX, 270 degrees, 0.1-30 m),"
             " 720 samples at 50 Hz, noise 0.001 m; its JACKAL_LASER_OFFSET (-0.065, 0, 0.01) is from the"
             " Jackal's front mount, not the base, and is not applied here",
@@ -303,13 +303,13 @@ PROFILES: dict[str, RobotSpec] = {
             *(_wheel(x, y, 0.17775, 0.1143) for x in (0.256, -0.256) for y in (0.2854, -0.2854)),
         ),
         drive=Drive("skid_steer", 0.17775, 0.5708),
-        limits=Limits(max_speed=1.0, max_omega=2.0),
+        limits=Limits(max_speed=1.0, max_omega=2.0, max_accel=3.0, max_alpha=6.0),
         urdf="husky/husky.urdf",
         sources=(
             "pybullet_data husky/husky.urdf: base collision box 1.0074 x 0.5709 m; wheels (cylinders of"
             " radius 0.17775, length 0.1143) at x = +/-0.256, y = +/-0.2854",
-            "Clearpath Husky specifications: 990 x 670 x 390 mm, 1.0 m/s; the turn rate as husky_control's"
-            " control.yaml (angular max_velocity 2.0 rad/s)",
+            "Clearpath Husky specifications: 990 x 670 x 390 mm, 1.0 m/s; husky_control/config/control.yaml"
+            " (husky 0.6.10): linear 1.0 m/s, 3.0 m/s^2; angular 2.0 rad/s, 6.0 rad/s^2",
             "no lidar comes with the Husky: qfree's default lidar (360 degrees, 72 rays, 4 m)",
         ),
     ),

@@ -11,7 +11,7 @@ import pytest
 
 from planner.scene import load_scene
 from sim.env.recorder import FrameRecorder
-from sim.env.senses import BUMPER_CAST, BumpRing, Localisation, NoisySenses, Reading, layers
+from sim.env.senses import BUMPER_CAST, BumpRing, Localisation, NoisySenses, Ramp, Reading, layers
 from sim.proofs.report import proof_report
 from sim.world.bumper import Bumper
 from sim.world.lidar import LidarConfig, cast_rays, scene_edges
@@ -78,6 +78,35 @@ def test_the_localisation_layer_tells_the_filters_pose_and_the_filter_follows_th
         ranges = cast_rays((px, py), th + np.asarray(lidar.angles), lidar.range_max, edges)
         est = layer.observe(Reading(px, py, th, ranges), first=False)
     assert math.dist((est.x, est.y), (px, py)) < 0.1 and abs(math.remainder(est.th - th, 2 * math.pi)) < 0.1
+
+
+def test_the_ramp_moves_the_command_by_at_most_the_acceleration_limits_a_step():
+    ramp = Ramp(3.0, None)  # linear only: the turn rate passes at once
+    ramp.reset(stand_in(load_scene("u_trap")))
+    speeds = [ramp.command(1.0, -2.0) for _ in range(5)]
+    assert [round(v, 12) for v, _ in speeds] == [0.3, 0.6, 0.9, 1.0, 1.0]
+    assert {w for _, w in speeds} == {-2.0}
+    assert [round(ramp.command(-1.0, 0.0)[0], 12) for _ in range(3)] == [0.7, 0.4, 0.1]
+    ramp.reset(stand_in(load_scene("u_trap")))  # from rest again
+    assert ramp.command(1.0, 0.0)[0] == pytest.approx(0.3)
+    turn = Ramp(None, 6.0)
+    turn.reset(stand_in(load_scene("u_trap")))
+    assert [round(turn.command(0.5, 2.0)[1], 12) for _ in range(5)] == [0.6, 1.2, 1.8, 2.0, 2.0]
+
+
+def test_a_profiles_acceleration_limits_reach_both_worlds_wheels():
+    from sim.env.nav import NavEnv
+
+    for backend in ("kinematic", "pybullet"):
+        env = NavEnv(scene="rooms_doors", backend=backend, proofs=("contacts",), robot="husky")
+        assert isinstance(env.senses[0], Ramp)
+        env.reset(seed=0)
+        before = np.array(env.backend.pose[:2])
+        env.step(np.array([1.0, 0.0]))  # 1.0 m/s asked; 3 m/s^2 lets 0.3 m/s through in 0.1 s
+        moved = float(np.hypot(*(np.array(env.backend.pose[:2]) - before)))
+        assert 0.0 < moved < 0.3 * 0.1 * 1.2, (backend, moved)
+        env.close()
+    assert not any(isinstance(s, Ramp) for s in NavEnv(scene="rooms_doors", backend="kinematic").senses)
 
 
 def test_the_layers_are_in_their_order_and_only_those_asked_for():
