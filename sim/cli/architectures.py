@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from planner.errors import UsageError
-from sim.cli.args import SEED, cluster_address, int_at_least
+from sim.cli.args import SEED, add_robot, cluster_address, int_at_least
 from sim.constants import BACKEND_NAMES
 from sim.episode.think import THINK_MODES
 from sim.experiments.grid import PRESETS, Grid
@@ -51,7 +51,8 @@ def _grid_options(a, default: Grid) -> None:
         "--ranges",
         default=None,
         help=(
-            "lidar ranges [m] besides 4 m, exact map, first --range-seeds seeds; ','-separated, or none "
+            "lidar ranges [m] besides the standard sensor's (4 m; --robot: its lidar's), exact map, first "
+            "--range-seeds seeds; ','-separated, or none "
             "(default: {})"
         ).format(",".join(f"{r:g}" for r in default.ranges)),
     )
@@ -67,7 +68,8 @@ def _grid_options(a, default: Grid) -> None:
         "--rays",
         default=None,
         help=(
-            "lidar ray counts besides 72, exact map, 4 m, first --range-seeds seeds; ','-separated, or none "
+            "lidar ray counts besides the standard sensor's (72 of 4 m; --robot: its lidar's), exact map, "
+            "first --range-seeds seeds; ','-separated, or none "
             "(default: {})"
         ).format(",".join(str(n) for n in default.rays)),
     )
@@ -77,6 +79,7 @@ def _grid_options(a, default: Grid) -> None:
         help="leave out the hardware row's bump-ring runs of Bug0, Bug1 and Bug2 (no lidar: contact switches "
         "only; default: run them on the first --range-seeds seeds, exact map)",
     )
+    add_robot(a)  # a profile's lidar is the standard sensor; the bump ring (the disc's) is left out
     a.add_argument(
         "--preset",
         choices=tuple(PRESETS),
@@ -238,7 +241,8 @@ def grid_of(args) -> Grid:
         max_time=args.max_time,
         time_limit=args.time_limit,
         localize=args.localize or preset.get("localize", False),
-        bump=not args.no_bump and preset.get("bump", True),
+        bump=not args.no_bump and preset.get("bump", True) and args.robot == "disc",
+        robot=args.robot,
     )
 
 

@@ -213,7 +213,7 @@ def robot_profile(text: str) -> str:
 
 
 def add_robot(parser: argparse.ArgumentParser) -> None:
-    """``--robot``: the robot's profile (``run``, ``plan``, ``compare``, ``check``)."""
+    """``--robot``: the robot's profile (``run``, ``plan``, ``compare``, ``check``, ``architectures``)."""
     parser.add_argument("--robot", type=robot_profile, default="disc", help=ROBOT_HELP)
 
 

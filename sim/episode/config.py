@@ -250,7 +250,8 @@ def with_robot(world: Scene, robot: str, by: str = "the simulator") -> dict:
     if problem:
         raise UsageError(problem)
     start = fields["world"].as_world()
-    gap = float(clearances(start, np.array([start.start]), start.robot_radius, footprint=start.footprint)[0])
+    at = np.array([start.start])
+    gap = float(clearances(start, at, start.robot_radius, np.zeros(1), footprint=start.footprint)[0])
     if gap < 0:
         x, y, _ = start.start
         raise UsageError(

@@ -6,19 +6,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from planner.generate import generate_scene
 from planner.perturb import parse_ops
 from sim.agents import REGISTRY
 from sim.agents.base import split_localised
-from sim.constants import LIDAR_RANGE, LIDAR_RAYS, Outcome
+from sim.constants import LIDAR_RAYS, Outcome
 from sim.episode.config import EpisodeConfig
 from sim.experiments.grid import Grid
-from sim.experiments.rows import Job, job
+from sim.experiments.rows import Job, drawn, job
 
 CELL_FIELDS = ["episode", "family", "seed", "agent", "condition", "lidar_range", "lidar_rays", "latency"]
 """``cells.csv``'s columns: which episode stands for which (condition, lidar range and rays, latency) of an
 agent."""
 
+
+BY = "qfree architectures"
 
 BUMP = 0
 """``lidar_rays`` of an episode whose robot has no lidar, only a bump ring (``sensor="bump"``)."""
@@ -50,12 +51,12 @@ def grid_jobs(grid: Grid) -> tuple[list[Job], list[Cell]]:
     jobs: list[Job] = []
     cells: list[Cell] = []
     knowledge = [e for e in grid.knowledge if e not in grid.errors]
+    standard = (grid.lidar_range, grid.lidar_rays)
     for family in grid.families:
-        for i in range(grid.episodes):
+        for k, (i, scene) in enumerate(drawn(family, grid.episodes, grid.seed, grid.robot, BY)):
             scene_seed = grid.seed + i
-            scene = generate_scene(family, grid.seed, i)
             # enclosed: scored on correctness only
-            first = i < grid.complication_seeds and family != "enclosed"
+            first = k < grid.complication_seeds and family != "enclosed"
             extra = [c for c in grid.complications if c not in grid.errors] if first else []
             runs = [(e, 0.0) for e in (*grid.errors, *knowledge, *extra)]
             if first:
@@ -65,14 +66,14 @@ def grid_jobs(grid: Grid) -> tuple[list[Job], list[Cell]]:
                 # a blocker or a moving disc changes the world, noise every agent's episode: not shared
                 world_changes = any(o.name in ("blocker", "dynamic") or o.is_noise for o in ops)
                 for agent in grid.agents:
-                    short = error == "" and latency == 0.0 and i < grid.range_seeds
-                    sensors = [(LIDAR_RANGE, LIDAR_RAYS)]
+                    short = error == "" and latency == 0.0 and k < grid.range_seeds
+                    sensors = [standard]
                     if short:
-                        sensors += [(r, LIDAR_RAYS) for r in grid.ranges]
+                        sensors += [(r, grid.lidar_rays) for r in grid.ranges]
                         if family != "enclosed":
-                            sensors += [(LIDAR_RANGE, n) for n in grid.rays]
+                            sensors += [(grid.lidar_range, n) for n in grid.rays]
                             if grid.bump and REGISTRY[agent].touch:
-                                sensors.append((LIDAR_RANGE, BUMP))
+                                sensors.append((grid.lidar_range, BUMP))
                     for lidar, rays in sensors:
                         shared = uses_map(agent) or world_changes
                         key = (family, i, agent, lidar, rays, latency, error if shared else "")
@@ -85,13 +86,14 @@ def grid_jobs(grid: Grid) -> tuple[list[Job], list[Cell]]:
                                 grid.backend,
                                 perturb=ops if shared else (),
                                 max_steps=EpisodeConfig.steps(grid.max_time),
+                                robot=grid.robot,
                             )
                             j = replace(
                                 j,
                                 config=replace(
                                     j.config,
                                     lidar_range=lidar,
-                                    lidar_rays=LIDAR_RAYS if rays == BUMP else rays,
+                                    lidar_rays=grid.lidar_rays if rays == BUMP else rays,
                                     sensor="bump" if rays == BUMP else "lidar",
                                     think=grid.think,
                                     latency=latency,
@@ -100,8 +102,8 @@ def grid_jobs(grid: Grid) -> tuple[list[Job], list[Cell]]:
                             )
                             # the hardware row's memory: traced on its standard sensor's episodes
                             traced = (
-                                i < grid.range_seeds
-                                and (lidar, rays, latency) == (LIDAR_RANGE, LIDAR_RAYS, 0.0)
+                                k < grid.range_seeds
+                                and (lidar, rays, latency) == (*standard, 0.0)
                                 and family != "enclosed"
                                 and key[-1] == ""  # the exact map's world
                             )

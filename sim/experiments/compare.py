@@ -20,7 +20,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from planner.errors import UsageError
-from planner.generate import generate_scene
 from planner.perturb import describe
 from planner.plan import DISC_CSPACE
 from planner.scene import Scene, load_scene, printable, scene_digest
@@ -29,7 +28,7 @@ from sim.constants import CONTROL_HZ, EXIT_OK, EXIT_SWEEP_ERRORS, LIDAR_RANGE, O
 from sim.episode.config import robot_problem, with_robot
 from sim.experiments.engines import Failure, csv_line, run_job
 from sim.experiments.report import report_html
-from sim.experiments.rows import FIELDS, KEY_FIELDS, Job, error_row, job, key_of, parse_row
+from sim.experiments.rows import FIELDS, KEY_FIELDS, Job, drawn, error_row, job, key_of, parse_row
 from sim.experiments.runner import Log, run_logged, write_state
 from sim.experiments.summary import charts, summary
 from sim.output.files import OutputSet, output_path, prepare_dir
@@ -96,23 +95,11 @@ class CompareOptions:
 
     @classmethod
     def of_family(cls, family: str, episodes: int, seed: int, **options) -> CompareOptions:
-        """``episodes`` scenes of a generated family, the i-th drawn with seed ``seed + i``. With a ``robot``
-        profile, the scenes it does not fit (:func:`_fits`: a family's starts and goals are drawn for qfree's
-        disc) are passed over, the next drawn in their place, up to :data:`DRAWS` times ``episodes``
-        draws."""
+        """``episodes`` scenes of a generated family, the i-th drawn with seed ``seed + i``, those a ``robot``
+        profile does not fit passed over (:func:`~sim.experiments.rows.drawn`)."""
         robot = options.get("robot", "disc")
-        scenes, i = [], 0
-        while len(scenes) < episodes:
-            if i >= DRAWS * episodes:
-                raise UsageError(
-                    f"qfree compare: --robot {robot}: it fits (start and goal, with the margin) only "
-                    f"{len(scenes)} of {i} {family} scenes drawn from seed {seed}"
-                )
-            scene = generate_scene(family, seed, i)
-            if robot == "disc" or _fits(scene, robot):
-                scenes.append((family, scene, seed + i))
-            i += 1
-        return cls(scenes=tuple(scenes), **options)
+        scenes = drawn(family, episodes, seed, robot, "qfree compare")
+        return cls(scenes=tuple((family, scene, seed + i) for i, scene in scenes), **options)
 
     @classmethod
     def of_scenes(cls, names, seed: int = 0, **options) -> CompareOptions:
@@ -140,27 +127,6 @@ class CompareOptions:
             "fields": FIELDS,
             "robot": self.robot,
         }
-
-
-DRAWS = 10
-"""How many scenes of a family ``qfree compare --robot`` draws at most for each it runs [-]."""
-
-
-def _fits(scene: Scene, robot: str) -> bool:
-    """Whether ``robot`` fits the scene: at its start (:func:`~sim.episode.config.with_robot`), and at its
-    start and goal with the scene's margin, as the footprint planner holds it to (its plan is not an invalid
-    start or goal; a scene with no way through is kept: that is an outcome)."""
-    from planner.plan import Status
-    from planner.rotation import plan_footprint
-
-    try:
-        world = with_robot(scene, robot, "qfree compare")["world"]
-    except UsageError:
-        return False
-    if world.footprint is None:
-        return True
-    plan = plan_footprint(world.as_map(), world.footprint, world.goal_heading)
-    return plan.status not in (Status.INVALID_START, Status.INVALID_GOAL)
 
 
 @dataclass(frozen=True)

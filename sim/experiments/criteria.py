@@ -5,10 +5,11 @@ Every rate is k/n (p %) [Wilson 95 %] with n the distinct episodes behind it
 
 from __future__ import annotations
 
+import math
 import statistics
 from collections import defaultdict
 
-from sim.constants import LIDAR_RAYS, Outcome
+from sim.constants import Outcome
 from sim.episode.budget import BASE_S, CAP_S, SLACK
 from sim.episode.think import rates_said
 from sim.experiments.cells import distinct, expand
@@ -41,6 +42,17 @@ def _header(grid: Grid) -> list[str]:
         f"paired, on the {grid.backend} backend, under the map error{'s' if len(grid.errors) > 1 else ''} "
         f"{errors}."
     ]
+    if grid.robot != "disc":
+        from sim.world.spec import robot_spec
+
+        spec = robot_spec(grid.robot)
+        lidar = spec.lidar
+        said.append(
+            f"Robot: {spec.name} (its footprint, limits and lidar: {lidar.beams} beams over "
+            f"{math.degrees(lidar.fov):g} degrees to {lidar.range_max:g} m, the standard sensor); each "
+            "family's scenes are the first it fits with the margin at start and goal (`seed` in "
+            "`episodes.csv` is the scene's own)."
+        )
     open_families = [f for f in grid.families if f != "enclosed"]
     if "enclosed" in grid.families:
         said.append("`enclosed` is scored only under correctness (its goals are unreachable).")
@@ -59,7 +71,8 @@ def _header(grid: Grid) -> list[str]:
     if grid.ranges:
         listed = ", ".join(f"{r:g} m" for r in grid.ranges)
         said.append(
-            f"Lidar ranges {listed} (besides 4 m) run with the exact map on {seeds_said(grid.range_seeds)}."
+            f"Lidar ranges {listed} (besides {grid.lidar_range:g} m) run with the exact map on "
+            f"{seeds_said(grid.range_seeds)}."
         )
     if grid.bump and open_families:
         said.append(
@@ -70,8 +83,8 @@ def _header(grid: Grid) -> list[str]:
     if grid.rays and open_families:
         listed = ", ".join(str(n) for n in grid.rays)
         said.append(
-            f"Lidars of {listed} rays (besides {LIDAR_RAYS}; 4 m) run with the exact map on the same seeds"
-            + (" but `enclosed`." if "enclosed" in grid.families else ".")
+            f"Lidars of {listed} rays (besides {grid.lidar_rays}; {grid.lidar_range:g} m) run with the exact "
+            "map on the same seeds" + (" but `enclosed`." if "enclosed" in grid.families else ".")
         )
     levels = knowledge_levels(grid)
     if len(levels) >= 2:

@@ -17,7 +17,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
-from sim.constants import DECLARED, LIDAR_RANGE, LIDAR_RAYS, Outcome
+from sim.constants import DECLARED, Outcome
 from sim.episode.budget import BOUNDED
 from sim.experiments.cells import BUMP, uses_map
 from sim.experiments.grid import Grid, seeds_said
@@ -56,7 +56,16 @@ class Scope:
     conditions: list = field(default_factory=list)
     placed: dict = field(default_factory=dict)
 
+    rank: dict = field(default_factory=dict)
+    """(family, seed) -> the scene's place among its family's scenes (0 first): the first
+    ``complication_seeds`` and ``range_seeds`` of them run the complications and the hardware row (with a
+    robot profile a family's scenes are the draws it fits, not every seed)."""
+
     def __post_init__(self) -> None:
+        seeds: dict[str, set[int]] = {}
+        for r in self.every:
+            seeds.setdefault(r["family"], set()).add(int(r["seed"]))
+        self.rank = {(f, s): k for f, held in seeds.items() for k, s in enumerate(sorted(held))}
         self.conditions = row_conditions(self.grid, self.every)
         self.placed = placement(self.every, self.grid)
 
@@ -75,7 +84,7 @@ class Scope:
 
     def words(self) -> dict[str, Any]:
         """What a label may name: ``scope``, ``first`` and ``ranged`` (the seeds those rows run on),
-        ``families``, ``conditions``, ``cap``."""
+        ``families``, ``conditions``, ``cap``, ``standard_range`` (the standard sensor's range)."""
         n = len(self.open_families)
         g = self.grid
         return {
@@ -85,19 +94,22 @@ class Scope:
             "families": f"{n} famil{'ies' if n > 1 else 'y'}",
             "conditions": len(self.conditions),
             "cap": "the fixed limit" if g.max_time is None else f"the fixed {g.max_time:g} s",
+            "standard_range": f"{g.lidar_range:g} m",
         }
 
     # the cells rows count
     def base(self, r) -> bool:
-        """A cell of the 4 m lidar of 72 rays with no added latency."""
-        return r["lidar_range"] == LIDAR_RANGE and r["lidar_rays"] == LIDAR_RAYS and r["latency"] == 0.0
+        """A cell of the standard sensor (qfree's 4 m lidar of 72 rays, or the robot's) with no added
+        latency."""
+        g = self.grid
+        return r["lidar_range"] == g.lidar_range and r["lidar_rays"] == g.lidar_rays and r["latency"] == 0.0
 
     def open_cell(self, r) -> bool:
         """A base cell of the table's map errors, ``enclosed`` apart."""
         return self.base(r) and r["family"] != "enclosed" and r["map_error"] in self.grid.errors
 
     def first_seeds(self, r) -> bool:
-        return int(r["seed"]) - self.grid.seed < self.grid.complication_seeds
+        return self.rank[r["family"], int(r["seed"])] < self.grid.complication_seeds
 
     def exact_open(self, r) -> bool:
         return self.base(r) and r["family"] != "enclosed" and r["map_error"] == ""
@@ -126,7 +138,7 @@ class Scope:
             and r["latency"] == 0.0
             and r["map_error"] == ""
             and r["family"] != "enclosed"
-            and int(r["seed"]) - self.grid.seed < self.grid.range_seeds
+            and self.rank[r["family"], int(r["seed"])] < self.grid.range_seeds
         )
 
 
@@ -290,19 +302,19 @@ def _enclosed_ranges(s: Scope) -> Iterable[dict]:
     if not ("enclosed" in s.grid.families and s.exact):
         return []
     return [
-        {"rng": rng, "seeds": f"; {seeds_said(s.grid.range_seeds)}" if rng != LIDAR_RANGE else ""}
-        for rng in sorted((*s.grid.ranges, LIDAR_RANGE))
+        {"rng": rng, "seeds": f"; {seeds_said(s.grid.range_seeds)}" if rng != s.grid.lidar_range else ""}
+        for rng in sorted((*s.grid.ranges, s.grid.lidar_range))
     ]
 
 
 def _ranges(s: Scope) -> Iterable[dict]:
     ok = s.open_families and s.exact and s.grid.ranges
-    return [{"rng": rng} for rng in (*s.grid.ranges, LIDAR_RANGE)] if ok else []
+    return [{"rng": rng} for rng in (*s.grid.ranges, s.grid.lidar_range)] if ok else []
 
 
 def _rays(s: Scope) -> Iterable[dict]:
     ok = s.open_families and s.exact and s.grid.rays
-    return [{"n": n} for n in sorted((*s.grid.rays, LIDAR_RAYS))] if ok else []
+    return [{"n": n} for n in sorted((*s.grid.rays, s.grid.lidar_rays))] if ok else []
 
 
 def _bump(s: Scope) -> bool:
@@ -390,7 +402,7 @@ ROWS: tuple = (
     Rate(
         "success, `{under}`, latency {lat:g} s per decision ({first})",
         lambda s, r, lat, under: (
-            r["lidar_range"] == LIDAR_RANGE
+            r["lidar_range"] == s.grid.lidar_range
             and r["latency"] == lat
             and r["family"] != "enclosed"
             and r["map_error"] == under
@@ -470,25 +482,25 @@ ROWS: tuple = (
     Text("needs", lambda s, a: NEEDS.get(a, "-")),
     Rate(
         "success, exact map, lidar {rng:g} m ({ranged})",
-        lambda s, r, rng: s.sensed(r, rng, LIDAR_RAYS),
+        lambda s, r, rng: s.sensed(r, rng, s.grid.lidar_rays),
         success,
         over=_ranges,
     ),
     Rate(
-        "success, exact map, lidar of {n} rays, 4 m ({ranged})",
-        lambda s, r, n: s.sensed(r, LIDAR_RANGE, n),
+        "success, exact map, lidar of {n} rays, {standard_range} ({ranged})",
+        lambda s, r, n: s.sensed(r, s.grid.lidar_range, n),
         success,
         over=_rays,
     ),
     Rate(
         "success with a bump ring and no lidar (Bug0, Bug1, Bug2; exact map; {ranged})",
-        lambda s, r: s.sensed(r, LIDAR_RANGE, BUMP),
+        lambda s, r: s.sensed(r, s.grid.lidar_range, BUMP),
         success,
         when=_bump,
     ),
     Value(
         "contact onsets per 100 episodes, bump ring ({ranged})",
-        lambda s, r: s.sensed(r, LIDAR_RANGE, BUMP),
+        lambda s, r: s.sensed(r, s.grid.lidar_range, BUMP),
         contacts,
         when=_bump,
     ),

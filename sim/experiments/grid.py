@@ -90,9 +90,11 @@ class Grid:
     knowledge: tuple[str, ...] = ("unmapped:0.75",)
     """Map errors run only for ``knowledge.png`` (not in the table)."""
     ranges: tuple[float, ...] = RANGES
-    """Lidar ranges of the hardware row besides 4 m (exact map, the first ``range_seeds`` seeds) [m]."""
+    """Lidar ranges of the hardware row besides the standard sensor's (4 m; exact map, the first
+    ``range_seeds`` seeds) [m]."""
     rays: tuple[int, ...] = RAYS
-    """Lidar ray counts of the hardware row besides 72 (4 m, exact map, the same seeds; not ``enclosed``)."""
+    """Lidar ray counts of the hardware row besides the standard sensor's (72 rays of 4 m; exact map, the same
+    seeds; not ``enclosed``)."""
     bump: bool = True
     """The hardware row runs the agents that can work with touch alone (Bug0, Bug1, Bug2) with a bump ring
     and no lidar (:mod:`sim.world.bumper`) on the same episodes' worlds (``lidar_rays`` 0)."""
@@ -118,6 +120,26 @@ class Grid:
     """Every episode's limit in simulated time (None: the env's, 300 s) [s]."""
     localize: bool = False
     """Run the map users a second time localising on their map (``planned+loc``, ``hybrid+loc``)."""
+    robot: str = "disc"
+    """The robot every episode drives (a profile of :data:`sim.world.spec.PROFILES` or a ``.urdf`` file;
+    ``disc``: qfree's, in each scene's own shape): its footprint, limits and lidar, whose range and beams are
+    the grid's standard sensor (:attr:`lidar_range`, :attr:`lidar_rays`). Each family's scenes are the first
+    ``episodes`` it fits (:func:`sim.experiments.rows.drawn`)."""
+
+    @property
+    def lidar_range(self) -> float:
+        """The standard sensor's range: every cell's but the hardware row's shorter ones [m]."""
+        return LIDAR_RANGE if self.robot == "disc" else self._spec().lidar.range_max
+
+    @property
+    def lidar_rays(self) -> int:
+        """The standard sensor's rays [-]."""
+        return LIDAR_RAYS if self.robot == "disc" else self._spec().lidar.beams
+
+    def _spec(self):
+        from sim.world.spec import robot_spec
+
+        return robot_spec(self.robot)
 
     @property
     def architectures(self) -> tuple[tuple[str, tuple[str, ...]], ...]:
@@ -154,10 +176,21 @@ class Grid:
             twice = [e for k, e in enumerate(items) if e in items[:k]]
             if twice:
                 raise UsageError(f"qfree architectures: {option}: {twice[0] or 'none'} is named twice")
-        for r in self.ranges:
-            if not 0.5 <= r <= 30.0 or r == LIDAR_RANGE:
+        if self.robot != "disc":
+            try:
+                self._spec()
+            except ValueError as exc:
+                raise UsageError(f"qfree architectures: --robot: {exc}") from None
+            if self.bump:
                 raise UsageError(
-                    f"qfree architectures: --ranges: each is 0.5 to 30 m and not the default 4 m, got {r:g}"
+                    f"qfree architectures: --robot {self.robot}: the bump ring is qfree's disc's "
+                    "(add --no-bump)"
+                )
+        for r in self.ranges:
+            if not 0.5 <= r <= 30.0 or r == self.lidar_range:
+                raise UsageError(
+                    "qfree architectures: --ranges: each is 0.5 to 30 m and not the standard "
+                    f"{self.lidar_range:g} m, got {r:g}"
                 )
         from sim.episode.config import MAX_LIDAR_RAYS, MIN_LIDAR_RAYS
 
@@ -167,8 +200,8 @@ class Grid:
                     f"qfree architectures: --rays: each a whole number of {MIN_LIDAR_RAYS} to "
                     f"{MAX_LIDAR_RAYS}, got {n!r}"
                 )
-            if n == LIDAR_RAYS:
-                raise UsageError(f"qfree architectures: --rays: {LIDAR_RAYS} is the default, run anyway")
+            if n == self.lidar_rays:
+                raise UsageError(f"qfree architectures: --rays: {n} is the standard sensor's, run anyway")
         if len(set(self.rays)) != len(self.rays):
             raise UsageError("qfree architectures: --rays: a ray count is named twice")
         from sim.episode.think import MAX_LATENCY, THINK_MODES
@@ -231,6 +264,7 @@ class Grid:
             + ("" if self.bump else " --no-bump")
             + ("" if self.max_time is None else f" --max-time {self.max_time:g}")
             + (" --localize" if self.localize else "")
+            + ("" if self.robot == "disc" else f" --robot {self.robot}")
         )
 
 

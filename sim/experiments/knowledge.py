@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.constants import LIDAR_RANGE, LIDAR_RAYS, Outcome
+from sim.constants import Outcome
 from sim.experiments.grid import (
     Grid,
     knowledge_levels,
@@ -39,8 +39,8 @@ def knowledge_chart(rows: list[dict], grid: Grid, path: Path) -> None:
                     for r in rows
                     if r["agent"] == a
                     and r["map_error"] == error
-                    and r["lidar_range"] == LIDAR_RANGE
-                    and r["lidar_rays"] == LIDAR_RAYS
+                    and r["lidar_range"] == grid.lidar_range
+                    and r["lidar_rays"] == grid.lidar_rays
                     and r["family"] != "enclosed"
                 ]
                 if not rs:

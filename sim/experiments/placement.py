@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import statistics
 
-from sim.constants import LIDAR_RANGE, LIDAR_RAYS
 from sim.experiments.cells import BUMP, distinct
 from sim.experiments.grid import Grid
 
@@ -29,7 +28,7 @@ def placement(every: list[dict], grid: Grid) -> dict[str, dict[str, str]]:
             [
                 r
                 for r in every
-                if r["agent"] == a and r["map_error"] in grid.errors and r["lidar_rays"] == LIDAR_RAYS
+                if r["agent"] == a and r["map_error"] in grid.errors and r["lidar_rays"] == grid.lidar_rays
             ]
         )
         sizes = [int(r["state_bytes"]) for r in rs if r.get("state_bytes") is not None]
@@ -53,16 +52,17 @@ def row_conditions(grid: Grid, every: list[dict]) -> list[tuple[str, object]]:
     """Every condition the grid ran, as (label, cell filter): map errors, knowledge levels, complications,
     lidar ranges and latencies."""
     out = []
-    ran = {(r["map_error"], r["lidar_range"], r["latency"]) for r in every if r["lidar_rays"] == LIDAR_RAYS}
+    rng0, rays0 = grid.lidar_range, grid.lidar_rays
+    ran = {(r["map_error"], r["lidar_range"], r["latency"]) for r in every if r["lidar_rays"] == rays0}
     for e in dict.fromkeys((*grid.errors, *grid.knowledge, *grid.complications)):
-        if (e, LIDAR_RANGE, 0.0) in ran:
+        if (e, rng0, 0.0) in ran:
             out.append(
                 (
                     f"`{e or 'exact map'}`",
                     lambda r, e=e: (
                         r["map_error"] == e
-                        and r["lidar_range"] == LIDAR_RANGE
-                        and r["lidar_rays"] == LIDAR_RAYS
+                        and r["lidar_range"] == rng0
+                        and r["lidar_rays"] == rays0
                         and r["latency"] == 0.0
                     ),
                 )

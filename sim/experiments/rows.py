@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.errors import UsageError
+from planner.generate import generate_scene
 from planner.perturb import describe
 from planner.perturb import perturb as apply
 from planner.plan import DISC_CSPACE
@@ -92,6 +94,48 @@ class Job:
     trace_memory: bool = False
     """Trace its memory (:func:`sim.episode.loop.run_episode`'s ``trace_memory``: the same episode, slower
     act() calls)."""
+
+
+DRAWS = 10
+"""How many scenes of a family a sweep with a ``robot`` profile draws at most for each it runs [-]."""
+
+
+def drawn(family: str, episodes: int, seed: int, robot: str, by: str) -> list[tuple[int, Scene]]:
+    """The first ``episodes`` scenes of a generated family that ``robot`` fits (:func:`fits`: a family's
+    starts and goals are drawn for qfree's disc), each with its draw's index (drawn with seed ``seed + i``);
+    the others are passed over, the next drawn in their place, up to :data:`DRAWS` times ``episodes`` draws
+    (a :class:`~planner.errors.UsageError` naming ``by`` if too few fit). The disc takes every scene
+    drawn."""
+    scenes: list[tuple[int, Scene]] = []
+    i = 0
+    while len(scenes) < episodes:
+        if i >= DRAWS * episodes:
+            raise UsageError(
+                f"{by}: --robot {robot}: it fits (start and goal, with the margin) only "
+                f"{len(scenes)} of {i} {family} scenes drawn from seed {seed}"
+            )
+        scene = generate_scene(family, seed, i)
+        if robot == "disc" or fits(scene, robot):
+            scenes.append((i, scene))
+        i += 1
+    return scenes
+
+
+def fits(scene: Scene, robot: str) -> bool:
+    """Whether ``robot`` fits the scene: at its start (:func:`~sim.episode.config.with_robot`), and at its
+    start and goal with the scene's margin, as the footprint planner holds it to (its plan is not an invalid
+    start or goal; a scene with no way through is kept: that is an outcome)."""
+    from planner.plan import Status
+    from planner.rotation import plan_footprint
+
+    try:
+        world = with_robot(scene, robot, "the draw")["world"]
+    except UsageError:
+        return False
+    if world.footprint is None:
+        return True
+    plan = plan_footprint(world.as_map(), world.footprint, world.goal_heading)
+    return plan.status not in (Status.INVALID_START, Status.INVALID_GOAL)
 
 
 def job(

@@ -130,9 +130,9 @@ def drives_without_contact(robot: str, family: str, seed: int, agents, max_steps
     """Each of ``agents`` on the first scene of a family drawn from ``seed`` that the robot fits (as
     ``qfree compare --robot`` draws them), in the kinematic world: no contact, reached or not; the planned
     agent and the hybrid reach the goal."""
-    from sim.experiments.compare import _fits
+    from sim.experiments.rows import fits
 
-    scene = next(s for s in (generate_scene(family, seed, i) for i in range(10)) if _fits(s, robot))
+    scene = next(s for s in (generate_scene(family, seed, i) for i in range(10)) if fits(s, robot))
     fields = with_robot(scene, robot, "test")
     for name in agents:
         config = EpisodeConfig(**fields, agent=name, backend="kinematic", max_steps=max_steps)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import re
 import shutil
 
@@ -235,7 +236,7 @@ def test_grid_options_are_checked():
         Grid(latencies=(-1.0,))
     with pytest.raises(UsageError, match="--rays: each a whole number of 4 to 1440, got 2"):
         Grid(rays=(2,))
-    with pytest.raises(UsageError, match="--rays: 72 is the default"):
+    with pytest.raises(UsageError, match="--rays: 72 is the standard sensor.s, run anyway"):
         Grid(rays=(72,))
     with pytest.raises(UsageError, match="--rays: a ray count is named twice"):
         Grid(rays=(8, 8))
@@ -415,3 +416,76 @@ def test_the_complications_preset_runs_apart_and_options_stand_over_it():
     assert given.episodes == 8 and given.complications == g.complications
     assert grid_of(parse(["architectures", "--out", "x"])) == Grid()
     assert not g.bump and not grid_of(parse(["architectures", "--out", "x", "--no-bump"])).bump
+
+
+def test_a_robot_draws_the_scenes_it_fits_and_its_lidar_is_the_standard_sensor():
+    """``--robot jackal``: each family's scenes are the first it fits (from seed 20 the Jackal fits the
+    convex-sparse draws 1 and 3, not 0 and 2), the complications and the hardware row run on the first of
+    those, and the standard sensor is the Jackal's 720 beams of 30 m; the bump ring, the disc's, is refused
+    with it, and a ray count or range that is its standard sensor's is refused as the disc's 72 is."""
+    from sim.experiments.cells import grid_jobs
+
+    g = Grid(
+        families=("convex-sparse",),
+        errors=("",),
+        knowledge=(),
+        rays=(18,),
+        episodes=2,
+        seed=20,
+        complication_seeds=1,
+        range_seeds=1,
+        bump=False,
+        robot="jackal",
+    )
+    assert (g.lidar_range, g.lidar_rays) == (30.0, 720)
+    jobs, cells = grid_jobs(g)
+    assert {c.seed for c in cells} == {21, 23}
+    assert {c.seed for c in cells if c.condition in g.complications or c.latency} == {21}
+    assert {(c.seed, c.lidar, c.rays) for c in cells if (c.lidar, c.rays) != (30.0, 720)} == {
+        (21, 1.0, 720),
+        (21, 2.0, 720),
+        (21, 30.0, 18),
+    }
+    assert {j.config.robot for j in jobs} == {"jackal"}
+    assert {round(j.config.lidar_fov, 9) for j in jobs} == {round(math.radians(270), 9)}
+    assert g.command().endswith("--no-bump --robot jackal")
+    with pytest.raises(UsageError, match="bump ring is qfree's disc's"):
+        Grid(robot="jackal")
+    with pytest.raises(UsageError, match="720 is the standard sensor's"):
+        Grid(robot="jackal", bump=False, rays=(720,))
+    with pytest.raises(UsageError, match="not the standard 30 m"):
+        Grid(robot="jackal", bump=False, ranges=(30.0,))
+    with pytest.raises(UsageError, match="--robot: unknown"):
+        Grid(robot="jackall", bump=False)
+
+
+def test_a_robots_criteria_table_says_which_robot_and_counts_its_sensors_cells(tmp_path):
+    out = tmp_path / "g"
+    args = ["architectures", "--families", "convex-sparse", "--episodes", "1", "--max-time", "5"]
+    args += ["--errors", "none", "--knowledge", "none", "--ranges", "2", "--rays", "18"]
+    args += [
+        "--complications",
+        "none",
+        "--latencies",
+        "none",
+        "--backend",
+        "kinematic",
+        "--time-limit",
+        "fixed",
+    ]
+    assert main([*args, "--robot", "jackal", "--workers", "2", "--out", str(out)]) == 0
+    text = (out / "criteria.md").read_text()
+    assert "Robot: jackal (its footprint, limits and lidar: 720 beams over 270 degrees to 30 m" in text
+    assert "Lidar ranges 2 m (besides 30 m)" in text and "Lidars of 18 rays (besides 720; 30 m)" in text
+    rows = read(out / "episodes.csv")
+    assert {r["robot"] for r in rows} == {"jackal"}
+    assert {(float(r["lidar_range"]), int(r["lidar_rays"])) for r in rows} == {
+        (30.0, 720),
+        (2.0, 720),
+        (30.0, 18),
+    }
+    table = table_rows(text)
+    n = len(AGENT_ORDER)
+    for label in ("success, exact map, lidar 30 m", "success, exact map, lidar of 18 rays, 30 m"):
+        row = next(v for k, v in table.items() if k.startswith(label))
+        assert sum(cell.count("/1 (") for cell in row) >= n, (label, row)  # each agent's one episode
