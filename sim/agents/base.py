@@ -48,6 +48,8 @@ class Body:
     """Lidar ray bearings in the robot frame [rad]."""
     range_max: float = LIDAR_RANGE
     """Lidar range [m]."""
+    lidar_mount: tuple[float, float] = (0.0, 0.0)
+    """Where the lidar's rays start on the base, (x forward, y left) [m]: a range is measured from here."""
     sensor: str = "lidar"
     """``lidar``, or ``bump``: ``angles`` are a bump ring's switches, and a value short of ``range_max`` is a
     closed one (:mod:`sim.world.bumper`)."""

@@ -170,9 +170,8 @@ class HybridAgent(AgentBase):
                 changed = True
         # the free part of every ray (Scan.trusted): from the robot's body to just short of its return
         if self.known:
-            x, y, _ = scan.pose
             far = scan.to_world(scan.returns(np.maximum(scan.trusted - 0.1, 0.0)))
-            rays = shapely.linestrings(np.stack([np.broadcast_to((x, y), far.shape), far], axis=1))
+            rays = shapely.linestrings(np.stack([np.broadcast_to(scan.origin, far.shape), far], axis=1))
             keep, suspect = [], set()
             for poly in self.known:
                 core = _core(poly)

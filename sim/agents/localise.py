@@ -138,6 +138,9 @@ def _field(scene: Scene, resolution: float, max_distance: float):
 class ParticleFilter:
     """Monte Carlo localisation on one map (see the module docstring)."""
 
+    mount: tuple[float, float] = (0.0, 0.0)
+    """Where the lidar's rays start on the base [m] (an instance sets its own only when it is elsewhere)."""
+
     def __init__(
         self,
         scene: Scene,
@@ -146,7 +149,10 @@ class ParticleFilter:
         range_max: float,
         seed: int,
         cfg: LocaliserConfig = LocaliserConfig(),
+        mount: tuple[float, float] = (0.0, 0.0),
     ) -> None:
+        if tuple(mount) != (0.0, 0.0):
+            self.mount = (float(mount[0]), float(mount[1]))
         self.cfg = cfg
         self.field = LikelihoodField(scene, cfg.resolution, cfg.max_distance)
         self.rng = np.random.default_rng([seed, 0x10CA1])
@@ -212,8 +218,13 @@ class ParticleFilter:
         p = self.particles
         count("particle_beams", len(p) * len(r))
         th = p[:, 2:3] + a[None, :]
-        x = p[:, 0:1] + r[None, :] * np.cos(th)
-        y = p[:, 1:2] + r[None, :] * np.sin(th)
+        ox, oy = p[:, 0:1], p[:, 1:2]
+        if self.mount != (0.0, 0.0):  # each particle's lidar origin
+            mx, my = self.mount
+            cs, sn = np.cos(p[:, 2:3]), np.sin(p[:, 2:3])
+            ox, oy = ox + cs * mx - sn * my, oy + sn * mx + cs * my
+        x = ox + r[None, :] * np.cos(th)
+        y = oy + r[None, :] * np.sin(th)
         d = self.field.at(x, y).astype(float)
         like = c.z_hit * np.exp(-0.5 * (d / c.sigma_hit) ** 2) + c.z_rand / self.range_max
         log_w = np.log(self.weights) + np.log(like).sum(axis=1)
@@ -274,7 +285,13 @@ class Localised:
         d, b = (float(v) for v in obs["goal"])
         self.goal = np.array([x + d * math.cos(th + b), y + d * math.sin(th + b)])
         self.filter = ParticleFilter(
-            given.map, (x, y, th), np.asarray(cfg.body.angles), cfg.body.range_max, given.seed, self.loc_cfg
+            given.map,
+            (x, y, th),
+            np.asarray(cfg.body.angles),
+            cfg.body.range_max,
+            given.seed,
+            self.loc_cfg,
+            cfg.body.lidar_mount,
         )
         self._seen, self._estimated = obs, self._with_pose(obs, self.filter.estimate())
         self.inner.reset(self._estimated, given)

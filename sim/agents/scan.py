@@ -122,9 +122,20 @@ class Scan:
         return np.where(self.hit, self.ranges, np.minimum(self.ranges - LOST_MARGIN, beside))
 
     def returns(self, r: np.ndarray | None = None) -> np.ndarray:
-        """Every ray's return point (or the point at range ``r`` along each ray)."""
+        """Every ray's return point (or the point at range ``r`` along each ray), from the lidar's mount."""
         r = self.ranges if r is None else r
-        return np.column_stack([r * np.cos(self.angles), r * np.sin(self.angles)])
+        out = np.column_stack([r * np.cos(self.angles), r * np.sin(self.angles)])
+        mount = self.cfg.body.lidar_mount
+        return out if mount == (0.0, 0.0) else out + np.asarray(mount, float)
+
+    @property
+    def origin(self) -> tuple[float, float]:
+        """The lidar's origin, world frame."""
+        mount = self.cfg.body.lidar_mount
+        if mount == (0.0, 0.0):
+            return self.pose[:2]
+        ((x, y),) = self.to_world(np.array([mount], float))
+        return (float(x), float(y))
 
     @cached_property
     def xy(self) -> np.ndarray:

@@ -54,7 +54,7 @@ draws the start pose (and the goal) uniformly from the free space of the robot's
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import gymnasium as gym
@@ -203,6 +203,11 @@ class NavEnv(gym.Env):
         own = self.robot.name != "disc"
         if own and lidar is None and bumper is None:
             lidar = self.robot.lidar.config()
+        elif (
+            own and bumper is None and not lidar.mounted
+        ):  # rays and range given: cast from the robot's mount
+            mounted = self.robot.lidar.config()
+            lidar = replace(lidar, mount=mounted.mount, yaw=mounted.yaw)
         if own and limits is None:
             limits = EnvLimits(max_speed=self.robot.limits.max_speed, max_omega=self.robot.limits.max_omega)
         self.drive = (self.robot.limits.max_speed, self.robot.limits.max_omega) if own else None

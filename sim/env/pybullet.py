@@ -92,7 +92,8 @@ class PyBulletBackend:
         self.lidar_z = top + 0.01 if lowest > top + 0.03 else 0.5 * lowest
         """Height of the lidar's scan plane [m]."""
         self._cos, self._sin = np.cos(lidar.angles), np.sin(lidar.angles)
-        self._r0 = _ray_starts(scene, lidar.angles)  # Bullet's rays start just outside the robot's own body
+        # Bullet's rays start just outside the robot's own body
+        self._r0 = _ray_starts(scene, lidar.angles, lidar.mount)
         casters = {"geometry": self._ranges_geometry, "bullet": self._ranges_bullet}
         if lidar.caster not in casters:
             raise ValueError(f"lidar caster must be one of {', '.join(casters)}, got {lidar.caster!r}")
@@ -253,7 +254,7 @@ class PyBulletBackend:
         if self.movers:  # where they are now, in the local frame
             ox, oy = self.world.origin
             edges = np.vstack([edges, self.movers.edges(self.world.time, (-ox, -oy))])
-        return cast_along((x, y), cos, sin, r, edges)
+        return cast_along(self.lidar.origin(x, y, self._pose[2]), cos, sin, r, edges)
 
     def _ranges_bullet(self) -> np.ndarray:
         from sim.world.bullet import pb
@@ -264,7 +265,7 @@ class PyBulletBackend:
         u = np.zeros((len(self._cos), 3))
         u[:, 0] = self._cos * ct - self._sin * st
         u[:, 1] = self._sin * ct + self._cos * st
-        centre = np.array([x, y, self.lidar_z])
+        centre = np.array([*self.lidar.origin(x, y, th), self.lidar_z])
         r0, r1 = self._r0, self.lidar.range_max
         froms, tos = (centre + r0[:, None] * u).tolist(), (centre + r1 * u).tolist()
         hits = pb.rayTestBatch(froms, tos, physicsClientId=self.world.client)
@@ -289,11 +290,17 @@ class PyBulletBackend:
         self.world.close()
 
 
-def _ray_starts(scene: Scene, angles: np.ndarray) -> np.ndarray:
-    """Where each lidar ray leaves the robot's body, plus 5 mm [m]: the disc's radius, or along each bearing
-    the farthest crossing of the footprint's boundary (a long body's sides are nearer than its reach)."""
+def _ray_starts(scene: Scene, angles: np.ndarray, mount=(0.0, 0.0)) -> np.ndarray:
+    """Where each lidar ray from ``mount`` (on the base) leaves the robot's body, plus 5 mm [m]: the disc's
+    edge, or along each bearing the farthest crossing of the footprint's boundary (a long body's sides are
+    nearer than its reach)."""
+    angles = np.asarray(angles, float)
     if scene.footprint is None:
-        return np.full(len(angles), scene.robot_radius + 0.005)
+        if mount == (0.0, 0.0):
+            return np.full(len(angles), scene.robot_radius + 0.005)
+        m = np.asarray(mount, float)
+        along = m[0] * np.cos(angles) + m[1] * np.sin(angles)
+        return -along + np.sqrt(along**2 - m @ m + scene.robot_radius**2) + 0.005
     import shapely
     from shapely.geometry import LineString
 
@@ -301,9 +308,10 @@ def _ray_starts(scene: Scene, angles: np.ndarray) -> np.ndarray:
 
     edge = footprint_polygon(scene.footprint).boundary
     far = 2 * scene.robot_radius + 1.0
+    mx, my = mount
     out = []
-    for a in np.asarray(angles, float):
-        cut = LineString([(0.0, 0.0), (far * math.cos(a), far * math.sin(a))]).intersection(edge)
-        pts = shapely.get_coordinates(cut)
-        out.append(float(np.max(np.hypot(pts[:, 0], pts[:, 1]))) if len(pts) else 0.0)
+    for a in angles:
+        ray = LineString([(mx, my), (mx + far * math.cos(a), my + far * math.sin(a))])
+        pts = shapely.get_coordinates(ray.intersection(edge))
+        out.append(float(np.max(np.hypot(pts[:, 0] - mx, pts[:, 1] - my))) if len(pts) else 0.0)
     return np.array(out) + 0.005

@@ -170,6 +170,7 @@ class Localisation:
             self.lidar.angles,
             self.lidar.range_max,
             int(env.np_random.integers(2**63)),
+            mount=self.lidar.mount,
         )
 
     def command(self, v: float, omega: float) -> tuple[float, float]:

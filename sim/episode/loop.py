@@ -133,6 +133,7 @@ def agent_config(env: NavEnv, config: EpisodeConfig) -> AgentConfig:
         footprint=config.world.footprint,
         angles=tuple(env.sensed_angles.tolist()),
         range_max=env.sensed_range(config.world.robot_radius),
+        lidar_mount=env.lidar.mount if env.bumper is None else (0.0, 0.0),
         sensor=config.sensor,
         max_speed=env.limits.max_speed,
         max_omega=env.limits.max_omega,

@@ -106,7 +106,7 @@ class KinematicBackend:
     def ranges(self) -> np.ndarray:
         x, y, th = self.pose
         edges = self.edges if not self.movers else np.vstack([self.edges, self.movers.edges(self.time)])
-        return cast_rays((x, y), th + self.lidar.angles, self.lidar.range_max, edges)
+        return cast_rays(self.lidar.origin(x, y, th), th + self.lidar.angles, self.lidar.range_max, edges)
 
     def close(self) -> None:
         pass

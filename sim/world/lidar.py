@@ -25,6 +25,11 @@ class LidarConfig:
     """Field of view, centred straight ahead [rad]: all round (2 pi), the rays 2 pi / rays apart; narrower,
     from its right edge to its left inclusive, fov / (rays - 1) apart (a ROS ``LaserScan``'s angle_min to
     angle_max)."""
+    mount: tuple[float, float] = (0.0, 0.0)
+    """Where the scan's origin sits on the base, (x forward, y left) [m]: every range is measured from it (a
+    robot's lidar mount, :class:`~sim.world.spec.LidarSpec`; qfree's disc: the axle's midpoint)."""
+    yaw: float = 0.0
+    """The scan's heading on the base [rad]: :attr:`angles` are turned by it."""
     caster: str = "geometry"
     """How PyBullet's lidar is cast: ``geometry``, exactly in the scan plane against the world's prisms'
     cross-sections (the obstacles and walls, all taller than the plane: the same distances, about a
@@ -35,8 +40,23 @@ class LidarConfig:
     def angles(self) -> np.ndarray:
         """Ray bearings in the robot frame [rad]."""
         if self.fov >= 2 * math.pi - 1e-9:
-            return np.arange(self.rays) * (2 * math.pi / self.rays)
-        return np.linspace(-self.fov / 2, self.fov / 2, self.rays)
+            out = np.arange(self.rays) * (2 * math.pi / self.rays)
+        else:
+            out = np.linspace(-self.fov / 2, self.fov / 2, self.rays)
+        return out + self.yaw if self.yaw else out
+
+    @property
+    def mounted(self) -> bool:
+        """The scan's origin is not the axle's midpoint."""
+        return self.mount != (0.0, 0.0)
+
+    def origin(self, x: float, y: float, theta: float) -> tuple[float, float]:
+        """The scan's origin in the frame of the pose (x, y, theta) of the base."""
+        if not self.mounted:
+            return (x, y)
+        mx, my = self.mount
+        c, s = math.cos(theta), math.sin(theta)
+        return (x + c * mx - s * my, y + s * mx + c * my)
 
 
 def scene_edges(scene: Scene) -> np.ndarray:

@@ -86,12 +86,18 @@ class LidarSpec:
     def angles(self) -> np.ndarray:
         """The rays' bearings in the base frame [rad], counter-clockwise (all round: ray 0 on the mount's
         heading; else from its right edge to its left): :class:`~sim.world.lidar.LidarConfig`'s."""
-        return self.yaw + self.config().angles
+        return self.config().angles
 
     def config(self) -> LidarConfig:
-        """The simulated lidar: these beams over this field of view, to ``range_max`` (cast from the base
-        frame's origin)."""
-        return LidarConfig(rays=self.beams, range_max=self.range_max, fov=min(self.fov, FULL_TURN))
+        """The simulated lidar: these beams over this field of view, to ``range_max``, cast from the mount
+        (its x and y on the base; its height is the scan plane's, which every obstacle rises above)."""
+        return LidarConfig(
+            rays=self.beams,
+            range_max=self.range_max,
+            fov=min(self.fov, FULL_TURN),
+            mount=(float(self.mount[0]), float(self.mount[1])),
+            yaw=self.yaw,
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -285,15 +291,23 @@ PROFILES: dict[str, RobotSpec] = {
         drive=Drive("skid_steer", 0.098, 0.37559),
         limits=Limits(max_speed=2.0, max_omega=4.0, max_accel=20.0, max_alpha=25.0),
         lidar=LidarSpec(
-            fov=math.radians(270), beams=720, range_min=0.1, range_max=30.0, rate_hz=50.0, sigma=0.001
+            fov=math.radians(270),
+            beams=720,
+            range_min=0.1,
+            range_max=30.0,
+            rate_hz=50.0,
+            sigma=0.001,
+            mount=(0.055, 0.0, 0.2414),
         ),
         sources=(
             "Clearpath Jackal specifications: 508 x 430 x 250 mm, 2.0 m/s",
             "jackal_control/config/control.yaml: linear 2.0 m/s, 20.0 m/s^2; angular 4.0 rad/s,"
             " 25.0 rad/s^2; jackal_description/urdf/jackal.urdf.xacro: wheel_radius 0.098, track 0.37559",
             "the BARN Challenge's run.py: JACKAL_LASER_MODEL ust10 (Hokuyo UST-10LX, 270 degrees, 0.1-30 m),"
-            " 720 samples at 50 Hz, noise 0.001 m; its JACKAL_LASER_OFFSET (-0.065, 0, 0.01) is from the"
-            " Jackal's front mount, not the base, and is not applied here",
+            " 720 samples at 50 Hz, noise 0.001 m; JACKAL_LASER_OFFSET (-0.065, 0, 0.01) from the front"
+            " mount, which jackal.urdf.xacro puts at (0.120, 0, 0.184) on the base (mount_spacing 0.120,"
+            " chassis_height 0.184), and hokuyo_ust10.urdf.xacro's laser 0.0474 above its mount: the scan's"
+            " origin at (0.055, 0, 0.2414)",
         ),
     ),
     "husky": RobotSpec(

@@ -30,7 +30,7 @@ def test_every_agent_setting_is_one_field_of_one_group():
 
     named = AgentConfig.settings()  # raises on a name in two groups
     groups = [f.default for f in fields(AgentConfig)]
-    assert len(named) == sum(len(fields(g)) for g in groups) == 62
+    assert len(named) == sum(len(fields(g)) for g in groups) == 63
     assert {g for g, _ in named.values()} == {f.name for f in fields(AgentConfig)}
     cfg = AgentConfig()
     assert cfg.setting("explained") == 0.15 and cfg.setting("map_explains") == 0.03
