@@ -141,7 +141,7 @@ def make_report(config: EpisodeConfig, optimal: PlanResult, result: EpisodeResul
         "time_limit_s": result.time_limit_s,
         "control_hz": config.control_hz,
         "physics_hz": PHYSICS_HZ,
-        "robot": _robot(scene, result) | {"profile": config.robot},
+        "robot": _robot(scene, result) | {"profile": config.robot} | _body(config),
         "trajectory_columns": TRAJECTORY_COLUMNS,
         "trajectory": result.trajectory,
         "scene_data": scene.to_dict(),
@@ -164,6 +164,18 @@ def _robot(scene: Scene, result: EpisodeResult) -> dict:
         "plan": {k: v for k, v in plan.to_dict().items() if k != "timing"},
         "agent": dict(result.agent_stats),
     }
+
+
+def _body(config) -> dict:
+    """For a robot other than qfree's disc, which body was simulated: ``urdf``, its own file's links and
+    joints in PyBullet (:class:`sim.world.robot.LoadedRobot`), ``generated``, qfree's PyBullet robot built on
+    its footprint, or ``footprint``, the kinematic world's polygon."""
+    if config.robot == "disc":
+        return {}
+    spec = config.robot_spec
+    if config.backend != "pybullet":
+        return {"body": "footprint"}
+    return {"body": "urdf" if spec.urdf is not None and spec.simulate_urdf else "generated"}
 
 
 def _length(waypoints) -> float:

@@ -32,7 +32,7 @@ from sim.constants import (
     MIN_RADIUS,
     RADIUS,
 )
-from sim.world.bullet import pb
+from sim.world.bullet import pb, quiet
 
 WHEEL_INSET = 0.01
 """A footprint robot's wheels keep this far inside its inscribed disc [m]."""
@@ -259,13 +259,14 @@ class Robot:
         """Load the URDF at ``path`` at ``at`` (local frame) facing ``theta``, its folder then removed, and
         name its joints."""
         cid = self.world.client
-        self.id = pb.loadURDF(
-            str(path),
-            list(at),
-            pb.getQuaternionFromEuler([0, 0, theta]),
-            flags=pb.URDF_USE_IMPLICIT_CYLINDER,
-            physicsClientId=cid,
-        )
+        with quiet():  # a URDF without inertial data draws a warning per link on stdout
+            self.id = pb.loadURDF(
+                str(path),
+                list(at),
+                pb.getQuaternionFromEuler([0, 0, theta]),
+                flags=pb.URDF_USE_IMPLICIT_CYLINDER,
+                physicsClientId=cid,
+            )
         self._tmp.cleanup()
         self.joints = {
             pb.getJointInfo(self.id, j, physicsClientId=cid)[1].decode(): j
@@ -395,8 +396,10 @@ class LoadedRobot(Robot):
     """A skid-steer robot's wheels slide along their axles with this share of their friction (Bullet's
     anisotropic friction), as a skid-steer's tyres scrub: the Husky, commanded 1 rad/s in place on an empty
     floor, turns at 0.88 rad/s (with the full friction, 0.15), and its axle's midpoint drifts 0.23 m in
-    those 2 s (``tests/sim/world/test_urdf.py``), which is why the ``husky`` profile runs qfree's generated
-    robot [-]."""
+    those 2 s: it turns about a point 0.15 m behind the axle, where its weight puts its turning centre
+    (``tests/sim/world/test_urdf.py``). qfree's planners and trackers turn a robot about its base frame's
+    origin, so a skid-steer URDF (the ``husky`` profile, ``--robot husky.urdf``) runs qfree's generated
+    robot, whose two wheels turn it there [-]."""
 
     def __init__(self, world, pose, cfg: RobotConfig, urdf) -> None:  # noqa: PLR0913 - the robot and its file
         self.world = world
@@ -422,6 +425,18 @@ class LoadedRobot(Robot):
         if urdf.kind == "skid_steer":
             for j in self.lefts + self.rights:  # the wheel's axle is its joint's y axis
                 pb.changeDynamics(self.id, j, anisotropicFriction=[1.0, self.SKID, 1.0], physicsClientId=cid)
+        else:  # a differential drive's other contacts are its casters: they roll (slide) freely
+            wheels = set(self.lefts + self.rights)
+            for link in range(-1, pb.getNumJoints(self.id, physicsClientId=cid)):
+                if link not in wheels:
+                    pb.changeDynamics(
+                        self.id,
+                        link,
+                        lateralFriction=0.0,
+                        rollingFriction=0.0,
+                        spinningFriction=0.0,
+                        physicsClientId=cid,
+                    )
         info = pb.getDynamicsInfo(self.id, -1, physicsClientId=cid)
         self._inertial_pos, self._inertial_orn = info[3], info[4]
         self._to_base = pb.invertTransform(self._inertial_pos, self._inertial_orn)

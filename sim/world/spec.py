@@ -6,11 +6,10 @@ Frames follow REP-103: x forward, y left, the origin at the axle's midpoint (the
 a polygon in that frame, counter-clockwise. Where a number comes from is in the profile's ``sources``
 (tests/sim/world/test_spec.py holds each footprint to its maker's size and the Husky's to its URDF).
 
-These are descriptions: ``qfree run`` and the env drive the ``disc``, or the disc or footprint a scene
-gives. A profile's footprint can be given as a scene's ``robot.footprint``: ``qfree plan`` takes any of
-them, and ``qfree run``'s planned agent drives the Jackal's and the Husky's on qfree's generated robot (its
-wheels sit inside a 0.1 m disc about the axle, which the TurtleBot3s' footprints do not hold), at qfree's own
-limits and lidar.
+A profile reaches every room whole (``--robot``, the env's ``robot=``, ``sim.api.run(robot=)``): its
+footprint is the scene's robot, its limits the env's (its acceleration limits :class:`sim.env.senses.Ramp`'s),
+its lidar the simulated one, cast from its mount. In PyBullet a profile runs qfree's robot generated on its
+footprint and wheels; a differential drive's own URDF file is loaded as itself.
 
 - ``disc``: qfree's own robot, the default (a 0.18 m disc, the generated URDF of :mod:`sim.world.robot`,
   a 360-degree 72-ray 4 m lidar); every number from :mod:`sim.constants`, so its results are today's.
@@ -163,10 +162,10 @@ class RobotSpec:
     """Where the numbers come from, one line each."""
     simulate_urdf: bool = False
     """PyBullet loads ``urdf`` as itself (:class:`sim.world.robot.LoadedRobot`) rather than qfree's robot
-    generated from the footprint. The ``husky`` profile keeps the generated one: its loaded URDF, skid-steer,
-    tracks the planned agent's route 0.149 m off it on ``rooms_doors`` and is blocked there (``qfree run
-    scenes/rooms_doors.json --robot husky``, measured with the URDF loaded), where the generated robot
-    passes."""
+    generated from the footprint: a differential drive's URDF file (:func:`urdf_spec`). A skid-steer's keeps
+    the generated robot (the ``husky`` profile, ``--robot husky.urdf``): loaded, it turns about a point behind
+    its axle (:attr:`sim.world.robot.LoadedRobot.SKID`), where qfree's planners turn a robot about its base
+    frame's origin."""
     urdf_folder: str | None = None
     """The folder ``urdf`` must lie in (a scene's own, for a URDF a scene names; None: a built-in
     profile's, in pybullet_data, or a file named on the command line)."""
@@ -373,6 +372,7 @@ def urdf_spec(path, folder=None) -> RobotSpec:
         footprint=robot.footprint,
         drive=Drive(robot.kind, robot.wheel_radius, robot.track, robot.wheel_width),
         urdf=str(robot.path),
+        simulate_urdf=robot.kind == "differential",
         urdf_folder=None if folder is None else str(Path(folder).resolve()),
         sources=(
             f"{robot.path}: its collision geometry projected on the ground (the footprint), its wheel joints "

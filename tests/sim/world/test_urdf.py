@@ -134,8 +134,8 @@ def _write(folder: Path, name: str, text: str) -> Path:
 
 def test_the_loaded_husky_turns_in_place_as_a_skid_steer():
     """Loaded into PyBullet as itself, commanded 1 rad/s in place: its wheels slide along their axles
-    (sim.world.robot.LoadedRobot.SKID), so it turns at most of the rate; its axle's midpoint drifts (the
-    measured drift is in SKID's docstring)."""
+    (sim.world.robot.LoadedRobot.SKID), so it turns at most of the rate; its axle's midpoint drifts, for it
+    turns about a point behind it (the measured drift is in SKID's docstring)."""
     import numpy as np
 
     from sim.world.robot import LoadedRobot, RobotConfig, steady_poses
@@ -154,6 +154,9 @@ def test_the_loaded_husky_turns_in_place_as_a_skid_steer():
     rate = float(np.unwrap(p[:, 2])[-1] - np.unwrap(p[:, 2])[0]) / 2.0
     assert 0.7 < rate <= 1.0
     assert math.dist(p[0, :2], p[-1, :2]) == pytest.approx(0.23, abs=0.02)
+    # it turns about a point 0.15 m behind its axle (its weight is on its rear wheels): that point stays put
+    behind = p[:, :2] - 0.15 * np.column_stack([np.cos(p[:, 2]), np.sin(p[:, 2])])
+    assert np.max(np.hypot(*(behind - behind.mean(axis=0)).T)) < 0.02
 
 
 def _scene_naming(folder: Path, robot: dict, name: str = "named") -> Path:
@@ -166,8 +169,9 @@ def _scene_naming(folder: Path, robot: dict, name: str = "named") -> Path:
 
 
 def test_a_robot_of_its_own_urdf_runs_a_scene_with_three_proofs(tmp_path, capsys, monkeypatch):
-    """``--robot FILE.urdf`` and a scene's ``robot.urdf``: the trike's footprint and wheels, built by qfree
-    (a differential drive on its own wheels), bug2 driving it in PyBullet; the report names the file."""
+    """``--robot FILE.urdf`` and a scene's ``robot.urdf``: the trike loaded into PyBullet as itself (its
+    links, its wheel joints, its caster), bug2 driving it with the three proofs; the report names the file
+    and the body."""
     import json
 
     from sim.cli import main
@@ -180,6 +184,7 @@ def test_a_robot_of_its_own_urdf_runs_a_scene_with_three_proofs(tmp_path, capsys
     assert folder.name.startswith("bug2-urdf-trike-")
     report = json.loads((folder / "u_trap.json").read_text())
     assert report["robot"]["profile"] == str(urdf.resolve()) and report["contacts"] == 0
+    assert report["robot"]["body"] == "urdf"  # a differential drive's URDF is loaded as itself
     assert report["robot"]["footprint"] == [list(v) for v in read_urdf(urdf).footprint]
     scene = _scene_naming(tmp_path, {"urdf": "trike.urdf"})
     assert main(["plan", str(scene)]) == 0
