@@ -8,9 +8,11 @@ collision checker (:class:`planner.checker.FootprintChecker`, a proof to within 
 sensed points. A command that would come nearer than ``body_margin`` (or nearer than the robot already is,
 where it already is) is replaced by its turn alone, the footprint swept over the turn checked the same way
 (a rectangle's corners reach further than its sides); where that is blocked too, by the same turn on a
-short arc backward or forward, else by backing or creeping straight, at ``guard_escape`` (of each pair,
-the clear one that keeps farthest); else by a stop. So a long robot turns in place only where its corners
-swing clear, and the agent's own logic is unchanged.
+short arc backward or forward, else by backing or creeping straight, at ``guard_escape``, else by the turn
+the other way round (in place or on the short arcs: the corner that blocked the turn swings away), of each
+tier the clear one that keeps farthest; where none keeps the margin, the first that keeps :data:`WEDGED`
+(1 cm); else by a stop. So a long robot turns in place only where its
+corners swing clear, and the agent's own logic is unchanged.
 
 A lidar that does not look all round (a Jackal's 270 degrees) leaves a sector behind the robot unseen, and
 a turn swings the rear corners into it: the guard keeps the points it sensed in the last ``guard_memory``
@@ -67,6 +69,10 @@ def body_relative(cfg: AgentConfig, given: dict) -> dict:
     return {"follow_distance": cfg.follow.follow_distance - DEFAULT_ROBOT_RADIUS + reach}
 
 
+WEDGED = 0.01
+"""Where every way out would come nearer than ``body_margin`` (a long robot beside a wall, its corners
+swinging in whichever way it turns), the guard takes the first that keeps this [m]: the checker's bound is a
+proof, so the footprint still touches nothing."""
 LOOK = 0.3
 """The guard tells clearances apart up to this; the points farther from the footprint's motion are not
 looked at [m]."""
@@ -136,13 +142,16 @@ class FootprintGuard:
             return action
         self.vetoes += 1
         back = self.cfg.guard.escape
-        for tier in (((0.0, omega),), ((-back, omega), (back, omega)), ((-back, 0.0), (back, 0.0))):
-            free = [
-                (self.checker.motion_clearance(pts, *cmd, horizon, LOOK), cmd) for cmd in tier if any(cmd)
-            ]
-            free = [(d, cmd) for d, cmd in free if d >= keep]
-            if free:
-                return normalised(*max(free)[1], body)
+        tiers = (((0.0, omega),), ((-back, omega), (back, omega)), ((-back, 0.0), (back, 0.0)))
+        gap: dict[tuple[float, float], float] = {}  # each command's clearance, computed once
+        for least in (keep, min(WEDGED, keep)):  # wedged at the margin: the first way out that keeps WEDGED
+            for tier in tiers:
+                for cmd in tier:
+                    if any(cmd) and cmd not in gap:
+                        gap[cmd] = self.checker.motion_clearance(pts, *cmd, horizon, LOOK)
+                free = [(gap[cmd], cmd) for cmd in tier if any(cmd) and gap[cmd] >= least]
+                if free:
+                    return normalised(*max(free)[1], body)
         return np.zeros(2, np.float32)
 
     def _remembered(self, scan: Scan) -> np.ndarray:

@@ -66,14 +66,15 @@ class PursuitConfig:
     ) -> PursuitConfig:
         """The defaults, for a robot with this top speed and turn rate that needs ``stop_s`` [s] of travel at
         its top speed to stop after a control period ``dt`` (:func:`sim.agents.base.stopping_time`): the
-        lookahead reaches ``lookahead_time`` at top speed, the slow-down to the goal begins where the
-        deceleration limit can still follow it, and the collision check looks ahead at least that stopping
-        time. Each is the default's where that is larger (qfree's disc: exactly the defaults)."""
+        slow-down to the goal begins where the deceleration limit can still follow it, and the collision check
+        looks ahead at least that stopping time; each is the default's where that is larger (qfree's disc:
+        exactly the defaults). The lookahead keeps its 0.45 m cap: one of 0.5 s at a Jackal's 2 m/s (1 m)
+        cut the corners of u-trap scenes in PyBullet and left its hybrid wedged at 1 cm from a wall on one
+        of them (``qfree compare --family u-trap --episodes 4 --seed 700 --robot jackal``)."""
         base = cls()
         return cls(
             max_speed=max_speed,
             max_omega=max_omega,
-            max_lookahead=max(base.max_lookahead, base.lookahead_time * max_speed),
             approach_distance=max(
                 base.approach_distance, max_speed**2 / (2 * base.max_decel) + max_speed * dt
             ),

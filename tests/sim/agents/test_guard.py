@@ -80,6 +80,37 @@ def test_a_turn_that_swings_a_corner_into_a_wall_is_not_taken():
     assert turn.checker.motion_clearance(pts, v, omega, cfg.guard.horizon) >= cfg.motion.body_margin
 
 
+def test_a_robot_wedged_at_the_margin_creeps_out_keeping_a_centimetre(monkeypatch):
+    """The Jackal a little turned toward a wall on its right, a wall 2.6 cm behind its rear corner: no
+    command keeps the 3 cm margin (nor the clearance it has), so the guard takes the first way out that keeps
+    WEDGED: creeping forward, which keeps 2.1 cm; with no such rule it would stand there for good."""
+    import sim.agents.guard as guard
+    from sim.world.lidar import cast_rays
+
+    cfg = AgentConfig(body=body())
+    tilt = -0.1
+    corner = -(0.254 * math.sin(-tilt) + 0.215 * math.cos(tilt))  # the front-right corner's y
+    edges = np.array([(-5, corner - 0.031, 5, corner - 0.031), (-0.30, -5, -0.30, 5)], float)
+    ranges = cast_rays((0.0, 0.0), tilt + np.asarray(cfg.body.angles), cfg.body.range_max, edges)
+    obs = {
+        "pose": np.array([0.0, 0.0, tilt]),
+        "lidar": ranges.astype(np.float32),
+        "goal": np.array([5.0, 0.0]),
+    }
+    obs["twist"] = np.zeros(2)
+    g = FootprintGuard(Wants(0.0, 1.0, cfg), cfg)
+    g.reset(obs, Given())
+    pts = _points(cfg, obs)
+    keep = min(cfg.motion.body_margin, g.checker.clearance(pts, cap=guard.LOOK))
+    escapes = [(0.0, 1.0), (-0.1, 1.0), (0.1, 1.0), (-0.1, 0.0), (0.1, 0.0)]
+    assert all(g.checker.motion_clearance(pts, *c, 0.3, guard.LOOK) < keep for c in escapes)
+    v, omega = g.act(obs) * [cfg.body.max_speed, cfg.body.max_omega]
+    assert (round(float(v), 6), float(omega)) == (0.1, 0.0)
+    assert guard.WEDGED <= g.checker.motion_clearance(pts, 0.1, 0.0, 0.3, guard.LOOK) < keep
+    monkeypatch.setattr(guard, "WEDGED", 1.0)  # the rule off: min(WEDGED, keep) is the margin again
+    assert not np.any(g.act(obs))
+
+
 def _points(cfg: AgentConfig, obs: dict) -> np.ndarray:
     from sim.agents.scan import Scan
 
