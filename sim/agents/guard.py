@@ -90,6 +90,9 @@ class FootprintGuard:
         self.cfg = cfg
         self.name = inner.name
         self.checker = FootprintChecker(cfg.body.footprint)
+        self.pad = ray_gap(cfg.body.angles) * self.checker.reach
+        """What a corner between two rays may reach beyond the line joining their returns, near the body:
+        half the rays' spacing there (a right angle's corner; sharper ones reach further) [m]."""
         self.vetoes = 0
         """Commands the guard replaced by its own (a turn, an arc, a straight move or a stop) [-]."""
         self._blind = _blind_bins(np.asarray(cfg.body.angles, float))
@@ -136,7 +139,7 @@ class FootprintGuard:
             self._seen.append(scan.to_world(close))
         body = self.cfg.body
         v, omega = float(action[0]) * body.max_speed, float(action[1]) * body.max_omega
-        keep = min(self.cfg.motion.body_margin, self.checker.clearance(pts, cap=LOOK) - 1e-9)
+        keep = min(self.cfg.motion.body_margin + self.pad, self.checker.clearance(pts, cap=LOOK) - 1e-9)
         horizon = max(self.cfg.guard.horizon, stopping_time(body, v))
         if self.checker.motion_clearance(pts, v, omega, horizon, LOOK) >= keep:
             return action
@@ -144,7 +147,7 @@ class FootprintGuard:
         back = self.cfg.guard.escape
         tiers = (((0.0, omega),), ((-back, omega), (back, omega)), ((-back, 0.0), (back, 0.0)))
         gap: dict[tuple[float, float], float] = {}  # each command's clearance, computed once
-        for least in (keep, min(WEDGED, keep)):  # wedged at the margin: the first way out that keeps WEDGED
+        for least in (keep, min(WEDGED + self.pad, keep)):  # wedged: the first way out that keeps WEDGED
             for tier in tiers:
                 for cmd in tier:
                     if any(cmd) and cmd not in gap:
@@ -156,7 +159,7 @@ class FootprintGuard:
 
     def _remembered(self, scan: Scan) -> np.ndarray:
         """The points sensed in earlier steps (world) that lie, in the robot frame now, where no ray
-        looks."""
+        looks (bearings from the lidar's mount)."""
         if not self._seen:
             return np.empty((0, 2))
         x, y, th = scan.pose
@@ -165,12 +168,26 @@ class FootprintGuard:
         dx, dy = world[:, 0] - x, world[:, 1] - y
         local = np.column_stack([c * dx + s * dy, -s * dx + c * dy])
         local = local[np.hypot(local[:, 0], local[:, 1]) < self.checker.reach + REMEMBERED]
-        bins = ((np.arctan2(local[:, 1], local[:, 0]) + math.pi) / (2 * math.pi) * BINS).astype(int) % BINS
+        mx, my = self.cfg.body.lidar_mount  # the lidar looks from its mount
+        bearing = np.arctan2(local[:, 1] - my, local[:, 0] - mx)
+        bins = ((bearing + math.pi) / (2 * math.pi) * BINS).astype(int) % BINS
         return local[self._blind[bins]]
 
 
 BINS = 720
 """The bearings round the robot, in half-degree bins, that the guard tells seen from unseen [-]."""
+
+
+def ray_gap(angles) -> float:
+    """tan of half the largest angle between neighbouring rays (over a narrower field than all round, its
+    edges are not neighbours) [-]."""
+    a = np.sort(np.asarray(angles, float))
+    if len(a) < 2:
+        return 1.0
+    gaps = np.diff(a)
+    if a[-1] - a[0] + gaps.min() >= 2 * math.pi - 1e-6:  # all round: the last ray's neighbour is the first
+        gaps = np.append(gaps, 2 * math.pi - (a[-1] - a[0]))
+    return math.tan(min(float(gaps.max()), math.pi / 2) / 2)
 
 
 def _blind_bins(angles: np.ndarray) -> np.ndarray:

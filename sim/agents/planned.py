@@ -9,7 +9,9 @@ never stops the agent): under a wrong map the agent stops before an obstacle its
 ``blocked`` after ``blocked_s``), never drives through it; on a map with no path (a phantom wall) it
 declares ``no_path``. The plain tracker, the baseline, has no collision check.
 
-A footprint robot (a polygon, :mod:`planner.rotation`) is planned in (x, y, theta) on the map and its rotate
+A footprint robot (a polygon, :mod:`planner.rotation`) is planned in (x, y, theta) on the map; where its
+circumscribed disc finds the way, that path (which holds the footprint at any heading) is tracked with the
+regulated pursuit as a disc's is, else the plan's rotate
 and drive motions are executed by :class:`~sim.control.tracker.MotionTracker`; its forward check stops it
 when a
 sensed point falls in the footprint (grown by ``body_margin``) swept over what is left of the current drive,
@@ -181,11 +183,17 @@ class PlannedAgent(AgentBase):
         if not self.plan.solved:
             self.status = Outcome.NO_PATH
             return
+        self._pursue(scene, self.plan.waypoints)
+
+    def _pursue(self, scene, waypoints) -> None:
+        """Track ``waypoints`` with the regulated (or plain) pursuit, its arc check the disc of the scene's
+        ``robot_radius`` (a footprint robot's circumscribed disc) on the map and against what it senses."""
         keep = self.cfg.body.radius + self.cfg.motion.body_margin
+        self.sensed = np.zeros((0, 2))
         self.mapped = mapped_outline(scene)
         bare = disc_free_test(self.mapped, scene.bounds, scene.robot_radius)
         self.controller = track(
-            np.array(self.plan.waypoints),
+            np.array(waypoints),
             self.cfg,
             lambda x, y: bare(x, y) and clear_of(self.sensed, x, y, keep),
         )
@@ -210,6 +218,9 @@ class PlannedAgent(AgentBase):
         self.waypoints = [(float(a), float(b)) for a, b in [start[:2], *drives]] if drives else []
         if not plan.motions:
             self.status = Outcome.NO_PATH
+            return
+        if plan.how == "circumscribed_disc":  # the disc's path holds the footprint at any heading
+            self._pursue(scene, self.waypoints)
             return
         body = self.cfg.body
         self.tracker = MotionTracker(
@@ -257,11 +268,11 @@ class PlannedAgent(AgentBase):
             "plan_resolution": p.resolution,
             "plan_turned_rad": p.turned,
             "plan_meaning": p.meaning,
-            "max_lateral_m": self.tracker.max_lateral if p.motions else None,
+            "max_lateral_m": self.tracker.max_lateral if p.motions and self.controller is None else None,
         }
 
     def act(self, obs: dict) -> np.ndarray:
-        if self.motion_plan is not None:
+        if self.motion_plan is not None and self.controller is None:
             return self._act_footprint(obs) if self.motion_plan.motions else self.action(0.0, 0.0)
         if self.controller is None:
             return self.action(0.0, 0.0)

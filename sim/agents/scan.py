@@ -153,6 +153,14 @@ class Scan:
         return self.to_world(self.xy)
 
     @cached_property
+    def all_round(self) -> bool:
+        """The rays look all round (the last one's neighbour is the first), not over a narrower field."""
+        a = self.angles
+        if len(a) < 2:
+            return False
+        return bool(a[-1] - a[0] + (a[1] - a[0]) >= 2 * math.pi - 1e-6)
+
+    @cached_property
     def bearings(self) -> np.ndarray:
         """Ray bearings wrapped to [-pi, pi]."""
         return np.arctan2(np.sin(self.angles), np.cos(self.angles))
@@ -176,6 +184,8 @@ class Scan:
         xy = self.xy
         nxt = np.concatenate((xy[1:], xy[:1]))  # the next ray's point (np.roll's, without its overhead)
         joined = hit & np.concatenate((hit[1:], hit[:1]))
+        if not self.all_round:  # the last ray and the first are the field's two edges: not neighbours
+            joined[-1] = False
         count = np.where(joined, np.ceil(np.hypot(*(nxt - xy).T) / self.cfg.scan.spacing), 1).astype(int)
         count[~hit] = 0
         idx = np.repeat(np.arange(len(xy)), count)

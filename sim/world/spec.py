@@ -317,13 +317,25 @@ PROFILES: dict[str, RobotSpec] = {
         ),
         drive=Drive("skid_steer", 0.17775, 0.5708),
         limits=Limits(max_speed=1.0, max_omega=2.0, max_accel=3.0, max_alpha=6.0),
+        lidar=LidarSpec(
+            fov=math.radians(270),
+            beams=720,
+            range_min=0.1,
+            range_max=30.0,
+            rate_hz=50.0,
+            sigma=0.001,
+            mount=(0.337, 0.0, 0.308),
+        ),
         urdf="husky/husky.urdf",
         sources=(
             "pybullet_data husky/husky.urdf: base collision box 1.0074 x 0.5709 m; wheels (cylinders of"
             " radius 0.17775, length 0.1143) at x = +/-0.256, y = +/-0.2854",
             "Clearpath Husky specifications: 990 x 670 x 390 mm, 1.0 m/s; husky_control/config/control.yaml"
             " (husky 0.6.10): linear 1.0 m/s, 3.0 m/s^2; angular 2.0 rad/s, 6.0 rad/s^2",
-            "no lidar comes with the Husky: qfree's default lidar (360 degrees, 72 rays, 4 m)",
+            "husky_description (husky 0.6.10): the optional front SICK LMS1xx (HUSKY_LMS1XX_ENABLED) on its"
+            " tower, at top_plate_joint (0.0812, 0, 0.245) + HUSKY_LMS1XX_XYZ (0.2206, 0, 0.00635) + the"
+            " tower's laser joint (0.0352, 0, 0.0566); LMS1xx/urdf/sick_lms1xx.urdf.xacro: 720 samples over"
+            " 270 degrees, 0.1-30 m, 50 Hz, noise 0.001 m",
         ),
     ),
 }

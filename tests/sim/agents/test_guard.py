@@ -198,3 +198,60 @@ def test_the_hybrid_plans_a_polygon_through_a_corridor_its_circumscribed_disc_ca
     assert result.outcome.value == "success", result.outcome
     assert result.proofs["contacts"] == 0 and result.proofs["min_clearance_m"] >= 0
     assert result.agent_stats["lattice_plans"] >= 1
+
+
+def test_a_narrower_lidars_two_edges_are_not_joined_across_its_blind_sector():
+    """A 270-degree lidar seeing a ring of walls 0.5 m round: its returns are joined ray to ray, but not
+    from its last ray to its first (they are the field's two edges, 90 degrees apart behind it): no point
+    lies in the sector it does not see."""
+    from sim.agents.scan import Scan
+
+    cfg = AgentConfig(body=body(fov=1.5 * math.pi, rays=270))
+    obs = {"pose": np.zeros(3), "lidar": np.full(270, 0.5, np.float32), "goal": np.array([5.0, 0.0])}
+    scan = Scan.of(obs | {"twist": np.zeros(2)}, cfg)
+    assert not scan.all_round
+    bearings = np.degrees(np.arctan2(scan.points[:, 1], scan.points[:, 0]))
+    assert np.all(np.abs(bearings) <= 135.0 + 1e-6)
+    round_cfg = AgentConfig(body=body(rays=72))
+    full = Scan.of(obs | {"lidar": np.full(72, 0.5, np.float32), "twist": np.zeros(2)}, round_cfg)
+    assert full.all_round and np.any(np.abs(np.degrees(np.arctan2(*full.points[:, ::-1].T))) > 177.0)
+
+
+def test_the_guard_keeps_more_room_where_its_rays_are_sparse():
+    """A corner between two rays can reach past the line that joins their returns by up to half their
+    spacing there: the guard adds that to its margin, 1.5 cm for 72 rays at the Jackal's reach, 1 mm for
+    720 over 270 degrees; a turn that would come 4 cm from a wall is refused with the sparse lidar and
+    taken with the dense one."""
+    from sim.agents.guard import ray_gap
+
+    assert ray_gap(np.arange(72) * 2 * math.pi / 72) == pytest.approx(math.tan(math.radians(2.5)))
+    assert ray_gap(np.linspace(-0.75 * math.pi, 0.75 * math.pi, 720)) == pytest.approx(
+        math.tan(0.75 * math.pi / 719)
+    )
+    half = FootprintChecker(JACKAL.footprint).half_width
+    taken = []
+    for rays, fov in ((72, 2 * math.pi), (720, 1.5 * math.pi)):
+        cfg = AgentConfig(body=body(rays=rays, fov=fov))
+        obs = wall_obs(cfg.body, half + 0.07)  # the wall 7 cm off the left side, the robot turning to it
+        guard = FootprintGuard(Wants(0.3, 0.3, cfg), cfg)
+        guard.reset(obs, Given())
+        gap = guard.checker.motion_clearance(_points(cfg, obs), 0.3, 0.3, cfg.guard.horizon)
+        guard.act(obs)
+        taken.append((guard.vetoes, gap, guard.pad))
+    (sparse_vetoes, sparse_gap, sparse_pad), (dense_vetoes, dense_gap, dense_pad) = taken
+    assert sparse_pad == pytest.approx(0.0145, abs=0.0005) and dense_pad < 0.0015
+    assert 0.03 + dense_pad <= min(sparse_gap, dense_gap) and max(sparse_gap, dense_gap) < 0.03 + sparse_pad
+    assert (sparse_vetoes, dense_vetoes) == (1, 0)
+
+
+def test_a_footprint_robot_on_its_circumscribed_discs_path_is_tracked_by_the_pursuit():
+    """Where the circumscribed disc finds the way (it holds the footprint at any heading), the planned agent
+    tracks that path with the regulated pursuit, not as many short rotations and drives: the Husky on a
+    mazes scene (the held-out draw 4242) reaches its goal in under 30 s (it took the whole 150 s as
+    rotations and drives)."""
+    scene = generate_scene("mazes", 4242, 1)
+    fields = with_robot(scene, "husky", "test")
+    result = run_episode(EpisodeConfig(**fields, agent="planned", backend="kinematic", max_steps=1500))
+    assert result.agent_stats["plan_how"] == "circumscribed_disc"
+    assert result.outcome.value == "success" and result.sim_time < 30.0, result.sim_time
+    assert result.proofs["contacts"] == 0
