@@ -133,9 +133,9 @@ class FootprintGuard:
     def act(self, obs: dict) -> np.ndarray:
         action = np.asarray(self.inner.act(obs), np.float32)
         scan = Scan.of(obs, self.cfg)
-        pts = np.vstack([scan.points, self._remembered(scan)])
+        pts = np.vstack([scan.sensed, self._remembered(scan)])
         if self._seen.maxlen:
-            close = scan.points[np.hypot(*scan.points.T) < self.checker.reach + REMEMBERED]
+            close = scan.sensed[np.hypot(*scan.sensed.T) < self.checker.reach + REMEMBERED]
             self._seen.append(scan.to_world(close))
         body = self.cfg.body
         v, omega = float(action[0]) * body.max_speed, float(action[1]) * body.max_omega

@@ -242,7 +242,7 @@ class PlannedAgent(AgentBase):
         ahead = round(min(reach, max(left, 0.0)), 2)
         if ahead not in self._ahead:
             self._ahead[ahead] = swept_ahead(self.map_footprint, ahead, self.cfg.motion.body_margin)
-        pts = scan.points
+        pts = scan.sensed
         return bool(np.any(shapely.contains_xy(self._ahead[ahead], pts[:, 0], pts[:, 1])))
 
     def _act_footprint(self, obs: dict) -> np.ndarray:

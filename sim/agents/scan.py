@@ -178,13 +178,20 @@ class Scan:
         """
         return self.joined(self.hit)
 
-    def joined(self, hit: np.ndarray) -> np.ndarray:
+    @cached_property
+    def sensed(self) -> np.ndarray:
+        """:attr:`points` with the last ray joined to the first only where they are neighbours (a lidar that
+        looks all round): what a check of the body against what is there reads. (:attr:`points`, which the
+        agents' decisions read, closes a narrower field's blind sector with the line between its edges.)"""
+        return self.joined(self.hit, wrap=self.all_round)
+
+    def joined(self, hit: np.ndarray, wrap: bool = True) -> np.ndarray:
         """:attr:`points` of the rays in ``hit`` only (a subset of :attr:`hit`): an agent that sets some
         returns apart, a moving obstacle's, reads the rest with this."""
         xy = self.xy
         nxt = np.concatenate((xy[1:], xy[:1]))  # the next ray's point (np.roll's, without its overhead)
         joined = hit & np.concatenate((hit[1:], hit[:1]))
-        if not self.all_round:  # the last ray and the first are the field's two edges: not neighbours
+        if not wrap:  # the last ray and the first are the field's two edges: not neighbours
             joined[-1] = False
         count = np.where(joined, np.ceil(np.hypot(*(nxt - xy).T) / self.cfg.scan.spacing), 1).astype(int)
         count[~hit] = 0

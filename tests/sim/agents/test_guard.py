@@ -114,7 +114,7 @@ def test_a_robot_wedged_at_the_margin_creeps_out_keeping_a_centimetre(monkeypatc
 def _points(cfg: AgentConfig, obs: dict) -> np.ndarray:
     from sim.agents.scan import Scan
 
-    return Scan.of(obs, cfg).points
+    return Scan.of(obs, cfg).sensed
 
 
 def test_a_270_degree_lidar_leaves_a_blind_sector_that_the_guard_remembers():
@@ -201,20 +201,20 @@ def test_the_hybrid_plans_a_polygon_through_a_corridor_its_circumscribed_disc_ca
 
 
 def test_a_narrower_lidars_two_edges_are_not_joined_across_its_blind_sector():
-    """A 270-degree lidar seeing a ring of walls 0.5 m round: its returns are joined ray to ray, but not
-    from its last ray to its first (they are the field's two edges, 90 degrees apart behind it): no point
-    lies in the sector it does not see."""
+    """A 270-degree lidar seeing a ring of walls 0.5 m round: the points the guard and the footprint plan's
+    check read are its returns joined ray to ray, but not from its last ray to its first (the field's two
+    edges, 90 degrees apart behind it): none lies in the sector it does not see."""
     from sim.agents.scan import Scan
 
     cfg = AgentConfig(body=body(fov=1.5 * math.pi, rays=270))
     obs = {"pose": np.zeros(3), "lidar": np.full(270, 0.5, np.float32), "goal": np.array([5.0, 0.0])}
     scan = Scan.of(obs | {"twist": np.zeros(2)}, cfg)
     assert not scan.all_round
-    bearings = np.degrees(np.arctan2(scan.points[:, 1], scan.points[:, 0]))
+    bearings = np.degrees(np.arctan2(scan.sensed[:, 1], scan.sensed[:, 0]))
     assert np.all(np.abs(bearings) <= 135.0 + 1e-6)
     round_cfg = AgentConfig(body=body(rays=72))
     full = Scan.of(obs | {"lidar": np.full(72, 0.5, np.float32), "twist": np.zeros(2)}, round_cfg)
-    assert full.all_round and np.any(np.abs(np.degrees(np.arctan2(*full.points[:, ::-1].T))) > 177.0)
+    assert full.all_round and np.any(np.abs(np.degrees(np.arctan2(*full.sensed[:, ::-1].T))) > 177.0)
 
 
 def test_the_guard_keeps_more_room_where_its_rays_are_sparse():
