@@ -31,7 +31,8 @@ _results: Recent[PlanResult] = Recent(CACHE)
 
 def optimum(scene: Scene, cspace: str = DISC_CSPACE) -> PlanResult:
     """The scene's L* from its start to its goal among its obstacles (pass it the world)."""
-    key = (scene_digest(scene), cspace if scene.footprint is None else "footprint")
+    shape = (scene.robot_radius, scene.footprint)  # as planned: a scene naming a profile digests as its name
+    key = (scene_digest(scene), shape, cspace if scene.footprint is None else "footprint")
     return _results.get(key, lambda: _optimum(scene, cspace))
 
 

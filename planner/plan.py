@@ -474,10 +474,19 @@ _prepared: Recent[Planner | ExactPlanner] = Recent(PREPARED)
 
 
 def structure_key(scene: Scene) -> str:
-    """What a prepared planner depends on: the bounds, the robot, the margin and the obstacles (not the
-    scene's name, start or goal), as a SHA-256 of their canonical JSON."""
+    """What a prepared planner depends on: the bounds, the robot's shape, the margin and the obstacles (not
+    the scene's name, start or goal), as a SHA-256 of their canonical JSON. The shape is the one planned
+    (``robot_radius``, ``footprint``), not the robot the scene names: a scene naming a profile is written as
+    the profile's name, and its inscribed and circumscribed discs are two planners."""
     data = {k: v for k, v in scene.to_dict().items() if k not in ("name", "start", "goal")}
+    data["robot"] = shape_of(scene)
     return hashlib.sha256(json.dumps(data, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+
+
+def shape_of(scene: Scene) -> dict:
+    """The robot's shape as planned: its radius and footprint (JSON-ready)."""
+    footprint = None if scene.footprint is None else [list(v) for v in scene.footprint]
+    return {"radius": scene.robot_radius, "footprint": footprint}
 
 
 def prepare(scene: Scene, cspace: str = DISC_CSPACE) -> Planner | ExactPlanner:

@@ -92,3 +92,34 @@ def test_an_invalid_start_for_the_inscribed_disc_is_no_path():
     data["start"] = [4.1, 0.1, 0.0]  # inside a wall's reach for a 0.2 m disc
     bounds = disc_bounds(parse_scene(data), RECT)
     assert bounds.verdict == "no_path" and bounds.inner.status.value == "invalid_start"
+
+
+def test_a_scene_naming_its_robot_plans_its_two_discs_apart():
+    """A scene that names a profile is written (and digested) as the profile's name, not its shape: the
+    planner's store still keeps the inscribed disc's planner and the circumscribed one's apart, so the
+    circumscribed path keeps that disc's radius plus the margin from every obstacle."""
+    from dataclasses import replace
+
+    from shapely.geometry import LineString
+    from shapely.ops import unary_union
+
+    scene = parse_scene(
+        {
+            "format": "qfree-scene/1",
+            "name": "one_box",
+            "bounds": [0, 0, 6, 4],
+            "robot": {"radius": 0.18},
+            "margin": 0.05,
+            "start": [0.8, 1.5, 0.0],
+            "goal": [5.2, 1.5],
+            "obstacles": [{"name": "box", "vertices": [[2.5, 0.8], [3.5, 0.8], [3.5, 2.0], [2.5, 2.0]]}],
+        }
+    )  # the way round the box's lower corners: each disc's path touches them at its own radius
+    named = replace(scene, robot_profile="some_profile", footprint=tuple(RECT), robot_radius=0.5)
+    assert named.to_dict()["robot"] == {"profile": "some_profile"}
+    wide = disc_bounds(named, RECT)
+    assert wide.verdict == "any_heading"
+    bodies = unary_union([o.polygon for o in named.obstacles])
+    clearance = bodies.distance(LineString(wide.outer.waypoints))
+    inner = bodies.distance(LineString(wide.inner.waypoints))
+    assert clearance >= circumscribed_radius(RECT) + named.margin - 1e-6 > inner
