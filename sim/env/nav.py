@@ -106,6 +106,30 @@ class EnvLimits:
     """... and, for a footprint robot whose scene gives a goal heading, within this of it [rad]."""
 
 
+@dataclass(frozen=True, slots=True)
+class Rules:
+    """How an episode ends, where a benchmark's rules are not qfree's (the default is qfree's: success within
+    the limits' goal tolerance, ``collision`` after :data:`STUCK_S` in continuous contact, ``timeout`` at
+    the step limit). The BARN Challenge's (:mod:`sim.benchmarks.barn`): success within 1 m, the first
+    contact a collision, 100 s counted from when the robot has moved 0.1 m."""
+
+    goal_tolerance: float | None = None
+    """Success within this distance of the goal [m] (None: :attr:`EnvLimits.goal_tolerance`)."""
+    contact_ends: bool = False
+    """The first control step with a contact ends the episode as ``collision`` (checked before success, as
+    the challenge's ``run.py`` does)."""
+    clock_from: float = 0.0
+    """The clock starts at the first control step where the robot is this far from its start [m]."""
+    time_limit: float | None = None
+    """``timeout`` once the clock has run this long [s] (None: only the step limit)."""
+
+    def __post_init__(self) -> None:
+        for name in ("goal_tolerance", "clock_from", "time_limit"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"Rules.{name} must be a finite number >= 0, got {value!r}")
+
+
 def _check_world(scene, family, backend: str, render_mode, cspace: str) -> None:
     """The env's world: a scene or a family (not both), a known backend, render mode and C-space."""
     if scene is not None and family is not None:
@@ -184,6 +208,7 @@ class NavEnv(gym.Env):
         localize: bool = False,
         bumper: Bumper | None = None,
         robot: RobotSpec | str | None = None,
+        rules: Rules | None = None,
     ) -> None:
         if scene is None and family is None:
             scene = "u_trap"
@@ -232,7 +257,11 @@ class NavEnv(gym.Env):
         self.backend_kind = backend
         self.render_mode = render_mode
         self.lidar = lidar or LidarConfig()
+        self.rules = rules or Rules()
+        """How an episode ends where a benchmark's rules are not qfree's (:class:`Rules`)."""
         self.limits = limits or EnvLimits()
+        if self.rules.goal_tolerance is not None:
+            self.limits = replace(self.limits, goal_tolerance=self.rules.goal_tolerance)
         self.size = size
         self.max_steps = max_steps
         self.control_hz = control_hz
@@ -318,6 +347,8 @@ class NavEnv(gym.Env):
         self.stuck = 0
         self.outcome = Outcome.RUNNING
         self.trail = [[0.0, *(float(q) for q in self.backend.pose)]]
+        self.clock_start = 0.0 if self.rules.clock_from == 0 else None
+        """When the rules' clock started [s of simulated time] (None: not yet)."""
         self._last_dist = self._goal_distance()
         for sense in self.senses:  # each draws from the generator in turn: the noise before the filter
             sense.reset(self)
@@ -412,10 +443,23 @@ class NavEnv(gym.Env):
         self.stuck = self.stuck + 1 if cost else 0
         terminated = truncated = False
         at_goal = dist <= self.limits.goal_tolerance and self._heading_reached(th)
-        if at_goal and self.arrival == "truth":
+        rules, now = self.rules, self.steps * self.dt
+        if self.clock_start is None:
+            x0, y0 = self.trail[0][1:3]
+            if math.hypot(x - x0, y - y0) >= rules.clock_from:
+                self.clock_start = now
+        if rules.contact_ends and cost:
+            self.outcome, terminated = Outcome.COLLISION, True
+        elif at_goal and self.arrival == "truth":
             self.outcome, terminated = Outcome.SUCCESS, True
         elif self.stuck * self.dt >= STUCK_S - 1e-9:
             self.outcome, terminated = Outcome.COLLISION, True
+        elif (
+            rules.time_limit is not None
+            and self.clock_start is not None
+            and now - self.clock_start >= rules.time_limit - 1e-9
+        ):
+            self.outcome, truncated = Outcome.TIMEOUT, True
         elif self.steps >= self.step_limit:
             self.outcome, truncated = Outcome.TIMEOUT, True
         reward = (self._last_dist - dist) - 1.0 * cost + (10.0 if self.outcome == Outcome.SUCCESS else 0.0)

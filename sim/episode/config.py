@@ -19,7 +19,7 @@ from planner.plan import CSPACES, DISC_CSPACE
 from planner.scene import Scene
 from sim.agents import REGISTRY, AgentConfig
 from sim.constants import CONTROL_HZ, LIDAR_RANGE, LIDAR_RAYS, PHYSICS_HZ, VIDEO_FPS, VIDEO_SIZE
-from sim.env.nav import ARRIVALS, BACKENDS
+from sim.env.nav import ARRIVALS, BACKENDS, Rules
 from sim.episode.think import MAX_LATENCY, THINK_MODES
 from sim.proofs.clearance import clearances
 from sim.world.noise import Noise
@@ -109,6 +109,9 @@ class EpisodeConfig:
     (``success`` if its true pose is then within the goal tolerance, else ``false_arrival``); ``truth``: when
     the true pose reaches the goal, as the gym env ends it. With exact odometry the two are the same episode,
     step for step."""
+    rules: Rules = Rules()
+    """How the episode ends where a benchmark's rules are not qfree's (:class:`~sim.env.nav.Rules`: the
+    BARN Challenge's goal radius, its first contact a collision, its clock)."""
     by: str = field(default="the simulator", compare=False)
     """Who builds it, named in its errors (``qfree run``)."""
 

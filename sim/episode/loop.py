@@ -92,6 +92,9 @@ class EpisodeResult:
     declared: dict | None = None
     """Where the agent declared its arrival (``arrival="declared"``): ``t_s`` [s] and the true pose's
     ``true_distance_m`` from the goal then [m]; None: it did not declare."""
+    clock_start_s: float | None = 0.0
+    """When the rules' clock started (:attr:`sim.env.nav.Rules.clock_from`: the BARN Challenge's, once the
+    robot had moved 0.1 m) [s]; 0 under qfree's rules; None: it never started."""
     think: dict | None = None
     """With thinking charged (``config.think``, :mod:`sim.episode.think`): its mode, decisions, total cost
     [s], the share of the episode spent thinking, and the p50, p99 and largest decision cost [s]."""
@@ -214,6 +217,7 @@ def _env_of(config: EpisodeConfig, writer, kinematic_video: bool, max_steps: int
         label=f"{config.world.name} [{config.agent}]",
         arrival=config.arrival,
         robot=config.robot_spec,
+        rules=config.rules,
     )
 
 
@@ -382,6 +386,7 @@ class _Episode:
             look_ahead_m=self.ahead,
             declared=self.declared,
             localisation=_localisation(agent, self.errors) if config.localize else None,
+            clock_start_s=env.clock_start,
         )
 
 

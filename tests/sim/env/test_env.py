@@ -475,3 +475,47 @@ def test_both_worlds_implement_the_backend_protocol(kind):
         assert backend.time == pytest.approx(0.1) and len(backend.ranges()) == 72
     finally:
         backend.close()
+
+
+@pytest.mark.parametrize("backend", ["pybullet", "kinematic"])
+def test_a_benchmarks_rules_end_on_the_first_contact_and_time_from_the_first_motion(backend):
+    """Rules (the BARN Challenge's): the first step in contact is a collision (qfree's own rule waits 5 s
+    in contact); the clock starts where the robot has moved ``clock_from`` and times out ``time_limit``
+    later, however long it stood first; success is within ``goal_tolerance``."""
+    from sim.env.nav import Rules
+
+    scene = load_scene("u_trap")
+    first_contact = None
+    env = NavEnv(scene=scene, backend=backend, rules=Rules(contact_ends=True))
+    env.reset(seed=0)
+    for k in range(400):  # straight into the U's back
+        _, _, terminated, truncated, info = env.step(np.array([1.0, 0.0]))
+        if info["cost"] and first_contact is None:
+            first_contact = k
+        if terminated or truncated:
+            break
+    env.close()
+    assert info["outcome"] == "collision" and terminated and k == first_contact
+
+    env = NavEnv(scene=scene, backend="kinematic", rules=Rules(clock_from=0.1, time_limit=2.0))
+    env.reset(seed=0)
+    for _ in range(30):  # 3 s standing still: no clock yet
+        _, _, terminated, truncated, info = env.step(np.zeros(2))
+    assert info["outcome"] == "running" and env.clock_start is None
+    steps = 0
+    while not (terminated or truncated):
+        _, _, terminated, truncated, info = env.step(np.array([0.2, 0.0]))  # 0.1 m/s: 0.1 m in 1 s
+        steps += 1
+    started = env.clock_start
+    assert truncated and info["outcome"] == "timeout" and started > 3.0
+    assert math.hypot(*np.subtract(env.trail[round(started * CONTROL_HZ)][1:3], scene.start[:2])) >= 0.1
+    assert math.hypot(*np.subtract(env.trail[round(started * CONTROL_HZ) - 1][1:3], scene.start[:2])) < 0.1
+    assert info["sim_time"] - started == pytest.approx(2.0)
+
+    far = math.dist(scene.start[:2], scene.goal)
+    env = NavEnv(scene=scene, backend="kinematic", rules=Rules(goal_tolerance=far + 0.01))
+    env.reset(seed=0)
+    _, _, terminated, _, info = env.step(np.zeros(2))
+    assert terminated and info["outcome"] == "success"
+    with pytest.raises(ValueError, match="Rules.time_limit"):
+        Rules(time_limit=-1.0)
