@@ -78,8 +78,25 @@ def cast_rays(origin, angles: np.ndarray, range_max: float, edges: np.ndarray) -
     return cast_along(origin, np.cos(angles), np.sin(angles), range_max, edges)
 
 
+COMPILED_FROM = 100_000
+"""Ray-edge tests a scan from which the compiled kernel casts it (:mod:`sim.world._lidar_kernel`, the same
+bits; below, the array form, which needs no compiler: qfree's 72-ray lidar among tens of edges) [-]."""
+
+
 def cast_along(origin, cos: np.ndarray, sin: np.ndarray, range_max: float, edges: np.ndarray) -> np.ndarray:
     """Distance from ``origin`` along each direction (cos, sin) to the first edge, capped at ``range_max``."""
+    if len(cos) * len(edges) < COMPILED_FROM:
+        return cast_arrays(origin, cos, sin, range_max, edges)
+    from planner import compiled
+    from sim.world import _lidar_kernel
+
+    compiled.announce("sim.world._lidar_kernel", "the lidar's ray casts")
+    c, s, e = (np.ascontiguousarray(v, np.float64) for v in (cos, sin, edges))
+    return _lidar_kernel.cast(float(origin[0]), float(origin[1]), c, s, float(range_max), e)
+
+
+def cast_arrays(origin, cos: np.ndarray, sin: np.ndarray, range_max: float, edges: np.ndarray) -> np.ndarray:
+    """:func:`cast_along` as array operations (every ray against every edge at once)."""
     ox, oy = origin
     dx, dy = cos[:, None], sin[:, None]
     ax, ay, bx, by = (edges[:, k][None, :] for k in range(4))
