@@ -57,6 +57,7 @@ nav:
       - Wrong maps, noise, moving obstacles: howto/wrong-maps.md
       - Sweeps on a cluster: howto/cluster.md
       - Polygon robots: howto/polygon-robots.md
+      - The BARN benchmark: howto/barn.md
       - The env, with Stable-Baselines3: howto/env.md
   - How it works: design.md
   - Measured results: results.md
@@ -75,5 +76,6 @@ nav:
       - sim.env: reference/sim-env.md
       - sim.episode: reference/sim-episode.md
       - sim.experiments: reference/sim-experiments.md
+      - sim.benchmarks: reference/sim-benchmarks.md
       - sim.cli: reference/sim-cli.md
   - Development: development.md

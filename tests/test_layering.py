@@ -47,6 +47,7 @@ ROOMS = (
     ("sim.env",),
     ("sim.episode",),
     ("sim.experiments",),
+    ("sim.benchmarks",),
     ("sim", "sim.api", "sim.check", "sim.cli", "sim.pytest_plugin"),
 )
 """The rooms from the bottom up: a module may import its own room and the rooms below, never one above."""

@@ -1,10 +1,11 @@
 """The ``qfree`` command line: the only reader of ``argparse`` in qfree. One module a command
 (:mod:`~sim.cli.plan`, :mod:`~sim.cli.scenes`, :mod:`~sim.cli.cspace`, :mod:`~sim.cli.run`,
-:mod:`~sim.cli.check`, :mod:`~sim.cli.compare`, :mod:`~sim.cli.architectures`), each with ``add(subparsers)``
-(its options, each help line naming its default and unit) and ``main(args)`` (the arguments turned into the
-typed options of the library call it makes, and that call's result printed); :mod:`~sim.cli.args` holds what
-they share, and ``__main__`` makes ``python -m sim.cli`` the ``qfree`` command. Each command imports
-the simulator only when it runs, so ``qfree --version`` and ``qfree plan`` start light.
+:mod:`~sim.cli.check`, :mod:`~sim.cli.compare`, :mod:`~sim.cli.architectures`, :mod:`~sim.cli.benchmark`),
+each with ``add(subparsers)`` (its options, each help line naming its default and unit) and ``main(args)``
+(the arguments turned into the typed options of the library call it makes, and that call's result
+printed); :mod:`~sim.cli.args` holds what they share, and ``__main__`` makes ``python -m sim.cli`` the
+``qfree`` command. Each command imports the simulator only when it runs, so ``qfree --version`` and
+``qfree plan`` start light.
 
 What this package may import: every room of ``sim/`` and the other interfaces (:mod:`sim.api`,
 :mod:`sim.check`).
@@ -24,12 +25,12 @@ import sys
 from planner import compiled
 from planner.errors import QfreeError
 from planner.scene import printable
-from sim.cli import architectures, check, compare, cspace, plan, run, scenes
+from sim.cli import architectures, benchmark, check, compare, cspace, plan, run, scenes
 from sim.cli.args import Parser, Version
 from sim.constants import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_SIGINT, EXIT_SIGTERM
 from sim.output.files import Terminated, handle_sigterm, unwritable
 
-COMMANDS = (plan, scenes, cspace, run, check, compare, architectures)
+COMMANDS = (plan, scenes, cspace, run, check, compare, architectures, benchmark)
 """The commands, in the order ``qfree --help`` lists them."""
 VALUE_OPTIONS_MAY_START_WITH_DASH = ("--footprint", "--start", "--goal", "--bounds")
 """Options whose value may begin with '-' (a centred footprint starts with a negative x; a map's start,
@@ -64,7 +65,7 @@ def _join_dashed_values(argv: list[str]) -> list[str]:
     return out
 
 
-RESUMABLE = ("compare", "architectures")
+RESUMABLE = ("compare", "architectures", "benchmark")
 """Commands whose sweep keeps the episodes it finished when interrupted, for ``--resume``."""
 
 

@@ -209,6 +209,7 @@ class NavEnv(gym.Env):
         bumper: Bumper | None = None,
         robot: RobotSpec | str | None = None,
         rules: Rules | None = None,
+        optimum: bool = True,
     ) -> None:
         if scene is None and family is None:
             scene = "u_trap"
@@ -257,6 +258,9 @@ class NavEnv(gym.Env):
         self.backend_kind = backend
         self.render_mode = render_mode
         self.lidar = lidar or LidarConfig()
+        self.optimum = bool(optimum)
+        """Compute L* at each reset (``info["optimal_path_length"]``; False: None, for a benchmark that
+        scores against its own reference path and need not build the exact C-space of the world)."""
         self.rules = rules or Rules()
         """How an episode ends where a benchmark's rules are not qfree's (:class:`Rules`)."""
         self.limits = limits or EnvLimits()
@@ -341,7 +345,7 @@ class NavEnv(gym.Env):
             "geometry" in self.proofs, self.size if "camera" in self.proofs else None, PHYSICS_HZ // self.fps
         )
         self.recorder.holding = False
-        self.optimal = self.optimal_length(self.scene)
+        self.optimal = self.optimal_length(self.scene) if self.optimum else None
         self.path_length = 0.0
         self.steps = 0
         self.stuck = 0

@@ -109,6 +109,8 @@ class EpisodeConfig:
     (``success`` if its true pose is then within the goal tolerance, else ``false_arrival``); ``truth``: when
     the true pose reaches the goal, as the gym env ends it. With exact odometry the two are the same episode,
     step for step."""
+    optimum: bool = True
+    """Compute L* (the env's ``optimal_path_length``; False for a benchmark with its own reference path)."""
     rules: Rules = Rules()
     """How the episode ends where a benchmark's rules are not qfree's (:class:`~sim.env.nav.Rules`: the
     BARN Challenge's goal radius, its first contact a collision, its clock)."""

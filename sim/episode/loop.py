@@ -218,6 +218,7 @@ def _env_of(config: EpisodeConfig, writer, kinematic_video: bool, max_steps: int
         arrival=config.arrival,
         robot=config.robot_spec,
         rules=config.rules,
+        optimum=config.optimum,
     )
 
 

@@ -303,7 +303,8 @@ def logged(
 ) -> None:
     """Run the episodes ``todo`` of ``jobs`` on ``runner`` (:func:`sweep`) under a progress bar that starts at
     ``initial`` done, calling ``record(k, result)`` as each completes (``result``: the worker's tuple, whose
-    last item says which qfree ran it, or a :class:`Failure`). A result from a worker of another qfree stops
+    last item says which qfree ran it, or a :class:`Failure`; a job names itself by its ``key()``, or is a
+    :class:`~sim.experiments.rows.Job`). A result from a worker of another qfree stops
     the sweep with a one-line error; an interrupt cancels what has not started."""
     from sim.experiments.rows import key_of
 
@@ -316,7 +317,8 @@ def logged(
                 if isinstance(result, Failure):
                     failed += 1
                 else:
-                    where = f"the worker that ran episode {'/'.join(key_of(jobs[k]))}"
+                    name = jobs[k].key() if hasattr(jobs[k], "key") else key_of(jobs[k])
+                    where = f"the worker that ran episode {'/'.join(name)}"
                     same_qfree(where, result[-1], command=command)
                 record(k, result)
                 bar.update()

@@ -1,0 +1,9 @@
+"""The field's own benchmarks, run their way: their worlds, their robot, their protocol and their metric.
+
+Modules: :mod:`~sim.benchmarks.barn` (the BARN Challenge's protocol, metric and files, read as untrusted
+input), :mod:`~sim.benchmarks.sweep` (``qfree benchmark barn``: its runs on the resumable sweep engines,
+:func:`~sim.benchmarks.sweep.benchmark` of :class:`~sim.benchmarks.sweep.BarnOptions`) and
+:mod:`~sim.benchmarks.table` (``barn.md`` beside the published rows, ``barn.png``).
+
+What this room may import: every room below it (:mod:`sim.experiments` and what that may import).
+"""

@@ -1,0 +1,388 @@
+"""``qfree benchmark barn``: the BARN Challenge's protocol (:mod:`sim.benchmarks.barn`) on a user's copy of
+its worlds, every run through the one episode loop and its proofs, on the crash-safe, resumable engines of
+``qfree compare`` (:func:`sim.experiments.runner.run_logged`).
+
+A run is an episode of one agent on one world under the challenge's rules (:data:`RULES`: success within 1 m
+of the goal, the first contact a collision, 100 s from when the robot has moved 0.1 m), driving the
+``jackal`` profile (its footprint, limits and lidar from its mount) with its lidar's range noise (sigma
+0.001 m, as the challenge's simulated UST-10LX), seeded by (world, run, ``seed``). Its status is the
+challenge's word: ``succeeded``, ``collided`` or ``timeout``; an agent that gives up (qfree's ``outcome``
+says how: ``no_path``, ``declared_unreachable``, ``loop``) counts as a timeout, as it would stand in Gazebo
+until the clock ran out. Its score is :func:`sim.benchmarks.barn.score` with the reference path's optimal
+time; the benchmark's is the mean over worlds of each world's mean over its runs, as the challenge's
+``report_test.py`` computes it.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from planner.errors import UsageError
+from planner.scene import Scene, scene_digest
+from sim.constants import CONTROL_HZ, EXIT_OK, EXIT_SWEEP_ERRORS, Outcome
+from sim.env.nav import Rules
+from sim.episode.config import EpisodeConfig, with_robot
+from sim.episode.loop import EpisodeResult, run_episode
+from sim.experiments.engines import Failure, csv_line
+from sim.experiments.runner import Log, run_logged, write_state
+from sim.output.files import OutputSet, output_path, prepare_dir
+from sim.output.provenance import identity
+from sim.world.noise import Noise
+from sim.world.spec import robot_spec
+
+from . import barn
+
+RULES = Rules(
+    goal_tolerance=barn.SUCCESS_RADIUS, contact_ends=True, clock_from=barn.MOVED, time_limit=barn.TIME_LIMIT
+)
+"""The challenge's ending rules (``run.py``)."""
+GRACE = 20.0
+"""A robot that has not moved 0.1 m after this long times out ([s]; ``run.py`` would wait for it forever)."""
+
+FIELDS = [
+    "world",
+    "run",
+    "seed",
+    "agent",
+    "robot",
+    "status",
+    "outcome",
+    "actual_time",
+    "optimal_time",
+    "score",
+    "score_4ot",
+    "clock_start",
+    "sim_time",
+    "path_length",
+    "contacts",
+    "contact_steps",
+    "overlap_pixels",
+    "min_clearance",
+    "checks_run",
+    "error",
+]
+"""episodes.csv's columns: ``status`` is the challenge's (succeeded, collided, timeout), ``outcome`` qfree's;
+``actual_time`` is AT, from the clock's start (``clock_start``, when the robot had moved 0.1 m) to the end
+[s]; ``score`` the metric since February 2024 (AT clipped to 2-8 OT), ``score_4ot`` the one before
+(4-8 OT)."""
+KEY_FIELDS = ("world", "run", "agent")
+INT_FIELDS = frozenset({"world", "run", "seed", "contacts", "contact_steps", "overlap_pixels"})
+TEXT_FIELDS = frozenset({"agent", "robot", "status", "outcome", "checks_run", "error"})
+STATUSES = ("succeeded", "collided", "timeout")
+OUTPUTS = (("barn", ".md"), ("barn", ".png"), ("report", ".html"))
+"""What a finished benchmark writes beside ``episodes.csv`` and ``sweep.json``."""
+
+
+@dataclass(frozen=True, slots=True)
+class BarnJob:
+    """One run: the episode, its world and run, the world's optimal time, where its video goes."""
+
+    config: EpisodeConfig
+    world: int
+    run: int
+    optimal_time: float
+    video: Path | None = None
+
+    def key(self) -> tuple[str, ...]:
+        """The run's key as its CSV cells read (:data:`KEY_FIELDS`)."""
+        return (str(self.world), str(self.run), self.config.agent)
+
+
+def run_seed(seed: int, world: int, run: int) -> int:
+    """A run's seed: distinct for every (world, run) of a benchmark's ``seed`` [-]."""
+    return seed + run * barn.WORLDS + world
+
+
+def barn_job(
+    scene: Scene,
+    world: int,
+    run: int,
+    agent: str,
+    optimal: float,
+    seed: int = 0,
+    robot: str = "jackal",
+    backend: str = "pybullet",
+    camera: bool = True,
+    video: Path | None = None,
+    control_hz: int = CONTROL_HZ,
+) -> BarnJob:
+    """The job of one run of ``agent`` on a BARN world's scene under :data:`RULES`."""
+    fields = with_robot(scene, robot, "qfree benchmark barn")
+    sigma = robot_spec(fields["robot"]).lidar.sigma if fields["robot"] != "disc" else 0.0
+    config = EpisodeConfig(
+        **fields,
+        agent=agent,
+        seed=run_seed(seed, world, run),
+        backend=backend,
+        control_hz=control_hz,
+        max_steps=round((barn.TIME_LIMIT + GRACE) * control_hz),
+        geometry=True,
+        camera=camera and backend == "pybullet",
+        video=video is not None,
+        noise=Noise(lidar_sigma=sigma),
+        arrival="truth",
+        rules=RULES,
+        optimum=False,  # OT is the reference path's
+        by="qfree benchmark barn",
+    )
+    return BarnJob(config, world, run, optimal, video)
+
+
+def status_of(outcome: Outcome) -> str:
+    """The challenge's word for a run's ending."""
+    if outcome == Outcome.SUCCESS:
+        return "succeeded"
+    if outcome == Outcome.COLLISION:
+        return "collided"
+    return "timeout"
+
+
+def row_of(job: BarnJob, r: EpisodeResult) -> dict:
+    """A run's CSV row."""
+    p = r.proofs
+    started = r.clock_start_s
+    actual = None if started is None else round(r.sim_time - started, 6)
+    success = r.outcome == Outcome.SUCCESS
+    ot = job.optimal_time
+    return {
+        "world": job.world,
+        "run": job.run,
+        "seed": job.config.seed,
+        "agent": job.config.agent,
+        "robot": job.config.robot,
+        "status": status_of(r.outcome),
+        "outcome": r.outcome,
+        "actual_time": actual,
+        "optimal_time": round(ot, 6),
+        "score": round(barn.score(success, actual or 0.0, ot), 6),
+        "score_4ot": round(barn.score(success, actual or 0.0, ot, floor=barn.OLD_FLOOR), 6),
+        "clock_start": None if started is None else round(started, 6),
+        "sim_time": round(r.sim_time, 6),
+        "path_length": round(r.path_length, 6),
+        "contacts": p["contacts"],
+        "contact_steps": p["contact_steps"],
+        "overlap_pixels": p["overlap_pixels"],
+        "min_clearance": None if p["min_clearance_m"] is None else round(p["min_clearance_m"], 6),
+        "checks_run": "+".join(p["checks_run"]),
+    }
+
+
+def run_barn_job(job: BarnJob) -> tuple[dict, bytes | None, dict]:
+    """The worker's part of one run: its row, its MP4's bytes when the job asks for one, and which qfree
+    ran it."""
+    import tempfile
+
+    if job.video is None:
+        return row_of(job, run_episode(job.config)), None, identity()
+    with tempfile.TemporaryDirectory(prefix="qfree-video-") as folder:
+        local = Path(folder) / "run.mp4"
+        row = row_of(job, run_episode(job.config, local))
+        return row, local.read_bytes() if local.exists() else None, identity()
+
+
+def error_row(job: BarnJob, error: str) -> dict:
+    return {
+        "world": job.world,
+        "run": job.run,
+        "seed": job.config.seed,
+        "agent": job.config.agent,
+        "robot": job.config.robot,
+        "status": "error",
+        "outcome": Outcome.ERROR,
+        "optimal_time": round(job.optimal_time, 6),
+        "error": error,
+    }
+
+
+def parse_row(values: dict[str, str]) -> dict:
+    """A row of episodes.csv with its types (empty cells None)."""
+    row: dict = {}
+    for f, v in values.items():
+        if f in TEXT_FIELDS:
+            row[f] = v
+        elif v == "":
+            row[f] = None
+        elif f in INT_FIELDS:
+            row[f] = int(v)
+        else:
+            row[f] = float(v)
+    return row
+
+
+@dataclass(frozen=True, slots=True)
+class World:
+    """A world ready to run: its index, its scene, its optimal time [s] and its openness [m]
+    (:func:`sim.benchmarks.table.openness`)."""
+
+    index: int
+    scene: Scene
+    optimal_time: float
+    openness: float
+
+
+@dataclass(frozen=True, slots=True)
+class BarnOptions:
+    """What ``qfree benchmark barn`` runs: ``runs`` runs of every agent on every world."""
+
+    worlds: tuple[World, ...]
+    agents: tuple[str, ...] = ("hybrid",)
+    runs: int = 10
+    seed: int = 0
+    robot: str = "jackal"
+    backend: str = "pybullet"
+    camera: bool = True
+    """Run the camera proof on every run (PyBullet)."""
+    out: Path = Path("barn-out")
+    workers: int = 1
+    cluster: str | None = None
+    resume: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "out", Path(self.out))
+        if not self.agents:
+            raise UsageError("qfree benchmark barn: --agents: name at least one agent")
+        for a in self.agents:
+            if self.agents.count(a) > 1:
+                raise UsageError(f"qfree benchmark barn: --agents: {a} is named twice")
+
+    def manifest(self) -> dict:
+        return {
+            "benchmark": "barn",
+            "worlds": [[w.index, scene_digest(w.scene), round(w.optimal_time, 6)] for w in self.worlds],
+            "agents": list(self.agents),
+            "runs": self.runs,
+            "seed": self.seed,
+            "robot": self.robot,
+            "backend": self.backend,
+            "camera": self.camera,
+            "fields": FIELDS,
+        }
+
+
+def load_worlds(root: Path, which: str) -> tuple[World, ...]:
+    """The chosen worlds under ``root`` as scenes with their optimal times, each world's files read once; a
+    path file that does not match its world (a reference path through a cylinder, or not from the start's
+    side to the goal's) is a one-line error."""
+    found = barn.find_worlds(root)
+    try:
+        chosen = barn.world_list(which, found)
+    except ValueError as exc:
+        raise UsageError(f"qfree benchmark barn: {exc}") from None
+    from sim.benchmarks.table import openness
+
+    worlds = []
+    for n in chosen:
+        scene = barn.barn_scene(found[n])
+        cells = barn.read_path(found[n].path)
+        barn.check_path(found[n], scene, cells)
+        worlds.append(World(n, scene, barn.optimal_time(cells), openness(scene, cells)))
+    return tuple(worlds)
+
+
+@dataclass(frozen=True)
+class BarnResult:
+    rows: tuple[dict, ...]
+    table: str
+    ran: int = 0
+    resumed: int = 0
+    engine: str = ""
+    wall_s: float = 0.0
+    manifest: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def errors(self) -> int:
+        return sum(r["outcome"] == Outcome.ERROR for r in self.rows)
+
+    @property
+    def exit_code(self) -> int:
+        return EXIT_SWEEP_ERRORS if self.errors else EXIT_OK
+
+
+def jobs_of(options: BarnOptions) -> list[BarnJob]:
+    """World by world, run by run, agent by agent."""
+    return [
+        barn_job(
+            w.scene,
+            w.index,
+            run,
+            agent,
+            w.optimal_time,
+            options.seed,
+            options.robot,
+            options.backend,
+            options.camera,
+        )
+        for w in options.worlds
+        for run in range(options.runs)
+        for agent in options.agents
+    ]
+
+
+def benchmark(options: BarnOptions) -> BarnResult:
+    """Run the benchmark: a row appended to ``episodes.csv`` as each run ends; at the end the log in canonical
+    order, ``barn.md``, ``barn.png`` and ``sweep.json``, renamed into place together."""
+    from sim.benchmarks.table import barn_table, figure  # matplotlib, when the tables are drawn
+
+    out = prepare_dir(options.out)
+    jobs = jobs_of(options)
+    index = {j.key(): k for k, j in enumerate(jobs)}
+    manifest = options.manifest()
+    log = Log(output_path(out, "episodes", ".csv"), FIELDS, KEY_FIELDS)
+
+    def record(k: int, result) -> list[str]:
+        row = error_row(jobs[k], result.error) if isinstance(result, Failure) else result[0]
+        return [csv_line(row, FIELDS)]
+
+    ran = run_logged(
+        out,
+        manifest,
+        "benchmark",
+        [log],
+        jobs,
+        index,
+        run_barn_job,
+        record,
+        workers=options.workers,
+        cluster=options.cluster,
+        command="qfree benchmark barn",
+        resume=options.resume,
+        stale=[output_path(out, *f) for f in OUTPUTS],
+    )
+    text = ran.text()
+    rows = [parse_row(r) for r in csv.DictReader(text.splitlines())]
+    table = barn_table(rows, options)
+    with OutputSet(out) as files:
+        files.temp(log.path).write_text(text, newline="")
+        openness = {w.index: w.openness for w in options.worlds}
+        figure(rows, openness, files.temp(output_path(out, "barn", ".png")))
+        files.temp(output_path(out, "barn", ".md")).write_text(table)
+        write_state(files, out, manifest, complete=True)
+        files.commit()
+    return BarnResult(tuple(rows), table, ran.ran, ran.kept, repr(ran.engine), ran.wall_s, manifest)
+
+
+def world_means(rows, agent: str, column: str, when=lambda r: True) -> dict[int, float]:
+    """Each world's mean of ``column`` over the agent's runs that ``when`` keeps (a world it kept none of is
+    absent)."""
+    by: dict[int, list[float]] = {}
+    for r in rows:
+        if r["agent"] == agent and r["outcome"] != Outcome.ERROR and when(r):
+            by.setdefault(r["world"], []).append(float(r[column]))
+    return {n: math.fsum(v) / len(v) for n, v in sorted(by.items())}
+
+
+def interval(values, resamples: int = 10_000, seed: int = 0) -> tuple[float, float]:
+    """The 95 % bootstrap percentile interval of the mean of ``values`` (seeded: the same values, the same
+    interval)."""
+    v = np.asarray(values, float)
+    if len(v) < 2:
+        return (float(v.mean()), float(v.mean())) if len(v) else (math.nan, math.nan)
+    rng = np.random.default_rng(seed)
+    means = v[rng.integers(0, len(v), (resamples, len(v)))].mean(axis=1)
+    lo, hi = np.percentile(means, [2.5, 97.5])
+    return float(lo), float(hi)

@@ -1,0 +1,106 @@
+"""``qfree benchmark barn``: the BARN Challenge's worlds, protocol and metric
+(:mod:`sim.benchmarks.sweep`)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from sim.agents import AGENTS, REGISTRY
+from sim.cli.args import SEED, Parser, cluster_address, int_in, robot_profile
+from sim.constants import BACKEND_NAMES, MAX_LOCAL_WORKERS
+
+MAX_RUNS = 100
+"""``--runs`` at most (the challenge runs each world 10 times)."""
+
+
+def add(sub) -> None:
+    b = sub.add_parser("benchmark", help="a public benchmark scored its way (BARN)")
+    b.set_defaults(handler=main)
+    bsub = b.add_subparsers(dest="benchmark", required=True, parser_class=Parser)
+    m = bsub.add_parser("barn", help="the BARN Challenge: its 300 worlds, the Jackal, its score")
+    m.add_argument(
+        "path",
+        type=Path,
+        metavar="PATH",
+        help="a clone of github.com/Daffan/the-barn-challenge, or a folder of world_N.world and "
+        "path_files/path_N.npy",
+    )
+    m.add_argument(
+        "--worlds",
+        default="local",
+        help="local (worlds 0, 6, ..., 294: the challenge's local test), all, or indices like 0,6,10-20 "
+        "(default: %(default)s)",
+    )
+    m.add_argument(
+        "--runs", type=int_in(1, MAX_RUNS), default=10, help="runs of each world (default: %(default)s)"
+    )
+    m.add_argument(
+        "--agents",
+        default="hybrid",
+        help=f"agents, ','-separated, of {', '.join(AGENTS)} (default: %(default)s)",
+    )
+    m.add_argument(
+        "--robot",
+        type=robot_profile,
+        default="jackal",
+        help="the robot: a profile or a URDF file (default: %(default)s, the challenge's)",
+    )
+    m.add_argument("--seed", type=SEED, default=0, help="the runs' seeds start here (default: %(default)s)")
+    m.add_argument(
+        "--backend", choices=BACKEND_NAMES, default="pybullet", help="the simulator (default: %(default)s)"
+    )
+    m.add_argument(
+        "--no-camera", action="store_true", help="skip the camera proof (default: run it on every run)"
+    )
+    m.add_argument(
+        "--workers",
+        type=int_in(1, MAX_LOCAL_WORKERS),
+        default=1,
+        help="worker processes of the crash-safe pool on this machine (default: %(default)s)",
+    )
+    m.add_argument(
+        "--cluster",
+        type=cluster_address,
+        default=None,
+        help="run on Dask: local:K or tcp://HOST:8786, as qfree compare (default: the pool of --workers)",
+    )
+    m.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the runs already in --out's episodes.csv (same benchmark) and run the rest",
+    )
+    m.add_argument("--out", type=Path, default=Path("barn-out"), help="output folder (default: %(default)s)")
+
+
+def main(args) -> int:
+    from planner.errors import UsageError
+    from sim.benchmarks.sweep import BarnOptions, benchmark, load_worlds
+
+    agents = tuple(a for a in args.agents.split(",") if a)
+    for a in agents:
+        if a not in REGISTRY:
+            raise UsageError(
+                f"qfree benchmark barn: --agents: unknown agent {a!r} (choose from {', '.join(REGISTRY)})"
+            )
+    options = BarnOptions(
+        worlds=load_worlds(args.path, args.worlds),
+        agents=agents,
+        runs=args.runs,
+        seed=args.seed,
+        robot=args.robot,
+        backend=args.backend,
+        camera=not args.no_camera,
+        out=args.out,
+        workers=args.workers,
+        cluster=args.cluster,
+        resume=args.resume,
+    )
+    result = benchmark(options)
+    print(result.table)
+    print(
+        f"{result.ran} runs in {result.wall_s:.1f} s ({result.resumed} resumed, {result.errors} errors) on "
+        f"{result.engine}",
+        file=sys.stderr,
+    )
+    return result.exit_code
