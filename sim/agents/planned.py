@@ -271,16 +271,29 @@ class PlannedAgent(AgentBase):
             "max_lateral_m": self.tracker.max_lateral if p.motions and self.controller is None else None,
         }
 
+    def _unexplained(self, scan: Scan) -> np.ndarray:
+        """What it senses that the map does not explain (world frame): the sensed boundary joined only between
+        neighbouring returns the map does not explain, without its points near the map. What the map
+        explains is the map check's, and the line joining two mapped obstacles' returns is no boundary: with
+        a 30 m lidar, neighbouring rays meet walls metres apart, and the line between their returns stopped
+        the planned agent on an exact map."""
+        within = self.cfg.planned.map_explains
+        unexplained = scan.hit.copy()
+        rays = np.flatnonzero(unexplained)
+        if len(rays):
+            unexplained[rays] = ~explained(self.mapped, scan.world[rays], within)
+        sensed = scan.to_world(scan.joined(unexplained))
+        if len(sensed):
+            sensed = sensed[~explained(self.mapped, sensed, within)]
+        return sensed
+
     def act(self, obs: dict) -> np.ndarray:
         if self.motion_plan is not None and self.controller is None:
             return self._act_footprint(obs) if self.motion_plan.motions else self.action(0.0, 0.0)
         if self.controller is None:
             return self.action(0.0, 0.0)
         scan = Scan.of(obs, self.cfg)
-        sensed = scan.to_world(scan.points)
-        if len(sensed):  # what the map explains is the map check's
-            sensed = sensed[~explained(self.mapped, sensed, self.cfg.planned.map_explains)]
-        self.sensed = sensed
+        self.sensed = self._unexplained(scan)
         cmd = self.controller.step(scan.pose, self.cfg.body.dt)
         self.blocked_for = self.blocked_for + self.cfg.body.dt if cmd.blocked else 0.0
         if self.blocked_for >= self.cfg.planned.blocked_s - 1e-9:

@@ -247,7 +247,9 @@ def test_the_guard_keeps_more_room_where_its_rays_are_sparse():
 def test_a_footprint_robot_on_its_circumscribed_discs_path_is_tracked_by_the_pursuit():
     """Where the circumscribed disc finds the way (it holds the footprint at any heading), the planned agent
     tracks that path with the regulated pursuit, not as the many short rotations and drives its arcs would
-    be: the Husky on a mazes scene (the held-out draw 4242) reaches its goal in under 30 s."""
+    be: the Husky on a mazes scene (the held-out draw 4242) reaches its goal in under 30 s (its 30 m lidar's
+    neighbouring rays meet walls metres apart: the line joining two mapped walls' returns is no obstacle the
+    map lacks, and it stopped the pursuit as ``blocked``)."""
     scene = generate_scene("mazes", 4242, 1)
     fields = with_robot(scene, "husky", "test")
     result = run_episode(EpisodeConfig(**fields, agent="planned", backend="kinematic", max_steps=1500))
