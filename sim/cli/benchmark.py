@@ -68,7 +68,8 @@ def add(sub) -> None:
     m.add_argument(
         "--resume",
         action="store_true",
-        help="keep the runs already in --out's episodes.csv (same benchmark) and run the rest",
+        help="keep the runs already in --out's episodes.csv (same benchmark) and run the rest "
+        "(default: start afresh)",
     )
     m.add_argument("--out", type=Path, default=Path("barn-out"), help="output folder (default: %(default)s)")
 
