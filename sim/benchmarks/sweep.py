@@ -29,6 +29,7 @@ from sim.env.nav import Rules
 from sim.episode.config import EpisodeConfig, with_robot
 from sim.episode.loop import EpisodeResult, run_episode
 from sim.experiments.engines import Failure, csv_line
+from sim.experiments.rows import parse_row
 from sim.experiments.runner import Log, run_logged, write_state
 from sim.output.files import OutputSet, output_path, prepare_dir
 from sim.output.provenance import identity
@@ -199,21 +200,6 @@ def error_row(job: BarnJob, error: str) -> dict:
     }
 
 
-def parse_row(values: dict[str, str]) -> dict:
-    """A row of episodes.csv with its types (empty cells None)."""
-    row: dict = {}
-    for f, v in values.items():
-        if f in TEXT_FIELDS:
-            row[f] = v
-        elif v == "":
-            row[f] = None
-        elif f in INT_FIELDS:
-            row[f] = int(v)
-        else:
-            row[f] = float(v)
-    return row
-
-
 @dataclass(frozen=True, slots=True)
 class World:
     """A world ready to run: its index, its scene, its optimal time [s] and its openness [m]
@@ -354,7 +340,7 @@ def benchmark(options: BarnOptions) -> BarnResult:
         stale=[output_path(out, *f) for f in OUTPUTS],
     )
     text = ran.text()
-    rows = [parse_row(r) for r in csv.DictReader(text.splitlines())]
+    rows = [parse_row(r, INT_FIELDS, TEXT_FIELDS) for r in csv.DictReader(text.splitlines())]
     table = barn_table(rows, options)
     with OutputSet(out) as files:
         files.temp(log.path).write_text(text, newline="")

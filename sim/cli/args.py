@@ -212,6 +212,31 @@ def robot_profile(text: str) -> str:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def add_engine(parser: argparse.ArgumentParser, done: str = "episodes", sweep: str = "sweep") -> None:
+    """``--workers``, ``--cluster`` and ``--resume``: the engine a sweep runs on and whether it goes on from
+    the ``done`` its ``episodes.csv`` holds (``compare``, ``benchmark``)."""
+    parser.add_argument(
+        "--workers",
+        type=int_in(1, MAX_LOCAL_WORKERS),
+        default=1,
+        help="worker processes of the crash-safe pool on this machine (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--cluster",
+        type=cluster_address,
+        default=None,
+        help='run on Dask (pip install ".[cluster]" in qfree\'s folder; every worker must run the same '
+        "qfree: README, Sweeps): local:K starts K workers here, tcp://HOST:8786 uses a running scheduler "
+        "(--workers is then unused; default: the pool of --workers)",
+    )
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help=f"keep the {done} already in --out's episodes.csv (same {sweep}) and run the rest "
+        "(default: start afresh)",
+    )
+
+
 def add_robot(parser: argparse.ArgumentParser) -> None:
     """``--robot``: the robot's profile (``run``, ``plan``, ``compare``, ``check``, ``architectures``)."""
     parser.add_argument("--robot", type=robot_profile, default="disc", help=ROBOT_HELP)

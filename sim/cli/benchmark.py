@@ -7,8 +7,8 @@ import sys
 from pathlib import Path
 
 from sim.agents import AGENTS, REGISTRY
-from sim.cli.args import SEED, Parser, cluster_address, int_in, robot_profile
-from sim.constants import BACKEND_NAMES, MAX_LOCAL_WORKERS
+from sim.cli.args import SEED, Parser, add_engine, int_in, robot_profile
+from sim.constants import BACKEND_NAMES
 
 MAX_RUNS = 100
 """``--runs`` at most (the challenge runs each world 10 times)."""
@@ -53,24 +53,7 @@ def add(sub) -> None:
     m.add_argument(
         "--no-camera", action="store_true", help="skip the camera proof (default: run it on every run)"
     )
-    m.add_argument(
-        "--workers",
-        type=int_in(1, MAX_LOCAL_WORKERS),
-        default=1,
-        help="worker processes of the crash-safe pool on this machine (default: %(default)s)",
-    )
-    m.add_argument(
-        "--cluster",
-        type=cluster_address,
-        default=None,
-        help="run on Dask: local:K or tcp://HOST:8786, as qfree compare (default: the pool of --workers)",
-    )
-    m.add_argument(
-        "--resume",
-        action="store_true",
-        help="keep the runs already in --out's episodes.csv (same benchmark) and run the rest "
-        "(default: start afresh)",
-    )
+    add_engine(m, "runs", "benchmark")
     m.add_argument("--out", type=Path, default=Path("barn-out"), help="output folder (default: %(default)s)")
 
 

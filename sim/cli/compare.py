@@ -13,12 +13,11 @@ from sim.cli.args import (
     RATE_HELP,
     SEED,
     add_cspace,
+    add_engine,
     add_localize,
     add_robot,
-    cluster_address,
     divides_physics,
     int_at_least,
-    int_in,
     lidar_range,
     perturbations,
 )
@@ -28,7 +27,6 @@ from sim.constants import (
     LIDAR_RANGE,
     MAX_EPISODE_S,
     MAX_EPISODE_STEPS,
-    MAX_LOCAL_WORKERS,
 )
 
 
@@ -52,26 +50,7 @@ def add(sub) -> None:
         help="scenes drawn from --family (default: %(default)s)",
     )
     m.add_argument("--seed", type=SEED, default=0, help="the first scene's seed (default: %(default)s)")
-    m.add_argument(
-        "--workers",
-        type=int_in(1, MAX_LOCAL_WORKERS),
-        default=1,
-        help="worker processes of the crash-safe pool on this machine (default: %(default)s)",
-    )
-    m.add_argument(
-        "--cluster",
-        type=cluster_address,
-        default=None,
-        help='run on Dask (pip install ".[cluster]" in qfree\'s folder; every worker must run the same '
-        "qfree: README, Sweeps): local:K starts K workers here, tcp://HOST:8786 uses a running scheduler "
-        "(--workers is then unused; default: the pool of --workers)",
-    )
-    m.add_argument(
-        "--resume",
-        action="store_true",
-        help="keep the episodes already in --out's episodes.csv (same sweep) and run the rest "
-        "(default: start afresh)",
-    )
+    add_engine(m)
     m.add_argument(
         "--out", type=Path, default=Path("compare-out"), help="output folder (default: %(default)s)"
     )

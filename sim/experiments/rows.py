@@ -286,12 +286,15 @@ def error_row(job: Job, error: str) -> dict:
     }
 
 
-def parse_row(values: dict[str, str], ints: frozenset[str] = INT_FIELDS) -> dict:
+def parse_row(
+    values: dict[str, str], ints: frozenset[str] = INT_FIELDS, texts: frozenset[str] = TEXT_FIELDS
+) -> dict:
     """A row read back from episodes.csv with its types: what :func:`row_of` made (empty cells are None;
-    ``ints``: the whole-number columns)."""
+    ``ints``: the whole-number columns, ``texts`` the text ones; any other is a number, or a truth value
+    in :data:`BOOL_FIELDS`)."""
     row: dict = {}
     for f, v in values.items():
-        if f in TEXT_FIELDS:
+        if f in texts:
             row[f] = v
         elif v == "":
             row[f] = None
