@@ -81,13 +81,12 @@ OUTPUTS = (("barn", ".md"), ("barn", ".png"), ("report", ".html"))
 
 @dataclass(frozen=True, slots=True)
 class BarnJob:
-    """One run: the episode, its world and run, the world's optimal time, where its video goes."""
+    """One run: the episode, its world and run, and the world's optimal time."""
 
     config: EpisodeConfig
     world: int
     run: int
     optimal_time: float
-    video: Path | None = None
 
     def key(self) -> tuple[str, ...]:
         """The run's key as its CSV cells read (:data:`KEY_FIELDS`)."""
@@ -109,7 +108,6 @@ def barn_job(
     robot: str = "jackal",
     backend: str = "pybullet",
     camera: bool = True,
-    video: Path | None = None,
     control_hz: int = CONTROL_HZ,
 ) -> BarnJob:
     """The job of one run of ``agent`` on a BARN world's scene under :data:`RULES`."""
@@ -124,14 +122,13 @@ def barn_job(
         max_steps=round((barn.TIME_LIMIT + GRACE) * control_hz),
         geometry=True,
         camera=camera and backend == "pybullet",
-        video=video is not None,
         noise=Noise(lidar_sigma=sigma),
         arrival="truth",
         rules=RULES,
         optimum=False,  # OT is the reference path's
         by="qfree benchmark barn",
     )
-    return BarnJob(config, world, run, optimal, video)
+    return BarnJob(config, world, run, optimal)
 
 
 def status_of(outcome: Outcome) -> str:
@@ -150,16 +147,10 @@ def row_of(job: BarnJob, r: EpisodeResult) -> dict:
     actual = None if started is None else round(r.sim_time - started, 6)
     success = r.outcome == Outcome.SUCCESS
     ot = job.optimal_time
-    return {
-        "world": job.world,
-        "run": job.run,
-        "seed": job.config.seed,
-        "agent": job.config.agent,
-        "robot": job.config.robot,
+    return _named(job) | {
         "status": status_of(r.outcome),
         "outcome": r.outcome,
         "actual_time": actual,
-        "optimal_time": round(ot, 6),
         "score": round(barn.score(success, actual or 0.0, ot), 6),
         "score_4ot": round(barn.score(success, actual or 0.0, ot, floor=barn.OLD_FLOOR), 6),
         "clock_start": None if started is None else round(started, 6),
@@ -173,31 +164,21 @@ def row_of(job: BarnJob, r: EpisodeResult) -> dict:
     }
 
 
-def run_barn_job(job: BarnJob) -> tuple[dict, bytes | None, dict]:
-    """The worker's part of one run: its row, its MP4's bytes when the job asks for one, and which qfree
-    ran it."""
-    import tempfile
+def _named(job: BarnJob) -> dict:
+    """The cells that name a run and its world's optimal time."""
+    c = job.config
+    named = {"world": job.world, "run": job.run, "seed": c.seed, "agent": c.agent, "robot": c.robot}
+    return named | {"optimal_time": round(job.optimal_time, 6)}
 
-    if job.video is None:
-        return row_of(job, run_episode(job.config)), None, identity()
-    with tempfile.TemporaryDirectory(prefix="qfree-video-") as folder:
-        local = Path(folder) / "run.mp4"
-        row = row_of(job, run_episode(job.config, local))
-        return row, local.read_bytes() if local.exists() else None, identity()
+
+def run_barn_job(job: BarnJob) -> tuple[dict, None, dict]:
+    """The worker's part of one run: its row, no video, and which qfree ran it."""
+    return row_of(job, run_episode(job.config)), None, identity()
 
 
 def error_row(job: BarnJob, error: str) -> dict:
-    return {
-        "world": job.world,
-        "run": job.run,
-        "seed": job.config.seed,
-        "agent": job.config.agent,
-        "robot": job.config.robot,
-        "status": "error",
-        "outcome": Outcome.ERROR,
-        "optimal_time": round(job.optimal_time, 6),
-        "error": error,
-    }
+    """The row of a run that gave no result: its names, outcome ``error`` and the reason."""
+    return _named(job) | {"status": "error", "outcome": Outcome.ERROR, "error": error}
 
 
 @dataclass(frozen=True, slots=True)
