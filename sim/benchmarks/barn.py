@@ -17,7 +17,6 @@
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -200,8 +199,3 @@ def check_path(world: BarnWorld, scene, cells: np.ndarray) -> None:
                 f"the reference path runs through {printable(o.name, 60)} at ({x:.3f}, {y:.3f}) of "
                 f"{world.world.name}: not this world's path",
             )
-
-
-def straight_line_time() -> float:
-    """The optimal time of a straight start-to-goal path [s] (a lower bound on any world's)."""
-    return math.dist(START[:2], GOAL) / TOP_SPEED
