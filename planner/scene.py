@@ -72,7 +72,11 @@ EXPECTS = ("pass", "no_path")
 """What a scene may expect of a run (its ``expect`` field; ``pass`` when it has none)."""
 _REQUIRED = ("format", "name", "bounds", "start", "goal", "obstacles")
 _OBSTACLE_FIELDS = {"name", "vertices", "height", "in_map", "in_world", "motion"}
-_MOTION_FIELDS = {"waypoints", "speed"}
+_MOTION_FIELDS = {"waypoints", "speed", "times"}
+MAX_MOTION_PERIOD = 3600.0
+"""The longest a keyframed motion may take before it starts again [s]."""
+MOTION_SLACK = 1e-3
+"""How much farther than :data:`MAX_MOTION_SPEED` allows a keyframed stretch may go (rounding) [m]."""
 MAX_MOTION_WAYPOINTS = 100
 """Most waypoints of one moving obstacle's motion [-]."""
 MAX_MOTION_SPEED = 2.0
@@ -90,13 +94,19 @@ Point = tuple[float, float]
 
 @dataclass(frozen=True, slots=True)
 class Motion:
-    """An obstacle that moves back and forth along ``waypoints`` at ``speed``: at time t it is its polygon
-    translated by p(t) - waypoints[0], where p(t) runs from the first waypoint to the last and back."""
+    """How an obstacle moves: at time t it is its polygon translated by p(t) - waypoints[0].
+
+    Without ``times``, p(t) runs along ``waypoints`` from the first to the last and back, at ``speed``. With
+    ``times`` (a keyframe's time for each waypoint, as a looped Gazebo pose animation has them), p(t) is the
+    waypoints interpolated linearly in time, and after the last keyframe the motion starts again from the
+    first; two equal times are a jump (the obstacle is moved, as a looped animation moves it back)."""
 
     waypoints: tuple[Point, ...]
     """At least two; the first is where the polygon is as given [m]."""
     speed: float
-    """[m/s]"""
+    """[m/s] (0 for a motion with ``times``)"""
+    times: tuple[float, ...] | None = None
+    """Each waypoint's keyframe time, from 0, never decreasing [s]; None: back and forth at ``speed``."""
 
     @property
     def length(self) -> float:
@@ -110,13 +120,22 @@ class Motion:
         Examples:
             >>> Motion(((0.0, 0.0), (2.0, 0.0)), 1.0).offset([0.5, 2.0, 3.5]).tolist()
             [[0.5, 0.0], [2.0, 0.0], [0.5, 0.0]]
+            >>> Motion(((0.0, 0.0), (2.0, 0.0)), 0.0, (0.0, 4.0)).offset([1.0, 5.0]).tolist()
+            [[0.5, 0.0], [0.5, 0.0]]
         """
         if np.ndim(t) == 0:
             return np.array(self.at(float(t)))
-        w, seg, cum, total = _track(self.waypoints)
-        w = np.asarray(w)
-        seg, cum = np.asarray(seg), np.asarray(cum)
+        w = np.asarray(self.waypoints, float)
         ts = np.asarray(t, float)
+        if self.times is not None:
+            keys = np.asarray(self.times, float)
+            s = np.mod(ts, keys[-1])
+            k = np.clip(np.searchsorted(keys, s, side="right") - 1, 0, len(keys) - 2)
+            span = keys[k + 1] - keys[k]
+            frac = (s - keys[k]) / np.where(span > 0, span, 1.0)
+            return w[k] + frac[:, None] * (w[k + 1] - w[k]) - w[0]
+        _, seg, cum, total = _track(self.waypoints)
+        seg, cum = np.asarray(seg), np.asarray(cum)
         s = np.mod(ts * self.speed, 2 * total)
         s = np.where(s > total, 2 * total - s, s)
         k = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(seg) - 1)
@@ -131,16 +150,26 @@ class Motion:
             >>> Motion(((0.0, 0.0), (2.0, 0.0)), 1.0).at(3.5)
             (0.5, 0.0)
         """
-        w, seg, cum, total = _track(self.waypoints)
-        s = (t * self.speed) % (2 * total)
-        if s > total:
-            s = 2 * total - s
-        k = min(max(bisect.bisect_right(cum, s) - 1, 0), len(seg) - 1)
-        frac = (s - cum[k]) / (seg[k] if seg[k] > 0 else 1.0)
+        w = self.waypoints
+        if self.times is not None:
+            keys = self.times
+            s = t % keys[-1]
+            k = min(max(bisect.bisect_right(keys, s) - 1, 0), len(keys) - 2)
+            span = keys[k + 1] - keys[k]
+            frac = (s - keys[k]) / (span if span > 0 else 1.0)
+        else:
+            w, seg, cum, total = _track(self.waypoints)
+            s = (t * self.speed) % (2 * total)
+            if s > total:
+                s = 2 * total - s
+            k = min(max(bisect.bisect_right(cum, s) - 1, 0), len(seg) - 1)
+            frac = (s - cum[k]) / (seg[k] if seg[k] > 0 else 1.0)
         (x0, y0), (xa, ya), (xb, yb) = w[0], w[k], w[k + 1]
         return xa + frac * (xb - xa) - x0, ya + frac * (yb - ya) - y0
 
     def to_dict(self) -> dict[str, Any]:
+        if self.times is not None:
+            return {"waypoints": [list(p) for p in self.waypoints], "times": list(self.times)}
         return {"waypoints": [list(p) for p in self.waypoints], "speed": self.speed}
 
 
@@ -799,12 +828,19 @@ def _parse_motion(source: str, where: str, raw: Any, poly: Polygon, bounds, eps:
     if not isinstance(raw, dict):
         raise SceneError(source, where, f"expected an object, got {_kind(raw)}")
     _check_fields(source, where, raw, _MOTION_FIELDS)
-    for key in ("waypoints", "speed"):
+    timed = "times" in raw
+    if timed and "speed" in raw:
+        raise SceneError(
+            source, f"{where}.speed", "give speed (back and forth) or times (keyframes), not both"
+        )
+    for key in ("waypoints", "times" if timed else "speed"):
         if key not in raw:
             raise SceneError(source, f"{where}.{key}", "missing required field")
-    speed = _number(source, f"{where}.speed", raw["speed"], positive=True)
-    if speed > MAX_MOTION_SPEED:
-        raise SceneError(source, f"{where}.speed", f"at most {MAX_MOTION_SPEED:g} m/s, got {speed:g}")
+    speed = 0.0
+    if not timed:
+        speed = _number(source, f"{where}.speed", raw["speed"], positive=True)
+        if speed > MAX_MOTION_SPEED:
+            raise SceneError(source, f"{where}.speed", f"at most {MAX_MOTION_SPEED:g} m/s, got {speed:g}")
     pts = raw["waypoints"]
     if not isinstance(pts, list):
         raise SceneError(source, f"{where}.waypoints", f"expected a list of [x, y], got {_kind(pts)}")
@@ -823,7 +859,40 @@ def _parse_motion(source: str, where: str, raw: Any, poly: Polygon, bounds, eps:
             raise SceneError(
                 source, f"{where}.waypoints[{k}]", f"moves the obstacle outside bounds at ({x:g}, {y:g})"
             )
-    motion = Motion(tuple((float(x), float(y)) for x, y in waypoints), speed)
+    times = _motion_times(source, f"{where}.times", raw["times"], waypoints) if timed else None
+    motion = Motion(tuple((float(x), float(y)) for x, y in waypoints), speed, times)
     if motion.length <= eps:
         raise SceneError(source, f"{where}.waypoints", "the waypoints do not go anywhere (zero length)")
     return motion
+
+
+def _motion_times(source: str, where: str, raw: Any, waypoints) -> tuple[float, ...]:
+    """A keyframed motion's times: one a waypoint, the first 0, never decreasing, the last positive and at
+    most :data:`MAX_MOTION_PERIOD`; no stretch between two keyframes faster than :data:`MAX_MOTION_SPEED`
+    by more than :data:`MOTION_SLACK` (two equal times, a jump, excepted)."""
+    if not isinstance(raw, list):
+        raise SceneError(source, where, f"expected a list of times [s], got {_kind(raw)}")
+    if len(raw) != len(waypoints):
+        raise SceneError(source, where, f"needs one time a waypoint ({len(waypoints)}), got {len(raw)}")
+    times = tuple(_number(source, f"{where}[{k}]", v) for k, v in enumerate(raw))
+    if times[0] != 0:
+        raise SceneError(source, f"{where}[0]", f"the first keyframe is at 0 s, got {times[0]:g}")
+    if not 0 < times[-1] <= MAX_MOTION_PERIOD:
+        raise SceneError(
+            source,
+            f"{where}[{len(times) - 1}]",
+            f"the last keyframe is after 0 s and at most {MAX_MOTION_PERIOD:g} s, got {times[-1]:g}",
+        )
+    for k in range(1, len(times)):
+        span = times[k] - times[k - 1]
+        if span < 0:
+            raise SceneError(source, f"{where}[{k}]", f"earlier than the keyframe before ({times[k]:g} s)")
+        step = math.dist(waypoints[k], waypoints[k - 1])
+        if span > 0 and step > MAX_MOTION_SPEED * span + MOTION_SLACK:
+            raise SceneError(
+                source,
+                f"{where}[{k}]",
+                f"the obstacle would go {step / span:.3g} m/s to this keyframe "
+                f"(at most {MAX_MOTION_SPEED:g})",
+            )
+    return tuple(float(t) for t in times)

@@ -1,6 +1,7 @@
-"""``qfree benchmark barn``: the BARN Challenge's protocol (:mod:`sim.benchmarks.barn`) on a user's copy of
-its worlds, every run through the one episode loop and its proofs, on the crash-safe, resumable engines of
-``qfree compare`` (:func:`sim.experiments.runner.run_logged`).
+"""``qfree benchmark barn`` and ``qfree benchmark dynabarn``: the BARN Challenge's protocol
+(:mod:`sim.benchmarks.barn`) on a user's copy of its worlds, or on worlds of DynaBARN's distribution
+(:mod:`sim.benchmarks.dynabarn`), every run through the one episode loop and its proofs, on the crash-safe,
+resumable engines of ``qfree compare`` (:func:`sim.experiments.runner.run_logged`).
 
 A run is an episode of one agent on one world under the challenge's rules (:data:`RULES`: success within 1 m
 of the goal, the first contact a collision, 100 s from when the robot has moved 0.1 m), driving the
@@ -9,8 +10,10 @@ of the goal, the first contact a collision, 100 s from when the robot has moved 
 challenge's word: ``succeeded``, ``collided`` or ``timeout``; an agent that gives up (qfree's ``outcome``
 says how: ``no_path``, ``declared_unreachable``, ``loop``) counts as a timeout, as it would stand in Gazebo
 until the clock ran out. Its score is :func:`sim.benchmarks.barn.score` with the reference path's optimal
-time; the benchmark's is the mean over worlds of each world's mean over its runs, as the challenge's
-``report_test.py`` computes it.
+time (DynaBARN's: 10 s, :data:`sim.benchmarks.dynabarn.OPTIMAL_TIME`); the benchmark's is the mean over
+worlds of each world's mean over its runs, as the challenge's ``report_test.py`` computes it. A DynaBARN
+run's obstacles start where their animations are at the run's own start time
+(:func:`sim.benchmarks.dynabarn.run_start_time`).
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ from sim.output.provenance import identity
 from sim.world.noise import Noise
 from sim.world.spec import robot_spec
 
-from . import barn
+from . import barn, dynabarn
 
 RULES = Rules(
     goal_tolerance=barn.SUCCESS_RADIUS, contact_ends=True, clock_from=barn.MOVED, time_limit=barn.TIME_LIMIT
@@ -75,8 +78,13 @@ KEY_FIELDS = ("world", "run", "agent")
 INT_FIELDS = frozenset({"world", "run", "seed", "contacts", "contact_steps", "overlap_pixels"})
 TEXT_FIELDS = frozenset({"agent", "robot", "status", "outcome", "checks_run", "error"})
 STATUSES = ("succeeded", "collided", "timeout")
-OUTPUTS = (("barn", ".md"), ("barn", ".png"), ("report", ".html"))
-"""What a finished benchmark writes beside ``episodes.csv`` and ``sweep.json``."""
+BENCHMARKS = ("barn", "dynabarn")
+
+
+def outputs(kind: str) -> tuple[tuple[str, str], ...]:
+    """What a finished benchmark writes beside ``episodes.csv`` and ``sweep.json``: ``<kind>.md`` and
+    ``<kind>.png``."""
+    return ((kind, ".md"), (kind, ".png"))
 
 
 @dataclass(frozen=True, slots=True)
@@ -109,9 +117,10 @@ def barn_job(
     backend: str = "pybullet",
     camera: bool = True,
     control_hz: int = CONTROL_HZ,
+    by: str = "qfree benchmark barn",
 ) -> BarnJob:
-    """The job of one run of ``agent`` on a BARN world's scene under :data:`RULES`."""
-    fields = with_robot(scene, robot, "qfree benchmark barn")
+    """The job of one run of ``agent`` on a BARN or DynaBARN world's scene under :data:`RULES`."""
+    fields = with_robot(scene, robot, by)
     sigma = robot_spec(fields["robot"]).lidar.sigma if fields["robot"] != "disc" else 0.0
     config = EpisodeConfig(
         **fields,
@@ -125,8 +134,8 @@ def barn_job(
         noise=Noise(lidar_sigma=sigma),
         arrival="truth",
         rules=RULES,
-        optimum=False,  # OT is the reference path's
-        by="qfree benchmark barn",
+        optimum=False,  # OT is the benchmark's
+        by=by,
     )
     return BarnJob(config, world, run, optimal)
 
@@ -183,18 +192,19 @@ def error_row(job: BarnJob, error: str) -> dict:
 
 @dataclass(frozen=True, slots=True)
 class World:
-    """A world ready to run: its index, its scene, its optimal time [s] and its openness [m]
-    (:func:`sim.benchmarks.table.openness`)."""
+    """A world ready to run: its index, its scene, its optimal time [s] and its difficulty: a BARN world's
+    openness [m] (:func:`sim.benchmarks.table.openness`), a DynaBARN world's count of moving obstacles."""
 
     index: int
     scene: Scene
     optimal_time: float
-    openness: float
+    difficulty: float
 
 
 @dataclass(frozen=True, slots=True)
 class BarnOptions:
-    """What ``qfree benchmark barn`` runs: ``runs`` runs of every agent on every world."""
+    """What ``qfree benchmark barn`` or ``dynabarn`` (``benchmark``) runs: ``runs`` runs of every agent on
+    every world."""
 
     worlds: tuple[World, ...]
     agents: tuple[str, ...] = ("hybrid",)
@@ -208,18 +218,25 @@ class BarnOptions:
     workers: int = 1
     cluster: str | None = None
     resume: bool = False
+    benchmark: str = "barn"
+
+    @property
+    def command(self) -> str:
+        return f"qfree benchmark {self.benchmark}"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "out", Path(self.out))
+        if self.benchmark not in BENCHMARKS:
+            raise UsageError(f"qfree benchmark: {self.benchmark!r} is not one of {', '.join(BENCHMARKS)}")
         if not self.agents:
-            raise UsageError("qfree benchmark barn: --agents: name at least one agent")
+            raise UsageError(f"{self.command}: --agents: name at least one agent")
         for a in self.agents:
             if self.agents.count(a) > 1:
-                raise UsageError(f"qfree benchmark barn: --agents: {a} is named twice")
+                raise UsageError(f"{self.command}: --agents: {a} is named twice")
 
     def manifest(self) -> dict:
         return {
-            "benchmark": "barn",
+            "benchmark": self.benchmark,
             "worlds": [[w.index, scene_digest(w.scene), round(w.optimal_time, 6)] for w in self.worlds],
             "agents": list(self.agents),
             "runs": self.runs,
@@ -251,6 +268,39 @@ def load_worlds(root: Path, which: str) -> tuple[World, ...]:
     return tuple(worlds)
 
 
+def dynabarn_worlds(which: str, seed: int) -> tuple[World, ...]:
+    """The chosen worlds of DynaBARN's distribution (``all``, or indices 0 to 59 like ``0,20-24``), drawn
+    from ``seed``; each :class:`World` holds the world with its obstacles where they are at animation time
+    0 (a run starts them at its own time)."""
+    try:
+        chosen = _indices(which, dynabarn.WORLDS)
+    except ValueError as exc:
+        raise UsageError(f"qfree benchmark dynabarn: {exc}") from None
+    worlds = []
+    for n in chosen:
+        scene = dynabarn.dynabarn_scene(n, seed)
+        movers = sum(o.motion is not None for o in scene.obstacles)
+        worlds.append(World(n, scene, dynabarn.OPTIMAL_TIME, float(movers)))
+    return tuple(worlds)
+
+
+def _indices(text: str, count: int) -> tuple[int, ...]:
+    """``--worlds``: ``all`` or indices below ``count`` (``0,6,10-20``)."""
+    if text == "all":
+        return tuple(range(count))
+    wanted: list[int] = []
+    for part in text.split(","):
+        lo, sep, hi = part.strip().partition("-")
+        if not lo.isdigit() or (sep and not hi.isdigit()):
+            raise ValueError(f"--worlds: all, or indices like 0,6,10-20, got {text!r}")
+        wanted += range(int(lo), int(hi) + 1) if sep else [int(lo)]
+    out = tuple(dict.fromkeys(wanted))
+    bad = [n for n in out if n >= count]
+    if bad or not out:
+        raise ValueError(f"--worlds: indices 0 to {count - 1}, got {text!r}")
+    return out
+
+
 @dataclass(frozen=True)
 class BarnResult:
     rows: tuple[dict, ...]
@@ -270,29 +320,42 @@ class BarnResult:
         return EXIT_SWEEP_ERRORS if self.errors else EXIT_OK
 
 
+def run_scene(options: BarnOptions, world: World, run: int) -> Scene:
+    """A run's scene: the world's (BARN), or the world with its obstacles started at the run's time in their
+    animations (DynaBARN)."""
+    if options.benchmark == "barn":
+        return world.scene
+    t0 = dynabarn.run_start_time(options.seed, world.index, run)
+    return dynabarn.dynabarn_scene(world.index, options.seed, t0)
+
+
 def jobs_of(options: BarnOptions) -> list[BarnJob]:
     """World by world, run by run, agent by agent."""
-    return [
-        barn_job(
-            w.scene,
-            w.index,
-            run,
-            agent,
-            w.optimal_time,
-            options.seed,
-            options.robot,
-            options.backend,
-            options.camera,
-        )
-        for w in options.worlds
-        for run in range(options.runs)
-        for agent in options.agents
-    ]
+    jobs = []
+    for w in options.worlds:
+        for run in range(options.runs):
+            scene = run_scene(options, w, run)
+            jobs += [
+                barn_job(
+                    scene,
+                    w.index,
+                    run,
+                    agent,
+                    w.optimal_time,
+                    options.seed,
+                    options.robot,
+                    options.backend,
+                    options.camera,
+                    by=options.command,
+                )
+                for agent in options.agents
+            ]
+    return jobs
 
 
 def benchmark(options: BarnOptions) -> BarnResult:
     """Run the benchmark: a row appended to ``episodes.csv`` as each run ends; at the end the log in canonical
-    order, ``barn.md``, ``barn.png`` and ``sweep.json``, renamed into place together."""
+    order, ``<benchmark>.md``, ``<benchmark>.png`` and ``sweep.json``, renamed into place together."""
     from sim.benchmarks.table import barn_table, figure  # matplotlib, when the tables are drawn
 
     out = prepare_dir(options.out)
@@ -316,18 +379,19 @@ def benchmark(options: BarnOptions) -> BarnResult:
         record,
         workers=options.workers,
         cluster=options.cluster,
-        command="qfree benchmark barn",
+        command=options.command,
         resume=options.resume,
-        stale=[output_path(out, *f) for f in OUTPUTS],
+        stale=[output_path(out, *f) for f in outputs(options.benchmark)],
     )
     text = ran.text()
     rows = [parse_row(r, INT_FIELDS, TEXT_FIELDS) for r in csv.DictReader(text.splitlines())]
     table = barn_table(rows, options)
     with OutputSet(out) as files:
         files.temp(log.path).write_text(text, newline="")
-        openness = {w.index: w.openness for w in options.worlds}
-        figure(rows, openness, files.temp(output_path(out, "barn", ".png")))
-        files.temp(output_path(out, "barn", ".md")).write_text(table)
+        difficulty = {w.index: w.difficulty for w in options.worlds}
+        kind = options.benchmark
+        figure(rows, difficulty, files.temp(output_path(out, kind, ".png")), kind)
+        files.temp(output_path(out, kind, ".md")).write_text(table)
         write_state(files, out, manifest, complete=True)
         files.commit()
     return BarnResult(tuple(rows), table, ran.ran, ran.kept, repr(ran.engine), ran.wall_s, manifest)

@@ -1,6 +1,7 @@
-"""``barn.md`` and ``barn.png``: each agent's rates, time and score over worlds, as the challenge's
-``report_test.py`` computes them, beside the published rows; the score of each world against how open its
-reference path is.
+"""``barn.md`` and ``barn.png`` (``dynabarn.md``, ``dynabarn.png``): each agent's rates, time and score over
+worlds, as the challenge's ``report_test.py`` computes them, beside the published rows; the score of each
+world against its difficulty (how open a BARN world's reference path is; a DynaBARN world's count of moving
+obstacles).
 
 Every rate and score is a mean over worlds of each world's mean over its runs; the mean time is the mean over
 worlds (those with a success) of each world's mean time of its successful runs, as ``report_test.py`` has it.
@@ -18,7 +19,7 @@ from planner.scene import Scene
 from sim.agents.base import agent_rank
 from sim.constants import Outcome
 
-from . import barn
+from . import barn, dynabarn
 from .sweep import STATUSES, interval, world_means
 
 PUBLISHED = (
@@ -81,22 +82,39 @@ def _f(x, fmt: str) -> str:
 
 
 def barn_table(rows, options) -> str:
-    """``barn.md``'s text."""
+    """``barn.md``'s (``dynabarn.md``'s) text."""
     agents = sorted({r["agent"] for r in rows}, key=agent_rank)
     worlds = sorted({r["world"] for r in rows})
-    local = tuple(worlds) == barn.LOCAL_TEST
-    lines = [
-        "# qfree benchmark barn",
-        "",
-        f"{len(worlds)} BARN world{'s' if len(worlds) != 1 else ''}"
-        + (" (the challenge's local test: every sixth)" if local else "")
-        + f", {options.runs} run{'s' if options.runs != 1 else ''} each, robot {options.robot}, "
-        f"{options.backend}, seed {options.seed}. The rules of the challenge's run.py: success within "
-        f"{barn.SUCCESS_RADIUS:g} m of the goal, the first contact a collision, {barn.TIME_LIMIT:g} s from "
-        f"when the robot has moved {barn.MOVED:g} m. Score: 1[success] OT / clip(AT, 2 OT, 8 OT) (since "
-        "February 2024; the 4 OT column is the metric before, clip(AT, 4 OT, 8 OT), whose successes score "
-        "at most 0.25), OT the reference "
-        f"path over {barn.TOP_SPEED:g} m/s; each a mean over worlds of the world's mean over its runs.",
+    runs = f"{options.runs} run{'s' if options.runs != 1 else ''} each"
+    rules = (
+        f"The rules of the challenge's run.py: success within {barn.SUCCESS_RADIUS:g} m of the goal, the "
+        f"first contact a collision, {barn.TIME_LIMIT:g} s from when the robot has moved {barn.MOVED:g} m."
+    )
+    if options.benchmark == "dynabarn":
+        lines = [
+            "# qfree benchmark dynabarn",
+            "",
+            f"{len(worlds)} world{'s' if len(worlds) != 1 else ''} drawn from DynaBARN's distribution by its "
+            f"generator's method (seed {options.seed}; not the challenge's 60 official worlds, whose "
+            f"trajectories are compiled plugins), {runs}, robot {options.robot}, {options.backend}. {rules} "
+            f"Score: 1[success] OT / clip(AT, 2 OT, 8 OT) with OT = 20 m / 2 m/s = "
+            f"{dynabarn.OPTIMAL_TIME:g} s (the challenge's run.py computes DynaBARN's OT from a negative "
+            "length, so there every success scores 0.125); the 4 OT column clips AT to 4-8 OT; each a mean "
+            "over worlds of the world's mean over its runs.",
+        ]
+    else:
+        local = tuple(worlds) == barn.LOCAL_TEST
+        lines = [
+            "# qfree benchmark barn",
+            "",
+            f"{len(worlds)} BARN world{'s' if len(worlds) != 1 else ''}"
+            + (" (the challenge's local test: every sixth)" if local else "")
+            + f", {runs}, robot {options.robot}, {options.backend}, seed {options.seed}. {rules} Score: "
+            "1[success] OT / clip(AT, 2 OT, 8 OT) (since February 2024; the 4 OT column is the metric "
+            "before, clip(AT, 4 OT, 8 OT), whose successes score at most 0.25), OT the reference path over "
+            f"{barn.TOP_SPEED:g} m/s; each a mean over worlds of the world's mean over its runs.",
+        ]
+    lines += [
         "",
         "| agent | runs | success | collided | timeout | mean time [s] | score [95 % interval] | "
         "score (4 OT) | contact steps | least clearance [m] |",
@@ -112,18 +130,17 @@ def barn_table(rows, options) -> str:
             f"[{_f(s['score_lo'], '.4f')}, {_f(s['score_hi'], '.4f')}] | {_f(s['score_4ot'], '.4f')} | "
             f"{s['contact_steps']} | {_f(s['least_clearance'], '.3f')} |"
         )
-    lines += [
-        "",
-        "Published, on the local test in Gazebo (not run here; each row's source beside it):",
-        "",
-        "| who | success | collided | timeout | mean time [s] | score | source |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for who, source, f in PUBLISHED:
-        lines.append(
-            f"| {who} | {f['success']:.3f} | {f['collided']:.3f} | {f['timeout']:.3f} | {f['time']:.2f} | "
-            f"{f['score']:.4f} | {source} |"
-        )
+    if options.benchmark == "barn":
+        lines += [
+            "",
+            "Published, on the local test in Gazebo (not run here; each row's source beside it):",
+            "",
+            "| who | success | collided | timeout | mean time [s] | score | source |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for who, source, f in PUBLISHED:
+            cells = f"| {who} | {f['success']:.3f} | {f['collided']:.3f} | {f['timeout']:.3f} | "
+            lines.append(cells + f"{f['time']:.2f} | {f['score']:.4f} | {source} |")
     if errors:
         lines += ["", f"{errors} run{'s' if errors != 1 else ''} ended in an error: see episodes.csv."]
     return "\n".join(lines) + "\n"
@@ -139,8 +156,9 @@ def openness(scene: Scene, cells) -> float:
     return float(np.mean([bodies.distance(shapely.Point(p)) for p in points]))
 
 
-def figure(rows, open_m: dict[int, float], out: Path) -> None:
-    """``barn.png``: each agent's score by world, and against the world's openness (:func:`openness`)."""
+def figure(rows, difficulty: dict[int, float], out: Path, kind: str = "barn") -> None:
+    """``barn.png`` (``dynabarn.png``): each agent's score by world, and against the world's difficulty (a
+    BARN world's :func:`openness`, a DynaBARN world's count of moving obstacles)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -151,14 +169,18 @@ def figure(rows, open_m: dict[int, float], out: Path) -> None:
     for a in agents:
         scores = world_means(rows, a, "score")
         axes[0].plot(list(scores), list(scores.values()), "o", ms=3, label=a)
-        axes[1].plot([open_m[n] for n in scores], list(scores.values()), "o", ms=3, label=a)
-    axes[0].set_xlabel("BARN world")
+        axes[1].plot([difficulty[n] for n in scores], list(scores.values()), "o", ms=3, label=a)
+    axes[0].set_xlabel("BARN world" if kind == "barn" else "DynaBARN-distributed world")
     axes[0].set_ylabel("score (mean of the world's runs)")
     axes[0].set_ylim(-0.02, 0.52)
     axes[0].set_title("score by world")
-    axes[1].set_xlabel("mean distance of the reference path to the nearest cylinder [m]")
+    if kind == "barn":
+        axes[1].set_xlabel("mean distance of the reference path to the nearest cylinder [m]")
+        axes[1].set_title("score against the world's openness")
+    else:
+        axes[1].set_xlabel("moving obstacles in the world")
+        axes[1].set_title("score against the world's obstacle count")
     axes[1].set_ylim(-0.02, 0.52)
-    axes[1].set_title("score against the world's openness")
     for ax in axes:
         if agents:
             ax.legend(fontsize=8)

@@ -1,5 +1,5 @@
-"""``qfree benchmark barn``: the BARN Challenge's worlds, protocol and metric
-(:mod:`sim.benchmarks.sweep`)."""
+"""``qfree benchmark barn`` and ``qfree benchmark dynabarn``: the BARN Challenge's worlds, protocol and
+metric, and worlds of DynaBARN's distribution under the same rules (:mod:`sim.benchmarks.sweep`)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ MAX_RUNS = 100
 
 
 def add(sub) -> None:
-    b = sub.add_parser("benchmark", help="a public benchmark scored its way (BARN)")
+    b = sub.add_parser("benchmark", help="a public benchmark scored its way (BARN, DynaBARN)")
     b.set_defaults(handler=main)
     bsub = b.add_subparsers(dest="benchmark", required=True, parser_class=Parser)
     m = bsub.add_parser("barn", help="the BARN Challenge: its 300 worlds, the Jackal, its score")
@@ -24,7 +24,7 @@ def add(sub) -> None:
         type=Path,
         metavar="PATH",
         help="a clone of github.com/Daffan/the-barn-challenge, or a folder of world_N.world and "
-        "path_files/path_N.npy",
+        "path_files/path_N.npy (required)",
     )
     m.add_argument(
         "--worlds",
@@ -32,6 +32,19 @@ def add(sub) -> None:
         help="local (worlds 0, 6, ..., 294: the challenge's local test), all, or indices like 0,6,10-20 "
         "(default: %(default)s)",
     )
+    _common(m, "barn")
+    d = bsub.add_parser(
+        "dynabarn", help="worlds of DynaBARN's distribution (moving cylinders), the Jackal, BARN's rules"
+    )
+    d.add_argument(
+        "--worlds",
+        default="all",
+        help="all (60: 0-19 easy, 20-39 medium, 40-59 hard) or indices like 0,20-24 (default: %(default)s)",
+    )
+    _common(d, "dynabarn")
+
+
+def _common(m, kind: str) -> None:
     m.add_argument(
         "--runs", type=int_in(1, MAX_RUNS), default=10, help="runs of each world (default: %(default)s)"
     )
@@ -46,7 +59,8 @@ def add(sub) -> None:
         default="jackal",
         help="the robot: a profile or a URDF file (default: %(default)s, the challenge's)",
     )
-    m.add_argument("--seed", type=SEED, default=0, help="the runs' seeds start here (default: %(default)s)")
+    seeds = "the runs' seeds start here" + (", and it draws the worlds" if kind == "dynabarn" else "")
+    m.add_argument("--seed", type=SEED, default=0, help=f"{seeds} (default: %(default)s)")
     m.add_argument(
         "--backend", choices=BACKEND_NAMES, default="pybullet", help="the simulator (default: %(default)s)"
     )
@@ -54,21 +68,28 @@ def add(sub) -> None:
         "--no-camera", action="store_true", help="skip the camera proof (default: run it on every run)"
     )
     add_engine(m, "runs", "benchmark")
-    m.add_argument("--out", type=Path, default=Path("barn-out"), help="output folder (default: %(default)s)")
+    m.add_argument(
+        "--out", type=Path, default=Path(f"{kind}-out"), help="output folder (default: %(default)s)"
+    )
 
 
 def main(args) -> int:
     from planner.errors import UsageError
-    from sim.benchmarks.sweep import BarnOptions, benchmark, load_worlds
+    from sim.benchmarks.sweep import BarnOptions, benchmark, dynabarn_worlds, load_worlds
 
+    kind = args.benchmark
     agents = tuple(a for a in args.agents.split(",") if a)
     for a in agents:
         if a not in REGISTRY:
             raise UsageError(
-                f"qfree benchmark barn: --agents: unknown agent {a!r} (choose from {', '.join(REGISTRY)})"
+                f"qfree benchmark {kind}: --agents: unknown agent {a!r} (choose from {', '.join(REGISTRY)})"
             )
+    if kind == "barn":
+        worlds = load_worlds(args.path, args.worlds)
+    else:
+        worlds = dynabarn_worlds(args.worlds, args.seed)
     options = BarnOptions(
-        worlds=load_worlds(args.path, args.worlds),
+        worlds=worlds,
         agents=agents,
         runs=args.runs,
         seed=args.seed,
@@ -79,6 +100,7 @@ def main(args) -> int:
         workers=args.workers,
         cluster=args.cluster,
         resume=args.resume,
+        benchmark=kind,
     )
     result = benchmark(options)
     print(result.table)

@@ -33,6 +33,19 @@ def test_motion_goes_back_and_forth_at_its_speed():
     assert speeds.max() == pytest.approx(0.5, rel=1e-6)
 
 
+def test_a_keyframed_motion_goes_through_its_keyframes_in_time_and_starts_again():
+    m = Motion(((0.0, 0.0), (2.0, 0.0), (2.0, 1.0), (0.0, 0.0)), 0.0, (0.0, 2.0, 4.0, 4.0))
+    t = np.array([0.0, 1.0, 2.0, 3.0, 3.999, 4.0, 5.0, 9.0])  # 4 s a loop: the last keyframe is a jump home
+    expected = [[0, 0], [1, 0], [2, 0], [2, 0.5], [2, 0.9995], [0, 0], [1, 0], [1, 0]]
+    assert np.allclose(m.offset(t), expected)
+    assert [m.at(float(x)) for x in t] == [tuple(p) for p in m.offset(t).tolist()]  # one formula, same bits
+    d = {"waypoints": [[2, 1], [2, 3], [2, 2]], "times": [0, 2, 4]}
+    scene = parse_scene(_with_mover(d))
+    assert scene.obstacles[-1].motion.times == (0.0, 2.0, 4.0)
+    assert scene.obstacles[-1].polygon_at(5.0).bounds == pytest.approx((2.0, 2.0, 2.4, 2.4))
+    assert parse_scene(scene.to_dict()) == scene
+
+
 def test_a_moving_obstacle_is_never_in_a_map_and_the_planner_ignores_it():
     scene = parse_scene(_with_mover({"waypoints": [[2, 1], [2, 6]], "speed": 0.3}))
     mover = scene.obstacles[-1]
@@ -56,6 +69,13 @@ def test_a_moving_obstacle_is_never_in_a_map_and_the_planner_ignores_it():
         ({"waypoints": [[2, 1], [2, 1]], "speed": 1}, {}, "zero length"),
         ({"waypoints": [[2, 1], [2, "x"]], "speed": 1}, {}, "waypoints[1]"),
         ({"waypoints": [[2, 1], [2, 3]], "speed": 1, "phase": 2}, {}, "phase"),
+        ({"waypoints": [[2, 1], [2, 3]], "speed": 1, "times": [0, 2]}, {}, "speed: give speed"),
+        ({"waypoints": [[2, 1], [2, 3]], "times": [0]}, {}, "times: needs one time a waypoint"),
+        ({"waypoints": [[2, 1], [2, 3]], "times": [1, 2]}, {}, "times[0]: the first keyframe is at 0 s"),
+        ({"waypoints": [[2, 1], [2, 3], [2, 2]], "times": [0, 2, 1]}, {}, "times[2]: earlier than"),
+        ({"waypoints": [[2, 1], [2, 3]], "times": [0, 0]}, {}, "times[1]: the last keyframe is after 0 s"),
+        ({"waypoints": [[2, 1], [2, 3]], "times": [0, 0.5]}, {}, "times[1]: the obstacle would go 4 m/s"),
+        ({"waypoints": [[2, 1], [2, 3]], "times": "0 2"}, {}, "times: expected a list"),
         ({"waypoints": [[2, 1], [2, 3]], "speed": 1}, {"in_map": True}, "never in a map"),
         ({"waypoints": [[2, 1], [2, 3]], "speed": 1}, {"in_world": False}, "is in the world"),
     ],
