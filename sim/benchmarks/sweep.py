@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -54,6 +54,7 @@ FIELDS = [
     "seed",
     "agent",
     "robot",
+    "map",
     "status",
     "outcome",
     "actual_time",
@@ -76,7 +77,10 @@ FIELDS = [
 (4-8 OT)."""
 KEY_FIELDS = ("world", "run", "agent")
 INT_FIELDS = frozenset({"world", "run", "seed", "contacts", "contact_steps", "overlap_pixels"})
-TEXT_FIELDS = frozenset({"agent", "robot", "status", "outcome", "checks_run", "error"})
+TEXT_FIELDS = frozenset({"agent", "robot", "map", "status", "outcome", "checks_run", "error"})
+MAPS = ("none", "exact")
+"""What a map-using agent is given: no obstacle (the challenge's robot knows its goal and what its lidar
+sees), or every static obstacle of the world (an oracle)."""
 STATUSES = ("succeeded", "collided", "timeout")
 BENCHMARKS = ("barn", "dynabarn")
 
@@ -95,6 +99,7 @@ class BarnJob:
     world: int
     run: int
     optimal_time: float
+    map: str = "none"
 
     def key(self) -> tuple[str, ...]:
         """The run's key as its CSV cells read (:data:`KEY_FIELDS`)."""
@@ -118,8 +123,14 @@ def barn_job(
     camera: bool = True,
     control_hz: int = CONTROL_HZ,
     by: str = "qfree benchmark barn",
+    map: str = "none",
 ) -> BarnJob:
-    """The job of one run of ``agent`` on a BARN or DynaBARN world's scene under :data:`RULES`."""
+    """The job of one run of ``agent`` on a BARN or DynaBARN world's scene under :data:`RULES`; a map-using
+    agent is given the map :data:`MAPS` names."""
+    if map not in MAPS:
+        raise UsageError(f"{by}: --map: {map!r} is not one of {', '.join(MAPS)}")
+    if map == "none":
+        scene = replace(scene, obstacles=tuple(replace(o, in_map=False) for o in scene.obstacles))
     fields = with_robot(scene, robot, by)
     sigma = robot_spec(fields["robot"]).lidar.sigma if fields["robot"] != "disc" else 0.0
     config = EpisodeConfig(
@@ -137,7 +148,7 @@ def barn_job(
         optimum=False,  # OT is the benchmark's
         by=by,
     )
-    return BarnJob(config, world, run, optimal)
+    return BarnJob(config, world, run, optimal, map)
 
 
 def status_of(outcome: Outcome) -> str:
@@ -177,6 +188,7 @@ def _named(job: BarnJob) -> dict:
     """The cells that name a run and its world's optimal time."""
     c = job.config
     named = {"world": job.world, "run": job.run, "seed": c.seed, "agent": c.agent, "robot": c.robot}
+    named["map"] = job.map
     return named | {"optimal_time": round(job.optimal_time, 6)}
 
 
@@ -219,6 +231,8 @@ class BarnOptions:
     cluster: str | None = None
     resume: bool = False
     benchmark: str = "barn"
+    map: str = "none"
+    """What a map-using agent is given (:data:`MAPS`)."""
 
     @property
     def command(self) -> str:
@@ -242,6 +256,7 @@ class BarnOptions:
             "runs": self.runs,
             "seed": self.seed,
             "robot": self.robot,
+            "map": self.map,
             "backend": self.backend,
             "camera": self.camera,
             "fields": FIELDS,
@@ -347,6 +362,7 @@ def jobs_of(options: BarnOptions) -> list[BarnJob]:
                     options.backend,
                     options.camera,
                     by=options.command,
+                    map=options.map,
                 )
                 for agent in options.agents
             ]

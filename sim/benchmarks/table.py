@@ -86,6 +86,11 @@ def barn_table(rows, options) -> str:
     agents = sorted({r["agent"] for r in rows}, key=agent_rank)
     worlds = sorted({r["world"] for r in rows})
     runs = f"{options.runs} run{'s' if options.runs != 1 else ''} each"
+    given = (
+        "the map-using agents given no map (as the challenge's robot: its lidar and its goal only)"
+        if options.map == "none"
+        else "the map-using agents given the exact map of the static obstacles (an oracle)"
+    )
     rules = (
         f"The rules of the challenge's run.py: success within {barn.SUCCESS_RADIUS:g} m of the goal, the "
         f"first contact a collision, {barn.TIME_LIMIT:g} s from when the robot has moved {barn.MOVED:g} m."
@@ -96,7 +101,8 @@ def barn_table(rows, options) -> str:
             "",
             f"{len(worlds)} world{'s' if len(worlds) != 1 else ''} drawn from DynaBARN's distribution by its "
             f"generator's method (seed {options.seed}; not the challenge's 60 official worlds, whose "
-            f"trajectories are compiled plugins), {runs}, robot {options.robot}, {options.backend}. {rules} "
+            f"trajectories are compiled plugins), {runs}, robot {options.robot}, {options.backend}, {given}. "
+            f"{rules} "
             f"Score: 1[success] OT / clip(AT, 2 OT, 8 OT) with OT = 20 m / 2 m/s = "
             f"{dynabarn.OPTIMAL_TIME:g} s (the challenge's run.py computes DynaBARN's OT from a negative "
             "length, so there every success scores 0.125); the 4 OT column clips AT to 4-8 OT; each a mean "
@@ -109,7 +115,8 @@ def barn_table(rows, options) -> str:
             "",
             f"{len(worlds)} BARN world{'s' if len(worlds) != 1 else ''}"
             + (" (the challenge's local test: every sixth)" if local else "")
-            + f", {runs}, robot {options.robot}, {options.backend}, seed {options.seed}. {rules} Score: "
+            + f", {runs}, robot {options.robot}, {options.backend}, seed {options.seed}, {given}. {rules} "
+            "Score: "
             "1[success] OT / clip(AT, 2 OT, 8 OT) (since February 2024; the 4 OT column is the metric "
             "before, clip(AT, 4 OT, 8 OT), whose successes score at most 0.25), OT the reference path over "
             f"{barn.TOP_SPEED:g} m/s; each a mean over worlds of the world's mean over its runs.",

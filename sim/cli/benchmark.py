@@ -59,6 +59,13 @@ def _common(m, kind: str) -> None:
         default="jackal",
         help="the robot: a profile or a URDF file (default: %(default)s, the challenge's)",
     )
+    m.add_argument(
+        "--map",
+        choices=("none", "exact"),
+        default="none",
+        help="what a map-using agent (planned, hybrid) is given: none, as the challenge's robot (its lidar "
+        "and its goal only), or exact, every static obstacle (the oracle row) (default: %(default)s)",
+    )
     seeds = "the runs' seeds start here" + (", and it draws the worlds" if kind == "dynabarn" else "")
     m.add_argument("--seed", type=SEED, default=0, help=f"{seeds} (default: %(default)s)")
     m.add_argument(
@@ -101,6 +108,7 @@ def main(args) -> int:
         cluster=args.cluster,
         resume=args.resume,
         benchmark=kind,
+        map=args.map,
     )
     result = benchmark(options)
     print(result.table)

@@ -34,7 +34,7 @@ def rows(out):
 def ran(tmp_path_factory):
     root = make_worlds(tmp_path_factory.mktemp("barn") / "worlds")
     out = tmp_path_factory.mktemp("barn") / "out"
-    args = ["benchmark", "barn", str(root), "--worlds", "0,6", "--runs", "2", "--agents", "planned,bug2"]
+    args = ["benchmark", "barn", str(root), "--worlds", "0,6", "--runs", "2", "--agents", "hybrid,bug2"]
     code = main([*args, "--backend", "kinematic", "--out", str(out)])
     return root, out, args, code
 
@@ -44,11 +44,15 @@ def test_every_run_is_scored_by_the_challenges_rules(ran):
     assert code == 0
     got = rows(out)
     assert [(r["world"], r["run"], r["agent"]) for r in got] == [
-        (w, k, a) for w in ("0", "6") for k in ("0", "1") for a in ("planned", "bug2")
+        (w, k, a) for w in ("0", "6") for k in ("0", "1") for a in ("hybrid", "bug2")
     ]
     ot = barn.optimal_time(np.array(PATH))
     for r in got:
-        assert r["robot"] == "jackal" and float(r["optimal_time"]) == pytest.approx(ot, abs=1e-6)
+        assert (
+            r["robot"] == "jackal"
+            and r["map"] == "none"
+            and float(r["optimal_time"]) == pytest.approx(ot, abs=1e-6)
+        )
         assert r["checks_run"] == "contacts+geometry"
         at, started = float(r["actual_time"]), float(r["clock_start"])
         assert at == pytest.approx(float(r["sim_time"]) - started)
@@ -61,11 +65,11 @@ def test_every_run_is_scored_by_the_challenges_rules(ran):
             assert float(r["score"]) == 0.0
         if r["status"] == "collided":
             assert int(r["contacts"]) >= 1
-    planned = [r for r in got if r["agent"] == "planned"]
-    assert all(r["status"] == "succeeded" and r["contacts"] == "0" for r in planned)
+    hybrid = [r for r in got if r["agent"] == "hybrid"]  # with no map: its lidar only
+    assert all(r["status"] == "succeeded" and r["contacts"] == "0" for r in hybrid)
     assert len({r["seed"] for r in got}) == 4  # each (world, run) its own seed; the agents paired
     table = (out / "barn.md").read_text()
-    assert "| planned | 4 | 1.000 | 0.000 | 0.000 |" in table
+    assert "| hybrid | 4 | 1.000 | 0.000 | 0.000 |" in table and "given no map" in table
     assert "DWA (move_base)" in table and (out / "barn.png").stat().st_size > 0
 
 
@@ -117,7 +121,13 @@ def test_the_planned_agent_on_an_exact_map_of_a_barn_world_reaches_its_goal(tmp_
     cells = np.load(data / "path_files" / "path_0.npy")
     root = make_worlds(tmp_path, worlds=(0,), cylinders=[tuple(c) for c in centres], cells=cells)
     (world,) = load_worlds(root, "0")
-    job = barn_job(world.scene, 0, 0, "planned", world.optimal_time, backend="kinematic")
+    job = barn_job(world.scene, 0, 0, "planned", world.optimal_time, backend="kinematic", map="exact")
+    assert len(job.config.agent_map.obstacles) == len(centres)
+    blind = barn_job(world.scene, 0, 0, "planned", world.optimal_time, backend="kinematic")
+    assert (
+        blind.config.agent_map.obstacles == ()
+        and blind.config.world.as_world() == job.config.world.as_world()
+    )
     result = run_episode(job.config)
     assert result.outcome == "success" and result.proofs["contacts"] == 0
     assert result.proofs["min_clearance_m"] > 0.05
