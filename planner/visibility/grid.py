@@ -28,6 +28,9 @@ class EdgeGrid:
     """Most cells a segment walks between two batched tests [-]."""
     TAIL_PAIRS: ClassVar[int] = 1 << 14
     """Below this many (segment, edge) pairs the march hands over to one all-edges test [-]."""
+    COMPILED_FROM: ClassVar[int] = 1 << 22
+    """:meth:`near` runs compiled (:mod:`planner.visibility._near_kernel`) from this many segments times
+    edges [-]."""
 
     @classmethod
     def build(cls, bd: Boundary, cells_per_edge: float = 2.0, reach: float = 0.0) -> EdgeGrid:
@@ -81,6 +84,34 @@ class EdgeGrid:
         segment-to-segment distances (after a float32 band filter); the grid must be built with
         ``reach >= within``. ``skip[i]`` (optional, edge ids, -1 for none) names edges known to be far enough
         from segment i."""
+        if len(P) and bd.size and len(P) * bd.size >= self.COMPILED_FROM:
+            from planner.compiled import announce
+            from planner.visibility import _near_kernel
+
+            announce(_near_kernel.__name__, "the edge grid's clearance test")
+            none = np.empty((len(P), 0), np.int64)
+            return _near_kernel.near(
+                np.ascontiguousarray(P, float),
+                np.ascontiguousarray(Q, float),
+                np.ascontiguousarray(bd.A, float),
+                np.ascontiguousarray(bd.B, float),
+                self.start,
+                self.items,
+                self.x0,
+                self.y0,
+                self.h,
+                self.nx,
+                self.ny,
+                float(within),
+                none if skip is None else np.ascontiguousarray(skip, np.int64),
+            )
+        return self.near_arrays(bd, P, Q, within, skip)
+
+    def near_arrays(
+        self, bd: Boundary, P: np.ndarray, Q: np.ndarray, within: float, skip: np.ndarray | None = None
+    ) -> np.ndarray:
+        """:meth:`near` in vectorised numpy, the march below (the same answers; the compiled kernel runs
+        the large queries)."""
         S = _pack_segments(P, Q, bd.eps + within, bd.extent)
 
         def pairs(seg, edge, side):
