@@ -18,6 +18,7 @@ from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
+import shapely
 
 from sim.agents.work import count
 
@@ -245,8 +246,12 @@ class Scan:
         if not len(idx):
             return labels
         xy = self.xy[idx]
-        near = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) < self.cfg.passing
-        labels[idx] = least_in_component(near)
+        if len(xy) <= DENSE_UP_TO:
+            near = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) < self.cfg.passing
+            labels[idx] = least_in_component(near)
+            return labels
+        i, j = near_pairs(xy, self.cfg.passing)
+        labels[idx] = least_in_pairs(len(xy), i, j)
         return labels
 
     def nearest_return(self, point: np.ndarray) -> tuple[int, float]:
@@ -280,6 +285,36 @@ class Scan:
             return False
         d, b = self.goal_distance, self.goal_bearing
         return not self.corridor_free(b, min(d, self.cfg.follow.follow_distance + self.cfg.scan.pass_margin))
+
+
+DENSE_UP_TO = 200
+"""Up to this many returns the boundaries are labelled from the dense distance matrix; beyond, from the
+pairs a spatial index finds (:func:`near_pairs`, the same pairs) [-]."""
+
+
+def near_pairs(xy: np.ndarray, within: float) -> tuple[np.ndarray, np.ndarray]:
+    """Every ordered pair (i, j), i == j included, of points closer than ``within``: the pairs the dense
+    test ``np.hypot(...) < within`` keeps, found through an R-tree (its candidates, a little farther than
+    ``within``, decided by that same test)."""
+    pts = shapely.points(xy)
+    tree = shapely.STRtree(pts)
+    i, j = tree.query(pts, predicate="dwithin", distance=within * (1 + 1e-6) + 1e-12)
+    d = xy[i] - xy[j]
+    keep = np.hypot(d[:, 0], d[:, 1]) < within
+    return i[keep], j[keep]
+
+
+def least_in_pairs(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """:func:`least_in_component` of the relation given as its pairs (i[k] near j[k], symmetric, each node
+    with itself): the same rounds on the pairs instead of the matrix."""
+    lab = np.arange(n)
+    while True:
+        new = lab.copy()
+        np.minimum.at(new, i, lab[j])
+        new = new[new]
+        if np.array_equal(new, lab):
+            return lab
+        lab = new
 
 
 def least_in_component(near: np.ndarray) -> np.ndarray:
