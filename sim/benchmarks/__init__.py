@@ -5,7 +5,8 @@ input), :mod:`~sim.benchmarks.dynabarn` (worlds of DynaBARN's distribution, movi
 generator's method), :mod:`~sim.benchmarks.sweep` (``qfree benchmark barn`` and ``dynabarn``: their runs on
 the resumable sweep engines, :func:`~sim.benchmarks.sweep.benchmark` of
 :class:`~sim.benchmarks.sweep.BarnOptions`) and :mod:`~sim.benchmarks.table` (``barn.md`` beside the
-published rows, ``barn.png``; ``dynabarn.md``, ``dynabarn.png``).
+published rows, ``barn.png``; ``dynabarn.md``, ``dynabarn.png``) and :mod:`~sim.benchmarks.report`
+(``report.html``: the runs that did not succeed first, with their videos).
 
 What this room may import: every room below it (:mod:`sim.experiments` and what that may import).
 """

@@ -86,9 +86,9 @@ BENCHMARKS = ("barn", "dynabarn")
 
 
 def outputs(kind: str) -> tuple[tuple[str, str], ...]:
-    """What a finished benchmark writes beside ``episodes.csv`` and ``sweep.json``: ``<kind>.md`` and
-    ``<kind>.png``."""
-    return ((kind, ".md"), (kind, ".png"))
+    """What a finished benchmark writes beside ``episodes.csv``, ``sweep.json`` and ``videos/``:
+    ``<kind>.md``, ``<kind>.png`` and ``report.html``."""
+    return ((kind, ".md"), (kind, ".png"), ("report", ".html"))
 
 
 @dataclass(frozen=True, slots=True)
@@ -197,6 +197,17 @@ def run_barn_job(job: BarnJob) -> tuple[dict, None, dict]:
     return row_of(job, run_episode(job.config)), None, identity()
 
 
+def run_barn_video(job: BarnJob) -> tuple[dict, bytes | None, dict]:
+    """The worker's part of a run again with its video: its row, the MP4's bytes (written in a folder of the
+    worker's own, removed there), and which qfree ran it."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="qfree-video-") as folder:
+        local = Path(folder) / "run.mp4"
+        r = run_episode(replace(job.config, video=True), local)
+        return row_of(job, r), local.read_bytes() if local.exists() else None, identity()
+
+
 def error_row(job: BarnJob, error: str) -> dict:
     """The row of a run that gave no result: its names, outcome ``error`` and the reason."""
     return _named(job) | {"status": "error", "outcome": Outcome.ERROR, "error": error}
@@ -230,6 +241,8 @@ class BarnOptions:
     workers: int = 1
     cluster: str | None = None
     resume: bool = False
+    videos: int = 20
+    """The runs that did not succeed (collided first) run again with a video, at most this many (PyBullet)."""
     benchmark: str = "barn"
     map: str = "none"
     """What a map-using agent is given (:data:`MAPS`)."""
@@ -370,8 +383,11 @@ def jobs_of(options: BarnOptions) -> list[BarnJob]:
 
 
 def benchmark(options: BarnOptions) -> BarnResult:
-    """Run the benchmark: a row appended to ``episodes.csv`` as each run ends; at the end the log in canonical
-    order, ``<benchmark>.md``, ``<benchmark>.png`` and ``sweep.json``, renamed into place together."""
+    """Run the benchmark: a row appended to ``episodes.csv`` as each run ends; then the runs that did not
+    succeed run again with their videos (:attr:`BarnOptions.videos`); at the end the log in canonical order,
+    ``<benchmark>.md``, ``<benchmark>.png``, ``report.html`` and ``sweep.json``, renamed into place
+    together."""
+    from sim.benchmarks.report import report_html
     from sim.benchmarks.table import barn_table, figure  # matplotlib, when the tables are drawn
 
     out = prepare_dir(options.out)
@@ -402,15 +418,55 @@ def benchmark(options: BarnOptions) -> BarnResult:
     text = ran.text()
     rows = [parse_row(r, INT_FIELDS, TEXT_FIELDS) for r in csv.DictReader(text.splitlines())]
     table = barn_table(rows, options)
+    again = _videos(options, jobs, index, rows, out)
     with OutputSet(out) as files:
         files.temp(log.path).write_text(text, newline="")
         difficulty = {w.index: w.difficulty for w in options.worlds}
         kind = options.benchmark
-        figure(rows, difficulty, files.temp(output_path(out, kind, ".png")), kind)
+        png = files.temp(output_path(out, kind, ".png"))
+        figure(rows, difficulty, png, kind)
         files.temp(output_path(out, kind, ".md")).write_text(table)
+        page = report_html(rows, table, png.read_bytes(), manifest, FIELDS, again, out)
+        files.temp(output_path(out, "report", ".html")).write_text(page)
         write_state(files, out, manifest, complete=True)
         files.commit()
     return BarnResult(tuple(rows), table, ran.ran, ran.kept, repr(ran.engine), ran.wall_s, manifest)
+
+
+def _videos(options: BarnOptions, jobs, index, rows, out: Path) -> dict[str, dict]:
+    """Run again, with a video, the first :attr:`BarnOptions.videos` runs that did not succeed (collided
+    first), on the benchmark's engine; each MP4 under ``out/videos/`` (all or nothing). A video's name to the
+    row of the run that recorded it."""
+    from sim.benchmarks.report import failed_order, video_name
+    from sim.experiments.engines import engine, logged
+
+    if options.backend != "pybullet" or options.videos <= 0:
+        return {}
+    chosen = failed_order(rows)[: options.videos]
+    if not chosen:
+        return {}
+    redo = [jobs[index[(str(r["world"]), str(r["run"]), r["agent"])]] for r in chosen]
+    folder = prepare_dir(out / "videos", "--out (videos)")
+    again: dict[str, dict] = {}
+
+    def record(k: int, result) -> None:
+        if isinstance(result, Failure) or result[1] is None:
+            return
+        row = parse_row(
+            next(csv.DictReader([",".join(FIELDS), csv_line(result[0], FIELDS)])), INT_FIELDS, TEXT_FIELDS
+        )
+        name = video_name(row)
+        with OutputSet(folder) as clip:
+            clip.temp(folder / name).write_bytes(result[1])
+            clip.commit()
+        again[name] = row
+
+    runner = engine(options.workers, options.cluster, options.command)
+    try:
+        logged(run_barn_video, redo, runner, range(len(redo)), 0, record, options.command)
+    finally:
+        runner.close()
+    return again
 
 
 def world_means(rows, agent: str, column: str, when=lambda r: True) -> dict[int, float]:

@@ -74,6 +74,13 @@ def _common(m, kind: str) -> None:
     m.add_argument(
         "--no-camera", action="store_true", help="skip the camera proof (default: run it on every run)"
     )
+    m.add_argument(
+        "--videos",
+        type=int_in(0, 10_000),
+        default=20,
+        help="run again with a video, for report.html, at most this many of the runs that did not succeed, "
+        "collisions first (PyBullet; 0: none) (default: %(default)s)",
+    )
     add_engine(m, "runs", "benchmark")
     m.add_argument(
         "--out", type=Path, default=Path(f"{kind}-out"), help="output folder (default: %(default)s)"
@@ -109,6 +116,7 @@ def main(args) -> int:
         resume=args.resume,
         benchmark=kind,
         map=args.map,
+        videos=args.videos,
     )
     result = benchmark(options)
     print(result.table)
