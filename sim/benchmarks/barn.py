@@ -141,6 +141,18 @@ def find_worlds(root: Path) -> dict[int, BarnWorld]:
     return found
 
 
+def indices(text: str, words: str) -> tuple[int, ...]:
+    """``--worlds`` given as indices and ranges (``0,6,10-20``), each once, in the order given; anything else
+    is a ValueError that names the other choices (``words``)."""
+    wanted: list[int] = []
+    for part in text.split(","):
+        lo, sep, hi = part.strip().partition("-")
+        if not lo.isdigit() or (sep and not hi.isdigit()):
+            raise ValueError(f"--worlds: {words}, or indices like 0,6,10-20, got {text!r}")
+        wanted += range(int(lo), int(hi) + 1) if sep else [int(lo)]
+    return tuple(dict.fromkeys(wanted))
+
+
 def world_list(text: str, found: dict[int, BarnWorld]) -> tuple[int, ...]:
     """``--worlds``: ``local`` (the local test), ``all``, or indices (``0,6,10-20``), each one found."""
     if text == "local":
@@ -148,13 +160,7 @@ def world_list(text: str, found: dict[int, BarnWorld]) -> tuple[int, ...]:
     elif text == "all":
         wanted = tuple(range(WORLDS))
     else:
-        wanted = []
-        for part in text.split(","):
-            lo, sep, hi = part.strip().partition("-")
-            if not lo.isdigit() or (sep and not hi.isdigit()):
-                raise ValueError(f"--worlds: local, all, or indices like 0,6,10-20, got {text!r}")
-            wanted += range(int(lo), int(hi) + 1) if sep else [int(lo)]
-        wanted = tuple(dict.fromkeys(wanted))
+        wanted = indices(text, "local, all")
     missing = [n for n in wanted if n not in found]
     if missing:
         shown = ", ".join(map(str, missing[:5])) + (" ..." if len(missing) > 5 else "")

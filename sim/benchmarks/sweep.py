@@ -316,13 +316,7 @@ def _indices(text: str, count: int) -> tuple[int, ...]:
     """``--worlds``: ``all`` or indices below ``count`` (``0,6,10-20``)."""
     if text == "all":
         return tuple(range(count))
-    wanted: list[int] = []
-    for part in text.split(","):
-        lo, sep, hi = part.strip().partition("-")
-        if not lo.isdigit() or (sep and not hi.isdigit()):
-            raise ValueError(f"--worlds: all, or indices like 0,6,10-20, got {text!r}")
-        wanted += range(int(lo), int(hi) + 1) if sep else [int(lo)]
-    out = tuple(dict.fromkeys(wanted))
+    out = barn.indices(text, "all")
     bad = [n for n in out if n >= count]
     if bad or not out:
         raise ValueError(f"--worlds: indices 0 to {count - 1}, got {text!r}")
