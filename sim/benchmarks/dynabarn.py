@@ -4,8 +4,9 @@ walled arena (Nair et al., "DynaBARN: Benchmarking Metric Ground Navigation in D
 ``polynomial_fit.py``; the arena, start and goal from the BARN Challenge's ``run.py`` and its
 ``jackal_helper/worlds/DynaBARN/world_N.world``).
 
-The challenge's 60 worlds keep their obstacles' trajectories in compiled Gazebo plugins; these are worlds
-*from the same distribution*, drawn by the same method, seeded, not the official 60:
+The challenge's 60 worlds keep their obstacles' trajectories in compiled Gazebo plugins, which
+:func:`official_worlds` reads (:mod:`sim.benchmarks.plugins`) from a clone of the challenge's repository;
+without one, these are worlds *from the same distribution*, drawn by the same method, seeded:
 
 - The arena: walls 0.5 m thick at x = -10 (y from -10 to 10) and y = +/-10 (x from -10 to 10), open to +x;
   the robot starts at (11, 0) heading 3.14 rad (``run.py``'s INIT_POSITION) and its goal is (-9, 0), 20 m
@@ -34,11 +35,14 @@ The challenge's 60 worlds keep their obstacles' trajectories in compiled Gazebo 
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from planner.scene import FORMAT, Scene, parse_scene
+from planner.errors import SceneError
+from planner.scene import FORMAT, Scene, parse_scene, printable
 
 START = (11.0, 0.0, 3.14)
 """Where every run starts (x, y [m], heading [rad]): ``run.py``'s INIT_POSITION for worlds 300 to 359."""
@@ -232,8 +236,14 @@ BOUNDS = (-HALF - RADIUS - 0.1, -HALF - RADIUS - 0.1, START[0] + 1.0, HALF + RAD
 def dynabarn_scene(world: int, seed: int = 0, start_time: float = 0.0, robot: str = "jackal") -> Scene:
     """World ``world`` of the distribution (seeded by ``seed``) as a qfree scene, its obstacles where their
     animations are at ``start_time``."""
+    return movers_scene(f"dynabarn_{world}", world_movers(world, seed), start_time, robot)
+
+
+def movers_scene(name: str, movers, start_time: float = 0.0, robot: str = "jackal") -> Scene:
+    """The arena with ``movers`` (:class:`Mover`), each where its animation is at ``start_time``, as a qfree
+    scene named ``name``."""
     obstacles = walls()
-    for k, m in enumerate(world_movers(world, seed)):
+    for k, m in enumerate(movers):
         way, times = m.started_at(start_time)
         obstacles.append(
             {
@@ -247,15 +257,63 @@ def dynabarn_scene(world: int, seed: int = 0, start_time: float = 0.0, robot: st
     return parse_scene(
         {
             "format": FORMAT,
-            "name": f"dynabarn_{world}",
+            "name": name,
             "bounds": list(BOUNDS),
             "robot": {"profile": robot},
             "start": list(START),
             "goal": list(GOAL),
             "obstacles": obstacles,
         },
-        source=f"dynabarn world {world}",
+        source=name,
     )
+
+
+_PLUGIN = re.compile(r"""<plugin\s+name=['"][^'"]*['"]\s+filename=['"]([^'"]*)['"]""")
+_SAFE_PLUGIN = re.compile(r"[A-Za-z0-9_]{1,64}\.so")
+_RADIUS = re.compile(r"<radius>\s*([^<]*?)\s*</radius>")
+MAX_WORLD_BYTES = 4 << 20
+"""A DynaBARN world file larger than this is refused before it is read [B]."""
+
+
+def official_worlds(root: Path, which: tuple[int, ...]) -> dict[int, tuple[Mover, ...]]:
+    """The challenge's own DynaBARN worlds ``which`` under ``root`` (a clone of its repository:
+    ``jackal_helper/worlds/DynaBARN/world_N.world`` and the plugins they name in ``jackal_helper/plugins``),
+    each as its cylinders' keyframes (:func:`sim.benchmarks.plugins.keyframes`). A world file's XML is not
+    well formed (``<pose frame=>``, as Gazebo's lenient parser takes it), so its plugins and radii are read
+    as text: a plugin name that is not a plain ``NAME.so``, a missing plugin, or a cylinder that is not
+    0.5 m is a one-line :class:`~planner.errors.SceneError` naming the file."""
+    from sim.benchmarks.plugins import keyframes
+
+    root = Path(root)
+    folder, plugins = root / "jackal_helper" / "worlds" / "DynaBARN", root / "jackal_helper" / "plugins"
+    if not folder.is_dir() or not plugins.is_dir():
+        raise SceneError(printable(str(root), 200), "PATH", "no jackal_helper/worlds/DynaBARN or its plugins")
+    out = {}
+    for n in which:
+        path = folder / f"world_{n}.world"
+        source = printable(str(path), 200)
+        try:
+            if path.stat().st_size > MAX_WORLD_BYTES:
+                raise SceneError(source, "world", f"larger than {MAX_WORLD_BYTES >> 20} MiB")
+            text = path.read_text(encoding="utf-8", errors="replace")
+        except OSError as exc:
+            raise SceneError(source, "world", f"cannot be read ({exc.strerror})") from None
+        radii = set(_RADIUS.findall(text))
+        if any(r.strip() not in ("0.5", "0.50", "0.500", "0.5000") for r in radii):
+            raise SceneError(
+                source, "radius", f"a cylinder of radius {sorted(radii)}: qfree reads 0.5 m ones"
+            )
+        movers = []
+        for name in _PLUGIN.findall(text):
+            if not _SAFE_PLUGIN.fullmatch(name):
+                raise SceneError(source, "plugin", f"{printable(name, 60)!r} is not a plain NAME.so")
+            keys = keyframes(plugins / name)
+            way = tuple((_r(x), _r(y)) for x, y in keys[:, 1:])
+            movers.append(Mover(way, tuple(_r(t) for t in keys[:, 0])))
+        if not movers:
+            raise SceneError(source, "world", "names no obstacle plugin (not a DynaBARN world)")
+        out[n] = tuple(movers)
+    return out
 
 
 def run_start_time(seed: int, world: int, run: int) -> float:

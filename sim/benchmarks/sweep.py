@@ -222,6 +222,9 @@ class World:
     scene: Scene
     optimal_time: float
     difficulty: float
+    movers: tuple = ()
+    """A DynaBARN world's cylinders (:class:`sim.benchmarks.dynabarn.Mover`), which each run starts at its own
+    time."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -246,6 +249,8 @@ class BarnOptions:
     benchmark: str = "barn"
     map: str = "none"
     """What a map-using agent is given (:data:`MAPS`)."""
+    official: bool = False
+    """DynaBARN: the challenge's own worlds, read from its plugins (False: worlds of its distribution)."""
 
     @property
     def command(self) -> str:
@@ -270,6 +275,7 @@ class BarnOptions:
             "seed": self.seed,
             "robot": self.robot,
             "map": self.map,
+            "official": self.official,
             "backend": self.backend,
             "camera": self.camera,
             "fields": FIELDS,
@@ -296,19 +302,21 @@ def load_worlds(root: Path, which: str) -> tuple[World, ...]:
     return tuple(worlds)
 
 
-def dynabarn_worlds(which: str, seed: int) -> tuple[World, ...]:
-    """The chosen worlds of DynaBARN's distribution (``all``, or indices 0 to 59 like ``0,20-24``), drawn
-    from ``seed``; each :class:`World` holds the world with its obstacles where they are at animation time
-    0 (a run starts them at its own time)."""
+def dynabarn_worlds(which: str, seed: int, root: Path | None = None) -> tuple[World, ...]:
+    """The chosen DynaBARN worlds (``all``, or indices 0 to 59 like ``0,20-24``): the challenge's own, read
+    from its plugins under ``root`` (a clone of its repository), or without one worlds of its distribution
+    drawn from ``seed``; each :class:`World` holds the world with its obstacles where they are at animation
+    time 0 (a run starts them at its own time)."""
     try:
         chosen = _indices(which, dynabarn.WORLDS)
     except ValueError as exc:
         raise UsageError(f"qfree benchmark dynabarn: {exc}") from None
+    official = dynabarn.official_worlds(root, chosen) if root is not None else {}
     worlds = []
     for n in chosen:
-        scene = dynabarn.dynabarn_scene(n, seed)
-        movers = sum(o.motion is not None for o in scene.obstacles)
-        worlds.append(World(n, scene, dynabarn.OPTIMAL_TIME, float(movers)))
+        movers = official[n] if root is not None else dynabarn.world_movers(n, seed)
+        scene = dynabarn.movers_scene(f"dynabarn_{n}", movers)
+        worlds.append(World(n, scene, dynabarn.OPTIMAL_TIME, float(len(movers)), movers))
     return tuple(worlds)
 
 
@@ -348,7 +356,7 @@ def run_scene(options: BarnOptions, world: World, run: int) -> Scene:
     if options.benchmark == "barn":
         return world.scene
     t0 = dynabarn.run_start_time(options.seed, world.index, run)
-    return dynabarn.dynabarn_scene(world.index, options.seed, t0)
+    return dynabarn.movers_scene(f"dynabarn_{world.index}", world.movers, t0)
 
 
 def jobs_of(options: BarnOptions) -> list[BarnJob]:

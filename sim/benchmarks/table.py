@@ -96,12 +96,19 @@ def barn_table(rows, options) -> str:
         f"first contact a collision, {barn.TIME_LIMIT:g} s from when the robot has moved {barn.MOVED:g} m."
     )
     if options.benchmark == "dynabarn":
+        which = (
+            "of the challenge's own DynaBARN worlds (their cylinders' keyframes read from its compiled "
+            f"plugins), seed {options.seed}"
+            if options.official
+            else "drawn from DynaBARN's distribution by its generator's method (seed "
+            f"{options.seed}; not the challenge's 60 official worlds, whose trajectories are compiled "
+            "plugins)"
+        )
         lines = [
             "# qfree benchmark dynabarn",
             "",
-            f"{len(worlds)} world{'s' if len(worlds) != 1 else ''} drawn from DynaBARN's distribution by its "
-            f"generator's method (seed {options.seed}; not the challenge's 60 official worlds, whose "
-            f"trajectories are compiled plugins), {runs}, robot {options.robot}, {options.backend}, {given}. "
+            f"{len(worlds)} world{'s' if len(worlds) != 1 else ''} {which}, {runs}, robot {options.robot}, "
+            f"{options.backend}, {given}. "
             f"{rules} "
             f"Score: 1[success] OT / clip(AT, 2 OT, 8 OT) with OT = 20 m / 2 m/s = "
             f"{dynabarn.OPTIMAL_TIME:g} s (the challenge's run.py computes DynaBARN's OT from a negative "

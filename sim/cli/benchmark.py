@@ -37,6 +37,14 @@ def add(sub) -> None:
         "dynabarn", help="worlds of DynaBARN's distribution (moving cylinders), the Jackal, BARN's rules"
     )
     d.add_argument(
+        "path",
+        type=Path,
+        nargs="?",
+        metavar="PATH",
+        help="a clone of github.com/Daffan/the-barn-challenge: run its own 60 worlds, their cylinders read "
+        "from its compiled plugins (default: none, worlds drawn from DynaBARN's distribution by --seed)",
+    )
+    d.add_argument(
         "--worlds",
         default="all",
         help="all (60: 0-19 easy, 20-39 medium, 40-59 hard) or indices like 0,20-24 (default: %(default)s)",
@@ -101,7 +109,7 @@ def main(args) -> int:
     if kind == "barn":
         worlds = load_worlds(args.path, args.worlds)
     else:
-        worlds = dynabarn_worlds(args.worlds, args.seed)
+        worlds = dynabarn_worlds(args.worlds, args.seed, args.path)
     options = BarnOptions(
         worlds=worlds,
         agents=agents,
@@ -117,6 +125,7 @@ def main(args) -> int:
         benchmark=kind,
         map=args.map,
         videos=args.videos,
+        official=kind == "dynabarn" and args.path is not None,
     )
     result = benchmark(options)
     print(result.table)
