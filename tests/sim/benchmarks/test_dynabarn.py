@@ -67,6 +67,10 @@ def test_benchmark_dynabarn_runs_the_worlds_under_the_rules(tmp_path):
     out = tmp_path / "out"
     args = ["benchmark", "dynabarn", "--worlds", "3", "--runs", "1", "--agents", "planned"]
     assert main([*args, "--backend", "kinematic", "--seed", "2", "--out", str(out)]) == 0
+    again = tmp_path / "again"  # the same seed, the same bytes
+    assert main([*args, "--backend", "kinematic", "--seed", "2", "--out", str(again)]) == 0
+    for name in ("episodes.csv", "dynabarn.md", "report.html"):
+        assert (again / name).read_bytes() == (out / name).read_bytes()
     with open(out / "episodes.csv", newline="") as f:
         (row,) = list(csv.DictReader(f))
     assert row["world"] == "3" and float(row["optimal_time"]) == dynabarn.OPTIMAL_TIME
