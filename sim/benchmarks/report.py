@@ -28,8 +28,10 @@ def video_name(row: dict) -> str:
 
 def failed_order(rows) -> list[dict]:
     """The runs that did not succeed, the collisions first, each group in the log's order."""
-    collided = [r for r in rows if r["status"] == "collided"]
-    return collided + [r for r in rows if r["status"] == "timeout"]
+    from sim.benchmarks.sweep import COLLIDED, TIMED_OUT
+
+    collided = [r for r in rows if r["status"] == COLLIDED]
+    return collided + [r for r in rows if r["status"] == TIMED_OUT]
 
 
 def _card(row: dict, again: dict | None, rel: str, preload: str) -> str:

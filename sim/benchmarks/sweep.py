@@ -82,6 +82,8 @@ MAPS = ("none", "exact")
 """What a map-using agent is given: no obstacle (the challenge's robot knows its goal and what its lidar
 sees), or every static obstacle of the world (an oracle)."""
 STATUSES = ("succeeded", "collided", "timeout")
+SUCCEEDED, COLLIDED, TIMED_OUT = STATUSES
+"""The challenge's words for how a run ended (``run.py``'s ``status``)."""
 BENCHMARKS = ("barn", "dynabarn")
 
 
@@ -154,10 +156,10 @@ def barn_job(
 def status_of(outcome: Outcome) -> str:
     """The challenge's word for a run's ending."""
     if outcome == Outcome.SUCCESS:
-        return "succeeded"
+        return SUCCEEDED
     if outcome == Outcome.COLLISION:
-        return "collided"
-    return "timeout"
+        return COLLIDED
+    return TIMED_OUT
 
 
 def row_of(job: BarnJob, r: EpisodeResult) -> dict:
