@@ -4,7 +4,7 @@ Runs the benchmark (:func:`sim.benchmarks.sweep.benchmark`, the engines, the epi
 into a temporary folder, ``--repeats`` times, and reports the median wall time, the time a run, the
 simulated time the runs took (what the challenge's Gazebo, which runs in real time, spends on the same runs:
 its anchor), the ratio of the two, and what the benchmark's full sizes would take at that rate on the same
-workers: the local test (50 worlds x 10 runs), all 300 worlds x 10 runs, DynaBARN's 60 x 10::
+workers: BARN's local test (50 worlds x 10 runs) and all 300 worlds x 10 runs, or DynaBARN's 60 x 10::
 
     python scripts/bench_barn.py PATH --worlds local --runs 1 --agent hybrid --workers 2
     python scripts/bench_barn.py --dynabarn --worlds all --runs 1 --agent hybrid --workers 2
@@ -31,7 +31,11 @@ sys.path.insert(0, str(ROOT))
 
 from sim.benchmarks.sweep import BarnOptions, benchmark, dynabarn_worlds, load_worlds  # noqa: E402
 
-SIZES = (("the local test", 500), ("all 300 worlds x 10", 3000), ("DynaBARN 60 x 10", 600))
+SIZES = {
+    "barn": (("the local test", 500), ("all 300 worlds x 10", 3000)),
+    "dynabarn": (("DynaBARN 60 x 10", 600),),
+}
+"""The benchmark's full sizes [runs], projected at the measured rate."""
 
 
 def _commit() -> str:
@@ -108,7 +112,7 @@ def main(argv=None) -> int:
         "| at this rate | runs | wall [min] |",
         "|---|---|---|",
     ]
-    lines += [f"| {name} | {n} | {n * per / 60:.1f} |" for name, n in SIZES]
+    lines += [f"| {name} | {n} | {n * per / 60:.1f} |" for name, n in SIZES[kind]]
     text = "\n".join(lines) + "\n"
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / f"{kind}.md").write_text(text)
