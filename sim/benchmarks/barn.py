@@ -49,6 +49,8 @@ OLD_FLOOR = 4.0
 """The lower clip of the metric from April 2022 to February 2024 [-]."""
 CEILING = 8.0
 """The metric's upper clip, in optimal times [-]."""
+STATUSES = ("succeeded", "collided", "timeout")
+"""The challenge's words for how a run ended (``run.py``'s ``status``)."""
 MAX_PATH_BYTES = 1 << 20
 """A path file larger than this is refused before it is read [B]."""
 

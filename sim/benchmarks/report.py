@@ -15,6 +15,7 @@ import json
 from pathlib import Path
 from urllib.parse import quote
 
+from sim.benchmarks.barn import STATUSES
 from sim.experiments.report import PRELOADED, STYLE, markdown_tables
 
 SAME = ("status", "outcome", "actual_time", "score", "contacts")
@@ -28,10 +29,9 @@ def video_name(row: dict) -> str:
 
 def failed_order(rows) -> list[dict]:
     """The runs that did not succeed, the collisions first, each group in the log's order."""
-    from sim.benchmarks.sweep import COLLIDED, TIMED_OUT
-
-    collided = [r for r in rows if r["status"] == COLLIDED]
-    return collided + [r for r in rows if r["status"] == TIMED_OUT]
+    _, collided, timed_out = STATUSES
+    first = [r for r in rows if r["status"] == collided]
+    return first + [r for r in rows if r["status"] == timed_out]
 
 
 def _card(row: dict, again: dict | None, rel: str, preload: str) -> str:

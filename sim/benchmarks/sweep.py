@@ -81,9 +81,8 @@ TEXT_FIELDS = frozenset({"agent", "robot", "map", "status", "outcome", "checks_r
 MAPS = ("none", "exact")
 """What a map-using agent is given: no obstacle (the challenge's robot knows its goal and what its lidar
 sees), or every static obstacle of the world (an oracle)."""
-STATUSES = ("succeeded", "collided", "timeout")
+STATUSES = barn.STATUSES
 SUCCEEDED, COLLIDED, TIMED_OUT = STATUSES
-"""The challenge's words for how a run ended (``run.py``'s ``status``)."""
 BENCHMARKS = ("barn", "dynabarn")
 
 
