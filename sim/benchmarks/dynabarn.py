@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from planner.errors import SceneError
-from planner.scene import FORMAT, Scene, parse_scene, printable
+from planner.scene import FORMAT, Motion, Scene, parse_scene, printable
 
 START = (11.0, 0.0, 3.14)
 """Where every run starts (x, y [m], heading [rad]): ``run.py``'s INIT_POSITION for worlds 300 to 359."""
@@ -167,13 +167,11 @@ class Mover:
     times: tuple[float, ...]
 
     def at(self, t: float) -> tuple[float, float]:
-        """Where it is at animation time ``t`` (looped) [m]."""
-        s = t % self.times[-1]
-        k = min(max(int(np.searchsorted(self.times, s, side="right")) - 1, 0), len(self.times) - 2)
-        span = self.times[k + 1] - self.times[k]
-        f = (s - self.times[k]) / span if span > 0 else 0.0
-        (xa, ya), (xb, yb) = self.waypoints[k], self.waypoints[k + 1]
-        return xa + f * (xb - xa), ya + f * (yb - ya)
+        """Where it is at animation time ``t`` (looped) [m]: the scene's keyframed motion
+        (:class:`planner.scene.Motion`) from its first keyframe."""
+        dx, dy = Motion(self.waypoints, 0.0, self.times).at(t)
+        x0, y0 = self.waypoints[0]
+        return x0 + dx, y0 + dy
 
     def started_at(self, t0: float) -> tuple[list[tuple[float, float]], list[float]]:
         """The same loop seen from animation time ``t0``: keyframes from where it is then, through the rest
