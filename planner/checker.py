@@ -27,10 +27,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.footprint import circumscribed_radius, footprint_polygon
+from planner.footprint import circumscribed_radius, footprint_polygon, inscribed_radius
 
 RESOLUTION = 0.01
 """The most any point of the footprint moves between two samples of a checked motion [m]."""
+PRUNE_SLACK = 1e-9
+"""What :meth:`FootprintChecker.least` keeps beyond its bound, for the rounding of the distances it compares
+[m]."""
 FAR = 1.0
 """Clearances are reported up to this by default (a call's ``cap``); one beyond it reads the cap (the points
 that far are not looked at) [m]."""
@@ -47,6 +50,8 @@ class FootprintChecker:
     """The circumscribed radius r_out: no point of F is farther from the origin [m]."""
     half_width: float = field(init=False)
     """The most F reaches to either side of its forward axis (max |y|) [m]."""
+    inner: float = field(init=False)
+    """The inscribed radius r_in: the disc about the origin inside F (0 when the origin is not inside) [m]."""
     _a: np.ndarray = field(init=False, repr=False)
     _b: np.ndarray = field(init=False, repr=False)
 
@@ -58,6 +63,7 @@ class FootprintChecker:
         set_(self, "resolution", float(resolution))
         set_(self, "reach", circumscribed_radius(pts))
         set_(self, "half_width", float(np.max(np.abs(pts[:, 1]))))
+        set_(self, "inner", inscribed_radius(pts))
         set_(self, "_a", pts)
         set_(self, "_b", np.roll(pts, -1, axis=0))
 
@@ -85,7 +91,7 @@ class FootprintChecker:
     ) -> float:
         """The least distance from the placed footprint to any of ``points``, at most ``cap`` [m]."""
         near = self._near(points, pose[:2], 0.0, cap)
-        return min(cap, float(self.distance(near, pose).min())) if len(near) else cap
+        return min(cap, self.least(_into(near, pose))) if len(near) else cap
 
     def motion_clearance(
         self, points: np.ndarray, v: float, omega: float, duration: float, cap: float = FAR
@@ -105,7 +111,22 @@ class FootprintChecker:
         c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
         dx, dy = near[None, :, 0] - poses[:, 0:1], near[None, :, 1] - poses[:, 1:2]
         local = np.column_stack([(c * dx + s * dy).ravel(), (-s * dx + c * dy).ravel()])
-        return min(cap, float(self.distance(local).min()) - step / 2)
+        return min(cap, self.least(local) - step / 2)
+
+    def least(self, local: np.ndarray) -> float:
+        """The least distance from the footprint at the origin to any of the (robot-frame, non-empty)
+        points ``local`` [m]: :meth:`distance`'s least, computed for the points that can attain it only.
+
+        A point at distance c from the origin is at least c - r_out from F (F lies in the disc r_out) and,
+        when F holds the disc r_in about the origin, at most max(0, c - r_in) (its segment to the origin
+        leaves F within c - r_in of it). So with c_min the least c, no point farther than
+        max(0, c_min - r_in) + r_out can be the nearest, and the least over the others is the same number,
+        to the bit (each point's distance is computed as :meth:`distance` computes it)."""
+        if self.inner > 0.0 and len(local) > 1:
+            c = np.hypot(local[:, 0], local[:, 1])
+            bound = max(0.0, float(c.min()) - self.inner) + self.reach + PRUNE_SLACK
+            local = local[c <= bound]
+        return float(self.distance(local).min())
 
     def turn_clear(self, points: np.ndarray, turn: float, margin: float) -> bool:
         """Whether the footprint turned in place by ``turn`` [rad] (either sign) keeps ``margin`` from every

@@ -86,3 +86,20 @@ def test_refuses_a_footprint_that_is_not_simple():
         FootprintChecker([(0, 0), (1, 1), (1, 0), (0, 1)])
     assert FootprintChecker(RECT).half_width == pytest.approx(0.215)
     assert FootprintChecker(RECT).reach == pytest.approx(math.hypot(0.308, 0.215))
+
+
+STAR = [(0.3, 0.0), (0.1, 0.1), (0.0, 0.3), (-0.1, 0.1), (-0.3, 0.0), (-0.1, -0.1), (0.0, -0.3), (0.1, -0.1)]
+"""A concave footprint holding a disc about the origin (r_in > 0, so ``least`` prunes)."""
+
+
+@pytest.mark.parametrize("vertices", [RECT, L_SHAPE, STAR], ids=["rect", "L", "star"])
+def test_least_is_the_least_distance_to_the_bit(vertices):
+    """``least`` looks only at the points that can be nearest: the same float as the least of every
+    point's distance, on point sets near, inside and far from the footprint."""
+    rng = np.random.default_rng(11)
+    checker = FootprintChecker(vertices)
+    for _ in range(400):
+        scale = rng.choice([0.1, 0.4, 1.0, 3.0])
+        pts = rng.uniform(-scale, scale, (int(rng.integers(1, 300)), 2))
+        assert checker.least(pts) == float(checker.distance(pts).min())
+    assert (checker.inner > 0) == (vertices is not L_SHAPE)  # the L's origin is on its boundary: no pruning
