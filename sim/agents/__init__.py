@@ -2,7 +2,8 @@
 
 Modules, one per family: :mod:`~sim.agents.base` (the protocol, the :class:`Body`, the registry),
 :mod:`~sim.agents.config` (:class:`AgentConfig`: the body and each behaviour's gains, composed),
-:mod:`~sim.agents.scan` (one observation read once), :mod:`~sim.agents.motion` (motion primitives),
+:mod:`~sim.agents.scan` (one observation read once; a long scan's boundaries by
+:mod:`~sim.agents._boundary_kernel`, compiled), :mod:`~sim.agents.motion` (motion primitives),
 :mod:`~sim.agents.follower` (boundary following and loop closing), :mod:`~sim.agents.guard` (the footprint
 guard a polygon robot's agents drive behind), :mod:`~sim.agents.bug` (Bug0, Bug1,
 Bug2), :mod:`~sim.agents.tangent_bug`, :mod:`~sim.agents.planned`, :mod:`~sim.agents.hybrid`
@@ -11,7 +12,8 @@ Bug2), :mod:`~sim.agents.tangent_bug`, :mod:`~sim.agents.planned`, :mod:`~sim.ag
 :mod:`~sim.agents.localise` (Monte Carlo localisation on the agent's map, ``--localize``),
 :mod:`~sim.agents.work` (the work a decision counted, for ``--think model``), :mod:`~sim.agents.state` (the
 state an agent keeps and its look-ahead, measured).
-Pure Python and numpy: the agents run unchanged in the PyBullet world and in the kinematic test world.
+Python, numpy, shapely and one numba kernel: the agents run unchanged in the PyBullet world and in the
+kinematic test world.
 
 What this room may import: :mod:`planner`, :mod:`sim.constants` and :mod:`sim.control` (path tracking),
 never the world, the env or the proofs (an agent knows the world only through its observations and its map:

@@ -18,7 +18,6 @@ from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
-import shapely
 
 from sim.agents.work import count
 
@@ -250,8 +249,13 @@ class Scan:
             near = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) < self.cfg.passing
             labels[idx] = least_in_component(near)
             return labels
-        i, j = near_pairs(xy, self.cfg.passing)
-        labels[idx] = least_in_pairs(len(xy), i, j)
+        from planner import compiled
+        from sim.agents import _boundary_kernel
+
+        compiled.announce("sim.agents._boundary_kernel", "a long scan's boundaries")
+        labels[idx] = _boundary_kernel.components(
+            np.ascontiguousarray(xy, np.float64), float(self.cfg.passing)
+        )
         return labels
 
     def nearest_return(self, point: np.ndarray) -> tuple[int, float]:
@@ -288,33 +292,8 @@ class Scan:
 
 
 DENSE_UP_TO = 200
-"""Up to this many returns the boundaries are labelled from the dense distance matrix; beyond, from the
-pairs a spatial index finds (:func:`near_pairs`, the same pairs) [-]."""
-
-
-def near_pairs(xy: np.ndarray, within: float) -> tuple[np.ndarray, np.ndarray]:
-    """Every ordered pair (i, j), i == j included, of points closer than ``within``: the pairs the dense
-    test ``np.hypot(...) < within`` keeps, found through an R-tree (its candidates, a little farther than
-    ``within``, decided by that same test)."""
-    pts = shapely.points(xy)
-    tree = shapely.STRtree(pts)
-    i, j = tree.query(pts, predicate="dwithin", distance=within * (1 + 1e-6) + 1e-12)
-    d = xy[i] - xy[j]
-    keep = np.hypot(d[:, 0], d[:, 1]) < within
-    return i[keep], j[keep]
-
-
-def least_in_pairs(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
-    """:func:`least_in_component` of the relation given as its pairs (i[k] near j[k], symmetric, each node
-    with itself): the same rounds on the pairs instead of the matrix."""
-    lab = np.arange(n)
-    while True:
-        new = lab.copy()
-        np.minimum.at(new, i, lab[j])
-        new = new[new]
-        if np.array_equal(new, lab):
-            return lab
-        lab = new
+"""Up to this many returns the boundaries are labelled from the dense distance matrix; beyond, by the
+compiled cell hash of :mod:`sim.agents._boundary_kernel` (the same pairs, so the same labels) [-]."""
 
 
 def least_in_component(near: np.ndarray) -> np.ndarray:

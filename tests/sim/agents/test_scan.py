@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from sim.agents import AgentConfig, Body
+from sim.agents._boundary_kernel import components
 from sim.agents.follower import BoundaryFollower, BoundaryWalk
-from sim.agents.scan import Scan, free_length, in_corridor, least_in_component, least_in_pairs, near_pairs
+from sim.agents.scan import Scan, free_length, in_corridor, least_in_component
 from sim.control.pursuit import PursuitConfig
 from sim.world.lidar import cast_rays
 
@@ -148,21 +149,18 @@ def test_each_return_is_labelled_with_the_least_return_of_its_component():
         for comp in nx.connected_components(g):
             want[list(comp)] = min(comp)
         assert least_in_component(near).tolist() == want.tolist()
-        i, j = np.nonzero(near)
-        assert least_in_pairs(len(near), i, j).tolist() == want.tolist()
 
 
-def test_a_long_scans_pairs_are_the_dense_tests_pairs():
-    """near_pairs (an R-tree's candidates decided by the dense test's own comparison) finds exactly the
-    pairs the dense distance matrix keeps, on scan-like chains of returns with jumps, at distances where
-    pairs sit on the threshold."""
+def test_a_long_scans_labels_are_the_dense_tests_labels():
+    """The compiled cell hash labels scan-like chains of returns (with jumps, coincident returns, and
+    distances that sit on the threshold) exactly as the dense distance matrix does."""
     rng = np.random.default_rng(8)
-    for _ in range(60):
+    for _ in range(80):
         n = int(rng.integers(1, 700))
         jumps = (rng.uniform(0, 1, (n, 1)) < 0.05) * rng.normal(0, 2, (n, 2))
         xy = np.cumsum(rng.normal(0, 0.05, (n, 2)) + jumps, axis=0)
-        within = float(rng.choice([rng.uniform(0.01, 0.3), np.hypot(*(xy[-1] - xy[0])) + 0.0]))
+        if rng.random() < 0.3:
+            xy = np.round(xy, 1)  # coincident returns, and pairs exactly a cell apart
+        within = float(rng.choice([rng.uniform(0.01, 0.3), np.hypot(*(xy[-1] - xy[0])) + 0.0, 0.1]))
         near = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) < within
-        i, j = near_pairs(xy, within)
-        assert sorted(zip(*np.nonzero(near), strict=True)) == sorted(zip(i, j, strict=True))
-        assert least_in_pairs(n, i, j).tolist() == least_in_component(near).tolist()
+        assert components(xy, within).tolist() == least_in_component(near).tolist()
