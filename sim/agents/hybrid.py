@@ -33,7 +33,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, MultiPoint, Point, Polygon, box
+from shapely.geometry import LineString, Point, Polygon, box
 from shapely.ops import nearest_points
 
 from planner.plan import Planner, PlanResult, prepare
@@ -156,14 +156,11 @@ class HybridAgent(AgentBase):
             new[hit] = ~self._explained(world[hit])
             if new.any():
                 labels = scan.boundaries
-                shapes = []
+                runs = []
                 for lab in np.unique(labels[new]):
                     idx = np.flatnonzero(new & (labels == lab))
-                    for run in range(0, len(idx), 3):  # runs of 4 returns, overlapping by one
-                        pts = world[idx[run : run + 4]]
-                        shapes.append(
-                            MultiPoint(pts).buffer(self.cfg.hybrid.sense_pad, quad_segs=2).convex_hull
-                        )
+                    runs += [idx[k : k + 4] for k in range(0, len(idx), 3)]  # runs of 4, overlapping by one
+                shapes = padded_hulls(world, runs, self.cfg.hybrid.sense_pad)
                 self.pieces += shapes
                 self.carvable += [True] * len(shapes)
                 self.sensed = shapely.union_all([self.sensed, *shapes])
@@ -395,6 +392,20 @@ class HybridAgent(AgentBase):
 
     def act_fallback(self, obs: dict) -> np.ndarray:
         return self.fallback.act(obs) if self.fallback is not None else self.action(0.0, 0.0)
+
+
+def padded_hulls(points: np.ndarray, runs: list[np.ndarray], pad: float) -> list[Polygon]:
+    """For each run (indices into ``points``), the convex hull of its points padded by ``pad``, as
+    ``MultiPoint(run).buffer(pad, quad_segs=2).convex_hull`` gives it: the hull of every point's own padded
+    disc's vertices (a union's hull is the hull of its parts' vertices; GEOS places a point's disc's vertices
+    alike alone or in a multipoint), in three vectorised calls instead of one buffer overlay a run."""
+    if not runs:
+        return []
+    idx = np.concatenate(runs)
+    owner = np.repeat(np.arange(len(runs)), [len(r) for r in runs])
+    discs = shapely.buffer(shapely.points(points[idx]), pad, quad_segs=2)
+    coords, ring = shapely.get_coordinates(shapely.get_exterior_ring(discs), return_index=True)
+    return list(shapely.convex_hull(shapely.multipoints(coords, indices=owner[ring])))
 
 
 @functools.lru_cache(maxsize=4096)

@@ -152,7 +152,9 @@ class MoverWatch:
         r = past.ranges[self.order]
         free = np.minimum(r[lo], r[hi])
         ahead = (d > self.cfg.body.radius) & (d < free - (0.1 + d * gap)) & (gap < 0.5)
-        return ahead & shapely.contains_xy(past.inner, pts[:, 0], pts[:, 1])
+        k = np.flatnonzero(ahead)  # the polygon test for those points only
+        ahead[k] = shapely.contains_xy(past.inner, pts[k, 0], pts[k, 1])
+        return ahead
 
     def observe(self, scan: Scan) -> np.ndarray:
         """Which rays returned a moving obstacle; updates the tracks. Call once per control step."""

@@ -330,3 +330,26 @@ def test_architectures_runs_exactly_the_cells_its_flags_ask_for(tmp_path, capsys
     ):
         assert unsaid not in table, unsaid
     assert "under the map error exact." in table and "| success, map: exact |" in table
+
+
+def test_the_hybrids_sensed_pieces_are_the_buffered_runs_hulls_to_the_byte():
+    """padded_hulls (each point's padded disc, hulled per run) gives, byte for byte, what
+    ``MultiPoint(run).buffer(pad, quad_segs=2).convex_hull`` gives: runs of one to four returns along a
+    boundary, spread or bunched, with repeated returns."""
+    import numpy as np
+    from shapely.geometry import MultiPoint
+
+    from sim.agents.hybrid import padded_hulls
+
+    rng = np.random.default_rng(4)
+    pts = np.cumsum(rng.normal(0, 0.04, (3000, 2)), axis=0) + rng.uniform(-10, 10, 2)
+    pts[rng.random(3000) < 0.05] = pts[0]  # repeated returns
+    runs, k = [], 0
+    while k < len(pts) - 4:
+        n = int(rng.integers(1, 5))
+        runs.append(np.arange(k, k + n))
+        k += n
+    for pad in (0.03, 0.1):
+        want = [MultiPoint(pts[r]).buffer(pad, quad_segs=2).convex_hull.wkb for r in runs]
+        assert [g.wkb for g in padded_hulls(pts, runs, pad)] == want
+    assert padded_hulls(pts, [], 0.1) == []
