@@ -51,20 +51,32 @@ DEFAULT_CSPACE = CSpaceConfig()
 # convex pieces
 
 
+def _next(a: np.ndarray) -> np.ndarray:
+    """``np.roll(a, -1, axis=0)``: each row's successor, cyclically (without roll's generality)."""
+    return np.concatenate((a[1:], a[:1]))
+
+
+def _closes(p: np.ndarray, q: np.ndarray) -> bool:
+    """``np.allclose(p, q)`` for two finite points: within numpy's default tolerances."""
+    return abs(p[0] - q[0]) <= 1e-8 + 1e-5 * abs(q[0]) and abs(p[1] - q[1]) <= 1e-8 + 1e-5 * abs(q[1])
+
+
 def _ccw_array(points: np.ndarray) -> np.ndarray:
     pts = np.asarray(points, dtype=float)
-    if len(pts) > 1 and np.allclose(pts[0], pts[-1]):
+    if len(pts) > 1 and _closes(pts[0], pts[-1]):
         pts = pts[:-1]
-    area2 = np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1])
+    x, y = pts[:, 0], pts[:, 1]
+    area2 = np.sum(x * _next(y) - _next(x) * y)
     return pts if area2 >= 0 else pts[::-1]
 
 
 def is_convex(points: np.ndarray, tol: float = REL_TOL) -> bool:
     """Whether a simple polygon's vertex ring (either orientation) is convex (turn sines >= -tol)."""
     pts = _ccw_array(points)
-    d = np.roll(pts, -1, axis=0) - pts
-    cross = d[:, 0] * np.roll(d[:, 1], -1) - d[:, 1] * np.roll(d[:, 0], -1)
-    scale = np.linalg.norm(d, axis=1) * np.linalg.norm(np.roll(d, -1, axis=0), axis=1)
+    d = _next(pts) - pts
+    dn = _next(d)
+    cross = d[:, 0] * dn[:, 1] - d[:, 1] * dn[:, 0]
+    scale = np.linalg.norm(d, axis=1) * np.linalg.norm(dn, axis=1)
     return bool(np.all(cross >= -tol * scale))
 
 
@@ -115,14 +127,14 @@ def _merge_rings(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _drop_duplicates(pts: np.ndarray) -> np.ndarray:
     """Drop vertices equal to their predecessor (to rounding): a zero-length edge would stall the merge."""
     scale = max(float(np.max(np.abs(pts))), 1e-300)
-    step = np.linalg.norm(pts - np.roll(pts, 1, axis=0), axis=1)
+    step = np.linalg.norm(pts - np.concatenate((pts[-1:], pts[:-1])), axis=1)  # from each predecessor
     keep = step > 1e-12 * scale
     return pts[keep] if keep.sum() >= 3 else pts
 
 
 def _start_lowest(pts: np.ndarray) -> np.ndarray:
     k = int(np.lexsort((pts[:, 0], pts[:, 1]))[0])
-    return np.roll(pts, -k, axis=0)
+    return np.concatenate((pts[k:], pts[:k]))
 
 
 def _drop_collinear(pts: list[tuple[float, float]]) -> np.ndarray:
@@ -193,9 +205,13 @@ def rotate(points: np.ndarray, theta: float) -> np.ndarray:
     return np.asarray(points, float) @ np.array([[c, s], [-s, c]])
 
 
-def minkowski_sum(a: Polygon, b_pieces: list[np.ndarray]) -> BaseGeometry:
-    """``a (+) B`` for a polygon ``a`` and a set ``B`` given as convex pieces: union of convex sums."""
-    sums = [Polygon(minkowski_sum_convex(pa, pb)) for pa in convex_decomposition(a) for pb in b_pieces]
+def minkowski_sum(
+    a: Polygon, b_pieces: list[np.ndarray], b_rings: list[np.ndarray] | None = None
+) -> BaseGeometry:
+    """``a (+) B`` for a polygon ``a`` and a set ``B`` given as convex pieces: union of convex sums.
+    ``b_rings``, the pieces' :func:`convex_ring` rings, spares remaking them for many sums with one ``B``."""
+    rings = [convex_ring(pb) for pb in b_pieces] if b_rings is None else b_rings
+    sums = [Polygon(_merge_rings(convex_ring(pa), rb)) for pa in convex_decomposition(a) for rb in rings]
     return shapely.union_all(sums)
 
 
@@ -296,7 +312,8 @@ def configuration_space(
     arena = box(ax0, ay0, ax1, ay1)
     if footprint.pieces:
         reflected = footprint.reflected()
-        grown = [minkowski_sum(o, reflected) for o in local_obstacles]
+        rings = [convex_ring(pb) for pb in reflected]
+        grown = [minkowski_sum(o, reflected, rings) for o in local_obstacles]
     else:
         grown = list(local_obstacles)
     c_obs = shapely.union_all(grown) if grown else Polygon()
