@@ -22,7 +22,6 @@ approach (Fox, Burgard and Thrun 1997).
 
 from __future__ import annotations
 
-import functools
 import math
 from collections import deque
 from dataclasses import dataclass, field
@@ -112,17 +111,8 @@ class _Past:
     origin: np.ndarray
     heading: float
     ranges: np.ndarray
-    outline: np.ndarray
-    """Its returns (world) in bearing order, the scan polygon's vertices."""
-
-    @functools.cached_property
-    def inner(self):
-        """Its scan polygon (the returns joined in ray order) shrunk by :data:`INSIDE`, prepared: built
-        when a point is first tested against it (most scans' never are)."""
-        outline = Polygon(self.outline).buffer(0)
-        inner = outline.buffer(-INSIDE) if outline.is_valid else Polygon()
-        shapely.prepare(inner)
-        return inner
+    inner: object
+    """Its scan polygon (the returns joined in ray order) shrunk by :data:`INSIDE`, prepared."""
 
 
 def unicycle(pose: tuple[float, float, float], v: float, omega: float, times: np.ndarray) -> np.ndarray:
@@ -180,8 +170,10 @@ class MoverWatch:
                 near = np.hypot(*(world[:, None, :] - world[None, core, :]).transpose(2, 0, 1)) < 0.25
                 moving[hit[near.any(axis=1)]] = True
         trusted = scan.trusted
-        outline = scan.to_world(scan.returns(trusted))  # rays in bearing order
-        self.history.append(_Past(scan.position, scan.pose[2], trusted.copy(), outline))
+        outline = Polygon(scan.to_world(scan.returns(trusted))).buffer(0)  # rays in bearing order
+        inner = outline.buffer(-INSIDE) if outline.is_valid else Polygon()
+        shapely.prepare(inner)
+        self.history.append(_Past(scan.position, scan.pose[2], trusted.copy(), inner))
         rays = np.flatnonzero(moving)
         confirmed = self._track(scan.world[rays])
         moving[:] = False
