@@ -143,17 +143,25 @@ class MoverWatch:
 
     def seen_free(self, pts: np.ndarray, past: _Past) -> np.ndarray:
         """Which world points ``past`` saw as free space (see the module docstring)."""
-        d = np.hypot(*(pts - past.origin).T)
-        b = np.mod(np.arctan2(*(pts - past.origin).T[::-1]) - past.heading, 2 * math.pi)
+        return self.seen_free_by(pts, [past])[0]
+
+    def seen_free_by(self, pts: np.ndarray, pasts: list[_Past]) -> np.ndarray:
+        """:meth:`seen_free` for each of ``pasts`` (rows) at once: the same operations on stacked arrays."""
+        origin = np.array([p.origin for p in pasts], float)
+        heading = np.array([p.heading for p in pasts], float)
+        dx, dy = pts[None, :, 0] - origin[:, 0:1], pts[None, :, 1] - origin[:, 1:2]
+        d = np.hypot(dx, dy)
+        b = np.mod(np.arctan2(dy, dx) - heading[:, None], 2 * math.pi)
         n = len(self.sorted)
         hi = np.searchsorted(self.sorted, b) % n
         lo = (hi - 1) % n
         gap = np.mod(self.sorted[hi] - self.sorted[lo], 2 * math.pi)
-        r = past.ranges[self.order]
-        free = np.minimum(r[lo], r[hi])
+        r = np.array([p.ranges for p in pasts], float)[:, self.order]
+        free = np.minimum(np.take_along_axis(r, lo, axis=1), np.take_along_axis(r, hi, axis=1))
         ahead = (d > self.cfg.body.radius) & (d < free - (0.1 + d * gap)) & (gap < 0.5)
-        k = np.flatnonzero(ahead)  # the polygon test for those points only
-        ahead[k] = shapely.contains_xy(past.inner, pts[k, 0], pts[k, 1])
+        for row, past in zip(ahead, pasts, strict=True):  # the polygon test for the points ahead only
+            k = np.flatnonzero(row)
+            row[k] = shapely.contains_xy(past.inner, pts[k, 0], pts[k, 1])
         return ahead
 
     def observe(self, scan: Scan) -> np.ndarray:
@@ -164,7 +172,7 @@ class MoverWatch:
         old = list(self.history)[: max(0, len(self.history) - LAGS[0] + 1)]
         if len(hit) and len(old) >= WITNESSES:
             world = scan.world[hit]
-            votes = sum(self.seen_free(world, p).astype(int) for p in old)
+            votes = np.count_nonzero(self.seen_free_by(world, old), axis=0)
             core = votes >= WITNESSES
             if core.any():  # and the returns next to them: the same body's face
                 near = np.hypot(*(world[:, None, :] - world[None, core, :]).transpose(2, 0, 1)) < 0.25
