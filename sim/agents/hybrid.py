@@ -94,8 +94,9 @@ class HybridAgent(AgentBase):
         self.suspect: set[int] = set()
         """Map obstacles a ray passed through on the last step (dropped if one does again)."""
         self.watch = MoverWatch(self.cfg)
-        self.sensed = Polygon()
-        """Their union (for the coverage and path tests)."""
+        self._tree: shapely.STRtree | None = None
+        """An R-tree of the pieces, for the coverage and path tests (the distance to their union is the least
+        distance to one of them): built when first needed after the pieces change."""
         self.replans = 0
         self.plan_ms: list[float] = []
         self.dropped = 0
@@ -138,9 +139,7 @@ class HybridAgent(AgentBase):
             shapely.prepare(self._explainer)
         pts = shapely.points(world_pts)
         out = shapely.dwithin(self._explainer, pts, self.cfg.hybrid.explained)
-        if not self.sensed.is_empty:
-            out |= shapely.dwithin(self.sensed, pts, COVERED)
-        return out
+        return out | self._near_sensed(pts, COVERED)
 
     def _learn(self, scan: Scan, hit: np.ndarray) -> tuple[bool, bool]:
         """Add the unexplained still returns (``hit``) to the sensed obstacles, remove sensed pieces where
@@ -163,7 +162,7 @@ class HybridAgent(AgentBase):
                 shapes = padded_hulls(world, runs, self.cfg.hybrid.sense_pad)
                 self.pieces += shapes
                 self.carvable += [True] * len(shapes)
-                self.sensed = shapely.union_all([self.sensed, *shapes])
+                self._tree = None
                 changed = True
         # the free part of every ray (Scan.trusted): from the robot's body to just short of its return
         if self.known:
@@ -191,7 +190,7 @@ class HybridAgent(AgentBase):
         history = self.watch.history
         if len(history) < 3:
             return False
-        centres = np.array([[g.centroid.x, g.centroid.y] for g in self.pieces])
+        centres = shapely.get_coordinates(shapely.centroid(self.pieces))
         free = self.watch.seen_free(centres, history[-1]) & self.watch.seen_free(centres, history[-3])
         free &= np.array(self.carvable)
         if not free.any():
@@ -199,7 +198,7 @@ class HybridAgent(AgentBase):
         self.carved += int(free.sum())
         self.pieces = [g for g, f in zip(self.pieces, free, strict=True) if not f]
         self.carvable = [c for c, f in zip(self.carvable, free, strict=True) if not f]
-        self.sensed = shapely.union_all(self.pieces) if self.pieces else Polygon()
+        self._tree = None
         return True
 
     # ---- planning
@@ -289,8 +288,8 @@ class HybridAgent(AgentBase):
         near = self.points[
             np.hypot(*(self.points - ahead).T) < self.cfg.body.radius + self.cfg.scan.pass_margin + 0.1
         ]
-        if len(near) and not self.sensed.is_empty:  # a place already closed is not closed again
-            near = near[~shapely.dwithin(self.sensed, shapely.points(near), 0.5 * self.cfg.scan.pass_margin)]
+        if len(near):  # a place already closed is not closed again
+            near = near[~self._near_sensed(shapely.points(near), 0.5 * self.cfg.scan.pass_margin)]
         if len(self.pieces) >= MAX_PIECES:
             return
         every = max(1, len(near) // 12)
@@ -299,11 +298,26 @@ class HybridAgent(AgentBase):
         if pieces:
             self.pieces += pieces
             self.carvable += [False] * len(pieces)
-            self.sensed = shapely.union_all([self.sensed, *pieces])
+            self._tree = None
+
+    def _sensed_tree(self) -> shapely.STRtree | None:
+        """The R-tree of the sensed pieces (None without any)."""
+        if self._tree is None and self.pieces:
+            self._tree = shapely.STRtree(self.pieces)
+        return self._tree
+
+    def _near_sensed(self, pts: np.ndarray, within: float) -> np.ndarray:
+        """Which of the points (shapely) lie within ``within`` of a sensed piece."""
+        out = np.zeros(len(pts), bool)
+        tree = self._sensed_tree()
+        if tree is not None and len(pts):
+            out[tree.query(pts, predicate="dwithin", distance=within)[0]] = True
+        return out
 
     def _path_blocked(self) -> bool:
         """The path ahead comes within the robot's reach of a sensed obstacle."""
-        if self.sensed.is_empty or self.controller is None:
+        tree = self._sensed_tree()
+        if tree is None or self.controller is None:
             return False
         track_path = self.controller.path
         s0 = self.controller.s
@@ -314,7 +328,8 @@ class HybridAgent(AgentBase):
         if len(ahead) < 2:
             return False
         reach = self.cfg.body.radius + self.map.margin * 0.5
-        return bool(self.sensed.distance(LineString(ahead)) < reach)
+        _, gap = tree.query_nearest(LineString(ahead), return_distance=True)
+        return bool(gap.min() < reach)
 
     def stats(self) -> dict:
         """Replans, map obstacles dropped as absent, sensed pieces kept and carved, movers tracked, control
