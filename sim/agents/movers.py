@@ -4,8 +4,10 @@ A static world never puts a return where an earlier ray saw free space; a moving
 the last two seconds of scans and calls a return *moving* when at least two scans 0.3 to 2.0 s old saw its
 place as free: its distance from that scan's origin was short, by ``0.1 m + d * gap``, of both rays that
 bracket its bearing there (``d`` its distance, ``gap`` the angle between the two rays: a corner of a still
-obstacle can stand that far proud of the chord between two rays), and it lay :data:`INSIDE` deep in that
-scan's polygon (a wall seen at a grazing angle has far returns on both sides of a near one). A ray that saw
+obstacle can stand that far proud of the chord between two rays), and it lay more than :data:`INSIDE` from
+that scan's polygon's boundary, the returns joined in ray order (a wall seen at a grazing angle has far
+returns on both sides of a near one; the polygon is star-shaped about the scan's origin, so a place the
+bracketing rays saw free is inside it, and deep when it is that far from every edge). A ray that saw
 nothing counts as free to the sensor's reach only where a neighbour saw nothing too (:attr:`Scan.trusted`):
 a lost return is not free space.
 
@@ -29,7 +31,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
-from shapely.geometry import Polygon
 
 from sim.agents.scan import Scan
 
@@ -111,8 +112,8 @@ class _Past:
     origin: np.ndarray
     heading: float
     ranges: np.ndarray
-    inner: object
-    """Its scan polygon (the returns joined in ray order) shrunk by :data:`INSIDE`, prepared."""
+    outline: object
+    """Its scan polygon's boundary (the returns joined in ray order), a prepared ring."""
 
 
 def unicycle(pose: tuple[float, float, float], v: float, omega: float, times: np.ndarray) -> np.ndarray:
@@ -159,9 +160,9 @@ class MoverWatch:
         r = np.array([p.ranges for p in pasts], float)[:, self.order]
         free = np.minimum(np.take_along_axis(r, lo, axis=1), np.take_along_axis(r, hi, axis=1))
         ahead = (d > self.cfg.body.radius) & (d < free - (0.1 + d * gap)) & (gap < 0.5)
-        for row, past in zip(ahead, pasts, strict=True):  # the polygon test for the points ahead only
+        for row, past in zip(ahead, pasts, strict=True):  # the depth test for the points ahead only
             k = np.flatnonzero(row)
-            row[k] = shapely.contains_xy(past.inner, pts[k, 0], pts[k, 1])
+            row[k] = ~shapely.dwithin(past.outline, shapely.points(pts[k]), INSIDE)
         return ahead
 
     def observe(self, scan: Scan) -> np.ndarray:
@@ -178,10 +179,9 @@ class MoverWatch:
                 near = np.hypot(*(world[:, None, :] - world[None, core, :]).transpose(2, 0, 1)) < 0.25
                 moving[hit[near.any(axis=1)]] = True
         trusted = scan.trusted
-        outline = Polygon(scan.to_world(scan.returns(trusted))).buffer(0)  # rays in bearing order
-        inner = outline.buffer(-INSIDE) if outline.is_valid else Polygon()
-        shapely.prepare(inner)
-        self.history.append(_Past(scan.position, scan.pose[2], trusted.copy(), inner))
+        outline = shapely.linearrings(scan.to_world(scan.returns(trusted)))  # rays in bearing order
+        shapely.prepare(outline)
+        self.history.append(_Past(scan.position, scan.pose[2], trusted.copy(), outline))
         rays = np.flatnonzero(moving)
         confirmed = self._track(scan.world[rays])
         moving[:] = False
