@@ -110,6 +110,8 @@ class Track:
 @dataclass(frozen=True)
 class _Past:
     origin: np.ndarray
+    """The lidar's origin, world frame: where its ranges are measured from (a mounted lidar's is not the
+    axle's midpoint)."""
     heading: float
     ranges: np.ndarray
     outline: object
@@ -181,7 +183,7 @@ class MoverWatch:
         trusted = scan.trusted
         outline = shapely.linearrings(scan.to_world(scan.returns(trusted)))  # rays in bearing order
         shapely.prepare(outline)
-        self.history.append(_Past(scan.position, scan.pose[2], trusted.copy(), outline))
+        self.history.append(_Past(np.asarray(scan.origin, float), scan.pose[2], trusted.copy(), outline))
         rays = np.flatnonzero(moving)
         confirmed = self._track(scan.world[rays])
         moving[:] = False

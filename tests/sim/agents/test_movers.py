@@ -97,3 +97,32 @@ def test_the_hybrid_keeps_clear_of_discs_that_hit_the_planned_agent():
             evasions += result.agent_stats.get("evasions", 0)
     assert clean["hybrid"] >= 6 and clean["hybrid"] > clean["planned"], clean
     assert evasions > 0
+
+
+def test_a_mounted_lidars_free_space_is_judged_from_the_lidar():
+    """A lidar mounted 1 m behind the axle sees a small box and, past it, its shadow: a place in that
+    shadow was not seen free, though from the axle's midpoint it lies along a ray that saw the far wall.
+    Points the lidar did see free (between it and the box, and in the open) are."""
+    import math
+    from dataclasses import replace
+
+    from sim.world.lidar import cast_rays
+
+    mount = (-1.0, 0.0)
+    body = Body(angles=tuple(np.linspace(-math.pi, math.pi, 720, endpoint=False)), range_max=10.0, dt=0.1)
+    cfg = AgentConfig(body=replace(body, lidar_mount=mount, radius=0.2))
+    ring = [(-4, -4), (4, -4), (4, 4), (-4, 4)]
+    box_ = [(0.0, 0.4), (0.2, 0.4), (0.2, 0.6), (0.0, 0.6)]
+    edges = np.array([[*r[i], *r[(i + 1) % len(r)]] for r in (ring, box_) for i in range(len(r))], float)
+    pose = np.array([0.0, 0.0, 0.0])
+    r = cast_rays(mount, np.asarray(body.angles), body.range_max, edges)
+    obs = {"lidar": r, "pose": pose, "goal": np.array([3.0, 0.0]), "twist": np.zeros(2)}
+    watch = MoverWatch(cfg)
+    watch.observe(Scan.of(obs, cfg))
+    (past,) = watch.history
+    lidar = np.array(mount)
+    toward_box = np.array([0.1, 0.5]) - lidar
+    shadow = lidar + 1.6 * toward_box / np.linalg.norm(toward_box)  # behind the box, as the lidar sees it
+    seen = [lidar + 0.6 * toward_box / np.linalg.norm(toward_box), np.array([1.5, -1.5])]
+    free = watch.seen_free(np.array([shadow, *seen]), past)
+    assert free.tolist() == [False, True, True]
