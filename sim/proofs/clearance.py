@@ -112,6 +112,22 @@ def _signed_distance(region, pts) -> np.ndarray:
     return out
 
 
+def _polygon_distances(region, polys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each polygon's distance to a region, and which of them overlap it. A region of many parts is measured
+    part by part through an R-tree, as :func:`_signed_distance` measures points: the nearest part's distance
+    is the region's, and only a polygon at distance 0 can overlap it."""
+    parts = shapely.get_parts(region)
+    if len(parts) < PARTS_BY_TREE:
+        shapely.prepare(region)
+        return shapely.distance(polys, region), np.flatnonzero(shapely.intersects(polys, region))
+    tree = shapely.STRtree(parts)
+    (at, _), d = tree.query_nearest(polys, return_distance=True, all_matches=False)
+    out = np.empty(len(polys))
+    out[at] = d
+    zero = np.flatnonzero(out == 0.0)
+    return out, zero[shapely.intersects(polys[zero], region)]
+
+
 PARTS_BY_TREE = 16
 """From this many parts on, a region's distances are taken part by part through an R-tree [-]."""
 
@@ -222,9 +238,7 @@ def footprint_clearances(
         regions.append((o.polygon, rel))
     exact = np.full(len(todo), np.inf)
     for region, polys in regions:
-        shapely.prepare(region)
-        d = shapely.distance(polys, region)
-        hit = np.flatnonzero(shapely.intersects(polys, region))
+        d, hit = _polygon_distances(region, polys)
         for i in hit:
             d[i] = -_depth(polys[i], region)
         exact = np.minimum(exact, d)

@@ -143,6 +143,29 @@ def test_the_footprints_clearance_is_exact_where_it_can_be_the_least(shape):
     assert np.allclose(exact[touching], true[touching], atol=1e-9)
 
 
+def test_a_cluttered_worlds_footprint_clearances_are_the_whole_unions(monkeypatch):
+    """Among 60 cylinders (more parts than PARTS_BY_TREE: measured part by part through an R-tree) the
+    clearances are, to the bit, those measured against the union at once, overlaps included."""
+    from sim.proofs import clearance
+
+    rng = np.random.default_rng(9)
+    a = np.arange(8) * math.pi / 4 + math.pi / 8
+    cylinders = [
+        [[float(cx + 0.08 * math.cos(t)), float(cy + 0.08 * math.sin(t))] for t in a]
+        for cx, cy in zip(rng.uniform(0.5, 9.5, 60), rng.uniform(0.5, 3.5, 60), strict=True)
+    ]
+    data = with_footprint(two_rooms(0.5), RECT)
+    data["obstacles"] = [{"name": f"c{k}", "vertices": v} for k, v in enumerate(cylinders)]
+    scene = parse_scene(data)
+    poses = np.column_stack(
+        [rng.uniform(0, 10, 600), rng.uniform(0, 4, 600), rng.uniform(-math.pi, math.pi, 600)]
+    )
+    got = footprint_clearances(scene, poses, RECT, exact_below=0.3)
+    monkeypatch.setattr(clearance, "PARTS_BY_TREE", 10**9)
+    assert np.array_equal(got, footprint_clearances(scene, poses, RECT, exact_below=0.3))
+    assert np.any(got < 0) and np.any(got > 0)
+
+
 def test_a_robot_across_a_corridor_narrower_than_its_disc_rotates_drives_through_and_faces_the_goal(tmp_path):
     data = with_footprint(two_rooms(0.5), RECT, heading=math.pi / 2)
     scene = parse_scene(data)
