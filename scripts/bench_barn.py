@@ -65,6 +65,13 @@ def main(argv=None) -> int:
     ap.add_argument("--agent", default="hybrid", help="the agent (default: %(default)s)")
     ap.add_argument("--map", default="none", choices=("none", "exact"), help="(default: %(default)s)")
     ap.add_argument("--workers", type=int, default=2, help="(default: %(default)s)")
+    ap.add_argument(
+        "--videos",
+        type=int,
+        default=0,
+        help="the failed runs re-run with video, at most (default: %(default)s: the runs alone; the "
+        "benchmark re-runs at most its --videos whatever its size, so they are not projected)",
+    )
     ap.add_argument("--repeats", type=int, default=1, help="timed repeats, median reported (default: 1)")
     ap.add_argument("--out", type=Path, default=ROOT / "bench-out", help="(default: bench-out)")
     args = ap.parse_args(argv)
@@ -84,6 +91,7 @@ def main(argv=None) -> int:
                 out=Path(tmp) / "out",
                 benchmark=kind,
                 map=args.map,
+                videos=args.videos,
             )
             t0 = time.perf_counter()
             result = benchmark(options)
@@ -102,7 +110,7 @@ def main(argv=None) -> int:
         f"# {kind}: the benchmark's cost",
         "",
         f"`{command}` at commit {_commit()} on {os.cpu_count()} cores ({_cpu()}), {args.workers} workers, "
-        f"agent {args.agent}, map {args.map}: median of {args.repeats} repeat"
+        f"agent {args.agent}, map {args.map}, {args.videos} video re-runs: median of {args.repeats} repeat"
         + ("s." if args.repeats > 1 else "."),
         "",
         "| runs | wall [s] | wall a run [s] | simulated [s] (Gazebo's wall, real time) | qfree / Gazebo |",
