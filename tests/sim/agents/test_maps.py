@@ -353,3 +353,40 @@ def test_the_hybrids_sensed_pieces_are_the_buffered_runs_hulls_to_the_byte():
         want = [MultiPoint(pts[r]).buffer(pad, quad_segs=2).convex_hull.wkb for r in runs]
         assert [g.wkb for g in padded_hulls(pts, runs, pad)] == want
     assert padded_hulls(pts, [], 0.1) == []
+
+
+def test_the_hybrid_calls_a_plan_that_does_not_move_it_stalled():
+    """Standing still (within 0.1 m and 0.2 rad) for ``plan_stall_s`` is a stall; moving, turning, or
+    waiting for a confirmed mover to pass is not."""
+    import numpy as np
+
+    from planner.scene import load_scene
+    from sim.agents import AgentConfig
+    from sim.agents.base import Given
+    from sim.agents.hybrid import HybridAgent
+    from sim.agents.movers import Track
+    from sim.agents.scan import Scan
+
+    cfg = AgentConfig()
+    agent = HybridAgent(cfg)
+    scene = load_scene("u_trap")
+    rays = len(cfg.body.angles)
+    obs = {
+        "lidar": np.full(rays, cfg.body.range_max),
+        "pose": np.array([1.0, 1.0, 0.0]),
+        "goal": np.array([5.0, 0.0]),
+        "twist": np.zeros(2),
+    }
+    agent.reset(obs, Given(map=scene))
+    steps = round(cfg.hybrid.plan_stall_s / cfg.body.dt)
+
+    def scan_at(x, y, th):
+        return Scan.of(obs | {"pose": np.array([x, y, th])}, cfg)
+
+    assert [agent._stalled(scan_at(1.0, 1.0, 0.0)) for _ in range(steps)][-2:] == [False, True]
+    agent._stalled(scan_at(1.05, 1.0, 0.15))  # still within the bounds: still stalled
+    assert agent._stalled(scan_at(1.05, 1.0, 0.15))
+    assert not agent._stalled(scan_at(1.2, 1.0, 0.0))  # moved 0.2 m: counted afresh
+    assert not any(agent._stalled(scan_at(1.2, 1.0, 0.1 * k)) for k in range(3 * steps))  # turning
+    agent.watch.tracks = [Track(confirmed=True)]
+    assert not any(agent._stalled(scan_at(1.2, 1.0, 0.0)) for _ in range(2 * steps))  # letting a mover pass
