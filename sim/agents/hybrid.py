@@ -65,10 +65,6 @@ class HybridConfig:
     """The path this far ahead is checked against what is sensed: blocked means replan [m]."""
     retry_s: float = 3.0
     """In boundary following, the hybrid agent retries its planner this often [s]."""
-    plan_stall_s: float = 3.0
-    """A polygon robot's (x, y, theta) plan that has not moved it (0.1 m or 0.2 rad) for this long, with no
-    mover in sight to wait for, is blocked (its guard vetoing every command): the gap is closed and it
-    replans [s]."""
 
 
 @register("hybrid", uses_map=True, order=50)
@@ -114,7 +110,6 @@ class HybridAgent(AgentBase):
         self.waypoints: list[tuple[float, float]] = []
         self._explainer = None
         self.stuck, self.stuck_at = 0, np.array(obs["pose"][:2], float)
-        self.still_for, self.still_at = 0.0, np.array(obs["pose"], float)
         self._replan(obs, first=True)
 
     # ---- the map
@@ -232,7 +227,6 @@ class HybridAgent(AgentBase):
         self.plan_ms.append(1000 * (time.perf_counter() - t0))
         self.blocked_for = 0.0
         self.since_retry = 0.0
-        self.still_for, self.still_at = 0.0, np.array(obs["pose"], float)
         if self.map.footprint is not None:
             self.lattice = None
         if not result.solved and self.map.footprint is not None and self._plan_lattice(obs):
@@ -378,11 +372,9 @@ class HybridAgent(AgentBase):
                 return out
         if self.lattice is not None:
             out = self.lattice.act(obs)
-            if self.lattice.status == Outcome.RUNNING and not self._stalled(scan):
+            if self.lattice.status == Outcome.RUNNING:
                 return out
             self._close_gap(scan)  # what blocked the polygon's drive is kept off the next plan
-            if self._stuck_again(scan):
-                return self._follow(obs)
             self._replan(obs)
             if self.lattice is not None:
                 return self.lattice.act(obs)
@@ -398,43 +390,20 @@ class HybridAgent(AgentBase):
         self.blocked_for = self.blocked_for + c.body.dt if cmd.blocked else 0.0
         if self.blocked_for >= 1.0 - 1e-9:
             self._close_gap(scan)
-            if self._stuck_again(scan):
-                return self._follow(obs)
+            here = scan.position
+            self.stuck = self.stuck + 1 if math.dist(here, self.stuck_at) < 0.1 else 0
+            self.stuck_at = here
+            if self.stuck >= 3:  # replanning does not free it: follow the boundary for a while
+                self.stuck = 0
+                self.controller, self.waypoints = None, []
+                self.fallback = TangentBug(self.cfg)
+                self.fallback.reset(obs, Given())
+                return self.act_fallback(obs)
             self._replan(obs)
             if self.controller is None:
                 return self.act_fallback(obs)
             cmd = self.controller.step(scan.pose, c.body.dt)
         return self.action(cmd.v, cmd.omega)
-
-    def _stalled(self, scan: Scan) -> bool:
-        """Its pose has not changed by 0.1 m or 0.2 rad for ``plan_stall_s`` (counted from the last plan or
-        the last change), and no mover it tracks is in the way (waiting for one to pass is not a stall)."""
-        pose = np.asarray(scan.pose, float)
-        turned = abs(math.remainder(float(pose[2] - self.still_at[2]), 2 * math.pi))
-        waits = any(t.confirmed for t in self.watch.tracks)  # a mover it lets pass
-        if math.dist(pose[:2], self.still_at[:2]) >= 0.1 or turned >= 0.2 or waits:
-            self.still_for, self.still_at = 0.0, pose
-            return False
-        self.still_for += self.cfg.body.dt
-        return self.still_for >= self.cfg.hybrid.plan_stall_s - 1e-9
-
-    def _stuck_again(self, scan: Scan) -> bool:
-        """Blocked where it was blocked the last times (within 0.1 m), three times running: replanning does
-        not free it."""
-        here = scan.position
-        self.stuck = self.stuck + 1 if math.dist(here, self.stuck_at) < 0.1 else 0
-        self.stuck_at = here
-        return self.stuck >= 3
-
-    def _follow(self, obs: dict) -> np.ndarray:
-        """Follow the boundary for a while (TangentBug), its planner retried every ``retry_s``."""
-        self.stuck = 0
-        self.controller, self.waypoints = None, []
-        if self.map.footprint is not None:
-            self.lattice = None
-        self.fallback = TangentBug(self.cfg)
-        self.fallback.reset(obs, Given())
-        return self.act_fallback(obs)
 
     def act_fallback(self, obs: dict) -> np.ndarray:
         return self.fallback.act(obs) if self.fallback is not None else self.action(0.0, 0.0)
