@@ -15,6 +15,18 @@ import math
 import numba
 import numpy as np
 
+MAX_CELLS = 2**62
+"""The most cells the hash may number (its keys are 64-bit integers) [-]."""
+
+
+def fits(xy: np.ndarray, within: float) -> bool:
+    """Whether the points' cells ``within`` wide can be numbered by :func:`components`' 64-bit keys (a
+    spread of kilometres at a hair's width cannot: label those densely)."""
+    if not len(xy):
+        return True
+    span = (np.max(xy, axis=0) - np.min(xy, axis=0)) / within + 3
+    return bool(np.all(np.isfinite(span)) and float(span[0]) * float(span[1]) <= MAX_CELLS)
+
 
 @numba.njit(cache=True)
 def _root(parent, i):
@@ -26,7 +38,8 @@ def _root(parent, i):
 
 @numba.njit(cache=True)
 def components(xy: np.ndarray, within: float) -> np.ndarray:
-    """For each point (rows of ``xy``), the least index of its component under ``hypot(a - b) < within``."""
+    """For each point (rows of ``xy``), the least index of its component under ``hypot(a - b) < within``
+    (the points' cells must fit the keys: :func:`fits`)."""
     n = len(xy)
     parent = np.arange(n)
     if n == 0:

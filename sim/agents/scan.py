@@ -245,12 +245,13 @@ class Scan:
         if not len(idx):
             return labels
         xy = self.xy[idx]
-        if len(xy) <= DENSE_UP_TO:
+        from sim.agents import _boundary_kernel
+
+        if len(xy) <= DENSE_UP_TO or not _boundary_kernel.fits(xy, self.cfg.passing):
             near = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) < self.cfg.passing
             labels[idx] = least_in_component(near)
             return labels
         from planner import compiled
-        from sim.agents import _boundary_kernel
 
         compiled.announce("sim.agents._boundary_kernel", "a long scan's boundaries")
         labels[idx] = _boundary_kernel.components(

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sim.agents import AgentConfig, Body
-from sim.agents._boundary_kernel import components
+from sim.agents._boundary_kernel import components, fits
 from sim.agents.follower import BoundaryFollower, BoundaryWalk
 from sim.agents.scan import Scan, free_length, in_corridor, least_in_component
 from sim.control.pursuit import PursuitConfig
@@ -164,3 +164,11 @@ def test_a_long_scans_labels_are_the_dense_tests_labels():
         within = float(rng.choice([rng.uniform(0.01, 0.3), np.hypot(*(xy[-1] - xy[0])) + 0.0, 0.1]))
         near = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) < within
         assert components(xy, within).tolist() == least_in_component(near).tolist()
+
+
+def test_the_cell_hash_takes_only_spreads_its_keys_can_number():
+    """Cells a metre apart over a few kilometres fit the 64-bit keys; a hair's width over them does not
+    (the scan labels those densely)."""
+    xy = np.array([[0.0, 0.0], [3000.0, 2000.0]])
+    assert fits(xy, 1.0) and fits(np.zeros((0, 2)), 1e-300)
+    assert not fits(xy, 1e-12)
