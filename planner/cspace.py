@@ -57,8 +57,9 @@ def _next(a: np.ndarray) -> np.ndarray:
 
 
 def _closes(p: np.ndarray, q: np.ndarray) -> bool:
-    """``np.allclose(p, q)`` for two finite points: within numpy's default tolerances."""
-    return abs(p[0] - q[0]) <= 1e-8 + 1e-5 * abs(q[0]) and abs(p[1] - q[1]) <= 1e-8 + 1e-5 * abs(q[1])
+    """Whether a ring's last vertex repeats its first (a closed ring's coordinates): equal, not merely
+    close (a vertex 1e-5 away is a vertex; :func:`_drop_duplicates` removes those within rounding)."""
+    return p[0] == q[0] and p[1] == q[1]
 
 
 def _ccw_array(points: np.ndarray) -> np.ndarray:
