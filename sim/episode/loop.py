@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 import time
-import tracemalloc
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -25,12 +24,21 @@ from sim.agents import REGISTRY, AgentConfig, Body, Given, make_agent, work
 from sim.agents.base import believes_arrived
 from sim.agents.guard import body_relative
 from sim.agents.localise import Localised
-from sim.agents.state import EVERY as STATE_EVERY
-from sim.agents.state import look_ahead_m, state_bytes
 from sim.constants import Outcome
 from sim.env.nav import NavEnv
 from sim.episode.budget import CAP_S, Budget, bounds_hold
 from sim.episode.config import EpisodeConfig
+from sim.episode.observe import (
+    Decision,
+    End,
+    LocaliserError,
+    MemoryTrace,
+    Progress,
+    Samples,
+    Start,
+    Step,
+    Video,
+)
 from sim.episode.think import Clock, model_seconds
 from sim.output.video import Mp4Writer
 from sim.proofs.clearance import clearances
@@ -155,49 +163,66 @@ def agent_config(env: NavEnv, config: EpisodeConfig) -> AgentConfig:
 
 
 def run_episode(
-    config: EpisodeConfig, video_to: Path | None = None, progress=None, trace_memory: bool = False
+    config: EpisodeConfig,
+    video_to: Path | None = None,
+    progress=None,
+    trace_memory: bool = False,
+    observers=(),
 ) -> EpisodeResult:
     """Run one episode; ``progress`` (optional) is called with the simulated time after every step.
 
     With ``config.video`` the MP4 is written to ``video_to``, complete when this returns, and removed if it
-    raises. With ``trace_memory``, :mod:`tracemalloc` traces the episode from just before the agent's reset
-    and ``timing["peak_bytes"]`` is the most one call of the agent (its reset or an act()) held at once
-    above what was allocated when the call began (the episode is the same; its act() times are not:
-    tracing slows Python's allocations).
+    raises. With ``trace_memory``, :mod:`tracemalloc` traces the episode from just
+    before the agent's reset and ``timing["peak_bytes"]`` is the most one call of the agent (its reset or an
+    act()) held at once above what was allocated when the call began (the episode is the same; its act()
+    times are not: tracing slows Python's allocations). ``observers``: more
+    :class:`~sim.episode.observe.EpisodeObserver` s, told of the episode after qfree's own.
     """
     if config.video and video_to is None:
         raise ValueError("run_episode: the config records a video: say where it goes (video_to)")
-    writer = None
     kinematic_video = config.video and config.backend != "pybullet"
+    video = None
     if config.video:
         fps = config.fps if not kinematic_video else config.control_hz
-        writer = Mp4Writer(video_to, config.size, fps)
+        video = Video(Mp4Writer(video_to, config.size, fps), render=kinematic_video)
     bounded = (
         config.time_limit == "theory"
         and Budget.applies(config.agent)
         and bounds_hold(config.world.as_world(), config.noise.odom_sigma)
     )
     max_steps = round(CAP_S * config.control_hz) if bounded else config.max_steps  # the bound ends it sooner
-    env = _env_of(config, writer, kinematic_video, max_steps)
+    watch = _Watch(
+        memory=MemoryTrace() if trace_memory else None,
+        samples=Samples(),
+        errors=LocaliserError() if config.localize else None,
+    )
+    told = [o for o in (watch.memory, video, watch.samples, watch.errors) if o is not None]
+    if progress is not None:
+        told.append(Progress(progress))
+    told.extend(observers)
+    env = _env_of(config, None if video is None else video.sink, kinematic_video, max_steps)
     try:
-        episode = _Episode(config, env, writer if kinematic_video else None, bounded, progress, trace_memory)
-        result = episode.run()
-        if writer is not None:
-            writer.close()
-        return result
+        return _Episode(config, env, bounded, told, watch).run()
     except BaseException:
-        if writer is not None:
-            writer.abort()
+        for observer in told:
+            observer.aborted()
         raise
     finally:
-        if trace_memory and tracemalloc.is_tracing():
-            tracemalloc.stop()
         env.close()
 
 
-def _env_of(config: EpisodeConfig, writer, kinematic_video: bool, max_steps: int | None) -> NavEnv:
+@dataclass(slots=True)
+class _Watch:
+    """qfree's own observers whose findings are fields of the :class:`EpisodeResult`."""
+
+    memory: MemoryTrace | None
+    samples: Samples
+    errors: LocaliserError | None
+
+
+def _env_of(config: EpisodeConfig, sink, kinematic_video: bool, max_steps: int | None) -> NavEnv:
     """The env an episode runs in: the true world, the config's sensors, backend, proofs and noise; its
-    camera's frames go to ``writer`` (PyBullet), or it renders them for the episode to write (kinematic)."""
+    camera's frames go to ``sink`` (PyBullet), or it renders them for the video to write (kinematic)."""
     return NavEnv(
         scene=config.world.as_world(),
         lidar=None
@@ -211,7 +236,7 @@ def _env_of(config: EpisodeConfig, writer, kinematic_video: bool, max_steps: int
         control_hz=config.control_hz,
         proofs=config.proofs,
         fps=config.fps,
-        frame_sink=None if writer is None or kinematic_video else writer.write,
+        frame_sink=sink,
         noise=config.noise,
         cspace=config.cspace,
         label=f"{config.world.name} [{config.agent}]",
@@ -224,20 +249,19 @@ def _env_of(config: EpisodeConfig, writer, kinematic_video: bool, max_steps: int
 
 class _Episode:
     """One episode's loop: the agent decides (when its thinking is done), the env steps, the endings are
-    checked in the env's order; what it measured on the way becomes the :class:`EpisodeResult`."""
+    checked in the env's order; the observers are told of each; what it measured on the way becomes the
+    :class:`EpisodeResult`."""
 
-    def __init__(self, config: EpisodeConfig, env: NavEnv, frames, bounded: bool, progress, trace: bool):
-        self.config, self.env, self.frames, self.progress, self.trace = config, env, frames, progress, trace
+    def __init__(self, config: EpisodeConfig, env: NavEnv, bounded: bool, observers: list, watch: _Watch):
+        self.config, self.env, self.observers, self.watch = config, env, observers, watch
         self.obs, self.info = env.reset(seed=config.seed)
         self.made_with = agent_config(env, config)
         agent = make_agent(config.agent, self.made_with)
         self.agent = Localised(agent) if config.localize else agent
-        self.errors: list[float] = []  # the localiser's position error, each control step [m]
         self.budget = Budget(env.scene, config.agent, self.agent.cfg) if bounded else None
         self.limit_s = None
         self.clock = Clock(env.dt) if config.think != "none" else None
         self.before = work.snapshot()
-        self.peak = None
         self.act_ms: list[float] = []
         self.act_cpu_ms: list[float] = []
         self.filtering = 0.0  # the localiser's updates since the last decision [s of CPU]
@@ -248,25 +272,34 @@ class _Episode:
         self.command = np.zeros(2, np.float32)  # what the robot executes while the agent thinks
         self._reset_agent()
 
+    def _tell(self, event: str, *args) -> None:
+        for observer in self.observers:
+            getattr(observer, event)(*args)
+
     def _reset_agent(self) -> None:
         config, agent = self.config, self.agent
-        if self.trace:
-            tracemalloc.start()
-            base = tracemalloc.get_traced_memory()[0]
+        given = config.agent_map if REGISTRY[config.agent].uses_map else None
+        self._tell("calling")
         self.t0 = time.perf_counter()
-        agent.reset(
-            self.obs,
-            Given(map=config.agent_map if REGISTRY[config.agent].uses_map else None, seed=config.seed),
-        )
+        agent.reset(self.obs, Given(map=given, seed=config.seed))
         self.reset_ms = 1000 * (time.perf_counter() - self.t0)
-        if self.trace:
-            self.peak = tracemalloc.get_traced_memory()[1] - base
+        self._tell("returned")
         # the agent's own plan at the start, if it has one (an agent that replans shows its first)
         self.waypoints = [(float(x), float(y)) for x, y in getattr(agent, "waypoints", ())]
         self.env.show_path(self.waypoints or None)
-        if self.frames is not None:
-            self.frames.write(self.env.render())
-        self.held, self.ahead = state_bytes(agent), look_ahead_m(agent, self.obs["pose"])  # as it decides
+        start = Start(
+            config=config,
+            env=self.env,
+            world=self.env.scene,
+            robot=config.robot_spec,
+            agent_map=given,
+            agent=agent,
+            agent_config=self.made_with,
+            plan=tuple(self.waypoints),
+            obs=self.obs,
+            dt=self.env.dt,
+        )
+        self._tell("reset", start)
 
     def run(self) -> EpisodeResult:
         while True:
@@ -278,27 +311,24 @@ class _Episode:
             if self._step():
                 break
         self.env.flush_frames()
-        self.held = max(self.held, state_bytes(self.agent))
-        return self._result()
+        proofs = self.env.proof_report()
+        self._tell("ended", End(self.outcome, self.steps, self.steps * self.env.dt, proofs, self.agent))
+        return self._result(proofs)
 
     def _decide(self) -> None:
         """The agent's decision on the current observation: its times, its state and, with thinking charged,
         when its command is ready."""
         config, agent, clock = self.config, self.agent, self.clock
-        if self.trace:
-            base = tracemalloc.get_traced_memory()[0]
-            tracemalloc.reset_peak()
+        self._tell("calling")
         c1, t1 = time.thread_time(), time.perf_counter()
         action = agent.act(self.obs)
         wall = time.perf_counter() - t1
-        self.act_cpu_ms.append(1000 * (time.thread_time() - c1 + self.filtering))
+        cpu = time.thread_time() - c1
+        self._tell("returned")
+        self.act_cpu_ms.append(1000 * (cpu + self.filtering))
         self.filtering = 0.0
         self.act_ms.append(1000 * wall)
-        if self.trace:
-            self.peak = max(self.peak, tracemalloc.get_traced_memory()[1] - base)
-        if len(self.act_ms) % STATE_EVERY == 1:
-            self.held = max(self.held, state_bytes(agent))
-            self.ahead = max(self.ahead, look_ahead_m(agent, self.obs["pose"]))
+        self._tell("decided", Decision(len(self.act_ms) - 1, self.steps, self.obs, action, agent))
         if clock is None:
             self.command, ready = action, self.steps * self.env.dt
         else:
@@ -322,15 +352,25 @@ class _Episode:
                 self.command = due
         self.obs, _, terminated, truncated, self.info = env.step(self.command)
         self.steps += 1
-        if self.frames is not None:
-            self.frames.write(env.render())
-        if self.progress is not None:
-            self.progress(self.info["sim_time"])
+        estimate = self.obs["pose"]
         if config.localize:
             c1 = time.thread_time()
-            ex, ey, _ = agent.localised(self.obs)["pose"]  # the filter's update on this observation
+            estimate = agent.localised(self.obs)["pose"]  # the filter's update on this observation
             self.filtering += time.thread_time() - c1  # the CPU of the decision that reads it
-            self.errors.append(math.hypot(ex - env.trail[-1][1], ey - env.trail[-1][2]))
+        self._tell(
+            "stepped",
+            Step(
+                index=self.steps,
+                t=self.info["sim_time"],
+                pose=tuple(env.trail[-1][1:4]),
+                estimate=tuple(float(q) for q in estimate),
+                obs=self.obs,
+                command=np.asarray(self.command),
+                contacts=self.info["contact_onsets"],
+                status=str(agent.status),
+                info=self.info,
+            ),
+        )
         if config.arrival == "declared" and arrived(agent, self.obs, self.made_with):
             # the agent says it is there: the truth says whether it is (before any other ending, as the env
             # puts success first)
@@ -352,8 +392,8 @@ class _Episode:
                 return True
         return False
 
-    def _result(self) -> EpisodeResult:
-        config, agent, env, steps = self.config, self.agent, self.env, self.steps
+    def _result(self, proofs: dict) -> EpisodeResult:
+        config, agent, env, steps, watch = self.config, self.agent, self.env, self.steps, self.watch
         x, y = env.trail[-1][1:3]
         return EpisodeResult(
             agent=config.agent,
@@ -363,7 +403,7 @@ class _Episode:
             path_length=float(self.info["path_length"]),
             optimal_length=self.info["optimal_path_length"],
             final_distance=math.hypot(x - config.world.goal[0], y - config.world.goal[1]),
-            proofs=env.proof_report(),
+            proofs=proofs,
             trajectory=[[round(t, 6), round(a, 6), round(b, 6), round(c, 6)] for t, a, b, c in env.trail],
             control_hz=config.control_hz,
             waypoints=self.waypoints,
@@ -379,30 +419,16 @@ class _Episode:
                 "act_ms": self.act_ms,
                 "act_cpu_ms": self.act_cpu_ms,
             }
-            | ({"peak_bytes": self.peak} if self.trace else {})
+            | ({"peak_bytes": watch.memory.peak} if watch.memory is not None else {})
             | ({"decisions": self.traced} if self.traced else {}),
             think=None if self.clock is None else self.clock.summary(steps * env.dt) | {"mode": config.think},
             time_limit_s=self.limit_s if self.budget is not None else None,
-            state_bytes=self.held,
-            look_ahead_m=self.ahead,
+            state_bytes=watch.samples.held,
+            look_ahead_m=watch.samples.ahead,
             declared=self.declared,
-            localisation=_localisation(agent, self.errors) if config.localize else None,
+            localisation=watch.errors.report(agent) if watch.errors is not None else None,
             clock_start_s=env.clock_start,
         )
-
-
-def _localisation(agent, errors: list[float]) -> dict:
-    """What the episode reports of its localiser (:attr:`EpisodeResult.localisation`)."""
-    e = np.asarray(errors, float)
-    stat = (lambda f: round(float(f(e)), 6)) if len(e) else (lambda f: None)
-    return {
-        "particles": len(agent.filter.particles),
-        "updates": agent.filter.updates,
-        "median_m": stat(np.median),
-        "p95_m": stat(lambda v: np.percentile(v, 95)),
-        "max_m": stat(np.max),
-        "error_m": [round(v, 4) for v in errors],
-    }
 
 
 NEAR = 0.1
