@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 
+from planner.errors import UsageError
 from planner.plan import DISC_CSPACE, PlanResult
 from planner.plan import plan as plan_scene
 from planner.scene import Scene, load_scene
@@ -154,7 +155,7 @@ def plan(
     return plan_scene(as_scene(scene).as_map(), method, search, cspace=cspace)  # type: ignore[arg-type]
 
 
-def run(
+def run(  # noqa: PLR0913 (the run's options, each a keyword)
     scene: SceneLike,
     *,
     agent: str = "planned",
@@ -170,6 +171,7 @@ def run(
     cspace: str = DISC_CSPACE,
     localize: bool = False,
     robot: str = "disc",
+    bag: bool = False,
 ) -> Report:
     """Run ``agent`` (any of ``sim.agents.REGISTRY``) on ``scene`` in PyBullet with the three proofs of Q_free
     (physics contacts, the exact geometric clearance, the camera's pixels) and return its :class:`Report`.
@@ -180,10 +182,11 @@ def run(
     built-in profile (:data:`sim.world.spec.PROFILES`: its footprint, limits and lidar; ``disc`` is qfree's
     robot in the scene's own shape). Without ``max_time``
     a bounded agent (Bug1, Bug2, planned) ends at the limit its path bound gives (:mod:`sim.episode.budget`),
-    any other at 300 s. With
-    ``out`` (a folder), the run writes ``<scene>.json``, ``.png`` and (with ``video``) ``.mp4`` into it, all
-    or none. The same arguments give the same report, bit for bit, but for its ``timing``. Bad input raises
-    :class:`~planner.errors.QfreeError` (a one-line message naming the file, the field and the problem).
+    any other at 300 s. With ``out`` (a folder), the run writes ``<scene>.json``, ``.png``, (with ``video``)
+    ``.mp4`` and (with ``bag``) ``.mcap``, the episode as a ROS 2 bag (:mod:`sim.episode.bag`), into it, all
+    or none (a bag needs ``out``). The same arguments give the same report, bit for bit, but for its
+    ``timing``. Bad input raises :class:`~planner.errors.QfreeError` (a one-line message naming the file,
+    the field and the problem).
     """
     fields = with_robot(as_scene(scene), robot, "run")
     world = fields.pop("world")
@@ -206,7 +209,9 @@ def run(
         by="run",
     )
     folder = None if out is None else Path(out)
-    report, code = run_scene(config, folder)
+    if bag and folder is None:
+        raise UsageError("run: bag=True writes <scene>.mcap into the run's folder: give out")
+    report, code = run_scene(config, folder, bag=bag)
     files: dict[str, Path] = {}
     if folder is not None:
         for kind in OUTPUTS:

@@ -71,6 +71,13 @@ def add(sub) -> None:
         "an MP4)",
     )
     r.add_argument(
+        "--bag",
+        action="store_true",
+        help="also write <scene>.mcap, the episode as a ROS 2 bag (MCAP) for Foxglove and ros2 bag play: "
+        "/tf, /scan, /odom, /cmd_vel, /map, /plan, /footprint, /obstacles, /robot_description and the "
+        "proofs (default: no bag)",
+    )
+    r.add_argument(
         "--json",
         action="store_true",
         help="print the report's main fields as one JSON line (default: one line of text)",
@@ -156,14 +163,16 @@ def main(args) -> int:
         localize=args.localize,
         by="qfree run",
     )
-    report, code = run_scene(config, out, progress=True)
+    report, code = run_scene(config, out, progress=True, bag=args.bag)
     if args.json:
         print(json.dumps({k: report.get(k) for k in SHOWN} | {"timing": report["timing"]}))
     else:
         print(verdict(report, code))
     drove = len(report["trajectory"] or ()) > 1
-    written = [f"{scene.name}.json", f"{scene.name}.png"] + (
-        [f"{scene.name}.mp4"] if config.video and drove else []
+    written = (
+        [f"{scene.name}.json", f"{scene.name}.png"]
+        + ([f"{scene.name}.mp4"] if config.video and drove else [])
+        + ([f"{scene.name}.mcap"] if args.bag else [])
     )
     print(f"wrote {', '.join(written)} in {printable(str(out), 200)}", file=sys.stderr)
     return code

@@ -168,11 +168,15 @@ def run_episode(
     progress=None,
     trace_memory: bool = False,
     observers=(),
+    bag_to: Path | None = None,
+    bag_name: str | None = None,
 ) -> EpisodeResult:
     """Run one episode; ``progress`` (optional) is called with the simulated time after every step.
 
     With ``config.video`` the MP4 is written to ``video_to``, complete when this returns, and removed if it
-    raises. With ``trace_memory``, :mod:`tracemalloc` traces the episode from just
+    raises; with ``bag_to`` a ROS 2 bag of the episode is written there the same way
+    (:class:`sim.episode.bag.Bag`; ``bag_name``: the file's name once renamed into place, which the bag
+    records). With ``trace_memory``, :mod:`tracemalloc` traces the episode from just
     before the agent's reset and ``timing["peak_bytes"]`` is the most one call of the agent (its reset or an
     act()) held at once above what was allocated when the call began (the episode is the same; its act()
     times are not: tracing slows Python's allocations). ``observers``: more
@@ -199,6 +203,10 @@ def run_episode(
     told = [o for o in (watch.memory, video, watch.samples, watch.errors) if o is not None]
     if progress is not None:
         told.append(Progress(progress))
+    if bag_to is not None:
+        from sim.episode.bag import Bag  # rosbags is imported only by a run that writes a bag
+
+        told.append(Bag(bag_to, bag_name))
     told.extend(observers)
     env = _env_of(config, None if video is None else video.sink, kinematic_video, max_steps)
     try:

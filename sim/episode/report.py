@@ -34,8 +34,8 @@ REPORT_FORMAT = "qfree-report/1"
 """The report's format name."""
 TRAJECTORY_COLUMNS = ["t", "x", "y", "theta"]
 """Columns of the report's ``trajectory`` rows [s, m, m, rad]."""
-OUTPUTS = ("json", "png", "mp4")
-"""The files a run writes, by suffix (the report last)."""
+OUTPUTS = ("json", "png", "mp4", "mcap")
+"""The files a run writes, by suffix (the MP4 with a video, the ROS 2 bag with ``bag``)."""
 
 
 def exit_code(report: dict) -> int:
@@ -48,15 +48,20 @@ def exit_code(report: dict) -> int:
     return EXIT_CHECK_FAILED
 
 
-def run_scene(config: EpisodeConfig, out: Path | None = None, progress: bool = False) -> tuple[dict, int]:
+def run_scene(
+    config: EpisodeConfig, out: Path | None = None, progress: bool = False, bag: bool = False
+) -> tuple[dict, int]:
     """Run one episode (:func:`sim.episode.loop.run_episode`), make its report; returns (report, exit code).
 
-    With ``out``, writes ``<scene>.json``, ``.png`` and (with ``config.video``) ``.mp4`` into it, all or none:
+    With ``out``, writes ``<scene>.json``, ``.png``, (with ``config.video``) ``.mp4`` and (with ``bag``) the
+    episode's ROS 2 bag ``.mcap`` (:mod:`sim.episode.bag`) into it, all or none:
     each is written under a temporary name and renamed into place when the run is complete
     (:class:`~sim.output.files.OutputSet`). Without ``out`` nothing is written (a video config still runs the
     camera proof). ``progress``: a bar of simulated time on a terminal.
     """
     scene = config.world
+    if bag and out is None:
+        raise ValueError("run_scene: a bag is written into the run's folder: give out")
     wall0 = time.perf_counter()
     folder = output_dir(out) if out is not None else contextlib.nullcontext()
     with folder, OutputSet(out) if out is not None else contextlib.nullcontext() as files:
@@ -65,6 +70,7 @@ def run_scene(config: EpisodeConfig, out: Path | None = None, progress: bool = F
         world = scene.as_world()
         optimal = optimum(world, config.cspace)
         video = files.temp(finals["mp4"]) if files is not None and config.video else None
+        bag_to = files.temp(finals["mcap"]) if bag else None
         if config.video and video is None:  # nothing to write to: the camera proof alone
             config = replace(config, video=False, camera=True)
         bar = None
@@ -72,7 +78,13 @@ def run_scene(config: EpisodeConfig, out: Path | None = None, progress: bool = F
             limit = MAX_EPISODE_S if config.max_steps is None else config.max_steps / config.control_hz
             bar = episode_bar(f"{scene.name} [{config.agent}]", limit)
         try:
-            result = run_episode(config, video, progress=None if bar is None else lambda t: advance(bar, t))
+            result = run_episode(
+                config,
+                video,
+                progress=None if bar is None else lambda t: advance(bar, t),
+                bag_to=bag_to,
+                bag_name=finals["mcap"].name if bag else None,
+            )
         finally:
             if bar is not None:
                 bar.close()

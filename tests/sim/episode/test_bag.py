@@ -1,0 +1,312 @@
+"""A run as a ROS 2 bag, read back with code other than what wrote it (Foxglove's ``mcap`` reader and its
+ROS 2 decoder): every topic and type, the counts and stamps ``ros2 bag info`` would show, the scan as the
+agent received it, the odometry and the truth as the trajectory has them, and all or none."""
+
+import json
+import math
+import sys
+import xml.etree.ElementTree as ET
+from collections import defaultdict
+
+import numpy as np
+import pytest
+import yaml
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from planner.scene import load_scene
+from sim.agents import REGISTRY, register
+from sim.cli import main
+from sim.constants import Outcome
+from sim.episode.bag import TOPICS
+from sim.episode.config import EpisodeConfig, with_robot
+from sim.episode.loop import run_episode
+from sim.episode.observe import Observer
+from sim.output.files import OutputSet
+from sim.world.noise import Noise
+from tests.scenegen import pillars
+
+NS = 1_000_000_000
+EVERY_STEP = ("/tf", "/odom", "/scan", "/qfree/ground_truth")
+
+
+def read_bag(path):
+    """(summary, rosbag2 metadata, [(topic, type, log_time, message)]) in the file's order."""
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+        rows = [
+            (channel.topic, schema.name, message.log_time, msg)
+            for schema, channel, message, msg in reader.iter_decoded_messages(log_time_order=False)
+        ]
+    return summary, meta, rows
+
+
+class Obs(Observer):
+    """The observations as the agent received them."""
+
+    def __init__(self):
+        self.obs = []
+
+    def reset(self, start):
+        self.obs.append(start.obs)
+
+    def stepped(self, step):
+        self.obs.append(step.obs)
+
+
+def _stamp(msg) -> int:
+    return msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+
+
+def _yaw(q) -> float:
+    return 2 * math.atan2(q.z, q.w)
+
+
+def test_qfree_run_bag_holds_every_topic_as_the_episode_ran(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "u_trap", "--bag", "--no-video", "--out", str(out), "--size", "160x120"]) == 0
+    report = json.loads((out / "u_trap.json").read_text())
+    summary, meta, rows = read_bag(out / "u_trap.mcap")
+    steps = len(report["trajectory"]) - 1
+    types = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
+    assert types == {t: kind for t, (kind, _) in TOPICS.items() if t != "/qfree/contacts"}  # no contact
+    counts = {c.topic: summary.statistics.channel_message_counts[c.id] for c in summary.channels.values()}
+    for topic in EVERY_STEP:
+        assert counts[topic] == steps + 1, topic
+    assert counts["/cmd_vel"] == steps and counts["/obstacles"] == 1  # nothing moves
+    assert all(counts[t] == 1 for t in ("/tf_static", "/robot_description", "/footprint", "/map", "/plan"))
+    # what ros2 bag info reads: the embedded rosbag2 metadata, version 9, MCAP, the same counts and duration
+    info = yaml.safe_load(meta["rosbag2"]["serialized_metadata"])
+    assert info["storage_identifier"] == "mcap" and info["relative_file_paths"] == ["u_trap.mcap"]
+    assert info["message_count"] == len(rows) == sum(counts.values())
+    assert {
+        t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]
+    } == counts
+    assert info["duration"]["nanoseconds"] == round(report["sim_time_s"] * NS)
+    assert summary.statistics.message_start_time == 0
+    assert summary.statistics.message_end_time == round(report["sim_time_s"] * NS)
+    # time order; each message logged at its own stamp; /tf before the scan and odometry of its step
+    assert [r[2] for r in rows] == sorted(r[2] for r in rows)
+    seen_tf = set()
+    for topic, _, t, msg in rows:
+        if topic == "/tf":
+            seen_tf.add(t)
+            assert all(_stamp(tf) == t for tf in msg.transforms)
+        elif topic in ("/scan", "/odom"):
+            assert t in seen_tf and _stamp(msg) == t
+    # the truth and the odometry are the trajectory (no noise: the same pose)
+    truth = [m for topic, _, _, m in rows if topic == "/qfree/ground_truth"]
+    odom = [m for topic, _, _, m in rows if topic == "/odom"]
+    for row, g, o in zip(report["trajectory"], truth, odom, strict=True):
+        t, x, y, th = row
+        assert _stamp(g) == round(t * NS) and g.header.frame_id == "map" and o.header.frame_id == "odom"
+        for m in (g, o):
+            p = m.pose.pose
+            assert p.position.x == pytest.approx(x, abs=2e-6) and p.position.y == pytest.approx(y, abs=2e-6)
+            assert math.remainder(_yaw(p.orientation) - th, 2 * math.pi) == pytest.approx(0, abs=1e-5)
+    # the plan is the report's waypoints; the outcome and proofs are the report's
+    plan = next(m for topic, _, _, m in rows if topic == "/plan")
+    xy = [[p.pose.position.x, p.pose.position.y] for p in plan.poses]
+    assert np.allclose(xy, report["waypoints"], atol=1e-8) and len(xy) == len(report["waypoints"])
+    outcome = json.loads(next(m for topic, _, _, m in rows if topic == "/qfree/outcome").data)
+    assert outcome["outcome"] == report["outcome"] == "success"
+    assert outcome["proofs"]["contacts"] == report["contacts"] == 0
+    assert outcome["proofs"]["min_clearance_m"] == report["min_clearance_m"]
+
+
+def test_the_scan_is_what_the_agent_received_with_no_return_as_inf(tmp_path):
+    seen = Obs()
+    config = EpisodeConfig(world=pillars(), agent="bug2", noise=Noise(lidar_sigma=0.01), seed=4)
+    r = run_episode(config, observers=[seen], bag_to=tmp_path / "p.mcap")
+    _, _, rows = read_bag(tmp_path / "p.mcap")
+    scans = [m for topic, _, _, m in rows if topic == "/scan"]
+    assert len(scans) == len(seen.obs) == r.steps + 1
+    rmax = config.lidar_range
+    for scan, obs in zip(scans, seen.obs, strict=True):
+        got, sent = np.asarray(scan.ranges, np.float32), obs["lidar"]
+        hit = sent < rmax
+        assert np.array_equal(got[hit], sent[hit]) and np.all(np.isposinf(got[~hit]))
+        assert scan.range_max == rmax and scan.header.frame_id == "laser"
+        n = len(sent)
+        assert scan.angle_increment == pytest.approx(2 * math.pi / n) and scan.angle_min == 0.0
+        assert scan.angle_max == pytest.approx((n - 1) * 2 * math.pi / n)
+    assert any(np.any(np.isposinf(np.asarray(s.ranges))) for s in scans)
+    assert any(np.any(np.isfinite(np.asarray(s.ranges))) for s in scans)
+
+
+def test_a_jackals_bag_has_its_mounted_lidar_its_footprint_and_its_urdf(tmp_path):
+    config = EpisodeConfig(**with_robot(load_scene("u_trap"), "jackal"), max_steps=20)
+    spec = config.robot_spec
+    run_episode(config, bag_to=tmp_path / "j.mcap")
+    _, _, rows = read_bag(tmp_path / "j.mcap")
+    first = {topic: m for topic, _, _, m in reversed(rows)}
+    tf = first["/tf_static"].transforms[0]
+    assert (tf.header.frame_id, tf.child_frame_id) == ("base_link", "laser")
+    tr = tf.transform.translation
+    assert (tr.x, tr.y, tr.z) == pytest.approx(spec.lidar.mount)
+    scan = first["/scan"]
+    assert scan.angle_min == pytest.approx(-spec.lidar.fov / 2)
+    assert scan.angle_max == pytest.approx(spec.lidar.fov / 2) and len(scan.ranges) == spec.lidar.beams
+    ring = [(p.x, p.y) for p in first["/footprint"].polygon.points]
+    assert np.allclose(ring, spec.footprint, atol=1e-6)  # Point32: float32
+    urdf = ET.fromstring(first["/robot_description"].data)
+    sizes = [sorted(float(v) for v in b.get("size").split()) for b in urdf.iter("box")]
+    assert sizes == [pytest.approx([0.1, 0.43, 0.508])]  # the Jackal's 0.508 x 0.430 m body, 10 cm tall
+    (joint,) = urdf.iter("joint")
+    assert [float(v) for v in joint.find("origin").get("xyz").split()] == pytest.approx(spec.lidar.mount)
+
+
+def test_a_robots_own_urdf_is_its_description(tmp_path):
+    config = EpisodeConfig(**with_robot(load_scene("u_trap"), "husky"), max_steps=3)
+    run_episode(config, bag_to=tmp_path / "h.mcap")
+    _, _, rows = read_bag(tmp_path / "h.mcap")
+    (text,) = [m.data for topic, _, _, m in rows if topic == "/robot_description"]
+    assert text == config.robot_spec.loaded().path.read_text()
+    assert ET.fromstring(text).get("name") == "husky_robot"
+
+
+def test_moving_obstacles_are_redrawn_where_they_are(tmp_path):
+    from planner.perturb import perturb
+
+    world = perturb(load_scene("u_trap"), "dynamic:2,0.3", 1)
+    config = EpisodeConfig(world=world, agent="bug0", backend="kinematic", max_steps=30)
+    run_episode(config, bag_to=tmp_path / "m.mcap")
+    _, _, rows = read_bag(tmp_path / "m.mcap")
+    arrays = [(t, m) for topic, _, t, m in rows if topic == "/obstacles"]
+    assert len(arrays) == 31
+    movers = [(k, o) for k, o in enumerate(world.obstacles) if o.motion is not None]
+    assert len(movers) == 2
+    for t, m in arrays[1:]:
+        assert [mk.id for mk in m.markers] == [k for k, _ in movers]
+        for mk, (_, o) in zip(m.markers, movers, strict=True):
+            dx, dy = o.motion.offset(t / NS)
+            assert (mk.pose.position.x, mk.pose.position.y) == pytest.approx((dx, dy))
+    still = [mk for mk in arrays[0][1].markers if mk.ns == "obstacles"]
+    assert len(still) == sum(o.in_world for o in world.obstacles)
+    assert len([mk for mk in arrays[0][1].markers if mk.ns == "walls"]) == 4
+
+
+def test_the_localisers_map_to_odom_puts_the_robot_where_the_filter_believes(tmp_path):
+    class Estimates(Observer):
+        def __init__(self):
+            self.e = []
+
+        def stepped(self, step):
+            self.e.append(step.estimate)
+
+    est = Estimates()
+    config = EpisodeConfig(
+        world=pillars(), agent="planned", localize=True, noise=Noise(odom_sigma=0.03), seed=1, max_steps=60
+    )
+    run_episode(config, observers=[est], bag_to=tmp_path / "l.mcap")
+    _, _, rows = read_bag(tmp_path / "l.mcap")
+    tfs = [m for topic, _, _, m in rows if topic == "/tf"][1:]
+    moved = 0
+    for msg, (ex, ey, eth) in zip(tfs, est.e, strict=True):
+        frames = {(tf.header.frame_id, tf.child_frame_id): tf.transform for tf in msg.transforms}
+        a, b = frames["map", "odom"], frames["odom", "base_link"]
+        th = _yaw(a.rotation)
+        c, s = math.cos(th), math.sin(th)
+        x = a.translation.x + c * b.translation.x - s * b.translation.y
+        y = a.translation.y + s * b.translation.x + c * b.translation.y
+        assert (x, y) == pytest.approx((ex, ey), abs=1e-6)
+        assert math.remainder(th + _yaw(b.rotation) - eth, 2 * math.pi) == pytest.approx(0, abs=1e-6)
+        moved += math.hypot(a.translation.x, a.translation.y) > 1e-4
+    assert moved > 0  # the filter's pose is not the odometry's
+
+
+class Ram:
+    """Drives straight ahead at full speed, whatever it senses."""
+
+    def __init__(self, cfg):
+        self.status, self.hits, self.walked = Outcome.RUNNING, [], []
+
+    def reset(self, obs, given):
+        pass
+
+    def act(self, obs):
+        return np.array([1.0, 0.0], np.float32)
+
+
+@pytest.fixture
+def ram():
+    register("ram_bag", order=99)(Ram)
+    yield "ram_bag"
+    REGISTRY.pop("ram_bag")
+
+
+def test_a_contact_is_on_the_contacts_topic_when_it_begins(ram, tmp_path):
+    class Onsets(Observer):
+        def __init__(self):
+            self.rose = []
+
+        def stepped(self, step):
+            if step.contacts > (self.rose[-1][1] if self.rose else 0):
+                self.rose.append((round(step.t * NS), step.contacts))
+
+    onsets = Onsets()
+    r = run_episode(
+        EpisodeConfig(world=load_scene("u_trap"), agent=ram), observers=[onsets], bag_to=tmp_path / "c.mcap"
+    )
+    assert r.outcome == "collision" and r.proofs["contacts"] >= 1
+    _, _, rows = read_bag(tmp_path / "c.mcap")
+    got = [(t, int(m.status[0].values[0].value)) for topic, _, t, m in rows if topic == "/qfree/contacts"]
+    assert got == onsets.rose and got[-1][1] == r.proofs["contacts"]
+    assert all(
+        m.status[0].level == b"\x02" or m.status[0].level == 2
+        for topic, _, _, m in rows
+        if topic == "/qfree/contacts"
+    )
+    outcome = json.loads(next(m for topic, _, _, m in rows if topic == "/qfree/outcome").data)
+    assert outcome["outcome"] == "collision"
+
+
+class Breaks(Observer):
+    def stepped(self, step):
+        if step.index == 7:
+            raise KeyboardInterrupt
+
+
+def test_an_interrupted_run_leaves_no_bag_and_no_scratch(tmp_path):
+    config = EpisodeConfig(world=pillars(), agent="bug2", backend="kinematic")
+    with pytest.raises(KeyboardInterrupt), OutputSet(tmp_path) as files:
+        run_episode(config, observers=[Breaks()], bag_to=files.temp(tmp_path / "p.mcap"), bag_name="p.mcap")
+        files.commit()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_same_run_gives_the_same_bag_and_a_run_without_one_does_not_load_rosbags(tmp_path):
+    config = EpisodeConfig(world=pillars(), agent="hybrid", backend="kinematic", max_steps=80)
+    for k in (1, 2):
+        run_episode(config, bag_to=tmp_path / f"{k}.tmp", bag_name="same.mcap")
+    assert (tmp_path / "1.tmp").read_bytes() == (tmp_path / "2.tmp").read_bytes()
+    code = (
+        "import sys\n"
+        "from sim.episode.config import EpisodeConfig\n"
+        "from sim.episode.loop import run_episode\n"
+        "from tests.scenegen import pillars\n"
+        "run_episode(EpisodeConfig(world=pillars(), backend='kinematic', max_steps=5))\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rosbags', 'mcap')))\n"
+    )
+    import subprocess
+
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_the_hybrid_on_rooms_doors_bags_its_replans(tmp_path, capsys):
+    out = tmp_path / "rd"
+    assert main(["run", "rooms_doors", "--agent", "hybrid", "--bag", "--no-video", "--out", str(out)]) == 0
+    report = json.loads((out / "rooms_doors.json").read_text())
+    summary, _, rows = read_bag(out / "rooms_doors.mcap")
+    by = defaultdict(list)
+    for topic, _, t, m in rows:
+        by[topic].append((t, m))
+    assert len(by["/scan"]) == len(report["trajectory"]) and "/map" in by
+    plans = by["/plan"]
+    assert len(plans) >= 1 and all(len(m.poses) >= 2 for _, m in plans)
+    goal = report["scene_data"]["goal"]
+    last = plans[-1][1].poses[-1].pose.position
+    assert (last.x, last.y) == pytest.approx(tuple(goal), abs=1e-6)
