@@ -58,6 +58,7 @@ nav:
       - Sweeps on a cluster: howto/cluster.md
       - Polygon robots: howto/polygon-robots.md
       - The BARN benchmark: howto/barn.md
+      - ROS 2 bags, Foxglove and observers: howto/bags.md
       - The env, with Stable-Baselines3: howto/env.md
   - How it works: design.md
   - Measured results: results.md

@@ -30,6 +30,7 @@ from planner.scene import Scene, load_scene, printable
 from sim.api import first_failure, run, verdict
 from sim.constants import EXIT_CHECK_FAILED, EXIT_NO_PATH, EXIT_OK, EXIT_SWEEP_ERRORS, Outcome
 from sim.episode.config import robot_problem, with_robot
+from sim.episode.report import OUTPUTS
 from sim.experiments.engines import Failure, engine, same_qfree, sweep
 from sim.output.files import OutputSet, output_path, prepare_dir, prepare_file
 from sim.output.progress import episodes_bar
@@ -182,11 +183,13 @@ def check(
     junit: Path | None = None,
     echo=None,
     robot: str = "disc",
+    bag: bool = False,
 ) -> list[Checked]:
     """Check every scene (in order) with ``agent``, on the pool of ``workers`` or on ``cluster``; with ``out``
     keep each scene's JSON, PNG and MP4 there; with ``junit`` write JUnit XML. ``echo`` (a text stream) gets
     each scene's line, in the scenes' order, as soon as it and the scenes before it are done. ``robot``: a
-    built-in profile every scene is run with (``disc``: each scene's own robot)."""
+    built-in profile every scene is run with (``disc``: each scene's own robot). ``bag``: each run's ROS 2
+    bag, ``<scene>.mcap``, into ``out`` too (:mod:`sim.episode.bag`)."""
     out = prepare_dir(out) if out is not None else None
     if junit is not None:
         prepare_file(junit, "--junit")
@@ -195,6 +198,10 @@ def check(
     options = {"agent": agent, "controller": controller, "video": out is not None, "cspace": cspace}
     if localize:
         options["localize"] = True
+    if bag:
+        if out is None:
+            raise UsageError("qfree check: --bag: the bags are written into --out: give --out DIR")
+        options["bag"] = True
     if max_time is not None:
         options["max_time"] = max_time
     if robot != "disc":
@@ -241,14 +248,14 @@ def _received(scene: Scene, result, out: Path | None) -> Checked:
     code = judged(scene, code)
     files: dict[str, str] = {}
     if out is not None and blobs:
-        finals = {kind: output_path(out, scene.name, f".{kind}") for kind in ("json", "png", "mp4")}
+        finals = {kind: output_path(out, scene.name, f".{kind}") for kind in OUTPUTS}
         with OutputSet(out) as written:
-            for kind in ("mp4", "png", "json"):  # the report last
+            for kind in (*(k for k in OUTPUTS if k != "json"), "json"):  # the report last
                 if kind in blobs:
                     written.temp(finals[kind]).write_bytes(blobs[kind])
                     files[kind] = str(finals[kind])
             written.commit(replaces=list(finals.values()))
-        files = {kind: files[kind] for kind in ("json", "png", "mp4") if kind in files}
+        files = {kind: files[kind] for kind in OUTPUTS if kind in files}
     return Checked(scene, report, files, code, wall)
 
 

@@ -101,6 +101,8 @@ class BarnJob:
     run: int
     optimal_time: float
     map: str = "none"
+    bag: bool = False
+    """Run again with its video, it writes its ROS 2 bag too (:mod:`sim.episode.bag`)."""
 
     def key(self) -> tuple[str, ...]:
         """The run's key as its CSV cells read (:data:`KEY_FIELDS`)."""
@@ -198,15 +200,26 @@ def run_barn_job(job: BarnJob) -> tuple[dict, None, dict]:
     return row_of(job, run_episode(job.config)), None, identity()
 
 
-def run_barn_video(job: BarnJob) -> tuple[dict, bytes | None, dict]:
-    """The worker's part of a run again with its video: its row, the MP4's bytes (written in a folder of the
-    worker's own, removed there), and which qfree ran it."""
+def run_barn_video(job: BarnJob) -> tuple[dict, dict[str, bytes], dict]:
+    """The worker's part of a run again with its video: its row, the bytes of its MP4 (``mp4``) and, with
+    :attr:`BarnJob.bag`, its bag (``mcap``) (written in a folder of the worker's own, removed there), and
+    which qfree ran it."""
     import tempfile
+
+    from sim.benchmarks.report import video_name
 
     with tempfile.TemporaryDirectory(prefix="qfree-video-") as folder:
         local = Path(folder) / "run.mp4"
-        r = run_episode(replace(job.config, video=True), local)
-        return row_of(job, r), local.read_bytes() if local.exists() else None, identity()
+        named = _named(job)
+        bag_name = Path(video_name(named)).with_suffix(".mcap").name if job.bag else None
+        bag = Path(folder) / bag_name if job.bag else None
+        r = run_episode(replace(job.config, video=True), local, bag_to=bag, bag_name=bag_name)
+        files = {
+            kind: path.read_bytes()
+            for kind, path in (("mp4", local), ("mcap", bag))
+            if path and path.exists()
+        }
+        return row_of(job, r), files, identity()
 
 
 def error_row(job: BarnJob, error: str) -> dict:
@@ -247,6 +260,8 @@ class BarnOptions:
     resume: bool = False
     videos: int = 20
     """The runs that did not succeed (collided first) run again with a video, at most this many (PyBullet)."""
+    bag: bool = False
+    """Each run that is run again with a video writes its ROS 2 bag too, under ``bags/``."""
     benchmark: str = "barn"
     map: str = "none"
     """What a map-using agent is given (:data:`MAPS`)."""
@@ -449,18 +464,25 @@ def _videos(options: BarnOptions, jobs, index, rows, out: Path) -> dict[str, dic
     if not chosen:
         return {}
     redo = [jobs[index[(str(r["world"]), str(r["run"]), r["agent"])]] for r in chosen]
+    if options.bag:
+        redo = [replace(j, bag=True) for j in redo]
     folder = prepare_dir(out / "videos", "--out (videos)")
+    bags = prepare_dir(out / "bags", "--out (bags)") if options.bag else None
     again: dict[str, dict] = {}
 
     def record(k: int, result) -> None:
-        if isinstance(result, Failure) or result[1] is None:
+        if isinstance(result, Failure) or "mp4" not in result[1]:
             return
         row = parse_row(
             next(csv.DictReader([",".join(FIELDS), csv_line(result[0], FIELDS)])), INT_FIELDS, TEXT_FIELDS
         )
         name = video_name(row)
+        if bags is not None and "mcap" in result[1]:
+            with OutputSet(bags) as bag:
+                bag.temp(bags / Path(name).with_suffix(".mcap").name).write_bytes(result[1]["mcap"])
+                bag.commit()
         with OutputSet(folder) as clip:
-            clip.temp(folder / name).write_bytes(result[1])
+            clip.temp(folder / name).write_bytes(result[1]["mp4"])
             clip.commit()
         again[name] = row
 

@@ -89,6 +89,12 @@ def _common(m, kind: str) -> None:
         help="run again with a video, for report.html, at most this many of the runs that did not succeed, "
         "collisions first (PyBullet; 0: none) (default: %(default)s)",
     )
+    m.add_argument(
+        "--bag",
+        action="store_true",
+        help="each run run again with a video also writes its ROS 2 bag, bags/world_N-run_K-AGENT.mcap "
+        "(default: no bags)",
+    )
     add_engine(m, "runs", "benchmark")
     m.add_argument(
         "--out", type=Path, default=Path(f"{kind}-out"), help="output folder (default: %(default)s)"
@@ -125,6 +131,7 @@ def main(args) -> int:
         benchmark=kind,
         map=args.map,
         videos=args.videos,
+        bag=args.bag,
         official=kind == "dynabarn" and args.path is not None,
     )
     result = benchmark(options)

@@ -62,6 +62,11 @@ def add(sub) -> None:
     k.add_argument(
         "--out", type=Path, help="write each scene's JSON, PNG and MP4 into this folder (default: none)"
     )
+    k.add_argument(
+        "--bag",
+        action="store_true",
+        help="also write each scene's run as a ROS 2 bag, <scene>.mcap, into --out (default: no bag)",
+    )
     add_max_time(k)
     add_cspace(k)
     add_localize(k)
@@ -79,6 +84,8 @@ def main(args) -> int:
         for e in errors:
             print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    if args.bag and args.out is None:
+        raise UsageError("qfree check: --bag: the bags are written into --out: give --out DIR")
     wall0 = time.perf_counter()
     checked = check(
         scenes,
@@ -93,6 +100,7 @@ def main(args) -> int:
         junit=args.junit,
         echo=sys.stdout,
         robot=args.robot,
+        bag=args.bag,
     )
     codes = [c.code for c in checked]
     passed, failed = codes.count(EXIT_OK), codes.count(EXIT_CHECK_FAILED)

@@ -77,6 +77,11 @@ def add(sub) -> None:
         help="skip the MP4 of each agent on each scene (default: write them)",
     )
     m.add_argument(
+        "--bag",
+        action="store_true",
+        help="also write each episode as a ROS 2 bag, bags/<scene>-<agent>.mcap (default: no bags)",
+    )
+    m.add_argument(
         "--perturb",
         type=perturbations,
         default=(),
@@ -103,6 +108,7 @@ def main(args) -> int:
         perturb=tuple(args.perturb),
         cspace=args.cspace,
         video=not args.no_video,
+        bag=args.bag,
         workers=args.workers,
         cluster=args.cluster,
         resume=args.resume,

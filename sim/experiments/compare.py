@@ -16,7 +16,7 @@ Success rates carry a 95 % Wilson interval; SPL follows Anderson et al. 2018.
 from __future__ import annotations
 
 import csv
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from planner.errors import UsageError
@@ -59,6 +59,8 @@ class CompareOptions:
     cspace: str = DISC_CSPACE
     video: bool = True
     """Record each episode's MP4 under ``out/videos/``."""
+    bag: bool = False
+    """Record each episode as a ROS 2 bag under ``out/bags/`` (:mod:`sim.episode.bag`)."""
     workers: int = 1
     """Worker processes of the crash-safe pool (unused with ``cluster``)."""
     cluster: str | None = None
@@ -126,7 +128,7 @@ class CompareOptions:
             "video": self.video,
             "fields": FIELDS,
             "robot": self.robot,
-        }
+        } | ({"bag": True} if self.bag else {})
 
 
 @dataclass(frozen=True)
@@ -154,30 +156,36 @@ class Sweep:
         return EXIT_SWEEP_ERRORS if self.errors else EXIT_OK
 
 
-def jobs_of(options: CompareOptions, videos: Path | None) -> list[Job]:
-    """One job per (scene, agent), scenes then agents; its video under ``videos`` (None: no video)."""
+def jobs_of(options: CompareOptions, videos: Path | None, bags: Path | None = None) -> list[Job]:
+    """One job per (scene, agent), scenes then agents; its video under ``videos`` (None: no video), its bag
+    under ``bags`` (None: no bag)."""
     jobs = []
     for family, scene, seed in options.scenes:
         for a in options.agents:
             video = None if videos is None else output_path(videos, f"{scene.name}-{a}", ".mp4")
-            jobs.append(
-                job(
-                    a,
-                    scene,
-                    family,
-                    seed,
-                    options.backend,
-                    video,
-                    options.max_steps,
-                    options.control_hz,
-                    perturb=options.perturb,
-                    lidar_range=options.lidar_range,
-                    cspace=options.cspace,
-                    time_limit="theory" if options.max_steps is None else "fixed",
-                    robot=options.robot,
-                )
+            bag = None if bags is None else output_path(bags, f"{scene.name}-{a}", ".mcap")
+            made = job(
+                a,
+                scene,
+                family,
+                seed,
+                options.backend,
+                video,
+                options.max_steps,
+                options.control_hz,
+                perturb=options.perturb,
+                lidar_range=options.lidar_range,
+                cspace=options.cspace,
+                time_limit="theory" if options.max_steps is None else "fixed",
+                robot=options.robot,
             )
+            jobs.append(made if bag is None else replace(made, bag=bag))
     return jobs
+
+
+def _kept(j: Job) -> bool:
+    """Whether a logged episode's files are all still there (else ``--resume`` runs it again)."""
+    return all(Path(str(f)).exists() for f in (j.video, j.bag) if f is not None)
 
 
 def compare(options: CompareOptions) -> Sweep:
@@ -186,7 +194,8 @@ def compare(options: CompareOptions) -> Sweep:
     ``compare.png``, ``report.html`` and ``sweep.json``, renamed into place together."""
     out = prepare_dir(options.out)
     videos = prepare_dir(out / "videos", "--out (videos)") if options.video else None
-    jobs = jobs_of(options, videos)
+    bags = prepare_dir(out / "bags", "--out (bags)") if options.bag else None
+    jobs = jobs_of(options, videos, bags)
     index: dict[tuple, int] = {}
     for k, j in enumerate(jobs):
         if index.setdefault(key_of(j), k) != k:
@@ -199,13 +208,14 @@ def compare(options: CompareOptions) -> Sweep:
 
     def record(k: int, result) -> list[str]:
         if isinstance(result, Failure):
-            row, mp4 = error_row(jobs[k], result.error), None
+            row, blobs = error_row(jobs[k], result.error), {}
         else:
-            row, mp4, _ = result
-        if mp4 is not None and videos is not None:  # the video first: a row has its video
-            with OutputSet(videos) as clip:
-                clip.temp(Path(str(jobs[k].video))).write_bytes(mp4)
-                clip.commit()
+            row, blobs, _ = result
+        for kind, folder, final in (("mp4", videos, jobs[k].video), ("mcap", bags, jobs[k].bag)):
+            if kind in blobs and folder is not None:  # the files first: a row has its video and bag
+                with OutputSet(folder) as clip:
+                    clip.temp(Path(str(final))).write_bytes(blobs[kind])
+                    clip.commit()
         return [csv_line(row, FIELDS)]
 
     ran = run_logged(
@@ -221,7 +231,7 @@ def compare(options: CompareOptions) -> Sweep:
         cluster=options.cluster,
         command="qfree compare",
         resume=options.resume,
-        keep=None if videos is None else lambda k: Path(str(jobs[k].video)).exists(),  # a lost video reruns
+        keep=None if videos is None and bags is None else lambda k: _kept(jobs[k]),  # a lost video reruns
         stale=[output_path(out, *f) for f in OUTPUTS],
     )
     text = ran.text()

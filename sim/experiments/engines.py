@@ -76,19 +76,23 @@ def one_line(exc: BaseException) -> str:
     return printable(f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__, 200)
 
 
-def run_job(job) -> tuple[dict, bytes | None, dict]:
-    """The worker's part of one episode (a :class:`sim.experiments.rows.Job`): its CSV row, when the job asks
-    for a
-    video the MP4's bytes (``None`` if the episode wrote none), and which qfree ran it
-    (:func:`sim.output.provenance.identity`). The MP4 is written in a folder of the worker's own, removed
-    there."""
+def run_job(job) -> tuple[dict, dict[str, bytes], dict]:
+    """The worker's part of one episode (a :class:`sim.experiments.rows.Job`): its CSV row, the bytes of the
+    files it asks for and the episode wrote (``mp4``, its video; ``mcap``, its bag; none when it asks for
+    none), and which qfree ran it (:func:`sim.output.provenance.identity`). The files are written in a
+    folder of the worker's own, removed there."""
 
-    if job.video is None:
-        return episode_row(job), None, identity()
+    if job.video is None and job.bag is None:
+        return episode_row(job), {}, identity()
     with tempfile.TemporaryDirectory(prefix="qfree-video-") as folder:
-        local = Path(folder) / "episode.mp4"
-        row = episode_row(replace(job, video=local))
-        return row, local.read_bytes() if local.exists() else None, identity()
+        local = {
+            kind: Path(folder) / Path(final).name
+            for kind, final in (("mp4", job.video), ("mcap", job.bag))
+            if final is not None
+        }
+        # the bag keeps its own name: its metadata records the file it is
+        row = episode_row(replace(job, video=local.get("mp4"), bag=local.get("mcap")))
+        return row, {kind: path.read_bytes() for kind, path in local.items() if path.exists()}, identity()
 
 
 def same_qfree(where: str, theirs: dict, option: str = "--cluster", command: str = "qfree compare") -> None:

@@ -94,6 +94,8 @@ class Job:
     trace_memory: bool = False
     """Trace its memory (:func:`sim.episode.loop.run_episode`'s ``trace_memory``: the same episode, slower
     act() calls)."""
+    bag: Path | None = None
+    """Where the episode's ROS 2 bag is written (:mod:`sim.episode.bag`; None: no bag)."""
 
 
 DRAWS = 10
@@ -189,11 +191,14 @@ def episode_row(job: Job) -> dict:
 
 
 def episode(job: Job) -> EpisodeResult:
-    """One episode of one agent (its MP4 written all or nothing if the job has a video)."""
-    if job.video is None:
+    """One episode of one agent (its MP4 and its bag written all or nothing if the job has them)."""
+    if job.video is None and job.bag is None:
         return run_episode(job.config, trace_memory=job.trace_memory)
-    with OutputSet(Path(job.video).parent) as files:
-        r = run_episode(job.config, files.temp(Path(job.video)), trace_memory=job.trace_memory)
+    with OutputSet(Path(job.video or job.bag).parent) as files:
+        video = None if job.video is None else files.temp(Path(job.video))
+        bag = None if job.bag is None else files.temp(Path(job.bag))
+        name = None if job.bag is None else Path(job.bag).name
+        r = run_episode(job.config, video, trace_memory=job.trace_memory, bag_to=bag, bag_name=name)
         files.commit()
     return r
 

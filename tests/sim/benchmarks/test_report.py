@@ -70,3 +70,29 @@ def test_the_page_puts_collisions_before_timeouts_and_says_when_none_was_recorde
     assert page.index("world_2-run_0") < page.index("world_0-run_0")
     assert "world_1-run_0-hybrid.mp4" not in page  # a success has no card
     assert "it ended differently" in page and "the same run" in page
+
+
+def test_with_bag_the_run_again_writes_its_ros_2_bag_beside_its_video(tmp_path):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    out = tmp_path / "out"
+    options = BarnOptions(
+        worlds=(World(7, _rammed(), 10.0, 1.0),), agents=("hybrid",), runs=1, out=out, bag=True
+    )
+    (row,) = benchmark(options).rows
+    bag = out / "bags" / "world_7-run_0-hybrid.mcap"
+    assert (out / "videos" / video_name(row)).exists() and sorted(
+        p.name for p in (out / "bags").iterdir()
+    ) == [bag.name]
+    with open(bag, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        contacts = [m for _, c, _, m in reader.iter_decoded_messages(topics=["/qfree/contacts"])]
+    with open(bag, "rb") as f:
+        outcome = [
+            m.data
+            for _, _, _, m in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
+                topics=["/qfree/outcome"]
+            )
+        ]
+    assert contacts and '"outcome": "collision"' in outcome[0]

@@ -310,3 +310,102 @@ def test_the_hybrid_on_rooms_doors_bags_its_replans(tmp_path, capsys):
     goal = report["scene_data"]["goal"]
     last = plans[-1][1].poses[-1].pose.position
     assert (last.x, last.y) == pytest.approx(tuple(goal), abs=1e-6)
+
+
+def test_compare_bag_writes_each_episodes_bag_and_a_lost_one_reruns(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    argv = ["compare", "--scenes", "u_trap,slalom", "--agents", "bug2,planned", "--no-video", "--bag"]
+    argv += ["--backend", "kinematic", "--out", str(out)]
+    assert main(argv) == 0
+    names = sorted(p.name for p in (out / "bags").iterdir())
+    assert names == [f"{s}-{a}.mcap" for s in ("slalom", "u_trap") for a in ("bug2", "planned")]
+    csv_text = (out / "episodes.csv").read_text()
+    for name in names:
+        summary, meta, rows = read_bag(out / "bags" / name)
+        info = yaml.safe_load(meta["rosbag2"]["serialized_metadata"])
+        assert info["relative_file_paths"] == [name]  # the name it has, not the worker's scratch name
+        assert json.loads(rows[-1][3].data)["outcome"] == "success"
+    before = (out / "bags" / "slalom-bug2.mcap").read_bytes()
+    (out / "bags" / "slalom-bug2.mcap").unlink()
+    assert main([*argv, "--resume"]) == 0
+    assert "1 episodes run" in capsys.readouterr().err
+    assert (out / "bags" / "slalom-bug2.mcap").read_bytes() == before  # the same run, the same bytes
+    assert (out / "episodes.csv").read_text() == csv_text
+
+
+def test_check_bag_writes_each_scenes_bag_into_out_and_needs_out(tmp_path, capsys):
+    out = tmp_path / "ck"
+    assert main(["check", "u_trap", "--bag", "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["u_trap.json", "u_trap.mcap", "u_trap.mp4", "u_trap.png"]
+    _, _, rows = read_bag(out / "u_trap.mcap")
+    assert json.loads(rows[-1][3].data)["outcome"] == json.loads((out / "u_trap.json").read_text())["outcome"]
+    assert main(["check", "u_trap", "--bag"]) == 2
+    err = capsys.readouterr().err
+    assert "--bag" in err and "--out" in err and "Traceback" not in err
+
+
+def test_every_return_put_through_the_bags_transforms_lands_on_an_obstacle(tmp_path):
+    """map -> odom -> base_link -> laser, composed from /tf and /tf_static as a ROS node would, carries each
+    finite range of /scan onto the boundary of a true obstacle or wall (PyBullet, the Jackal's mounted
+    270-degree lidar): the frames and angles mean what REP-105 and LaserScan say."""
+    import shapely
+
+    from sim.episode.bag import _walls
+
+    scene = load_scene("slalom")
+    config = EpisodeConfig(**with_robot(scene, "jackal"), agent="hybrid", max_steps=40)
+    run_episode(config, bag_to=tmp_path / "s.mcap")
+    _, _, rows = read_bag(tmp_path / "s.mcap")
+    world = config.world.as_world()
+    outlines = shapely.union_all(
+        [o.polygon.exterior for o in world.obstacles]
+        + [shapely.Polygon(w).exterior for w in _walls(world.bounds)]
+    )
+
+    def pose(tf):
+        return tf.transform.translation.x, tf.transform.translation.y, _yaw(tf.transform.rotation)
+
+    def compose(a, b):
+        c, s = math.cos(a[2]), math.sin(a[2])
+        return a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], a[2] + b[2]
+
+    static = next(m for topic, _, _, m in rows if topic == "/tf_static").transforms[0]
+    tf_at, checked = {}, 0
+    for topic, _, t, m in rows:
+        if topic == "/tf":
+            tf_at[t] = {(x.header.frame_id, x.child_frame_id): pose(x) for x in m.transforms}
+        elif topic == "/scan":
+            f = tf_at[t]
+            laser = compose(compose(f["map", "odom"], f["odom", "base_link"]), pose(static))
+            r = np.asarray(m.ranges, float)
+            a = m.angle_min + m.angle_increment * np.arange(len(r))
+            ok = np.isfinite(r)
+            xs = laser[0] + r[ok] * np.cos(laser[2] + a[ok])
+            ys = laser[1] + r[ok] * np.sin(laser[2] + a[ok])
+            d = shapely.distance(shapely.points(xs, ys), outlines)
+            assert np.all(d < 2e-3), float(d.max())
+            checked += int(ok.sum())
+    assert checked > 5000
+
+
+def test_the_foxglove_layout_names_only_topics_and_fields_a_bag_has():
+    from pathlib import Path
+
+    from rosbags.typesys import Stores, get_typestore
+
+    types = get_typestore(Stores.ROS2_JAZZY).types
+    layout = json.loads((Path(__file__).parents[3] / "docs" / "foxglove" / "qfree.json").read_text())
+    panels = layout["configById"]
+    assert set(panels["3D!qfree"]["topics"]) <= set(TOPICS)
+    assert panels["3D!qfree"]["layers"]["urdf"]["topic"] == "/robot_description"
+    paths = [p["value"] for p in panels["Plot!speeds"]["paths"]]
+    paths += [v["topicPath"] for k, v in panels.items() if k.startswith("RawMessages!")]
+    for path in paths:
+        topic, *fields = path.split(".")
+        kind = TOPICS[topic][0]
+        for name in fields:  # each field of the path is one of its message's: a KeyError if not
+            kind = types[kind].__dataclass_fields__[name].type.replace("__", "/")
+        assert not fields or kind == "float", path  # a plotted path ends at a number (float64)
+    # every panel the layout places is configured
+    placed = json.dumps(layout["layout"])
+    assert all(k in placed for k in panels)
