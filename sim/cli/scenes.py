@@ -1,4 +1,5 @@
-"""``qfree scenes``: list the bundled scenes, generate seeded ones, or make a scene's map wrong."""
+"""``qfree scenes``: list the bundled scenes, generate seeded ones, make a scene's map wrong, import a ROS map
+or a Gazebo world as a scene, or export a scene to either."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ from planner.importers.rosmap import UNKNOWN
 from planner.importers.scene import import_scene
 from planner.importers.sdf import DEFAULT_SIDES
 from planner.perturb import describe, perturb
-from planner.scene import DEFAULT_MARGIN, DEFAULT_ROBOT_RADIUS, bundled_scene_names, load_scene
+from planner.scene import DEFAULT_MARGIN, DEFAULT_ROBOT_RADIUS, bundled_scene_names, load_scene, printable
 from sim.cli.args import (
     SCENE_HELP,
     SEED,
@@ -55,6 +56,7 @@ def add(sub) -> None:
         "--out", type=json_file, required=True, help="the perturbed scene, a .json file (required)"
     )
     _add_import(ssub)
+    _add_export(ssub)
 
 
 def _add_import(ssub) -> None:
@@ -166,9 +168,74 @@ def _import(args) -> int:
     return EXIT_OK
 
 
+EXPORTS = (".world", ".sdf", ".yaml")
+"""What ``qfree scenes export --to`` writes, by the file's suffix."""
+RESOLUTION = 0.05
+"""A ROS map's default cell size [m] (map_server's usual 5 cm)."""
+
+
+def _add_export(ssub) -> None:
+    ex = ssub.add_parser(
+        "export",
+        help="a scene as a Gazebo world (.world/.sdf) or a ROS map (.yaml + .pgm), for Gazebo and Nav2",
+    )
+    ex.add_argument("scene", help=SCENE_HELP)
+    ex.add_argument(
+        "--to",
+        type=Path,
+        required=True,
+        help="FILE.world or FILE.sdf (an SDF world of static prisms), or FILE.yaml (a ROS map, its FILE.pgm "
+        "beside it) (required)",
+    )
+    ex.add_argument(
+        "--resolution",
+        type=positive_float,
+        default=RESOLUTION,
+        help="ROS map: the cell size [m] (default: %(default)s)",
+    )
+
+
+def _export(args) -> int:
+    from planner.exporters.rosmap import ros_map_files
+    from planner.exporters.sdf import sdf_world
+    from sim.world.physics import WALL_HEIGHT, WALL_THICKNESS
+
+    suffix = args.to.suffix.lower()
+    if suffix not in EXPORTS:
+        raise UsageError(
+            f"qfree scenes export: --to: {printable(str(args.to), 200)}: expected a .world or .sdf file "
+            "(Gazebo) or a .yaml file (a ROS map)"
+        )
+    prepare_file(args.to, "--to")
+    scene = load_scene(args.scene)
+    left_out: list[str] = []
+    if suffix == ".yaml":
+        prepare_file(args.to.with_suffix(".pgm"), "--to (its image)")
+        try:
+            files = ros_map_files(scene.as_world(), args.to, args.resolution)
+        except ValueError as exc:
+            raise UsageError(f"qfree scenes export: --resolution: {exc}") from None
+        left_out = [f"{o.name} (moves)" for o in scene.obstacles if o.motion is not None]
+    else:
+        text, left_out = sdf_world(scene, WALL_THICKNESS, WALL_HEIGHT)
+        files = {args.to: text.encode()}
+    with OutputSet(args.to.parent) as written:
+        for path, data in files.items():  # the YAML, which names the image, last
+            written.temp(path).write_bytes(data)
+        written.commit()
+    for path in files:
+        print(path)
+    if left_out:
+        shown = "; ".join(left_out[:5]) + (f"; and {len(left_out) - 5} more" if len(left_out) > 5 else "")
+        print(f"warning: {printable(args.scene, 200)}: left out {len(left_out)}: {shown}", file=sys.stderr)
+    return EXIT_OK
+
+
 def main(args) -> int:
     if args.scenes_command == "import":
         return _import(args)
+    if args.scenes_command == "export":
+        return _export(args)
     if args.scenes_command == "list":
         for name in bundled_scene_names():
             print(name)
