@@ -14,6 +14,7 @@ import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
+from planner.errors import QfreeError
 from planner.scene import load_scene
 from sim.agents import REGISTRY, register
 from sim.cli import main
@@ -85,6 +86,14 @@ def test_qfree_run_bag_holds_every_topic_as_the_episode_ran(tmp_path, capsys):
         t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]
     } == counts
     assert info["duration"]["nanoseconds"] == round(report["sim_time_s"] * NS)
+    latched = {"/tf_static", "/robot_description", "/footprint", "/map"}
+    for t in info["topics_with_message_count"]:  # what is sent once is kept for late subscribers
+        meta = t["topic_metadata"]
+        (qos,) = meta["offered_qos_profiles"]
+        assert qos["durability"] == ("transient_local" if meta["name"] in latched else "volatile"), meta[
+            "name"
+        ]
+        assert meta["type"] == TOPICS[meta["name"]][0] and meta["serialization_format"] == "cdr"
     assert summary.statistics.message_start_time == 0
     assert summary.statistics.message_end_time == round(report["sim_time_s"] * NS)
     # time order; each message logged at its own stamp; /tf before the scan and odometry of its step
@@ -304,7 +313,10 @@ def test_the_hybrid_on_rooms_doors_bags_its_replans(tmp_path, capsys):
     by = defaultdict(list)
     for topic, _, t, m in rows:
         by[topic].append((t, m))
-    assert len(by["/scan"]) == len(report["trajectory"]) and "/map" in by
+    types = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
+    assert types == {t: kind for t, (kind, _) in TOPICS.items() if t != "/qfree/contacts"}  # no contact
+    assert len(by["/scan"]) == len(report["trajectory"]) == len(by["/odom"]) == len(by["/tf"])
+    assert summary.statistics.message_end_time == round(report["sim_time_s"] * NS)
     plans = by["/plan"]
     assert len(plans) >= 1 and all(len(m.poses) >= 2 for _, m in plans)
     goal = report["scene_data"]["goal"]
@@ -409,3 +421,14 @@ def test_the_foxglove_layout_names_only_topics_and_fields_a_bag_has():
     # every panel the layout places is configured
     placed = json.dumps(layout["layout"])
     assert all(k in placed for k in panels)
+
+
+def test_the_python_api_writes_the_bag_with_the_report(tmp_path):
+    from sim.api import run
+
+    report = run("u_trap", agent="bug0", out=tmp_path, video=False, bag=True, max_time=5)
+    assert report.files["mcap"] == tmp_path / "u_trap.mcap"
+    _, _, rows = read_bag(report.files["mcap"])
+    assert sum(topic == "/scan" for topic, *_ in rows) == len(report.trajectory)
+    with pytest.raises(QfreeError, match="give out"):
+        run("u_trap", bag=True)
