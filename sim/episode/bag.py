@@ -186,7 +186,7 @@ class Bag(Observer):
         self.scratch: Path | None = None
         self.writer: Writer | None = None
         self.conns: dict = {}
-        self.messages: dict[str, int] = {}
+        self.mover_points: dict[int, list] = {}  # a moving obstacle's triangles, in its own frame
 
     # ------------------------------------------------------------------ writing
 
@@ -197,7 +197,6 @@ class Bag(Observer):
                 topic, kind, typestore=_STORE, offered_qos_profiles=qos
             )
         self.writer.write(self.conns[topic], ns, _STORE.serialize_cdr(msg, TOPICS[topic][0]))
-        self.messages[topic] = self.messages.get(topic, 0) + 1
 
     def _ns(self, t: float) -> int:
         return round(t * 1e9)
@@ -222,7 +221,9 @@ class Bag(Observer):
         yaw = 0.0 if self.lidar is None else self.lidar.yaw
         TF = _T["tf2_msgs/msg/TFMessage"]
         self._write("/tf_static", 0, TF(transforms=[_transform(0, "base_link", LASER, *mount, yaw, z)]))
-        self._write("/robot_description", 0, _T["std_msgs/msg/String"](data=_urdf(spec, mount, yaw, z)))
+        body = start.agent_config.body
+        urdf = _urdf(spec, body.footprint, body.radius, mount, yaw, z)
+        self._write("/robot_description", 0, _T["std_msgs/msg/String"](data=urdf))
         self._write("/footprint", 0, self._footprint(start))
         if start.agent_map is not None:
             self._write("/map", 0, _grid(start.agent_map))
@@ -289,12 +290,12 @@ class Bag(Observer):
             if not o.in_world or (o.motion is None and not everything):
                 continue
             dx, dy = next(moving) if o.motion is not None else (0.0, 0.0)
-            if o.motion is None or everything:
+            if everything:
                 points = _prism_triangles(np.asarray(o.vertices, float), o.height)
+                if o.motion is not None:
+                    self.mover_points[k] = points
             else:
                 points = self.mover_points[k]
-            if o.motion is not None:
-                self.mover_points = getattr(self, "mover_points", {}) | {k: points}
             color = C(r=0.9, g=0.45, b=0.1, a=1.0) if o.motion is not None else C(r=0.4, g=0.4, b=0.45, a=1.0)
             markers.append(_marker(ns, "obstacles", k, _pose(dx, dy, 0.0), points, color, Marker))
         if everything:
@@ -319,7 +320,7 @@ class Bag(Observer):
 
     def stepped(self, step: Step) -> None:
         ns, before = self._ns(step.t), self._ns((step.index - 1) * self.dt)
-        v, w = (float(c) for c in np.asarray(step.command, float))
+        v, w = (float(c) for c in np.clip(np.asarray(step.command, float), -1.0, 1.0))  # as the env reads it
         Twist = _T["geometry_msgs/msg/Twist"]
         self._write(
             "/cmd_vel", before, Twist(linear=_vec(v * self.max_speed), angular=_vec(0, 0, w * self.max_omega))
@@ -436,18 +437,18 @@ def _contacts(ns: int, onsets: int):
     return _T["diagnostic_msgs/msg/DiagnosticArray"](header=_header(ns, "map"), status=[status])
 
 
-def _urdf(spec, mount, yaw: float, z: float) -> str:
-    """The robot's description: its own URDF's text, else a URDF of qfree's generated robot's body (the
-    disc's cylinder; a footprint's convex pieces that are rectangles, as boxes: 10 cm tall, 3 cm above the
-    ground, as PyBullet builds it) with the lidar's link at its mount."""
+def _urdf(spec, footprint, radius: float, mount, yaw: float, z: float) -> str:  # noqa: PLR0913
+    """The robot's description: its own URDF's text, else a URDF of the body qfree generates for the
+    episode's ``footprint`` or disc of ``radius`` (the disc's cylinder; a footprint's convex pieces that are
+    rectangles, as boxes: 10 cm tall, 3 cm above the ground, as PyBullet builds it) with the lidar's link at
+    its mount."""
     if spec.urdf is not None:
         return spec.loaded().path.read_text("utf-8")  # read and checked as UTF-8 URDF when it was loaded
-    if spec.footprint is None:
-        shapes = [((0.0, 0.0, 0.0), f'<cylinder radius="{_f(spec.radius)}" length="{BODY_HEIGHT!r}"/>')]
+    if footprint is None:
+        shapes = [((0.0, 0.0, 0.0), f'<cylinder radius="{_f(radius)}" length="{BODY_HEIGHT!r}"/>')]
     else:
         shapes = [
-            (centre, f'<box size="{_f(a)} {_f(b)} {BODY_HEIGHT!r}"/>')
-            for centre, a, b in _boxes(spec.footprint)
+            (centre, f'<box size="{_f(a)} {_f(b)} {BODY_HEIGHT!r}"/>') for centre, a, b in _boxes(footprint)
         ]
     zc = BODY_CLEARANCE + BODY_HEIGHT / 2
     body = "".join(

@@ -432,3 +432,19 @@ def test_the_python_api_writes_the_bag_with_the_report(tmp_path):
     assert sum(topic == "/scan" for topic, *_ in rows) == len(report.trajectory)
     with pytest.raises(QfreeError, match="give out"):
         run("u_trap", bag=True)
+
+
+def test_a_scenes_own_footprint_is_the_described_body(tmp_path):
+    """long_robot_corridor's robot is its own 0.6 x 0.3 m rectangle (no profile, no URDF): so is the URDF's
+    body and the footprint topic's polygon."""
+    scene = load_scene("long_robot_corridor")
+    run_episode(EpisodeConfig(world=scene, backend="kinematic", max_steps=3), bag_to=tmp_path / "l.mcap")
+    _, _, rows = read_bag(tmp_path / "l.mcap")
+    first = {topic: m for topic, _, _, m in reversed(rows)}
+    sizes = [
+        sorted(float(v) for v in b.get("size").split())
+        for b in ET.fromstring(first["/robot_description"].data).iter("box")
+    ]
+    assert sizes == [pytest.approx([0.1, 0.3, 0.6])]
+    ring = [(p.x, p.y) for p in first["/footprint"].polygon.points]
+    assert np.allclose(ring, scene.footprint, atol=1e-6)
