@@ -17,10 +17,7 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
-import platform
 import statistics
-import subprocess
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -31,6 +28,7 @@ sys.path.insert(0, str(ROOT))
 from sim.benchmarks.sweep import barn_job, load_worlds  # noqa: E402
 from sim.episode.loop import run_episode  # noqa: E402
 from sim.episode.observe import Observer  # noqa: E402
+from sim.output.provenance import machine, short_commit  # noqa: E402
 
 STOPPED = 0.05
 """A robot slower than this stands still [m/s]."""
@@ -95,21 +93,6 @@ def one(job) -> dict:
     }
 
 
-def _commit() -> str:
-    out = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True)
-    return out.stdout.decode().strip() or "unknown"
-
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
-
-
 COLUMNS = (
     ("time_s", "time [s]", "{:.1f}"),
     ("stopped_s", "not translating [s]", "{:.1f}"),
@@ -145,7 +128,7 @@ def main(argv=None) -> int:
     lines = [
         f"# What limits {args.agent} on BARN",
         "",
-        f"`{command}` at commit {_commit()} on {os.cpu_count()} cores ({_cpu()}).",
+        f"`{command}` at commit {short_commit()} on {machine()}.",
         "",
         head,
         "|" + "---|" * (3 + len(COLUMNS)),

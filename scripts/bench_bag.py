@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -26,6 +25,9 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from sim.output.provenance import machine, short_commit  # noqa: E402
 
 CASES = (
     ("u_trap", "planned", "disc"),
@@ -87,16 +89,6 @@ def _commit(root: Path) -> str:
     return out.stdout.decode().strip() or "unknown"
 
 
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=5, help="timed runs of each mode (default: %(default)s)")
@@ -125,7 +117,7 @@ def main(argv=None) -> int:
     lines = [
         "# What a ROS 2 bag costs a run",
         "",
-        f"`{command}` at commit {_commit(ROOT)} on {os.cpu_count()} cores ({_cpu()}){against}: medians of "
+        f"`{command}` at commit {short_commit()} on {machine()}{against}: medians of "
         f"{args.repeats} rounds, PyBullet, no video, no camera.",
         "",
         "| scene | agent | robot | steps | without a bag [s] | with a bag [s] | bag / without | bag [MB] |"

@@ -17,10 +17,7 @@ from __future__ import annotations
 
 import argparse
 import csv
-import os
-import platform
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -30,30 +27,13 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from sim.benchmarks.sweep import BarnOptions, benchmark, dynabarn_worlds, load_worlds  # noqa: E402
+from sim.output.provenance import machine, short_commit  # noqa: E402
 
 SIZES = {
     "barn": (("the local test", 500), ("all 300 worlds x 10", 3000)),
     "dynabarn": (("DynaBARN 60 x 10", 600),),
 }
 """The benchmark's full sizes [runs], projected at the measured rate."""
-
-
-def _commit() -> str:
-    try:
-        out = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True)
-        return out.stdout.decode().strip() or "unknown"
-    except OSError:
-        return "unknown"
-
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def main(argv=None) -> int:
@@ -109,7 +89,7 @@ def main(argv=None) -> int:
     lines = [
         f"# {kind}: the benchmark's cost",
         "",
-        f"`{command}` at commit {_commit()} on {os.cpu_count()} cores ({_cpu()}), {args.workers} workers, "
+        f"`{command}` at commit {short_commit()} on {machine()}, {args.workers} workers, "
         f"agent {args.agent}, map {args.map}, {args.videos} video re-runs: median of {args.repeats} repeat"
         + ("s." if args.repeats > 1 else "."),
         "",

@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import importlib.metadata as md
+import os
 import platform
 import subprocess
 from pathlib import Path
@@ -72,6 +73,28 @@ def commit() -> str | None:
         return None
     sha = head.stdout.strip()
     return sha + ("-dirty" if dirty.returncode == 0 and dirty.stdout.strip() else "")
+
+
+def short_commit() -> str:
+    """:func:`commit` as a measured table names it: 7 hex digits (and ``-dirty``), or ``unknown``."""
+    full = commit()
+    if full is None:
+        return "unknown"
+    sha, dirty = full.removesuffix("-dirty"), full.endswith("-dirty")
+    return sha[:7] + ("-dirty" if dirty else "")
+
+
+def machine() -> str:
+    """This machine as a measured table names it: its cores and its CPU's model, ``2 cores (AMD EPYC)``."""
+    model = platform.processor() or "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{os.cpu_count()} cores ({model})"
 
 
 def identity() -> dict[str, str | None]:
