@@ -3,16 +3,22 @@
 import os
 import re
 import subprocess
+from pathlib import Path
 
+import sim
 from sim.output.provenance import commit, machine, short_commit
-from tests.helpers import ROOT
 
 
-def test_the_short_commit_is_the_checkouts_head_and_says_when_the_packages_differ():
-    full = commit()
-    head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True)
+def test_the_short_commit_is_the_imported_checkouts_head_or_unknown():
+    """Run from a checkout, the commit is its HEAD's (``-dirty`` when the packages differ from it); an
+    installed wheel (as ``.ci/run`` tests) has none, and a measured table says ``unknown``."""
+    root = Path(sim.__file__).resolve().parents[1]
+    full, short = commit(), short_commit()
+    if not (root / ".git").exists():
+        assert full is None and short == "unknown"
+        return
+    head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True)
     assert full is not None and full.removesuffix("-dirty") == head.stdout.strip()
-    short = short_commit()
     assert re.fullmatch(r"[0-9a-f]{7}(-dirty)?", short)
     assert short.endswith("-dirty") == full.endswith("-dirty") and full.startswith(short[:7])
 
