@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from xml.sax.saxutils import escape, quoteattr
 
+from planner.exporters import wall_rings
 from planner.scene import Scene, printable
 
 SDF_VERSION = "1.6"
@@ -54,22 +55,12 @@ def sdf_world(scene: Scene, wall_thickness: float, wall_height: float) -> tuple[
             "    </model>\n"
         )
     xmin, ymin, xmax, ymax = scene.bounds
-    t = wall_thickness
     cx, cy, hx, hy = (xmin + xmax) / 2, (ymin + ymax) / 2, (xmax - xmin) / 2, (ymax - ymin) / 2
-    # the walls' corners written as numbers, not a box about its centre: the inner faces lie on the
-    # bounds exactly (a centre and a half size put them a rounding inside)
-    walls = {
-        "qfree_wall_south": (xmin - t, ymin - t, xmax + t, ymin),
-        "qfree_wall_north": (xmin - t, ymax, xmax + t, ymax + t),
-        "qfree_wall_west": (xmin - t, ymin, xmin, ymax),
-        "qfree_wall_east": (xmax, ymin, xmax + t, ymax),
-    }
-    for name, (x0, y0, x1, y1) in walls.items():
-        ring = ((x0, y0), (x1, y0), (x1, y1), (x0, y1))
+    for name, ring in wall_rings(scene.bounds, wall_thickness).items():  # corners, not a box about a centre
         points = "".join(f"<point>{_n(x)} {_n(y)}</point>" for x, y in ring)
         shape = f"<geometry><polyline>{points}<height>{_n(wall_height)}</height></polyline></geometry>"
         models.append(
-            f'    <model name="{name}">\n'
+            f'    <model name="qfree_{name}">\n'
             "      <static>true</static>\n"
             '      <link name="link">\n'
             f'        <collision name="collision">{shape}</collision>\n'

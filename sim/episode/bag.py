@@ -52,6 +52,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from planner.cspace import convex_decomposition
+from planner.exporters import wall_rings
 from planner.exporters.rosmap import occupancy
 from sim.episode.observe import Decision, End, Observer, Start, Step
 from sim.world.moving import Movers
@@ -299,7 +300,7 @@ class Bag(Observer):
             color = C(r=0.9, g=0.45, b=0.1, a=1.0) if o.motion is not None else C(r=0.4, g=0.4, b=0.45, a=1.0)
             markers.append(_marker(ns, "obstacles", k, _pose(dx, dy, 0.0), points, color, Marker))
         if everything:
-            for k, ring in enumerate(_walls(self.world.bounds)):
+            for k, ring in enumerate(wall_rings(self.world.bounds, WALL_THICKNESS).values()):
                 grey = C(r=0.15, g=0.15, b=0.15, a=1.0)
                 markers.append(
                     _marker(ns, "walls", k, _pose(0, 0, 0), _prism_triangles(ring, WALL_HEIGHT), grey, Marker)
@@ -386,22 +387,6 @@ def _marker(ns: int, space: str, k: int, pose, points, color, Marker):
         mesh_file=_T["visualization_msgs/msg/MeshFile"](filename="", data=np.zeros(0, np.uint8)),
         mesh_use_embedded_materials=False,
     )
-
-
-def _walls(bounds) -> list[np.ndarray]:
-    """The arena's four walls' outlines, as the PyBullet world builds them."""
-    xmin, ymin, xmax, ymax = bounds
-    t = WALL_THICKNESS
-
-    def rect(x0, y0, x1, y1):
-        return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float)
-
-    return [
-        rect(xmin - t, ymin - t, xmax + t, ymin),
-        rect(xmin - t, ymax, xmax + t, ymax + t),
-        rect(xmin - t, ymin, xmin, ymax),
-        rect(xmax, ymin, xmax + t, ymax),
-    ]
 
 
 def _path(ns: int, plan):

@@ -12,6 +12,7 @@ import yaml
 from lxml import etree
 from shapely.geometry import box
 
+from planner.exporters import wall_rings
 from planner.exporters.rosmap import grid_shape, occupancy
 from planner.generate import FAMILIES, generate_scene_dict
 from planner.importers.rosmap import read_ros_map
@@ -180,3 +181,17 @@ def test_an_export_that_cannot_be_written_is_one_line_and_writes_nothing(tmp_pat
         line = one_error_line(capsys.readouterr().err)
         assert code == 2 and said in line and ("--to" in line or "--resolution" in line), line
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_walls_frame_the_bounds_exactly():
+    bounds, t = (-3.7, 1.1, 8.3, 9.9), 0.2
+    rings = wall_rings(bounds, t)
+    assert list(rings) == ["wall_south", "wall_north", "wall_west", "wall_east"]
+    polys = [shapely.Polygon(r) for r in rings.values()]
+    assert all(p.is_valid and p.exterior.is_ccw for p in polys)
+    frame = box(bounds[0] - t, bounds[1] - t, bounds[2] + t, bounds[3] + t).difference(box(*bounds))
+    union = shapely.union_all(polys)
+    assert union.symmetric_difference(frame).area < 1e-12 and sum(p.area for p in polys) == pytest.approx(
+        frame.area
+    )
+    assert all(p.intersection(box(*bounds)).area == 0 for p in polys)  # none reaches inside, by a rounding

@@ -362,7 +362,8 @@ def test_every_return_put_through_the_bags_transforms_lands_on_an_obstacle(tmp_p
     270-degree lidar): the frames and angles mean what REP-105 and LaserScan say."""
     import shapely
 
-    from sim.episode.bag import _walls
+    from planner.exporters import wall_rings
+    from sim.world.physics import WALL_THICKNESS
 
     scene = load_scene("slalom")
     config = EpisodeConfig(**with_robot(scene, "jackal"), agent="hybrid", max_steps=40)
@@ -371,7 +372,7 @@ def test_every_return_put_through_the_bags_transforms_lands_on_an_obstacle(tmp_p
     world = config.world.as_world()
     outlines = shapely.union_all(
         [o.polygon.exterior for o in world.obstacles]
-        + [shapely.Polygon(w).exterior for w in _walls(world.bounds)]
+        + [shapely.Polygon(w).exterior for w in wall_rings(world.bounds, WALL_THICKNESS).values()]
     )
 
     def pose(tf):
