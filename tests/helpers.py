@@ -102,3 +102,21 @@ def interrupt(p: subprocess.Popen, group: bool = False) -> None:
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     _, alive = psutil.wait_procs(workers, timeout=10)
     assert not alive
+
+
+class Ram:
+    """An agent of the bare protocol that drives straight ahead at full speed, whatever it senses (register it
+    to have a collision)."""
+
+    def __init__(self, cfg):
+        from sim.constants import Outcome
+
+        self.status, self.hits, self.walked = Outcome.RUNNING, [], []
+
+    def reset(self, obs, given):
+        pass
+
+    def act(self, obs):
+        import numpy as np
+
+        return np.array([1.0, 0.0], np.float32)

@@ -18,13 +18,13 @@ from planner.errors import QfreeError
 from planner.scene import load_scene
 from sim.agents import REGISTRY, register
 from sim.cli import main
-from sim.constants import Outcome
 from sim.episode.bag import TOPICS
 from sim.episode.config import EpisodeConfig, with_robot
 from sim.episode.loop import run_episode
 from sim.episode.observe import Observer
 from sim.output.files import OutputSet
 from sim.world.noise import Noise
+from tests.helpers import Ram
 from tests.scenegen import pillars
 
 NS = 1_000_000_000
@@ -226,19 +226,6 @@ def test_the_localisers_map_to_odom_puts_the_robot_where_the_filter_believes(tmp
     assert moved > 0  # the filter's pose is not the odometry's
 
 
-class Ram:
-    """Drives straight ahead at full speed, whatever it senses."""
-
-    def __init__(self, cfg):
-        self.status, self.hits, self.walked = Outcome.RUNNING, [], []
-
-    def reset(self, obs, given):
-        pass
-
-    def act(self, obs):
-        return np.array([1.0, 0.0], np.float32)
-
-
 @pytest.fixture
 def ram():
     register("ram_bag", order=99)(Ram)
@@ -264,7 +251,7 @@ def test_a_contact_is_on_the_contacts_topic_when_it_begins(ram, tmp_path):
     got = [(t, int(m.status[0].values[0].value)) for topic, _, t, m in rows if topic == "/qfree/contacts"]
     assert got == onsets.rose and got[-1][1] == r.proofs["contacts"]
     assert all(
-        m.status[0].level == b"\x02" or m.status[0].level == 2
+        m.status[0].level == 2  # ERROR
         for topic, _, _, m in rows
         if topic == "/qfree/contacts"
     )

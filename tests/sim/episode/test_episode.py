@@ -10,14 +10,13 @@ import numpy as np
 import pytest
 
 from planner.scene import load_scene
-from sim.agents import REGISTRY, Given, register
+from sim.agents import REGISTRY, register
 from sim.cli import main
-from sim.constants import Outcome
 from sim.episode.config import EpisodeConfig
 from sim.episode.loop import run_episode
 from sim.episode.report import run_scene
 from sim.output.video import read_frame_count
-from tests.helpers import one_row
+from tests.helpers import Ram, one_row
 from tests.scenegen import make, pillars, rotated_u_trap
 
 
@@ -115,19 +114,6 @@ def test_rows_are_identical_with_one_and_two_workers(tmp_path):
         assert main(argv) == 0
         outs.append((out / "episodes.csv").read_text())
     assert outs[0] == outs[1] and len(outs[0].splitlines()) == 7
-
-
-class Ram:
-    """Drives straight ahead at full speed, whatever it senses: the protocol, not a subclass."""
-
-    def __init__(self, cfg):
-        self.status, self.hits, self.walked = Outcome.RUNNING, [], []
-
-    def reset(self, obs, given: Given):
-        pass
-
-    def act(self, obs):
-        return np.array([1.0, 0.0], np.float32)
 
 
 @pytest.fixture
