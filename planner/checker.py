@@ -113,6 +113,14 @@ class FootprintChecker:
         local = np.column_stack([(c * dx + s * dy).ravel(), (-s * dx + c * dy).ravel()])
         return min(cap, self.least(local) - step / 2)
 
+    def clearance_after(
+        self, points: np.ndarray, v: float, omega: float, duration: float, cap: float = FAR
+    ) -> float:
+        """The footprint's distance to ``points`` (at most ``cap``) where the constant command (v [m/s],
+        omega [rad/s]) held for ``duration`` [s] from the origin leaves it: exact, at that pose only."""
+        x, y, th = _arc(v, omega, np.array([duration]))[0]
+        return self.clearance(points, (float(x), float(y), float(th)), cap)
+
     def least(self, local: np.ndarray) -> float:
         """The least distance from the footprint at the origin to any of the (robot-frame, non-empty)
         points ``local`` [m]: :meth:`distance`'s least, computed for the points that can attain it only.

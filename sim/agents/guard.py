@@ -12,7 +12,13 @@ short arc backward or forward, else by backing or creeping straight, at ``guard_
 the other way round (in place or on the short arcs: the corner that blocked the turn swings away), of each
 tier the clear one that keeps farthest; where none keeps the margin, the first that keeps :data:`WEDGED`
 (1 cm); else by a stop. So a long robot turns in place only where its
-corners swing clear, and the agent's own logic is unchanged.
+corners swing clear, and the agent's own logic is unchanged. The ways out (the agent's own command first)
+are checked at :data:`FINE`: a robot already inside the margin takes one that comes no nearer, to within
+that resolution, than it is, and ends no nearer; never one nearer than :data:`CONTACT`.
+
+A robot with acceleration limits (``Body.max_accel``) does not follow a new command at once: each command is
+checked after its present motion (``obs["twist"]``) held for a control period, and the guard speeds it up
+no faster than :data:`GRIP`, the rate at which the simulated tyres hold it to the arcs the checker assumes.
 
 A lidar that does not look all round (a Jackal's 270 degrees) leaves a sector behind the robot unseen, and
 a turn swings the rear corners into it: the guard keeps the points it sensed in the last ``guard_memory``
@@ -73,6 +79,18 @@ WEDGED = 0.01
 """Where every way out would come nearer than ``body_margin`` (a long robot beside a wall, its corners
 swinging in whichever way it turns), the guard takes the first that keeps this [m]: the checker's bound is a
 proof, so the footprint still touches nothing."""
+FINE = 0.002
+"""The resolution the ways out are checked at: a motion's bound is its least sampled distance less half this,
+where the control rate's checks use :data:`planner.checker.RESOLUTION` (1 cm, half of it lost), which
+inside the margin no motion could pass, every bound below the clearance the robot has [m]."""
+GRIP = 4.0
+"""The guard speeds a robot up no faster than this [m/s^2]. The simulated Jackal at rest, commanded its top
+speed at once (its 20 m/s^2), slid 21 mm sideways in the first 0.1 s and 108 mm in 0.6 s; raised 0.4 m/s a
+step (this rate), 0.6 mm and 9 mm (``python scripts/measure_grip.py --robot jackal``): the checker's arcs
+assume it does not slide."""
+CONTACT = 0.005
+"""No way out may come nearer than this (PyBullet reports contacts between convex shapes a few millimetres
+apart, within its collision margin) [m]."""
 LOOK = 0.3
 """The guard tells clearances apart up to this; the points farther from the footprint's motion are not
 looked at [m]."""
@@ -90,6 +108,8 @@ class FootprintGuard:
         self.cfg = cfg
         self.name = inner.name
         self.checker = FootprintChecker(cfg.body.footprint)
+        self.fine = FootprintChecker(cfg.body.footprint, resolution=FINE)
+        """The same footprint checked at :data:`FINE`, for the guard's ways out (its bound loses less)."""
         self.pad = ray_gap(cfg.body.angles) * self.checker.reach
         """What a corner between two rays may reach beyond the line joining their returns, near the body:
         half the rays' spacing there (a right angle's corner; sharper ones reach further) [m]."""
@@ -139,23 +159,70 @@ class FootprintGuard:
             self._seen.append(scan.to_world(close))
         body = self.cfg.body
         v, omega = float(action[0]) * body.max_speed, float(action[1]) * body.max_omega
-        keep = min(self.cfg.motion.body_margin + self.pad, self.checker.clearance(pts, cap=LOOK) - 1e-9)
+        if body.max_accel is not None and body.max_accel > GRIP and "twist" in obs:
+            now_v = float(obs["twist"][0])
+            step = GRIP * body.dt
+            if abs(v) > abs(now_v) + step:  # speeding up: no faster than the tyres hold
+                v = math.copysign(abs(now_v) + step, v) if v * now_v >= 0 else math.copysign(step, v)
+                action = normalised(v, omega, body)
+        goal = self.cfg.motion.body_margin + self.pad
+        now = self.checker.clearance(pts, cap=LOOK)
         horizon = max(self.cfg.guard.horizon, stopping_time(body, v))
-        if self.checker.motion_clearance(pts, v, omega, horizon, LOOK) >= keep:
+        lag = self._lag(obs)
+        if self._clearance(self.checker, pts, lag, v, omega, horizon) >= min(goal, now - 1e-9):
             return action
         self.vetoes += 1
         back = self.cfg.guard.escape
-        tiers = (((0.0, omega),), ((-back, omega), (back, omega)), ((-back, 0.0), (back, 0.0)))
+        tiers = (
+            ((v, omega),),
+            ((0.0, omega),),
+            ((-back, omega), (back, omega)),
+            ((-back, 0.0), (back, 0.0)),
+            ((0.0, -omega),),
+            ((-back, -omega), (back, -omega)),
+        )
+        fine = self.fine
         gap: dict[tuple[float, float], float] = {}  # each command's clearance, computed once
-        for least in (keep, min(WEDGED + self.pad, keep)):  # wedged: the first way out that keeps WEDGED
+
+        def keeps(cmd: tuple[float, float], least: float) -> bool:
+            if cmd not in gap:
+                gap[cmd] = self._clearance(fine, pts, lag, *cmd, horizon)
+            d = gap[cmd]
+            if d >= least:
+                return True
+            # inside the margin already: no nearer than it is, to within the proof's own resolution, and
+            # no nearer where the held command ends
+            return (
+                least == goal
+                and now < goal
+                and d >= max(now - fine.resolution, CONTACT + self.pad)
+                and fine.clearance_after(lagged(pts, lag, body.dt), *cmd, horizon, LOOK) >= now - 1e-9
+            )
+
+        for least in (goal, WEDGED + self.pad):  # wedged: the first way out that keeps WEDGED
             for tier in tiers:
-                for cmd in tier:
-                    if any(cmd) and cmd not in gap:
-                        gap[cmd] = self.checker.motion_clearance(pts, *cmd, horizon, LOOK)
-                free = [(gap[cmd], cmd) for cmd in tier if any(cmd) and gap[cmd] >= least]
+                free = [(gap[cmd], cmd) for cmd in tier if any(cmd) and keeps(cmd, least)]
                 if free:
                     return normalised(*max(free)[1], body)
         return np.zeros(2, np.float32)
+
+    def _lag(self, obs: dict) -> tuple[float, float] | None:
+        """A robot with acceleration limits goes on as it moves (``obs["twist"]``) for a control period before
+        a new command takes hold (its wheels ramp to it): that motion, or None for a robot that follows a
+        command at once."""
+        if self.cfg.body.max_accel is None or "twist" not in obs:
+            return None
+        v, omega = (float(q) for q in obs["twist"])
+        return (v, omega) if (v or omega) else None
+
+    def _clearance(self, checker, pts, lag, v: float, omega: float, horizon: float) -> float:
+        """A lower bound on the footprint's clearance from ``pts`` over the command held for ``horizon``,
+        after the lag (its present motion for a control period) where there is one."""
+        if lag is None:
+            return checker.motion_clearance(pts, v, omega, horizon, LOOK)
+        first = checker.motion_clearance(pts, *lag, self.cfg.body.dt, LOOK)
+        then = checker.motion_clearance(lagged(pts, lag, self.cfg.body.dt), v, omega, horizon, LOOK)
+        return min(first, then)
 
     def _remembered(self, scan: Scan) -> np.ndarray:
         """The points sensed in earlier steps (world) that lie, in the robot frame now, where no ray
@@ -201,6 +268,21 @@ def _blind_bins(angles: np.ndarray) -> np.ndarray:
     centres = -math.pi + (np.arange(BINS) + 0.5) * (2 * math.pi / BINS)
     gap = np.abs(np.arctan2(np.sin(centres[:, None] - a), np.cos(centres[:, None] - a))).min(axis=1)
     return gap > cover
+
+
+def lagged(pts: np.ndarray, lag: tuple[float, float] | None, dt: float = 0.0) -> np.ndarray:
+    """Robot-frame points in the frame the robot reaches after driving ``lag`` (v, omega) for ``dt``."""
+    if lag is None or not dt:
+        return pts
+    v, omega = lag
+    th = omega * dt
+    if abs(omega) < 1e-9:
+        x, y = v * dt, 0.0
+    else:
+        x, y = v / omega * math.sin(th), v / omega * (1 - math.cos(th))
+    c, s = math.cos(th), math.sin(th)
+    dx, dy = pts[:, 0] - x, pts[:, 1] - y
+    return np.column_stack([c * dx + s * dy, -s * dx + c * dy])
 
 
 def guarded(agent: Agent, cfg: AgentConfig) -> Agent:

@@ -80,24 +80,14 @@ def test_a_turn_that_swings_a_corner_into_a_wall_is_not_taken():
     assert turn.checker.motion_clearance(pts, v, omega, cfg.guard.horizon) >= cfg.motion.body_margin
 
 
-def test_a_robot_wedged_at_the_margin_creeps_out_keeping_a_centimetre(monkeypatch):
+def test_a_robot_wedged_at_the_margin_creeps_out_keeping_a_centimetre():
     """The Jackal a little turned toward a wall on its right, a wall 2.6 cm behind its rear corner: no
     command keeps the 3 cm margin (nor the clearance it has), so the guard takes the first way out that keeps
-    WEDGED: creeping forward, which keeps 2.1 cm; with no such rule it would stand there for good."""
+    WEDGED: creeping forward, which keeps 2.1 cm; its own turn, which swings the corner nearer, is not."""
     import sim.agents.guard as guard
-    from sim.world.lidar import cast_rays
 
     cfg = AgentConfig(body=body())
-    tilt = -0.1
-    corner = -(0.254 * math.sin(-tilt) + 0.215 * math.cos(tilt))  # the front-right corner's y
-    edges = np.array([(-5, corner - 0.031, 5, corner - 0.031), (-0.30, -5, -0.30, 5)], float)
-    ranges = cast_rays((0.0, 0.0), tilt + np.asarray(cfg.body.angles), cfg.body.range_max, edges)
-    obs = {
-        "pose": np.array([0.0, 0.0, tilt]),
-        "lidar": ranges.astype(np.float32),
-        "goal": np.array([5.0, 0.0]),
-    }
-    obs["twist"] = np.zeros(2)
+    obs = _tilted_beside_a_wall(cfg, gap=0.031, rear=-0.30)
     g = FootprintGuard(Wants(0.0, 1.0, cfg), cfg)
     g.reset(obs, Given())
     pts = _points(cfg, obs)
@@ -106,9 +96,90 @@ def test_a_robot_wedged_at_the_margin_creeps_out_keeping_a_centimetre(monkeypatc
     assert all(g.checker.motion_clearance(pts, *c, 0.3, guard.LOOK) < keep for c in escapes)
     v, omega = g.act(obs) * [cfg.body.max_speed, cfg.body.max_omega]
     assert (round(float(v), 6), float(omega)) == (0.1, 0.0)
-    assert guard.WEDGED <= g.checker.motion_clearance(pts, 0.1, 0.0, 0.3, guard.LOOK) < keep
-    monkeypatch.setattr(guard, "WEDGED", 1.0)  # the rule off: min(WEDGED, keep) is the margin again
-    assert not np.any(g.act(obs))
+    assert guard.WEDGED <= g.fine.motion_clearance(pts, 0.1, 0.0, 0.3, guard.LOOK) < keep
+
+
+def _tilted_beside_a_wall(cfg: AgentConfig, gap: float, rear: float | None, tilt: float = -0.1) -> dict:
+    """The robot at the origin turned ``tilt`` toward a wall on its right whose nearest point is ``gap``
+    from its front-right corner, and (``rear``) a wall across behind it at x = rear."""
+    from sim.world.lidar import cast_rays
+
+    corner = -(0.254 * math.sin(-tilt) + 0.215 * math.cos(tilt))  # the front-right corner's y
+    edges = [(-5, corner - gap, 5, corner - gap)] + ([(rear, -5, rear, 5)] if rear is not None else [])
+    ranges = cast_rays((0.0, 0.0), tilt + np.asarray(cfg.body.angles), cfg.body.range_max, np.array(edges))
+    return {
+        "pose": np.array([0.0, 0.0, tilt]),
+        "lidar": ranges.astype(np.float32),
+        "goal": np.array([5.0, 0.0]),
+        "twist": np.zeros(2),
+    }
+
+
+def test_inside_the_margin_a_way_that_comes_no_nearer_is_taken():
+    """The Jackal 1.2 cm from a wall along its right side, asked to drive on along it: at the control rate's
+    1 cm resolution every motion's bound falls below the clearance it has (half the resolution is lost), so
+    a guard asking each way out to come no nearer by that bound stopped the robot for good; checked at FINE,
+    driving on keeps its clearance to within that resolution and ends no nearer, and is taken as asked. The
+    footprint, placed densely along the drive, keeps its clearance."""
+    import sim.agents.guard as guard
+
+    cfg = AgentConfig(body=body())
+    obs = _tilted_beside_a_wall(cfg, gap=0.012, rear=None, tilt=0.0)
+    g = FootprintGuard(Wants(0.3, 0.0, cfg), cfg)
+    g.reset(obs, Given())
+    pts = _points(cfg, obs)
+    now = g.checker.clearance(pts, cap=guard.LOOK)
+    assert now < cfg.motion.body_margin
+    moves = [(0.0, 1.0), (0.0, -1.0), (0.1, 0.0), (-0.1, 0.0), (0.3, 0.0)]
+    assert all(g.checker.motion_clearance(pts, *c, 0.3, guard.LOOK) < now for c in moves)
+    out = g.act(obs)
+    assert g.vetoes == 1 and np.array_equal(out, g.inner.action)
+    along = [g.checker.clearance(pts, (x, 0.0, 0.0), cap=guard.LOOK) for x in np.linspace(0, 0.09, 91)]
+    assert min(along) >= now - 1e-6 > guard.CONTACT
+
+
+def test_the_guard_speeds_a_fast_robot_up_no_faster_than_its_tyres_hold():
+    """A Jackal (20 m/s^2) at rest asked for 2 m/s is given GRIP * dt (0.4 m/s); at 1 m/s, 1.4 m/s; braking
+    and turning are left as asked; a robot whose limit is below GRIP is not touched."""
+    import dataclasses
+
+    import sim.agents.guard as guard
+
+    fast = AgentConfig(body=dataclasses.replace(body(), max_accel=20.0))
+    obs = wall_obs(fast.body, 5.0)
+    for now, want, given in ((0.0, 2.0, 0.4), (1.0, 2.0, 1.4), (1.5, 0.2, 0.2), (0.0, -2.0, -0.4)):
+        g = FootprintGuard(Wants(want, 0.5, fast), fast)
+        g.reset(obs, Given())
+        v, omega = g.act(obs | {"twist": np.array([now, 0.0])}) * [fast.body.max_speed, fast.body.max_omega]
+        assert (round(float(v), 5), round(float(omega), 5)) == (given, 0.5), (now, want)
+    assert guard.GRIP * fast.body.dt == pytest.approx(0.4)
+    slow = AgentConfig(body=dataclasses.replace(body(), max_accel=3.0))
+    g = FootprintGuard(Wants(2.0, 0.0, slow), slow)
+    g.reset(obs, Given())
+    assert np.array_equal(g.act(obs), g.inner.action)
+
+
+def test_a_robot_with_acceleration_limits_is_checked_going_on_as_it_moves_for_a_period():
+    """The Jackal 6 cm short of a wall ahead, asked to turn slowly in place: that command alone keeps the
+    margin; but driving at 1 m/s toward the wall, it goes on so for a control period first (its wheels ramp
+    to the command: 10 cm), and the guard, checking that motion before the command, refuses it."""
+    import dataclasses
+
+    from sim.world.lidar import cast_rays
+
+    cfg = AgentConfig(body=dataclasses.replace(body(), max_accel=20.0))
+    front = FootprintChecker(JACKAL.footprint).vertices
+    ahead = max(x for x, _ in front) + 0.06
+    ranges = cast_rays(
+        (0.0, 0.0), np.asarray(cfg.body.angles), cfg.body.range_max, np.array([(ahead, -5, ahead, 5)])
+    )
+    obs = {"pose": np.zeros(3), "lidar": ranges.astype(np.float32), "goal": np.array([5.0, 0.0])}
+    for twist, vetoes in ((0.0, 0), (1.0, 1)):
+        g = FootprintGuard(Wants(0.0, 0.1, cfg), cfg)
+        g.reset(obs, Given())
+        out = g.act(obs | {"twist": np.array([twist, 0.0])})
+        assert g.vetoes == vetoes, twist
+        assert np.array_equal(out, g.inner.action) is (vetoes == 0)
 
 
 def _points(cfg: AgentConfig, obs: dict) -> np.ndarray:
