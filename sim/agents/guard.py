@@ -18,7 +18,8 @@ that resolution, than it is, and ends no nearer; never one nearer than :data:`CO
 
 A robot with acceleration limits (``Body.max_accel``) does not follow a new command at once: each command is
 checked after its present motion (``obs["twist"]``) held for a control period, and the guard speeds it up
-no faster than :data:`GRIP`, the rate at which the simulated tyres hold it to the arcs the checker assumes.
+no faster than :data:`sim.control.tracker.GRIP`, the rate at which the simulated tyres hold it to the arcs
+the checker assumes.
 
 A lidar that does not look all round (a Jackal's 270 degrees) leaves a sector behind the robot unseen, and
 a turn swings the rear corners into it: the guard keeps the points it sensed in the last ``guard_memory``
@@ -42,6 +43,7 @@ from planner.checker import FootprintChecker
 from planner.scene import DEFAULT_ROBOT_RADIUS
 from sim.agents.base import believes_arrived, normalised, stopping_time
 from sim.agents.scan import Scan
+from sim.control.tracker import GRIP
 
 if TYPE_CHECKING:
     from sim.agents.base import Agent, Given
@@ -83,11 +85,6 @@ FINE = 0.002
 """The resolution the ways out are checked at: a motion's bound is its least sampled distance less half this,
 where the control rate's checks use :data:`planner.checker.RESOLUTION` (1 cm, half of it lost), which
 inside the margin no motion could pass, every bound below the clearance the robot has [m]."""
-GRIP = 4.0
-"""The guard speeds a robot up no faster than this [m/s^2]. The simulated Jackal at rest, commanded its top
-speed at once (its 20 m/s^2), slid 21 mm sideways in the first 0.1 s and 108 mm in 0.6 s; raised 0.4 m/s a
-step (this rate), 0.6 mm and 9 mm (``python scripts/measure_grip.py --robot jackal``): the checker's arcs
-assume it does not slide."""
 CONTACT = 0.005
 """No way out may come nearer than this (PyBullet reports contacts between convex shapes a few millimetres
 apart, within its collision margin) [m]."""

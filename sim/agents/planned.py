@@ -224,7 +224,7 @@ class PlannedAgent(AgentBase):
             return
         body = self.cfg.body
         self.tracker = MotionTracker(
-            start[:2], plan.motions, TrackerConfig.for_robot(body.max_speed, body.max_accel)
+            start[:2], plan.motions, TrackerConfig.for_robot(body.max_speed, body.max_accel, body.max_omega)
         )
         self._ahead = {}
 

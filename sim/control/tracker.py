@@ -39,16 +39,40 @@ class TrackerConfig:
     """... but never more than this off the segment's heading [rad] (the slice's heading interval holds the
     motion only so far)."""
 
+    brake: float | None = None
+    """Where set, a drive's end is also approached as a robot braking at this rate does (the speed
+    sqrt(2 brake d) at d still to drive, never more than half of d a control period), not by
+    ``approach_gain`` alone [m/s^2]."""
+    turn_brake: float | None = None
+    """... and a rotation's end likewise, at this rate [rad/s^2]."""
+
     @classmethod
-    def for_robot(cls, max_speed: float, max_accel: float | None) -> TrackerConfig:
+    def for_robot(
+        cls, max_speed: float, max_accel: float | None, max_omega: float | None = None
+    ) -> TrackerConfig:
         """The defaults for a robot with this top speed and acceleration limit (None: the default's): it
-        cruises at :data:`CRUISE_SHARE` of its top speed and speeds up at its limit (qfree's disc: exactly
-        the defaults)."""
+        cruises at :data:`CRUISE_SHARE` of its top speed (qfree's disc, and a robot with no acceleration
+        limit: exactly the defaults). A robot with an acceleration limit speeds up at it, or at :data:`GRIP`
+        if that is less, brakes to a drive's end at half that, and turns in place at half its top turn rate
+        (at least the default's), braking to the rotation's end at twice that rate per second."""
+        if max_accel is None:
+            return cls(cruise=CRUISE_SHARE * max_speed, max_accel=cls().max_accel)
+        accel = min(max_accel, GRIP)
+        turn = cls().turn_speed if max_omega is None else max(cls().turn_speed, 0.5 * max_omega)
         return cls(
-            cruise=CRUISE_SHARE * max_speed, max_accel=cls().max_accel if max_accel is None else max_accel
+            cruise=CRUISE_SHARE * max_speed,
+            max_accel=accel,
+            brake=accel / 2,
+            turn_speed=turn,
+            turn_brake=2 * turn,
         )
 
 
+GRIP = 4.0
+"""A robot is sped up no faster than this [m/s^2] (the footprint guard's and the plan tracker's rate). The
+simulated Jackal at rest, commanded its top speed at once (its 20 m/s^2), slid 21 mm sideways in the first
+0.1 s and 108 mm in 0.6 s; raised 0.4 m/s a step (this rate), 0.6 mm and 9 mm (``python
+scripts/measure_grip.py --robot jackal``): the arcs the checks assume it drives are the ones it drives."""
 CRUISE_SHARE = 0.8
 """A drive cruises at this share of the robot's top speed: the rest is the heading correction's, the
 wheel on the outside of a turn going faster than the axle's midpoint [-]."""
@@ -100,7 +124,10 @@ class MotionTracker:
                 if abs(err) <= c.heading_tolerance:
                     self._advance()
                     continue
-                omega = math.copysign(min(c.turn_speed, max(c.min_turn, c.turn_gain * abs(err))), err)
+                rate = c.turn_gain * abs(err)
+                if c.turn_brake is not None:
+                    rate = max(rate, min(math.sqrt(2 * c.turn_brake * abs(err)), 0.5 * abs(err) / dt))
+                omega = math.copysign(min(c.turn_speed, max(c.min_turn, rate)), err)
                 return MotionCommand(0.0, omega, False)
             ox, oy = self.origin
             ux, uy = math.cos(m.theta), math.sin(m.theta)
@@ -112,7 +139,10 @@ class MotionTracker:
             if remaining <= c.end_tolerance:
                 self._advance()
                 continue
-            v = min(c.cruise, self.v + c.max_accel * dt, max(c.min_speed, c.approach_gain * remaining))
+            approach = c.approach_gain * remaining
+            if c.brake is not None:
+                approach = max(approach, min(math.sqrt(2 * c.brake * remaining), 0.5 * remaining / dt))
+            v = min(c.cruise, self.v + c.max_accel * dt, max(c.min_speed, approach))
             lean = max(-c.max_lean, min(c.max_lean, -c.lateral_gain * lateral))
             herr = math.atan2(math.sin(m.theta + lean - th), math.cos(m.theta + lean - th))
             omega = c.heading_gain * herr

@@ -52,6 +52,9 @@ def test_every_check_looks_as_far_as_the_robot_needs_to_stop(name):
     assert tracker.cruise <= top
     if body.max_accel is not None:
         assert tracker.approach_gain * tracker.cruise <= body.max_accel
+        assert tracker.brake <= tracker.max_accel <= body.max_accel
+    tracker = TrackerConfig.for_robot(top, body.max_accel, body.max_omega)
+    assert tracker.turn_speed <= body.max_omega
     # the footprint plan's forward check and the guard's
     reach = max(
         FOOTPRINT_CHECK, tracker.cruise * stopping_time(body, tracker.cruise) + MotionConfig().body_margin
