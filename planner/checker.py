@@ -118,8 +118,7 @@ class FootprintChecker:
     ) -> float:
         """The footprint's distance to ``points`` (at most ``cap``) where the constant command (v [m/s],
         omega [rad/s]) held for ``duration`` [s] from the origin leaves it: exact, at that pose only."""
-        x, y, th = _arc(v, omega, np.array([duration]))[0]
-        return self.clearance(points, (float(x), float(y), float(th)), cap)
+        return self.clearance(after(points, v, omega, duration), cap=cap)
 
     def least(self, local: np.ndarray) -> float:
         """The least distance from the footprint at the origin to any of the (robot-frame, non-empty)
@@ -156,6 +155,13 @@ def _into(points: np.ndarray, pose) -> np.ndarray:
     c, s = math.cos(th), math.sin(th)
     dx, dy = points[:, 0] - x, points[:, 1] - y
     return np.column_stack([c * dx + s * dy, -s * dx + c * dy])
+
+
+def after(points: np.ndarray, v: float, omega: float, duration: float) -> np.ndarray:
+    """Robot-frame ``points`` in the frame the robot reaches from the origin by the command (v, omega) held
+    for ``duration`` [s]."""
+    x, y, th = _arc(v, omega, np.array([duration]))[0]
+    return _into(np.asarray(points, float).reshape(-1, 2), (float(x), float(y), float(th)))
 
 
 def _arc(v: float, omega: float, s: np.ndarray) -> np.ndarray:

@@ -39,7 +39,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planner.checker import FootprintChecker
+from planner.checker import FootprintChecker, after
 from planner.scene import DEFAULT_ROBOT_RADIUS
 from sim.agents.base import believes_arrived, normalised, stopping_time
 from sim.agents.scan import Scan
@@ -193,7 +193,10 @@ class FootprintGuard:
                 least == goal
                 and now < goal
                 and d >= max(now - fine.resolution, CONTACT + self.pad)
-                and fine.clearance_after(lagged(pts, lag, body.dt), *cmd, horizon, LOOK) >= now - 1e-9
+                and fine.clearance_after(
+                    pts if lag is None else after(pts, *lag, body.dt), *cmd, horizon, LOOK
+                )
+                >= now - 1e-9
             )
 
         for least in (goal, WEDGED + self.pad):  # wedged: the first way out that keeps WEDGED
@@ -218,7 +221,7 @@ class FootprintGuard:
         if lag is None:
             return checker.motion_clearance(pts, v, omega, horizon, LOOK)
         first = checker.motion_clearance(pts, *lag, self.cfg.body.dt, LOOK)
-        then = checker.motion_clearance(lagged(pts, lag, self.cfg.body.dt), v, omega, horizon, LOOK)
+        then = checker.motion_clearance(after(pts, *lag, self.cfg.body.dt), v, omega, horizon, LOOK)
         return min(first, then)
 
     def _remembered(self, scan: Scan) -> np.ndarray:
@@ -265,21 +268,6 @@ def _blind_bins(angles: np.ndarray) -> np.ndarray:
     centres = -math.pi + (np.arange(BINS) + 0.5) * (2 * math.pi / BINS)
     gap = np.abs(np.arctan2(np.sin(centres[:, None] - a), np.cos(centres[:, None] - a))).min(axis=1)
     return gap > cover
-
-
-def lagged(pts: np.ndarray, lag: tuple[float, float] | None, dt: float = 0.0) -> np.ndarray:
-    """Robot-frame points in the frame the robot reaches after driving ``lag`` (v, omega) for ``dt``."""
-    if lag is None or not dt:
-        return pts
-    v, omega = lag
-    th = omega * dt
-    if abs(omega) < 1e-9:
-        x, y = v * dt, 0.0
-    else:
-        x, y = v / omega * math.sin(th), v / omega * (1 - math.cos(th))
-    c, s = math.cos(th), math.sin(th)
-    dx, dy = pts[:, 0] - x, pts[:, 1] - y
-    return np.column_stack([c * dx + s * dy, -s * dx + c * dy])
 
 
 def guarded(agent: Agent, cfg: AgentConfig) -> Agent:
